@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Installs the system libraries trajgen needs (headless EGL rendering through
+# Mesa, ffmpeg is shipped by imageio-ffmpeg, libseccomp for the sandbox),
+# only where they are missing. Debian/Ubuntu; needs root or sudo.
+set -euo pipefail
+
+need=()
+have_lib() { ldconfig -p 2>/dev/null | grep -q "$1"; }
+have_lib 'libEGL.so.1' || need+=(libegl1)
+have_lib 'libEGL_mesa.so.0' || need+=(libegl-mesa0)
+have_lib 'libOpenGL.so.0' || need+=(libopengl0)
+[ -e /usr/lib/x86_64-linux-gnu/dri/swrast_dri.so ] || [ -e /usr/lib/aarch64-linux-gnu/dri/swrast_dri.so ] \
+  || ls /usr/lib/*/dri/*swrast* >/dev/null 2>&1 || need+=(libgl1-mesa-dri)
+have_lib 'libseccomp.so.2' || need+=(libseccomp2)
+
+if [ ${#need[@]} -eq 0 ]; then
+  exit 0
+fi
+echo "trajgen: installing system packages: ${need[*]}"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  if command -v sudo >/dev/null; then SUDO="sudo"; else
+    echo "trajgen: need root to install: ${need[*]} (apt-get install ${need[*]})" >&2; exit 1
+  fi
+fi
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need[@]}"

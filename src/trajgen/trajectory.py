@@ -1,0 +1,181 @@
+"""Trajectory validation: the safety layer every pose passes before anything moves.
+
+A pose is [x, y, z, yaw] (m, m, m, rad): the gripper points straight down, yaw
+is about +z, anticlockwise positive, and at yaw 0 the fingers close along x.
+The gripper variant of the prompt adds a fifth value, 0 = open, 1 = closed.
+The checks here are the ones a real robot's safety layer makes; each violation
+raises TrajectoryError naming the pose index, the offending value and the limit,
+so the message can go straight back to the language model.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["DEFAULT_LIMITS", "TrajectoryError", "WorkspaceLimits", "validate_trajectory"]
+
+
+class TrajectoryError(ValueError):
+    """A trajectory that must not be executed; the message is meant for the model."""
+
+    def __init__(self, message: str, index: int | None = None) -> None:
+        super().__init__(message)
+        self.index = index
+
+
+@dataclass(frozen=True)
+class WorkspaceLimits:
+    """Where the controlled point (between the fingertips) may go.
+
+    x, y, z ranges: m in the world frame (table top z = 0; z_min keeps the
+    fingertips just above the table). yaw range: rad. max_step: m, the largest
+    allowed distance between consecutive poses (positions only). max_poses: the
+    largest number of poses one execute_trajectory call may take.
+    """
+
+    x_min: float = -0.6
+    x_max: float = 0.6
+    y_min: float = 0.15
+    y_max: float = 0.85
+    z_min: float = 0.0
+    z_max: float = 0.7
+    yaw_min: float = -math.pi
+    yaw_max: float = math.pi
+    max_step: float = 0.10
+    max_poses: int = 5000
+
+    def describe(self) -> str:
+        """A one-line human-readable summary, for prompts and errors."""
+        return (
+            f"x in [{self.x_min:.3f}, {self.x_max:.3f}] m, y in [{self.y_min:.3f}, "
+            f"{self.y_max:.3f}] m, z in [{self.z_min:.3f}, {self.z_max:.3f}] m, yaw in "
+            f"[{self.yaw_min:.3f}, {self.yaw_max:.3f}] rad, at most {self.max_step:.3f} m "
+            f"between consecutive poses, at most {self.max_poses} poses per call"
+        )
+
+
+DEFAULT_LIMITS = WorkspaceLimits()
+
+_AXES = ("x", "y", "z", "yaw")
+
+
+def _as_array(poses: object, width: int) -> NDArray[np.float64]:
+    if isinstance(poses, np.ndarray):
+        arr = poses
+    elif isinstance(poses, Sequence) and not isinstance(poses, str | bytes):
+        for i, pose in enumerate(poses):
+            if not isinstance(pose, Sequence | np.ndarray) or isinstance(pose, str | bytes):
+                raise TrajectoryError(
+                    f"pose {i} is {type(pose).__name__} {pose!r}; each pose must be a list of "
+                    f"{width} numbers [x, y, z, yaw{', gripper' if width == 5 else ''}]",
+                    index=i,
+                )
+            if len(pose) != width:
+                raise TrajectoryError(
+                    f"pose {i} has {len(pose)} values {list(pose)!r}; each pose must have "
+                    f"{width} values [x, y, z, yaw{', gripper' if width == 5 else ''}]",
+                    index=i,
+                )
+        try:
+            arr = np.asarray(poses, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise TrajectoryError(f"poses must be numbers: {exc}") from None
+    else:
+        raise TrajectoryError(
+            f"a trajectory must be a list of poses, got {type(poses).__name__}; "
+            f"each pose is [x, y, z, yaw{', gripper' if width == 5 else ''}]"
+        )
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise TrajectoryError(
+            f"a trajectory must have shape (N, {width}); got shape {tuple(arr.shape)}"
+        )
+    try:
+        return arr.astype(np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TrajectoryError(f"poses must be numbers: {exc}") from None
+
+
+def validate_trajectory(
+    poses: object,
+    limits: WorkspaceLimits = DEFAULT_LIMITS,
+    *,
+    with_gripper: bool = False,
+    start: Sequence[float] | None = None,
+) -> NDArray[np.float64]:
+    """Check a trajectory and return it as an (N, 4) or (N, 5) float64 array.
+
+    poses: a list (or array) of poses [x, y, z, yaw] in m and rad, or
+    [x, y, z, yaw, gripper] with gripper 0 (open) or 1 (closed) when
+    with_gripper. start: the current [x, y, z, ...] of the controlled point; when
+    given, the first pose must also lie within limits.max_step of it.
+    Raises TrajectoryError naming the first violation; returns a copy.
+    """
+    width = 5 if with_gripper else 4
+    arr = _as_array(poses, width)
+    n = arr.shape[0]
+    if n == 0:
+        raise TrajectoryError("the trajectory is empty; give at least one pose")
+    if n > limits.max_poses:
+        raise TrajectoryError(
+            f"the trajectory has {n} poses; at most {limits.max_poses} are allowed per "
+            "execute_trajectory call (split it into several calls)"
+        )
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        i, j = (int(v) for v in np.argwhere(bad)[0])
+        name = _AXES[j] if j < 4 else "gripper"
+        raise TrajectoryError(
+            f"pose {i} has a non-finite {name} value ({arr[i, j]}); every value must be a "
+            "finite number",
+            index=i,
+        )
+    bounds = (
+        ("x", limits.x_min, limits.x_max, "m"),
+        ("y", limits.y_min, limits.y_max, "m"),
+        ("z", limits.z_min, limits.z_max, "m"),
+        ("yaw", limits.yaw_min, limits.yaw_max, "rad"),
+    )
+    for j, (name, lo, hi, unit) in enumerate(bounds):
+        col = arr[:, j]
+        out = np.flatnonzero((col < lo - 1e-9) | (col > hi + 1e-9))
+        if out.size:
+            i = int(out[0])
+            where = "below the table" if name == "z" and col[i] < lo else "outside the workspace"
+            raise TrajectoryError(
+                f"pose {i} has {name} = {col[i]:.3f} {unit}, {where}: {name} must be in "
+                f"[{lo:.3f}, {hi:.3f}] {unit}",
+                index=i,
+            )
+    if with_gripper:
+        g = arr[:, 4]
+        out = np.flatnonzero((g != 0.0) & (g != 1.0))
+        if out.size:
+            i = int(out[0])
+            raise TrajectoryError(
+                f"pose {i} has gripper = {g[i]}; it must be 0 (open) or 1 (closed)", index=i
+            )
+    xyz = arr[:, :3]
+    if start is not None:
+        xyz = np.vstack([np.asarray(start, dtype=np.float64)[:3], xyz])
+    steps = np.linalg.norm(np.diff(xyz, axis=0), axis=1)
+    far = np.flatnonzero(steps > limits.max_step + 1e-9)
+    if far.size:
+        k = int(far[0])
+        i = k if start is None else k - 1
+        if i < 0:
+            raise TrajectoryError(
+                f"pose 0 is {steps[k]:.3f} m from the gripper's current position; consecutive "
+                f"poses may be at most {limits.max_step:.3f} m apart (add intermediate poses)",
+                index=0,
+            )
+        raise TrajectoryError(
+            f"pose {i + 1} is {steps[k]:.3f} m from pose {i}; consecutive poses may be at most "
+            f"{limits.max_step:.3f} m apart (add intermediate poses)",
+            index=i + 1,
+        )
+    return arr.copy()
