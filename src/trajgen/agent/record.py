@@ -1,0 +1,185 @@
+"""The episode record: everything that happened in one episode, as typed data in one JSON file.
+
+It is the single source for replays, reports and failure analysis. Times are
+seconds; token counts are the provider's. Nothing here holds an API key.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+__all__ = [
+    "SCHEMA_VERSION",
+    "AttemptRecord",
+    "BlockRecord",
+    "CallRecord",
+    "EpisodeRecord",
+    "GroundTruth",
+    "MessageRecord",
+    "ModelJudgement",
+    "TokenCount",
+    "TurnRecord",
+    "load_record",
+]
+
+SCHEMA_VERSION = 1
+
+EndReason = Literal[
+    "model_judged_success",
+    "model_judged_failure",
+    "non_executable",
+    "budget_turns",
+    "budget_tokens",
+    "budget_wall_time",
+    "llm_error",
+]
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class TokenCount(_Frozen):
+    """Tokens of one or more model calls; cached is the part of prompt served from a provider cache."""
+
+    prompt: int = 0
+    cached: int = 0
+    completion: int = 0
+
+    def __add__(self, other: TokenCount) -> TokenCount:
+        return TokenCount(
+            prompt=self.prompt + other.prompt,
+            cached=self.cached + other.cached,
+            completion=self.completion + other.completion,
+        )
+
+    @property
+    def total(self) -> int:
+        return self.prompt + self.completion
+
+
+class MessageRecord(_Frozen):
+    role: Literal["system", "user", "assistant"]
+    content: str
+
+
+class CallRecord(_Frozen):
+    """One API call made by model code: its arguments (plain data) and what came back."""
+
+    name: str
+    args: list[Any] = Field(default_factory=list)
+    kwargs: dict[str, Any] = Field(default_factory=dict)
+    result: Any = None
+    error: str | None = None
+
+
+class BlockRecord(_Frozen):
+    """One executed part of a reply: a python block or a <trajectory> block."""
+
+    kind: Literal["code", "trajectory"]
+    code: str
+    output: str
+    error: str | None
+    calls: list[CallRecord]
+    duration_s: float
+    worker_restarted: bool = False
+
+
+class TurnRecord(_Frozen):
+    """One model reply and what running it produced.
+
+    feedback: the user message sent back (printed output and errors), or None
+    when the turn ended the attempt.
+    """
+
+    index: int
+    reply: str
+    tokens: TokenCount
+    llm_latency_s: float
+    from_cache: bool
+    blocks: list[BlockRecord]
+    feedback: str | None
+
+
+class ModelJudgement(_Frozen):
+    """The model's own verdict from the tracked object motion (the paper's success detection)."""
+
+    prompt: str
+    reply: str
+    verdict: Literal["completed", "failed", "unclear"]
+    tokens: TokenCount
+
+
+class GroundTruth(_Frozen):
+    """The benchmark's verdict from the simulator's trace; never shown to the model."""
+
+    success: bool
+    reason: str
+    measured: dict[str, float]
+
+
+class AttemptRecord(_Frozen):
+    """One attempt: from the prompt (plus the previous attempt's summary) to its end."""
+
+    index: int
+    messages: list[MessageRecord]
+    turns: list[TurnRecord]
+    detected: list[str]
+    tracks: str | None
+    judgement: ModelJudgement | None
+    ground_truth: GroundTruth | None
+    summary: str | None
+    end_reason: EndReason
+    sim_time_s: float
+
+
+class EpisodeRecord(_Frozen):
+    """A whole episode. success_model is None when the model never judged."""
+
+    schema_version: int = SCHEMA_VERSION
+    task_id: str
+    instruction: str
+    trial: int
+    seed: int
+    llm: str
+    scripted_reference: bool
+    config: dict[str, Any]
+    attempts: list[AttemptRecord]
+    success_ground_truth: bool | None
+    success_model: bool | None
+    end_reason: EndReason
+    turns: int
+    tokens: TokenCount
+    wall_s: float
+    timings: dict[str, float]
+    video: str | None
+    git_commit: str | None
+    git_dirty: bool | None
+
+    def save(self, path: Path) -> Path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        tmp.write_text(self.model_dump_json(indent=1))
+        tmp.replace(path)
+        return path
+
+    def without_timings(self) -> dict[str, Any]:
+        """The record as data with every wall-clock field removed, for replay comparisons."""
+        data = self.model_dump()
+        data.pop("wall_s")
+        data.pop("timings")
+        for attempt in data["attempts"]:
+            for turn in attempt["turns"]:
+                turn.pop("llm_latency_s")
+                turn.pop("from_cache")
+                for block in turn["blocks"]:
+                    block.pop("duration_s")
+        return data
+
+
+def load_record(path: Path) -> EpisodeRecord:
+    """Read an episode record written by EpisodeRecord.save."""
+    return EpisodeRecord.model_validate_json(path.read_text())

@@ -1,0 +1,70 @@
+import pytest
+
+from trajgen.agent.replies import TrajectoryParseError, parse_number_trajectory, split_reply
+
+REPLY = """Step 1: find the can.
+```python
+detect_object("can")
+```
+Then move:
+```
+x = 1
+print(x)
+```
+A bare block of prose:
+```
+not python at all ::
+```
+<trajectory>[[0.1, 0.4, 0.2, 0.0]]</trajectory>
+"""
+
+
+def test_code_blocks_in_order_and_bare_blocks_only_when_python() -> None:
+    parts = split_reply(REPLY)
+    assert [p.text for p in parts] == ['detect_object("can")', "x = 1\nprint(x)"]
+    assert all(p.kind == "code" for p in parts)
+
+
+def test_trajectory_blocks_interleave_with_code_by_position() -> None:
+    parts = split_reply(REPLY, trajectories=True)
+    assert [p.kind for p in parts] == ["code", "code", "trajectory"]
+    assert parse_number_trajectory(parts[2].text) == [[0.1, 0.4, 0.2, 0.0]]
+
+
+def test_trajectory_tags_inside_code_are_not_trajectories() -> None:
+    reply = "```python\ns = '<trajectory>[[0,0,0,0]]</trajectory>'\n```"
+    assert [p.kind for p in split_reply(reply, trajectories=True)] == ["code"]
+
+
+def test_unterminated_code_block_still_runs() -> None:
+    parts = split_reply("```python\nprint(1)\n")
+    assert [p.text for p in parts] == ["print(1)"]
+
+
+def test_one_pose_per_line_is_accepted() -> None:
+    text = "[0.1, 0.4, 0.2, 0.0],\n[0.1, 0.4, 0.1, 0.5]\n"
+    assert parse_number_trajectory(text) == [[0.1, 0.4, 0.2, 0.0], [0.1, 0.4, 0.1, 0.5]]
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        ("", "empty"),
+        ("[[0.1, 0.4, 0.2]]", "pose 0"),
+        ("[[0.1, 0.4, 0.2, 'a']]", "not a number"),
+        ("[[0.1, 0.4, 0.2, True]]", "not a number"),
+        ("np.linspace(0, 1, 5)", "could not read"),
+        ("[[0.1, 0.4, 0.2, 0.0], 7]", "pose 1"),
+    ],
+)
+def test_bad_number_blocks_say_what_the_format_is(text: str, fragment: str) -> None:
+    with pytest.raises(TrajectoryParseError) as err:
+        parse_number_trajectory(text)
+    assert fragment in str(err.value)
+    assert "[x, y, z, yaw]" in str(err.value)
+
+
+def test_gripper_width_five() -> None:
+    assert parse_number_trajectory("[[0, 0.4, 0.2, 0, 1]]", width=5) == [[0.0, 0.4, 0.2, 0.0, 1.0]]
+    with pytest.raises(TrajectoryParseError, match="gripper"):
+        parse_number_trajectory("[[0, 0.4, 0.2, 0]]", width=5)
