@@ -43,7 +43,7 @@ class _Frozen(BaseModel):
 
 
 class TokenCount(_Frozen):
-    """Tokens of one or more model calls; cached is the part of prompt served from a provider cache."""
+    """Tokens of model calls; cached = the part of prompt served from a provider cache."""
 
     prompt: int = 0
     cached: int = 0
