@@ -1,0 +1,58 @@
+"""Language-model backends behind one interface (messages in; text, usage, timing out),
+and the on-disk response cache that makes episodes replayable offline."""
+
+from trajgen.llm.anthropic_backend import AnthropicLLM
+from trajgen.llm.cache import CACHE_MODES, CacheEntry, CacheMode, ResponseCache, request_key
+from trajgen.llm.caching import CachedLLM, ReplayLLM
+from trajgen.llm.errors import (
+    CacheMissError,
+    LLMAuthError,
+    LLMConfigError,
+    LLMError,
+    LLMUnavailableError,
+    ModelNotFoundError,
+    ScriptExhaustedError,
+)
+from trajgen.llm.factory import BackendSpec, DefaultChoice, choose_default_llm, make_llm, parse_spec
+from trajgen.llm.openai_backend import OpenAICompatLLM
+from trajgen.llm.presets import PRESETS, Preset
+from trajgen.llm.retry import RetryPolicy
+from trajgen.llm.scripted import ReferenceLLM, ReplyFn, ScriptedLLM
+from trajgen.llm.types import LLM, ROLES, Completion, GenerationParams, Message, Role, Usage
+
+__all__ = [
+    "CACHE_MODES",
+    "LLM",
+    "PRESETS",
+    "ROLES",
+    "AnthropicLLM",
+    "BackendSpec",
+    "CacheEntry",
+    "CacheMissError",
+    "CacheMode",
+    "CachedLLM",
+    "Completion",
+    "DefaultChoice",
+    "GenerationParams",
+    "LLMAuthError",
+    "LLMConfigError",
+    "LLMError",
+    "LLMUnavailableError",
+    "Message",
+    "ModelNotFoundError",
+    "OpenAICompatLLM",
+    "Preset",
+    "ReferenceLLM",
+    "ReplayLLM",
+    "ReplyFn",
+    "ResponseCache",
+    "RetryPolicy",
+    "Role",
+    "ScriptExhaustedError",
+    "ScriptedLLM",
+    "Usage",
+    "choose_default_llm",
+    "make_llm",
+    "parse_spec",
+    "request_key",
+]

@@ -1,0 +1,139 @@
+"""Anthropic's messages API (optional extra: pip install 'trajgen[anthropic]').
+
+The system prompt goes in the separate `system` field as one text block marked with
+cache_control, so the long task-agnostic prompt is cached on the provider side after
+the first call. Usage: Anthropic's input_tokens counts only the uncached part, so
+prompt_tokens = input + cache_read + cache_creation. This API version accepts no
+temperature, top_p or seed; they stay in the cache key but are not sent.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from collections.abc import Sequence
+from types import ModuleType
+from typing import Any
+
+from trajgen.llm._sdk_errors import translate_error
+from trajgen.llm.errors import LLMConfigError
+from trajgen.llm.retry import RetryPolicy, call_with_retries
+from trajgen.llm.types import Completion, GenerationParams, Message, Usage
+
+__all__ = ["AnthropicLLM", "load_anthropic"]
+
+
+def load_anthropic() -> ModuleType:
+    """Import the anthropic SDK, or say how to install it."""
+    try:
+        return importlib.import_module("anthropic")
+    except ImportError as exc:
+        raise LLMConfigError(
+            "the anthropic backend needs the optional 'anthropic' package: "
+            "pip install 'trajgen[anthropic]' (or use an OpenAI-compatible provider: "
+            f"openai, gemini, ollama, vllm, llamacpp); import failed: {exc}"
+        ) from None
+
+
+class AnthropicLLM:
+    """A Claude model behind /v1/messages. Arguments as for OpenAICompatLLM."""
+
+    is_llm = True
+
+    def __init__(
+        self,
+        *,
+        model: str,
+        base_url: str,
+        api_key: str,
+        key_hint: str,
+        retry: RetryPolicy,
+        timeout_s: float = 120.0,
+        provider: str = "anthropic",
+    ) -> None:
+        self._sdk = load_anthropic()
+        self._provider = provider
+        self._model = model
+        self.base_url = base_url
+        self._api_key = api_key
+        self._key_hint = key_hint
+        self.retry = retry
+        self._client: Any = self._sdk.Anthropic(
+            api_key=api_key, base_url=base_url, max_retries=0, timeout=timeout_s
+        )
+
+    def __repr__(self) -> str:
+        return f"AnthropicLLM({self.name!r}, base_url={self.base_url!r})"
+
+    @property
+    def name(self) -> str:
+        return f"{self._provider}:{self._model}"
+
+    @property
+    def provider(self) -> str:
+        return self._provider
+
+    @property
+    def model(self) -> str:
+        return self._model
+
+    def _request(self, messages: Sequence[Message], params: GenerationParams) -> dict[str, Any]:
+        system = "\n\n".join(m.content for m in messages if m.role == "system")
+        turns = [{"role": m.role, "content": m.content} for m in messages if m.role != "system"]
+        if not turns:
+            raise ValueError("the anthropic API needs at least one user message")
+        req: dict[str, Any] = {
+            "model": self._model,
+            "max_tokens": params.max_tokens,
+            "messages": turns,
+        }
+        if system:
+            req["system"] = [
+                {"type": "text", "text": system, "cache_control": {"type": "ephemeral"}}
+            ]
+        if params.stop:
+            req["stop_sequences"] = list(params.stop)
+        return req
+
+    def _list_models(self) -> list[str]:
+        return [m.id for m in self._client.with_options(timeout=5.0).models.list()]
+
+    def complete(self, messages: Sequence[Message], *, params: GenerationParams) -> Completion:
+        req = self._request(messages, params)
+        what = f"{self.name} at {self.base_url}"
+        sdk = self._sdk
+
+        def attempt() -> Any:
+            try:
+                return self._client.messages.create(**req)
+            except sdk.AnthropicError as exc:
+                raise translate_error(
+                    exc,
+                    sdk,
+                    what=what,
+                    model=self._model,
+                    key_hint=self._key_hint,
+                    api_key=self._api_key,
+                    list_models=self._list_models,
+                ) from None
+
+        t0 = time.perf_counter()
+        resp = call_with_retries(attempt, self.retry, what=what)
+        latency = time.perf_counter() - t0
+        text = "".join(b.text for b in resp.content if getattr(b, "type", None) == "text")
+        u = resp.usage
+        read = int(getattr(u, "cache_read_input_tokens", None) or 0)
+        write = int(getattr(u, "cache_creation_input_tokens", None) or 0)
+        return Completion(
+            text=text,
+            usage=Usage(
+                prompt_tokens=int(u.input_tokens) + read + write,
+                cached_tokens=read,
+                completion_tokens=int(u.output_tokens),
+                cache_write_tokens=write,
+            ),
+            latency_s=latency,
+            provider=self._provider,
+            model=self._model,
+            stop_reason=resp.stop_reason,
+        )

@@ -1,0 +1,191 @@
+"""Build a backend from a spec string such as "openai:gpt-4o" or "replay:ollama:llama3.1"."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+from trajgen.llm.anthropic_backend import AnthropicLLM
+from trajgen.llm.cache import ResponseCache
+from trajgen.llm.caching import CachedLLM, ReplayLLM
+from trajgen.llm.errors import LLMConfigError
+from trajgen.llm.openai_backend import OpenAICompatLLM
+from trajgen.llm.presets import PRESETS, find_api_key, get_preset
+from trajgen.llm.retry import RetryPolicy
+from trajgen.llm.scripted import ReferenceLLM, ReplyFn, ScriptedLLM
+from trajgen.llm.types import LLM
+
+__all__ = ["BackendSpec", "DefaultChoice", "choose_default_llm", "make_llm", "parse_spec"]
+
+_STANDINS = ("scripted", "reference")
+SPEC_FORMS = (
+    "<provider>:<model> with provider one of "
+    + ", ".join(PRESETS)
+    + "; scripted; reference; replay:<provider>:<model>"
+)
+
+
+@dataclass(frozen=True)
+class BackendSpec:
+    """A parsed spec. provider: a preset name, "scripted" or "reference". model: the
+    model id (may itself contain ':', e.g. "llama3.1:8b"). replay: answer from the
+    cache only."""
+
+    provider: str
+    model: str
+    replay: bool = False
+
+    @property
+    def text(self) -> str:
+        base = f"{self.provider}:{self.model}"
+        return f"replay:{base}" if self.replay else base
+
+
+def parse_spec(spec: str) -> BackendSpec:
+    """Parse "provider:model", "scripted[:name]", "reference[:name]" or "replay:<spec>"."""
+    text = spec.strip()
+    replay = False
+    if text.startswith("replay:"):
+        replay, text = True, text[len("replay:") :]
+    provider, _, model = text.partition(":")
+    if provider in _STANDINS:
+        return BackendSpec(
+            provider, model or ("scripted" if provider == "scripted" else "policy"), replay
+        )
+    if provider not in PRESETS:
+        raise LLMConfigError(f"unknown backend {spec!r}; valid forms: {SPEC_FORMS}")
+    if not model:
+        raise LLMConfigError(
+            f"backend {spec!r} names no model; write {provider}:<model>, e.g. "
+            f"{provider}:{PRESETS[provider].default_model or 'llama3.1'}"
+        )
+    return BackendSpec(provider, model, replay)
+
+
+def make_llm(
+    spec: str,
+    *,
+    cache: ResponseCache | None = None,
+    base_url: str | None = None,
+    replies: Iterable[str | ReplyFn] | None = None,
+    policy: ReplyFn | None = None,
+    retry: RetryPolicy | None = None,
+    timeout_s: float = 120.0,
+    env: Mapping[str, str] | None = None,
+) -> LLM:
+    """The backend for spec, behind the response cache when one is given.
+
+    cache: None or mode "off" = every call is live; "record" = hits answered, misses
+    recorded; "replay" = answered from the cache only, so no client is even built (no
+    key needed, no socket opened). base_url: overrides the preset's endpoint (any
+    OpenAI-compatible server). replies: for "scripted". policy: for "reference" (the
+    task's scripted reference policy, policy(messages) -> str). retry: backoff policy
+    for live calls. timeout_s: per attempt. env: where API keys are read (default
+    os.environ). Raises LLMConfigError naming what would be valid.
+    """
+    parsed = parse_spec(spec)
+    use_cache = cache is not None and cache.mode != "off"
+    if parsed.replay or (cache is not None and cache.mode == "replay"):
+        if cache is None or cache.mode == "off":
+            raise LLMConfigError(
+                f"backend {spec!r} replays recorded replies and needs a response cache "
+                "(a directory of recordings) in mode 'replay'"
+            )
+        return ReplayLLM(parsed.provider, parsed.model, cache)
+    inner = _live(parsed, base_url, replies, policy, retry or RetryPolicy(), timeout_s, env)
+    return CachedLLM(inner, cache) if use_cache and cache is not None else inner
+
+
+def _live(
+    parsed: BackendSpec,
+    base_url: str | None,
+    replies: Iterable[str | ReplyFn] | None,
+    policy: ReplyFn | None,
+    retry: RetryPolicy,
+    timeout_s: float,
+    env: Mapping[str, str] | None,
+) -> LLM:
+    if parsed.provider == "scripted":
+        if replies is None:
+            raise LLMConfigError(
+                "backend 'scripted' needs its replies: make_llm(..., replies=[...])"
+            )
+        return ScriptedLLM(replies, model=parsed.model)
+    if parsed.provider == "reference":
+        if policy is None:
+            raise LLMConfigError(
+                "backend 'reference' needs the task's reference policy: "
+                "make_llm('reference', policy=...) (the task suite provides one per task)"
+            )
+        return ReferenceLLM(policy, policy_name=parsed.model)
+    preset = get_preset(parsed.provider)
+    environ = os.environ if env is None else env
+    key = find_api_key(preset, environ)
+    names = " or ".join(preset.key_envs)
+    if key is None and preset.key_required:
+        raise LLMConfigError(
+            f"backend {parsed.text!r} needs an API key: set {names} "
+            "(or run without --llm to use the scripted reference policy)"
+        )
+    hint = f"Set {names} to a valid key." if preset.key_envs else "Check the server's auth."
+    url = base_url or preset.base_url
+    if preset.api == "anthropic":
+        assert key is not None
+        return AnthropicLLM(
+            model=parsed.model,
+            base_url=url,
+            api_key=key,
+            key_hint=hint,
+            retry=retry,
+            timeout_s=timeout_s,
+        )
+    return OpenAICompatLLM(
+        provider=parsed.provider,
+        model=parsed.model,
+        base_url=url,
+        api_key=key,
+        key_hint=hint,
+        retry=retry,
+        timeout_s=timeout_s,
+        use_max_completion_tokens=parsed.provider == "openai" and base_url is None,
+    )
+
+
+@dataclass(frozen=True)
+class DefaultChoice:
+    """The backend picked from the environment and why (for the user to read)."""
+
+    spec: str
+    reason: str
+
+    @property
+    def is_reference(self) -> bool:
+        return parse_spec(self.spec).provider == "reference"
+
+
+def choose_default_llm(env: Mapping[str, str] | None = None) -> DefaultChoice:
+    """Pick a backend when none is given: TRAJGEN_LLM, else the first provider with a key
+    (openai, anthropic if installed, gemini), else the scripted reference policy."""
+    environ = os.environ if env is None else env
+    chosen = environ.get("TRAJGEN_LLM", "").strip()
+    if chosen:
+        parse_spec(chosen)
+        return DefaultChoice(chosen, f"TRAJGEN_LLM is set to {chosen!r}")
+    looked: list[str] = []
+    for name in ("openai", "anthropic", "gemini"):
+        preset = PRESETS[name]
+        looked.extend(preset.key_envs)
+        var = next((v for v in preset.key_envs if environ.get(v, "").strip()), None)
+        if var is None:
+            continue
+        if preset.api == "anthropic" and importlib.util.find_spec("anthropic") is None:
+            continue
+        spec = f"{name}:{preset.default_model}"
+        return DefaultChoice(spec, f"{var} is set, so using {spec}")
+    return DefaultChoice(
+        "reference",
+        f"no API key found ({', '.join(looked)} are unset) and TRAJGEN_LLM is unset: using "
+        "the task's scripted reference policy, which is not an LLM",
+    )

@@ -1,0 +1,135 @@
+"""Any OpenAI-compatible chat endpoint through the openai SDK.
+
+Covers OpenAI, Gemini's OpenAI-compatible endpoint, Ollama, vLLM, llama.cpp server,
+LM Studio and any base URL. OpenAI caches long prompt prefixes by itself; the cached
+part is read from usage.prompt_tokens_details.cached_tokens.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any, cast
+
+import openai
+
+from trajgen.llm._sdk_errors import translate_error
+from trajgen.llm.retry import RetryPolicy, call_with_retries
+from trajgen.llm.types import Completion, GenerationParams, Message, Usage
+
+__all__ = ["OpenAICompatLLM"]
+
+_NO_KEY = "no-key-required"
+
+
+class OpenAICompatLLM:
+    """A chat model behind /v1/chat/completions.
+
+    provider: the preset name recorded with replies ("openai", "ollama", ...). base_url:
+    the endpoint including /v1. api_key: None for servers that need none (never logged
+    or recorded). key_hint: how to fix rejected credentials. timeout_s: per attempt, s.
+    use_max_completion_tokens: send max_completion_tokens (OpenAI's current name) rather
+    than max_tokens (what most compatible servers read).
+    """
+
+    is_llm = True
+
+    def __init__(
+        self,
+        *,
+        provider: str,
+        model: str,
+        base_url: str,
+        api_key: str | None,
+        key_hint: str,
+        retry: RetryPolicy,
+        timeout_s: float = 120.0,
+        use_max_completion_tokens: bool = False,
+    ) -> None:
+        self._provider = provider
+        self._model = model
+        self.base_url = base_url
+        self._api_key = api_key
+        self._key_hint = key_hint
+        self.retry = retry
+        self._max_completion = use_max_completion_tokens
+        self._client = openai.OpenAI(
+            api_key=api_key or _NO_KEY, base_url=base_url, max_retries=0, timeout=timeout_s
+        )
+
+    def __repr__(self) -> str:
+        return f"OpenAICompatLLM({self.name!r}, base_url={self.base_url!r})"
+
+    @property
+    def name(self) -> str:
+        return f"{self._provider}:{self._model}"
+
+    @property
+    def provider(self) -> str:
+        return self._provider
+
+    @property
+    def model(self) -> str:
+        return self._model
+
+    def _request(self, messages: Sequence[Message], params: GenerationParams) -> dict[str, Any]:
+        req: dict[str, Any] = {
+            "model": self._model,
+            "messages": [{"role": m.role, "content": m.content} for m in messages],
+        }
+        req["max_completion_tokens" if self._max_completion else "max_tokens"] = params.max_tokens
+        if params.temperature is not None:
+            req["temperature"] = params.temperature
+        if params.top_p is not None:
+            req["top_p"] = params.top_p
+        if params.seed is not None:
+            req["seed"] = params.seed
+        if params.stop:
+            req["stop"] = list(params.stop)
+        return req
+
+    def _list_models(self) -> list[str]:
+        return [m.id for m in self._client.with_options(timeout=5.0).models.list()]
+
+    def complete(self, messages: Sequence[Message], *, params: GenerationParams) -> Completion:
+        if not messages:
+            raise ValueError("a request needs at least one message")
+        req = self._request(messages, params)
+        what = f"{self.name} at {self.base_url}"
+
+        def attempt() -> Any:
+            try:
+                return self._client.chat.completions.create(**req)
+            except openai.OpenAIError as exc:
+                raise translate_error(
+                    exc,
+                    openai,
+                    what=what,
+                    model=self._model,
+                    key_hint=self._key_hint,
+                    api_key=self._api_key,
+                    list_models=self._list_models,
+                ) from None
+
+        t0 = time.perf_counter()
+        resp = call_with_retries(attempt, self.retry, what=what)
+        latency = time.perf_counter() - t0
+        choice = resp.choices[0] if resp.choices else None
+        text = (choice.message.content if choice is not None else None) or ""
+        usage = resp.usage
+        cached = 0
+        details = getattr(usage, "prompt_tokens_details", None)
+        if details is not None and details.cached_tokens:
+            cached = int(details.cached_tokens)
+        return Completion(
+            text=text,
+            usage=Usage(
+                prompt_tokens=int(usage.prompt_tokens or 0) if usage else 0,
+                cached_tokens=cached,
+                completion_tokens=int(usage.completion_tokens or 0) if usage else 0,
+            ),
+            latency_s=latency,
+            provider=self._provider,
+            model=self._model,
+            stop_reason=cast(str | None, choice.finish_reason if choice is not None else None),
+        )

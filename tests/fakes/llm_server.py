@@ -1,0 +1,372 @@
+"""A local OpenAI- and Anthropic-compatible chat server on 127.0.0.1 (stdlib only).
+
+It lets the real openai and anthropic SDKs run end to end in tests:
+
+    with FakeLLMServer(["first reply", FakeError(429), "second reply"]) as srv:
+        llm = make_llm("openai:test-model", base_url=srv.openai_base_url,
+                       env={"OPENAI_API_KEY": srv.api_key})
+
+Routes: POST /v1/chat/completions (OpenAI), POST /v1/messages (Anthropic),
+GET /v1/models (both formats). Each chat request takes the next scripted item:
+a reply text, a FakeReply, a FakeError (HTTP status to inject) or a callable
+(RecordedRequest -> any of those); when the queue is empty, `default` answers
+(or the server replies 500 "script exhausted"). Wrong credentials give 401 and an
+unknown model 404 before the queue is touched. Prompt caching is emulated: OpenAI
+reports prompt_tokens_details.cached_tokens for a first message seen before;
+Anthropic reports cache_creation/cache_read_input_tokens for a system block
+carrying cache_control. Token counts are estimated as ceil(chars / 4).
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from collections import deque
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from typing import Any
+
+__all__ = ["FakeError", "FakeLLMServer", "FakeReply", "RecordedRequest"]
+
+
+def _tokens(text: str) -> int:
+    return (len(text) + 3) // 4
+
+
+@dataclass(frozen=True)
+class FakeReply:
+    """A scripted reply. finish_reason: OpenAI's value; Anthropic gets "end_turn" for
+    "stop" and "max_tokens" for "length"."""
+
+    text: str
+    finish_reason: str = "stop"
+    completion_tokens: int | None = None
+
+
+@dataclass(frozen=True)
+class FakeError:
+    """An HTTP error to inject. code: OpenAI error code (e.g. "insufficient_quota").
+    retry_after_s: sent as the retry-after header."""
+
+    status: int
+    message: str = "injected error"
+    code: str | None = None
+    retry_after_s: float | None = None
+
+
+@dataclass(frozen=True)
+class RecordedRequest:
+    """What the server received. api: "openai", "anthropic" or "models". status: the
+    HTTP status it answered with."""
+
+    method: str
+    path: str
+    api: str
+    headers: dict[str, str]
+    body: dict[str, Any]
+    status: int = 0
+
+    @property
+    def messages(self) -> list[dict[str, Any]]:
+        return list(self.body.get("messages", []))
+
+    @property
+    def system(self) -> Any:
+        return self.body.get("system")
+
+
+Item = str | FakeReply | FakeError | Callable[[RecordedRequest], "str | FakeReply | FakeError"]
+
+_ANTHROPIC_ERROR_TYPES = {
+    400: "invalid_request_error",
+    401: "authentication_error",
+    403: "permission_error",
+    404: "not_found_error",
+    429: "rate_limit_error",
+    500: "api_error",
+    529: "overloaded_error",
+}
+
+
+class FakeLLMServer:
+    """Serve scripted chat replies on 127.0.0.1 (a free port) while in a `with` block.
+
+    api_key: the only accepted key (None = accept any). models: the model ids served.
+    requests: every request received (including rejected ones), in order.
+    """
+
+    def __init__(
+        self,
+        replies: Iterable[Item] = (),
+        *,
+        default: Item | None = None,
+        api_key: str | None = "test-key-0123456789",
+        models: Iterable[str] = ("test-model",),
+    ) -> None:
+        self._queue: deque[Item] = deque(replies)
+        self.default = default
+        self.api_key = api_key
+        self.models = tuple(models)
+        self.requests: list[RecordedRequest] = []
+        self._seen_prefixes: set[tuple[str, str]] = set()
+        self._lock = threading.Lock()
+        self._server: ThreadingHTTPServer | None = None
+        self._thread: threading.Thread | None = None
+
+    # ---- lifecycle ------------------------------------------------------------
+    def start(self) -> FakeLLMServer:
+        handler = _make_handler(self)
+        self._server = ThreadingHTTPServer(("127.0.0.1", 0), handler)
+        self._server.daemon_threads = True
+        self._thread = threading.Thread(target=self._server.serve_forever, daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        if self._server is not None:
+            self._server.shutdown()
+            self._server.server_close()
+            self._server = None
+        if self._thread is not None:
+            self._thread.join(timeout=5)
+            self._thread = None
+
+    def __enter__(self) -> FakeLLMServer:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    # ---- addresses and counters -------------------------------------------------
+    @property
+    def port(self) -> int:
+        if self._server is None:
+            raise RuntimeError("FakeLLMServer is not running")
+        return int(self._server.server_address[1])
+
+    @property
+    def url(self) -> str:
+        return f"http://127.0.0.1:{self.port}"
+
+    @property
+    def openai_base_url(self) -> str:
+        return f"{self.url}/v1"
+
+    @property
+    def anthropic_base_url(self) -> str:
+        return self.url
+
+    @property
+    def chat_requests(self) -> list[RecordedRequest]:
+        return [r for r in self.requests if r.api in ("openai", "anthropic")]
+
+    @property
+    def request_count(self) -> int:
+        return len(self.chat_requests)
+
+    @property
+    def remaining(self) -> int:
+        return len(self._queue)
+
+    def push(self, *items: Item) -> None:
+        with self._lock:
+            self._queue.extend(items)
+
+    # ---- request handling (called from the server threads) -----------------------
+    def _next_item(self, req: RecordedRequest) -> str | FakeReply | FakeError:
+        with self._lock:
+            item = self._queue.popleft() if self._queue else self.default
+        if item is None:
+            return FakeError(500, "fake server: script exhausted")
+        if callable(item):
+            return item(req)
+        return item
+
+    def _cache_hit(self, api: str, model: str, prefix: str) -> bool:
+        with self._lock:
+            key = (f"{api}:{model}", prefix)
+            hit = key in self._seen_prefixes
+            self._seen_prefixes.add(key)
+            return hit
+
+    def handle(
+        self, method: str, path: str, headers: dict[str, str], body: dict[str, Any]
+    ) -> tuple[int, dict[str, str], dict[str, Any]]:
+        api = (
+            "models"
+            if path.startswith("/v1/models")
+            else ("anthropic" if path == "/v1/messages" else "openai")
+        )
+        is_anthropic = api == "anthropic" or "anthropic-version" in headers
+        req = RecordedRequest(method, path, api, headers, body)
+        status, extra, payload = self._respond(req, is_anthropic)
+        with self._lock:
+            self.requests.append(RecordedRequest(method, path, api, headers, body, status))
+        return status, extra, payload
+
+    def _respond(
+        self, req: RecordedRequest, is_anthropic: bool
+    ) -> tuple[int, dict[str, str], dict[str, Any]]:
+        if req.path not in ("/v1/chat/completions", "/v1/messages", "/v1/models"):
+            return self._error(FakeError(404, f"no route {req.path}"), is_anthropic)
+        bearer = req.headers.get("authorization", "").removeprefix("Bearer ")
+        given = req.headers.get("x-api-key", bearer) if is_anthropic else bearer
+        if self.api_key is not None and given != self.api_key:
+            return self._error(
+                FakeError(401, "invalid api key", code="invalid_api_key"), is_anthropic
+            )
+        if req.api == "models":
+            return 200, {}, self._models_payload(is_anthropic)
+        model = str(req.body.get("model", ""))
+        if model not in self.models:
+            return self._error(
+                FakeError(404, f"The model `{model}` does not exist", code="model_not_found"),
+                is_anthropic,
+            )
+        item = self._next_item(req)
+        if isinstance(item, FakeError):
+            return self._error(item, is_anthropic)
+        reply = item if isinstance(item, FakeReply) else FakeReply(str(item))
+        if req.api == "anthropic":
+            return 200, {}, self._anthropic_payload(req, model, reply)
+        return 200, {}, self._openai_payload(req, model, reply)
+
+    def _models_payload(self, is_anthropic: bool) -> dict[str, Any]:
+        if is_anthropic:
+            data = [
+                {"id": m, "type": "model", "display_name": m, "created_at": "2024-01-01T00:00:00Z"}
+                for m in self.models
+            ]
+            return {"data": data, "has_more": False, "first_id": None, "last_id": None}
+        return {
+            "object": "list",
+            "data": [
+                {"id": m, "object": "model", "created": 0, "owned_by": "fake"} for m in self.models
+            ],
+        }
+
+    def _openai_payload(self, req: RecordedRequest, model: str, reply: FakeReply) -> dict[str, Any]:
+        msgs = req.messages
+        prompt = sum(_tokens(str(m.get("content", ""))) for m in msgs)
+        first = str(msgs[0].get("content", "")) if msgs else ""
+        cached = _tokens(first) if msgs and self._cache_hit("openai", model, first) else 0
+        completion = reply.completion_tokens or _tokens(reply.text)
+        return {
+            "id": f"chatcmpl-fake-{len(self.requests)}",
+            "object": "chat.completion",
+            "created": 0,
+            "model": model,
+            "choices": [
+                {
+                    "index": 0,
+                    "message": {"role": "assistant", "content": reply.text},
+                    "finish_reason": reply.finish_reason,
+                }
+            ],
+            "usage": {
+                "prompt_tokens": prompt,
+                "completion_tokens": completion,
+                "total_tokens": prompt + completion,
+                "prompt_tokens_details": {"cached_tokens": cached},
+            },
+        }
+
+    def _anthropic_payload(
+        self, req: RecordedRequest, model: str, reply: FakeReply
+    ) -> dict[str, Any]:
+        system = req.system
+        blocks = (
+            [{"type": "text", "text": system}] if isinstance(system, str) else list(system or [])
+        )
+        sys_text = "".join(str(b.get("text", "")) for b in blocks)
+        marked = any(b.get("cache_control") for b in blocks)
+        turns = sum(_tokens(str(m.get("content", ""))) for m in req.messages)
+        read = write = 0
+        uncached = turns
+        if marked and sys_text:
+            if self._cache_hit("anthropic", model, sys_text):
+                read = _tokens(sys_text)
+            else:
+                write = _tokens(sys_text)
+        else:
+            uncached += _tokens(sys_text)
+        stop = {"stop": "end_turn", "length": "max_tokens"}.get(
+            reply.finish_reason, reply.finish_reason
+        )
+        return {
+            "id": f"msg_fake_{len(self.requests)}",
+            "type": "message",
+            "role": "assistant",
+            "model": model,
+            "content": [{"type": "text", "text": reply.text}],
+            "stop_reason": stop,
+            "stop_sequence": None,
+            "usage": {
+                "input_tokens": uncached,
+                "output_tokens": reply.completion_tokens or _tokens(reply.text),
+                "cache_creation_input_tokens": write,
+                "cache_read_input_tokens": read,
+            },
+        }
+
+    @staticmethod
+    def _error(err: FakeError, is_anthropic: bool) -> tuple[int, dict[str, str], dict[str, Any]]:
+        headers = {}
+        if err.retry_after_s is not None:
+            headers["retry-after"] = str(err.retry_after_s)
+        headers["x-should-retry"] = "false"
+        if is_anthropic:
+            etype = _ANTHROPIC_ERROR_TYPES.get(err.status, "api_error")
+            return (
+                err.status,
+                headers,
+                {"type": "error", "error": {"type": etype, "message": err.message}},
+            )
+        return (
+            err.status,
+            headers,
+            {
+                "error": {
+                    "message": err.message,
+                    "type": "fake_error",
+                    "param": None,
+                    "code": err.code,
+                }
+            },
+        )
+
+
+def _make_handler(server: FakeLLMServer) -> type[BaseHTTPRequestHandler]:
+    class Handler(BaseHTTPRequestHandler):
+        protocol_version = "HTTP/1.1"
+
+        def log_message(self, format: str, *args: Any) -> None:  # quiet
+            return
+
+        def _serve(self, method: str) -> None:
+            length = int(self.headers.get("content-length") or 0)
+            raw = self.rfile.read(length) if length else b""
+            try:
+                body = json.loads(raw) if raw else {}
+            except json.JSONDecodeError:
+                body = {"_unparsed": raw.decode("utf-8", "replace")}
+            headers = {k.lower(): v for k, v in self.headers.items()}
+            path = self.path.split("?", 1)[0]
+            status, extra, payload = server.handle(method, path, headers, body)
+            data = json.dumps(payload).encode("utf-8")
+            self.send_response(status)
+            self.send_header("content-type", "application/json")
+            self.send_header("content-length", str(len(data)))
+            for k, v in extra.items():
+                self.send_header(k, v)
+            self.end_headers()
+            self.wfile.write(data)
+
+        def do_POST(self) -> None:
+            self._serve("POST")
+
+        def do_GET(self) -> None:
+            self._serve("GET")
+
+    return Handler
