@@ -1,0 +1,207 @@
+"""Open-vocabulary queries matched against the simulator's segment labels.
+
+A query such as "the red apple", "cans", "rim of the bowl", "the bowl's rim"
+or "handle of the pan" is parsed into colour words, object words and an
+optional part word; a SegmentLabel matches when every object word (singular,
+any order) is among the words of its category and synonyms, the colour (if
+any) is its colour, and the part (if any) is the part of one of its part labels.
+Articles, quantifiers, size and place words, plurals, case and punctuation do
+not matter.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+from trajgen.sim.types import SegmentLabel
+
+__all__ = ["COLOURS", "Query", "label_matches", "parse_query", "part_matches", "singular"]
+
+COLOURS = frozenset(
+    [
+        "red",
+        "green",
+        "blue",
+        "yellow",
+        "orange",
+        "purple",
+        "pink",
+        "brown",
+        "black",
+        "white",
+        "grey",
+        "gray",
+        "silver",
+        "gold",
+        "beige",
+        "cyan",
+        "magenta",
+        "violet",
+    ]
+)
+
+_IGNORED = frozenset(
+    [
+        "a",
+        "an",
+        "the",
+        "some",
+        "any",
+        "all",
+        "every",
+        "each",
+        "both",
+        "this",
+        "that",
+        "these",
+        "those",
+        "my",
+        "of",
+        "please",
+        "object",
+        "objects",
+        "thing",
+        "things",
+        "one",
+        "ones",
+    ]
+)
+# Size and place words the model resolves itself from the printed boxes: "the
+# leftmost can" returns every can, left to right.
+_QUALIFIERS = frozenset(
+    [
+        "big",
+        "small",
+        "large",
+        "little",
+        "tall",
+        "short",
+        "left",
+        "right",
+        "leftmost",
+        "rightmost",
+        "middle",
+        "center",
+        "centre",
+        "closest",
+        "nearest",
+        "farthest",
+        "furthest",
+        "front",
+        "back",
+        "top",
+        "near",
+        "far",
+        "other",
+        "first",
+        "second",
+        "third",
+    ]
+)
+_IRREGULAR = {"knives": "knife", "leaves": "leaf", "loaves": "loaf", "shelves": "shelf"}
+_KEEP_S = frozenset(
+    ["glass", "grass", "gas", "lens", "bus", "canvas", "dress", "cross", "mass", "chess"]
+)
+_WORD = re.compile(r"[a-z0-9]+")
+
+
+def singular(word: str) -> str:
+    """A lower-case word in singular form ("cans" -> "can", "boxes" -> "box",
+    "berries" -> "berry", "glasses" -> "glass")."""
+    w = word.lower()
+    if w in _IRREGULAR:
+        return _IRREGULAR[w]
+    if w in _KEEP_S or len(w) <= 3 or w.endswith(("ss", "us", "is")):
+        return w
+    if w.endswith("ies"):
+        return w[:-3] + "y"
+    if w.endswith(("ches", "shes", "xes", "sses", "zes", "oes")):
+        return w[:-2]
+    if w.endswith("s"):
+        return w[:-1]
+    return w
+
+
+def _words(text: str) -> list[str]:
+    return [singular(w) for w in _WORD.findall(text.lower().replace("'s ", " 's "))]
+
+
+@dataclass(frozen=True)
+class Query:
+    """A parsed query. objects: singular object words in query order. colours:
+    colour words. part: the part word, or None. plural: the query asked for
+    several ("cans"). text: the original query."""
+
+    text: str
+    objects: tuple[str, ...]
+    colours: tuple[str, ...]
+    part: str | None
+    plural: bool
+
+    @property
+    def display(self) -> str:
+        """The name detections are printed under: colours, object words, part
+        ("red apple", "bowl rim"), singular."""
+        words = [*self.colours, *self.objects]
+        if self.part:
+            words.append(self.part)
+        return " ".join(words)
+
+
+def parse_query(text: str, part_words: Iterable[str] = ()) -> Query:
+    """Parse a query. part_words: the part names that exist in the scene
+    ("rim", "handle"); a trailing one of them ("bowl rim") is read as a part.
+    Raises ValueError on a query with no words."""
+    raw = text.strip()
+    lowered = raw.lower()
+    parts = {singular(p) for p in part_words}
+    part: str | None = None
+    m_of = re.match(r"^(.*?)\s+of\s+(.+)$", lowered)
+    m_pos = re.match(r"^(.*?)'s\s+(.+)$", lowered)
+    if m_of:
+        part_text, object_text = m_of.group(1), m_of.group(2)
+    elif m_pos:
+        object_text, part_text = m_pos.group(1), m_pos.group(2)
+    else:
+        part_text, object_text = "", lowered
+    skip = _IGNORED | _QUALIFIERS | {"'s"}
+    part_tokens = [w for w in _words(part_text) if w not in skip]
+    tokens = [w for w in _words(object_text) if w not in skip]
+    if part_tokens:
+        part = part_tokens[-1]
+        tokens = part_tokens[:-1] + tokens
+    elif len(tokens) > 1 and tokens[-1] in parts:
+        part = tokens.pop()
+    raw_words = [w for w in _WORD.findall(object_text) if w not in _IGNORED]
+    plural = bool(raw_words) and singular(raw_words[-1]) != raw_words[-1]
+    if not tokens and part is None:
+        raise ValueError(f"the query {text!r} names nothing; give an object, e.g. 'red apple'")
+    colours = tuple(w for w in tokens if w in COLOURS)
+    objects = tuple(w for w in tokens if w not in COLOURS)
+    if not objects and part is not None:
+        objects, part = (part,), None
+    return Query(text=raw, objects=objects, colours=colours, part=part, plural=plural)
+
+
+def _vocabulary(label: SegmentLabel) -> set[str]:
+    """Words the label answers to: its category's, its synonyms', its colour and
+    its object name's without the instance number."""
+    base = re.sub(r"[_\s]*\d+$", "", label.object_name).replace("_", " ")
+    words: set[str] = set()
+    for name in (label.category, *label.synonyms, base, label.colour):
+        words.update(_words(name))
+    return words
+
+
+def label_matches(query: Query, label: SegmentLabel) -> bool:
+    """Whether the object `label` stands for is what `query` names (colour and
+    object words; the part is checked separately against part labels)."""
+    vocabulary = _vocabulary(label)
+    return set(query.objects) <= vocabulary and set(query.colours) <= vocabulary
+
+
+def part_matches(query: Query, label: SegmentLabel) -> bool:
+    """Whether a part label is the part `query` names."""
+    return query.part is not None and label.part is not None and (query.part in _words(label.part))

@@ -1,0 +1,186 @@
+"""Segmenters: a text query and a frame in, one mask per matching instance out.
+
+Every segmenter has the same interface, `segment(frame, query) ->
+list[Detection]`, and returns every instance it finds, ordered left to right
+(increasing world x of the mask's points, then y). The default, SimSegmenter,
+reads the simulator's per-pixel ids and matches the query to the segment
+labels (trajgen.perception.labels); learned segmenters live in
+trajgen.perception.models.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from trajgen.perception.camera import Camera
+from trajgen.perception.labels import Query, label_matches, parse_query, part_matches
+from trajgen.sim.types import Frame, SegmentLabel
+
+__all__ = [
+    "Detection",
+    "SegmentationError",
+    "Segmenter",
+    "SimSegmenter",
+    "name_instances",
+    "order_left_to_right",
+    "visible_objects",
+]
+
+
+class SegmentationError(ValueError):
+    """A frame a segmenter cannot work on (e.g. no segmentation image)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Detection:
+    """One instance found for a query.
+
+    name: how it is printed to the model ("can 2", "bowl rim"), unique within
+    one query's result. mask: (H, W) bool. score: confidence in [0, 1] (1 for
+    the simulator's ids). object_name: the scene object it belongs to when
+    known ("can_2"), else "". part: the part name, or None for a whole object.
+    seg_ids: the simulator ids the mask is made of (empty for learned models);
+    tracking follows them across frames.
+    """
+
+    name: str
+    mask: NDArray[np.bool_]
+    score: float = 1.0
+    object_name: str = ""
+    part: str | None = None
+    seg_ids: tuple[int, ...] = field(default=())
+
+
+@runtime_checkable
+class Segmenter(Protocol):
+    """Anything that turns (frame, text query) into instance masks."""
+
+    def segment(self, frame: Frame, query: str) -> list[Detection]:
+        """Every instance matching `query`, left to right; [] when none."""
+        ...
+
+
+def _mask_key(mask: NDArray[np.bool_], frame: Frame) -> tuple[float, float]:
+    rows, cols = np.nonzero(mask)
+    if rows.size == 0:
+        return (float("inf"), float("inf"))
+    if frame.depth is not None:
+        z = frame.depth[rows, cols]
+        ok = np.isfinite(z) & (z > 0)
+        if ok.any():
+            p = Camera.from_info(frame.camera).deproject_pixels(cols[ok], rows[ok], z[ok])
+            return (float(p[:, 0].mean()), float(p[:, 1].mean()))
+    return (float(cols.mean()), -float(rows.mean()))
+
+
+def order_left_to_right(frame: Frame, masks: Sequence[NDArray[np.bool_]]) -> list[int]:
+    """Indices of `masks` sorted by the world x (then y) of their points' mean;
+    image columns (then rows, bottom first) when the frame has no depth."""
+    keys = [_mask_key(m, frame) for m in masks]
+    return sorted(range(len(masks)), key=lambda i: (round(keys[i][0], 4), keys[i][1], i))
+
+
+def name_instances(base: str, count: int) -> list[str]:
+    """Printed names: "can" for one instance, "can 1" .. "can N" for several."""
+    return [base] if count == 1 else [f"{base} {i + 1}" for i in range(count)]
+
+
+def visible_objects(frame: Frame, min_pixels: int = 3) -> list[str]:
+    """What the frame shows: one entry per category with at least min_pixels
+    pixels, "can (x2)" for several instances, sorted by name."""
+    if frame.segmentation is None:
+        return []
+    ids, counts = np.unique(frame.segmentation, return_counts=True)
+    pixels = dict(zip(ids.tolist(), counts.tolist(), strict=True))
+    per_object: dict[str, str] = {}
+    seen: dict[str, int] = {}
+    for seg_id, label in frame.labels.items():
+        if seg_id == 0:
+            continue
+        seen[label.object_name] = seen.get(label.object_name, 0) + pixels.get(seg_id, 0)
+        if label.part is None or label.object_name not in per_object:
+            per_object[label.object_name] = _describe(label)
+    counted: dict[str, int] = {}
+    for name, category in per_object.items():
+        if seen[name] >= min_pixels:
+            counted[category] = counted.get(category, 0) + 1
+    return [c if n == 1 else f"{c} (x{n})" for c, n in sorted(counted.items())]
+
+
+def _describe(label: SegmentLabel) -> str:
+    return f"{label.colour} {label.category}".strip()
+
+
+@dataclass(frozen=True)
+class SimSegmenter:
+    """The simulator's camera as a perfect open-vocabulary segmenter.
+
+    A whole object's mask is the union of all its segment ids (body and parts);
+    a part query ("rim of the bowl") gives only that part's ids. min_pixels:
+    instances with fewer visible pixels are not returned (not in view).
+    """
+
+    min_pixels: int = 3
+
+    def segment(self, frame: Frame, query: str) -> list[Detection]:
+        """Every instance matching `query`, left to right."""
+        if frame.segmentation is None:
+            raise SegmentationError(
+                "SimSegmenter needs a frame rendered with segmentation; render the frame "
+                "with segmentation or use a learned segmenter from trajgen.perception.models"
+            )
+        parsed = self.parse(frame, query)
+        groups = self.match(frame, parsed)
+        seg = frame.segmentation
+        found: list[tuple[str, tuple[int, ...], NDArray[np.bool_]]] = []
+        for object_name, ids in groups:
+            mask = seg == ids[0]
+            for extra in ids[1:]:
+                mask |= seg == extra
+            if int(mask.sum()) >= self.min_pixels:
+                found.append((object_name, ids, mask))
+        order = order_left_to_right(frame, [f[2] for f in found])
+        names = name_instances(parsed.display, len(found))
+        return [
+            Detection(
+                name=names[k],
+                mask=found[i][2],
+                object_name=found[i][0],
+                part=parsed.part,
+                seg_ids=found[i][1],
+            )
+            for k, i in enumerate(order)
+        ]
+
+    @staticmethod
+    def parse(frame: Frame, query: str) -> Query:
+        """The query parsed with the frame's part names known."""
+        parts = {lab.part for lab in frame.labels.values() if lab.part}
+        return parse_query(query, parts)
+
+    @staticmethod
+    def match(frame: Frame, query: Query) -> list[tuple[str, tuple[int, ...]]]:
+        """(object name, seg ids) of every object (or object part) `query`
+        names, in the frame's label order."""
+        by_object: dict[str, list[SegmentLabel]] = {}
+        for seg_id in sorted(frame.labels):
+            if seg_id != 0:
+                label = frame.labels[seg_id]
+                by_object.setdefault(label.object_name, []).append(label)
+        out: list[tuple[str, tuple[int, ...]]] = []
+        for object_name, labels in by_object.items():
+            main = next((lab for lab in labels if lab.part is None), labels[0])
+            if not label_matches(query, main):
+                continue
+            if query.part is None:
+                ids = tuple(lab.seg_id for lab in labels)
+            else:
+                ids = tuple(lab.seg_id for lab in labels if part_matches(query, lab))
+            if ids:
+                out.append((object_name, ids))
+        return out
