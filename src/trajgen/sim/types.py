@@ -80,6 +80,9 @@ class ObjectSpec:
     yaw: rad, anticlockwise about +z. colour: a colour word from the library's
     palette, or "" for the kind's default. scale: uniform size factor (1 = the
     kind's default size). fixed: welded to the table (fixtures) instead of free.
+    lying: laid on its side instead of standing: the kind's upright (body z)
+    axis horizontal, pointing along yaw, the object resting on the table
+    (e.g. a bottle for "align the bottle vertically").
     """
 
     name: str
@@ -90,6 +93,7 @@ class ObjectSpec:
     colour: str = ""
     scale: float = 1.0
     fixed: bool = False
+    lying: bool = False
 
 
 @dataclass(frozen=True)
