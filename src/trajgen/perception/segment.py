@@ -18,7 +18,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.perception.camera import Camera
-from trajgen.perception.labels import Query, label_matches, parse_query, part_matches
+from trajgen.perception.labels import (
+    Query,
+    label_matches,
+    parse_query,
+    part_matches,
+    singular,
+)
 from trajgen.sim.types import Frame, SegmentLabel
 
 __all__ = [
@@ -65,7 +71,7 @@ class Segmenter(Protocol):
         ...
 
 
-def _mask_key(mask: NDArray[np.bool_], frame: Frame) -> tuple[float, float]:
+def _mask_key(mask: NDArray[np.bool_], frame: Frame, camera: Camera) -> tuple[float, float]:
     rows, cols = np.nonzero(mask)
     if rows.size == 0:
         return (float("inf"), float("inf"))
@@ -73,15 +79,21 @@ def _mask_key(mask: NDArray[np.bool_], frame: Frame) -> tuple[float, float]:
         z = frame.depth[rows, cols]
         ok = np.isfinite(z) & (z > 0)
         if ok.any():
-            p = Camera.from_info(frame.camera).deproject_pixels(cols[ok], rows[ok], z[ok])
+            p = camera.deproject_pixels(cols[ok], rows[ok], z[ok])
             return (float(p[:, 0].mean()), float(p[:, 1].mean()))
-    return (float(cols.mean()), -float(rows.mean()))
+    # No depth: where the centroid's ray meets the table plane (z = 0).
+    ray = camera.deproject_pixels([cols.mean()], [rows.mean()], [1.0])[0] - camera.position
+    origin = camera.position
+    t = -origin[2] / ray[2] if ray[2] < -1e-9 else 1.0
+    hit = origin + t * ray
+    return (float(hit[0]), float(hit[1]))
 
 
 def order_left_to_right(frame: Frame, masks: Sequence[NDArray[np.bool_]]) -> list[int]:
-    """Indices of `masks` sorted by the world x (then y) of their points' mean;
-    image columns (then rows, bottom first) when the frame has no depth."""
-    keys = [_mask_key(m, frame) for m in masks]
+    """Indices of `masks` sorted by the world x (then y) of their points' mean
+    (of the centroid's ray on the table plane where a mask has no depth)."""
+    camera = Camera.from_info(frame.camera)
+    keys = [_mask_key(m, frame, camera) for m in masks]
     return sorted(range(len(masks)), key=lambda i: (round(keys[i][0], 4), keys[i][1], i))
 
 
@@ -145,7 +157,7 @@ class SimSegmenter:
             if int(mask.sum()) >= self.min_pixels:
                 found.append((object_name, ids, mask))
         order = order_left_to_right(frame, [f[2] for f in found])
-        names = name_instances(parsed.display, len(found))
+        names = name_instances(self._display(frame, parsed, found), len(found))
         return [
             Detection(
                 name=names[k],
@@ -156,6 +168,30 @@ class SimSegmenter:
             )
             for k, i in enumerate(order)
         ]
+
+    @staticmethod
+    def _display(
+        frame: Frame, query: Query, found: list[tuple[str, tuple[int, ...], NDArray[np.bool_]]]
+    ) -> str:
+        """The query's display name, in the category's word order when the query
+        is the category's words reordered ("bottle mustard" -> "mustard bottle")."""
+        categories = {
+            lab.category
+            for lab in frame.labels.values()
+            if lab.object_name in {f[0] for f in found}
+        }
+        if len(categories) == 1:
+            category = categories.pop()
+            words = category.lower().split()
+            if sorted(singular(w) for w in words) == sorted(query.objects):
+                return Query(
+                    query.text,
+                    tuple(singular(w) for w in words),
+                    query.colours,
+                    query.part,
+                    query.plural,
+                ).display
+        return query.display
 
     @staticmethod
     def parse(frame: Frame, query: str) -> Query:
