@@ -1,0 +1,265 @@
+"""The simulated Franka Panda: IK, joint position control, a squeezing gripper.
+
+Control: each pose is solved by IK (warm-started from the previous pose) and
+the arm's joint-position targets move linearly to it over CONTROL_PERIOD
+(50 ms), interpolated every physics step with a velocity feed-forward
+(ctrl = q_ref + 0.1 * dq_ref, the actuators' kv/kp). So 100 poses take 5 s:
+a 30 cm move in 100 poses runs at 6 cm/s; fewer poses move faster. After the
+last pose the target is held until the arm settles (joint speeds below
+0.01 rad/s and the controlled point within 1 mm), at most SETTLE_TIMEOUT.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from trajgen.robots.base import ExecutionResult, GripperSpec, GripperState, Pose
+from trajgen.robots.ik import IKSolver, top_down_quat
+from trajgen.sim.world import CONTROL_TICK_STEPS, World
+from trajgen.trajectory import DEFAULT_LIMITS, TrajectoryError, WorkspaceLimits, validate_trajectory
+
+__all__ = [
+    "CONTROL_PERIOD",
+    "GRIPPER_RAMP",
+    "SETTLE_TIMEOUT",
+    "SimPanda",
+    "wrap_angle",
+]
+
+CONTROL_PERIOD = 0.05
+"""s per pose of a trajectory (100 poses = 5 s)."""
+SETTLE_TIMEOUT = 1.0
+"""s, the longest the last pose is held waiting for the arm to settle."""
+GRIPPER_RAMP = 0.5
+"""s over which the finger command moves from open to closed (or back)."""
+GRIPPER_TIMEOUT = 1.0
+"""s, the longest a gripper command waits (after its ramp) for the fingers to stop."""
+_FEEDFORWARD = 0.1  # the Panda actuators' kv / kp
+_IK_POS_TOL = 1e-3  # m; a pose the IK cannot reach this closely is unreachable
+_IK_ROT_TOL = 1e-2  # rad
+_HOLDING_WIDTH = 0.005  # m
+
+
+def wrap_angle(a: float) -> float:
+    """a (rad) wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+class SimPanda:
+    """The Robot protocol on a World's Panda. Installs its controller as a step callback."""
+
+    def __init__(
+        self,
+        world: World,
+        *,
+        limits: WorkspaceLimits = DEFAULT_LIMITS,
+        control_period: float = CONTROL_PERIOD,
+        settle_timeout: float = SETTLE_TIMEOUT,
+    ) -> None:
+        rm = world.built.robot
+        self.world = world
+        self.limits = limits
+        self.control_period = control_period
+        self.settle_timeout = settle_timeout
+        self._rm = rm
+        self._home_q = np.array(rm.home_qpos, dtype=np.float64)
+        self.ik = IKSolver(
+            world.model,
+            world.tcp_site,
+            world.arm_qpos_adr,
+            world.arm_dof_adr,
+            pos_tol=1e-4,
+            rot_tol=1e-3,
+            posture=self._home_q,
+        )
+        self._gripper = GripperSpec(
+            max_opening=rm.max_opening,
+            finger_length=rm.finger_length,
+            tip_below_tcp=rm.tip_below_tcp,
+            pad_height=0.017,
+        )
+        self._dt = float(world.model.opt.timestep)
+        self._reset_controller()
+        world.add_step_callback(self._control)
+        world.add_reset_callback(lambda _w: self._reset_controller())
+
+    # --- controller (runs before every physics step) ---------------------------
+    def _reset_controller(self) -> None:
+        d = self.world.data
+        q = d.qpos[self.world.arm_qpos_adr].copy()
+        self._q_from = q
+        self._q_to = q.copy()
+        self._t0 = float(d.time)
+        self._t1 = float(d.time)
+        g = float(d.ctrl[self.world.gripper_act])
+        self._g_from = g
+        self._g_to = g
+        self._g_t0 = float(d.time)
+        self._yaw_offset = 0.0
+        self._last_cmd_yaw = float(self._rm.home_pose[3])
+
+    def _control(self, world: World) -> None:
+        d = world.data
+        t = float(d.time)
+        if t < self._t1:
+            span = self._t1 - self._t0
+            a = (t - self._t0) / span
+            dq = (self._q_to - self._q_from) / span
+            d.ctrl[world.arm_act] = (
+                self._q_from + a * (self._q_to - self._q_from) + _FEEDFORWARD * dq
+            )
+        else:
+            d.ctrl[world.arm_act] = self._q_to
+        if self._g_to != self._g_from:
+            a = min(1.0, (t - self._g_t0) / GRIPPER_RAMP)
+            d.ctrl[world.gripper_act] = self._g_from + a * (self._g_to - self._g_from)
+        else:
+            d.ctrl[world.gripper_act] = self._g_to
+
+    def _move_joints(self, q: NDArray[np.float64], duration: float) -> None:
+        t = float(self.world.data.time)
+        self._q_from = self._q_to.copy()
+        self._q_to = q.copy()
+        self._t0 = t
+        self._t1 = t + duration
+        self.world.step(max(1, round(duration / self._dt)))
+
+    # --- Robot protocol --------------------------------------------------------
+    @property
+    def gripper(self) -> GripperSpec:
+        """The gripper's dimensions."""
+        return self._gripper
+
+    def plan(self, poses: object) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Validate poses and solve IK for all of them, moving nothing.
+
+        Returns the validated (N, 4) poses and (N, 7) joint targets. Raises
+        TrajectoryError naming the first pose that is invalid or unreachable.
+        """
+        start = self.world.tcp_pose()
+        arr = validate_trajectory(poses, self.limits, start=[float(v) for v in start[:3]])
+        q_now = self._q_to.copy()
+        # the two-finger gripper is symmetric: yaw and yaw + pi are the same grasp;
+        # start from whichever keeps the wrist closer to where it is
+        best: tuple[float, float, NDArray[np.float64]] | None = None
+        for offset in (0.0, math.pi):
+            r = self.ik.solve(arr[0, :3], top_down_quat(arr[0, 3] + offset), q_now)
+            if r.pos_err < _IK_POS_TOL and r.rot_err < _IK_ROT_TOL:
+                cost = float(np.abs(r.q - q_now).max())
+                if best is None or cost < best[0]:
+                    best = (cost, offset, r.q)
+        if best is None:
+            raise self._unreachable(0, arr[0], r.pos_err, r.rot_err)
+        _, offset, q = best
+        qs = np.empty((len(arr), 7))
+        qs[0] = q
+        yaw = arr[0, 3] + offset
+        for i in range(1, len(arr)):
+            yaw += wrap_angle(arr[i, 3] - arr[i - 1, 3])
+            r = self.ik.solve(arr[i, :3], top_down_quat(yaw), qs[i - 1])
+            if not (r.pos_err < _IK_POS_TOL and r.rot_err < _IK_ROT_TOL):
+                raise self._unreachable(i, arr[i], r.pos_err, r.rot_err)
+            qs[i] = r.q
+        self._plan_offset = offset
+        return arr, qs
+
+    def _unreachable(
+        self, i: int, pose: NDArray[np.float64], pos_err: float, rot_err: float
+    ) -> TrajectoryError:
+        x, y, z, yaw = (float(v) for v in pose)
+        if pos_err < _IK_POS_TOL:
+            return TrajectoryError(
+                f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] needs the wrist to turn past "
+                f"its joint limit (yaw off by {math.degrees(rot_err):.0f} deg): the gripper can "
+                "turn only about 330 deg in one go; open, turn back and regrasp",
+                index=i,
+            )
+        return TrajectoryError(
+            f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] is out of the arm's reach with the "
+            f"gripper pointing down (closest {pos_err * 1000:.0f} mm away); the base is at the "
+            f"origin, poses must be within about 0.8 m of it; {self.limits.describe()}",
+            index=i,
+        )
+
+    def execute(self, poses: Sequence[Sequence[float]] | NDArray[np.float64]) -> ExecutionResult:
+        """Follow poses [x, y, z, yaw] (m, rad), CONTROL_PERIOD each, then settle.
+
+        Everything is validated and solved before the arm moves; TrajectoryError
+        names the first bad pose.
+        """
+        arr, qs = self.plan(poses)
+        w = self.world
+        t_start = w.time
+        for q in qs:
+            self._move_joints(q, self.control_period)
+        settled = self._settle(arr[-1, :3])
+        self._yaw_offset = self._plan_offset
+        self._last_cmd_yaw = float(arr[-1, 3])
+        final = self.ee_pose()
+        err = float(np.linalg.norm(np.array(final.to_list()[:3]) - arr[-1, :3]))
+        return ExecutionResult(len(arr), w.time - t_start, final, err, settled)
+
+    def _settle(self, target: NDArray[np.float64] | None) -> bool:
+        w = self.world
+        t_end = w.time + self.settle_timeout
+        while w.time < t_end - 1e-9:
+            w.step(CONTROL_TICK_STEPS)
+            slow = float(np.abs(w.data.qvel[w.arm_dof_adr]).max()) < 0.01
+            near = target is None or float(np.linalg.norm(w.tcp_pose()[:3] - target)) < 1e-3
+            if slow and near:
+                return True
+        return False
+
+    def _gripper_to(self, ctrl: float) -> GripperState:
+        w = self.world
+        self._g_from = float(w.data.ctrl[w.gripper_act])
+        self._g_to = ctrl
+        self._g_t0 = w.time
+        w.step_for(GRIPPER_RAMP)
+        t_end = w.time + GRIPPER_TIMEOUT
+        prev = w.gripper_width()
+        while w.time < t_end - 1e-9:
+            w.step(CONTROL_TICK_STEPS)
+            width = w.gripper_width()
+            if abs(width - prev) < 2e-5:
+                break
+            prev = width
+        return self.gripper_state()
+
+    def open_gripper(self) -> GripperState:
+        """Open the fingers fully (ramped over GRIPPER_RAMP)."""
+        return self._gripper_to(self._rm.gripper_ctrl_open)
+
+    def close_gripper(self) -> GripperState:
+        """Close (ramped over GRIPPER_RAMP) until the fingers stop; the squeeze is kept."""
+        return self._gripper_to(self._rm.gripper_ctrl_closed)
+
+    def gripper_state(self) -> GripperState:
+        """Commanded state and width now."""
+        w = self.world
+        closed = w.gripper_commanded_closed()
+        width = w.gripper_width()
+        return GripperState(closed, width, closed and width > _HOLDING_WIDTH)
+
+    def ee_pose(self) -> Pose:
+        """The controlled point; yaw reported in the sense last commanded (mod the
+        gripper's pi symmetry)."""
+        x, y, z, yaw = (float(v) for v in self.world.tcp_pose())
+        yaw = wrap_angle(yaw - self._yaw_offset)
+        # report +pi rather than -pi when the command was near +pi
+        if yaw < -math.pi + 1e-6 and self._last_cmd_yaw > 0:
+            yaw = math.pi
+        return Pose(x, y, z, yaw)
+
+    def home(self) -> None:
+        """Move in joint space to the start pose (at most 1 rad/s per joint), then settle."""
+        q_now = self._q_to.copy()
+        dist = float(np.abs(self._home_q - q_now).max())
+        self._move_joints(self._home_q, max(0.5, dist / 1.0))
+        self._settle(np.array(self._rm.home_pose[:3]))
+        self._yaw_offset = 0.0
+        self._last_cmd_yaw = float(self._rm.home_pose[3])

@@ -1,0 +1,275 @@
+"""The simulated tabletop world: physics, per-step callbacks, cameras, recording.
+
+Timing: the physics step is 2 ms (PHYSICS_TIMESTEP); a control tick is
+CONTROL_TICK_STEPS physics steps (10 ms), at which ground truth is recorded.
+A robot controller is a per-step callback, so anything that steps the world
+keeps the robot under control.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from trajgen.sim.cameras import Renderers, camera_info
+from trajgen.sim.contacts import ContactProbe
+from trajgen.sim.recording import FrameStream, Recorder, Recording
+from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, TableSpec, build_scene
+from trajgen.sim.types import CameraInfo, Frame, SceneSpec
+
+__all__ = ["CONTROL_TICK_STEPS", "ObjectPose", "StepCallback", "World"]
+
+CONTROL_TICK_STEPS = 5
+"""Physics steps per control tick (10 ms at the 2 ms step)."""
+
+StepCallback = Callable[["World"], None]
+"""Called before every physics step with the world (set ctrl, switch equality locks...)."""
+
+
+@dataclass(frozen=True)
+class ObjectPose:
+    """Ground-truth pose of an object's body origin (its bounding-box centre at rest).
+
+    pos: (3,) m. quat: (4,) w-x-y-z. yaw: rad, heading of the body x axis about +z.
+    """
+
+    pos: NDArray[np.float64]
+    quat: NDArray[np.float64]
+    yaw: float
+
+
+def _yaw_of(mat: NDArray[np.float64]) -> float:
+    return math.atan2(float(mat[1, 0]), float(mat[0, 0]))
+
+
+class World:
+    """A built scene with its state. Build once; reset() restores the initial state."""
+
+    def __init__(self, scene: SceneSpec, *, robot: str = "panda", table: TableSpec = TABLE) -> None:
+        self.built: BuiltScene = build_scene(scene, robot=robot, table=table)
+        self.model: mujoco.MjModel = self.built.model
+        self.data: mujoco.MjData = mujoco.MjData(self.model)
+        self.cameras = self.built.cameras
+        self.table = self.built.table
+        self.labels = self.built.labels
+        m, rm = self.model, self.built.robot
+        self.arm_qpos_adr = np.array(
+            [m.jnt_qposadr[m.joint(rm.prefix + j).id] for j in rm.arm_joints], dtype=np.int64
+        )
+        self.arm_dof_adr = np.array(
+            [m.jnt_dofadr[m.joint(rm.prefix + j).id] for j in rm.arm_joints], dtype=np.int64
+        )
+        self.arm_act = np.array(
+            [m.actuator(rm.prefix + a).id for a in rm.arm_actuators], dtype=np.int64
+        )
+        self.finger_qpos_adr = np.array(
+            [m.jnt_qposadr[m.joint(rm.prefix + j).id] for j in rm.finger_joints], dtype=np.int64
+        )
+        self.gripper_act = int(m.actuator(rm.prefix + rm.gripper_actuator).id)
+        self.tcp_site = int(m.site(rm.prefix + rm.tcp_site).id)
+        self._callbacks: list[StepCallback] = []
+        self._reset_callbacks: list[StepCallback] = []
+        self._renderers: Renderers | None = None
+        self._recorder: Recorder | None = None
+        self._probe = ContactProbe(self.built)
+        self._step_count = 0
+        self._set_initial_state()
+        self._initial = self._snapshot()
+
+    # --- state -----------------------------------------------------------------
+    def _set_initial_state(self) -> None:
+        m, d, rm = self.model, self.data, self.built.robot
+        mujoco.mj_resetData(m, d)
+        d.qpos[self.arm_qpos_adr] = rm.home_qpos
+        d.ctrl[self.arm_act] = rm.home_qpos
+        d.qpos[self.finger_qpos_adr] = (rm.max_opening - rm.width_offset) / 2
+        d.ctrl[self.gripper_act] = rm.gripper_ctrl_open
+        mujoco.mj_forward(m, d)
+
+    def _snapshot(self) -> NDArray[np.float64]:
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        state = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, state, spec)
+        return state
+
+    def reset(self) -> None:
+        """Restore the initial state (robot at home, gripper open, objects as placed).
+
+        Keeps step callbacks; calls reset callbacks; stops recording.
+        """
+        mujoco.mj_resetData(self.model, self.data)
+        mujoco.mj_setState(
+            self.model, self.data, self._initial, mujoco.mjtState.mjSTATE_INTEGRATION
+        )
+        mujoco.mj_forward(self.model, self.data)
+        self._recorder = None
+        self._step_count = 0
+        for cb in self._reset_callbacks:
+            cb(self)
+
+    @property
+    def time(self) -> float:
+        """s of simulated time since the initial state."""
+        return float(self.data.time)
+
+    @property
+    def object_names(self) -> tuple[str, ...]:
+        """Scene object names, in SceneSpec order."""
+        return tuple(o.name for o in self.built.objects)
+
+    def object_pose(self, name: str) -> ObjectPose:
+        """Ground-truth pose of an object; KeyError names the valid objects."""
+        bid = self.built.object(name).body_id
+        return ObjectPose(
+            pos=self.data.xpos[bid].copy(),
+            quat=self.data.xquat[bid].copy(),
+            yaw=_yaw_of(self.data.xmat[bid].reshape(3, 3)),
+        )
+
+    def set_object_pose(
+        self, name: str, pos: Sequence[float], quat: Sequence[float] = (1.0, 0.0, 0.0, 0.0)
+    ) -> None:
+        """Place a free object (m, w-x-y-z) at rest; call before recording/stepping."""
+        obj = self.built.object(name)
+        if obj.qpos_adr < 0:
+            raise ValueError(f"object {name!r} is fixed; only free objects can be moved")
+        self.data.qpos[obj.qpos_adr : obj.qpos_adr + 3] = pos
+        self.data.qpos[obj.qpos_adr + 3 : obj.qpos_adr + 7] = quat
+        self.data.qvel[obj.qvel_adr : obj.qvel_adr + 6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    def mark_initial_state(self) -> None:
+        """Make the current state the one reset() restores."""
+        self._initial = self._snapshot()
+
+    def tcp_pose(self) -> NDArray[np.float64]:
+        """(4,) [x, y, z, yaw] of the controlled point (m, rad), yaw in [-pi, pi]."""
+        d = self.data
+        mat = d.site_xmat[self.tcp_site].reshape(3, 3)
+        return np.array([*d.site_xpos[self.tcp_site], _yaw_of(mat)])
+
+    def gripper_width(self) -> float:
+        """m between the fingertip pads."""
+        return float(self.data.qpos[self.finger_qpos_adr].sum() + self.built.robot.width_offset)
+
+    def gripper_commanded_closed(self) -> bool:
+        """Whether the finger actuator is commanded towards closed."""
+        rm = self.built.robot
+        mid = (rm.gripper_ctrl_open + rm.gripper_ctrl_closed) / 2
+        return bool(self.data.ctrl[self.gripper_act] < mid)
+
+    def state_sample(self) -> dict[str, NDArray[np.generic]]:
+        """One row of ground truth (the fields of Trace at the current time)."""
+        d = self.data
+        ids = [o.body_id for o in self.built.objects]
+        lowest = self._probe.lowest_z(d)
+        table, robot, pair = self._probe.touching(d, lowest)
+        return {
+            "time": np.asarray(d.time),
+            "pos": d.xpos[ids].copy(),
+            "quat": d.xquat[ids].copy(),
+            "tcp": self.tcp_pose(),
+            "gripper_width": np.asarray(self.gripper_width()),
+            "gripper_closed": np.asarray(self.gripper_commanded_closed()),
+            "touching_table": table,
+            "touching_robot": robot,
+            "touching": pair,
+            "lowest_z": lowest,
+        }
+
+    # --- stepping --------------------------------------------------------------
+    def add_step_callback(self, fn: StepCallback) -> None:
+        """Call fn(world) before every physics step from now on."""
+        self._callbacks.append(fn)
+
+    def remove_step_callback(self, fn: StepCallback) -> None:
+        """Stop calling fn."""
+        self._callbacks.remove(fn)
+
+    def add_reset_callback(self, fn: StepCallback) -> None:
+        """Call fn(world) after every reset() (to reset a callback's own state)."""
+        self._reset_callbacks.append(fn)
+
+    def step(self, n: int = 1) -> None:
+        """Advance n physics steps, running callbacks and recording at control ticks."""
+        m, d = self.model, self.data
+        cbs = self._callbacks
+        for _ in range(n):
+            for cb in cbs:
+                cb(self)
+            mujoco.mj_step(m, d)
+            self._step_count += 1
+            if self._recorder is not None and self._step_count % CONTROL_TICK_STEPS == 0:
+                self._recorder.sample()
+
+    def step_for(self, seconds: float) -> None:
+        """Advance by seconds of simulated time (rounded to whole steps)."""
+        self.step(max(0, round(seconds / self.model.opt.timestep)))
+
+    # --- cameras and recording -------------------------------------------------
+    def camera_info(
+        self, camera: str, width: int | None = None, height: int | None = None
+    ) -> CameraInfo:
+        """Intrinsics/extrinsics of a camera at an image size (default: the camera's own)."""
+        cam = self._camera(camera)
+        return camera_info(self.model, self.data, cam, width or cam.width, height or cam.height)
+
+    def _camera(self, camera: str) -> CameraSpec:
+        try:
+            return self.cameras[camera]
+        except KeyError:
+            raise KeyError(f"unknown camera {camera!r}; cameras: {sorted(self.cameras)}") from None
+
+    def render(
+        self,
+        camera: str,
+        *,
+        width: int | None = None,
+        height: int | None = None,
+        rgb: bool = True,
+        depth: bool = True,
+        segmentation: bool = True,
+        show_robot: bool | None = None,
+    ) -> Frame:
+        """Render the current state through a camera (three renders if all images are asked)."""
+        cam = self._camera(camera)
+        if self._renderers is None:
+            self._renderers = Renderers(self.built)
+        return self._renderers.render(
+            self.data,
+            cam,
+            width=width or cam.width,
+            height=height or cam.height,
+            rgb=rgb,
+            depth=depth,
+            segmentation=segmentation,
+            show_robot=show_robot,
+        )
+
+    def start_recording(self, streams: Sequence[FrameStream] = ()) -> None:
+        """Record ground truth at every control tick (and frames of streams) from now on."""
+        self._recorder = Recorder(self, streams)
+        self._recorder.sample()
+
+    def recording(self) -> Recording:
+        """What has been recorded since start_recording (raises if not recording)."""
+        if self._recorder is None:
+            raise RuntimeError("not recording; call start_recording() first")
+        return self._recorder.recording()
+
+    def stop_recording(self) -> Recording:
+        """Stop recording and return what was recorded."""
+        rec = self.recording()
+        self._recorder = None
+        return rec
+
+    def close(self) -> None:
+        """Free rendering contexts."""
+        if self._renderers is not None:
+            self._renderers.close()
+            self._renderers = None
