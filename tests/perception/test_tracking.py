@@ -1,0 +1,107 @@
+import math
+
+import numpy as np
+import pytest
+
+from trajgen.perception import SimSegmenter, format_tracks, track, track_from_trace
+from trajgen.perception.synthetic import Cuboid, Cylinder, render, top_down_camera
+from trajgen.sim.types import Trace
+
+from .scenes import label
+
+BOX = label(1, "box_1", "box")
+CAN = label(2, "can_1", "can")
+INFO = top_down_camera(320, 240, eye=(0.0, 0.5, 1.0))
+
+
+def _episode(n: int = 41) -> tuple[list, np.ndarray, np.ndarray]:
+    """A box turning by 200 degrees while being lifted 10 cm and moved in x;
+    a can that stays; the box is hidden (out of view) in frame 5."""
+    yaws = np.linspace(0.0, math.radians(200.0), n)
+    lifts = np.concatenate([np.zeros(n // 2), np.linspace(0.0, 0.10, n - n // 2)])
+    frames = []
+    for i in range(n):
+        x = -0.1 + 0.005 * i if i != 5 else 3.0
+        shapes = [
+            Cuboid(BOX, x, 0.5, float(yaws[i]), 0.10, 0.05, 0.04, z0=float(lifts[i])),
+            Cylinder(CAN, 0.15, 0.4, 0.033, 0.12),
+        ]
+        frames.append(render(INFO, shapes, time=0.1 * i))
+    return frames, yaws, lifts
+
+
+FRAMES, YAWS, LIFTS = _episode()
+
+
+def test_camera_tracks_follow_position_lift_and_unwrapped_yaw() -> None:
+    dets = SimSegmenter().segment(FRAMES[0], "box") + SimSegmenter().segment(FRAMES[0], "can")
+    tracks = track(FRAMES, dets)
+    box = tracks["box"]
+    assert not box.found[5] and box.found.sum() == len(FRAMES) - 1
+    ok = box.found
+    np.testing.assert_allclose(box.position[ok, 0], (-0.1 + 0.005 * np.arange(41))[ok], atol=0.003)
+    # Rigid: the centre follows the top when lifted, at the first-seen height.
+    np.testing.assert_allclose(box.top_z[ok], (LIFTS + 0.04)[ok], atol=0.002)
+    np.testing.assert_allclose(box.position[ok, 2], (LIFTS + 0.02)[ok], atol=0.002)
+    assert box.height == pytest.approx(0.04, abs=0.002)
+    # yaw of the width side: starts at -pi/2 (the width runs along y) and turns with the box.
+    want = YAWS - math.pi / 2
+    np.testing.assert_allclose(box.yaw[ok], want[ok], atol=math.radians(3.0))
+    assert box.yaw[-1] - box.yaw[0] == pytest.approx(math.radians(200.0), abs=math.radians(3.0))
+    can = tracks["can"]
+    assert can.round and np.isnan(can.yaw).all() and can.found.all()
+
+
+def test_track_table_is_compact_and_marks_gaps() -> None:
+    dets = SimSegmenter().segment(FRAMES[0], "box")
+    text = format_tracks(track(FRAMES[:8], dets), max_rows=8)
+    lines = text.splitlines()
+    assert lines[1].startswith("box (width ") and lines[1].endswith("):")
+    sizes = [float(w.strip(",):")) for w in lines[1].split()[2::2]]
+    np.testing.assert_allclose(sizes, [0.05, 0.10, 0.04], atol=0.004)
+    assert lines[2].split() == ["t", "x", "y", "z", "top", "yaw"]
+    rows = lines[3:]
+    assert len(rows) == 8
+    assert rows[5].split() == ["0.50", "not", "visible"]
+    assert rows[0].split()[0] == "0.00" and rows[-1].split()[0] == "0.70"
+    sampled = format_tracks(track(FRAMES, dets), max_rows=6).splitlines()[3:]
+    assert len(sampled) == 6
+    assert sampled[0].split()[0] == "0.00" and sampled[-1].split()[0] == "4.00"
+
+
+def test_learned_detections_without_ids_cannot_be_tracked() -> None:
+    [det] = SimSegmenter().segment(FRAMES[0], "box")
+    from dataclasses import replace
+
+    with pytest.raises(ValueError, match="video segmenter"):
+        track(FRAMES, [replace(det, seg_ids=())])
+
+
+def test_ground_truth_tracks_from_a_trace() -> None:
+    t = np.linspace(0, 2, 21)
+    yaw = np.linspace(0, 4.0, 21)  # more than pi: must come out unwrapped
+    quat = np.stack([np.cos(yaw / 2), 0 * yaw, 0 * yaw, np.sin(yaw / 2)], 1)[:, None, :]
+    pos = np.stack([0.1 * t, 0.5 + 0 * t, 0.02 + 0 * t], 1)[:, None, :]
+    n = t.size
+    trace = Trace(
+        object_names=("box_1",),
+        time=t,
+        pos=pos,
+        quat=quat,
+        tcp=np.zeros((n, 4)),
+        gripper_width=np.zeros(n),
+        gripper_closed=np.zeros(n, bool),
+        touching_table=np.ones((n, 1), bool),
+        touching_robot=np.zeros((n, 1), bool),
+        touching=np.zeros((n, 1, 1), bool),
+        lowest_z=np.zeros((n, 1)),
+    )
+    tracks = track_from_trace(trace, {"box": "box_1"}, every=2)
+    tr = tracks["box"]
+    np.testing.assert_allclose(tr.yaw, yaw[::2], atol=1e-9)
+    np.testing.assert_allclose(tr.position, pos[::2, 0])
+    assert tracks.source == "simulator state"
+    text = format_tracks(tracks, max_rows=4)
+    assert "size unknown" in text and len(text.splitlines()) == 3 + 4
+    with pytest.raises(KeyError, match="box_1"):
+        track_from_trace(trace, {"x": "nope"})
