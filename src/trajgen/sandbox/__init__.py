@@ -1,0 +1,77 @@
+"""Safe execution of model-written code: one confined worker process per episode.
+
+The model's code is untrusted input. `Sandbox(api, limits)` starts a separate
+Python process (fresh interpreter, never forked from the host, so it never
+held an API key, the simulator or the success check) and runs each code block
+there in one namespace that persists across the episode's blocks. The API
+functions are proxies that send (name, args, kwargs) over a pipe; the host
+runs the real handler and returns its result or its exception. Each block
+gives back a frozen BlockResult: bounded output, an error whose traceback
+points at the model's lines, the calls made, the time taken.
+
+Layers, outermost first:
+
+1. Process isolation: `python -I -S` with an empty environment (no API keys),
+   an empty temporary working directory, stdin/stdout closed, its own session,
+   only two pipes inherited; JSON (never pickle) on the pipes; every argument
+   bounded and converted to plain data before the host sees it.
+2. Static check (check.py): imports only from policy.ALLOWED_MODULES; no
+   dunder or private attribute access; no exec/eval/compile/open/input/
+   globals/locals/vars/breakpoint/getattr/setattr; no frame, code or
+   traceback attributes; no attribute access in literal format strings.
+3. Restricted namespace (namespace.py): builtins from an allowlist, a
+   restricted __import__ that hands out stand-in modules carrying only the
+   allowed public names (numpy through explicit allowlists: no file I/O,
+   ctypeslib, pickle, load or memmap).
+4. Resource limits: RLIMIT_AS (memory), RLIMIT_CPU per block and per worker,
+   RLIMIT_FSIZE 0, RLIMIT_NPROC 0, RLIMIT_NOFILE, RLIMIT_CORE 0; bounded
+   output and code size; a wall-clock timeout per block (time in API handlers
+   excluded) after which the worker is killed and a fresh one continues the
+   episode, the model being told its namespace is gone.
+5. OS confinement (confine.py): when started as root the worker becomes
+   nobody; Landlock (when the kernel has it) removes all file system access,
+   TCP, and signals or abstract sockets outside the worker; seccomp (pyseccomp
+   over the system libseccomp) refuses file opens, path changes, exec,
+   fork/clone, sockets, ptrace and other processes' memory, mounts and
+   namespaces, io_uring, bpf and identity changes, even if every Python-level
+   layer were bypassed.
+
+Defends against: reading or writing files, the network, starting programs or
+processes, reading the host's environment or memory, reaching the simulator's
+ground truth or the success check (they are not in the process), hanging or
+exhausting the machine (time, CPU, memory, output), killing the host, and
+breaking the episode (a crash costs the namespace, not the run).
+
+Does not defend against: a kernel exploit; CPU and memory bandwidth used
+within the limits (2 cores are shared); side channels such as timing; code
+inside the worker escaping the Python-level layers and reading the worker's
+own memory (it holds nothing secret); the model misusing the API it is given
+(that is what trajectory validation is for); information in handler results.
+seccomp is a denylist of known calls; Landlock is absent on older kernels
+(Confinement.landlock_abi says what is in force).
+"""
+
+from trajgen.sandbox.check import CheckResult, check_code
+from trajgen.sandbox.sandbox import DEFAULT_SANDBOX_LIMITS, Sandbox, worker_environment
+from trajgen.sandbox.types import (
+    BlockResult,
+    CallRecord,
+    Confinement,
+    Reply,
+    SandboxError,
+    SandboxLimits,
+)
+
+__all__ = [
+    "DEFAULT_SANDBOX_LIMITS",
+    "BlockResult",
+    "CallRecord",
+    "CheckResult",
+    "Confinement",
+    "Reply",
+    "Sandbox",
+    "SandboxError",
+    "SandboxLimits",
+    "check_code",
+    "worker_environment",
+]

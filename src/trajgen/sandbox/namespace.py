@@ -1,0 +1,145 @@
+"""The restricted namespace model code runs in (worker side).
+
+Builtins are an allowlist (policy.SAFE_BUILTIN_NAMES) plus a restricted
+__import__ that hands out stand-in module objects holding only the allowed,
+public names of each allowed module; the real modules are never reachable by
+name. Output goes to a bounded buffer.
+"""
+
+from __future__ import annotations
+
+import builtins
+import importlib
+import types
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from trajgen.sandbox.policy import (
+    ALLOWED_MODULES,
+    MODULE_DENIED_NAMES,
+    MODULE_ONLY_NAMES,
+    NUMPY_FFT_NAMES,
+    NUMPY_LINALG_NAMES,
+    NUMPY_NAMES,
+    NUMPY_RANDOM_NAMES,
+    SAFE_BUILTIN_NAMES,
+)
+
+__all__ = ["BoundedOutput", "build_modules", "make_namespace"]
+
+_NUMPY_ALLOW = {
+    "numpy": NUMPY_NAMES,
+    "numpy.linalg": NUMPY_LINALG_NAMES,
+    "numpy.random": NUMPY_RANDOM_NAMES,
+    "numpy.fft": NUMPY_FFT_NAMES,
+}
+
+
+class BoundedOutput:
+    """A write-only text sink keeping at most limit characters per block."""
+
+    def __init__(self, limit: int) -> None:
+        self.limit = limit
+        self._parts: list[str] = []
+        self._kept = 0
+        self.dropped = 0
+
+    def write(self, text: object) -> int:
+        s = text if isinstance(text, str) else str(text)
+        room = self.limit - self._kept
+        if room <= 0:
+            self.dropped += len(s)
+        elif len(s) <= room:
+            self._parts.append(s)
+            self._kept += len(s)
+        else:
+            self._parts.append(s[:room])
+            self._kept += room
+            self.dropped += len(s) - room
+        return len(s)
+
+    def flush(self) -> None:
+        return None
+
+    def take(self) -> str:
+        """The text written since the last take (the count toward limit stays)."""
+        out = "".join(self._parts)
+        self._parts.clear()
+        return out
+
+    def reset(self) -> None:
+        self._parts.clear()
+        self._kept = 0
+        self.dropped = 0
+
+
+def _stand_in(name: str, module: types.ModuleType, children: Mapping[str, Any]) -> Any:
+    stand_in = types.ModuleType(name)
+    allow = _NUMPY_ALLOW.get(name)
+    only = MODULE_ONLY_NAMES.get(name)
+    denied = MODULE_DENIED_NAMES.get(name, frozenset())
+    for attr in dir(module):
+        if attr.startswith("_") or attr in denied:
+            continue
+        if allow is not None and attr not in allow:
+            continue
+        if only is not None and attr not in only:
+            continue
+        value = children.get(f"{name}.{attr}", getattr(module, attr))
+        if isinstance(value, types.ModuleType) and f"{name}.{attr}" not in children:
+            continue
+        setattr(stand_in, attr, value)
+    public = sorted(a for a in vars(stand_in) if not a.startswith("_"))
+    names = vars(stand_in)
+    names["__all__"] = [a for a in public if not isinstance(names[a], types.ModuleType)]
+
+    def missing(attr: str) -> Any:
+        raise AttributeError(
+            f"{name}.{attr} is not available in the sandbox (only computation is: no files, "
+            "processes or interpreter internals)"
+        )
+
+    names["__getattr__"] = missing
+    return stand_in
+
+
+def build_modules() -> dict[str, Any]:
+    """Import every allowed module and build its stand-in (deepest first)."""
+    stand_ins: dict[str, Any] = {}
+    for name in sorted(ALLOWED_MODULES, key=lambda n: -n.count(".")):
+        module = importlib.import_module(name)
+        stand_ins[name] = _stand_in(name, module, stand_ins)
+    return stand_ins
+
+
+def _make_import(modules: Mapping[str, Any]) -> Callable[..., Any]:
+    allowed = ", ".join(ALLOWED_MODULES)
+
+    def restricted_import(
+        name: str,
+        globals: Mapping[str, Any] | None = None,
+        locals: Mapping[str, Any] | None = None,
+        fromlist: tuple[str, ...] | list[str] | None = (),
+        level: int = 0,
+    ) -> Any:
+        if level != 0 or name not in modules:
+            raise ImportError(
+                f"import of '{name}' is not allowed in the sandbox; allowed modules: {allowed}"
+            )
+        if fromlist:
+            return modules[name]
+        return modules[name.partition(".")[0]]
+
+    return restricted_import
+
+
+def make_namespace(
+    modules: Mapping[str, Any], api: Mapping[str, Callable[..., Any]]
+) -> dict[str, Any]:
+    """A fresh globals dict: restricted builtins, the API proxies, nothing else."""
+    safe: dict[str, Any] = {n: getattr(builtins, n) for n in SAFE_BUILTIN_NAMES}
+    safe["__import__"] = _make_import(modules)
+    safe["__build_class__"] = builtins.__build_class__
+    namespace: dict[str, Any] = {"__builtins__": safe, "__name__": "__main__", "__doc__": None}
+    namespace.update(api)
+    return namespace

@@ -1,0 +1,110 @@
+"""Plain data: the only values that cross the worker/parent pipe.
+
+None, bool, int, float, str, lists and str-keyed dicts of those. numpy arrays
+and scalars become lists and Python numbers (a (N, 4) pose array arrives as a
+list of N lists of 4 floats); tuples become lists. Anything else is refused
+with a TypeError naming the type. Size and depth are bounded before anything
+large is built, so a 10^7-pose array is refused without converting it.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["PlainDataError", "summarize", "to_plain"]
+
+_MAX_DEPTH = 32
+_MAX_INT_BITS = 256
+
+
+class PlainDataError(TypeError):
+    """A value that cannot cross the pipe (wrong type, too big, too deep)."""
+
+
+class _Budget:
+    __slots__ = ("left", "limit")
+
+    def __init__(self, limit: int) -> None:
+        self.limit = limit
+        self.left = limit
+
+    def take(self, n: int) -> None:
+        self.left -= n
+        if self.left < 0:
+            raise PlainDataError(
+                f"too much data in one call: more than {self.limit} values "
+                "(numbers, list items and string characters / 16)"
+            )
+
+
+def to_plain(value: object, max_items: int = 100_000) -> Any:
+    """Convert value to plain data, or raise PlainDataError naming the problem."""
+    return _convert(value, _Budget(max_items), 0)
+
+
+def _convert(value: object, budget: _Budget, depth: int) -> Any:
+    if depth > _MAX_DEPTH:
+        raise PlainDataError(f"data nested more than {_MAX_DEPTH} levels deep")
+    budget.take(1)
+    if value is None or isinstance(value, bool):
+        return value
+    if isinstance(value, int):
+        if value.bit_length() > _MAX_INT_BITS:
+            raise PlainDataError(f"integer too large ({value.bit_length()} bits)")
+        return int(value)
+    if isinstance(value, float):
+        return float(value)
+    if isinstance(value, str):
+        budget.take(len(value) // 16)
+        return str(value)
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind not in "biuf":
+            if value.dtype.kind == "O":
+                return [_convert(v, budget, depth + 1) for v in value.tolist()]
+            raise PlainDataError(f"numpy arrays of dtype {value.dtype} are not supported")
+        budget.take(int(value.size))
+        return value.tolist()
+    if isinstance(value, np.generic):
+        if isinstance(value, np.bool_ | np.integer | np.floating):
+            return value.item()
+        raise PlainDataError(f"numpy values of type {type(value).__name__} are not supported")
+    if isinstance(value, list | tuple):
+        budget.take(len(value))
+        return [_convert(v, budget, depth + 1) for v in value]
+    if isinstance(value, dict):
+        out: dict[str, Any] = {}
+        for k, v in value.items():
+            if not isinstance(k, str):
+                raise PlainDataError(
+                    f"dict keys must be strings, got {type(k).__name__} {_short_repr(k)}"
+                )
+            out[str(k)] = _convert(v, budget, depth + 1)
+        return out
+    raise PlainDataError(
+        f"values of type {type(value).__name__} cannot be passed; use numbers, strings, "
+        "lists, dicts or numpy arrays"
+    )
+
+
+def _short_repr(value: object, limit: int = 60) -> str:
+    try:
+        text = repr(value)
+    except Exception:
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def summarize(value: Any, limit: int = 200) -> str:
+    """A short human-readable description of plain data, for logs and records."""
+    if isinstance(value, list) and len(value) > 8:
+        inner = value[0]
+        shape = f"list of {len(value)}"
+        if isinstance(inner, list):
+            shape += f" lists of {len(inner)}"
+        return f"[{_short_repr(inner, 60)}, ...] ({shape})"
+    if isinstance(value, float) and not math.isfinite(value):
+        return repr(value)
+    return _short_repr(value, limit)

@@ -1,0 +1,196 @@
+"""The worker process: confine itself, then run blocks in one namespace.
+
+Started by Sandbox as `python -I -S -c <bootstrap>` with an empty environment
+in an empty temporary directory; it talks to the parent only over two
+inherited pipe file descriptors. Never imported by the parent's code path.
+"""
+
+from __future__ import annotations
+
+import json
+import linecache
+import os
+import signal
+import sys
+import time
+import traceback
+from collections.abc import Callable
+from typing import Any
+
+from trajgen.sandbox import confine
+from trajgen.sandbox.namespace import BoundedOutput, build_modules, make_namespace
+from trajgen.sandbox.plain import PlainDataError, to_plain
+from trajgen.sandbox.protocol import encode, read_frame_blocking, write_frame
+
+__all__ = ["main"]
+
+_BASES: dict[str, type[Exception]] = {
+    cls.__name__: cls
+    for cls in (
+        ValueError,
+        TypeError,
+        KeyError,
+        IndexError,
+        LookupError,
+        RuntimeError,
+        ArithmeticError,
+        ZeroDivisionError,
+        OverflowError,
+        AttributeError,
+        NotImplementedError,
+        TimeoutError,
+        AssertionError,
+    )
+}
+
+
+class ApiError(Exception):
+    """Base of the exceptions re-raised in model code for failed API calls."""
+
+
+class _Worker:
+    def __init__(self, rfd: int, wfd: int, settings: dict[str, Any]) -> None:
+        self.rfd = rfd
+        self.wfd = wfd
+        self.max_items = int(settings["max_call_items"])
+        self.output = BoundedOutput(int(settings["max_output_chars"]))
+        self.modules = build_modules()
+        api = {name: self._proxy(name) for name in settings["api"]}
+        self.namespace = make_namespace(self.modules, api)
+        self._error_classes: dict[tuple[str, str], type[Exception]] = {}
+        self._in_call = False
+
+    def send(self, message: dict[str, Any]) -> None:
+        write_frame(self.wfd, encode(message))
+
+    def _error_class(self, name: str, base: str) -> type[Exception]:
+        key = (name, base)
+        if key not in self._error_classes:
+            safe_name = name if name.isidentifier() else "ApiError"
+            bases: tuple[type, ...] = (ApiError, _BASES[base]) if base in _BASES else (ApiError,)
+            self._error_classes[key] = type(safe_name, bases, {"__module__": "builtins"})
+        return self._error_classes[key]
+
+    def _proxy(self, name: str) -> Callable[..., Any]:
+        def proxy(*args: Any, **kwargs: Any) -> Any:
+            if self._in_call:
+                raise RuntimeError(f"{name}() cannot be called while another API call runs")
+            try:
+                plain_args = to_plain(list(args), self.max_items)
+                plain_kwargs = to_plain(kwargs, self.max_items)
+            except PlainDataError as exc:
+                raise TypeError(f"{name}(): {exc}") from None
+            self._in_call = True
+            try:
+                self.send(
+                    {
+                        "op": "call",
+                        "name": name,
+                        "args": plain_args,
+                        "kwargs": plain_kwargs,
+                        "out": self.output.take(),
+                    }
+                )
+                reply = read_frame_blocking(self.rfd)
+            finally:
+                self._in_call = False
+            if reply.get("ok"):
+                return reply.get("value")
+            cls = self._error_class(str(reply.get("type")), str(reply.get("base")))
+            raise cls(str(reply.get("message")))
+
+        proxy.__name__ = proxy.__qualname__ = name
+        return proxy
+
+    def run(self, block: int, code: str, cpu_s: int) -> dict[str, Any]:
+        filename = f"<block {block}>"
+        linecache.cache[filename] = (len(code), None, code.splitlines(True), filename)
+        self.output.reset()
+        sys.stdout = sys.stderr = self.output
+        error = error_type = None
+        confine.set_block_cpu_limit(cpu_s)
+        try:
+            exec(compile(code, filename, "exec"), self.namespace)
+        except BaseException as exc:
+            error_type = type(exc).__name__
+            error = _format_error(exc)
+        out = self.output.take()
+        return {
+            "op": "done",
+            "out": out,
+            "dropped": self.output.dropped,
+            "error": error,
+            "error_type": error_type,
+        }
+
+
+def _format_error(exc: BaseException) -> str:
+    try:
+        frames = [
+            f for f in traceback.extract_tb(exc.__traceback__) if f.filename.startswith("<block ")
+        ]
+        lines = ["Traceback (most recent call last):\n"] if frames else []
+        lines += traceback.StackSummary.from_list(frames).format()
+        lines += traceback.format_exception_only(type(exc), exc)
+        text = "".join(lines)
+    except BaseException:
+        text = f"{type(exc).__name__}: (the error message could not be formatted)\n"
+    return text if len(text) <= 8000 else text[:4000] + "\n...\n" + text[-4000:]
+
+
+def main(rfd: int, wfd: int) -> None:
+    """Worker entry point: settings arrive as the first frame."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    settings = read_frame_blocking(rfd)
+    worker = _Worker(rfd, wfd, settings)
+    notes: list[str] = []
+    try:
+        seccomp_lib = confine.load_seccomp_library()
+    except Exception as exc:
+        seccomp_lib = None
+        notes.append(f"seccomp: {exc}")
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 2)
+    os.close(devnull)
+    uid = confine.drop_privileges()
+    memory = int(settings["memory_bytes"])
+    confine.set_resource_limits(memory, int(settings["cpu_total_s"]))
+    try:
+        abi = confine.apply_landlock()
+    except OSError as exc:
+        abi = 0
+        notes.append(f"landlock: {exc}")
+    seccomp = False
+    if seccomp_lib is not None:
+        try:
+            confine.apply_seccomp(seccomp_lib)
+            seccomp = True
+        except Exception as exc:
+            notes.append(f"seccomp: {exc}")
+    os.environ.clear()
+    worker.send(
+        {
+            "op": "ready",
+            "confinement": {
+                "seccomp": seccomp,
+                "landlock_abi": abi,
+                "dropped_to_uid": uid,
+                "memory_bytes": memory,
+                "notes": notes,
+            },
+        }
+    )
+    while True:
+        message = read_frame_blocking(rfd)
+        if message["op"] != "run":
+            return
+        start = time.perf_counter()
+        reply = worker.run(int(message["block"]), str(message["code"]), int(message["cpu_s"]))
+        reply["worker_s"] = time.perf_counter() - start
+        worker.send(reply)
+
+
+def bootstrap() -> None:
+    """`python -c` entry: argv = [paths_json, rfd, wfd]."""
+    sys.path[:0] = json.loads(sys.argv[1])
+    main(int(sys.argv[2]), int(sys.argv[3]))
