@@ -1,0 +1,75 @@
+"""The values a task is made of: Task, Verdict and the message shape its reference reads."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from trajgen.sim.types import SceneSpec, Trace
+
+__all__ = ["MessageLike", "ReferencePolicy", "Task", "Verdict"]
+
+
+class MessageLike(Protocol):
+    """One chat message as the reference policy reads it: role ("system", "user",
+    "assistant") and its text. Any message type with these two attributes fits."""
+
+    @property
+    def role(self) -> str: ...
+
+    @property
+    def content(self) -> str: ...
+
+
+ReferencePolicy = Callable[[Sequence[MessageLike]], str]
+"""The conversation so far -> the next assistant reply (reasoning + ```python blocks)."""
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The ground-truth judgement of one episode.
+
+    success: whether the paper's criterion holds. reason: one line saying why.
+    measured: the numbers the check computed (m, rad, s or counts, as named by
+    the key's suffix: "_m", "_rad", "_s"), e.g. {"lift_m": 0.123, "required_m": 0.1}.
+    """
+
+    success: bool
+    reason: str
+    measured: Mapping[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if "\n" in self.reason:
+            raise ValueError(f"a verdict reason is one line; got {self.reason!r}")
+        object.__setattr__(self, "measured", {k: float(v) for k, v in self.measured.items()})
+
+
+@dataclass(frozen=True)
+class Task:
+    """One benchmark task.
+
+    id: snake_case key of the registry. instruction: the paper's words, given to
+    the model verbatim. tags: selection labels ("pick", "push", "place",
+    "spatial-reasoning", ...). criterion: the paper's success criterion, one line.
+    build_scene: the episode's generator -> the scene (positions and yaw drawn
+    per trial). check: (recorded trace, the scene it ran on) -> Verdict.
+    reference: the scripted reference policy (not a language model): the
+    conversation so far -> the next reply, written as a model would write it.
+    """
+
+    id: str
+    instruction: str
+    tags: tuple[str, ...]
+    criterion: str
+    build_scene: Callable[[np.random.Generator], SceneSpec]
+    check: Callable[[Trace, SceneSpec], Verdict]
+    reference: ReferencePolicy
+
+    def __post_init__(self) -> None:
+        if not self.id.isidentifier() or self.id.lower() != self.id:
+            raise ValueError(f"a task id is snake_case; got {self.id!r}")
+        if "\n" in self.criterion:
+            raise ValueError(f"a criterion is one line; got {self.criterion!r}")

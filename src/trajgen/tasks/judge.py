@@ -1,0 +1,178 @@
+"""Verdicts for the criterion families the paper's tasks share.
+
+Each function applies one of the appendix's criteria literally to a named
+object of the scene and returns a Verdict whose `measured` holds the numbers
+it used: lifted at least 10 cm off the table; placed within 5 cm of another
+object; pushed (in contact with the table throughout); lying on its side;
+inside a container; moved at least 10 cm along a direction.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import checks
+from trajgen.tasks.base import Verdict
+from trajgen.tasks.geometry import axis_tilt
+from trajgen.tasks.kinds import kind_info
+
+__all__ = [
+    "inside",
+    "lifted",
+    "lying_on_side",
+    "moved_along",
+    "near",
+    "null_if_empty",
+    "spec_of",
+]
+
+
+def spec_of(scene: SceneSpec, name: str) -> tuple[str, float]:
+    """(kind, scale) of a named object; KeyError naming the scene's objects."""
+    for o in scene.objects:
+        if o.name == name:
+            return o.kind, o.scale
+    raise KeyError(f"no object {name!r} in the scene; objects: {[o.name for o in scene.objects]}")
+
+
+def null_if_empty(trace: Trace) -> Verdict | None:
+    """A failing verdict for a trace without samples, else None."""
+    if len(trace.time) == 0:
+        return Verdict(False, "the trace has no samples (nothing was recorded)", {})
+    return None
+
+
+def lifted(trace: Trace, name: str, what: str, required: float = checks.LIFT_M) -> Verdict:
+    """`what` (object `name`) lifted at least `required` m off the table, held HOLD_S."""
+    if (v := null_if_empty(trace)) is not None:
+        return v
+    i = trace.index(name)
+    h = checks.held_height(trace, i)
+    m = {"lift_m": h, "required_m": required, "hold_s": checks.HOLD_S}
+    if h >= required:
+        return Verdict(True, f"{what} was lifted {h:.3f} m off the table (>= {required} m)", m)
+    return Verdict(False, f"{what} was lifted only {h:.3f} m off the table (< {required} m)", m)
+
+
+def near(
+    trace: Trace,
+    scene: SceneSpec,
+    mover: str,
+    anchor: str,
+    what: str,
+    *,
+    pushed: bool = False,
+    within: float = checks.NEAR_M,
+) -> Verdict:
+    """`mover` placed within `within` m (surface gap) of `anchor` at the end and
+    released; with pushed, also never lifted off the table (lowest point within
+    ON_TABLE_M of the table throughout)."""
+    if (v := null_if_empty(trace)) is not None:
+        return v
+    i, j = trace.index(mover), trace.index(anchor)
+    a, b = kind_info(*spec_of(scene, mover)), kind_info(*spec_of(scene, anchor))
+    start_gap = checks.surface_gap_at(trace, 0, i, a.shape, j, b.shape)
+    gap = checks.final_gap(trace, i, a.shape, j, b.shape)
+    m: dict[str, float] = {"gap_m": gap, "start_gap_m": start_gap, "required_m": within}
+    if pushed:
+        highest = checks.max_height_above_table(trace, i)
+        m["max_lift_m"] = highest
+        if highest > checks.ON_TABLE_M:
+            return Verdict(
+                False,
+                f"{what} left the table ({highest:.3f} m up), so it was not pushed",
+                m,
+            )
+    if not checks.released_at_end(trace, i):
+        return Verdict(False, f"{what} is still held by the gripper at the end", m)
+    if gap <= within:
+        return Verdict(True, f"{what} ended {gap:.3f} m away (<= {within} m)", m)
+    return Verdict(False, f"{what} ended {gap:.3f} m away (> {within} m)", m)
+
+
+def lying_on_side(trace: Trace, name: str, what: str) -> Verdict:
+    """`what` lies on its side at the end: axis tilted >= SIDE_TILT_RAD, on the table."""
+    if (v := null_if_empty(trace)) is not None:
+        return v
+    i = trace.index(name)
+    tilt = checks.tilt_at_end(trace, i)
+    m = {
+        "tilt_rad": tilt,
+        "start_tilt_rad": axis_tilt(trace.quat[0, i]),
+        "required_rad": checks.SIDE_TILT_RAD,
+        "end_lowest_z_m": float(trace.lowest_z[-1, i]),
+    }
+    if not checks.on_table_at_end(trace, i):
+        return Verdict(False, f"{what} is not resting on the table at the end", m)
+    if tilt >= checks.SIDE_TILT_RAD:
+        return Verdict(True, f"{what} lies on its side (tilted {math.degrees(tilt):.0f} deg)", m)
+    return Verdict(
+        False,
+        f"{what} is not lying on its side (tilted {math.degrees(tilt):.0f} deg, needs "
+        f">= {math.degrees(checks.SIDE_TILT_RAD):.0f})",
+        m,
+    )
+
+
+def inside(trace: Trace, scene: SceneSpec, item: str, container: str, what: str) -> Verdict:
+    """`item` inside `container` at the end: its centre within the container's inner
+    radius of the container's axis, its lowest point below the rim, released."""
+    if (v := null_if_empty(trace)) is not None:
+        return v
+    i, j = trace.index(item), trace.index(container)
+    info = kind_info(*spec_of(scene, container))
+    if info.container is None:
+        raise ValueError(f"{container!r} ({info.kind}) is not a container")
+    offset = checks.horizontal_offset(trace, i, j)
+    rim_z = float(trace.lowest_z[-1, j]) + info.container.rim_height
+    low = float(trace.lowest_z[-1, i])
+    m = {
+        "offset_m": offset,
+        "inner_radius_m": info.container.inner_radius,
+        "lowest_z_m": low,
+        "rim_z_m": rim_z,
+    }
+    if not checks.released_at_end(trace, i):
+        return Verdict(False, f"{what} is still held by the gripper at the end", m)
+    if offset < info.container.inner_radius and low < rim_z:
+        return Verdict(True, f"{what} is inside ({offset:.3f} m from the centre, below the rim)", m)
+    if offset >= info.container.inner_radius:
+        return Verdict(
+            False,
+            f"{what} is not inside: {offset:.3f} m from the centre (inner radius "
+            f"{info.container.inner_radius:.3f} m)",
+            m,
+        )
+    return Verdict(False, f"{what} is above the rim, not inside ({low:.3f} m >= {rim_z:.3f} m)", m)
+
+
+def moved_along(
+    trace: Trace,
+    name: str,
+    direction: tuple[float, float],
+    what: str,
+    *,
+    required: float = checks.LIFT_M,
+    pushed: bool = False,
+) -> Verdict:
+    """`what` moved at least `required` m along the unit `direction` (x, y) between the
+    first and last samples; with pushed, it also never left the table."""
+    if (v := null_if_empty(trace)) is not None:
+        return v
+    i = trace.index(name)
+    d = checks.displacement(trace, i)
+    along = float(np.dot(d[:2], np.asarray(direction)))
+    m = {"moved_m": along, "required_m": required}
+    if pushed:
+        highest = checks.max_height_above_table(trace, i)
+        m["max_lift_m"] = highest
+        if highest > checks.ON_TABLE_M:
+            return Verdict(
+                False, f"{what} left the table ({highest:.3f} m up), so it was not pushed", m
+            )
+    if along >= required:
+        return Verdict(True, f"{what} moved {along:.3f} m (>= {required} m)", m)
+    return Verdict(False, f"{what} moved only {along:.3f} m (< {required} m)", m)

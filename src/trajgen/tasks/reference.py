@@ -1,0 +1,289 @@
+"""Shared pieces of the scripted reference policies (not a language model).
+
+A reference policy reads the conversation as a model would: it parses the
+printed detect_object output from the user messages (never the simulator),
+decides from those numbers, and replies with a few lines of reasoning and
+```python blocks that define their own helpers (HELPERS, run in the sandbox
+like any model code) and call detect_object / execute_trajectory /
+open_gripper / close_gripper / task_completed.
+
+A task writes only its plan: `plan(seen) -> Script`. `seen.get(query)` returns
+the detections printed for that query; when the query has not been asked yet
+it raises NeedDetection and `scripted_policy` replies with the detect_object
+calls first. Every reply starts with REFERENCE_LABEL.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+from trajgen.tasks.base import MessageLike, ReferencePolicy
+
+__all__ = [
+    "HELPERS",
+    "REFERENCE_LABEL",
+    "START_POSE",
+    "Detection",
+    "NeedDetection",
+    "Pose",
+    "Printout",
+    "Script",
+    "Seen",
+    "parse_detections",
+    "scripted_policy",
+]
+
+REFERENCE_LABEL = "[scripted reference policy, not a language model]"
+
+START_POSE = (0.0, 0.35, 0.4, 0.0)
+"""[x, y, z, yaw] m, rad: the start pose assumed when the system prompt states none."""
+
+HELPERS = '''\
+import math
+
+
+def linear(start, end, n):
+    """n poses [x, y, z, yaw] evenly spaced from start (excluded) to end (included)."""
+    return [[s + (e - s) * (i + 1) / n for s, e in zip(start, end)] for i in range(n)]
+
+
+def points_for(start, end, spacing=0.006):
+    """How many poses to use between two poses: one every `spacing` metres, at least 10."""
+    return max(10, math.ceil(math.dist(start[:3], end[:3]) / spacing))
+'''
+
+_HEADER = re.compile(r'detect_object\("(?P<query>[^"]*)"\): (?P<rest>[^\n]*)')
+_NUM = r"(-?\d+(?:\.\d+)?)"
+_LINE = re.compile(
+    rf"^(?P<name>[^:\n]+): position \[{_NUM}, {_NUM}, {_NUM}\], width {_NUM}, length {_NUM}, "
+    rf"height {_NUM}, yaw_width {_NUM}, yaw_length {_NUM}\s*$",
+    re.MULTILINE,
+)
+_START = re.compile(
+    rf"start[^\[\n]*\[\s*{_NUM}\s*,\s*{_NUM}\s*,\s*{_NUM}\s*,\s*{_NUM}\s*\]", re.IGNORECASE
+)
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One printed instance: name ("can 2"), position [x, y, z] (z halfway up), width <=
+    length, height (table to top), yaw_width / yaw_length (rad): m and rad as printed."""
+
+    name: str
+    x: float
+    y: float
+    z: float
+    width: float
+    length: float
+    height: float
+    yaw_width: float
+    yaw_length: float
+
+    @property
+    def top(self) -> float:
+        """m, the object's top above the table."""
+        return self.height
+
+
+@dataclass(frozen=True)
+class Printout:
+    """One detect_object section: the query, its instances, and the visible list when
+    nothing matched (empty otherwise)."""
+
+    query: str
+    detections: tuple[Detection, ...]
+    visible: tuple[str, ...] = ()
+
+
+def parse_detections(text: str) -> list[Printout]:
+    """Every detect_object section printed in `text`, in order."""
+    heads = list(_HEADER.finditer(text))
+    out: list[Printout] = []
+    for k, h in enumerate(heads):
+        body = text[h.end() : heads[k + 1].start() if k + 1 < len(heads) else len(text)]
+        rest = h.group("rest")
+        visible: tuple[str, ...] = ()
+        if "nothing matches" in rest:
+            m = re.search(r"Visible: (.*)\.\s*$", rest)
+            if m and m.group(1) != "no objects":
+                visible = tuple(v.strip() for v in m.group(1).split(","))
+            out.append(Printout(h.group("query"), (), visible))
+            continue
+        dets = tuple(
+            Detection(m.group("name").strip(), *(float(m.group(i)) for i in range(2, 10)))
+            for m in _LINE.finditer(body)
+        )
+        out.append(Printout(h.group("query"), dets))
+    return out
+
+
+class NeedDetection(Exception):  # noqa: N818 (a request, not an error)
+    """Raised by a plan that needs detections of queries not asked yet."""
+
+    def __init__(self, queries: Sequence[str]) -> None:
+        super().__init__(", ".join(queries))
+        self.queries = tuple(queries)
+
+
+@dataclass
+class Seen:
+    """The detections printed so far in this attempt, by query."""
+
+    printouts: dict[str, Printout] = field(default_factory=dict)
+
+    def get(self, query: str) -> tuple[Detection, ...]:
+        """The instances printed for `query`; NeedDetection if it was not asked yet."""
+        return self.need(query)[0]
+
+    def need(self, *queries: str) -> list[tuple[Detection, ...]]:
+        """The instances for each query; NeedDetection naming all that are missing."""
+        missing = [q for q in queries if q not in self.printouts]
+        if missing:
+            raise NeedDetection(missing)
+        return [self.printouts[q].detections for q in queries]
+
+    def visible(self, query: str) -> tuple[str, ...]:
+        """What the printout listed as visible when `query` matched nothing."""
+        self.need(query)
+        return self.printouts[query].visible
+
+
+Pose = tuple[float, float, float, float]
+
+
+def _fmt(v: float) -> str:
+    return f"{round(v, 3) + 0.0:.3f}"
+
+
+def _pose_text(p: Pose) -> str:
+    return "[" + ", ".join(_fmt(v) for v in p) + "]"
+
+
+@dataclass
+class Script:
+    """A reply being written: reasoning lines, then one python block per step."""
+
+    start: Pose
+    reasoning: list[str] = field(default_factory=list)
+    blocks: list[str] = field(default_factory=list)
+    pose: Pose = (0.0, 0.0, 0.0, 0.0)
+    step: int = 0
+
+    def __post_init__(self) -> None:
+        self.pose = self.start
+        self.blocks.append(f"pose_0 = {_pose_text(self.start)}  # where the gripper starts")
+
+    def say(self, line: str) -> Script:
+        self.reasoning.append(line)
+        return self
+
+    def move(
+        self, why: str, x: float, y: float, z: float, yaw: float, spacing: float = 0.006
+    ) -> Script:
+        """One sub-trajectory: straight line from the current pose, a pose every `spacing` m."""
+        self.step += 1
+        k = self.step
+        target: Pose = (x, y, z, yaw)
+        self.blocks.append(
+            f"# Step {k}: {why}\n"
+            f"pose_{k} = {_pose_text(target)}\n"
+            f"trajectory_{k} = linear(pose_{k - 1}, pose_{k}, points_for(pose_{k - 1}, pose_{k}, "
+            f"{spacing}))\n"
+            f"execute_trajectory(trajectory_{k})"
+        )
+        self.pose = target
+        return self
+
+    def grip(self, close: bool, why: str) -> Script:
+        call = "close_gripper()" if close else "open_gripper()"
+        self.blocks[-1] += f"\n{call}  # {why}"
+        return self
+
+    def render(self, done: bool = True) -> str:
+        """The reply text: label, reasoning, the code blocks (the last calls task_completed())."""
+        blocks = list(self.blocks)
+        if done:
+            blocks[-1] += "\ntask_completed()"
+        head = "\n".join([REFERENCE_LABEL, *self.reasoning])
+        return head + "\n\n" + "\n\n".join(f"```python\n{b}\n```" for b in blocks)
+
+
+def _start_pose(messages: Sequence[MessageLike]) -> Pose:
+    for m in messages:
+        if m.role == "system":
+            found = _START.search(m.content)
+            if found:
+                x, y, z, yaw = (float(found.group(i)) for i in range(1, 5))
+                return (x, y, z, yaw)
+    return START_POSE
+
+
+_CODE = re.compile(r"```(?:python|py)?\s*\n(.*?)```", re.DOTALL)
+
+
+def _called_completed(reply: str) -> bool:
+    return any("task_completed()" in b for b in _CODE.findall(reply))
+
+
+def scripted_policy(instruction: str, plan: Callable[[Seen, Pose], Script]) -> ReferencePolicy:
+    """A reference policy from a task's plan.
+
+    The attempt in progress begins at the last user message that contains the
+    instruction (a re-plan repeats it). In it: detections first (as the plan
+    asks for them, helpers defined in the same block), then the plan's reply;
+    after task_completed(), a success-detection request is answered with
+    task_completed() and anything else (a summary request) with a short text.
+    """
+
+    def policy(messages: Sequence[MessageLike]) -> str:
+        begin = 0
+        for i, m in enumerate(messages):
+            if m.role == "user" and instruction in m.content:
+                begin = i
+        attempt = list(messages[begin:])
+        replies = [m.content for m in attempt if m.role == "assistant"]
+        if any(_called_completed(r) for r in replies):
+            last = attempt[-1].content if attempt and attempt[-1].role == "user" else ""
+            if "task_failed" in last:
+                return (
+                    f"{REFERENCE_LABEL}\nThe scripted reference does not judge from the tracks; "
+                    "it reports that its plan ran to the end.\n\n```python\ntask_completed()\n```"
+                )
+            return (
+                f"{REFERENCE_LABEL}\nSummary: the scripted reference detected the objects the "
+                f"instruction names and executed its fixed plan for: {instruction}."
+            )
+        seen = Seen()
+        for m in attempt:
+            if m.role == "user":
+                for p in parse_detections(m.content):
+                    seen.printouts[p.query] = p
+        helpers_defined = any("def linear(" in r for r in replies)
+        try:
+            script = plan(seen, _start_pose(messages))
+        except (ValueError, IndexError) as exc:
+            return (
+                f"{REFERENCE_LABEL}\nThe detections do not show what this plan needs ({exc}); "
+                "the scripted reference stops here.\n\n```python\ntask_completed()\n```"
+            )
+        except NeedDetection as need:
+            calls = "\n".join(f'detect_object("{q}")' for q in need.queries)
+            code = calls if helpers_defined else HELPERS + "\n\n" + calls
+            what = ", ".join(f'"{q}"' for q in need.queries)
+            return (
+                f"{REFERENCE_LABEL}\nFirst I need to know where things are: I will detect {what}, "
+                f"and define the trajectory helpers I will use.\n\n```python\n{code}\n```"
+            )
+        if not helpers_defined:
+            script.blocks[0] = HELPERS + "\n\n" + script.blocks[0]
+        return script.render()
+
+    return policy
+
+
+def angle_between(a: float, b: float) -> float:
+    """rad in [0, pi]: the difference of two angles."""
+    return abs(math.remainder(a - b, 2 * math.pi))

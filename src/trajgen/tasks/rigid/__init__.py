@@ -1,0 +1,1 @@
+"""The paper's 18 tasks on rigid objects, one module each."""

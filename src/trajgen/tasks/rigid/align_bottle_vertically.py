@@ -1,0 +1,88 @@
+"""align the bottle vertically."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import checks
+from trajgen.tasks.base import Task, Verdict
+from trajgen.tasks.geometry import yaw_of_axis
+from trajgen.tasks.judge import null_if_empty
+from trajgen.tasks.layout import Item, Region, place
+from trajgen.tasks.motions import grasp_height, pick_up
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+
+INSTRUCTION = "align the bottle vertically"
+TOLERANCE_RAD = math.radians(15.0)
+"""rad, how far from the table's y-axis (top-bottom) the lying bottle may point."""
+
+
+def build_scene(rng: np.random.Generator) -> SceneSpec:
+    off = float(rng.uniform(math.radians(35), math.radians(90))) * float(rng.choice([-1, 1]))
+    return place(
+        rng,
+        [
+            Item(
+                "bottle",
+                "bottle",
+                Region(-0.15, 0.15, 0.42, 0.56),
+                yaw=math.pi / 2 + off,
+                lying=True,
+            )
+        ],
+        clearance=0.12,
+    )
+
+
+def check(trace: Trace, scene: SceneSpec) -> Verdict:
+    """The bottle lies on its side at the end with its axis within TOLERANCE_RAD of the
+    y-axis (pointing at the top or bottom edge of the table)."""
+    if (v := null_if_empty(trace)) is not None:
+        return v
+    i = trace.index("bottle")
+    tilt = checks.tilt_at_end(trace, i)
+    heading = yaw_of_axis(trace.quat[-1, i])
+    off = abs(math.remainder(heading - math.pi / 2, math.pi))
+    m = {"tilt_rad": tilt, "off_axis_rad": off, "tolerance_rad": TOLERANCE_RAD}
+    if not checks.on_table_at_end(trace, i) or tilt < checks.SIDE_TILT_RAD:
+        return Verdict(False, "the bottle is not lying on its side on the table at the end", m)
+    if off <= TOLERANCE_RAD:
+        return Verdict(
+            True, f"the bottle lies along the y-axis ({math.degrees(off):.0f} deg off)", m
+        )
+    return Verdict(
+        False,
+        f"the bottle points {math.degrees(off):.0f} deg away from the table's top-bottom axis "
+        f"(> {math.degrees(TOLERANCE_RAD):.0f})",
+        m,
+    )
+
+
+def plan(seen: Seen, start: Pose) -> Script:
+    (bottle,) = seen.get("bottle")
+    s = Script(start).say(
+        f"The bottle lies on its side; its long side points at yaw {bottle.yaw_length:.3f}. "
+        "To point it at the top and bottom edges of the table its long side must lie along y, "
+        "so I will grasp it across its middle, lift it a little, turn the gripper to yaw 0 and "
+        "put it down."
+    )
+    pick_up(s, bottle, lift_to=0.10, what="the bottle")
+    s.move("turn the bottle so its long side lies along y", bottle.x, bottle.y, 0.10, 0.0, 0.004)
+    s.move("put it back down", bottle.x, bottle.y, grasp_height(bottle) + 0.008, 0.0, 0.004)
+    s.grip(False, "release the bottle")
+    return s.move("rise clear", bottle.x, bottle.y, 0.2, 0.0)
+
+
+TASK = Task(
+    id="align_bottle_vertically",
+    instruction=INSTRUCTION,
+    tags=("pick", "place", "spatial-reasoning"),
+    criterion="the bottle is rotated such that it is pointing either the top or bottom edge "
+    "of the table while lying on its side",
+    build_scene=build_scene,
+    check=check,
+    reference=scripted_policy(INSTRUCTION, plan),
+)

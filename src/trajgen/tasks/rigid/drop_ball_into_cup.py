@@ -1,0 +1,55 @@
+"""drop the ball into the cup."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks.base import Task, Verdict
+from trajgen.tasks.judge import inside
+from trajgen.tasks.layout import Item, Region, place
+from trajgen.tasks.motions import pick_up
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+
+INSTRUCTION = "drop the ball into the cup"
+
+
+def build_scene(rng: np.random.Generator) -> SceneSpec:
+    first, second = rng.permutation([(-0.28, -0.06), (0.06, 0.28)])
+    return place(
+        rng,
+        [
+            Item("cup", "cup", Region(float(first[0]), float(first[1]), 0.40, 0.60)),
+            Item("ball", "ball", Region(float(second[0]), float(second[1]), 0.38, 0.60)),
+        ],
+    )
+
+
+def check(trace: Trace, scene: SceneSpec) -> Verdict:
+    return inside(trace, scene, "ball", "cup", "the ball")
+
+
+def plan(seen: Seen, start: Pose) -> Script:
+    (ball,), (cup,) = seen.need("ball", "cup")
+    above = cup.top + 0.06
+    s = Script(start).say(
+        f"The cup's opening is at ({cup.x:.3f}, {cup.y:.3f}), {cup.top:.3f} m high. I will pick "
+        f"up the ball, hold it {above - cup.top:.2f} m above the opening and open the gripper."
+    )
+    pick_up(s, ball, lift_to=cup.top + 0.12, what="the ball")
+    _, _, _, yaw = s.pose
+    s.move("carry the ball over the cup", cup.x, cup.y, cup.top + 0.12, yaw)
+    s.move("lower to just above the opening", cup.x, cup.y, above, yaw, spacing=0.004)
+    s.grip(False, "drop the ball")
+    return s.move("rise clear", cup.x, cup.y, cup.top + 0.15, yaw)
+
+
+TASK = Task(
+    id="drop_ball_into_cup",
+    instruction=INSTRUCTION,
+    tags=("pick", "place"),
+    criterion="the ball is placed inside the cup",
+    build_scene=build_scene,
+    check=check,
+    reference=scripted_policy(INSTRUCTION, plan),
+)

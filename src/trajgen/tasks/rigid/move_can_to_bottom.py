@@ -1,0 +1,76 @@
+"""move the can to the bottom of the table."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from trajgen.sim.scene import TABLE
+from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import checks
+from trajgen.tasks.base import Task, Verdict
+from trajgen.tasks.judge import null_if_empty, spec_of
+from trajgen.tasks.kinds import kind_info
+from trajgen.tasks.layout import Item, Region, place
+from trajgen.tasks.motions import carry_to, grasp_height, pick_up
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+
+INSTRUCTION = "move the can to the bottom of the table"
+WITHIN_M = 0.10
+"""m, the paper's "within 10cm of the bottom edge of the table"."""
+
+
+def build_scene(rng: np.random.Generator) -> SceneSpec:
+    other = str(rng.choice(["apple", "orange", "sponge"]))
+    return place(
+        rng,
+        [
+            Item("can", "can", Region(-0.25, 0.25, 0.48, 0.64)),
+            Item(other, other, Region(-0.30, 0.30, 0.40, 0.64)),
+        ],
+    )
+
+
+def check(trace: Trace, scene: SceneSpec) -> Verdict:
+    """The can's nearest footprint point within 10 cm of the table's bottom edge
+    (y_min, the edge nearest the robot), resting on the table, released."""
+    if (v := null_if_empty(trace)) is not None:
+        return v
+    i = trace.index("can")
+    info = kind_info(*spec_of(scene, "can"))
+    world = info.shape.world_points(trace.pos[-1, i], trace.quat[-1, i])
+    gap = float(world[:, 1].min()) - TABLE.y_min
+    m = {"edge_gap_m": gap, "required_m": WITHIN_M, "start_edge_gap_m": 0.0}
+    start = info.shape.world_points(trace.pos[0, i], trace.quat[0, i])
+    m["start_edge_gap_m"] = float(start[:, 1].min()) - TABLE.y_min
+    if not checks.released_at_end(trace, i):
+        return Verdict(False, "the can is still held by the gripper at the end", m)
+    if not checks.on_table_at_end(trace, i):
+        return Verdict(False, "the can is not resting on the table at the end", m)
+    if 0.0 <= gap <= WITHIN_M:
+        return Verdict(True, f"the can ended {gap:.3f} m from the bottom edge (<= {WITHIN_M})", m)
+    return Verdict(False, f"the can ended {gap:.3f} m from the bottom edge (> {WITHIN_M})", m)
+
+
+def plan(seen: Seen, start: Pose) -> Script:
+    (can,) = seen.get("can")
+    gy = TABLE.y_min + 0.06 + can.width / 2
+    gx = math.copysign(max(abs(can.x), 0.22), can.x if can.x != 0 else 1.0)
+    s = Script(start).say(
+        f"The bottom edge of the table is the one nearest the robot, at y = {TABLE.y_min:.3f}. "
+        f"I will carry the can to ({gx:.3f}, {gy:.3f}), 6 cm from that edge, and set it down."
+    )
+    pick_up(s, can, lift_to=0.2, what="the can")
+    return carry_to(s, gx, gy, grasp_height(can) + 0.01, what="the can")
+
+
+TASK = Task(
+    id="move_can_to_bottom",
+    instruction=INSTRUCTION,
+    tags=("pick", "place", "spatial-reasoning"),
+    criterion="the can is placed within 10cm of the bottom edge of the table",
+    build_scene=build_scene,
+    check=check,
+    reference=scripted_policy(INSTRUCTION, plan),
+)

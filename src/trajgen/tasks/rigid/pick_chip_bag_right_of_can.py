@@ -1,0 +1,58 @@
+"""pick the chip bag which is to the right of the can."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks.base import Task, Verdict
+from trajgen.tasks.judge import lifted
+from trajgen.tasks.layout import Item, Region, place
+from trajgen.tasks.motions import pick_up
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+
+INSTRUCTION = "pick the chip bag which is to the right of the can"
+
+
+def build_scene(rng: np.random.Generator) -> SceneSpec:
+    colours = list(rng.permutation(["yellow", "blue", "green"])[:2])
+    return place(
+        rng,
+        [
+            Item("can", "can", Region(-0.05, 0.05, 0.40, 0.60)),
+            Item("chip_bag_1", "chip_bag", Region(-0.34, -0.16, 0.38, 0.62), colour=colours[0]),
+            Item("chip_bag_2", "chip_bag", Region(0.16, 0.34, 0.38, 0.62), colour=colours[1]),
+        ],
+    )
+
+
+def target(scene: SceneSpec) -> str:
+    can = next(o for o in scene.objects if o.kind == "can")
+    right = [o for o in scene.objects if o.kind == "chip_bag" and o.x > can.x]
+    return min(right, key=lambda o: o.x - can.x).name
+
+
+def check(trace: Trace, scene: SceneSpec) -> Verdict:
+    return lifted(trace, target(scene), "the chip bag right of the can")
+
+
+def plan(seen: Seen, start: Pose) -> Script:
+    (can,), bags = seen.need("can", "chip bag")
+    right = [b for b in bags if b.x > can.x]
+    bag = min(right, key=lambda b: b.x - can.x)
+    s = Script(start).say(
+        f"The can is at x = {can.x:.3f}; the chip bag to its right (larger x) is {bag.name} at "
+        f"x = {bag.x:.3f}. I will grasp it across its narrow side and lift it 20 cm."
+    )
+    return pick_up(s, bag, what="the chip bag")
+
+
+TASK = Task(
+    id="pick_chip_bag_right_of_can",
+    instruction=INSTRUCTION,
+    tags=("pick", "spatial-reasoning"),
+    criterion="the chip bag to the right of the can is lifted at least 10cm off the table",
+    build_scene=build_scene,
+    check=check,
+    reference=scripted_policy(INSTRUCTION, plan),
+)

@@ -1,0 +1,57 @@
+"""pick the fruit in the middle."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks.base import Task, Verdict
+from trajgen.tasks.judge import lifted
+from trajgen.tasks.layout import Item, Region, place
+from trajgen.tasks.motions import pick_up
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+
+INSTRUCTION = "pick the fruit in the middle"
+FRUIT = ("apple", "orange", "pear")
+
+
+def build_scene(rng: np.random.Generator) -> SceneSpec:
+    kinds = [str(k) for k in rng.permutation(FRUIT)]
+    bands = [(-0.30, -0.12), (-0.05, 0.05), (0.12, 0.30)]
+    return place(
+        rng,
+        [
+            Item(kind, kind, Region(lo, hi, 0.38, 0.62))
+            for kind, (lo, hi) in zip(kinds, bands, strict=True)
+        ],
+    )
+
+
+def target(scene: SceneSpec) -> str:
+    fruit = sorted((o for o in scene.objects if o.kind in FRUIT), key=lambda o: o.x)
+    return fruit[len(fruit) // 2].name
+
+
+def check(trace: Trace, scene: SceneSpec) -> Verdict:
+    return lifted(trace, target(scene), "the middle fruit")
+
+
+def plan(seen: Seen, start: Pose) -> Script:
+    fruit = sorted(seen.get("fruit"), key=lambda d: d.x)
+    mid = fruit[len(fruit) // 2]
+    s = Script(start).say(
+        f"{len(fruit)} fruit are on the table; sorted by x the middle one is {mid.name} at "
+        f"x = {mid.x:.3f}. I will grasp it around its middle and lift it 20 cm."
+    )
+    return pick_up(s, mid, what="the middle fruit")
+
+
+TASK = Task(
+    id="pick_middle_fruit",
+    instruction=INSTRUCTION,
+    tags=("pick", "spatial-reasoning"),
+    criterion="the horizontally middle fruit is lifted at least 10cm off the table",
+    build_scene=build_scene,
+    check=check,
+    reference=scripted_policy(INSTRUCTION, plan),
+)

@@ -1,0 +1,62 @@
+"""pick up the bowl."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks.base import Task, Verdict
+from trajgen.tasks.judge import lifted
+from trajgen.tasks.layout import Item, Region, place
+from trajgen.tasks.motions import APPROACH_M
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+
+INSTRUCTION = "pick up the bowl"
+WALL_M = 0.006
+"""m, how thick the reference assumes a bowl's rim to be (it grasps the middle of it)."""
+
+
+def build_scene(rng: np.random.Generator) -> SceneSpec:
+    other = str(rng.choice(["apple", "can", "sponge"]))
+    return place(
+        rng,
+        [
+            Item("bowl", "bowl", Region(-0.20, 0.20, 0.44, 0.58)),
+            Item(other, other, Region(-0.30, 0.30, 0.40, 0.64)),
+        ],
+    )
+
+
+def check(trace: Trace, scene: SceneSpec) -> Verdict:
+    return lifted(trace, "bowl", "the bowl")
+
+
+def plan(seen: Seen, start: Pose) -> Script:
+    (rim,) = seen.get("rim of the bowl")
+    r = rim.length / 2 - WALL_M / 2
+    gx, gy = rim.x, rim.y - r
+    z = rim.top - 0.012
+    yaw = -math.pi / 2
+    s = Script(start).say(
+        f"A bowl is too wide to grasp across, so I will pinch its rim: the rim's nearest point "
+        f"to the robot is at ({gx:.3f}, {gy:.3f}), top at {rim.top:.3f} m. The fingers close "
+        "along y there, straddling the wall; then I lift it 30 cm."
+    )
+    s.move("move above the near side of the rim", gx, gy, rim.top + APPROACH_M, yaw)
+    s.grip(False, "open before descending")
+    s.move("lower the fingers around the rim", gx, gy, z, yaw, spacing=0.004)
+    s.grip(True, "pinch the rim")
+    return s.move("lift the bowl", gx, gy, 0.32, yaw, spacing=0.004)
+
+
+TASK = Task(
+    id="pick_up_bowl",
+    instruction=INSTRUCTION,
+    tags=("pick", "object-part"),
+    criterion="the bowl is lifted at least 10cm off the table",
+    build_scene=build_scene,
+    check=check,
+    reference=scripted_policy(INSTRUCTION, plan),
+)

@@ -1,0 +1,62 @@
+"""push the bottle on the left side to the orange."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks.base import Task, Verdict
+from trajgen.tasks.judge import near
+from trajgen.tasks.layout import Item, Region, place
+from trajgen.tasks.motions import leftmost, push
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+
+INSTRUCTION = "push the bottle on the left side to the orange"
+
+
+def build_scene(rng: np.random.Generator) -> SceneSpec:
+    colours = list(rng.permutation(["blue", "green", "white"])[:2])
+    return place(
+        rng,
+        [
+            Item("bottle_1", "bottle", Region(-0.30, -0.16, 0.42, 0.56), colour=colours[0]),
+            Item("orange", "orange", Region(-0.04, 0.08, 0.40, 0.58)),
+            Item("bottle_2", "bottle", Region(0.22, 0.30, 0.44, 0.62), colour=colours[1]),
+        ],
+    )
+
+
+def target(scene: SceneSpec) -> str:
+    return min((o for o in scene.objects if o.kind == "bottle"), key=lambda o: o.x).name
+
+
+def check(trace: Trace, scene: SceneSpec) -> Verdict:
+    return near(trace, scene, target(scene), "orange", "the left bottle", pushed=True)
+
+
+def plan(seen: Seen, start: Pose) -> Script:
+    bottles, (orange,) = seen.need("bottle", "orange")
+    b = leftmost(bottles)
+    heading = math.atan2(orange.y - b.y, orange.x - b.x)
+    gap = math.hypot(orange.x - b.x, orange.y - b.y) - b.width / 2 - orange.width / 2
+    distance = gap - 0.02
+    s = Script(start).say(
+        f"The left bottle is {b.name}; the orange is {gap:.3f} m from it. I will push the "
+        f"bottle low down, slowly, {distance:.3f} m towards the orange so it stays upright "
+        "on the table and stops 2 cm short of it."
+    )
+    return push(s, b, heading, distance, 0.04, what="the left bottle")
+
+
+TASK = Task(
+    id="push_left_bottle_to_orange",
+    instruction=INSTRUCTION,
+    tags=("push", "spatial-reasoning"),
+    criterion="the left bottle is pushed (remains in contact with the table throughout) "
+    "within 5cm of the orange",
+    build_scene=build_scene,
+    check=check,
+    reference=scripted_policy(INSTRUCTION, plan),
+)
