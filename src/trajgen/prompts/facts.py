@@ -1,0 +1,57 @@
+"""The robot's facts the prompt states, passed in by the robot layer so they cannot drift."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from trajgen.trajectory import WorkspaceLimits
+
+__all__ = ["RobotFacts"]
+
+
+@dataclass(frozen=True)
+class RobotFacts:
+    """What the model is told about the robot and its workspace.
+
+    finger_length_m: length of the fingers below the hand, m. max_opening_m: widest gap
+    between the open fingers, m (the widest graspable side). start_pose: [x, y, z, yaw]
+    of the controlled point (midway between the fingertips) at the start, m and rad.
+    workspace: where poses may go. points_per_trajectory: poses in one trajectory at the
+    default speed. table_z_m: height of the table top, m.
+    """
+
+    finger_length_m: float
+    max_opening_m: float
+    start_pose: tuple[float, float, float, float]
+    workspace: WorkspaceLimits
+    points_per_trajectory: int
+    table_z_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not self.finger_length_m > 0 or not self.max_opening_m > 0:
+            raise ValueError(
+                f"finger_length_m and max_opening_m must be positive, got "
+                f"{self.finger_length_m} and {self.max_opening_m}"
+            )
+        if len(self.start_pose) != 4 or not all(math.isfinite(v) for v in self.start_pose):
+            raise ValueError(
+                f"start_pose must be 4 finite numbers [x, y, z, yaw], got {self.start_pose}"
+            )
+        if self.points_per_trajectory < 2:
+            raise ValueError(
+                f"points_per_trajectory must be >= 2, got {self.points_per_trajectory}"
+            )
+
+    def placeholders(self) -> dict[str, str]:
+        """The values the prompt templates may name ($finger_length, ...), as text."""
+        x, y, z, yaw = self.start_pose
+        return {
+            "finger_length": f"{self.finger_length_m:.3f}",
+            "max_opening": f"{self.max_opening_m:.3f}",
+            "start_position": f"[{x:.3f}, {y:.3f}, {z:.3f}]",
+            "start_yaw": f"{yaw:.3f}",
+            "workspace": self.workspace.describe(),
+            "points_per_trajectory": str(self.points_per_trajectory),
+            "table_z": f"{self.table_z_m:.3f}",
+        }
