@@ -133,21 +133,28 @@ def points_to_box(
     table. pixel_size: m, one pixel's footprint (for the edge padding).
     None when fewer than params.min_pixels finite points remain."""
     p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    p = p[np.isfinite(p).all(axis=1)]
+    return _box_of_finite(p[np.isfinite(p).all(axis=1)], pixel_size, params)
+
+
+def _box_of_finite(
+    p: NDArray[np.float64], pixel_size: float, params: BoxFitParams
+) -> Box3D | None:
     if p.shape[0] < params.min_pixels:
         return None
     above = p[:, 2] >= params.table_z + params.min_height
-    if above.sum() >= params.min_pixels:
+    n_above = int(np.count_nonzero(above))
+    if params.min_pixels <= n_above < p.shape[0]:
         p = p[above]
-    xy = p[:, :2].astype(np.float32)
-    rect = cv2.minAreaRect(xy)
-    hull_area = float(cv2.contourArea(cv2.convexHull(xy)))
+    # The rectangle of the hull is the rectangle of the points; the hull also gives `fill`.
+    hull = cv2.convexHull(p[:, :2].astype(np.float32))
+    rect = cv2.minAreaRect(hull)
+    hull_area = float(cv2.contourArea(hull))
     corners = cv2.boxPoints(rect).astype(np.float64)
     # Centre from the corners in float64: minAreaRect's own centre is float32.
     centre = corners.mean(axis=0)
     s1 = corners[1] - corners[0]
     s2 = corners[2] - corners[1]
-    l1, l2 = float(np.hypot(*s1)), float(np.hypot(*s2))
+    l1, l2 = math.hypot(s1[0], s1[1]), math.hypot(s2[0], s2[1])
     pad = params.pixel_pad * pixel_size
     if l1 <= l2:
         width, length, short_dir, long_dir = l1, l2, s1, s2
@@ -205,4 +212,4 @@ def fit_box(
         return None
     rows, cols, z = rows[ok], cols[ok], z[ok]
     points = camera.deproject_pixels(cols, rows, z)
-    return points_to_box(points, camera.ground_sample(float(z.mean())), params)
+    return _box_of_finite(points, camera.ground_sample(float(z.mean())), params)
