@@ -1,0 +1,142 @@
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from trajgen.sim import (
+    OBJECT_KINDS,
+    TABLE,
+    ObjectSpec,
+    SceneError,
+    SceneSpec,
+    UnknownObjectError,
+    UnknownRobotError,
+    World,
+    build_scene,
+)
+
+ALL_KINDS = tuple(
+    ObjectSpec(f"{k}_1", k, -0.45 + 0.3 * (i % 4), 0.2 + 0.18 * (i // 4))
+    for i, k in enumerate(sorted(OBJECT_KINDS))
+)
+
+
+@pytest.fixture(scope="module")
+def all_kinds_world() -> World:
+    return World(SceneSpec(ALL_KINDS))
+
+
+def test_every_kind_rests_on_the_table(all_kinds_world: World) -> None:
+    w = all_kinds_world
+    w.reset()
+    start = {n: w.object_pose(n).pos for n in w.object_names}
+    w.start_recording()
+    w.step_for(0.5)
+    tr = w.stop_recording().trace
+    for i, name in enumerate(w.object_names):
+        moved = np.linalg.norm(w.object_pose(name).pos - start[name])
+        assert moved < 0.005, f"{name} moved {moved:.4f} m on its own"
+        assert abs(tr.lowest_z[-1, i]) < 0.002, f"{name} bottom at {tr.lowest_z[-1, i]:.4f} m"
+        assert tr.touching_table[-1, i], name
+
+
+def test_objects_have_their_sizes_and_masses(all_kinds_world: World) -> None:
+    m = all_kinds_world.model
+    can = all_kinds_world.built.object("can_1")
+    g = can.collision_geom_ids[0]
+    assert m.geom_size[g][0] * 2 == pytest.approx(0.066, abs=1e-3)
+    assert m.geom_size[g][1] * 2 == pytest.approx(0.12, abs=1e-3)
+    for obj in all_kinds_world.built.objects:
+        assert m.body_subtreemass[obj.body_id] == pytest.approx(obj.kind.mass, rel=0.1), obj.name
+
+
+def test_table_reaches_in_front_of_the_robot() -> None:
+    assert TABLE.contains(0.0, 0.2)
+    assert TABLE.contains(0.0, 0.3)
+    assert not TABLE.contains(0.0, TABLE.y_min - 0.01)
+    assert TABLE.y_min <= 0.15
+
+
+def test_labels_give_each_object_and_part_its_own_id(all_kinds_world: World) -> None:
+    built = all_kinds_world.built
+    ids = [o.seg_id for o in built.objects] + [
+        i for o in built.objects for i in o.part_seg_ids.values()
+    ]
+    assert len(ids) == len(set(ids)) == len(built.labels)
+    assert 0 not in ids
+    parts = {(lab.category, lab.part) for lab in built.labels.values() if lab.part}
+    assert {("bowl", "rim"), ("pan", "handle"), ("mug", "handle")} <= parts
+    for obj in built.objects:
+        lab = built.labels[obj.seg_id]
+        assert lab.object_name == obj.name and lab.part is None
+        assert lab.category == obj.kind.category and lab.colour
+        assert set(built.geom_seg[list(obj.geom_ids)]) <= {obj.seg_id, *obj.part_seg_ids.values()}
+    robot_and_table = [*built.robot_geom_ids, built.table_geom_id]
+    assert not built.geom_seg[robot_and_table].any()
+
+
+def test_unknown_kind_and_robot_name_the_valid_ones() -> None:
+    with pytest.raises(UnknownObjectError, match=r"valid kinds: .*'bowl'.*'can'"):
+        build_scene(SceneSpec((ObjectSpec("x", "teapot", 0.0, 0.5),)))
+    with pytest.raises(UnknownRobotError, match="valid robots: \\['panda'\\]"):
+        build_scene(SceneSpec(()), robot="sawyer")
+
+
+def test_bad_scenes_are_refused() -> None:
+    with pytest.raises(SceneError, match="repeated: \\['a'\\]"):
+        build_scene(SceneSpec((ObjectSpec("a", "can", 0, 0.5), ObjectSpec("a", "can", 0.2, 0.5))))
+    with pytest.raises(SceneError, match="off the table"):
+        build_scene(SceneSpec((ObjectSpec("a", "can", 0.0, 1.5),)))
+    with pytest.raises(KeyError, match="valid colours"):
+        build_scene(SceneSpec((ObjectSpec("a", "can", 0.0, 0.5, colour="mauve"),)))
+
+
+def test_same_spec_builds_the_same_scene() -> None:
+    spec = SceneSpec(
+        (ObjectSpec("c", "can", 0.1, 0.5, yaw=0.3), ObjectSpec("b", "bowl", -0.2, 0.4))
+    )
+    a, b = World(spec), World(spec)
+    assert np.array_equal(a.data.qpos, b.data.qpos)
+    assert np.array_equal(a.model.geom_size, b.model.geom_size)
+    a.step(200)
+    b.step(200)
+    assert np.array_equal(a.data.qpos, b.data.qpos)
+    assert a.object_pose("c").yaw == pytest.approx(0.3, abs=1e-3)
+
+
+def test_containers_hold_what_should_fit() -> None:
+    w = World(
+        SceneSpec(
+            (
+                ObjectSpec("bowl", "bowl", -0.15, 0.5),
+                ObjectSpec("apple", "apple", 0.25, 0.6),
+                ObjectSpec("cup", "cup", 0.15, 0.5),
+                ObjectSpec("ball", "ball", 0.3, 0.3),
+            )
+        )
+    )
+    w.set_object_pose("apple", [-0.15, 0.5, 0.12])
+    w.set_object_pose("ball", [0.15, 0.5, 0.15])
+    w.step_for(1.5)
+    apple, ball = w.object_pose("apple").pos, w.object_pose("ball").pos
+    assert np.hypot(apple[0] + 0.15, apple[1] - 0.5) < 0.03 and apple[2] < 0.06
+    assert np.hypot(ball[0] - 0.15, ball[1] - 0.5) < 0.015 and ball[2] < 0.04
+
+
+def test_yawed_objects_and_fixed_objects() -> None:
+    w = World(
+        SceneSpec(
+            (
+                ObjectSpec("bag", "chip_bag", 0.0, 0.5, yaw=math.pi / 2),
+                ObjectSpec("plate", "plate", 0.2, 0.5, fixed=True),
+            )
+        )
+    )
+    bag = w.built.object("bag")
+    assert bag.qpos_adr >= 0 and w.built.object("plate").qpos_adr == -1
+    xmat = w.data.xmat[bag.body_id].reshape(3, 3)
+    assert abs(xmat[1, 0]) == pytest.approx(1.0, abs=1e-6)  # long side along y
+    assert w.model.body_jntnum[w.built.object("plate").body_id] == 0
+    assert w.model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+    assert w.model.opt.impratio == 10.0
