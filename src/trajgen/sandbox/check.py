@@ -98,6 +98,7 @@ class _Checker(ast.NodeVisitor):
         self._check_name(node, node.id, "name")
 
     def visit_Attribute(self, node: ast.Attribute) -> None:
+        self.generic_visit(node)  # report the leftmost violation of a chain first
         attr = node.attr
         if attr.startswith("__") and attr.endswith("__"):
             raise _ViolationError(
@@ -112,7 +113,6 @@ class _Checker(ast.NodeVisitor):
                 )
         if attr in DENIED_ATTRIBUTES or attr in FORBIDDEN_NAMES:
             raise _ViolationError(node, f"attribute '.{attr}' is not available in the sandbox")
-        self.generic_visit(node)
 
     def _check_def_name(self, node: ast.AST, name: str) -> None:
         if name in FORBIDDEN_NAMES:

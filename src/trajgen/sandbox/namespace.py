@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import builtins
 import importlib
+import sys
 import types
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -106,10 +107,23 @@ def _stand_in(name: str, module: types.ModuleType, children: Mapping[str, Any]) 
 def build_modules() -> dict[str, Any]:
     """Import every allowed module and build its stand-in (deepest first)."""
     stand_ins: dict[str, Any] = {}
+    for name in _PRELOAD:
+        importlib.import_module(name)
     for name in sorted(ALLOWED_MODULES, key=lambda n: -n.count(".")):
         module = importlib.import_module(name)
         stand_ins[name] = _stand_in(name, module, stand_ins)
     return stand_ins
+
+
+# numpy's C code imports its own helpers through the calling frame's
+# __builtins__.__import__ (e.g. numpy._core.arrayprint on the first str() of an
+# array). Those already-loaded internals are let through to numpy; model code
+# cannot name them (the static check admits only ALLOWED_MODULES in import
+# statements and no __import__ or __builtins__).
+_INTERNAL_PREFIXES = ("numpy.",)
+# Loaded lazily by numpy functions model code may call; imported at start-up
+# because the confined worker cannot read files afterwards.
+_PRELOAD = ("numpy.ma", "numpy._core.arrayprint", "numpy._core._internal", "numpy._core._methods")
 
 
 def _make_import(modules: Mapping[str, Any]) -> Callable[..., Any]:
@@ -122,6 +136,8 @@ def _make_import(modules: Mapping[str, Any]) -> Callable[..., Any]:
         fromlist: tuple[str, ...] | list[str] | None = (),
         level: int = 0,
     ) -> Any:
+        if level == 0 and name in sys.modules and name.startswith(_INTERNAL_PREFIXES):
+            return sys.modules[name] if fromlist else sys.modules[name.partition(".")[0]]
         if level != 0 or name not in modules:
             raise ImportError(
                 f"import of '{name}' is not allowed in the sandbox; allowed modules: {allowed}"

@@ -1,0 +1,68 @@
+"""Shared fixtures for the sandbox tests: real worker processes, no mocks."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from trajgen.sandbox import Reply, Sandbox, SandboxLimits
+from trajgen.trajectory import validate_trajectory
+
+SECRET = "trajgen-test-secret-7f3a9c"
+
+FAST_LIMITS = SandboxLimits(timeout_s=1.0, cpu_s=3, memory_bytes=768 << 20, max_output_chars=4000)
+
+
+class RobotStub:
+    """Handlers shaped like the agent's: they record what they were given."""
+
+    def __init__(self) -> None:
+        self.trajectories: list[list[list[float]]] = []
+        self.gripper: list[str] = []
+
+    def detect_object(self, name: str) -> None:
+        print(f"{name}: center [0.100, 0.500, 0.030] m, size [0.060, 0.060, 0.060] m")
+
+    def execute_trajectory(self, poses: Any) -> None:
+        validate_trajectory(poses)
+        self.trajectories.append(poses)
+
+    def open_gripper(self) -> None:
+        self.gripper.append("open")
+
+    def close_gripper(self) -> None:
+        self.gripper.append("close")
+
+    def task_completed(self) -> Reply:
+        return Reply(value=True, text="task_completed: checking the object tracks")
+
+    def api(self) -> dict[str, Any]:
+        return {
+            "detect_object": self.detect_object,
+            "execute_trajectory": self.execute_trajectory,
+            "open_gripper": self.open_gripper,
+            "close_gripper": self.close_gripper,
+            "task_completed": self.task_completed,
+        }
+
+
+@pytest.fixture
+def robot() -> RobotStub:
+    return RobotStub()
+
+
+@pytest.fixture
+def sandbox(robot: RobotStub, monkeypatch: pytest.MonkeyPatch) -> Iterator[Sandbox]:
+    monkeypatch.setenv("TRAJGEN_SECRET_API_KEY", SECRET)
+    with Sandbox(robot.api(), FAST_LIMITS) as sb:
+        yield sb
+
+
+@pytest.fixture
+def sentinel(tmp_path: Path) -> Path:
+    path = tmp_path / "sentinel.txt"
+    path.write_text("untouched")
+    return path
