@@ -18,6 +18,7 @@ from trajgen.perception.detect import (
     format_detections,
 )
 from trajgen.perception.labels import Query, parse_query
+from trajgen.perception.models import MaskModel, ModelSegmenter
 from trajgen.perception.segment import (
     Detection,
     SegmentationError,
@@ -34,6 +35,8 @@ __all__ = [
     "Camera",
     "Detection",
     "DetectionResult",
+    "MaskModel",
+    "ModelSegmenter",
     "Query",
     "SegmentationError",
     "Segmenter",

@@ -136,9 +136,7 @@ def points_to_box(
     return _box_of_finite(p[np.isfinite(p).all(axis=1)], pixel_size, params)
 
 
-def _box_of_finite(
-    p: NDArray[np.float64], pixel_size: float, params: BoxFitParams
-) -> Box3D | None:
+def _box_of_finite(p: NDArray[np.float64], pixel_size: float, params: BoxFitParams) -> Box3D | None:
     if p.shape[0] < params.min_pixels:
         return None
     above = p[:, 2] >= params.table_z + params.min_height

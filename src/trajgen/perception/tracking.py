@@ -202,8 +202,8 @@ def format_tracks(tracks: Tracks, max_rows: int = 10) -> str:
     if max_rows < 2:
         raise ValueError(f"max_rows must be >= 2 (first and last sample); got {max_rows}")
     lines = [
-        f"Object tracks ({tracks.source}): t in s; x, y, z of the box centre and top (of the "
-        "box) in m; yaw in rad (of the width side, unwrapped)."
+        f"Object tracks ({tracks.source}); t: s; x, y, z: box centre, m; top: box top z, m; "
+        "yaw: rad, direction of the width side, unwrapped across samples."
     ]
     for tr in tracks.tracks:
         size = (
