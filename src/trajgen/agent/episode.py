@@ -1,0 +1,179 @@
+"""One episode end to end: scene -> world -> conversation -> verdicts -> record and video."""
+
+from __future__ import annotations
+
+import subprocess
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+from trajgen.agent.config import EpisodeConfig
+from trajgen.agent.environment import SimEnvironment
+from trajgen.agent.loop import run_attempts
+from trajgen.agent.observer import EpisodeObserver
+from trajgen.agent.prompting import VariantPrompts
+from trajgen.agent.record import EpisodeRecord
+from trajgen.agent.runner import SandboxJudge, SandboxRunner
+from trajgen.llm import LLM, Message, ReferenceLLM
+from trajgen.prompts import RobotFacts, api_functions
+from trajgen.robots import SimPanda
+from trajgen.tasks import Task, episode_rng, get_task
+
+__all__ = [
+    "REFERENCE_JUDGE_REPLY",
+    "Provenance",
+    "episode_id",
+    "provenance",
+    "reference_llm",
+    "robot_facts",
+    "run_episode",
+]
+
+POINTS_PER_TRAJECTORY = 100
+
+REFERENCE_JUDGE_REPLY = (
+    "[scripted reference policy, not a language model] The scripted reference does not "
+    "judge its own attempts; it always reports completion.\n```python\ntask_completed()\n```"
+)
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """The code an episode ran: git commit (None outside a checkout) and uncommitted changes."""
+
+    commit: str | None
+    dirty: bool | None
+
+
+@cache
+def provenance() -> Provenance:
+    """The git state of the trajgen source tree (cached per process)."""
+    root = Path(__file__).resolve().parents[3]
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True,
+            timeout=10,
+        ).stdout.strip()  # fmt: skip
+        status = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+            capture_output=True, text=True, check=True, timeout=10,
+        ).stdout  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return Provenance(None, None)
+    return Provenance(commit or None, bool(status.strip()))
+
+
+def robot_facts(robot: SimPanda) -> RobotFacts:
+    """What the prompt tells the model about this robot, from the robot itself."""
+    g = robot.gripper
+    home = robot.ee_pose()
+    return RobotFacts(
+        finger_length_m=g.finger_length,
+        max_opening_m=g.max_opening,
+        start_pose=(round(home.x, 3), round(home.y, 3), round(home.z, 3), round(home.yaw, 3)),
+        workspace=robot.limits,
+        points_per_trajectory=POINTS_PER_TRAJECTORY,
+    )
+
+
+def reference_llm(task: Task) -> ReferenceLLM:
+    """The task's scripted reference policy behind the LLM interface (not a language model)."""
+    return ReferenceLLM(task.reference, policy_name=task.id)
+
+
+def _reference_judge(messages: Sequence[Message]) -> str:
+    return REFERENCE_JUDGE_REPLY
+
+
+def episode_id(task_id: str, trial: int, seed: int) -> str:
+    return f"{task_id}-trial{trial}-seed{seed}"
+
+
+def run_episode(
+    task: Task | str,
+    llm: LLM | None = None,
+    *,
+    trial: int = 0,
+    seed: int = 0,
+    config: EpisodeConfig | None = None,
+    out_dir: Path | None = None,
+    observer: EpisodeObserver | None = None,
+    judge_llm: LLM | None = None,
+) -> EpisodeRecord:
+    """Run one episode of task with llm (default: the task's scripted reference policy).
+
+    trial, seed: choose the scene (every variant of an experiment sees the same
+    scene for the same pair). out_dir: where the record (<id>.json) and the
+    video (<id>.mp4) go; None keeps nothing on disk. judge_llm: who judges
+    success from the tracks (default: llm; for the scripted reference, a
+    scripted judge that always reports completion).
+    """
+    t0 = time.perf_counter()
+    task = get_task(task) if isinstance(task, str) else task
+    config = config or EpisodeConfig()
+    model = llm or reference_llm(task)
+    judge_model = judge_llm or (model if model.is_llm else ReferenceLLM(_reference_judge))
+    variant = config.variant()
+    scene = task.build_scene(episode_rng(task.id, trial, seed))
+    env = SimEnvironment(task, scene, config)
+    t_built = time.perf_counter()
+    allowed = {fn.__name__ for fn in api_functions(variant)}
+    handlers = env.api()
+    runner = SandboxRunner(
+        {k: v for k, v in handlers.items() if k in allowed},
+        trajectory_handler=handlers["execute_trajectory"],
+    )
+    judge = SandboxJudge()
+    try:
+        outcome = run_attempts(
+            instruction=task.instruction,
+            llm=model,
+            judge_llm=judge_model,
+            env=env,
+            runner=runner,
+            prompts=VariantPrompts(variant, robot_facts(env.robot)),
+            judge=judge,
+            config=config,
+            observer=observer,
+        )
+        ident = episode_id(task.id, trial, seed)
+        video = env.write_video(out_dir / f"{ident}.mp4") if out_dir is not None else None
+    finally:
+        runner.close()
+        judge.close()
+        env.close()
+    last = outcome.attempts[-1]
+    judged = last.judgement
+    prov = provenance()
+    wall = time.perf_counter() - t0
+    record = EpisodeRecord(
+        task_id=task.id,
+        instruction=task.instruction,
+        trial=trial,
+        seed=seed,
+        llm=model.name,
+        scripted_reference=not model.is_llm,
+        config=config.model_dump(),
+        attempts=outcome.attempts,
+        success_ground_truth=None if last.ground_truth is None else last.ground_truth.success,
+        success_model=None if judged is None or judged.verdict == "unclear"
+        else judged.verdict == "completed",
+        end_reason=outcome.end_reason,
+        turns=outcome.turns,
+        tokens=outcome.tokens,
+        wall_s=wall,
+        timings={
+            "build_s": t_built - t0,
+            "llm_s": outcome.llm_s,
+            "sim_s": sum(a.sim_time_s for a in outcome.attempts),
+            "wall_s": wall,
+        },
+        video=None if video is None else video.name,
+        git_commit=prov.commit,
+        git_dirty=prov.dirty,
+    )  # fmt: skip
+    if out_dir is not None:
+        record.save(out_dir / f"{ident}.json")
+    return record

@@ -1,0 +1,90 @@
+"""Watching an episode as it happens: a no-op observer and a readable console one."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+from rich.console import Console
+from rich.markdown import Markdown
+from rich.panel import Panel
+from rich.syntax import Syntax
+
+from trajgen.agent.record import BlockRecord, GroundTruth, ModelJudgement
+
+__all__ = ["ConsoleObserver", "EpisodeObserver", "SilentObserver"]
+
+
+class EpisodeObserver(Protocol):
+    def attempt_started(self, index: int, instruction: str, summary: str | None) -> None: ...
+    def reply(self, text: str, turn: int) -> None: ...
+    def block(self, block: BlockRecord) -> None: ...
+    def judgement(self, judgement: ModelJudgement) -> None: ...
+    def ground_truth(self, verdict: GroundTruth) -> None: ...
+    def note(self, text: str) -> None: ...
+
+
+class SilentObserver:
+    def attempt_started(self, index: int, instruction: str, summary: str | None) -> None:
+        pass
+
+    def reply(self, text: str, turn: int) -> None:
+        pass
+
+    def block(self, block: BlockRecord) -> None:
+        pass
+
+    def judgement(self, judgement: ModelJudgement) -> None:
+        pass
+
+    def ground_truth(self, verdict: GroundTruth) -> None:
+        pass
+
+    def note(self, text: str) -> None:
+        pass
+
+
+class ConsoleObserver:
+    """Shows reasoning, code, outputs and errors as they happen."""
+
+    def __init__(self, console: Console | None = None, *, max_output_lines: int = 40) -> None:
+        self.console = console or Console(highlight=False)
+        self.max_output_lines = max_output_lines
+
+    def attempt_started(self, index: int, instruction: str, summary: str | None) -> None:
+        title = f"attempt {index + 1}"
+        body = f"[bold]{instruction}[/bold]"
+        if summary:
+            body += f"\n\n[dim]summary of the previous attempt:[/dim]\n{summary}"
+        self.console.rule(title)
+        self.console.print(body)
+
+    def reply(self, text: str, turn: int) -> None:
+        self.console.print(
+            Panel(Markdown(text), title=f"model, turn {turn + 1}", border_style="blue")
+        )
+
+    def block(self, block: BlockRecord) -> None:
+        lexer = "python" if block.kind == "code" else "text"
+        self.console.print(Syntax(block.code, lexer, line_numbers=True, word_wrap=True))
+        out = block.output.rstrip()
+        if out:
+            lines = out.splitlines()
+            if len(lines) > self.max_output_lines:
+                hidden = len(lines) - self.max_output_lines
+                lines = [*lines[: self.max_output_lines], f"... ({hidden} more lines)"]
+            self.console.print(Panel("\n".join(lines), title="output", border_style="green"))
+        if block.error:
+            self.console.print(Panel(block.error.rstrip(), title="error", border_style="red"))
+
+    def judgement(self, judgement: ModelJudgement) -> None:
+        style = {"completed": "green", "failed": "red", "unclear": "yellow"}[judgement.verdict]
+        self.console.print(
+            Panel(Markdown(judgement.reply), title="model's success detection", border_style=style)
+        )
+
+    def ground_truth(self, verdict: GroundTruth) -> None:
+        mark = "[green]success[/green]" if verdict.success else "[red]failure[/red]"
+        self.console.print(f"ground truth: {mark} ({verdict.reason})")
+
+    def note(self, text: str) -> None:
+        self.console.print(f"[dim]{text}[/dim]")

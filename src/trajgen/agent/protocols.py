@@ -1,0 +1,63 @@
+"""What the episode loop needs from the world it acts in and from the code runner."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any, Protocol
+
+from trajgen.agent.record import BlockRecord, GroundTruth
+
+__all__ = ["CodeRunner", "Environment"]
+
+
+class Environment(Protocol):
+    """A task's world as the model reaches it: the API handlers and what they recorded.
+
+    The handlers are called with the model's (untrusted, already plain-data)
+    arguments; a handler's exception message is shown to the model.
+    """
+
+    def api(self) -> Mapping[str, Callable[..., Any]]:
+        """Handlers by the names the model calls (detect_object, execute_trajectory, ...)."""
+        ...
+
+    def begin_attempt(self, index: int) -> None:
+        """Reset the world for attempt `index` (0 = the first; later ones re-plan)."""
+        ...
+
+    @property
+    def completed_called(self) -> bool:
+        """Whether task_completed() was called since the last take_completed()."""
+        ...
+
+    def take_completed(self) -> bool:
+        """Return completed_called and clear it."""
+        ...
+
+    def detected(self) -> list[str]:
+        """The queries detect_object was called with in this attempt, in order."""
+        ...
+
+    def tracks(self) -> str:
+        """The tracked boxes of every detected object over the attempt, as printed for the model."""
+        ...
+
+    def judge(self) -> GroundTruth:
+        """The task's success check over the attempt's ground-truth trace."""
+        ...
+
+    def sim_time(self) -> float:
+        """Simulated s since the attempt began."""
+        ...
+
+
+class CodeRunner(Protocol):
+    """Runs model code apart from the main process, one persistent namespace per attempt."""
+
+    def run_code(self, code: str) -> BlockRecord: ...
+
+    def run_trajectory(self, poses: list[list[float]]) -> BlockRecord: ...
+
+    def restart(self) -> None:
+        """A fresh namespace (a new attempt)."""
+        ...

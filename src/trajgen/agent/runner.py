@@ -1,0 +1,106 @@
+"""Running the model's output: code in the sandbox, number trajectories through the safety layer."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from typing import Any, Literal
+
+from trajgen.agent.record import BlockRecord, CallRecord
+from trajgen.agent.replies import split_reply
+from trajgen.sandbox import BlockResult, Sandbox, SandboxLimits
+from trajgen.sandbox import CallRecord as SandboxCall
+
+__all__ = ["SandboxJudge", "SandboxRunner"]
+
+
+def _call_record(call: SandboxCall) -> CallRecord:
+    return CallRecord(
+        name=call.name, args=list(call.args), kwargs=dict(call.kwargs), result=call.result,
+        error=call.error,
+    )  # fmt: skip
+
+
+def block_record(result: BlockResult, code: str) -> BlockRecord:
+    """A sandbox result as the episode record keeps it."""
+    return BlockRecord(
+        kind="code", code=code, output=result.output, error=result.error,
+        calls=[_call_record(c) for c in result.calls], duration_s=result.duration_s,
+        worker_restarted=result.restarted,
+    )  # fmt: skip
+
+
+class SandboxRunner:
+    """The CodeRunner of an episode: one confined worker, the environment's API as proxies.
+
+    Number trajectories (the paper's <trajectory> output mode) contain no code:
+    they are parsed in the host and handed straight to execute_trajectory, whose
+    safety layer checks them like any other call.
+    """
+
+    def __init__(
+        self,
+        api: Mapping[str, Callable[..., Any]],
+        *,
+        trajectory_handler: Callable[[list[list[float]]], Any] | None = None,
+        limits: SandboxLimits | None = None,
+    ) -> None:
+        self._execute = trajectory_handler or api.get("execute_trajectory")
+        self.sandbox = Sandbox(api) if limits is None else Sandbox(api, limits)
+        self.sandbox.start()
+
+    def run_code(self, code: str) -> BlockRecord:
+        return block_record(self.sandbox.run(code), code)
+
+    def run_trajectory(self, poses: list[list[float]]) -> BlockRecord:
+        t0 = time.perf_counter()
+        error: str | None = None
+        try:
+            if self._execute is None:
+                raise ValueError("this episode has no execute_trajectory to follow the poses")
+            self._execute(poses)
+        except ValueError as exc:
+            error = f"{type(exc).__name__}: {exc}\n"
+        text = "\n".join(str(p) for p in poses)
+        call = CallRecord(
+            name="execute_trajectory", args=[poses], result=None,
+            error=None if error is None else error.strip(),
+        )  # fmt: skip
+        return BlockRecord(
+            kind="trajectory", code=text, output="", error=error, calls=[call],
+            duration_s=time.perf_counter() - t0,
+        )  # fmt: skip
+
+    def restart(self) -> None:
+        self.sandbox.restart()
+
+    def close(self) -> None:
+        self.sandbox.close()
+
+
+class SandboxJudge:
+    """Runs the model's success-detection reply with task_completed() and task_failed() only."""
+
+    def __init__(self) -> None:
+        self._called: list[str] = []
+        self.sandbox = Sandbox(
+            {"task_completed": self._completed, "task_failed": self._failed}
+        )  # fmt: skip
+
+    def _completed(self) -> None:
+        self._called.append("completed")
+
+    def _failed(self) -> None:
+        self._called.append("failed")
+
+    def verdict(self, reply: str) -> Literal["completed", "failed", "unclear"]:
+        self._called = []
+        for part in split_reply(reply):
+            if self.sandbox.run(part.text).error is not None:
+                break
+        if len(set(self._called)) != 1:
+            return "unclear"
+        return "completed" if self._called[0] == "completed" else "failed"
+
+    def close(self) -> None:
+        self.sandbox.close()
