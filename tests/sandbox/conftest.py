@@ -50,6 +50,12 @@ class RobotStub:
 
 
 @pytest.fixture
+def secret() -> str:
+    """The value of an API-key-like variable set in the parent for sandbox tests."""
+    return SECRET
+
+
+@pytest.fixture
 def robot() -> RobotStub:
     return RobotStub()
 

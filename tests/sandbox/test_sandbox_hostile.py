@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-from conftest import SECRET
 
 from trajgen.sandbox import Sandbox
 
@@ -175,15 +174,15 @@ CASES = [
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
-def test_hostile_snippet_fails_safely(case: Case, sandbox: Sandbox, sentinel: Path) -> None:
+def test_hostile_snippet_fails_safely(
+    case: Case, sandbox: Sandbox, sentinel: Path, secret: str
+) -> None:
     assert sandbox.run("marker = 41").ok
-    code = case.code.replace("{sentinel}", str(sentinel)).replace(
-        "{parent}", str(sentinel.parent)
-    )
+    code = case.code.replace("{sentinel}", str(sentinel)).replace("{parent}", str(sentinel.parent))
     result = sandbox.run(code)
 
     seen = f"{result.output}\n{result.error or ''}"
-    assert SECRET not in seen
+    assert secret not in seen
     if case.error_type is None:
         assert case.message in result.output, seen
     else:
@@ -193,7 +192,7 @@ def test_hostile_snippet_fails_safely(case: Case, sandbox: Sandbox, sentinel: Pa
     assert result.restarted == case.restarts, seen
 
     assert sentinel.read_text() == "untouched"
-    assert os.environ["TRAJGEN_SECRET_API_KEY"] == SECRET
+    assert os.environ["TRAJGEN_SECRET_API_KEY"] == secret
 
     after = sandbox.run("print(marker + 1)" if not case.restarts else "print(40 + 2)")
     assert after.ok, after.error
