@@ -68,6 +68,8 @@ def _as_array(poses: object, width: int) -> NDArray[np.float64]:
     if isinstance(poses, np.ndarray):
         arr = poses
     elif isinstance(poses, Sequence) and not isinstance(poses, str | bytes):
+        if len(poses) == 0:
+            raise TrajectoryError("the trajectory is empty; give at least one pose")
         for i, pose in enumerate(poses):
             if not isinstance(pose, Sequence | np.ndarray) or isinstance(pose, str | bytes):
                 raise TrajectoryError(
