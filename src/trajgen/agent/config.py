@@ -37,7 +37,7 @@ class EpisodeConfig(BaseModel):
     temperature: float = Field(default=0.0, ge=0.0, le=2.0)
     max_reply_tokens: int = Field(default=4096, ge=16)
     video: bool = True
-    video_fps: float = Field(default=15.0, gt=0, le=60)
+    video_fps: float = Field(default=10.0, gt=0, le=60)
     track_hz: float = Field(default=5.0, gt=0, le=50)
 
     @field_validator("prompt_variant")

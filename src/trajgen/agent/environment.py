@@ -27,7 +27,8 @@ DETECTION_SIZE = (640, 480)
 """px of the top-down image detect_object segments."""
 TRACKING_SIZE = (320, 240)
 """px of the top-down frames kept for object tracks."""
-VIDEO_SIZE = (640, 480)
+VIDEO_SIZE = (480, 360)
+"""px of the front-camera video."""
 
 
 class SimEnvironment:
