@@ -73,5 +73,75 @@ def demo(
     )
 
 
+@app.command("tasks")
+def tasks_command(
+    tag: Annotated[str | None, typer.Option(help="Only tasks with this tag.")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="One JSON line per task.")] = False,
+) -> None:
+    """List the benchmark tasks with their tags and success criteria."""
+    import json
+
+    from trajgen.tasks import TASKS
+
+    chosen = [t for t in TASKS.values() if tag is None or tag in t.tags]
+    if tag is not None and not chosen:
+        tags = sorted({g for t in TASKS.values() for g in t.tags})
+        raise typer.BadParameter(f"no task has tag {tag!r}; tags: {', '.join(tags)}")
+    if json_out:
+        for t in chosen:
+            row = {"id": t.id, "instruction": t.instruction, "tags": list(t.tags)}
+            typer.echo(json.dumps({**row, "criterion": t.criterion}))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"{len(chosen)} tasks", show_lines=False)
+    table.add_column("id", no_wrap=True)
+    for column in ("instruction", "tags", "success criterion"):
+        table.add_column(column, overflow="fold")
+    for t in chosen:
+        table.add_row(t.id, t.instruction, ", ".join(t.tags), t.criterion)
+    Console().print(table)
+
+
+@app.command()
+def run(
+    task: Annotated[str, typer.Option("--task", help="Task id (see `trajgen tasks`).")],
+    llm: Annotated[
+        str | None,
+        typer.Option(
+            help="Backend and model, e.g. openai:gpt-4o, anthropic:claude-sonnet-4-5, "
+            "ollama:llama3.1, reference. Default: chosen from the environment."
+        ),
+    ] = None,
+    base_url: Annotated[str | None, typer.Option(help="Any OpenAI-compatible endpoint.")] = None,
+    record: Annotated[
+        Path, typer.Option(help="Directory for the episode record and video.")
+    ] = Path("runs"),
+    cache: Annotated[
+        Path | None, typer.Option(help="Response cache directory (record/replay).")
+    ] = None,
+    cache_mode: Annotated[
+        str, typer.Option(help="record, replay or off (with --cache).")
+    ] = "record",
+    trial: Annotated[int, typer.Option(help="Trial number: picks the scene.")] = 0,
+    seed: Annotated[int, typer.Option(help="Experiment seed: picks the scene.")] = 0,
+    variant: Annotated[str, typer.Option(help="Prompt variant (main, ...).")] = "main",
+    attempts: Annotated[int, typer.Option(help="Attempts incl. re-plans (1 = off).")] = 3,
+    video: Annotated[bool, typer.Option(help="Write an mp4 of the episode.")] = True,
+    json_out: Annotated[bool, typer.Option("--json", help="Print a one-line summary.")] = False,
+    quiet: Annotated[bool, typer.Option(help="Do not show the conversation.")] = False,
+) -> None:
+    """Run one episode: the model (or the scripted reference) acts; both verdicts at the end."""
+    from trajgen.commands import run_command
+
+    code = run_command(
+        task=task, llm=llm, base_url=base_url, record_dir=record, cache_dir=cache,
+        cache_mode=cache_mode, trial=trial, seed=seed, variant=variant, attempts=attempts,
+        video=video, json_out=json_out, quiet=quiet,
+    )  # fmt: skip
+    raise typer.Exit(code)
+
+
 def main() -> None:
     app()
