@@ -3,9 +3,10 @@
 Only the Menagerie Franka Panda ships with the asset wheel. Its stock MJCF is
 adjusted here with the grasp settings measured in the design notes: finger
 actuator gain 100 -> 1000, stiff finger joint limits, gravity compensation on
-every robot body, and a site "tcp" at the midpoint between the fingertip pads
-whose x axis is the fingers' closing direction and whose z axis points out of
-the palm (down when the gripper points down).
+every robot body, no torque clamp on the arm servos (see _panda_spec), and a
+site "tcp" at the midpoint between the fingertip pads whose x axis is the
+fingers' closing direction and whose z axis points out of the palm (down when
+the gripper points down).
 """
 
 from __future__ import annotations
@@ -105,6 +106,11 @@ def _panda_spec() -> mujoco.MjSpec:
     for body in spec.bodies:
         if body.name != "world":
             body.gravcomp = 1.0
+    for aname in PANDA.arm_actuators:
+        # A force-clamped servo loses MuJoCo's implicit damping and chatters at the
+        # 2 ms step (a 2-step limit cycle at the clamp); the arm servos are therefore
+        # not torque-clamped (the trajectory's step limit bounds the commands instead).
+        spec.actuator(aname).forcelimited = mujoco.mjtLimited.mjLIMITED_FALSE
     act = spec.actuator(PANDA.gripper_actuator)
     act.gainprm[0] = 0.04 * 1000.0 / 255.0
     act.biasprm[1] = -1000.0
