@@ -125,7 +125,9 @@ def _ring(
     """A wall of n boxes around a circle (bowls, cups, pans, mugs).
 
     radius: m to the wall's mid-plane at mid-height; z0, z1: bottom and top (m);
-    flare: m by which the wall's top stands further out than its bottom.
+    flare: m by which the wall's top stands further out than its bottom. Walls
+    start 2 mm above the table so only the base touches it (each wall box on the
+    table would add four contacts and slow the physics several times).
     """
     half_h = (z1 - z0) / 2.0
     tilt = math.atan2(flare, z1 - z0)
@@ -284,7 +286,7 @@ _KINDS: tuple[ObjectKind, ...] = (
         0.3,
         (
             GeomShape("cylinder", (0.05, 0.004, 0.0), (0.0, 0.0, 0.004)),
-            *_ring(0.064, 0.0, 0.045, 0.006, 20, flare=0.02),
+            *_ring(0.064, 0.002, 0.045, 0.006, 20, flare=0.02),
             *_ring(0.0765, 0.045, 0.06, 0.006, 20, part="rim"),
         ),
         height=0.06,
@@ -297,7 +299,7 @@ _KINDS: tuple[ObjectKind, ...] = (
         0.08,
         (
             GeomShape("cylinder", (0.03, 0.003, 0.0), (0.0, 0.0, 0.003)),
-            *_ring(0.034, 0.0, 0.095, 0.004, 16, flare=0.006),
+            *_ring(0.034, 0.002, 0.095, 0.004, 16, flare=0.006),
         ),
         height=0.095,
     ),
@@ -318,7 +320,7 @@ _KINDS: tuple[ObjectKind, ...] = (
         0.6,
         (
             GeomShape("cylinder", (0.1, 0.004, 0.0), (0.0, 0.0, 0.004)),
-            *_ring(0.104, 0.0, 0.035, 0.006, 24, flare=0.008),
+            *_ring(0.104, 0.002, 0.035, 0.006, 24, flare=0.008),
             GeomShape("box", (0.075, 0.011, 0.008), (0.18, 0.0, 0.03), part="handle", accent=True),
         ),
         height=0.038,
@@ -332,7 +334,7 @@ _KINDS: tuple[ObjectKind, ...] = (
         0.25,
         (
             GeomShape("cylinder", (0.036, 0.004, 0.0), (0.0, 0.0, 0.004)),
-            *_ring(0.037, 0.0, 0.09, 0.007, 16),
+            *_ring(0.037, 0.002, 0.09, 0.007, 16),
             GeomShape("box", (0.006, 0.01, 0.032), (0.066, 0.0, 0.045), part="handle"),
             GeomShape("box", (0.013, 0.01, 0.005), (0.052, 0.0, 0.072), part="handle"),
             GeomShape("box", (0.013, 0.01, 0.005), (0.052, 0.0, 0.018), part="handle"),
@@ -347,7 +349,7 @@ _KINDS: tuple[ObjectKind, ...] = (
         0.35,
         (
             GeomShape("cylinder", (0.075, 0.005, 0.0), (0.0, 0.0, 0.005)),
-            *_ring(0.095, 0.0, 0.016, 0.012, 24, flare=0.02),
+            *_ring(0.095, 0.002, 0.016, 0.012, 24, flare=0.02),
         ),
         height=0.016,
     ),
