@@ -1,12 +1,17 @@
-"""The static check and plain-data conversion on their own (no processes)."""
+"""The static check, plain-data conversion and pipe framing on their own (no workers)."""
 
 from __future__ import annotations
+
+import math
+import os
+import time
 
 import numpy as np
 import pytest
 
 from trajgen.sandbox import check_code
 from trajgen.sandbox.plain import PlainDataError, summarize, to_plain
+from trajgen.sandbox.protocol import HEADER, FrameReader, ProtocolError, WorkerGoneError, encode
 
 ACCEPTED = [
     "import numpy as np\nfrom numpy.linalg import norm\nprint(norm(np.ones(3)))",
@@ -98,3 +103,34 @@ def test_summary_of_long_pose_lists() -> None:
         "[[0.0, 0.5, 0.1, 0.0], ...] (list of 500 lists of 4)"
     )
     assert summarize(None) == "None"
+
+
+def _reader_fed(data: bytes, max_bytes: int = 1024) -> FrameReader:
+    r, w = os.pipe()
+    os.write(w, data)
+    os.close(w)
+    os.set_blocking(r, False)
+    return FrameReader(r, max_bytes)
+
+
+def test_frames_round_trip_with_nan() -> None:
+    message = {"op": "call", "args": [[math.nan, 0.5, 0.1, 0.0]]}
+    got = _reader_fed(encode(message)).read(time.monotonic() + 1.0)
+    assert got is not None and math.isnan(got["args"][0][0])
+
+
+@pytest.mark.parametrize(
+    ("data", "error", "message"),
+    [
+        (HEADER.pack(10**9) + b"{}", ProtocolError, "larger than the limit of 1024"),
+        (HEADER.pack(5) + b"nope!", ProtocolError, "undecodable"),
+        (HEADER.pack(2) + b"[]", ProtocolError, "'op' string"),
+        (HEADER.pack(200) + b"[" * 200, ProtocolError, "undecodable"),
+        (HEADER.pack(10) + b"{}", WorkerGoneError, "end of file"),
+    ],
+)
+def test_the_parent_refuses_malformed_frames(
+    data: bytes, error: type[Exception], message: str
+) -> None:
+    with pytest.raises(error, match=message):
+        _reader_fed(data).read(time.monotonic() + 1.0)

@@ -47,8 +47,10 @@ within the limits (2 cores are shared); side channels such as timing; code
 inside the worker escaping the Python-level layers and reading the worker's
 own memory (it holds nothing secret); the model misusing the API it is given
 (that is what trajectory validation is for); information in handler results.
-seccomp is a denylist of known calls; Landlock is absent on older kernels
-(Confinement.landlock_abi says what is in force).
+numpy's C code imports its own already-loaded helpers through the restricted
+__import__, so numpy.* internals are handed out to such calls (model code
+cannot name them). seccomp is a denylist of known calls; Landlock is absent
+on older kernels (Confinement.landlock_abi says what is in force).
 """
 
 from trajgen.sandbox.check import CheckResult, check_code
