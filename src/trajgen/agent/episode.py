@@ -114,7 +114,8 @@ def run_episode(
     task = get_task(task) if isinstance(task, str) else task
     config = config or EpisodeConfig()
     model = llm or reference_llm(task)
-    judge_model = judge_llm or (model if model.is_llm else ReferenceLLM(_reference_judge))
+    scripted_judge = model.provider == "reference"
+    judge_model = judge_llm or (ReferenceLLM(_reference_judge) if scripted_judge else model)
     variant = config.variant()
     scene = task.build_scene(episode_rng(task.id, trial, seed))
     env = SimEnvironment(task, scene, config)
@@ -137,6 +138,7 @@ def run_episode(
             judge=judge,
             config=config,
             observer=observer,
+            sampling_seed=seed * 1_000_003 + trial,
         )
         ident = episode_id(task.id, trial, seed)
         video = env.write_video(out_dir / f"{ident}.mp4") if out_dir is not None else None
@@ -153,7 +155,7 @@ def run_episode(
         instruction=task.instruction,
         trial=trial,
         seed=seed,
-        llm=model.name,
+        llm=f"{model.provider}:{model.model}",
         scripted_reference=not model.is_llm,
         config=config.model_dump(),
         attempts=outcome.attempts,

@@ -64,8 +64,9 @@ class EpisodeOutcome:
 
 
 class _Budget:
-    def __init__(self, config: EpisodeConfig) -> None:
+    def __init__(self, config: EpisodeConfig, seed: int | None) -> None:
         self.config = config
+        self.seed = seed
         self.started = time.perf_counter()
         self.tokens = TokenCount()
         self.llm_s = 0.0
@@ -84,7 +85,9 @@ class _Budget:
 def _ask(
     llm: LLM, messages: list[MessageRecord], config: EpisodeConfig, budget: _Budget
 ) -> tuple[str, TokenCount, float, bool]:
-    params = GenerationParams(temperature=config.temperature, max_tokens=config.max_reply_tokens)
+    params = GenerationParams(
+        temperature=config.temperature, max_tokens=config.max_reply_tokens, seed=budget.seed
+    )
     completion = llm.complete([Message(m.role, m.content) for m in messages], params=params)
     usage = completion.usage
     tokens = TokenCount(
@@ -151,13 +154,16 @@ def run_attempts(
     judge: Judge,
     config: EpisodeConfig,
     observer: EpisodeObserver | None = None,
+    sampling_seed: int | None = None,
 ) -> EpisodeOutcome:
     """Run attempts until the model judges success, attempts run out, or a budget ends it.
 
     judge_llm: who answers the success-detection prompt (default: llm).
+    sampling_seed: sent with every request (where the API takes one) and part of
+    the response-cache key, so each trial of an experiment has its own replies.
     """
     obs = observer or SilentObserver()
-    budget = _Budget(config)
+    budget = _Budget(config, sampling_seed)
     attempts: list[AttemptRecord] = []
     summary: str | None = None
     end: EndReason = "model_judged_failure"
