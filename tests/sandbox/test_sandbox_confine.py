@@ -120,3 +120,38 @@ def test_cpu_limit_kills_and_replaces_the_worker(robot: object) -> None:
         assert result.error is not None and "CPU time" in result.error
         assert result.restarted
         assert sb.run("print('alive')").output == "alive\n"
+
+
+_LANDLOCK_ONLY = textwrap.dedent(
+    """
+    import errno, json, socket, sys
+    from trajgen.sandbox import confine
+    confine.apply_landlock()
+    out = {}
+    for name, fn in [
+        ("read", lambda: open("/etc/passwd").read()),
+        ("write", lambda: open(sys.argv[1], "w")),
+        ("tcp", lambda: socket.create_connection(("127.0.0.1", 9), timeout=1)),
+    ]:
+        try:
+            fn()
+            out[name] = "allowed"
+        except OSError as exc:
+            out[name] = errno.errorcode.get(exc.errno, str(exc.errno))
+    print(json.dumps(out))
+    """
+)
+
+
+@pytest.mark.skipif(landlock_abi() < 4, reason="kernel without Landlock network rules")
+def test_landlock_alone_denies_files_and_tcp(tmp_path: Path) -> None:
+    src = str(Path(__file__).resolve().parents[2] / "src")
+    target = tmp_path / "t.txt"
+    proc = subprocess.run(
+        [sys.executable, "-c", f"import sys; sys.path.insert(0, {src!r})\n" + _LANDLOCK_ONLY,
+         str(target)],
+        capture_output=True, text=True, timeout=60, env=worker_environment(), check=False,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout) == {"read": "EACCES", "write": "EACCES", "tcp": "EACCES"}
+    assert not target.exists()
