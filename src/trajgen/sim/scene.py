@@ -263,6 +263,22 @@ def _base_spec(robot: RobotModel, table: TableSpec) -> mujoco.MjSpec:
     return spec
 
 
+def _lying_half_height(kind: ObjectKind, scale: float) -> float:
+    """m from the upright axis to the lowest point when the kind lies on its side."""
+    reach = 0.0
+    for g in kind.geoms:
+        if not g.collide:
+            continue
+        if g.shape in ("cylinder", "capsule", "sphere"):
+            radial = g.size[0] + math.hypot(g.pos[0], g.pos[1])
+        elif g.shape in ("box", "ellipsoid"):
+            radial = math.hypot(g.size[0] + abs(g.pos[0]), g.size[1] + abs(g.pos[1]))
+        else:
+            raise SceneError(f"kind {kind.kind!r} has a mesh and cannot be laid on its side")
+        reach = max(reach, radial)
+    return reach * scale
+
+
 def _add_object(
     spec: mujoco.MjSpec, obj: ObjectSpec, kind: ObjectKind
 ) -> tuple[mujoco.MjsBody, list[tuple[mujoco.MjsGeom, str | None, bool]]]:
@@ -270,9 +286,14 @@ def _add_object(
     height = kind.height * s
     rgba = list(colour_rgba(obj.colour or kind.colour))
     cy, sy = math.cos(obj.yaw / 2), math.sin(obj.yaw / 2)
-    body = spec.worldbody.add_body(
-        name=obj.name, pos=[obj.x, obj.y, height / 2], quat=[cy, 0.0, 0.0, sy]
-    )
+    if obj.lying:
+        # yaw about z after +90 deg about y: the upright axis points along yaw, on the table
+        c45 = math.sqrt(0.5)
+        quat = [cy * c45, -sy * c45, cy * c45, sy * c45]
+        z = _lying_half_height(kind, s)
+    else:
+        quat, z = [cy, 0.0, 0.0, sy], height / 2
+    body = spec.worldbody.add_body(name=obj.name, pos=[obj.x, obj.y, z], quat=quat)
     if not obj.fixed:
         body.add_freejoint(name=f"{obj.name}/free")
     total = sum(_volume(g, s) for g in kind.geoms if g.collide) or 1.0
