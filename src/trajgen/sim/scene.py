@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.sim.assets import myosuite_object_dir
-from trajgen.sim.objects import GeomShape, ObjectKind, colour_rgba, get_kind
+from trajgen.sim.objects import GeomShape, JointSpec, ObjectKind, colour_rgba, get_kind
 from trajgen.sim.robot_models import RobotModel, get_robot_model, mount_robot
 from trajgen.sim.types import ObjectSpec, SceneSpec, SegmentLabel
 
@@ -263,6 +263,28 @@ def _base_spec(robot: RobotModel, table: TableSpec) -> mujoco.MjSpec:
     return spec
 
 
+def _add_joint(
+    body: mujoco.MjsBody, name: str, joint: JointSpec, scale: float, degrees: bool
+) -> None:
+    slide = joint.kind == "slide"
+    # JointSpec angles are rad; the spec's compiler may read angles in degrees
+    angle = math.degrees(1.0) if degrees else 1.0
+    j = body.add_joint(
+        name=name,
+        type=mujoco.mjtJoint.mjJNT_SLIDE if slide else mujoco.mjtJoint.mjJNT_HINGE,
+        axis=list(joint.axis),
+    )
+    if joint.range is not None:
+        lo, hi = joint.range
+        j.range = [lo * scale, hi * scale] if slide else [lo * angle, hi * angle]
+        j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+    j.stiffness = [joint.stiffness, 0.0, 0.0]
+    j.springref = joint.springref * scale if slide else joint.springref * angle
+    j.damping = [joint.damping, 0.0, 0.0]
+    j.frictionloss = joint.frictionloss
+    j.armature = joint.armature
+
+
 def _lying_half_height(kind: ObjectKind, scale: float) -> float:
     """m from the upright axis to the lowest point when the kind lies on its side."""
     reach = 0.0
@@ -296,12 +318,38 @@ def _add_object(
     body = spec.worldbody.add_body(name=obj.name, pos=[obj.x, obj.y, z], quat=quat)
     if not obj.fixed:
         body.add_freejoint(name=f"{obj.name}/free")
-    total = sum(_volume(g, s) for g in kind.geoms if g.collide) or 1.0
-    mesh_vol = any(g.shape == "mesh" and g.collide for g in kind.geoms)
+    all_geoms = [*kind.geoms, *(g for link in kind.links for g in link.geoms)]
+    total = sum(_volume(g, s) for g in all_geoms if g.collide) or 1.0
+    mesh_vol = any(g.shape == "mesh" and g.collide for g in all_geoms)
     out: list[tuple[mujoco.MjsGeom, str | None, bool]] = []
-    for i, g in enumerate(kind.geoms):
-        pos = [g.pos[0] * s, g.pos[1] * s, g.pos[2] * s - height / 2]
-        geom = body.add_geom(
+    origin = (0.0, 0.0, height / 2)  # the body origin in the authoring frame
+    frames: dict[str | None, tuple[mujoco.MjsBody, tuple[float, float, float]]] = {
+        None: (body, origin)
+    }
+    for link in kind.links:
+        if link.parent not in frames:
+            raise SceneError(
+                f"kind {kind.kind!r}: link {link.name!r} names parent {link.parent!r}, which is "
+                f"not an earlier link; links: {[k.name for k in kind.links]}"
+            )
+        parent, parent_at = frames[link.parent]
+        at = (link.pos[0] * s, link.pos[1] * s, link.pos[2] * s)
+        child = parent.add_body(
+            name=f"{obj.name}/{link.name}",
+            pos=[at[i] - parent_at[i] for i in range(3)],
+        )
+        if link.joint is not None:
+            _add_joint(child, f"{obj.name}/{link.name}", link.joint, s, spec.compiler.degree)
+        # a fixed object's body has no joint, so MuJoCo would not filter parent-child contacts
+        spec.add_exclude(bodyname1=parent.name, bodyname2=child.name)
+        frames[link.name] = (child, at)
+    for i, g in enumerate(all_geoms):
+        owner = next((link.name for link in kind.links if any(g is lg for lg in link.geoms)), None)
+        target, at = frames[owner]
+        pos = [g.pos[0] * s, g.pos[1] * s, g.pos[2] * s]
+        if owner is None:
+            pos = [pos[k] - at[k] for k in range(3)]
+        geom = target.add_geom(
             name=f"{obj.name}/{g.part or 'body'}/{i}",
             type=_GEOM_TYPES[g.shape],
             pos=pos,
