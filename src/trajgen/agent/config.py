@@ -21,6 +21,7 @@ class EpisodeConfig(BaseModel):
     "main" = the full prompt). The variant also sets the output mode (code, or
     poses as numbers between <trajectory> tags) and the gripper mode (functions,
     or a fifth pose value).
+    method: a key of trajgen.agent.methods.METHODS ("zero_shot" = the paper's).
     temperature: sampling temperature; max_reply_tokens: per reply.
     video: write an mp4 of the episode. video_fps: frames per second of it.
     track_hz: Hz at which top-camera frames are kept for object tracking.
@@ -34,6 +35,7 @@ class EpisodeConfig(BaseModel):
     max_tokens: int = Field(default=400_000, ge=1)
     max_wall_s: float = Field(default=900.0, gt=0)
     prompt_variant: str = "main"
+    method: str = "zero_shot"
     temperature: float = Field(default=0.0, ge=0.0, le=2.0)
     max_reply_tokens: int = Field(default=4096, ge=16)
     video: bool = True
@@ -44,6 +46,14 @@ class EpisodeConfig(BaseModel):
     @classmethod
     def _known_variant(cls, name: str) -> str:
         get_variant(name)
+        return name
+
+    @field_validator("method")
+    @classmethod
+    def _known_method(cls, name: str) -> str:
+        from trajgen.agent.methods import get_method
+
+        get_method(name)
         return name
 
     def variant(self) -> PromptVariant:

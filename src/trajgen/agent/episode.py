@@ -12,12 +12,12 @@ from pathlib import Path
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.environment import SimEnvironment
 from trajgen.agent.loop import run_attempts
+from trajgen.agent.methods import get_method
 from trajgen.agent.observer import EpisodeObserver
-from trajgen.agent.prompting import VariantPrompts
 from trajgen.agent.record import EpisodeRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.llm import LLM, Message, ReferenceLLM
-from trajgen.prompts import RobotFacts, api_functions
+from trajgen.prompts import RobotFacts
 from trajgen.robots import SimPanda
 from trajgen.tasks import Task, episode_rng, get_task
 
@@ -120,11 +120,9 @@ def run_episode(
     scene = task.build_scene(episode_rng(task.id, trial, seed))
     env = SimEnvironment(task, scene, config)
     t_built = time.perf_counter()
-    allowed = {fn.__name__ for fn in api_functions(variant)}
-    handlers = env.api()
+    method = get_method(config.method)
     runner = SandboxRunner(
-        {k: v for k, v in handlers.items() if k in allowed},
-        trajectory_handler=handlers["execute_trajectory"],
+        method.api(env, variant), trajectory_handler=env.api()["execute_trajectory"]
     )
     judge = SandboxJudge()
     try:
@@ -134,7 +132,7 @@ def run_episode(
             judge_llm=judge_model,
             env=env,
             runner=runner,
-            prompts=VariantPrompts(variant, robot_facts(env.robot)),
+            prompts=method.prompts(variant, robot_facts(env.robot)),
             judge=judge,
             config=config,
             observer=observer,

@@ -1,0 +1,60 @@
+"""Methods: what the model is prompted with and which functions its code may call.
+
+The paper's method is "zero_shot": the task-agnostic prompt and the five
+functions. A baseline (e.g. a Code-as-Policies-style prompt with motion
+primitives) is another Method: its own prompts and its own API built on the
+same environment, run by the same loop, sandbox and success checks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from trajgen.agent.environment import SimEnvironment
+from trajgen.agent.loop import LoopPrompts
+from trajgen.agent.prompting import VariantPrompts
+from trajgen.prompts import PromptVariant, RobotFacts, api_functions
+
+__all__ = ["METHODS", "Method", "ZeroShot", "get_method"]
+
+
+class Method(Protocol):
+    """name: how results refer to it."""
+
+    @property
+    def name(self) -> str: ...
+
+    def prompts(self, variant: PromptVariant, facts: RobotFacts) -> LoopPrompts:
+        """The loop's texts (system prompt, feedback, success detection, summary)."""
+        ...
+
+    def api(self, env: SimEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
+        """The functions the model's code may call, by name (handlers run in the host)."""
+        ...
+
+
+@dataclass(frozen=True)
+class ZeroShot:
+    """The paper's method: the task-agnostic prompt and its five functions."""
+
+    name: str = "zero_shot"
+
+    def prompts(self, variant: PromptVariant, facts: RobotFacts) -> LoopPrompts:
+        return VariantPrompts(variant, facts)
+
+    def api(self, env: SimEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
+        allowed = {fn.__name__ for fn in api_functions(variant)}
+        return {k: v for k, v in env.api().items() if k in allowed}
+
+
+METHODS: dict[str, Method] = {"zero_shot": ZeroShot()}
+
+
+def get_method(name: str) -> Method:
+    """The method called name; KeyError naming the valid ones."""
+    try:
+        return METHODS[name]
+    except KeyError:
+        raise KeyError(f"unknown method {name!r}; valid methods: {', '.join(METHODS)}") from None

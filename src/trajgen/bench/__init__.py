@@ -1,0 +1,1 @@
+"""Experiments: tasks x trials x variants, run in parallel and resumably, stored in SQLite."""
