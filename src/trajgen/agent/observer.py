@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import Protocol
 
 from rich.console import Console
@@ -12,6 +13,8 @@ from rich.syntax import Syntax
 from trajgen.agent.record import BlockRecord, GroundTruth, ModelJudgement
 
 __all__ = ["ConsoleObserver", "EpisodeObserver", "SilentObserver"]
+
+_CODE = re.compile(r"```.*?(?:```|\Z)", re.DOTALL)
 
 
 class EpisodeObserver(Protocol):
@@ -49,6 +52,7 @@ class ConsoleObserver:
     def __init__(self, console: Console | None = None, *, max_output_lines: int = 40) -> None:
         self.console = console or Console(highlight=False)
         self.max_output_lines = max_output_lines
+        self._block = 0
 
     def attempt_started(self, index: int, instruction: str, summary: str | None) -> None:
         title = f"attempt {index + 1}"
@@ -59,11 +63,17 @@ class ConsoleObserver:
         self.console.print(body)
 
     def reply(self, text: str, turn: int) -> None:
+        count = iter(range(1, 10_000))
+        prose = _CODE.sub(lambda _m: f"*[code block {next(count)}]*", text).strip()
+        self._block = 0
         self.console.print(
-            Panel(Markdown(text), title=f"model, turn {turn + 1}", border_style="blue")
+            Panel(Markdown(prose), title=f"model, turn {turn + 1}", border_style="blue")
         )
 
     def block(self, block: BlockRecord) -> None:
+        self._block += 1
+        kind = "code block" if block.kind == "code" else "trajectory block"
+        self.console.print(f"[bold blue]{kind} {self._block}[/bold blue]")
         lexer = "python" if block.kind == "code" else "text"
         self.console.print(Syntax(block.code, lexer, line_numbers=True, word_wrap=True))
         out = block.output.rstrip()
