@@ -91,8 +91,6 @@ class IKSolver:
         m, d = self.model, self.data
         q = np.clip(np.asarray(q0, dtype=np.float64).copy(), self.lower, self.upper)
         jac = self._jac
-        lam2 = self.damping**2
-        eye6 = np.eye(6)
         pe = re = math.inf
         it = 0
         for it in range(1, self.max_iter + 1):
@@ -109,13 +107,53 @@ class IKSolver:
             if pe < self.pos_tol and re < self.rot_tol:
                 return IKResult(q, pe, re, it - 1, True)
             mujoco.mj_jacSite(m, d, jac[:3], jac[3:], self.site)
-            j = jac[:, self.dadr]
-            err = np.concatenate([err_p, self._rv])
+            dq = self._clamped_step(jac[:, self.dadr], np.concatenate([err_p, self._rv]), q)
+            q = np.clip(q + dq, self.lower, self.upper)
+        return IKResult(q, pe, re, it, pe < self.pos_tol and re < self.rot_tol)
+
+    def solve_restarts(
+        self,
+        pos: NDArray[np.float64],
+        quat: NDArray[np.float64],
+        q_prev: NDArray[np.float64],
+        seeds: NDArray[np.float64],
+    ) -> IKResult | None:
+        """The converged solution closest to q_prev (largest joint change) over a warm
+        start from q_prev and restarts from each row of seeds (S, 7); None if none converge."""
+        best: IKResult | None = None
+        best_jump = math.inf
+        for q0 in (q_prev, *seeds):
+            r = self.solve(pos, quat, q0)
+            if not r.converged:
+                continue
+            jump = float(np.abs(r.q - q_prev).max())
+            if jump < best_jump:
+                best, best_jump = r, jump
+        return best
+
+    def _clamped_step(
+        self, j_full: NDArray[np.float64], err: NDArray[np.float64], q: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        # A joint the step would push past its limit is frozen and the step re-solved
+        # with the others: plain clipping stalls (the error keeps pushing into the
+        # limit) where the remaining joints could still reach the target.
+        n = len(q)
+        eye6 = np.eye(6)
+        lam2 = self.damping**2
+        free = np.ones(n, dtype=bool)
+        dq = np.zeros(n)
+        for _ in range(n):
+            j = j_full * free
             jjt = j @ j.T + lam2 * eye6
             dq = j.T @ np.linalg.solve(jjt, err)
             if self.posture is not None:
                 # nullspace pull towards the preferred posture (keeps the elbow up)
                 pinv = j.T @ np.linalg.solve(jjt, eye6)
-                dq += (np.eye(len(q)) - pinv @ j) @ (self.posture_gain * (self.posture - q))
-            q = np.clip(q + dq, self.lower, self.upper)
-        return IKResult(q, pe, re, it, pe < self.pos_tol and re < self.rot_tol)
+                pull = (np.eye(n) - pinv @ j) @ (self.posture_gain * (self.posture - q))
+                dq += pull * free
+            nxt = q + dq
+            over = free & (((nxt > self.upper) & (dq > 0)) | ((nxt < self.lower) & (dq < 0)))
+            if not over.any():
+                break
+            free &= ~over
+        return dq

@@ -18,13 +18,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.robots.base import ExecutionResult, GripperSpec, GripperState, Pose
-from trajgen.robots.ik import IKSolver, top_down_quat
+from trajgen.robots.ik import IKResult, IKSolver, top_down_quat
 from trajgen.sim.world import CONTROL_TICK_STEPS, World
 from trajgen.trajectory import DEFAULT_LIMITS, TrajectoryError, WorkspaceLimits, validate_trajectory
 
 __all__ = [
     "CONTROL_PERIOD",
     "GRIPPER_RAMP",
+    "MAX_JOINT_JUMP",
+    "MAX_JOINT_SPEED",
     "SETTLE_TIMEOUT",
     "SimPanda",
     "wrap_angle",
@@ -42,6 +44,13 @@ _FEEDFORWARD = 0.1  # the Panda actuators' kv / kp
 _IK_POS_TOL = 1e-3  # m; a pose the IK cannot reach this closely is unreachable
 _IK_ROT_TOL = 1e-2  # rad
 _HOLDING_WIDTH = 0.005  # m
+MAX_JOINT_JUMP = 0.5
+"""rad, the largest change of any arm joint between the IK solutions of consecutive
+poses; a larger one means the arm would swing into another configuration between them."""
+MAX_JOINT_SPEED = 2.0
+"""rad/s, the fastest any arm joint is driven (the Panda's limits are 2.1-2.6 rad/s): a
+pose whose joint change needs longer than CONTROL_PERIOD at this speed gets longer."""
+_N_SEEDS = 24  # IK restarts where the warm start fails or jumps
 
 
 def wrap_angle(a: float) -> float:
@@ -83,6 +92,11 @@ class SimPanda:
             pad_height=0.017,
         )
         self._dt = float(world.model.opt.timestep)
+        # fixed restart seeds (not from the episode's generator: planning is deterministic)
+        seed_rng = np.random.default_rng(0)
+        self._seeds = np.vstack(
+            [self._home_q, seed_rng.uniform(self.ik.lower, self.ik.upper, (_N_SEEDS, 7))]
+        )
         self._reset_controller()
         world.add_step_callback(self._control)
         world.add_reset_callback(lambda _w: self._reset_controller())
@@ -146,26 +160,64 @@ class SimPanda:
         # the two-finger gripper is symmetric: yaw and yaw + pi are the same grasp;
         # start from whichever keeps the wrist closer to where it is
         best: tuple[float, float, NDArray[np.float64]] | None = None
+        errs = (math.inf, math.inf)
         for offset in (0.0, math.pi):
-            r = self.ik.solve(arr[0, :3], top_down_quat(arr[0, 3] + offset), q_now)
-            if r.pos_err < _IK_POS_TOL and r.rot_err < _IK_ROT_TOL:
+            r = self._solve_next(arr[0, :3], arr[0, 3] + offset, q_now)
+            if r.converged:
                 cost = float(np.abs(r.q - q_now).max())
                 if best is None or cost < best[0]:
                     best = (cost, offset, r.q)
+            else:
+                errs = (r.pos_err, r.rot_err)
         if best is None:
-            raise self._unreachable(0, arr[0], r.pos_err, r.rot_err)
-        _, offset, q = best
+            raise self._unreachable(0, arr[0], *errs)
+        cost, offset, q = best
+        if cost > MAX_JOINT_JUMP:
+            raise self._jump(0, arr[0], cost)
         qs = np.empty((len(arr), 7))
         qs[0] = q
         yaw = arr[0, 3] + offset
         for i in range(1, len(arr)):
             yaw += wrap_angle(arr[i, 3] - arr[i - 1, 3])
-            r = self.ik.solve(arr[i, :3], top_down_quat(yaw), qs[i - 1])
-            if not (r.pos_err < _IK_POS_TOL and r.rot_err < _IK_ROT_TOL):
+            r = self._solve_next(arr[i, :3], yaw, qs[i - 1])
+            if not r.converged:
                 raise self._unreachable(i, arr[i], r.pos_err, r.rot_err)
+            jump = float(np.abs(r.q - qs[i - 1]).max())
+            if jump > MAX_JOINT_JUMP:
+                if int(np.argmax(np.abs(r.q - qs[i - 1]))) == len(r.q) - 1:
+                    # the wrist ran out of turn and would have to unwind
+                    raise self._unreachable(i, arr[i], 0.0, jump)
+                raise self._jump(i, arr[i], jump)
             qs[i] = r.q
         self._plan_offset = offset
         return arr, qs
+
+    def _solve_next(
+        self, pos: NDArray[np.float64], yaw: float, q_prev: NDArray[np.float64]
+    ) -> IKResult:
+        """Warm-started IK; where that fails or swings a joint by more than
+        MAX_JOINT_JUMP, restarts from the fixed seeds and keeps the closest solution."""
+        quat = top_down_quat(yaw)
+        r = self.ik.solve(pos, quat, q_prev)
+        ok = r.pos_err < _IK_POS_TOL and r.rot_err < _IK_ROT_TOL
+        if ok and float(np.abs(r.q - q_prev).max()) <= MAX_JOINT_JUMP:
+            return r
+        alt = self.ik.solve_restarts(pos, quat, q_prev, self._seeds)
+        if alt is not None and (
+            not ok or np.abs(alt.q - q_prev).max() < np.abs(r.q - q_prev).max()
+        ):
+            return alt
+        return IKResult(r.q, r.pos_err, r.rot_err, r.iterations, ok)
+
+    def _jump(self, i: int, pose: NDArray[np.float64], jump: float) -> TrajectoryError:
+        x, y, z, yaw = (float(v) for v in pose)
+        return TrajectoryError(
+            f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] is reachable only with the arm in "
+            f"another configuration than {f'at pose {i - 1}' if i else 'now'} (a joint would swing "
+            f"{math.degrees(jump):.0f} deg between them); reach it along another path, e.g. "
+            "from higher up or from further from the base",
+            index=i,
+        )
 
     def _unreachable(
         self, i: int, pose: NDArray[np.float64], pos_err: float, rot_err: float
@@ -194,8 +246,12 @@ class SimPanda:
         arr, qs = self.plan(poses)
         w = self.world
         t_start = w.time
+        prev = self._q_to.copy()
         for q in qs:
-            self._move_joints(q, self.control_period)
+            # a large joint change takes longer than one period (MAX_JOINT_SPEED)
+            step = float(np.abs(q - prev).max())
+            self._move_joints(q, max(self.control_period, step / MAX_JOINT_SPEED))
+            prev = q
         settled = self._settle(arr[-1, :3])
         self._yaw_offset = self._plan_offset
         self._last_cmd_yaw = float(arr[-1, 3])
