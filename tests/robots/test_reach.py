@@ -43,6 +43,6 @@ def test_a_path_that_needs_another_arm_configuration_is_refused_by_name(
     # straight down from the start pose to 20 cm in front of the base: the arm's
     # planar configurations run out of elbow at mid-height
     home = robot.ee_pose().to_list()
-    with pytest.raises(TrajectoryError, match="another configuration|out of the arm's reach") as e:
+    with pytest.raises(TrajectoryError, match=r"another configuration|out of the arm's reach") as e:
         robot.plan(line(home, [0.0, 0.2, 0.05, 0.0], 60))
     assert e.value.index is not None and e.value.index > 0

@@ -16,6 +16,8 @@ from trajgen.robots.ik import IKResult, IKSolver, top_down_quat
 from trajgen.robots.panda import (
     CONTROL_PERIOD,
     GRIPPER_RAMP,
+    MAX_JOINT_JUMP,
+    MAX_JOINT_SPEED,
     SETTLE_TIMEOUT,
     SimPanda,
     wrap_angle,
@@ -24,6 +26,8 @@ from trajgen.robots.panda import (
 __all__ = [
     "CONTROL_PERIOD",
     "GRIPPER_RAMP",
+    "MAX_JOINT_JUMP",
+    "MAX_JOINT_SPEED",
     "SETTLE_TIMEOUT",
     "ExecutionResult",
     "GripperSpec",
