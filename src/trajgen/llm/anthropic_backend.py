@@ -18,7 +18,7 @@ from typing import Any
 from trajgen.llm._sdk_errors import translate_error
 from trajgen.llm.errors import LLMConfigError
 from trajgen.llm.retry import RetryPolicy, call_with_retries
-from trajgen.llm.types import Completion, GenerationParams, Message, Usage
+from trajgen.llm.types import Completion, GenerationParams, Message, ProviderModel, Usage
 
 __all__ = ["AnthropicLLM", "load_anthropic"]
 
@@ -35,7 +35,7 @@ def load_anthropic() -> ModuleType:
         ) from None
 
 
-class AnthropicLLM:
+class AnthropicLLM(ProviderModel):
     """A Claude model behind /v1/messages. Arguments as for OpenAICompatLLM."""
 
     is_llm = True
@@ -64,18 +64,6 @@ class AnthropicLLM:
 
     def __repr__(self) -> str:
         return f"AnthropicLLM({self.name!r}, base_url={self.base_url!r})"
-
-    @property
-    def name(self) -> str:
-        return f"{self._provider}:{self._model}"
-
-    @property
-    def provider(self) -> str:
-        return self._provider
-
-    @property
-    def model(self) -> str:
-        return self._model
 
     def _request(self, messages: Sequence[Message], params: GenerationParams) -> dict[str, Any]:
         system = "\n\n".join(m.content for m in messages if m.role == "system")

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 from trajgen.llm.cache import CacheEntry, ResponseCache, first_words, request_key
 from trajgen.llm.errors import CacheMissError, LLMConfigError
-from trajgen.llm.types import LLM, Completion, GenerationParams, Message
+from trajgen.llm.types import LLM, Completion, GenerationParams, Message, ProviderModel
 
 __all__ = ["CachedLLM", "ReplayLLM"]
 
@@ -70,7 +70,7 @@ class CachedLLM:
         return completion
 
 
-class ReplayLLM:
+class ReplayLLM(ProviderModel):
     """Answers only from recorded replies of (provider, model); opens no connection."""
 
     is_llm = True
@@ -88,14 +88,6 @@ class ReplayLLM:
     @property
     def name(self) -> str:
         return f"replay:{self._provider}:{self._model}"
-
-    @property
-    def provider(self) -> str:
-        return self._provider
-
-    @property
-    def model(self) -> str:
-        return self._model
 
     def complete(self, messages: Sequence[Message], *, params: GenerationParams) -> Completion:
         _check(messages)

@@ -15,14 +15,14 @@ import openai
 
 from trajgen.llm._sdk_errors import translate_error
 from trajgen.llm.retry import RetryPolicy, call_with_retries
-from trajgen.llm.types import Completion, GenerationParams, Message, Usage
+from trajgen.llm.types import Completion, GenerationParams, Message, ProviderModel, Usage
 
 __all__ = ["OpenAICompatLLM"]
 
 _NO_KEY = "no-key-required"
 
 
-class OpenAICompatLLM:
+class OpenAICompatLLM(ProviderModel):
     """A chat model behind /v1/chat/completions.
 
     provider: the preset name recorded with replies ("openai", "ollama", ...). base_url:
@@ -59,18 +59,6 @@ class OpenAICompatLLM:
 
     def __repr__(self) -> str:
         return f"OpenAICompatLLM({self.name!r}, base_url={self.base_url!r})"
-
-    @property
-    def name(self) -> str:
-        return f"{self._provider}:{self._model}"
-
-    @property
-    def provider(self) -> str:
-        return self._provider
-
-    @property
-    def model(self) -> str:
-        return self._model
 
     def _request(self, messages: Sequence[Message], params: GenerationParams) -> dict[str, Any]:
         req: dict[str, Any] = {

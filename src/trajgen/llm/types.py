@@ -12,6 +12,7 @@ __all__ = [
     "Completion",
     "GenerationParams",
     "Message",
+    "ProviderModel",
     "Role",
     "Usage",
 ]
@@ -117,6 +118,25 @@ class Completion:
     model: str
     cached: bool = False
     stop_reason: str | None = None
+
+
+class ProviderModel:
+    """The identity part of a backend: provider and model, named "<provider>:<model>"."""
+
+    _provider: str
+    _model: str
+
+    @property
+    def name(self) -> str:
+        return f"{self._provider}:{self._model}"
+
+    @property
+    def provider(self) -> str:
+        return self._provider
+
+    @property
+    def model(self) -> str:
+        return self._model
 
 
 @runtime_checkable
