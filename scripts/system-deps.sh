@@ -2,6 +2,8 @@
 # Installs the system libraries trajgen needs (headless EGL rendering through
 # Mesa, ffmpeg is shipped by imageio-ffmpeg, libseccomp for the sandbox),
 # only where they are missing. Debian/Ubuntu; needs root or sudo.
+# Optional, for the test of the HTML report only: Chromium (headless). It is
+# installed when missing if it can be; when it cannot, the tests that need it skip.
 set -euo pipefail
 
 need=()
@@ -13,15 +15,30 @@ have_lib 'libOpenGL.so.0' || need+=(libopengl0)
   || ls /usr/lib/*/dri/*swrast* >/dev/null 2>&1 || need+=(libgl1-mesa-dri)
 have_lib 'libseccomp.so.2' || need+=(libseccomp2)
 
-if [ ${#need[@]} -eq 0 ]; then
+optional=()
+command -v chromium >/dev/null || command -v chromium-browser >/dev/null || optional+=(chromium)
+
+if [ ${#need[@]} -eq 0 ] && [ ${#optional[@]} -eq 0 ]; then
   exit 0
 fi
-echo "trajgen: installing system packages: ${need[*]}"
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then
-  if command -v sudo >/dev/null; then SUDO="sudo"; else
+  if command -v sudo >/dev/null && { [ ${#need[@]} -gt 0 ] || sudo -n true 2>/dev/null; }; then
+    SUDO="sudo"
+  elif [ ${#need[@]} -gt 0 ]; then
     echo "trajgen: need root to install: ${need[*]} (apt-get install ${need[*]})" >&2; exit 1
+  else
+    echo "trajgen: optional ${optional[*]} not installed (no root); the HTML report test will skip" >&2
+    exit 0
   fi
 fi
-$SUDO apt-get update -qq
-DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need[@]}"
+$SUDO apt-get update -qq || true
+if [ ${#need[@]} -gt 0 ]; then
+  echo "trajgen: installing system packages: ${need[*]}"
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need[@]}"
+fi
+if [ ${#optional[@]} -gt 0 ]; then
+  echo "trajgen: installing optional test packages: ${optional[*]}"
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${optional[@]}" \
+    || echo "trajgen: could not install ${optional[*]}; the HTML report test will skip" >&2
+fi

@@ -143,5 +143,27 @@ def run(
     raise typer.Exit(code)
 
 
+@app.command()
+def report(
+    db: Annotated[Path, typer.Argument(help="The results database `trajgen bench` wrote.")],
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Report directory (default: <db dir>/report).")
+    ] = None,
+) -> None:
+    """Tables, plots and an HTML page (linking every number to its episodes) from a results db."""
+    from trajgen.report import write_report
+
+    try:
+        written = write_report(db, out)
+    except (FileNotFoundError, ValueError) as exc:
+        typer.echo(f"trajgen report: {exc}", err=True)
+        raise typer.Exit(2) from None
+    typer.echo(
+        f"{written.model_rows} model and {written.reference_rows} scripted-reference episodes: "
+        f"{len(written.tables)} tables, {len(written.plots)} plots, "
+        f"{len(written.episode_pages)} episode pages\n{written.index}"
+    )
+
+
 def main() -> None:
     app()

@@ -1,0 +1,231 @@
+"""`trajgen report`: tables, plots, one HTML page and a page per episode from a results database.
+
+Model rows and the scripted reference's rows are two populations: each gets its own tables,
+plots and totals, and no number ever mixes them.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+
+from markupsafe import Markup
+
+from trajgen.agent.record import EpisodeRecord, load_record
+from trajgen.bench.rows import EpisodeRow
+from trajgen.report.episode_page import REFERENCE_LABEL, episode_html
+from trajgen.report.plots import Plot, draw_plots
+from trajgen.report.render import table_csv, table_html, table_markdown
+from trajgen.report.source import load_rows
+from trajgen.report.stats import rate
+from trajgen.report.style import head, script
+from trajgen.report.tables import (
+    Cell,
+    Episode,
+    Table,
+    confusion_table,
+    executable_table,
+    failure_table,
+    groups,
+    success_table,
+    tokens_table,
+    verdict_matrix,
+)
+
+__all__ = ["Report", "build_report", "split_populations", "write_report"]
+
+
+@dataclass(frozen=True)
+class Report:
+    """What was written: index (HTML), markdown, every CSV table, plot and episode page."""
+
+    out_dir: Path
+    index: Path
+    markdown: Path
+    tables: tuple[Path, ...]
+    plots: tuple[Path, ...]
+    episode_pages: tuple[Path, ...]
+    model_rows: int
+    reference_rows: int
+
+
+@dataclass(frozen=True)
+class _Part:
+    """The tables and plots of one experiment within one population."""
+
+    experiment: str
+    tables: tuple[Table, ...]
+    plots: tuple[Plot, ...]
+
+
+def split_populations(rows: Sequence[EpisodeRow]) -> tuple[list[EpisodeRow], list[EpisodeRow]]:
+    """(model rows, scripted-reference rows): the two never share a table or a total."""
+    return [r for r in rows if not r.scripted_reference], [r for r in rows if r.scripted_reference]
+
+
+def _safe(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("._")[:120] or "x"
+
+
+def _load(row: EpisodeRow, base: Path) -> tuple[EpisodeRecord | None, str | None]:
+    if row.record_path is None:
+        return None, "No record was stored for this episode."
+    path = base / row.record_path
+    try:
+        return load_record(path), None
+    except FileNotFoundError:
+        return None, f"The record file {row.record_path} is missing."
+    except ValueError as exc:
+        return None, f"The record file {row.record_path} could not be read: {exc}"
+
+
+def _place_video(row: EpisodeRow, base: Path, media: Path, stem: str) -> str | None:
+    """Hard-link (or copy) the episode's video into the report; its href from episodes/."""
+    if row.video_path is None or not (base / row.video_path).is_file():
+        return None
+    source = base / row.video_path
+    target = media / f"{stem}{source.suffix}"
+    media.mkdir(parents=True, exist_ok=True)
+    if not target.exists() or not source.samefile(target):
+        target.unlink(missing_ok=True)
+        try:
+            os.link(source, target)
+        except OSError:
+            shutil.copyfile(source, target)
+    return f"../media/{target.name}"
+
+
+def _episode_pages(
+    rows: Sequence[EpisodeRow], base: Path, out: Path
+) -> tuple[list[Episode], list[Path]]:
+    pages_dir = out / "episodes"
+    pages_dir.mkdir(parents=True, exist_ok=True)
+    episodes, paths, used = [], [], set()
+    for row in rows:
+        stem = _safe(f"{row.experiment}-{row.variant}-{row.task_id}-t{row.trial}-s{row.seed}")
+        while stem in used:
+            stem += "_"
+        used.add(stem)
+        record, missing = _load(row, base)
+        video = _place_video(row, base, out / "media", stem)
+        path = pages_dir / f"{stem}.html"
+        path.write_text(episode_html(row, record, video_href=video, index_href="../index.html",
+                                     missing=missing))  # fmt: skip
+        episodes.append(Episode(row, f"episodes/{stem}.html"))
+        paths.append(path)
+    return episodes, paths
+
+
+def _parts(episodes: Sequence[Episode], population: str, out: Path) -> list[_Part]:
+    parts = []
+    for experiment in dict.fromkeys(e.row.experiment for e in episodes):
+        eps = [e for e in episodes if e.row.experiment == experiment]
+        stem = _safe(f"{population}-{experiment}")
+        tables = (
+            success_table(eps, f"{stem}-success"),
+            executable_table(eps, f"{stem}-executable"),
+            verdict_matrix(eps, f"{stem}-verdicts"),
+            confusion_table(eps, f"{stem}-confusion"),
+            failure_table(eps, f"{stem}-failures"),
+            tokens_table(eps, f"{stem}-tokens"),
+        )
+        parts.append(_Part(experiment, tables, tuple(draw_plots(eps, out / "plots", stem))))
+    return parts
+
+
+def _overview(episodes: Sequence[Episode]) -> Table:
+    rows = []
+    for experiment in dict.fromkeys(e.row.experiment for e in episodes):
+        eps = [e for e in episodes if e.row.experiment == experiment]
+        ok = rate(sum(e.row.success_ground_truth is True for e in eps), len(eps))
+        rows.append(tuple(Cell(x) for x in (
+            experiment, str(len(eps)), str(len({e.row.task_id for e in eps})),
+            ", ".join(groups(eps)), ok.text(),
+        )))  # fmt: skip
+    columns = ("experiment", "episodes", "tasks", "variants", "success (all variants pooled)")
+    return Table("overview", "Experiments", columns, tuple(rows))
+
+
+_POPULATIONS = (
+    ("model", "Language-model results", ""),
+    ("reference", f"The {REFERENCE_LABEL}",
+     "These rows come from per-task scripted replies, not from a language model. They show "
+     "that each task is solvable through the public API; they are never counted in a "
+     "model's rows or totals. The reference's success verdict is scripted (always "
+     "'completed'), so its success-detection table says nothing about a model."),
+)  # fmt: skip
+
+
+def build_report(rows: Sequence[EpisodeRow], base_dir: Path, out: Path, title: str) -> Report:
+    """Write the report of rows to out; record and video paths are relative to base_dir."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "tables").mkdir(exist_ok=True)
+    model_rows, ref_rows = split_populations(rows)
+    html_sections, md, csvs, plot_paths, page_paths = [], [f"# {title}\n"], [], [], []
+    toc = []
+    for (population, heading, banner), prows in zip(_POPULATIONS, (model_rows, ref_rows),
+                                                    strict=True):  # fmt: skip
+        if not prows:
+            continue
+        episodes, pages = _episode_pages(prows, base_dir, out)
+        page_paths += pages
+        parts = _parts(episodes, population, out)
+        overview = _overview(episodes)
+        overview = Table(f"{population}-overview", overview.title, overview.columns, overview.rows)
+        md += [f"\n## {heading}\n", f"{banner}\n" if banner else "", table_markdown(overview)]
+        body = [table_html(overview)]
+        for part in parts:
+            anchor = _safe(f"{population}-{part.experiment}")
+            toc.append(
+                Markup('<a href="#{}">{}: {}</a>').format(anchor, population, part.experiment)
+            )
+            md.append(f"\n### Experiment {part.experiment}\n")
+            body.append(Markup('<h3 id="{}">Experiment {}</h3>').format(anchor, part.experiment))
+            for table in part.tables:
+                csv_path = out / "tables" / f"{table.name}.csv"
+                csv_path.write_text(table_csv(table))
+                csvs.append(csv_path)
+                md.append(table_markdown(table))
+                body.append(table_html(table, f"tables/{csv_path.name}"))
+            figures = []
+            for plot in part.plots:
+                href = f"plots/{plot.path.name}"
+                plot_paths.append(plot.path)
+                md.append(f"\n![{plot.title}]({href})\n\n{plot.caption}\n")
+                figures.append(Markup('<figure><img src="{}" alt="{}"><figcaption><b>{}</b>: {}'
+                                      "</figcaption></figure>").format(
+                    href, plot.title, plot.title, plot.caption))  # fmt: skip
+            if figures:
+                body.append(Markup('<div class="plots">{}</div>').format(Markup("").join(figures)))
+        banner_html = Markup('<div class="banner">{}</div>').format(banner) if banner else ""
+        html_sections.append(Markup('<section><h2 id="{}">{}</h2>{}{}</section>').format(
+            population, heading, banner_html, Markup("").join(body)))  # fmt: skip
+    if not rows:
+        html_sections.append(Markup("<p>The database holds no episodes yet.</p>"))
+    commits = sorted({f"{r.git_commit or 'unknown'}{' (dirty)' if r.git_dirty else ''}"
+                      for r in rows})  # fmt: skip
+    subtitle = (f"{len(model_rows)} model episodes, {len(ref_rows)} scripted-reference episodes; "
+                f"code: {', '.join(commits) or '-'}; written "
+                f"{datetime.now(UTC).strftime('%Y-%m-%d %H:%M UTC')}")  # fmt: skip
+    index = out / "index.html"
+    index.write_text(str(Markup(
+        '<!doctype html><html lang="en">{}<body><header><h1>{}</h1><p>{}</p><p>'
+        '<a href="report.md">Markdown</a> \u00b7 tables as CSV in tables/</p></header><main>'
+        "<nav>{}</nav>{}</main>{}</body></html>"
+    ).format(head(f"trajgen report: {title}"), f"trajgen report: {title}", subtitle,
+             Markup("").join(toc), Markup("").join(html_sections), script())))  # fmt: skip
+    markdown = out / "report.md"
+    markdown.write_text("\n".join(md))
+    return Report(out, index, markdown, tuple(csvs), tuple(plot_paths), tuple(page_paths),
+                  len(model_rows), len(ref_rows))  # fmt: skip
+
+
+def write_report(db: Path, out: Path | None = None) -> Report:
+    """The report of the results database db, in out (default: <db's directory>/report)."""
+    rows = load_rows(db)
+    return build_report(rows, db.parent, out or db.parent / "report", db.name)

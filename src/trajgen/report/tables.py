@@ -1,0 +1,247 @@
+"""The report's tables as plain data: success, executable output, verdicts, failures, tokens.
+
+Every builder takes the episodes of one population (model rows or reference rows, never
+both) and returns a Table whose cells may link to episode pages.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from trajgen.bench.rows import FAILURE_CATEGORIES, EpisodeRow
+from trajgen.report.stats import rate
+
+__all__ = [
+    "Cell",
+    "Episode",
+    "Link",
+    "Table",
+    "confusion_counts",
+    "confusion_table",
+    "executable_table",
+    "failure_table",
+    "group_label",
+    "groups",
+    "success_table",
+    "tokens_table",
+    "verdict_matrix",
+]
+
+
+@dataclass(frozen=True)
+class Episode:
+    """A row and the report page that shows it (page: relative to the report directory)."""
+
+    row: EpisodeRow
+    page: str
+
+
+@dataclass(frozen=True)
+class Link:
+    text: str
+    href: str
+    title: str = ""
+
+
+@dataclass(frozen=True)
+class Cell:
+    """text, then links (one per episode behind the number); kind: a CSS hint ("ok", "bad")."""
+
+    text: str
+    links: tuple[Link, ...] = ()
+    kind: str = ""
+
+
+@dataclass(frozen=True)
+class Table:
+    """name: file stem; columns: header texts; rows: one Cell per column."""
+
+    name: str
+    title: str
+    columns: tuple[str, ...]
+    rows: tuple[tuple[Cell, ...], ...]
+    note: str = ""
+
+
+def group_label(row: EpisodeRow) -> str:
+    return row.variant
+
+
+def groups(episodes: Sequence[Episode]) -> list[str]:
+    """The variants present, in first-seen order."""
+    return list(dict.fromkeys(group_label(e.row) for e in episodes))
+
+
+def _mark(e: Episode) -> Link:
+    r = e.row
+    if r.success_ground_truth is None:
+        sign, word = "!", f"crashed ({r.error_class or r.end_reason})"
+    elif r.success_ground_truth:
+        sign, word = "\u2713", "success"
+    else:
+        sign, word = "\u2717", f"failure ({r.failure_category or 'no category'})"
+    return Link(f"{r.trial}{sign}", e.page, f"trial {r.trial}, seed {r.seed}: {word}")
+
+
+def _rate_cell(eps: Sequence[Episode], ok: Callable[[EpisodeRow], bool]) -> Cell:
+    r = rate(sum(ok(e.row) for e in eps), len(eps))
+    kind = "" if r.value is None else "ok" if r.value >= 0.8 else "bad" if r.value < 0.4 else "mid"
+    return Cell(r.text(), tuple(_mark(e) for e in eps), kind)
+
+
+def _succeeded(row: EpisodeRow) -> bool:
+    return row.success_ground_truth is True
+
+
+def success_table(episodes: Sequence[Episode], name: str = "success") -> Table:
+    """Success rate (ground truth) per task and variant, 95% Wilson interval; last row: all."""
+    cols = groups(episodes)
+    tasks = list(dict.fromkeys(e.row.task_id for e in episodes))
+    rows = []
+    for task in [*tasks, None]:
+        cells = [Cell(task or "all tasks")]
+        for g in cols:
+            eps = [e for e in episodes if group_label(e.row) == g and task in (None, e.row.task_id)]
+            cells.append(
+                _rate_cell(eps, _succeeded) if task else Cell(_rate_cell(eps, _succeeded).text)
+            )
+        rows.append(tuple(cells))
+    return Table(
+        name, "Success rate per task (ground truth)", ("task", *cols), tuple(rows),
+        "k/n successes, [95% Wilson interval] in %; each trial links to its episode "
+        "(\u2713 success, \u2717 failure, ! crashed).",
+    )  # fmt: skip
+
+
+def executable_table(episodes: Sequence[Episode], name: str = "executable") -> Table:
+    """Share of episodes whose output was executable (no attempt ended non-executable)."""
+    rows = []
+    for g in groups(episodes):
+        eps = [e for e in episodes if group_label(e.row) == g]
+        crashed = sum(e.row.error_class is not None for e in eps)
+        rows.append((Cell(g), _rate_cell(eps, lambda r: r.executable), Cell(str(crashed))))
+    return Table(
+        name, "Executable output", ("variant", "executable output", "crashed episodes"),
+        tuple(rows), "Executable: no attempt ended with code that still failed after the "
+        "allowed corrections. Crashed: the harness raised (error class in the episode page).",
+    )  # fmt: skip
+
+
+_TRUTH = ("success", "failure", "no ground truth")
+_VERDICT = ("completed", "failed", "no verdict")
+
+
+def _truth(row: EpisodeRow) -> str:
+    gt = row.success_ground_truth
+    return _TRUTH[2] if gt is None else _TRUTH[0] if gt else _TRUTH[1]
+
+
+def _verdict(row: EpisodeRow) -> str:
+    m = row.success_model
+    return _VERDICT[2] if m is None else _VERDICT[0] if m else _VERDICT[1]
+
+
+def confusion_counts(rows: Sequence[EpisodeRow]) -> dict[tuple[str, str], int]:
+    """(ground truth, model verdict) -> count, over every combination (zeros included).
+
+    ground truth: success, failure, no ground truth; verdict: completed, failed, no verdict.
+    """
+    counts = {(t, v): 0 for t in _TRUTH for v in _VERDICT}
+    for row in rows:
+        counts[_truth(row), _verdict(row)] += 1
+    return counts
+
+
+def verdict_matrix(episodes: Sequence[Episode], name: str = "verdicts") -> Table:
+    """The model's verdict (columns) against the ground truth (rows), over all episodes given."""
+    counts = confusion_counts([e.row for e in episodes])
+    rows = []
+    for t in _TRUTH:
+        cells = [Cell(f"ground truth: {t}")]
+        for v in _VERDICT:
+            eps = [e for e in episodes if _truth(e.row) == t and _verdict(e.row) == v]
+            agree = (t, v) in {("success", "completed"), ("failure", "failed")}
+            kind = "ok" if agree and eps else "bad" if eps and t != _TRUTH[2] else ""
+            cells.append(Cell(str(counts[t, v]), tuple(_mark(e) for e in eps), kind))
+        rows.append(tuple(cells))
+    return Table(
+        name, "Success detection: the model's verdict vs the ground truth",
+        ("", *(f"model: {v}" for v in _VERDICT)), tuple(rows),
+        "The model judges from the tracked object boxes (the paper's success detection); the "
+        "ground truth is the task's check over the simulator's trace.",
+    )  # fmt: skip
+
+
+def confusion_table(episodes: Sequence[Episode], name: str = "confusion") -> Table:
+    """Per variant: the four verdict outcomes, no verdict, and the agreement rate."""
+    rows = []
+    for g in groups(episodes):
+        eps = [e for e in episodes if group_label(e.row) == g]
+        c = confusion_counts([e.row for e in eps])
+        judged = [e for e in eps if _truth(e.row) != _TRUTH[2] and _verdict(e.row) != _VERDICT[2]]
+        agree = _rate_cell(judged, lambda r: r.success_model == r.success_ground_truth)
+        no_verdict = sum(c[t, _VERDICT[2]] for t in _TRUTH)
+        rows.append((
+            Cell(g), Cell(str(c["success", "completed"])), Cell(str(c["failure", "completed"])),
+            Cell(str(c["success", "failed"])), Cell(str(c["failure", "failed"])),
+            Cell(str(no_verdict)), Cell(agree.text, agree.links),
+        ))  # fmt: skip
+    return Table(
+        name, "Success detection per variant",
+        ("variant", "true success", "false success", "false failure", "true failure",
+         "no verdict", "agreement"), tuple(rows),
+        "true/false success: the model said completed and the ground truth agreed/disagreed; "
+        "agreement is over episodes with both verdicts.",
+    )  # fmt: skip
+
+
+def failure_table(episodes: Sequence[Episode], name: str = "failures") -> Table:
+    """Failure categories of failed episodes per variant: count and share of the failures."""
+    cols = groups(episodes)
+    failed = [e for e in episodes if not _succeeded(e.row)]
+    present = {e.row.failure_category for e in failed}
+    cats: list[str | None] = [c for c in FAILURE_CATEGORIES if c in present]
+    cats += sorted(c for c in present if c is not None and c not in FAILURE_CATEGORIES)
+    if None in present:
+        cats.append(None)
+    rows = []
+    for cat in cats:
+        cells = [Cell(cat or "not categorised")]
+        for g in cols:
+            of_g = [e for e in failed if group_label(e.row) == g]
+            eps = [e for e in of_g if e.row.failure_category == cat]
+            share = f" ({100 * len(eps) / len(of_g):.0f}%)" if eps else ""
+            cells.append(Cell(f"{len(eps)}{share}", tuple(_mark(e) for e in eps)))
+        rows.append(tuple(cells))
+    totals = [Cell("failed episodes")]
+    totals += [Cell(str(sum(group_label(e.row) == g for e in failed))) for g in cols]
+    rows.append(tuple(totals))
+    return Table(
+        name, "Failure categories", ("category", *cols), tuple(rows),
+        "Share of each variant's failed episodes (categories assigned by trajgen.bench's rules).",
+    )  # fmt: skip
+
+
+def tokens_table(episodes: Sequence[Episode], name: str = "tokens") -> Table:
+    """Tokens (prompt, cached, completion) and cost per variant, totals and per episode."""
+    rows = []
+    for g in groups(episodes):
+        rs = [e.row for e in episodes if group_label(e.row) == g]
+        n = len(rs)
+        prompt = sum(r.prompt_tokens for r in rs)
+        cached = sum(r.cached_tokens for r in rs)
+        completion = sum(r.completion_tokens for r in rs)
+        priced = [r.cost_usd for r in rs if r.cost_usd is not None]
+        cost = f"${sum(priced):.4f}" + ("" if len(priced) == n else f" ({len(priced)}/{n} priced)")
+        rows.append(tuple(Cell(x) for x in (
+            g, str(n), f"{prompt:,}", f"{cached:,}", f"{completion:,}",
+            f"{(prompt + completion) / n:,.0f}", cost if priced else "no price known",
+            f"{sum(r.wall_s for r in rs) / n:.1f}",
+        )))  # fmt: skip
+    return Table(
+        name, "Tokens and cost",
+        ("variant", "episodes", "prompt tokens", "cached tokens", "completion tokens",
+         "tokens per episode", "cost (USD)", "wall s per episode"), tuple(rows),
+        "Cached tokens are the part of the prompt tokens a provider served from its cache.",
+    )  # fmt: skip
