@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import math
 
-from trajgen.tasks.reference import Detection, Script
+from trajgen.tasks.reference import Detection, Script, angle_between
 
 __all__ = [
     "APPROACH_M",
+    "LIFT_BY_M",
     "carry_to",
+    "easy_yaw",
     "grasp_height",
     "leftmost",
     "pick_up",
@@ -24,9 +26,23 @@ __all__ = [
 
 APPROACH_M = 0.10
 """m, how far above an object's top the gripper comes before descending."""
-_CONTACT_AFTER_M = 0.025  # 3.5 cm start gap less the closed fingers' 1 cm half-thickness
+_PUSH_GAP_M = 0.05  # m between the object's side and the fingers' centre when lowering
+_CONTACT_AFTER_M = 0.04  # the start gap less the closed fingers' 1 cm half-thickness
+_WRIST_ABOVE_TIPS_M = 0.17  # m from the fingertips up to the bottom of the arm's wrist
 MAX_OPENING_M = 0.08
 """m, widest object the reference grasps across (the Panda opens 0.083 m)."""
+LIFT_BY_M = 0.15
+"""m, how far the reference raises a grasped object: the paper asks for 10 cm, and a
+grasp may slip a centimetre or two while lifting."""
+_WRIST_BIAS_RAD = 0.5  # the Panda's wrist turns further anticlockwise than clockwise
+
+
+def easy_yaw(yaw: float, x: float, y: float) -> float:
+    """rad: yaw or yaw + pi (the same top-down grasp), whichever the wrist reaches most
+    comfortably at (x, y): the arm turns towards the point (atan2(y, x) - pi/2 from
+    facing +y) and the wrist has more room anticlockwise, so prefer yaws near that."""
+    centre = math.atan2(y, x) - math.pi / 2 + _WRIST_BIAS_RAD
+    return centre + math.remainder(yaw - centre, math.pi)
 
 
 def leftmost(dets: tuple[Detection, ...]) -> Detection:
@@ -43,10 +59,22 @@ def grasp_height(det: Detection) -> float:
     return max(0.012, det.top - min(0.03, det.top / 2))
 
 
-def pick_up(s: Script, det: Detection, lift_to: float = 0.2, what: str = "the object") -> Script:
-    """Open, come above `det`, descend, close across its width, lift to `lift_to` m."""
-    yaw = det.yaw_width if det.width <= MAX_OPENING_M else det.yaw_length
+def pick_up(
+    s: Script,
+    det: Detection,
+    lift_to: float | None = None,
+    what: str = "the object",
+    *,
+    hold: bool = True,
+    yaw: float | None = None,
+) -> Script:
+    """Open, come above `det`, descend, close across its width (or at `yaw`), lift to
+    `lift_to` m (default: LIFT_BY_M above the grasp height) and, with hold, keep it up 0.5 s."""
+    if yaw is None:
+        side = det.yaw_width if det.width <= MAX_OPENING_M else det.yaw_length
+        yaw = easy_yaw(side, det.x, det.y)
     z = grasp_height(det)
+    lift_to = z + LIFT_BY_M if lift_to is None else lift_to
     s.move(
         f"move above {what}, fingers across its narrow side",
         det.x,
@@ -58,6 +86,8 @@ def pick_up(s: Script, det: Detection, lift_to: float = 0.2, what: str = "the ob
     s.move(f"lower the gripper around {what}", det.x, det.y, z, yaw, spacing=0.004)
     s.grip(True, f"grasp {what}")
     s.move(f"lift {what} straight up", det.x, det.y, lift_to, yaw, spacing=0.004)
+    if hold:
+        s.hold(f"hold {what} up for a moment")
     return s
 
 
@@ -89,16 +119,28 @@ def push(
     what: str = "the object",
 ) -> Script:
     """Push `det` about `distance` m along `heading` (rad from +x) with the closed
-    gripper at `height`: start 3.5 cm behind it, travel until the object has moved
-    `distance` (the fingers touch it after about 2.5 cm), then back off and rise."""
+    gripper at `height`: start 5 cm behind it (the hand is about 3 cm thick), travel
+    until the object has moved `distance` (the fingers touch it after about 4 cm), then
+    back off and rise.
+
+    The fingers lie across the heading. The arm's wrist sits about 9 cm to one side
+    of the hand (towards -y at yaw 0) and some 17 cm above the fingertips, so for an
+    object taller than that the hand is turned, once low enough, to put the wrist
+    behind the push instead of over the object."""
     ux, uy = math.cos(heading), math.sin(heading)
-    back = det.length / 2 + 0.035
-    yaw = math.remainder(heading + math.pi / 2, math.pi)
-    if yaw >= math.pi / 2:
-        yaw -= math.pi
+    back = det.length / 2 + _PUSH_GAP_M
     sx, sy = det.x - ux * back, det.y - uy * back
+    yaw = easy_yaw(heading + math.pi / 2, sx, sy)
     s.grip(True, "a closed gripper pushes as one block")
     s.move(f"move above the start of the push, behind {what}", sx, sy, det.top + APPROACH_M, yaw)
+    if height + _WRIST_ABOVE_TIPS_M < det.top + 0.01:
+        trailing = math.remainder(heading - math.pi / 2, 2 * math.pi)
+        if angle_between(trailing, yaw) > math.pi / 2:
+            yaw = yaw + math.remainder(trailing - yaw, 2 * math.pi)
+            s.move(
+                "turn the hand so the wrist trails behind the push",
+                sx, sy, det.top - _WRIST_ABOVE_TIPS_M + 0.06, yaw, spacing=0.004,
+            )  # fmt: skip
     s.move("lower to pushing height", sx, sy, height, yaw, spacing=0.004)
     s.move(
         f"push {what} {distance:.2f} m along the heading",
@@ -109,5 +151,6 @@ def push(
         spacing=0.003,
     )
     ex, ey, _, _ = s.pose
-    s.move("back off and rise clear", ex - ux * 0.03, ey - uy * 0.03, det.top + APPROACH_M, yaw)
-    return s
+    bx, by = ex - ux * _PUSH_GAP_M, ey - uy * _PUSH_GAP_M
+    s.move(f"back away from {what} at the same height", bx, by, height, yaw, spacing=0.003)
+    return s.move("rise clear", bx, by, det.top + APPROACH_M, yaw)

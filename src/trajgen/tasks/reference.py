@@ -63,7 +63,9 @@ _LINE = re.compile(
     re.MULTILINE,
 )
 _START = re.compile(
-    rf"start[^\[\n]*\[\s*{_NUM}\s*,\s*{_NUM}\s*,\s*{_NUM}\s*,\s*{_NUM}\s*\]", re.IGNORECASE
+    rf"start[^\[\n]*\[\s*{_NUM}\s*,\s*{_NUM}\s*,\s*{_NUM}\s*(?:,\s*{_NUM}\s*\]|\]"
+    rf"\s*with yaw\s*{_NUM})",
+    re.IGNORECASE,
 )
 
 
@@ -197,6 +199,19 @@ class Script:
         self.pose = target
         return self
 
+    def hold(self, why: str, seconds: float = 0.5) -> Script:
+        """Stay at the current pose for about `seconds` (poses repeated, 20 per second)."""
+        self.step += 1
+        k = self.step
+        n = max(1, round(seconds * 20))
+        self.blocks.append(
+            f"# Step {k}: {why}\n"
+            f"pose_{k} = pose_{k - 1}\n"
+            f"trajectory_{k} = [pose_{k}] * {n}\n"
+            f"execute_trajectory(trajectory_{k})"
+        )
+        return self
+
     def grip(self, close: bool, why: str) -> Script:
         call = "close_gripper()" if close else "open_gripper()"
         self.blocks[-1] += f"\n{call}  # {why}"
@@ -216,7 +231,8 @@ def _start_pose(messages: Sequence[MessageLike]) -> Pose:
         if m.role == "system":
             found = _START.search(m.content)
             if found:
-                x, y, z, yaw = (float(found.group(i)) for i in range(1, 5))
+                x, y, z = (float(found.group(i)) for i in range(1, 4))
+                yaw = float(found.group(4) if found.group(4) is not None else found.group(5))
                 return (x, y, z, yaw)
     return START_POSE
 

@@ -69,11 +69,14 @@ def plan(seen: Seen, start: Pose) -> Script:
         "so I will grasp it across its middle, lift it a little, turn the gripper to yaw 0 and "
         "put it down."
     )
-    pick_up(s, bottle, lift_to=0.10, what="the bottle")
-    s.move("turn the bottle so its long side lies along y", bottle.x, bottle.y, 0.10, 0.0, 0.004)
-    s.move("put it back down", bottle.x, bottle.y, grasp_height(bottle) + 0.008, 0.0, 0.004)
+    pick_up(s, bottle, lift_to=0.10, what="the bottle", hold=False)
+    _, _, _, grasp_yaw = s.pose
+    # fingers across the bottle at yaw 0 or pi put its long side along y; turn the least
+    yaw = grasp_yaw - math.remainder(grasp_yaw, math.pi)
+    s.move("turn the bottle so its long side lies along y", bottle.x, bottle.y, 0.10, yaw, 0.004)
+    s.move("put it back down", bottle.x, bottle.y, grasp_height(bottle) + 0.008, yaw, 0.004)
     s.grip(False, "release the bottle")
-    return s.move("rise clear", bottle.x, bottle.y, 0.2, 0.0)
+    return s.move("rise clear", bottle.x, bottle.y, 0.2, yaw)
 
 
 TASK = Task(

@@ -47,7 +47,7 @@ def plan(seen: Seen, start: Pose) -> Script:
         f"I will pick up the sponge, turn it so its long side points along y, bring it in from "
         f"the robot's side of the can at ({can.x:.3f}, {can.y:.3f}) and rub it against the can."
     )
-    pick_up(s, sponge, lift_to=0.18, what="the sponge")
+    pick_up(s, sponge, lift_to=0.18, what="the sponge", hold=False)
     reach = can.width / 2 + sponge.length / 2
     s.move(
         "carry the sponge in front of the can, long side along y",

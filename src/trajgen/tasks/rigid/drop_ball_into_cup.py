@@ -36,7 +36,7 @@ def plan(seen: Seen, start: Pose) -> Script:
         f"The cup's opening is at ({cup.x:.3f}, {cup.y:.3f}), {cup.top:.3f} m high. I will pick "
         f"up the ball, hold it {above - cup.top:.2f} m above the opening and open the gripper."
     )
-    pick_up(s, ball, lift_to=cup.top + 0.12, what="the ball")
+    pick_up(s, ball, lift_to=cup.top + 0.12, what="the ball", hold=False)
     _, _, _, yaw = s.pose
     s.move("carry the ball over the cup", cup.x, cup.y, cup.top + 0.12, yaw)
     s.move("lower to just above the opening", cup.x, cup.y, above, yaw, spacing=0.004)

@@ -10,8 +10,8 @@ from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import near
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import carry_to, grasp_height, pick_up
-from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+from trajgen.tasks.motions import carry_to, easy_yaw, grasp_height, pick_up
+from trajgen.tasks.reference import Detection, Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "move the banana near the pear"
 
@@ -33,20 +33,47 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
     return near(trace, scene, "banana", "pear", "the banana")
 
 
+CROSSING = 0.29
+"""Fraction of its box length from the centre at which a curved banana crosses its box's
+centre line (an arc touches one long side of its box in the middle and the other at the
+ends, so the box centre itself may be empty)."""
+GAP_M = 0.02
+"""m, how far from the pear the reference aims the banana's near end."""
+
+
 def plan(seen: Seen, start: Pose) -> Script:
     (banana,), (pear,) = seen.need("banana", "pear")
-    d = math.hypot(banana.x - pear.x, banana.y - pear.y)
-    ux, uy = (banana.x - pear.x) / d, (banana.y - pear.y) / d
-    r = pear.width / 2 + banana.width / 2 + 0.02
-    gx, gy = pear.x + ux * r, pear.y + uy * r
-    yaw = math.remainder(math.atan2(uy, ux), math.pi)
+    ux, uy = math.cos(banana.yaw_length), math.sin(banana.yaw_length)
+    along = CROSSING * banana.length
+    tip = banana.length / 2 - along
+    options = []
+    for sign in (1.0, -1.0):
+        gx, gy = banana.x + sign * along * ux, banana.y + sign * along * uy
+        d = math.hypot(pear.x - gx, pear.y - gy)
+        dx, dy = (pear.x - gx) / d, (pear.y - gy) / d
+        turn = math.remainder(math.atan2(dy, dx) - math.atan2(sign * uy, sign * ux), 2 * math.pi)
+        reach = pear.width / 2 + GAP_M + tip
+        goal = (pear.x - dx * reach, pear.y - dy * reach)
+        for grasp_yaw in (banana.yaw_width, banana.yaw_width + math.pi):
+            yaw = math.remainder(grasp_yaw, 2 * math.pi)
+            final = yaw + turn
+            if abs(final) > math.pi:
+                continue
+            strain = max(abs(yaw - easy_yaw(yaw, gx, gy)), abs(final - easy_yaw(final, *goal)))
+            options.append((abs(turn) + strain, gx, gy, yaw, final, goal, turn))
+    _, gx, gy, yaw, final, (tx, ty), turn = min(options)
+    grasp = Detection(banana.name, gx, gy, banana.z, banana.width, banana.length,
+                      banana.height, yaw, banana.yaw_length)  # fmt: skip
     s = Script(start).say(
-        f"The banana is at ({banana.x:.3f}, {banana.y:.3f}) and the pear at ({pear.x:.3f}, "
-        f"{pear.y:.3f}). I will pick the banana across its narrow side, turn it so its long side "
-        f"faces the pear, and put it down 2 cm from the pear at ({gx:.3f}, {gy:.3f})."
+        f"The banana's box is centred at ({banana.x:.3f}, {banana.y:.3f}), {banana.length:.3f} m "
+        f"long, and the pear is at ({pear.x:.3f}, {pear.y:.3f}). A banana is curved, so the "
+        f"middle of its box may be empty; I will grasp it where it crosses the box's centre "
+        f"line, {along:.3f} m from the centre at ({gx:.3f}, {gy:.3f}), across its width. Then "
+        f"I turn it {math.degrees(turn):.0f} deg so its near end points at the pear and put "
+        f"it down with that end about {GAP_M * 100:.0f} cm from the pear, at ({tx:.3f}, {ty:.3f})."
     )
-    pick_up(s, banana, lift_to=0.15, what="the banana")
-    return carry_to(s, gx, gy, grasp_height(banana) + 0.01, what="the banana", yaw=yaw)
+    pick_up(s, grasp, lift_to=0.15, what="the banana", hold=False, yaw=yaw)
+    return carry_to(s, tx, ty, grasp_height(banana) + 0.01, what="the banana", yaw=final)
 
 
 TASK = Task(

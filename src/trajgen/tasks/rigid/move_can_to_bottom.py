@@ -61,7 +61,7 @@ def plan(seen: Seen, start: Pose) -> Script:
         f"The bottom edge of the table is the one nearest the robot, at y = {TABLE.y_min:.3f}. "
         f"I will carry the can to ({gx:.3f}, {gy:.3f}), 6 cm from that edge, and set it down."
     )
-    pick_up(s, can, lift_to=0.2, what="the can")
+    pick_up(s, can, lift_to=0.2, what="the can", hold=False)
     return carry_to(s, gx, gy, grasp_height(can) + 0.01, what="the can")
 
 

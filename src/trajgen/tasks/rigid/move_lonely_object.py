@@ -52,7 +52,7 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
 
 
 def plan(seen: Seen, start: Pose) -> Script:
-    names = [v.split(" (x")[0] for v in seen.visible("objects")]
+    names = [v.split(" (x")[0] for v in seen.visible("lonely object")]
     dets: list[Detection] = [d for group in seen.need(*names) for d in group]
     if len(dets) < 2:
         raise ValueError(f"need at least two objects, saw {len(dets)}")
@@ -73,7 +73,7 @@ def plan(seen: Seen, start: Pose) -> Script:
         f"({isolation(lone):.3f} m away). I will put it 2 cm from the nearest of the others, "
         f"{goal.name}, at ({gx:.3f}, {gy:.3f})."
     )
-    pick_up(s, lone, lift_to=0.18, what=f"the {lone.name}")
+    pick_up(s, lone, lift_to=0.18, what=f"the {lone.name}", hold=False)
     return carry_to(s, gx, gy, grasp_height(lone) + 0.01, what=f"the {lone.name}")
 
 

@@ -10,8 +10,8 @@ from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import moved_along
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import APPROACH_M
-from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+from trajgen.tasks.motions import push
+from trajgen.tasks.reference import Detection, Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "move the pan to the left"
 
@@ -36,26 +36,29 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
 
 
 def plan(seen: Seen, start: Pose) -> Script:
-    (handle,) = seen.get("handle of the pan")
-    z = handle.top - 0.012
-    yaw = handle.yaw_width
+    (pan,), (handle,) = seen.need("pan", "handle of the pan")
+    ux, uy = math.cos(pan.yaw_length), math.sin(pan.yaw_length)
+    if (pan.x - handle.x) * ux + (pan.y - handle.y) * uy < 0:
+        ux, uy = -ux, -uy
+    # the pan's box spans the round body and the handle: the body's centre is half a
+    # width in from the box's far end
+    shift = (pan.length - pan.width) / 2
+    cx, cy = pan.x + ux * shift, pan.y + uy * shift
+    body = Detection("pan body", cx, cy, pan.z, pan.width, pan.width, pan.height, 0.0, 0.0)
     s = Script(start).say(
-        f"The pan is moved by its handle, at ({handle.x:.3f}, {handle.y:.3f}). I will grasp the "
-        "handle across its narrow side and slide the pan 18 cm to the left (-x) along the table."
+        f"The pan's box ({pan.length:.3f} x {pan.width:.3f} m) includes its handle at "
+        f"({handle.x:.3f}, {handle.y:.3f}), so the round body is centred at ({cx:.3f}, "
+        f"{cy:.3f}). Pulling the handle sideways would turn the pan about its body, so I will "
+        "push the body's right wall with the closed gripper through its centre, 15 cm to the "
+        "left (-x)."
     )
-    s.move("move above the handle", handle.x, handle.y, handle.top + APPROACH_M, yaw)
-    s.grip(False, "open before descending")
-    s.move("lower around the handle", handle.x, handle.y, z, yaw, spacing=0.004)
-    s.grip(True, "grasp the handle")
-    s.move("slide the pan to the left", handle.x - 0.18, handle.y, z + 0.005, yaw, spacing=0.003)
-    s.grip(False, "let go of the handle")
-    return s.move("rise clear", handle.x - 0.18, handle.y, handle.top + APPROACH_M, yaw)
+    return push(s, body, math.pi, 0.15, 0.02, what="the pan")
 
 
 TASK = Task(
     id="move_pan_left",
     instruction=INSTRUCTION,
-    tags=("pick", "object-part"),
+    tags=("push", "object-part"),
     criterion="the pan is moved to the left by at least 10cm",
     build_scene=build_scene,
     check=check,

@@ -48,7 +48,7 @@ def plan(seen: Seen, start: Pose) -> Script:
         f"The fruit on the right is {f.name} (x = {f.x:.3f}). I will pick it up and put it "
         f"down 2 cm from the bottle, on the side facing where it came from: ({gx:.3f}, {gy:.3f})."
     )
-    pick_up(s, f, lift_to=0.15, what="the fruit")
+    pick_up(s, f, lift_to=0.15, what="the fruit", hold=False)
     return carry_to(s, gx, gy, grasp_height(f) + 0.01, what="the fruit")
 
 

@@ -42,7 +42,7 @@ def plan(seen: Seen, start: Pose) -> Script:
     bag = min(right, key=lambda b: b.x - can.x)
     s = Script(start).say(
         f"The can is at x = {can.x:.3f}; the chip bag to its right (larger x) is {bag.name} at "
-        f"x = {bag.x:.3f}. I will grasp it across its narrow side and lift it 20 cm."
+        f"x = {bag.x:.3f}. I will grasp it across its narrow side and lift it 15 cm."
     )
     return pick_up(s, bag, what="the chip bag")
 

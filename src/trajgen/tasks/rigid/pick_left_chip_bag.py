@@ -37,7 +37,7 @@ def plan(seen: Seen, start: Pose) -> Script:
     bag = leftmost(seen.get("chip bag"))
     s = Script(start).say(
         f"The left chip bag is the one with the smallest x: {bag.name} at x = {bag.x:.3f}. "
-        "I will grasp it across its narrow side from above and lift it 20 cm."
+        "I will grasp it across its narrow side from above and lift it 15 cm."
     )
     return pick_up(s, bag, what="the left chip bag")
 

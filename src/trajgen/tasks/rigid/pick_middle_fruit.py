@@ -41,7 +41,7 @@ def plan(seen: Seen, start: Pose) -> Script:
     mid = fruit[len(fruit) // 2]
     s = Script(start).say(
         f"{len(fruit)} fruit are on the table; sorted by x the middle one is {mid.name} at "
-        f"x = {mid.x:.3f}. I will grasp it around its middle and lift it 20 cm."
+        f"x = {mid.x:.3f}. I will grasp it around its middle and lift it 15 cm."
     )
     return pick_up(s, mid, what="the middle fruit")
 

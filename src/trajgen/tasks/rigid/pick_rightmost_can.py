@@ -38,7 +38,7 @@ def plan(seen: Seen, start: Pose) -> Script:
     can = rightmost(seen.get("can"))
     s = Script(start).say(
         f"The rightmost can has the largest x: {can.name} at x = {can.x:.3f}. "
-        "I will grasp it from above just below its top and lift it 20 cm."
+        "I will grasp it from above just below its top and lift it 15 cm."
     )
     return pick_up(s, can, what="the rightmost can")
 

@@ -36,7 +36,7 @@ def plan(seen: Seen, start: Pose) -> Script:
         f"The bowl is at ({bowl.x:.3f}, {bowl.y:.3f}), {bowl.top:.3f} m high. I will pick the "
         "apple up, carry it above the bowl's centre, lower it just inside and let go."
     )
-    pick_up(s, apple, lift_to=0.2, what="the apple")
+    pick_up(s, apple, lift_to=0.2, what="the apple", hold=False)
     return carry_to(s, bowl.x, bowl.y, bowl.top + 0.035, what="the apple")
 
 

@@ -14,6 +14,9 @@ from trajgen.tasks.motions import leftmost, push
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "push the bottle on the left side to the orange"
+STOP_SHORT_M = 0.0
+"""m, how far short of the orange the reference aims the push (the bottle, leaning on the
+hand, comes to rest a few cm behind where the fingers stop)."""
 
 
 def build_scene(rng: np.random.Generator) -> SceneSpec:
@@ -41,11 +44,11 @@ def plan(seen: Seen, start: Pose) -> Script:
     b = leftmost(bottles)
     heading = math.atan2(orange.y - b.y, orange.x - b.x)
     gap = math.hypot(orange.x - b.x, orange.y - b.y) - b.width / 2 - orange.width / 2
-    distance = gap - 0.02
+    distance = gap - STOP_SHORT_M
     s = Script(start).say(
         f"The left bottle is {b.name}; the orange is {gap:.3f} m from it. I will push the "
         f"bottle low down, slowly, {distance:.3f} m towards the orange so it stays upright "
-        "on the table and stops 2 cm short of it."
+        "on the table and just reaches it."
     )
     return push(s, b, heading, distance, 0.04, what="the left bottle")
 

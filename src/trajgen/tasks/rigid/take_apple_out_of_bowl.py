@@ -59,7 +59,7 @@ def plan(seen: Seen, start: Pose) -> Script:
         f"above, lift it well clear of the rim and set it on the table at ({gx:.3f}, {gy:.3f}), "
         "towards the middle of the table."
     )
-    pick_up(s, apple, lift_to=0.22, what="the apple")
+    pick_up(s, apple, lift_to=0.22, what="the apple", hold=False)
     return carry_to(s, gx, gy, apple.width / 2 + 0.012, what="the apple")
 
 
