@@ -38,7 +38,10 @@ class EpisodeRow:
     cost_usd: estimate where a price is known, else None. wall_s: s.
     error_class: the exception class when the episode crashed, else None.
     git_commit / git_dirty: the code that ran. record_path / video_path:
-    relative to the database's directory, or None.
+    relative to the database's directory, or None. perception: how objects
+    were perceived ("camera" = detect_object over the simulated camera,
+    "ground_truth" = the simulator's true poses, as the paper's CaP comparison);
+    added after the first version, with a default, so older rows still load.
     """
 
     experiment: str
@@ -68,3 +71,4 @@ class EpisodeRow:
     git_dirty: bool | None
     record_path: str | None
     video_path: str | None
+    perception: str = "camera"

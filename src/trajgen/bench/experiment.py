@@ -1,0 +1,163 @@
+"""An experiment: tasks x trials x variants, expanded into one EpisodeSpec per episode."""
+
+from __future__ import annotations
+
+import hashlib
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from trajgen.agent import EpisodeConfig
+from trajgen.llm import parse_spec
+
+__all__ = [
+    "PERCEPTION_MODES",
+    "EpisodeSpec",
+    "Experiment",
+    "Variant",
+    "episode_key",
+]
+
+PERCEPTION_MODES = ("camera", "ground_truth")
+"""camera: detect_object segments the simulated camera's frame and fits boxes (the paper's
+pipeline). ground_truth: the method reads the simulator's true object poses (the paper ran its
+Code-as-Policies comparison this way); which one a method uses is the method's own doing."""
+
+DEFAULT_ATTEMPTS = 3
+"""Attempts per episode with re-planning on (the first plus two re-plans)."""
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One column of an experiment: everything that changes how the model is run.
+
+    llm: a backend spec ("reference", "openai:gpt-4o", "ollama:llama3.1", ...).
+    prompt_variant: a key of trajgen.prompts.VARIANTS (it sets the output and gripper
+    modes too). method: a key of trajgen.agent.methods.METHODS. replanning: more than
+    one attempt (max_attempts = attempts) or exactly one. perception: one of
+    PERCEPTION_MODES. label: a short name for tables; the variant's identity is `name`.
+    """
+
+    llm: str = "reference"
+    prompt_variant: str = "main"
+    method: str = "zero_shot"
+    replanning: bool = True
+    perception: str = "camera"
+    attempts: int = DEFAULT_ATTEMPTS
+    label: str = ""
+
+    def __post_init__(self) -> None:
+        parse_spec(self.llm)
+        if self.perception not in PERCEPTION_MODES:
+            raise ValueError(
+                f"unknown perception mode {self.perception!r}; valid: {', '.join(PERCEPTION_MODES)}"
+            )
+        if self.attempts < 1:
+            raise ValueError(f"attempts must be >= 1; got {self.attempts}")
+
+    @property
+    def max_attempts(self) -> int:
+        return self.attempts if self.replanning else 1
+
+    @property
+    def name(self) -> str:
+        """The variant's identity in the database: every field that changes a result."""
+        replan = f"replan{self.max_attempts}" if self.replanning else "noreplan"
+        llm = parse_spec(self.llm).text
+        return f"{llm}|{self.prompt_variant}|{self.method}|{replan}|{self.perception}"
+
+    @property
+    def slug(self) -> str:
+        """A directory name for the variant's artifacts (readable part + hash of the name)."""
+        readable = re.sub(r"[^A-Za-z0-9._-]+", "_", self.name)[:80]
+        digest = hashlib.sha256(self.name.encode()).hexdigest()[:8]
+        return f"{readable}-{digest}"
+
+    def config(self, *, video: bool) -> EpisodeConfig:
+        """The EpisodeConfig of this variant (validates prompt variant and method)."""
+        extra: dict[str, object] = {}
+        if "perception" in EpisodeConfig.model_fields:
+            extra["perception"] = self.perception
+        return EpisodeConfig(
+            prompt_variant=self.prompt_variant,
+            method=self.method,
+            max_attempts=self.max_attempts,
+            video=video,
+            **extra,
+        )
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """One episode to run: which experiment and variant, which scene.
+
+    The scene is episode_rng(task_id, trial, seed): the same for every variant, and the
+    one `trajgen run --task T --trial N --seed S` shows.
+    """
+
+    experiment: str
+    variant: Variant
+    task_id: str
+    trial: int
+    seed: int
+    video: bool = False
+
+    @property
+    def key(self) -> tuple[str, str, str, int, int]:
+        return episode_key(self.experiment, self.variant.name, self.task_id, self.trial, self.seed)
+
+
+def episode_key(
+    experiment: str, variant: str, task_id: str, trial: int, seed: int
+) -> tuple[str, str, str, int, int]:
+    """The unique key of an episode in the results database."""
+    return (experiment, variant, task_id, trial, seed)
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """tasks x trials x variants. name: the experiment's key in the database.
+
+    task_ids: registered task ids, in order. missing_tasks: tasks the experiment asks
+    for that are not implemented (shown, never dropped silently). missing_methods:
+    methods named by variants that are not registered; those variants are not run.
+    seed: the experiment seed (scenes are episode_rng(task, trial, seed)).
+    """
+
+    name: str
+    task_ids: tuple[str, ...]
+    trials: int
+    variants: tuple[Variant, ...]
+    seed: int = 0
+    missing_tasks: tuple[str, ...] = ()
+    missing_methods: tuple[str, ...] = ()
+    description: str = ""
+    video: bool = False
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        if self.trials < 1:
+            raise ValueError(f"trials must be >= 1; got {self.trials}")
+        names = [v.name for v in self.variants]
+        if len(set(names)) != len(names):
+            raise ValueError(f"two variants of {self.name!r} are the same: {names}")
+        if not self.name or "/" in self.name:
+            raise ValueError(f"an experiment name is non-empty without '/'; got {self.name!r}")
+
+    @property
+    def runnable_variants(self) -> tuple[Variant, ...]:
+        return tuple(v for v in self.variants if v.method not in self.missing_methods)
+
+    def episodes(self) -> list[EpisodeSpec]:
+        """Every episode, trial-major so a partial run covers all tasks evenly."""
+        return [
+            EpisodeSpec(self.name, v, task_id, trial, self.seed, self.video)
+            for trial in range(self.trials)
+            for task_id in self.task_ids
+            for v in self.runnable_variants
+        ]
+
+
+def unique(items: Sequence[str]) -> tuple[str, ...]:
+    """items without repeats, first occurrence kept."""
+    return tuple(dict.fromkeys(items))

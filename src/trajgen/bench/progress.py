@@ -1,0 +1,140 @@
+"""Live progress of a sweep (done, failed, running, ETA) and its summary table, with rich."""
+
+from __future__ import annotations
+
+import time
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TaskID, TextColumn
+from rich.table import Table
+
+from trajgen.bench.executors import Event, Finished, Retried, Started
+from trajgen.bench.experiment import Experiment
+from trajgen.bench.rows import EpisodeRow
+from trajgen.bench.sweep import BenchSummary
+
+__all__ = ["RichProgress", "summary_table"]
+
+
+def _eta(seconds: float | None) -> str:
+    if seconds is None:
+        return "-"
+    m, s = divmod(int(seconds + 0.5), 60)
+    return f"{m}:{s:02d}"
+
+
+class RichProgress:
+    """A rich progress bar over the episodes still to run; one line per crash or retry.
+
+    ETA: the mean wall time per finished episode of this run times those left (episodes
+    run in parallel, so this is measured throughput, not per-episode time).
+    """
+
+    def __init__(self, console: Console) -> None:
+        self.console = console
+        self.progress = Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[stats]}"),
+            console=console,
+            transient=False,
+        )
+        self.task: TaskID | None = None
+        self.total = self.done = self.failed = self.running = 0
+        self.t0 = time.perf_counter()
+
+    def begin(self, experiment: Experiment, total: int, skipped: int) -> None:
+        for text in experiment.missing_tasks:
+            self.console.print(f"[bold red]missing task (not implemented):[/bold red] {text}")
+        for name in experiment.missing_methods:
+            self.console.print(
+                f"[bold red]missing method (not registered), its variants are not run:"
+                f"[/bold red] {name}"
+            )
+        if skipped:
+            self.console.print(f"{skipped} episode(s) already stored: skipped")
+        self.total = total
+        self.t0 = time.perf_counter()
+        self.progress.start()
+        self.task = self.progress.add_task(experiment.name, total=total, stats=self._stats())
+
+    def _stats(self) -> str:
+        elapsed = time.perf_counter() - self.t0
+        left = self.total - self.done
+        eta = elapsed / self.done * left if self.done else None
+        return (
+            f"[green]done {self.done}[/green]  [red]failed {self.failed}[/red]  "
+            f"running {self.running}  ETA {_eta(eta)}"
+        )
+
+    def event(self, event: Event) -> None:
+        if isinstance(event, Started):
+            self.running += 1
+        elif isinstance(event, Retried):
+            self.running -= 1
+            s = event.spec
+            self.console.print(
+                f"[yellow]retry[/yellow] {s.task_id} trial {s.trial}: {event.reason}"
+            )
+        elif isinstance(event, Finished):
+            self.running -= 1
+        self._refresh()
+
+    def stored(self, row: EpisodeRow) -> None:
+        self.done += 1
+        if not row.success_ground_truth:
+            self.failed += 1
+        if row.error_class is not None:
+            self.console.print(
+                f"[red]crashed[/red] {row.task_id} trial {row.trial} ({row.variant}): "
+                f"{row.error_class}"
+            )
+        self._refresh()
+
+    def _refresh(self) -> None:
+        if self.task is not None:
+            self.progress.update(self.task, completed=self.done, stats=self._stats())
+
+    def end(self) -> None:
+        self._refresh()
+        self.progress.stop()
+
+
+def _pct(rate: float | None) -> str:
+    return "-" if rate is None else f"{rate * 100:.0f}%"
+
+
+def summary_table(summary: BenchSummary) -> Table:
+    """Success rate per task (rows) and variant (columns), with totals."""
+    table = Table(
+        title=f"{summary.experiment}: {summary.episodes}/{summary.expected} episodes, "
+        f"success {_pct(summary.success_rate)}",
+        caption=(
+            f"ran {summary.ran}, skipped {summary.skipped}, failed {summary.failed}, "
+            f"crashed {summary.errors}; {summary.wall_s:.0f} s on {summary.workers} "
+            f"{summary.executor} worker(s)" + (" — interrupted" if summary.interrupted else "")
+        ),
+    )
+    table.add_column("task", no_wrap=True)
+    for i in range(len(summary.variants)):
+        table.add_column(f"v{i + 1}", justify="right")
+    for t in summary.tasks:
+        table.add_row(t, *(_pct(summary.per_task_variant[f"{t}|{v}"]) for v in summary.variants))
+    table.add_section()
+    table.add_row("all", *(_pct(summary.per_variant[v]) for v in summary.variants))
+    for text in summary.missing_tasks:
+        table.add_row(f"[red]missing: {text}[/red]", *("n/a" for _ in summary.variants))
+    return table
+
+
+def print_summary(console: Console, summary: BenchSummary) -> None:
+    """The summary table, the variant legend and the failure breakdown."""
+    console.print(summary_table(summary))
+    for i, v in enumerate(summary.variants):
+        console.print(f"  v{i + 1} = {v}")
+    if summary.failure_categories:
+        parts = ", ".join(f"{k} {n}" for k, n in summary.failure_categories.items())
+        console.print(f"failures: {parts}")
+    for name in summary.missing_methods:
+        console.print(f"[bold red]missing method:[/bold red] {name} (its variants did not run)")

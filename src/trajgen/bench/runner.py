@@ -1,0 +1,162 @@
+"""One episode of an experiment, as a worker runs it: spec in, finished result out.
+
+The worker keeps nothing on disk: the record (JSON) and the optional video come back
+as bytes with the row, and the process that owns the database writes them (so the
+same code serves local processes and Ray nodes without a shared filesystem).
+
+Crash policy: an exception raised while running the episode (a harness bug, a backend
+that cannot be built, ...) becomes a row with error_class set, success None and
+failure category "unclassifiable"; it counts as a failed episode and is skipped on
+rerun like any finished one (the same inputs raise again). `--retry-errors` deletes
+such rows so they run again. A worker process that dies (killed, out of memory)
+leaves no row: the episode is retried (see trajgen.bench.executors).
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+import traceback
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from trajgen.agent import EpisodeRecord, episode_id, provenance, run_episode
+from trajgen.bench.costs import estimate_cost
+from trajgen.bench.experiment import EpisodeSpec
+from trajgen.bench.failures import classify_failure
+from trajgen.bench.rows import EpisodeRow
+from trajgen.tasks import TASKS, episode_rng
+
+__all__ = [
+    "EpisodeResult",
+    "RunSettings",
+    "crashed_row",
+    "finish_paths",
+    "row_from_record",
+    "run_spec",
+]
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """What every episode of a run shares. cache_dir: response cache directory (None = no
+    cache); cache_mode: "record", "replay" or "off". base_url: an OpenAI-compatible endpoint."""
+
+    cache_dir: Path | None = None
+    cache_mode: str = "record"
+    base_url: str | None = None
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """A finished episode. row: paths still None. record_json / video: the artifacts' bytes
+    (None when the episode crashed or had no video). traceback: for a crashed episode."""
+
+    spec: EpisodeSpec
+    row: EpisodeRow
+    record_json: bytes | None
+    video: bytes | None
+    traceback: str | None = None
+
+
+def row_from_record(spec: EpisodeSpec, record: EpisodeRecord) -> EpisodeRow:
+    """The database row of a finished episode (artifact paths left None)."""
+    task = TASKS.get(record.task_id)
+    scene = task.build_scene(episode_rng(task.id, spec.trial, spec.seed)) if task else None
+    category = classify_failure(record, scene).category
+    tokens = record.tokens
+    return EpisodeRow(
+        experiment=spec.experiment,
+        variant=spec.variant.name,
+        task_id=spec.task_id,
+        trial=spec.trial,
+        seed=spec.seed,
+        llm=record.llm,
+        scripted_reference=record.scripted_reference,
+        method=spec.variant.method,
+        prompt_variant=spec.variant.prompt_variant,
+        replanning=spec.variant.replanning,
+        success_ground_truth=record.success_ground_truth,
+        success_model=record.success_model,
+        executable=all(a.end_reason != "non_executable" for a in record.attempts),
+        failure_category=category,
+        end_reason=record.end_reason,
+        attempts=len(record.attempts),
+        turns=record.turns,
+        prompt_tokens=tokens.prompt,
+        cached_tokens=tokens.cached,
+        completion_tokens=tokens.completion,
+        cost_usd=estimate_cost(record.llm, tokens.prompt, tokens.cached, tokens.completion),
+        wall_s=record.wall_s,
+        error_class=None,
+        git_commit=record.git_commit,
+        git_dirty=record.git_dirty,
+        record_path=None,
+        video_path=None,
+        perception=spec.variant.perception,
+    )
+
+
+def crashed_row(spec: EpisodeSpec, exc: BaseException, wall_s: float) -> EpisodeRow:
+    prov = provenance()
+    v = spec.variant
+    return EpisodeRow(
+        experiment=spec.experiment, variant=v.name, task_id=spec.task_id, trial=spec.trial,
+        seed=spec.seed, llm=v.llm, scripted_reference=v.llm.startswith("reference"),
+        method=v.method, prompt_variant=v.prompt_variant, replanning=v.replanning,
+        success_ground_truth=None, success_model=None, executable=False,
+        failure_category="unclassifiable", end_reason="error", attempts=0, turns=0,
+        prompt_tokens=0, cached_tokens=0, completion_tokens=0, cost_usd=None, wall_s=wall_s,
+        error_class=type(exc).__name__, git_commit=prov.commit, git_dirty=prov.dirty,
+        record_path=None, video_path=None, perception=v.perception,
+    )  # fmt: skip
+
+
+def run_spec(spec: EpisodeSpec, settings: RunSettings | None = None) -> EpisodeResult:
+    """Run one episode; never raises for a failing episode (see the crash policy above)."""
+    from trajgen.commands import resolve_llm
+
+    t0 = time.perf_counter()
+    settings = settings or RunSettings()
+    try:
+        config = spec.variant.config(video=spec.video)
+        llm = resolve_llm(
+            spec.variant.llm, base_url=settings.base_url, cache_dir=settings.cache_dir,
+            cache_mode=settings.cache_mode,
+        )  # fmt: skip
+        with tempfile.TemporaryDirectory(prefix="trajgen-bench-") as tmp:
+            out = Path(tmp) if spec.video else None
+            record = run_episode(
+                spec.task_id, llm, trial=spec.trial, seed=spec.seed, config=config, out_dir=out
+            )
+            video = None
+            if out is not None and record.video is not None:
+                video = (out / record.video).read_bytes()
+    except Exception as exc:  # stored as the episode's error class
+        row = crashed_row(spec, exc, time.perf_counter() - t0)
+        return EpisodeResult(spec, row, None, None, traceback.format_exc())
+    row = row_from_record(spec, record)
+    return EpisodeResult(spec, row, record.model_dump_json(indent=1).encode(), video)
+
+
+def finish_paths(result: EpisodeResult, root: Path) -> tuple[EpisodeRow, dict[Path, bytes]]:
+    """The row with its artifact paths (relative to root's parent) and the files to write."""
+    spec = result.spec
+    base = Path(root.name) / spec.experiment / spec.variant.slug
+    ident = episode_id(spec.task_id, spec.trial, spec.seed)
+    files: dict[Path, bytes] = {}
+    record_path = video_path = None
+    if result.record_json is not None:
+        record_path = base / f"{ident}.json"
+        files[root.parent / record_path] = result.record_json
+    if result.video is not None:
+        video_path = base / f"{ident}.mp4"
+        files[root.parent / video_path] = result.video
+    if result.traceback is not None:
+        files[root.parent / base / f"{ident}.error.txt"] = result.traceback.encode()
+    row = replace(
+        result.row,
+        record_path=None if record_path is None else record_path.as_posix(),
+        video_path=None if video_path is None else video_path.as_posix(),
+    )
+    return row, files

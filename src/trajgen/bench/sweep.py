@@ -1,0 +1,218 @@
+"""Run an experiment into a results database, skipping what is already stored."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections import defaultdict
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+from trajgen.bench.executors import Event, Finished, execute
+from trajgen.bench.experiment import EpisodeSpec, Experiment
+from trajgen.bench.rows import EpisodeRow
+from trajgen.bench.runner import RunSettings, finish_paths
+from trajgen.bench.store import ResultStore, write_atomic
+
+__all__ = ["BenchSummary", "SweepObserver", "default_workers", "run_experiment", "summarize"]
+
+
+def default_workers() -> int:
+    """One worker per core this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class SweepObserver(Protocol):
+    """Told what a sweep does (trajgen.bench.progress shows it live)."""
+
+    def begin(self, experiment: Experiment, total: int, skipped: int) -> None: ...
+
+    def event(self, event: Event) -> None: ...
+
+    def stored(self, row: EpisodeRow) -> None: ...
+
+    def end(self) -> None: ...
+
+
+@dataclass(frozen=True)
+class BenchSummary:
+    """What a sweep's selection holds in the database after the run.
+
+    episodes: stored rows of the selection (tasks x trials x runnable variants);
+    expected: how many the selection has; ran / skipped: this invocation's.
+    failed: stored episodes whose ground truth is not success (crashes included);
+    errors: crashed episodes. success_rate: successes / episodes (None if none).
+    per_task, per_variant: success rates; per_task_variant: "task|variant" -> rate.
+    executable_rate: episodes whose output always ran. tokens: totals; cost_usd:
+    summed over rows with a price (None when none has one). wall_s: this run.
+    """
+
+    experiment: str
+    db: str
+    tasks: list[str]
+    trials: int
+    variants: list[str]
+    expected: int
+    episodes: int
+    ran: int
+    skipped: int
+    failed: int
+    errors: int
+    success_rate: float | None
+    executable_rate: float | None
+    per_task: dict[str, float | None]
+    per_variant: dict[str, float | None]
+    per_task_variant: dict[str, float | None]
+    failure_categories: dict[str, int]
+    missing_tasks: list[str]
+    missing_methods: list[str]
+    tokens: dict[str, int]
+    cost_usd: float | None
+    wall_s: float
+    workers: int
+    executor: str
+    interrupted: bool = False
+    notes: list[str] = field(default_factory=list)
+
+    def as_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _rate(rows: list[EpisodeRow]) -> float | None:
+    if not rows:
+        return None
+    return round(sum(bool(r.success_ground_truth) for r in rows) / len(rows), 4)
+
+
+def summarize(
+    experiment: Experiment,
+    rows: Iterable[EpisodeRow],
+    *,
+    db: Path,
+    ran: int = 0,
+    skipped: int = 0,
+    wall_s: float = 0.0,
+    workers: int = 1,
+    executor: str = "local",
+    interrupted: bool = False,
+) -> BenchSummary:
+    """The summary of an experiment's selection from its stored rows."""
+    wanted = {s.key for s in experiment.episodes()}
+    chosen = [r for r in rows if (r.experiment, r.variant, r.task_id, r.trial, r.seed) in wanted]
+    by_task: dict[str, list[EpisodeRow]] = defaultdict(list)
+    by_variant: dict[str, list[EpisodeRow]] = defaultdict(list)
+    by_both: dict[str, list[EpisodeRow]] = defaultdict(list)
+    categories: dict[str, int] = defaultdict(int)
+    for r in chosen:
+        by_task[r.task_id].append(r)
+        by_variant[r.variant].append(r)
+        by_both[f"{r.task_id}|{r.variant}"].append(r)
+        if r.failure_category is not None:
+            categories[r.failure_category] += 1
+    variants = [v.name for v in experiment.runnable_variants]
+    costs = [r.cost_usd for r in chosen if r.cost_usd is not None]
+    return BenchSummary(
+        experiment=experiment.name,
+        db=str(db),
+        tasks=list(experiment.task_ids),
+        trials=experiment.trials,
+        variants=variants,
+        expected=len(wanted),
+        episodes=len(chosen),
+        ran=ran,
+        skipped=skipped,
+        failed=sum(not r.success_ground_truth for r in chosen),
+        errors=sum(r.error_class is not None for r in chosen),
+        success_rate=_rate(chosen),
+        executable_rate=round(sum(r.executable for r in chosen) / len(chosen), 4)
+        if chosen
+        else None,
+        per_task={t: _rate(by_task[t]) for t in experiment.task_ids},
+        per_variant={v: _rate(by_variant[v]) for v in variants},
+        per_task_variant={
+            f"{t}|{v}": _rate(by_both[f"{t}|{v}"]) for t in experiment.task_ids for v in variants
+        },
+        failure_categories=dict(sorted(categories.items())),
+        missing_tasks=list(experiment.missing_tasks),
+        missing_methods=list(experiment.missing_methods),
+        tokens={
+            "prompt": sum(r.prompt_tokens for r in chosen),
+            "cached": sum(r.cached_tokens for r in chosen),
+            "completion": sum(r.completion_tokens for r in chosen),
+        },
+        cost_usd=round(sum(costs), 6) if costs else None,
+        wall_s=round(wall_s, 3),
+        workers=workers,
+        executor=executor,
+        interrupted=interrupted,
+        notes=list(experiment.notes),
+    )
+
+
+def run_experiment(
+    experiment: Experiment,
+    db: Path,
+    *,
+    workers: int | None = None,
+    executor: str = "local",
+    settings: RunSettings | None = None,
+    observer: SweepObserver | None = None,
+    retry_errors: bool = False,
+    ray_address: str | None = None,
+) -> BenchSummary:
+    """Run every episode of experiment not yet stored in db; the summary of the selection.
+
+    Each finished episode's artifacts are written (atomically) before its row is inserted
+    (one transaction). KeyboardInterrupt stops the run: finished episodes stay stored,
+    running ones are dropped and run on the next invocation; the summary says so.
+    """
+    t0 = time.perf_counter()
+    n_workers = workers or default_workers()
+    with ResultStore(db) as store:
+        if retry_errors:
+            store.delete_errors(experiment.name)
+        done = store.finished(experiment.name)
+        every = experiment.episodes()
+        todo: list[EpisodeSpec] = [s for s in every if s.key not in done]
+        skipped = len(every) - len(todo)
+        if observer:
+            observer.begin(experiment, len(todo), skipped)
+        ran = 0
+        interrupted = False
+        try:
+            if todo:
+                events = execute(
+                    todo, settings or RunSettings(), workers=n_workers, executor=executor,
+                    ray_address=ray_address,
+                )  # fmt: skip
+                try:
+                    for event in events:
+                        if observer:
+                            observer.event(event)
+                        if isinstance(event, Finished):
+                            row, files = finish_paths(event.result, store.artifacts)
+                            for path, data in files.items():
+                                write_atomic(path, data)
+                            if store.insert(row):
+                                ran += 1
+                            if observer:
+                                observer.stored(row)
+                finally:
+                    close = getattr(events, "close", None)
+                    if close is not None:
+                        close()
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            if observer:
+                observer.end()
+        return summarize(
+            experiment, store.rows(experiment.name), db=db, ran=ran, skipped=skipped,
+            wall_s=time.perf_counter() - t0, workers=n_workers, executor=executor,
+            interrupted=interrupted,
+        )  # fmt: skip
