@@ -1,0 +1,1 @@
+"""The paper's motion-shape and tool-use tasks: wiping, shaking, stirring, drawing."""
