@@ -61,6 +61,7 @@ class Recorder:
         self._streams = tuple(streams)
         self._next_frame = [world.data.time for _ in streams]
         self._frames: list[list[Frame]] = [[] for _ in streams]
+        self._signals: dict[str, list[np.ndarray]] = {}
         self._rows: dict[str, list[np.ndarray]] = {
             k: []
             for k in (
@@ -83,6 +84,8 @@ class Recorder:
         s = w.state_sample()
         for k, v in s.items():
             self._rows[k].append(v)
+        for k, v in w.signals().items():
+            self._signals.setdefault(k, []).append(v)
         t = w.data.time
         for i, stream in enumerate(self._streams):
             if t + 1e-9 >= self._next_frame[i]:
@@ -124,6 +127,7 @@ class Recorder:
             touching_robot=stack("touching_robot", (n,), np.bool_),
             touching=stack("touching", (n, n), np.bool_),
             lowest_z=stack("lowest_z", (n,), np.float64),
+            signals={k: np.stack(v).astype(np.float64) for k, v in self._signals.items()},
         )
         frames = {}
         for stream, fr in zip(self._streams, self._frames, strict=True):

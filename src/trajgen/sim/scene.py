@@ -17,6 +17,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.sim.assets import myosuite_object_dir
+from trajgen.sim.cloth import CLOTHS, add_cloth
+from trajgen.sim.fixture_mechanisms import MECHANISMS
 from trajgen.sim.objects import GeomShape, JointSpec, ObjectKind, colour_rgba, get_kind
 from trajgen.sim.robot_models import RobotModel, get_robot_model, mount_robot
 from trajgen.sim.types import ObjectSpec, SceneSpec, SegmentLabel
@@ -409,7 +411,16 @@ def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE
         if "/" in o.name or not o.name:
             raise SceneError(f"object name {o.name!r} must be non-empty and contain no '/'")
     spec = _base_spec(robot_model, table)
-    added = [_add_object(spec, o, k) for o, k in zip(scene.objects, kinds, strict=True)]
+    added = []
+    for o, k in zip(scene.objects, kinds, strict=True):
+        if k.kind in CLOTHS:
+            body, spheres = add_cloth(spec, o, CLOTHS[k.kind], list(colour_rgba(o.colour or k.colour)))
+            added.append((body, [(g, None, True) for g in spheres]))
+        else:
+            added.append(_add_object(spec, o, k))
+        mech = MECHANISMS.get(k.kind)
+        if mech is not None and mech.build is not None:
+            mech.build(spec, added[-1][0], o)
     model = spec.compile()
 
     labels: dict[int, SegmentLabel] = {}
@@ -429,7 +440,8 @@ def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE
         for geom, gpart, _ in geoms:
             geom_seg[geom.id] = part_ids[gpart] if gpart is not None else seg_id
         bid = body.id
-        jnt = model.body_jntadr[bid]
+        # a cloth's centre vertex stands for it but is not a free joint to move it by
+        jnt = model.body_jntadr[bid] if kind.kind not in CLOTHS else -1
         objects.append(
             SceneObject(
                 spec=o,

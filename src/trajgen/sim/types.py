@@ -115,7 +115,11 @@ class Trace:
     object within 1 mm of the table top. touching_robot: (T, N) bool, object
     within 1 mm of any robot geom. touching: (T, N, N) bool, symmetric, objects
     within 1 mm of each other. lowest_z: (T, N) m, the lowest point of each
-    object's geometry.
+    object's geometry. signals: what the scene's moving parts and mechanisms
+    report, each (T, ...) float64 by name: "<object>/<link>" the position of a
+    link's joint (rad or m), "<object>/<link>/pos" (T, 3) m the link body's
+    origin, and the mechanisms' own ("bottle/locked" 1 or 0, "towel/vertices"
+    (T, V, 3) m); empty for scenes without any.
     """
 
     object_names: tuple[str, ...]
@@ -129,6 +133,16 @@ class Trace:
     touching_robot: NDArray[np.bool_]
     touching: NDArray[np.bool_]
     lowest_z: NDArray[np.float64]
+    signals: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+
+    def signal(self, name: str) -> NDArray[np.float64]:
+        """A recorded signal; raises KeyError naming the recorded ones."""
+        try:
+            return self.signals[name]
+        except KeyError:
+            raise KeyError(
+                f"no signal {name!r} in the trace; signals: {sorted(self.signals)}"
+            ) from None
 
     def index(self, name: str) -> int:
         """Column of an object; raises KeyError naming the valid names."""

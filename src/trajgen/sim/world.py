@@ -17,7 +17,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.sim.cameras import Renderers, camera_info
+from trajgen.sim.cloth import CLOTHS, ClothSignals
 from trajgen.sim.contacts import ContactProbe
+from trajgen.sim.fixture_mechanisms import MECHANISMS
+from trajgen.sim.mechanisms import Mechanism
 from trajgen.sim.recording import FrameStream, Recorder, Recording
 from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, TableSpec, build_scene
 from trajgen.sim.types import CameraInfo, Frame, SceneSpec
@@ -78,7 +81,20 @@ class World:
         self._recorder: Recorder | None = None
         self._probe = ContactProbe(self.built)
         self._step_count = 0
+        # (signal name, qpos address, body id) of every link joint
+        self._links: list[tuple[str, int, int]] = []
+        for obj in self.built.objects:
+            for link in obj.kind.links:
+                if link.joint is not None:
+                    name = f"{obj.name}/{link.name}"
+                    self._links.append(
+                        (name, int(m.jnt_qposadr[m.joint(name).id]), int(m.body(name).id))
+                    )
         self._set_initial_state()
+        self.mechanisms: tuple[Mechanism, ...] = tuple(
+            [MECHANISMS[o.kind.kind].attach(self, o) for o in self.built.objects if o.kind.kind in MECHANISMS]
+            + [ClothSignals(self, o) for o in self.built.objects if o.kind.kind in CLOTHS]
+        )
         self._initial = self._snapshot()
 
     # --- state -----------------------------------------------------------------
@@ -109,6 +125,8 @@ class World:
         mujoco.mj_forward(self.model, self.data)
         self._recorder = None
         self._step_count = 0
+        for mech in self.mechanisms:
+            mech.reset(self)
         for cb in self._reset_callbacks:
             cb(self)
 
@@ -182,6 +200,18 @@ class World:
             "lowest_z": lowest,
         }
 
+    def signals(self) -> dict[str, NDArray[np.float64]]:
+        """Link joint positions ("<object>/<link>": rad or m; "<object>/<link>/pos": (3,) m)
+        and every mechanism's signals, now."""
+        d = self.data
+        out: dict[str, NDArray[np.float64]] = {}
+        for name, adr, body in self._links:
+            out[name] = np.asarray(float(d.qpos[adr]))
+            out[f"{name}/pos"] = d.xpos[body].copy()
+        for mech in self.mechanisms:
+            out.update(mech.signals(self))
+        return out
+
     # --- stepping --------------------------------------------------------------
     def add_step_callback(self, fn: StepCallback) -> None:
         """Call fn(world) before every physics step from now on."""
@@ -199,7 +229,10 @@ class World:
         """Advance n physics steps, running callbacks and recording at control ticks."""
         m, d = self.model, self.data
         cbs = self._callbacks
+        mechs = self.mechanisms
         for _ in range(n):
+            for mech in mechs:
+                mech.step(self)
             for cb in cbs:
                 cb(self)
             mujoco.mj_step(m, d)

@@ -1,0 +1,1 @@
+"""The articulated, insertion and cloth tasks of the paper's second suite (one module each)."""

@@ -1,0 +1,80 @@
+"""lower the brightness of the lamp."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from trajgen.sim.kinds_fixtures import DIMMER_OFFSET_X
+from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks.articulated.common import attached, fixture, twist, wrap
+from trajgen.tasks.base import Task, Verdict
+from trajgen.tasks.judge import null_if_empty
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+
+INSTRUCTION = "lower the brightness of the lamp"
+REQUIRED_RAD = math.radians(30.0)
+"""rad of net anticlockwise turning that counts as "rotated anticlockwise" (a knock is less)."""
+
+
+def build_scene(rng: np.random.Generator) -> SceneSpec:
+    lamp = fixture(rng, "lamp", "lamp", (-0.2, 0.1), (0.45, 0.58), yaw_spread=0.35)
+    return SceneSpec((lamp, attached(lamp, "dimmer", "dimmer", DIMMER_OFFSET_X, fixed=True)))
+
+
+def check(trace: Trace, scene: SceneSpec) -> Verdict:
+    """The dimmer's knob ends turned anticlockwise (seen from above) by REQUIRED_RAD or more."""
+    if (v := null_if_empty(trace)) is not None:
+        return v
+    angle = trace.signal("dimmer/knob")
+    turned = float(angle[-1] - angle[0])
+    m = {"turned_rad": turned, "required_rad": REQUIRED_RAD}
+    if turned >= REQUIRED_RAD:
+        return Verdict(True, f"the dimmer was turned {math.degrees(turned):.0f} deg anticlockwise", m)
+    sense = "clockwise" if turned < 0 else "anticlockwise"
+    return Verdict(
+        False,
+        f"the dimmer turned {abs(math.degrees(turned)):.0f} deg {sense}; lowering the brightness "
+        f"needs >= {math.degrees(REQUIRED_RAD):.0f} deg anticlockwise",
+        m,
+    )
+
+
+def turn_knob(seen: Seen, start: Pose, turn: float) -> Script:
+    (knob,) = seen.get("dimmer switch")
+    yaw = wrap(math.atan2(knob.y, knob.x) - math.pi / 2 + 0.5 - turn / 2)
+    s = Script(start).say(
+        f"The dimmer switch is at ({knob.x:.3f}, {knob.y:.3f}), {knob.top:.3f} m high. Turning a "
+        f"dimmer anticlockwise lowers the brightness: I will grip the knob and turn it "
+        f"{math.degrees(turn):.0f} deg."
+    )
+    s.move("move above the knob", knob.x, knob.y, knob.top + 0.08, yaw)
+    s.grip(False, "open before descending")
+    s.move("lower the fingers around the knob", knob.x, knob.y, knob.top - 0.01, yaw, 0.003)
+    s.grip(True, "grip the knob")
+    twist(s, "turn the knob", turn, 2.0)
+    s.grip(False, "let go of the knob")
+    _, _, z, end_yaw = s.pose
+    return s.move("rise clear", knob.x, knob.y, z + 0.1, end_yaw)
+
+
+def plan(seen: Seen, start: Pose) -> Script:
+    return turn_knob(seen, start, math.radians(90.0))
+
+
+def clockwise(seen: Seen, start: Pose) -> Script:
+    """Near miss: a 30 deg twist clockwise (brighter, not dimmer)."""
+    return turn_knob(seen, start, -math.radians(30.0))
+
+
+TASK = Task(
+    id="lower_lamp_brightness",
+    instruction=INSTRUCTION,
+    tags=("articulated", "rotation"),
+    criterion="the dimmer switch is rotated anticlockwise",
+    build_scene=build_scene,
+    check=check,
+    reference=scripted_policy(INSTRUCTION, plan),
+)
+NEAR_MISS = scripted_policy(INSTRUCTION, clockwise)

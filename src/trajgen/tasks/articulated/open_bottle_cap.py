@@ -1,0 +1,114 @@
+"""open the bottle cap."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from trajgen.sim.kinds_fixtures import CAP_UNLOCK_RAD
+from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks.articulated.common import fixture, twist, wrap
+from trajgen.tasks.base import Task, Verdict
+from trajgen.tasks.judge import null_if_empty
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+
+INSTRUCTION = "open the bottle cap"
+TWIST_RAD = 5.0
+"""rad the reference turns the cap per grasp (the wrist turns at most about 5.8)."""
+TWISTS = 3
+"""grasps the reference uses: 3 x 286 deg leaves room for slip above the 450 deg needed."""
+_GRIP_BELOW_TOP_M = 0.012
+
+
+def build_scene(rng: np.random.Generator) -> SceneSpec:
+    return SceneSpec((fixture(rng, "bottle", "capped_bottle", (-0.15, 0.15), (0.42, 0.56)),))
+
+
+def check(trace: Trace, scene: SceneSpec) -> Verdict:
+    """The cap turned anticlockwise (opening) past the thread's CAP_UNLOCK_RAD, so it can
+    be lifted off: the thread's lock has let go."""
+    if (v := null_if_empty(trace)) is not None:
+        return v
+    turned = float(trace.signal("bottle/cap")[-1] - trace.signal("bottle/cap")[0])
+    free = float(trace.signal("bottle/locked")[-1]) < 0.5
+    m = {
+        "turned_rad": turned,
+        "required_rad": CAP_UNLOCK_RAD,
+        "lifted_m": float(trace.signal("bottle/cap_lift")[-1]),
+    }
+    if free:
+        return Verdict(
+            True,
+            f"the cap was unscrewed {math.degrees(turned):.0f} deg (>= "
+            f"{math.degrees(CAP_UNLOCK_RAD):.0f}) and can be lifted off",
+            m,
+        )
+    return Verdict(
+        False,
+        f"the cap turned only {math.degrees(turned):.0f} deg anticlockwise; it comes off after "
+        f"{math.degrees(CAP_UNLOCK_RAD):.0f} deg",
+        m,
+    )
+
+
+def start_yaw(x: float, y: float) -> float:
+    """rad: the most clockwise comfortable yaw at (x, y), where a full twist begins."""
+    return wrap(math.atan2(y, x) - math.pi / 2 + 0.5 - 2.0)
+
+
+def unscrew(s: Script, x: float, y: float, top: float, twists: int) -> Script:
+    """Grasp the cap from above and turn it anticlockwise `twists` times, regrasping
+    between turns (the wrist cannot turn the whole way in one go)."""
+    grip = top - _GRIP_BELOW_TOP_M
+    yaw0 = start_yaw(x, y)
+    s.move("move above the cap, wrist turned clockwise", x, y, top + 0.08, yaw0)
+    s.grip(False, "open before descending")
+    for k in range(twists):
+        s.move(f"lower the fingers around the cap (grasp {k + 1})", x, y, grip, yaw0, 0.003)
+        s.grip(True, "grip the cap")
+        twist(s, "turn the cap anticlockwise to open it", TWIST_RAD, 3.0)
+        if k < twists - 1:
+            s.grip(False, "let go to turn the wrist back")
+            _, _, _, yaw = s.pose
+            s.move("rise off the cap", x, y, grip + 0.03, yaw, 0.003)
+            twist(s, "turn the open gripper back clockwise", -TWIST_RAD, 1.5)
+            s.pose = (x, y, grip + 0.03, yaw0)
+    return s
+
+
+def plan(seen: Seen, start: Pose) -> Script:
+    (cap,) = seen.get("bottle cap")
+    s = Script(start).say(
+        f"The cap is at ({cap.x:.3f}, {cap.y:.3f}), its top {cap.top:.3f} m high. Caps open "
+        f"anticlockwise; my wrist turns at most about 330 deg in one go, so I will grasp, turn "
+        f"{math.degrees(TWIST_RAD):.0f} deg, let go, turn back and regrasp, {TWISTS} times, then "
+        "lift the cap off."
+    )
+    unscrew(s, cap.x, cap.y, cap.top, TWISTS)
+    _, _, z, yaw = s.pose
+    s.move("lift the cap off the bottle", cap.x, cap.y, z + 0.06, yaw, 0.003)
+    return s.hold("hold the cap up")
+
+
+def one_twist(seen: Seen, start: Pose) -> Script:
+    """Near miss: a single grasp and turn (about 286 deg, short of the 450 needed)."""
+    (cap,) = seen.get("bottle cap")
+    s = Script(start).say("One turn of the cap.")
+    unscrew(s, cap.x, cap.y, cap.top, 1)
+    s.grip(False, "let go")
+    _, _, z, yaw = s.pose
+    return s.move("rise", cap.x, cap.y, z + 0.06, yaw)
+
+
+TASK = Task(
+    id="open_bottle_cap",
+    instruction=INSTRUCTION,
+    tags=("articulated", "rotation"),
+    criterion="the bottle cap is rotated from a closed position so that it can be lifted off "
+    "the bottle",
+    build_scene=build_scene,
+    check=check,
+    reference=scripted_policy(INSTRUCTION, plan),
+)
+NEAR_MISS = scripted_policy(INSTRUCTION, one_twist)

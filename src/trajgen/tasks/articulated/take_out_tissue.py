@@ -1,0 +1,78 @@
+"""take out tissue from the dispenser."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from trajgen.sim.kinds_fixtures import DISPENSER_LID_TOP
+from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks.articulated.common import attached, fixture
+from trajgen.tasks.base import Task, Verdict
+from trajgen.tasks.judge import null_if_empty
+from trajgen.tasks.motions import easy_yaw
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+
+INSTRUCTION = "take out tissue from the dispenser"
+CLEAR_M = 0.005
+"""m the tissue's lowest point must end above the dispenser's lid to be out of it."""
+
+
+def build_scene(rng: np.random.Generator) -> SceneSpec:
+    box = fixture(rng, "dispenser", "tissue_dispenser", (-0.15, 0.15), (0.42, 0.56), yaw_spread=0.5)
+    return SceneSpec((box, attached(box, "tissue", "tissue", 0.0, fixed=False)))
+
+
+def check(trace: Trace, scene: SceneSpec) -> Verdict:
+    """The tissue ends wholly out of the dispenser: its lowest point more than CLEAR_M above
+    the lid's top."""
+    if (v := null_if_empty(trace)) is not None:
+        return v
+    low = float(trace.lowest_z[-1, trace.index("tissue")])
+    need = DISPENSER_LID_TOP + CLEAR_M
+    m = {"lowest_z_m": low, "required_m": need}
+    if low > need:
+        return Verdict(True, f"the tissue is out of the dispenser (lowest point {low:.3f} m)", m)
+    return Verdict(
+        False,
+        f"the tissue is still in the dispenser (lowest point {low:.3f} m, the lid is at "
+        f"{DISPENSER_LID_TOP:.3f} m)",
+        m,
+    )
+
+
+def pull(seen: Seen, start: Pose, by: float) -> Script:
+    (tissue,) = seen.get("tissue")
+    yaw = easy_yaw(tissue.yaw_width, tissue.x, tissue.y)
+    grip = tissue.top - 0.012
+    s = Script(start).say(
+        f"The tissue sticks out of the dispenser at ({tissue.x:.3f}, {tissue.y:.3f}), its top "
+        f"{tissue.top:.3f} m high. I will pinch its top edge across its thin side and pull it "
+        f"straight up {by:.2f} m."
+    )
+    s.move("move above the tissue", tissue.x, tissue.y, tissue.top + 0.08, yaw)
+    s.grip(False, "open before descending")
+    s.move("lower the fingers around the tissue's edge", tissue.x, tissue.y, grip, yaw, 0.003)
+    s.grip(True, "pinch the tissue")
+    s.move("pull the tissue straight up", tissue.x, tissue.y, grip + by, yaw, 0.003)
+    return s.hold("hold it up")
+
+
+def plan(seen: Seen, start: Pose) -> Script:
+    return pull(seen, start, 0.20)
+
+
+def short_pull(seen: Seen, start: Pose) -> Script:
+    """Near miss: the tissue pulled only 3 cm."""
+    return pull(seen, start, 0.03)
+
+
+TASK = Task(
+    id="take_out_tissue",
+    instruction=INSTRUCTION,
+    tags=("articulated", "pick"),
+    criterion="the tissue is completely removed from the dispenser",
+    build_scene=build_scene,
+    check=check,
+    reference=scripted_policy(INSTRUCTION, plan),
+)
+NEAR_MISS = scripted_policy(INSTRUCTION, short_pull)
