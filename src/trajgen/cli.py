@@ -165,5 +165,52 @@ def report(
     )
 
 
+@app.command()
+def bench(
+    tasks: Annotated[str, typer.Option(help="all, tag:<tag> or comma-separated task ids.")] = "all",
+    trials: Annotated[
+        int | None, typer.Option(help="Trials per task and variant (default 5).")
+    ] = None,
+    llm: Annotated[
+        list[str] | None,
+        typer.Option(help="Backend(s); repeat or comma-separate. Default: reference."),
+    ] = None,
+    preset: Annotated[
+        str | None, typer.Option(help="A paper experiment by name (see --list-presets).")
+    ] = None,
+    db: Annotated[Path, typer.Option(help="Results database (SQLite).")] = Path("results/bench.db"),
+    workers: Annotated[int | None, typer.Option(help="Parallel episodes (default: cores).")] = None,
+    executor: Annotated[str, typer.Option(help="local or ray.")] = "local",
+    ray_address: Annotated[str | None, typer.Option(help="Ray cluster to join.")] = None,
+    experiment: Annotated[
+        str | None, typer.Option(help="Experiment name in the db (default: preset or 'sweep').")
+    ] = None,
+    variant: Annotated[str, typer.Option(help="Prompt variant without a preset.")] = "main",
+    attempts: Annotated[int, typer.Option(help="Attempts incl. re-plans (1 = off).")] = 3,
+    seed: Annotated[int, typer.Option(help="Experiment seed: picks the scenes.")] = 0,
+    video: Annotated[bool, typer.Option(help="Keep an mp4 per episode.")] = False,
+    retry_errors: Annotated[
+        bool, typer.Option(help="Run crashed episodes again instead of skipping them.")
+    ] = False,
+    cache: Annotated[
+        Path | None, typer.Option(help="Response cache directory (record/replay).")
+    ] = None,
+    cache_mode: Annotated[str, typer.Option(help="record, replay or off.")] = "record",
+    base_url: Annotated[str | None, typer.Option(help="Any OpenAI-compatible endpoint.")] = None,
+    list_presets: Annotated[bool, typer.Option(help="List the presets and exit.")] = False,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON summary line.")] = False,
+) -> None:
+    """Run an experiment (tasks x trials x variants) into a results database; resumable."""
+    from trajgen.bench.cli import bench_command
+
+    code = bench_command(
+        tasks=tasks, trials=trials, llms=llm or [], preset=preset, db=db, workers=workers,
+        executor=executor, ray_address=ray_address, experiment=experiment, variant=variant,
+        attempts=attempts, seed=seed, video=video, retry_errors=retry_errors, cache=cache,
+        cache_mode=cache_mode, base_url=base_url, list_presets=list_presets, json_out=json_out,
+    )  # fmt: skip
+    raise typer.Exit(code)
+
+
 def main() -> None:
     app()

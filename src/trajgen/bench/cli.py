@@ -1,0 +1,135 @@
+"""What the `trajgen bench` command does, apart from parsing its options."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from trajgen.bench.executors import EXECUTORS
+from trajgen.bench.experiment import Experiment, Variant
+from trajgen.bench.presets import BENCH_PRESETS, build_experiment, select_tasks
+from trajgen.bench.progress import RichProgress, print_summary
+from trajgen.bench.runner import RunSettings
+from trajgen.bench.sweep import run_experiment
+from trajgen.llm import LLMError
+from trajgen.prompts import PromptError, get_variant
+
+__all__ = ["bench_command", "make_experiment"]
+
+DEFAULT_TRIALS = 5
+EXIT_INTERRUPTED = 130
+
+
+def _split(values: Sequence[str]) -> list[str]:
+    return [p.strip() for v in values for p in v.split(",") if p.strip()]
+
+
+def make_experiment(
+    *,
+    tasks: str,
+    trials: int | None,
+    llms: Sequence[str],
+    preset: str | None,
+    experiment: str | None,
+    variant: str,
+    attempts: int,
+    seed: int,
+    video: bool,
+) -> Experiment:
+    """The experiment the options describe (a preset, or tasks x trials x llms)."""
+    specs = _split(llms)
+    if preset is not None:
+        subset = None if tasks == "all" else select_tasks(tasks)
+        return build_experiment(
+            preset, llms=specs, trials=trials, seed=seed, name=experiment, video=video,
+            tasks=subset,
+        )  # fmt: skip
+    get_variant(variant)
+    variants = tuple(
+        Variant(llm=s, prompt_variant=variant, replanning=attempts > 1, attempts=attempts)
+        for s in specs or ["reference"]
+    )
+    return Experiment(
+        name=experiment or "sweep",
+        task_ids=select_tasks(tasks),
+        trials=DEFAULT_TRIALS if trials is None else trials,
+        variants=variants,
+        seed=seed,
+        video=video,
+    )
+
+
+def _presets_table() -> Table:
+    table = Table(title="bench presets (the paper's experiments)")
+    for column in ("name", "experiment", "tasks", "paper"):
+        table.add_column(column, overflow="fold")
+    for p in BENCH_PRESETS.values():
+        table.add_row(p.name, p.description, str(len(p.tasks)), p.paper)
+    return table
+
+
+def bench_command(
+    *,
+    tasks: str,
+    trials: int | None,
+    llms: Sequence[str],
+    preset: str | None,
+    db: Path,
+    workers: int | None,
+    executor: str,
+    ray_address: str | None,
+    experiment: str | None,
+    variant: str,
+    attempts: int,
+    seed: int,
+    video: bool,
+    retry_errors: bool,
+    cache: Path | None,
+    cache_mode: str,
+    base_url: str | None,
+    list_presets: bool,
+    json_out: bool,
+) -> int:
+    """Run `trajgen bench`; the exit code (0 = ran, whatever the success rate)."""
+    console = Console(stderr=json_out, highlight=False)
+    if list_presets:
+        Console().print(_presets_table())
+        return 0
+    if executor not in EXECUTORS:
+        raise typer.BadParameter(f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
+    if workers is not None and workers < 1:
+        raise typer.BadParameter(f"--workers must be >= 1; got {workers}")
+    try:
+        exp = make_experiment(
+            tasks=tasks, trials=trials, llms=llms, preset=preset, experiment=experiment,
+            variant=variant, attempts=attempts, seed=seed, video=video,
+        )  # fmt: skip
+    except (KeyError, PromptError, LLMError, ValueError) as exc:
+        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        raise typer.BadParameter(str(message)) from None
+    if any(v.llm.startswith("reference") for v in exp.variants):
+        console.print(
+            "[yellow]the scripted reference policy is not a language model; its rows are "
+            "marked and never count as a model's[/yellow]"
+        )
+    settings = RunSettings(cache_dir=cache, cache_mode=cache_mode, base_url=base_url)
+    try:
+        summary = run_experiment(
+            exp, db, workers=workers, executor=executor, settings=settings,
+            observer=RichProgress(console), retry_errors=retry_errors, ray_address=ray_address,
+        )  # fmt: skip
+    except ImportError as exc:
+        raise typer.BadParameter(str(exc)) from None
+    if json_out:
+        typer.echo(json.dumps(summary.as_json()))
+    else:
+        print_summary(console, summary)
+    if summary.interrupted:
+        console.print("[yellow]interrupted: rerun the same command to resume[/yellow]")
+        return EXIT_INTERRUPTED
+    return 0

@@ -1,0 +1,50 @@
+"""Real reference episodes through the local workers into the database, resumed on rerun."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from trajgen.agent import load_record
+from trajgen.bench import Experiment, ResultStore, Variant, run_experiment
+from trajgen.bench.failures import printed_boxes
+
+TASKS = ("pick_rightmost_can", "push_can_right")
+
+
+def test_sweep_stores_rows_and_records_then_skips_them(tmp_path: Path) -> None:
+    db = tmp_path / "bench.db"
+    exp = Experiment("smoke", TASKS, 1, (Variant(),))
+    first = run_experiment(exp, db, workers=2)
+    assert (first.ran, first.skipped, first.episodes, first.expected) == (2, 0, 2, 2)
+    with ResultStore(db) as store:
+        rows = store.rows("smoke")
+    assert sorted(r.task_id for r in rows) == sorted(TASKS)
+    for row in rows:
+        assert row.scripted_reference and row.llm == f"reference:{row.task_id}"
+        assert row.success_ground_truth is True and row.failure_category is None
+        assert row.error_class is None and row.executable and row.turns >= 1
+        assert row.cost_usd == 0.0 and row.wall_s > 0 and row.git_commit
+        assert row.record_path is not None and row.video_path is None
+        record = load_record(db.parent / row.record_path)
+        assert (record.task_id, record.trial, record.seed) == (row.task_id, 0, 0)
+        outputs = [b.output for t in record.attempts[-1].turns for b in t.blocks]
+        assert any(printed_boxes(o) for o in outputs)
+    second = run_experiment(exp, db, workers=2)
+    assert (second.ran, second.skipped, second.episodes) == (0, 2, 2)
+    assert second.per_task_variant == first.per_task_variant
+    with ResultStore(db) as store:
+        assert store.rows("smoke") == rows
+
+
+def test_a_crashing_episode_is_stored_as_failed_with_its_error_class(tmp_path: Path) -> None:
+    db = tmp_path / "bench.db"
+    exp = Experiment("crash", ("no_such_task",), 1, (Variant(),))
+    summary = run_experiment(exp, db, workers=1)
+    assert (summary.episodes, summary.failed, summary.errors) == (1, 1, 1)
+    (row,) = ResultStore(db).rows("crash")
+    assert row.error_class == "KeyError" and row.success_ground_truth is None
+    assert row.failure_category == "unclassifiable" and row.record_path is None
+    error_files = list((tmp_path / "bench-artifacts").rglob("*.error.txt"))
+    assert len(error_files) == 1 and "valid tasks" in error_files[0].read_text()
+    assert run_experiment(exp, db, workers=1).ran == 0
+    assert run_experiment(exp, db, workers=1, retry_errors=True).ran == 1
