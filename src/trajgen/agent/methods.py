@@ -15,6 +15,7 @@ from typing import Any, Protocol
 from trajgen.agent.environment import SimEnvironment
 from trajgen.agent.loop import LoopPrompts
 from trajgen.agent.prompting import VariantPrompts
+from trajgen.baselines.method import CAP_METHODS
 from trajgen.prompts import PromptVariant, RobotFacts, api_functions
 
 __all__ = ["METHODS", "Method", "ZeroShot", "get_method"]
@@ -49,7 +50,10 @@ class ZeroShot:
         return {k: v for k, v in env.api().items() if k in allowed}
 
 
-METHODS: dict[str, Method] = {"zero_shot": ZeroShot()}
+METHODS: dict[str, Method] = {"zero_shot": ZeroShot(), **CAP_METHODS}
+"""Every method by name. "cap", "cap_10", "cap_20": the Code-as-Policies-style
+baseline with its base examples only, or with 10 / all 20 examples of the tasks outside
+the paper's ten held-out ones (trajgen.baselines)."""
 
 
 def get_method(name: str) -> Method:

@@ -1,0 +1,224 @@
+"""Ground-truth boxes of scene objects and their parts, from the simulator's current state.
+
+The Code-as-Policies comparison of the paper ran with ground-truth object poses, so
+the baseline's perception is the simulator: each object's (or part's) geoms, as
+built from the object library, give an oriented box in the world frame. Nothing
+here reads a task's success check.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from trajgen.sim import SceneObject, World
+
+__all__ = [
+    "GraspSite",
+    "ObjectBox",
+    "SceneName",
+    "fold_half_turn",
+    "grasp_site",
+    "object_box",
+    "scene_names",
+]
+
+_UNIT_CORNERS = np.array(
+    [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=np.float64
+)
+
+
+@dataclass(frozen=True)
+class ObjectBox:
+    """An oriented 3-D box around an object (or one of its parts), world frame.
+
+    center: (x, y, z) m. width <= length: m, the horizontal sides; height: m.
+    yaw_width: rad in (-pi/2, pi/2], the direction along which the width is measured
+    (the yaw to command to close the fingers across the width); yaw_length is
+    yaw_width + pi/2 folded into the same range. bottom, top: m, lowest and highest z.
+    """
+
+    center: tuple[float, float, float]
+    width: float
+    length: float
+    height: float
+    yaw_width: float
+    yaw_length: float
+
+    @property
+    def top(self) -> float:
+        return self.center[2] + self.height / 2
+
+    @property
+    def bottom(self) -> float:
+        return self.center[2] - self.height / 2
+
+    def as_dict(self) -> dict[str, object]:
+        """Plain data, rounded to 0.1 mm / 1 mrad, as the model's code receives it."""
+        return {
+            "center": [round(v, 4) for v in self.center],
+            "width": round(self.width, 4),
+            "length": round(self.length, 4),
+            "height": round(self.height, 4),
+            "yaw_width": round(self.yaw_width, 3),
+            "yaw_length": round(self.yaw_length, 3),
+            "top": round(self.top, 4),
+        }
+
+
+@dataclass(frozen=True)
+class SceneName:
+    """How the baseline names one object or part to the model.
+
+    name: e.g. "apple", "blue can", "can 2", "pan handle". object_name: the scene's
+    object. part: None for the whole object, else the part name. query: the words
+    that select the same object for the camera (used to track it for success
+    detection).
+    """
+
+    name: str
+    object_name: str
+    part: str | None
+    query: str
+
+
+def fold_half_turn(angle: float) -> float:
+    """angle (rad) folded into (-pi/2, pi/2] (a side's direction has period pi)."""
+    a = math.remainder(angle, math.pi)
+    return math.pi / 2 if a <= -math.pi / 2 + 1e-12 else a
+
+
+def scene_names(world: World) -> list[SceneName]:
+    """Every object, then every part, of the world's scene, with a unique name each.
+
+    An object is called by its category when it is the only one of its kind, by colour
+    and category when that tells it apart ("blue can"), else by category and number in
+    scene order ("can 2"). Parts are "<object name> <part>" ("pan handle").
+    """
+    objects = world.built.objects
+    described: list[tuple[SceneObject, str, str]] = []
+    for obj in objects:
+        label = world.labels[obj.seg_id]
+        described.append((obj, str(label.category), str(label.colour)))
+    categories = [c for _, c, _ in described]
+    coloured = [f"{col} {c}".strip() for _, c, col in described]
+    out: list[SceneName] = []
+    counters: dict[str, int] = {}
+    for obj, category, colour in described:
+        if categories.count(category) == 1:
+            name, query = category, category
+        elif colour and coloured.count(f"{colour} {category}") == 1:
+            name = query = f"{colour} {category}"
+        else:
+            counters[category] = counters.get(category, 0) + 1
+            name, query = f"{category} {counters[category]}", category
+        out.append(SceneName(name, obj.name, None, query))
+    for whole, obj in zip(list(out), objects, strict=True):
+        for part in obj.part_seg_ids:
+            out.append(SceneName(f"{whole.name} {part}", obj.name, part, whole.query))
+    return out
+
+
+def _geoms(world: World, obj: SceneObject, part: str | None) -> list[int]:
+    seg = world.built.geom_seg
+    if part is None:
+        chosen = list(obj.geom_ids)
+    else:
+        chosen = [g for g in obj.geom_ids if int(seg[g]) == obj.part_seg_ids[part]]
+    colliding = [g for g in chosen if g in set(obj.collision_geom_ids)]
+    return colliding or chosen
+
+
+def _geom_points(world: World, geom: int) -> NDArray[np.float64]:
+    """World points that bound one geom: a mesh's vertices, else its box's 8 corners."""
+    m, d = world.model, world.data
+    mesh = int(m.geom_dataid[geom])
+    if int(m.geom_type[geom]) == int(mujoco.mjtGeom.mjGEOM_MESH) and mesh >= 0:
+        start, count = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
+        local = np.asarray(m.mesh_vert[start : start + count], dtype=np.float64)
+    else:
+        aabb = m.geom_aabb[geom]
+        local = aabb[:3] + _UNIT_CORNERS * aabb[3:]
+    rot = d.geom_xmat[geom].reshape(3, 3)
+    out: NDArray[np.float64] = local @ rot.T + d.geom_xpos[geom]
+    return out
+
+
+def object_box(world: World, object_name: str, part: str | None = None) -> ObjectBox:
+    """The oriented box of an object (or its part) now: the smallest-area rectangle
+    around its colliding geoms seen from above (mesh vertices, or the corners of a
+    primitive geom's box), and their z extent. KeyError names the valid objects/parts."""
+    obj = world.built.object(object_name)
+    if part is not None and part not in obj.part_seg_ids:
+        raise KeyError(
+            f"object {object_name!r} has no part {part!r}; parts: {sorted(obj.part_seg_ids)}"
+        )
+    geoms = _geoms(world, obj, part)
+    if not geoms:
+        raise ValueError(f"object {object_name!r} has no geometry to measure")
+    return _box_of(np.concatenate([_geom_points(world, g) for g in geoms]))
+
+
+@dataclass(frozen=True)
+class GraspSite:
+    """Where a top-down grasp of an object (or part) closes.
+
+    x, y: m, centre of the geom nearest the middle of the object's box (a banana's
+    middle segment, one piece of a bowl's rim). top: m, that geom's highest z.
+    yaw: rad, the direction the fingers close along: across the whole object's narrow
+    side, or across its long side when only that fits. span: m, the geom's extent along
+    yaw (what the fingers must open around).
+    """
+
+    x: float
+    y: float
+    top: float
+    yaw: float
+    span: float
+
+
+def grasp_site(
+    world: World, object_name: str, part: str | None = None, max_span: float = math.inf
+) -> GraspSite:
+    """The grasp of object_name (or its part): the geom nearest the middle of its box,
+    closed across the object's narrow side, or across the long side when the narrow
+    direction spans more than max_span (m). Neither fitting returns the narrow one."""
+    whole = object_box(world, object_name, part)
+    obj = world.built.object(object_name)
+    cx, cy, _ = whole.center
+    pieces = [_geom_points(world, g) for g in _geoms(world, obj, part)]
+    piece = min(pieces, key=lambda p: math.hypot(*(p[:, :2].mean(axis=0) - (cx, cy))))
+    px, py = (piece[:, :2].min(axis=0) + piece[:, :2].max(axis=0)) / 2
+    spans = []
+    for yaw in (whole.yaw_width, whole.yaw_length):
+        along = piece[:, :2] @ np.array([math.cos(yaw), math.sin(yaw)])
+        spans.append((float(along.max() - along.min()), yaw))
+    span, yaw = spans[0] if spans[0][0] <= max_span or spans[1][0] > max_span else spans[1]
+    return GraspSite(float(px), float(py), float(piece[:, 2].max()), yaw, span)
+
+
+def _box_of(pts: NDArray[np.float64]) -> ObjectBox:
+    rect = cv2.minAreaRect(pts[:, :2].astype(np.float32))
+    quad = cv2.boxPoints(rect).astype(np.float64)
+    e1, e2 = quad[1] - quad[0], quad[2] - quad[1]
+    l1, l2 = float(np.hypot(*e1)), float(np.hypot(*e2))
+    if l1 <= l2:
+        width, length, wdir = l1, l2, e1
+    else:
+        width, length, wdir = l2, l1, e2
+    yaw_width = fold_half_turn(math.atan2(float(wdir[1]), float(wdir[0])))
+    centre_xy = quad.mean(axis=0)
+    z_lo, z_hi = float(pts[:, 2].min()), float(pts[:, 2].max())
+    return ObjectBox(
+        center=(float(centre_xy[0]), float(centre_xy[1]), (z_lo + z_hi) / 2),
+        width=width,
+        length=length,
+        height=z_hi - z_lo,
+        yaw_width=yaw_width,
+        yaw_length=fold_half_turn(yaw_width + math.pi / 2),
+    )

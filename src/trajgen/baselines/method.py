@@ -1,0 +1,72 @@
+"""The Code-as-Policies-style baseline as a Method of the episode loop.
+
+"cap": the base prompt (generic pick-and-place examples only), the baseline of the
+paper's comparison on all tasks. "cap_10" / "cap_20": the base prompt plus 10 / all
+20 task examples from the tasks outside the paper's ten held-out ones, for the
+unseen-task study (whose "0 extra" arm is "cap").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from trajgen.baselines.examples import BASE_EXAMPLES, Example, task_examples
+from trajgen.baselines.primitives import CapPrimitives
+from trajgen.baselines.prompt import CapPrompts
+from trajgen.prompts import PromptVariant, RobotFacts
+
+if TYPE_CHECKING:  # the agent package imports this one through its methods registry
+    from trajgen.agent.environment import SimEnvironment
+
+__all__ = ["CAP_METHODS", "CodeAsPolicies"]
+
+
+@dataclass(frozen=True)
+class CodeAsPolicies:
+    """A CaP-style prompt with motion primitives over ground-truth object poses.
+
+    name: how results refer to it. extra_examples: task examples appended to the base
+    examples (0, 10 or 20; see trajgen.baselines.examples.task_examples).
+    """
+
+    name: str = "cap"
+    extra_examples: int = 0
+
+    def __post_init__(self) -> None:
+        task_examples(self.extra_examples)
+
+    @property
+    def examples(self) -> tuple[Example, ...]:
+        """The prompt's examples: the base set, then the extra task examples."""
+        return BASE_EXAMPLES + task_examples(self.extra_examples)
+
+    def prompts(self, variant: PromptVariant, facts: RobotFacts) -> CapPrompts:
+        _check_variant(variant, self.name)
+        return CapPrompts(facts, self.examples)
+
+    def api(self, env: SimEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
+        _check_variant(variant, self.name)
+        return CapPrimitives(env).api()
+
+
+def _check_variant(variant: PromptVariant, method: str) -> None:
+    if variant.output != "code" or variant.gripper != "functions":
+        raise ValueError(
+            f"method {method!r} writes code and moves the gripper with functions; prompt "
+            f"variant {variant.name!r} asks for output {variant.output!r} and gripper "
+            f"{variant.gripper!r}: use a variant with output 'code' and gripper 'functions' "
+            "(e.g. 'main')"
+        )
+
+
+CAP_METHODS: dict[str, CodeAsPolicies] = {
+    m.name: m
+    for m in (
+        CodeAsPolicies("cap", 0),
+        CodeAsPolicies("cap_10", 10),
+        CodeAsPolicies("cap_20", 20),
+    )
+}
+"""The baseline's methods by name, for trajgen.agent.methods.METHODS."""

@@ -1,0 +1,154 @@
+"""The baseline's texts: a Code-as-Policies-style prompt (preamble, primitive API,
+in-context examples) and the loop's messages, all in trajgen's own words.
+
+The query goes to the model as a comment line, the way the examples show it. Success
+detection and re-planning use the same loop as the zero-shot method: after
+task_completed() the model judges the tracked object boxes with task_completed() or
+task_failed(); on failure it summarises, the scene resets and the query comes back
+with the summary.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from trajgen.baselines.cap_api import CAP_API
+from trajgen.baselines.examples import Example
+from trajgen.prompts import SUCCESS_API, RobotFacts, fill, render_api
+from trajgen.sim import TABLE, TableSpec
+
+if TYPE_CHECKING:  # the agent package imports this one through its methods registry
+    from trajgen.agent.record import MessageRecord
+
+__all__ = ["CapPrompts", "render_cap_prompt"]
+
+PREAMBLE = """\
+You write Python programs that make a robot arm carry out queries about objects on a \
+table. Each query comes as a comment line; answer it with one ```python code block \
+that calls the functions below, and end the program with task_completed().
+
+The world: metres and radians; x points to the right, y away from the robot, z up. The \
+robot's base is at the origin. The table top is at z = 0 and spans x from $x_min to \
+$x_max (left to right) and y from $y_min (the bottom edge, nearest the robot) to $y_max \
+(the top edge). The gripper always points straight down; a gripper pose is \
+[x, y, z, yaw], where yaw turns it anticlockwise about +z and at yaw 0 the two fingers \
+close along the x axis. The fingers open $max_opening m wide. Poses must stay inside: \
+$workspace. Object positions come from the scene's exact state. You may import math \
+and numpy; whatever you print is shown to you after the program runs."""
+
+EXAMPLES_HEADER = "Examples of queries and the programs that answer them:"
+
+FEEDBACK_OK = (
+    "The program ran. It printed:\n$output\n\n"
+    "If the query is done, call task_completed(); otherwise send the code for what remains."
+)
+FEEDBACK_ERROR = (
+    "The program stopped with an error:\n$error\n\n"
+    "Everything before the failing line has already happened. Send corrected code for "
+    "the rest of the query (corrections left: $tries_left)."
+)
+NO_CODE = (
+    "Your reply had no ```python code block, so nothing ran. Answer the query with code, "
+    "ending with task_completed()."
+)
+DETECTION = (
+    "The robot ran your program for the query: $instruction\n\n"
+    "A camera tracked the 3-D boxes of the objects on the table while the robot moved "
+    "(metres and radians), from the first recorded frame to the last:\n$tracks\n\n"
+    "Decide from these numbers whether the query was achieved: say what it required of "
+    "each object and how each one moved. Then answer with one ```python block holding "
+    "exactly one call to one of these functions:\n$api"
+)
+SUMMARY = (
+    "The query was not achieved. The scene will be reset to how it started and you will "
+    "get the query again together with what you write now. In a few plain sentences, "
+    "without code: what your program did, how the objects moved, the likely reason it "
+    "failed, and what to change."
+)
+REPLAN = (
+    "# $instruction\n"
+    "# An earlier attempt at this query failed and the scene has been reset. Its summary:\n"
+    "$summary"
+)
+
+
+def _comment(text: str) -> str:
+    return "\n".join(f"# {line}".rstrip() for line in text.strip().splitlines())
+
+
+def render_cap_prompt(
+    facts: RobotFacts, examples: Sequence[Example], table: TableSpec = TABLE
+) -> str:
+    """The system prompt: preamble, the API generated from cap_api's stubs, the examples."""
+    preamble = fill(
+        PREAMBLE,
+        {
+            "x_min": f"{table.x_min:.2f}",
+            "x_max": f"{table.x_max:.2f}",
+            "y_min": f"{table.y_min:.2f}",
+            "y_max": f"{table.y_max:.2f}",
+            "max_opening": f"{facts.max_opening_m:.3f}",
+            "workspace": facts.workspace.describe(),
+        },
+        where="CaP preamble",
+    )
+    listing = "\n\n".join(e.render() for e in examples)
+    return (
+        f"{preamble}\n\nFunctions:\n{render_api(CAP_API)}\n\n"
+        f"{EXAMPLES_HEADER}\n```python\n{listing}\n```"
+    )
+
+
+@dataclass(frozen=True)
+class CapPrompts:
+    """LoopPrompts of the baseline for one robot and one set of examples."""
+
+    facts: RobotFacts
+    examples: tuple[Example, ...]
+
+    def system(self) -> str:
+        return render_cap_prompt(self.facts, self.examples)
+
+    def instruction(self, instruction: str, summary: str | None) -> str:
+        if summary and summary.strip():
+            return fill(
+                REPLAN,
+                {"instruction": instruction.strip(), "summary": _comment(summary)},
+                where="CaP re-plan message",
+            )
+        return f"# {instruction.strip()}"
+
+    def feedback(self, output: str, error: str | None, tries_left: int) -> str:
+        if error is None:
+            shown = output.rstrip("\n") or "(nothing)"
+            return fill(FEEDBACK_OK, {"output": shown}, where="CaP output message")
+        shown = f"{output.rstrip()}\n{error}" if output.strip() else error
+        return fill(
+            FEEDBACK_ERROR,
+            {"error": shown.rstrip("\n"), "tries_left": str(max(0, tries_left))},
+            where="CaP error message",
+        )
+
+    def no_code(self) -> str:
+        return NO_CODE
+
+    def detection(self, instruction: str, tracks: str) -> list[MessageRecord]:
+        from trajgen.agent.record import MessageRecord  # at call time: see the import note
+
+        text = fill(
+            DETECTION,
+            {
+                "instruction": instruction.strip(),
+                "tracks": tracks.rstrip("\n"),
+                "api": render_api(SUCCESS_API),
+            },
+            where="CaP success detection message",
+        )
+        return [MessageRecord(role="user", content=text)]
+
+    def summary_request(self, tracks: str | None) -> str:
+        if not tracks:
+            return SUMMARY
+        return f"The tracked objects moved as follows:\n{tracks}\n\n{SUMMARY}"

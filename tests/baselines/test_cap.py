@@ -1,0 +1,240 @@
+"""The Code-as-Policies-style baseline through the real loop, world, sandbox and prompts.
+
+The model is a ScriptedLLM whose replies are CaP-style code; everything else is real.
+"""
+
+from __future__ import annotations
+
+import ast
+import inspect
+import math
+import re
+from collections.abc import Iterator
+
+import pytest
+
+from trajgen.agent import EpisodeConfig, SimEnvironment, robot_facts, run_episode
+from trajgen.agent.methods import METHODS, get_method
+from trajgen.agent.record import EpisodeRecord
+from trajgen.baselines import (
+    BASE_EXAMPLES,
+    CAP_API,
+    CAP_METHODS,
+    HELD_OUT_INSTRUCTIONS,
+    TASK_EXAMPLES,
+    CapPrimitives,
+    CodeAsPolicies,
+    object_box,
+    scene_names,
+    task_examples,
+)
+from trajgen.llm import ScriptedLLM
+from trajgen.prompts import MAIN, OUTPUT_NUMBERS
+from trajgen.sandbox import check_code
+from trajgen.tasks import TASKS, episode_rng, get_task
+
+FAST = EpisodeConfig(video=False, max_attempts=1, max_turns=4, method="cap")
+PAPER_APPENDIX_TASKS = 30
+
+
+def code(text: str) -> str:
+    return f"```python\n{text}\n```"
+
+
+COMPLETED = code("task_completed()")
+
+
+def run(
+    task: str, replies: list[str], config: EpisodeConfig = FAST
+) -> tuple[EpisodeRecord, ScriptedLLM]:
+    llm = ScriptedLLM(replies)
+    return run_episode(task, llm, config=config), llm
+
+
+# --- the method in the registry ---------------------------------------------------------
+def test_the_three_variants_are_registered_with_0_10_and_20_extra_examples() -> None:
+    assert {"cap", "cap_10", "cap_20"} <= set(METHODS)
+    counts = {name: len(get_method(name).examples) - len(BASE_EXAMPLES)  # type: ignore[attr-defined]
+              for name in CAP_METHODS}  # fmt: skip
+    assert counts == {"cap": 0, "cap_10": 10, "cap_20": 20}
+    assert 10 <= len(BASE_EXAMPLES) <= 20
+
+
+def test_an_unsupported_example_count_or_output_mode_is_refused() -> None:
+    with pytest.raises(ValueError, match="0, 10 or 20"):
+        CodeAsPolicies("cap_5", 5)
+    with pytest.raises(ValueError, match="output 'code'"):
+        CAP_METHODS["cap"].api(None, OUTPUT_NUMBERS)  # type: ignore[arg-type]
+
+
+# --- examples never leak the held-out tasks ----------------------------------------------
+HELD_OUT_WORDS = ("toaster", "bread", "charger", "plug", "tissue", "dispenser", "lamp",
+                  "brightness", "dimmer", "towel", "rack", "pan", "bottle cap", "avoid",
+                  "[0.0,0.3", "0.3, 0.0")  # fmt: skip
+
+
+def test_the_paper_splits_its_30_tasks_into_10_held_out_and_20_with_examples() -> None:
+    queries = [e.query for e in TASK_EXAMPLES]
+    assert len(HELD_OUT_INSTRUCTIONS) == 10 and len(queries) == 20
+    assert len(set(queries) | set(HELD_OUT_INSTRUCTIONS)) == PAPER_APPENDIX_TASKS
+    registered = {t.instruction for t in TASKS.values()}
+    held_out_registered = registered & set(HELD_OUT_INSTRUCTIONS)
+    assert held_out_registered, "the registry holds some held-out tasks to test against"
+    assert registered <= set(queries) | set(HELD_OUT_INSTRUCTIONS)
+
+
+@pytest.mark.parametrize("n", [0, 10, 20])
+def test_no_selection_includes_a_held_out_task(n: int) -> None:
+    chosen = task_examples(n)
+    assert len(chosen) == n and len({e.query for e in chosen}) == n
+    for example in (*BASE_EXAMPLES, *chosen):
+        assert example.query not in HELD_OUT_INSTRUCTIONS
+        assert example.task not in HELD_OUT_INSTRUCTIONS
+        text = f"{example.query}\n{example.code}".lower()
+        leaked = [
+            w for w in HELD_OUT_WORDS if re.search(rf"(?<![a-z]){re.escape(w)}(?![a-z])", text)
+        ]
+        assert not leaked, f"example {example.query!r} mentions {leaked}"
+
+
+def test_base_examples_are_generic_not_benchmark_tasks() -> None:
+    instructions = {t.instruction for t in TASKS.values()} | set(HELD_OUT_INSTRUCTIONS)
+    assert not {e.query for e in BASE_EXAMPLES} & instructions
+    assert all(e.task is None for e in BASE_EXAMPLES)
+
+
+def test_every_example_is_code_the_sandbox_accepts_and_uses_only_the_api() -> None:
+    api = {fn.__name__ for fn in CAP_API}
+    builtins = {"print", "min", "max", "len", "sorted", "zip", "range", "enumerate", "abs", "round"}
+    for example in (*BASE_EXAMPLES, *TASK_EXAMPLES):
+        tree = ast.parse(example.code)
+        assert check_code(example.code).allowed, example.query
+        called = {n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call)
+                  and isinstance(n.func, ast.Name)}  # fmt: skip
+        defined = {n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)}
+        assert called <= api | builtins | defined, (example.query, called - api - builtins)
+        assert "task_completed()" in example.code
+
+
+# --- the prompt ------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def apple_env() -> Iterator[SimEnvironment]:
+    """One place_apple_in_bowl world for the tests that move nothing."""
+    task = get_task("place_apple_in_bowl")
+    env = SimEnvironment(task, task.build_scene(episode_rng(task.id, 0, 0)),
+                         EpisodeConfig(video=False))  # fmt: skip
+    env.begin_attempt(0)
+    yield env
+    env.close()
+
+
+def test_the_prompt_renders_preamble_api_and_examples(apple_env: SimEnvironment) -> None:
+    facts = robot_facts(apple_env.robot)
+    base = CAP_METHODS["cap"].prompts(MAIN, facts).system()
+    full = CAP_METHODS["cap_20"].prompts(MAIN, facts).system()
+    for fn in CAP_API:
+        assert f"{fn.__name__}(" in base
+    assert f"{facts.max_opening_m:.3f} m wide" in base
+    assert "# put the blue block on the red bowl\npick('blue block')" in base
+    assert "# place the apple in the bowl" not in base
+    assert "# place the apple in the bowl\npick('apple')" in full
+    assert not [h for h in HELD_OUT_INSTRUCTIONS if h in full]
+    assert "$" not in full.replace("$$", "")
+
+
+def test_api_stubs_and_handlers_have_the_same_names_and_parameters(
+    apple_env: SimEnvironment,
+) -> None:
+    handlers = CapPrimitives(apple_env).api()
+    assert list(handlers) == [fn.__name__ for fn in CAP_API]
+    for fn in CAP_API:
+        stub = list(inspect.signature(fn).parameters)
+        assert list(inspect.signature(handlers[fn.__name__]).parameters) == stub
+
+
+# --- ground truth from the simulator -----------------------------------------------------
+def test_names_are_unique_and_boxes_match_the_scene() -> None:
+    task = get_task("pick_rightmost_can")
+    scene = task.build_scene(episode_rng(task.id, 0, 0))
+    env = SimEnvironment(task, scene, EpisodeConfig(video=False))
+    try:
+        names = scene_names(env.world)
+        assert len({n.name for n in names}) == len(names) == len(scene.objects)
+        for n, spec in zip(names, scene.objects, strict=True):
+            box = object_box(env.world, n.object_name)
+            assert math.hypot(box.center[0] - spec.x, box.center[1] - spec.y) < 2e-3
+            assert box.width == pytest.approx(0.066, abs=2e-3)
+            assert box.top == pytest.approx(0.12, abs=2e-3)
+    finally:
+        env.close()
+
+
+# --- through the real loop ---------------------------------------------------------------
+def test_pick_and_place_succeeds_through_the_loop() -> None:
+    reply = code("pick('apple')\nplace('bowl')\ntask_completed()")
+    record, llm = run("place_apple_in_bowl", [reply, COMPLETED])
+    assert record.success_ground_truth is True
+    assert record.success_model is True and record.end_reason == "model_judged_success"
+    system = llm.calls[0][0].content
+    assert system.startswith("You write Python programs") and llm.calls[0][1].content == (
+        "# place the apple in the bowl"
+    )
+    calls = [c.name for c in record.attempts[0].turns[0].blocks[0].calls]
+    assert calls == ["pick", "place", "task_completed"]
+    judge_prompt = llm.calls[1][-1].content
+    assert "apple" in judge_prompt and "bowl" in judge_prompt and "task_failed" in judge_prompt
+
+
+def test_doing_nothing_is_judged_by_ground_truth_as_failure() -> None:
+    record, _ = run("place_apple_in_bowl", [code("print(get_obj_names())\ntask_completed()"),
+                                            COMPLETED])  # fmt: skip
+    assert record.success_ground_truth is False
+    assert "['bowl', 'apple', 'orange']" in record.attempts[0].turns[0].blocks[0].output
+
+
+def test_a_bad_object_name_names_the_valid_ones_and_the_model_can_correct() -> None:
+    record, llm = run("place_apple_in_bowl",
+                      [code("pick('red apple')"), code("x, y, z = get_obj_pos('apple')\nprint(z)"),
+                       code("task_completed()"), COMPLETED])  # fmt: skip
+    feedback = llm.calls[1][-1].content
+    assert "ValueError" in feedback and "'red apple'" in feedback
+    assert "Valid names: 'bowl', 'apple', 'orange', 'bowl rim'" in feedback
+    assert "corrections left: 2" in feedback
+    assert record.attempts[0].turns[1].blocks[0].error is None
+
+
+@pytest.mark.parametrize(
+    ("snippet", "message"),
+    [
+        ("move_to([0.1, 0.4])", "move_to takes a list of 3 numbers or 4 numbers"),
+        ("place('table')", "Valid names:"),
+        ("pick(3)", "pick takes a list of 3 numbers"),
+        ("move_to([0.0, 2.0, 0.2])", "pose"),
+        ("move_along([])", "non-empty list of waypoints"),
+    ],
+)
+def test_bad_primitive_arguments_are_clear_errors(
+    apple_env: SimEnvironment, snippet: str, message: str
+) -> None:
+    handlers = CapPrimitives(apple_env).api()
+    match = re.fullmatch(r"(\w+)\((.*)\)", snippet)
+    assert match is not None
+    before = apple_env.robot.ee_pose()
+    with pytest.raises(ValueError, match=re.escape(message)):
+        handlers[match[1]](ast.literal_eval(match[2]))
+    assert apple_env.robot.ee_pose() == before, "a refused call moves nothing"
+
+
+def test_a_too_wide_object_says_to_pick_a_part() -> None:
+    task = get_task("pick_up_bowl")
+    env = SimEnvironment(
+        task, task.build_scene(episode_rng(task.id, 0, 0)), EpisodeConfig(video=False)
+    )
+    try:
+        env.begin_attempt(0)
+        prims = CapPrimitives(env)
+        with pytest.raises(ValueError, match="wider than the gripper opens"):
+            prims.pick("bowl")
+        assert prims.get_obj_parts("bowl") == ["bowl rim"]
+    finally:
+        env.close()
