@@ -101,13 +101,15 @@ def _place_video(row: EpisodeRow, base: Path, media: Path, stem: str) -> str | N
 
 
 def _episode_pages(
-    rows: Sequence[EpisodeRow], base: Path, out: Path
+    rows: Sequence[EpisodeRow], base: Path, out: Path, population: str
 ) -> tuple[list[Episode], list[Path]]:
     pages_dir = out / "episodes"
     pages_dir.mkdir(parents=True, exist_ok=True)
     episodes, paths, used = [], [], set()
     for row in rows:
-        stem = _safe(f"{row.experiment}-{row.variant}-{row.task_id}-t{row.trial}-s{row.seed}")
+        stem = _safe(
+            f"{population}-{row.experiment}-{row.variant}-{row.task_id}-t{row.trial}-s{row.seed}"
+        )
         while stem in used:
             stem += "_"
         used.add(stem)
@@ -172,7 +174,7 @@ def build_report(rows: Sequence[EpisodeRow], base_dir: Path, out: Path, title: s
                                                     strict=True):  # fmt: skip
         if not prows:
             continue
-        episodes, pages = _episode_pages(prows, base_dir, out)
+        episodes, pages = _episode_pages(prows, base_dir, out, population)
         page_paths += pages
         parts = _parts(episodes, population, out)
         overview = _overview(episodes)

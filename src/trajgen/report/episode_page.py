@@ -152,8 +152,8 @@ def episode_html(
     """The page of one episode; record None shows the row only, with missing as the reason."""
     title = f"{row.task_id} trial {row.trial} - {row.variant}"
     ref = (
-        Markup('<div class="banner">Scripted reference policy: {}. Its rows are reported apart '
-               "from every model's.</div>").format(REFERENCE_LABEL)
+        Markup('<div class="banner">This episode was run by the {}; its verdict is scripted. '
+               "Its rows are reported apart from every model's.</div>").format(REFERENCE_LABEL)
         if row.scripted_reference else ""
     )  # fmt: skip
     facts = _kv([
@@ -163,6 +163,7 @@ def episode_html(
         ("method / prompt", f"{row.method} / {row.prompt_variant}"),
         ("re-planning", "on" if row.replanning else "off"),
         ("trial / seed", f"{row.trial} / {row.seed}"),
+        ("perception", row.perception),
         ("end reason", row.end_reason), ("failure category", row.failure_category),
         ("executable output", "yes" if row.executable else "no"),
         ("attempts / turns", f"{row.attempts} / {row.turns}"),

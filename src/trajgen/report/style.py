@@ -43,7 +43,7 @@ a.csv{font-weight:400;font-size:12px;margin-left:6px}
 .banner{border-left:4px solid #c98a00;background:#fff7e0;padding:8px 12px;margin:12px 0}
 .plots{display:flex;flex-wrap:wrap;gap:16px}
 figure{margin:0;border:1px solid var(--line);padding:8px;background:#fff}
-figure img{max-width:100%;height:auto;display:block}
+figure img{max-width:min(100%,760px);height:auto;display:block}
 figcaption{font-size:12px;color:var(--muted);margin-top:4px;max-width:880px}
 pre{background:var(--bg);border:1px solid var(--line);padding:8px 10px;overflow-x:auto;
 white-space:pre-wrap;word-break:break-word;font:12px/1.4 ui-monospace,Menlo,Consolas,monospace;
