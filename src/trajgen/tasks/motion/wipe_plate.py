@@ -1,0 +1,115 @@
+"""wipe the plate with the sponge."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks.base import Task, Verdict
+from trajgen.tasks.judge import null_if_empty
+from trajgen.tasks.layout import Item, Region, place
+from trajgen.tasks.motion.paths import polyline
+from trajgen.tasks.motion.wiping import (
+    CONTACT_FRACTION,
+    GRASP_BELOW_TOP_M,
+    PRESS_M,
+    measure_wipe,
+    pick_sponge,
+)
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+
+INSTRUCTION = "wipe the plate with the sponge"
+PLATE_MOVE_MAX_M = 0.02
+"""m, the plate may slide this much while it is wiped (wiped, not pushed away)."""
+
+
+def build_scene(rng: np.random.Generator) -> SceneSpec:
+    first, second = rng.permutation([(-0.22, -0.10), (0.10, 0.22)])
+    return place(
+        rng,
+        [
+            Item("plate", "dinner_plate", Region(float(first[0]), float(first[1]), 0.45, 0.56)),
+            Item("sponge", "wiping_sponge", Region(float(second[0]), float(second[1]), 0.38, 0.58)),
+        ],
+        clearance=0.04,
+    )
+
+
+def check(trace: Trace, scene: SceneSpec) -> Verdict:
+    """The sponge makes a wiping motion over the plate while touching it (within 1 mm)
+    for >= 95% of the samples between its first and last touch; the plate moves < 2 cm."""
+    if (v := null_if_empty(trace)) is not None:
+        return v
+    i, j = trace.index("sponge"), trace.index("plate")
+    contact = trace.touching[:, i, j] | trace.touching[:, j, i]
+    rel = trace.pos[:, i, :2] - trace.pos[:, j, :2]
+    wipe = measure_wipe(rel, contact)
+    moved = float(np.linalg.norm(trace.pos[-1, j, :2] - trace.pos[0, j, :2]))
+    if wipe is None:
+        return Verdict(False, "the sponge never touched the plate", {"plate_moved_m": moved})
+    m = {**wipe.as_dict(), "plate_moved_m": moved}
+    if wipe.contact_fraction < CONTACT_FRACTION:
+        return Verdict(
+            False,
+            f"the sponge lost contact with the plate ({wipe.contact_fraction:.0%} in contact)",
+            m,
+        )
+    if not wipe.is_wiping:
+        return Verdict(
+            False,
+            f"the sponge did not wipe: {wipe.path_m:.2f} m path, {wipe.reversals} turns, "
+            f"{math.degrees(wipe.swept_rad):.0f} deg swept",
+            m,
+        )
+    if moved >= PLATE_MOVE_MAX_M:
+        return Verdict(False, f"the plate was pushed {moved * 100:.1f} cm", m)
+    return Verdict(
+        True,
+        f"the sponge wiped the plate ({wipe.path_m:.2f} m, {wipe.reversals} turns, "
+        f"{wipe.contact_fraction:.0%} in contact)",
+        m,
+    )
+
+
+def plan_wipe(seen: Seen, start: Pose, press: float = PRESS_M) -> Script:
+    (sponge,), (plate,) = seen.need("sponge", "plate")
+    s = Script(start).say(
+        f"I pick up the sponge, hold it over the plate at ({plate.x:.3f}, {plate.y:.3f}), "
+        f"press it {press * 1000:.0f} mm onto the plate's top at {plate.top:.3f} m and wipe "
+        "in a zigzag of +-2.5 cm strokes, then lift it away."
+    )
+    yaw = pick_sponge(s, sponge, plate.top + 0.1)
+    # the controlled point sits GRASP_BELOW_TOP_M below the sponge's top: the pad's face
+    # is the sponge's height below the top
+    z = plate.top + sponge.height - GRASP_BELOW_TOP_M - press
+    x, y = plate.x, plate.y
+    s.move("carry the sponge over the plate", x, y, plate.top + 0.1, yaw)
+    s.move("lower the sponge onto the plate", x, y, z + press + 0.005, yaw, spacing=0.004)
+    s.move("press the pad onto the plate", x, y, z, yaw, spacing=0.002)
+    a = 0.025
+    strokes: list[Pose] = []
+    for k in range(5):
+        strokes.append((x + (a if k % 2 == 0 else -a), y + 0.01 * (k - 2), z, yaw))
+    strokes.append((x, y, z, yaw))
+    polyline(s, "wipe back and forth across the plate", strokes, spacing=0.004)
+    return s.move("lift the sponge off the plate", x, y, plate.top + 0.1, yaw, spacing=0.004)
+
+
+def plan(seen: Seen, start: Pose) -> Script:
+    return plan_wipe(seen, start)
+
+
+TASK = Task(
+    id="wipe_plate_with_sponge",
+    instruction=INSTRUCTION,
+    tags=("tool-use", "motion-shape"),
+    criterion=(
+        "the sponge is moved in any wiping motion (zigzag, circular, etc.) while remaining "
+        "in contact with the plate throughout"
+    ),
+    build_scene=build_scene,
+    check=check,
+    reference=scripted_policy(INSTRUCTION, plan),
+)
