@@ -97,3 +97,26 @@ def test_reference_reads_the_printout_and_picks_the_rightmost_can() -> None:
         ]
     )
     assert "task_completed()" in judged and REFERENCE_LABEL in judged
+
+
+def test_reference_reads_the_start_pose_from_the_prompt() -> None:
+    from trajgen.tasks.reference import _start_pose
+
+    prompt = "At the start the gripper is at [0.100, 0.300, 0.450] with yaw 0.250, and it is open."
+    assert _start_pose([Message("system", prompt)]) == (0.1, 0.3, 0.45, 0.25)
+    assert _start_pose([Message("system", "start pose [0.1, 0.2, 0.3, -0.5]")]) == (
+        0.1,
+        0.2,
+        0.3,
+        -0.5,
+    )
+
+
+@pytest.mark.parametrize("yaw", [-3.0, -1.571, -0.4, 0.0, 1.2, 1.571, 3.1])
+def test_easy_yaw_is_the_same_grasp(yaw: float) -> None:
+    from trajgen.tasks.motions import easy_yaw
+
+    for x, y in [(-0.3, 0.45), (0.0, 0.5), (0.3, 0.6), (-0.6, 0.2), (0.6, 0.2)]:
+        e = easy_yaw(yaw, x, y)
+        assert abs(math.remainder(e - yaw, math.pi)) < 1e-9  # yaw or yaw + pi
+        assert -math.pi <= e <= math.pi

@@ -42,7 +42,12 @@ def easy_yaw(yaw: float, x: float, y: float) -> float:
     comfortably at (x, y): the arm turns towards the point (atan2(y, x) - pi/2 from
     facing +y) and the wrist has more room anticlockwise, so prefer yaws near that."""
     centre = math.atan2(y, x) - math.pi / 2 + _WRIST_BIAS_RAD
-    return centre + math.remainder(yaw - centre, math.pi)
+    out = centre + math.remainder(yaw - centre, math.pi)
+    if out > math.pi:
+        out -= math.pi
+    elif out < -math.pi:
+        out += math.pi
+    return out  # within the workspace's yaw limits [-pi, pi]
 
 
 def leftmost(dets: tuple[Detection, ...]) -> Detection:
