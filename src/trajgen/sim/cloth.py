@@ -34,7 +34,8 @@ class ClothSpec:
 
     nx, ny: vertices along the object's x and y. spacing: m between neighbours.
     radius: m, each vertex's collision sphere. mass: kg in all. damping: N s/m
-    of each edge. friction: sliding friction of the spheres.
+    of each edge. vertex_damping: N s/m of each vertex's motion (air drag, lets a
+    hanging cloth stop swinging). friction: sliding friction of the spheres.
     """
 
     nx: int
@@ -43,6 +44,7 @@ class ClothSpec:
     radius: float
     mass: float
     damping: float = 0.002
+    vertex_damping: float = 0.01
     friction: float = 1.0
 
     @property
@@ -88,6 +90,8 @@ def add_cloth(
     geoms: list[mujoco.MjsGeom] = []
     for k in range(n):
         b = spec.body(vertex_body(obj.name, k))
+        for j in b.joints:
+            j.damping = [cloth.vertex_damping, 0.0, 0.0]
         g = b.add_geom(
             name=f"{obj.name}/body/{k}",
             type=mujoco.mjtGeom.mjGEOM_SPHERE,

@@ -92,7 +92,7 @@ _WALL_H = (TOASTER_TOP - _FLOOR) / 2
 _TOASTER = ObjectKind(
     "toaster",
     "toaster",
-    ("bread toaster",),
+    ("pop-up toaster", "toaster oven"),
     "silver",
     2.0,
     (
@@ -256,7 +256,7 @@ _POST_H = RACK_BAR_Z / 2
 _RACK = ObjectKind(
     "towel_rack",
     "rack",
-    ("towel rack", "towel rail", "rail", "bar"),
+    ("rail", "bar", "drying rack", "hanger"),
     "silver",
     3.0,
     (

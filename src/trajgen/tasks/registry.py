@@ -2,6 +2,14 @@
 
 from __future__ import annotations
 
+from trajgen.tasks.articulated import (
+    hang_towel_on_rack,
+    insert_bread_into_toaster,
+    lower_lamp_brightness,
+    open_bottle_cap,
+    take_out_tissue,
+    unplug_charger,
+)
 from trajgen.tasks.base import Task
 from trajgen.tasks.rigid import (
     align_bottle_vertically,
@@ -47,6 +55,12 @@ TASKS: dict[str, Task] = {
         align_bottle_vertically.TASK,
         pick_up_bowl.TASK,
         move_pan_left.TASK,
+        open_bottle_cap.TASK,
+        insert_bread_into_toaster.TASK,
+        unplug_charger.TASK,
+        take_out_tissue.TASK,
+        lower_lamp_brightness.TASK,
+        hang_towel_on_rack.TASK,
     )
 }
 

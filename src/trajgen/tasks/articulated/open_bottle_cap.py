@@ -16,8 +16,8 @@ from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 INSTRUCTION = "open the bottle cap"
 TWIST_RAD = 5.0
 """rad the reference turns the cap per grasp (the wrist turns at most about 5.8)."""
-TWISTS = 3
-"""grasps the reference uses: 3 x 286 deg leaves room for slip above the 450 deg needed."""
+TWISTS = 2
+"""grasps the reference uses: 2 x 286 deg leaves 120 deg for slip above the 450 needed."""
 _GRIP_BELOW_TOP_M = 0.012
 
 

@@ -1,0 +1,83 @@
+"""unplug the charger."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from trajgen.sim.kinds_fixtures import CHARGER_OFFSET_X, STRIP_TOP
+from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks.articulated.common import attached, fixture
+from trajgen.tasks.base import Task, Verdict
+from trajgen.tasks.judge import null_if_empty
+from trajgen.tasks.motions import easy_yaw
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+
+INSTRUCTION = "unplug the charger"
+CLEAR_M = 0.01
+"""m the charger's bottom must end above the extension plug's top to be out of the socket."""
+
+
+def build_scene(rng: np.random.Generator) -> SceneSpec:
+    strip = fixture(rng, "strip", "extension_plug", (-0.2, 0.1), (0.42, 0.56), yaw_spread=0.4)
+    return SceneSpec((strip, attached(strip, "charger", "charger", CHARGER_OFFSET_X, fixed=False)))
+
+
+def check(trace: Trace, scene: SceneSpec) -> Verdict:
+    """The charging block ends completely out of the socket: the socket let go of it and
+    its bottom is more than CLEAR_M above the extension plug's top."""
+    if (v := null_if_empty(trace)) is not None:
+        return v
+    low = float(trace.lowest_z[-1, trace.index("charger")])
+    held = float(trace.signal("charger/held")[-1]) > 0.5
+    need = STRIP_TOP + CLEAR_M
+    m = {
+        "bottom_z_m": low,
+        "required_m": need,
+        "peak_pull_n": float(trace.signal("charger/pull").max()),
+    }
+    if held or low <= need:
+        return Verdict(
+            False,
+            f"the charger is still in the socket (bottom at {low:.3f} m, must be above "
+            f"{need:.3f} m)",
+            m,
+        )
+    return Verdict(True, f"the charger is out of the socket (bottom at {low:.3f} m)", m)
+
+
+def pull(seen: Seen, start: Pose, by: float) -> Script:
+    (charger,) = seen.get("charger")
+    yaw = easy_yaw(charger.yaw_width, charger.x, charger.y)
+    grip = charger.top - 0.02
+    s = Script(start).say(
+        f"The charger stands in the socket at ({charger.x:.3f}, {charger.y:.3f}), its top "
+        f"{charger.top:.3f} m high. I will grip it firmly and pull it straight up {by:.2f} m, "
+        "out of the socket."
+    )
+    s.move("move above the charger", charger.x, charger.y, charger.top + 0.08, yaw)
+    s.grip(False, "open before descending")
+    s.move("lower the fingers around the charger", charger.x, charger.y, grip, yaw, 0.003)
+    s.grip(True, "grip the charger")
+    s.move("pull it straight up", charger.x, charger.y, grip + by, yaw, 0.003)
+    return s.hold("hold it clear of the socket")
+
+
+def plan(seen: Seen, start: Pose) -> Script:
+    return pull(seen, start, 0.12)
+
+
+def wiggle(seen: Seen, start: Pose) -> Script:
+    """Near miss: gripped and pulled only 5 mm."""
+    return pull(seen, start, 0.005)
+
+
+TASK = Task(
+    id="unplug_charger",
+    instruction=INSTRUCTION,
+    tags=("articulated", "pick"),
+    criterion="the charging block is completely removed from the extension plug socket",
+    build_scene=build_scene,
+    check=check,
+    reference=scripted_policy(INSTRUCTION, plan),
+)
+NEAR_MISS = scripted_policy(INSTRUCTION, wiggle)

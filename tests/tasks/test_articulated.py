@@ -1,0 +1,166 @@
+"""The articulated, insertion and cloth tasks: mechanisms in the real world, checks on
+recorded traces, scenes seeded and registered; end-to-end controls behind the slow marker."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import math
+
+import numpy as np
+import pytest
+
+from trajgen.agent import run_episode
+from trajgen.agent.config import EpisodeConfig
+from trajgen.sim import ObjectSpec, SceneSpec, World
+from trajgen.sim.fixture_mechanisms import CHARGER_RELEASE_N
+from trajgen.sim.kinds_fixtures import CAP_UNLOCK_RAD, CHARGER_OFFSET_X
+from trajgen.tasks.registry import TASKS
+from trajgen.tasks.seeding import episode_rng
+
+MODULES = (
+    "open_bottle_cap",
+    "insert_bread_into_toaster",
+    "unplug_charger",
+    "take_out_tissue",
+    "lower_lamp_brightness",
+    "hang_towel_on_rack",
+)
+TASK_IDS = {
+    m: importlib.import_module(f"trajgen.tasks.articulated.{m}").TASK.id for m in MODULES
+}
+
+
+def _module(name: str):  # type: ignore[no-untyped-def]
+    return importlib.import_module(f"trajgen.tasks.articulated.{name}")
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_registered_seeded_and_buildable(name: str) -> None:
+    task = _module(name).TASK
+    assert TASKS[task.id] is task
+    a = task.build_scene(episode_rng(task.id, 0, 0))
+    b = task.build_scene(episode_rng(task.id, 0, 0))
+    c = task.build_scene(episode_rng(task.id, 1, 0))
+    assert a == b and a != c
+    World(a).close()
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_a_still_scene_fails_the_check(name: str) -> None:
+    task = _module(name).TASK
+    w = World(task.build_scene(episode_rng(task.id, 0, 0)))
+    w.start_recording()
+    w.step_for(1.2)
+    verdict = task.check(w.stop_recording().trace, w.built.scene)
+    assert not verdict.success, verdict.reason
+
+
+def _cap_world() -> World:
+    return World(SceneSpec((ObjectSpec("bottle", "capped_bottle", 0.0, 0.5, fixed=True),)))
+
+
+def test_cap_lifts_only_after_the_thread_is_undone() -> None:
+    w = _cap_world()
+    m, d = w.model, w.data
+    hinge = m.jnt_qposadr[m.joint("bottle/cap").id]
+    d.xfrc_applied[m.body("bottle/cap").id, 2] = 5.0
+    w.step_for(0.3)
+    assert w.signals()["bottle/cap_lift"] < 0.002 and w.signals()["bottle/locked"] == 1.0
+    d.qpos[hinge] = CAP_UNLOCK_RAD - 0.2
+    w.step_for(0.2)
+    assert w.signals()["bottle/locked"] == 1.0
+    d.qpos[hinge] = CAP_UNLOCK_RAD + 0.2
+    w.step_for(0.3)
+    assert w.signals()["bottle/locked"] == 0.0 and w.signals()["bottle/cap_lift"] > 0.05
+    w.reset()
+    assert w.signals()["bottle/locked"] == 1.0
+
+
+def test_cap_check_needs_the_unlock() -> None:
+    task = _module("open_bottle_cap").TASK
+    w = _cap_world()
+    hinge = w.model.jnt_qposadr[w.model.joint("bottle/cap").id]
+    w.start_recording()
+    w.data.qpos[hinge] = math.radians(300)
+    w.step_for(0.1)
+    assert not task.check(w.recording().trace, w.built.scene).success
+    w.data.qpos[hinge] = math.radians(460)
+    w.step_for(0.1)
+    assert task.check(w.recording().trace, w.built.scene).success
+
+
+def test_charger_is_held_until_pulled_harder_than_the_threshold() -> None:
+    w = World(
+        SceneSpec(
+            (
+                ObjectSpec("strip", "extension_plug", 0.0, 0.5, fixed=True),
+                ObjectSpec("charger", "charger", CHARGER_OFFSET_X, 0.5),
+            )
+        )
+    )
+    cid = w.built.object("charger").body_id
+    z0 = w.object_pose("charger").pos[2]
+    w.data.xfrc_applied[cid, 2] = CHARGER_RELEASE_N * 0.7
+    w.step_for(0.3)
+    assert w.signals()["charger/held"] == 1.0
+    assert abs(w.object_pose("charger").pos[2] - z0) < 0.002
+    w.data.xfrc_applied[cid, 2] = CHARGER_RELEASE_N * 1.3
+    w.step_for(0.3)
+    assert w.signals()["charger/held"] == 0.0 and w.object_pose("charger").pos[2] > z0 + 0.05
+
+
+def test_dimmer_check_reads_the_direction() -> None:
+    task = _module("lower_lamp_brightness").TASK
+    scene = task.build_scene(episode_rng(task.id, 0, 0))
+    for turn, ok in ((math.radians(40), True), (-math.radians(40), False), (0.2, False)):
+        w = World(scene)
+        adr = w.model.jnt_qposadr[w.model.joint("dimmer/knob").id]
+        w.start_recording()
+        w.data.qpos[adr] = turn
+        w.step_for(0.05)
+        assert task.check(w.recording().trace, scene).success is ok, turn
+
+
+def test_towel_lies_flat_and_a_dropped_towel_fails() -> None:
+    task = _module("hang_towel_on_rack").TASK
+    scene = task.build_scene(episode_rng(task.id, 0, 0))
+    w = World(scene)
+    w.start_recording()
+    w.step_for(0.5)
+    trace = w.stop_recording().trace
+    verts = trace.signal("towel/vertices")
+    assert verts.shape[1:] == (35, 3)
+    assert np.ptp(verts[-1, :, 2]) < 0.003  # flat on the table
+    verdict = task.check(trace, scene)
+    assert not verdict.success and "table" in verdict.reason
+
+
+def _run(task, seed: int = 0):  # type: ignore[no-untyped-def]
+    return run_episode(task, llm=None, trial=0, seed=seed, config=EpisodeConfig(video=False))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", MODULES)
+def test_reference_succeeds(name: str) -> None:
+    rec = _run(_module(name).TASK)
+    assert rec.success_ground_truth, rec.attempts[-1].ground_truth.reason
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("name", "why"),
+    [
+        ("open_bottle_cap", "turned only"),
+        ("insert_bread_into_toaster", "not"),
+        ("unplug_charger", "still in the socket"),
+        ("take_out_tissue", "still in the dispenser"),
+        ("lower_lamp_brightness", "clockwise"),
+        ("hang_towel_on_rack", "table"),
+    ],
+)
+def test_near_miss_fails_for_its_reason(name: str, why: str) -> None:
+    mod = _module(name)
+    rec = _run(dataclasses.replace(mod.TASK, reference=mod.NEAR_MISS))
+    gt = rec.attempts[-1].ground_truth
+    assert not rec.success_ground_truth and why in gt.reason, gt.reason
