@@ -11,6 +11,14 @@ from trajgen.tasks.articulated import (
     unplug_charger,
 )
 from trajgen.tasks.base import Task
+from trajgen.tasks.motion import (
+    draw_circle_closed,
+    draw_star_with_pen,
+    shake_mustard_bottle,
+    stir_mug_with_spoon,
+    wipe_plate,
+    wipe_table_avoid_plate,
+)
 from trajgen.tasks.rigid import (
     align_bottle_vertically,
     clean_can_with_sponge,
@@ -61,6 +69,12 @@ TASKS: dict[str, Task] = {
         take_out_tissue.TASK,
         lower_lamp_brightness.TASK,
         hang_towel_on_rack.TASK,
+        wipe_plate.TASK,
+        shake_mustard_bottle.TASK,
+        stir_mug_with_spoon.TASK,
+        draw_star_with_pen.TASK,
+        wipe_table_avoid_plate.TASK,
+        draw_circle_closed.TASK,
     )
 }
 

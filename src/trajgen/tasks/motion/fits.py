@@ -119,10 +119,23 @@ def width_of(points: NDArray[np.float64]) -> float:
 
 
 def star_outline(
-    centre: tuple[float, float], outer_radius: float, rotation: float, per_edge: int = 12
+    centre: tuple[float, float],
+    outer_radius: float,
+    rotation: float,
+    per_edge: int = 12,
+    pentagram: bool = False,
 ) -> NDArray[np.float64]:
     """(10 * per_edge, 2) m: points along a five-pointed star's outline, corners included
-    (every per_edge-th point is a corner, points first)."""
+    (every per_edge-th point is a corner, points first); with pentagram, along the five
+    lines joining every second point instead (the star drawn in one stroke)."""
+    if pentagram:
+        k5 = np.arange(6) * 2
+        ang5 = rotation + k5 * 2 * math.pi / 5
+        pts = np.column_stack(
+            [centre[0] + outer_radius * np.cos(ang5), centre[1] + outer_radius * np.sin(ang5)]
+        )
+        t5 = np.arange(2 * per_edge)[:, None] / (2 * per_edge)
+        return np.concatenate([pts[i] + t5 * (pts[i + 1] - pts[i]) for i in range(5)])
     k = np.arange(10)
     ang = rotation + k * math.pi / 5
     rad = np.where(k % 2 == 0, outer_radius, outer_radius * STAR_INNER_RATIO)
@@ -141,7 +154,14 @@ def chamfer(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[float, floa
 
 
 def fit_star(points: NDArray[np.float64]) -> StarFit:
-    """The star template placement minimising the Chamfer distance to (T, 2) points."""
+    """The star placement minimising the Chamfer distance to (T, 2) points, over both
+    templates (the outline and the pentagram); the better fit is returned."""
+    a = _fit_star(points, pentagram=False)
+    b = _fit_star(points, pentagram=True)
+    return a if a.chamfer <= b.chamfer else b
+
+
+def _fit_star(points: NDArray[np.float64], pentagram: bool) -> StarFit:
     p = np.asarray(points, dtype=np.float64)[:, :2]
     if len(p) < 10:
         raise ValueError(f"a star fit needs at least 10 points, got {len(p)}")
@@ -152,7 +172,7 @@ def fit_star(points: NDArray[np.float64]) -> StarFit:
     r0 = max(1e-3, float(np.hypot(*(hi - lo))) / 2 / 1.0)
 
     def cost(x: NDArray[np.float64]) -> float:
-        tpl = star_outline((x[0], x[1]), x[2], x[3], per_edge=6)
+        tpl = star_outline((x[0], x[1]), x[2], x[3], per_edge=6, pentagram=pentagram)
         return chamfer(p, tpl)[0]
 
     best = np.array([c0[0], c0[1], r0, 0.0])
@@ -177,6 +197,6 @@ def fit_star(points: NDArray[np.float64]) -> StarFit:
             steps /= 2
             if steps[0] < 1e-4:
                 break
-    tpl = star_outline((best[0], best[1]), best[2], best[3])
+    tpl = star_outline((best[0], best[1]), best[2], best[3], pentagram=pentagram)
     ch, worst = chamfer(p, tpl)
     return StarFit((float(best[0]), float(best[1])), float(best[2]), float(best[3]), ch, worst)
