@@ -93,6 +93,10 @@ def plan(seen: Seen, start: Pose) -> Script:
     return plan_circle(seen, start)
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    return plan_circle(seen, start, centre=(0.0, 0.33))
+
+
 TASK = Task(
     id="draw_circle_closed_gripper",
     instruction=INSTRUCTION,
@@ -105,3 +109,7 @@ TASK = Task(
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: the reference, except that it
+draws the circle 3 cm off the required centre."""

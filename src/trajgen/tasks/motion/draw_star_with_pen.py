@@ -153,6 +153,21 @@ def plan(seen: Seen, start: Pose) -> Script:
     return plan_drawing(seen, start, star_corners(cx, cy, WIDTH_M), "the star")
 
 
+def _near_miss_plan(seen: Seen, start: Pose) -> Script:
+    (pen,) = seen.get("pen")
+    cx, cy = (-0.12 if pen.x > 0 else 0.12), 0.45
+    ring = [
+        (cx + WIDTH_M / 2 * math.cos(2 * math.pi * k / 48),
+         cy + WIDTH_M / 2 * math.sin(2 * math.pi * k / 48))
+        for k in range(49)
+    ]  # fmt: skip
+    return plan_drawing(seen, start, ring, "a circle")
+
+
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    return _near_miss_plan(seen, start)
+
+
 TASK = Task(
     id="draw_star_with_pen",
     instruction=INSTRUCTION,
@@ -165,3 +180,7 @@ TASK = Task(
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: the reference, except that it
+draws a circle 10 cm wide instead of a star."""

@@ -110,6 +110,10 @@ def plan(seen: Seen, start: Pose) -> Script:
     return plan_shake(seen, start)
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    return plan_shake(seen, start, cycles=1)
+
+
 TASK = Task(
     id="shake_mustard_bottle",
     instruction=INSTRUCTION,
@@ -122,3 +126,6 @@ TASK = Task(
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: the reference, except that it shakes the bottle only once."""

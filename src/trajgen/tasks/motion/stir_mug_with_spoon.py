@@ -147,6 +147,10 @@ def plan(seen: Seen, start: Pose) -> Script:
     return plan_stir(seen, start)
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    return plan_stir(seen, start, turns=0.5)
+
+
 TASK = Task(
     id="stir_mug_with_spoon",
     instruction=INSTRUCTION,
@@ -159,3 +163,6 @@ TASK = Task(
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: the reference, except that it stirs only half a circle."""

@@ -101,6 +101,10 @@ def plan(seen: Seen, start: Pose) -> Script:
     return plan_wipe(seen, start)
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    return plan_wipe(seen, start, press=-0.003)
+
+
 TASK = Task(
     id="wipe_plate_with_sponge",
     instruction=INSTRUCTION,
@@ -113,3 +117,7 @@ TASK = Task(
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: the reference, except that it
+hovers 3 mm above the plate instead of pressing on it."""

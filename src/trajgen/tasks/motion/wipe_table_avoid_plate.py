@@ -113,6 +113,10 @@ def plan(seen: Seen, start: Pose) -> Script:
     return plan_wipe_table(seen, start)
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    return plan_wipe_table(seen, start, offset=0.13)
+
+
 TASK = Task(
     id="wipe_table_avoid_plate",
     instruction=INSTRUCTION,
@@ -125,3 +129,7 @@ TASK = Task(
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: the reference, except that it
+wipes so close to the plate that the sponge clips it."""
