@@ -136,7 +136,11 @@ def _parts(episodes: Sequence[Episode], population: str, out: Path) -> list[_Par
             failure_table(eps, f"{stem}-failures"),
             tokens_table(eps, f"{stem}-tokens"),
         )
-        parts.append(_Part(experiment, tables, tuple(draw_plots(eps, out / "plots", stem))))
+        # The reference ignores prompt and mode variants: only its per-task and failure plots.
+        only, stamp = (("per_task", "failures"), REFERENCE_LABEL) if population == "reference" \
+            else (None, None)  # fmt: skip
+        plots = draw_plots(eps, out / "plots", stem, only=only, stamp=stamp)
+        parts.append(_Part(experiment, tables, tuple(plots)))
     return parts
 
 

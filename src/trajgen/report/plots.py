@@ -53,24 +53,28 @@ def _bars(ax: Axes, categories: Sequence[str], series: dict[str, list[Rate]]) ->
     for i, (label, rates) in enumerate(series.items()):
         xs = [c + (i - (n - 1) / 2) * width for c in range(len(categories))]
         values = [100 * (r.value or 0.0) for r in rates]
-        err = [
-            [100 * ((r.value or 0.0) - r.low) for r in rates],
-            [100 * (r.high - (r.value or 0.0)) for r in rates],
+        err = [  # no whisker where there is no episode
+            [100 * ((r.value or 0.0) - r.low) if r.n else 0.0 for r in rates],
+            [100 * (r.high - (r.value or 0.0)) if r.n else 0.0 for r in rates],
         ]
+        for x, r in zip(xs, rates, strict=True):
+            if r.n == 0:
+                ax.text(x, 1, "n/a", ha="center", va="bottom", fontsize=7, color="#666")
         ax.bar(xs, values, width * 0.92, label=label, color=_COLOURS[i % len(_COLOURS)],
                yerr=err, capsize=2, error_kw={"elinewidth": 0.8, "ecolor": "#333"})  # fmt: skip
     ax.set_xticks(range(len(categories)))
     rotate = max((len(c) for c in categories), default=0) * len(categories) > 60
     ax.set_xticklabels(categories, rotation=35 if rotate else 0, ha="right" if rotate else "center",
                        fontsize=8)  # fmt: skip
-    ax.set_ylim(0, 105)
+    ax.set_ylim(0, 122 if len(series) > 1 else 105)
+    ax.set_yticks(range(0, 101, 20))
     ax.set_ylabel("success rate (%)")
     ax.grid(axis="y", alpha=0.3)
     ax.set_axisbelow(True)
     for side in ("top", "right"):
         ax.spines[side].set_visible(False)
     if len(series) > 1:
-        ax.legend(fontsize=8, frameon=False, ncol=min(4, len(series)))
+        ax.legend(fontsize=8, frameon=False, ncol=min(4, len(series)), loc="upper center")
 
 
 def _figure(width: float = 8.0, height: float = 3.6, ncols: int = 1) -> tuple[Figure, list[Axes]]:
@@ -229,17 +233,30 @@ PLOTS: dict[str, tuple[str, str, Callable[[Sequence[EpisodeRow]], Figure | None]
 """name -> (title, caption, draw); draw returns None when the rows do not hold the study."""
 
 
-def draw_plots(episodes: Sequence[Episode], out_dir: Path, stem: str) -> list[Plot]:
-    """Every study the episodes hold, as out_dir/<stem>-<name>.png."""
+def draw_plots(
+    episodes: Sequence[Episode],
+    out_dir: Path,
+    stem: str,
+    *,
+    only: Sequence[str] | None = None,
+    stamp: str | None = None,
+) -> list[Plot]:
+    """Every study the episodes hold (or those named in only), as out_dir/<stem>-<name>.png.
+
+    stamp: a line written across the bottom of every figure (e.g. who produced the rows).
+    """
     rows = [e.row for e in episodes]
     out_dir.mkdir(parents=True, exist_ok=True)
     plots = []
     for name, (title, caption, draw) in PLOTS.items():
-        fig = draw(rows)
+        fig = draw(rows) if only is None or name in only else None
         if fig is None:
             continue
         path = out_dir / f"{stem}-{name}.png"
         fig.tight_layout()
+        if stamp:
+            fig.subplots_adjust(bottom=max(fig.subplotpars.bottom, 0.22))
+            fig.text(0.5, 0.01, stamp, ha="center", va="bottom", fontsize=8, color="#9a6700")
         fig.savefig(path, dpi=110)
         plt.close(fig)
         plots.append(Plot(name, title, path, caption))
