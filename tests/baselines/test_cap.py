@@ -185,22 +185,22 @@ def test_pick_and_place_succeeds_through_the_loop() -> None:
     assert "apple" in judge_prompt and "bowl" in judge_prompt and "task_failed" in judge_prompt
 
 
-def test_doing_nothing_is_judged_by_ground_truth_as_failure() -> None:
-    record, _ = run("place_apple_in_bowl", [code("print(get_obj_names())\ntask_completed()"),
-                                            COMPLETED])  # fmt: skip
-    assert record.success_ground_truth is False
-    assert "['bowl', 'apple', 'orange']" in record.attempts[0].turns[0].blocks[0].output
-
-
 def test_a_bad_object_name_names_the_valid_ones_and_the_model_can_correct() -> None:
-    record, llm = run("place_apple_in_bowl",
-                      [code("pick('red apple')"), code("x, y, z = get_obj_pos('apple')\nprint(z)"),
-                       code("task_completed()"), COMPLETED])  # fmt: skip
+    replies = [
+        code("pick('red apple')"),
+        code("print(get_obj_names())\nx, y, z = get_obj_pos('apple')\nprint(round(z, 2))"),
+        code("task_completed()"),
+        COMPLETED,
+    ]
+    record, llm = run("place_apple_in_bowl", replies)
     feedback = llm.calls[1][-1].content
     assert "ValueError" in feedback and "'red apple'" in feedback
     assert "Valid names: 'bowl', 'apple', 'orange', 'bowl rim'" in feedback
     assert "corrections left: 2" in feedback
-    assert record.attempts[0].turns[1].blocks[0].error is None
+    second = record.attempts[0].turns[1].blocks[0]
+    assert second.error is None and second.output == "['bowl', 'apple', 'orange']\n0.04\n"
+    assert "['bowl', 'apple', 'orange']" in llm.calls[2][-1].content
+    assert record.success_ground_truth is False, "the apple never moved"
 
 
 @pytest.mark.parametrize(
@@ -225,16 +225,24 @@ def test_bad_primitive_arguments_are_clear_errors(
     assert apple_env.robot.ee_pose() == before, "a refused call moves nothing"
 
 
-def test_a_too_wide_object_says_to_pick_a_part() -> None:
-    task = get_task("pick_up_bowl")
-    env = SimEnvironment(
-        task, task.build_scene(episode_rng(task.id, 0, 0)), EpisodeConfig(video=False)
-    )
-    try:
-        env.begin_attempt(0)
-        prims = CapPrimitives(env)
-        with pytest.raises(ValueError, match="wider than the gripper opens"):
-            prims.pick("bowl")
-        assert prims.get_obj_parts("bowl") == ["bowl rim"]
-    finally:
-        env.close()
+def test_a_too_wide_object_says_to_pick_a_part(apple_env: SimEnvironment) -> None:
+    prims = CapPrimitives(apple_env)
+    with pytest.raises(ValueError, match="wider than the gripper opens"):
+        prims.pick("bowl")
+    assert prims.get_obj_parts("bowl") == ["bowl rim"]
+    assert prims.get_obj_parts("apple") == []
+
+
+# --- the task examples solve their own tasks (slow tier) ------------------------------------
+_EXAMPLE_TASKS = [t.id for t in TASKS.values() if t.instruction in {e.query for e in TASK_EXAMPLES}]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task_id", _EXAMPLE_TASKS)
+def test_a_task_example_solves_its_own_task(task_id: str) -> None:
+    task = get_task(task_id)
+    example = next(e for e in TASK_EXAMPLES if e.query == task.instruction)
+    record, _ = run(task_id, [code(example.code), COMPLETED])
+    errors = [b.error for t in record.attempts[0].turns for b in t.blocks if b.error]
+    assert not errors
+    assert record.success_ground_truth is True, record.attempts[0].ground_truth

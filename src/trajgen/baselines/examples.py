@@ -272,7 +272,7 @@ ux, uy = (bx - px) / d, (by - py) / d
 # how far the banana reaches towards the pear, given how it lies
 a = math.atan2(uy, ux) - banana['yaw_length']
 reach = abs(math.cos(a)) * banana['length'] / 2 + abs(math.sin(a)) * banana['width'] / 2
-gap = pear['width'] / 2 + reach + 0.02
+gap = pear['width'] / 2 + reach + 0.005  # a curved banana leaves more room than its box
 pick('banana')
 place([px + ux * gap, py + uy * gap])
 task_completed()
