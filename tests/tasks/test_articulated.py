@@ -26,9 +26,7 @@ MODULES = (
     "lower_lamp_brightness",
     "hang_towel_on_rack",
 )
-TASK_IDS = {
-    m: importlib.import_module(f"trajgen.tasks.articulated.{m}").TASK.id for m in MODULES
-}
+TASK_IDS = {m: importlib.import_module(f"trajgen.tasks.articulated.{m}").TASK.id for m in MODULES}
 
 
 def _module(name: str):  # type: ignore[no-untyped-def]

@@ -78,9 +78,17 @@ _CAPPED_BOTTLE = ObjectKind(
         LinkSpec(
             "cap",
             (0.0, 0.0, BOTTLE_NECK_TOP),
-            (GeomShape("cylinder", (0.018, 0.012, 0.0), (0.0, 0.0, 0.012), part="cap", accent=True),),
+            (
+                GeomShape(
+                    "cylinder", (0.018, 0.012, 0.0), (0.0, 0.0, 0.012), part="cap", accent=True
+                ),
+            ),
             JointSpec(
-                "hinge", (0.0, 0.0, 1.0), (0.0, 40.0), frictionloss=0.15, damping=0.002,
+                "hinge",
+                (0.0, 0.0, 1.0),
+                (0.0, 40.0),
+                frictionloss=0.15,
+                damping=0.002,
                 armature=1e-4,
             ),
         ),
@@ -102,8 +110,12 @@ _TOASTER = ObjectKind(
         GeomShape("box", (_SX, 0.015, _WALL_H), (0.0, _SY + 0.015, _FLOOR + _WALL_H)),
         GeomShape("box", (_SX, 0.015, _WALL_H), (0.0, -_SY - 0.015, _FLOOR + _WALL_H)),
         GeomShape(
-            "box", (_SX, _SY, 0.0008), (0.0, 0.0, TOASTER_TOP - 0.0008), part="slot",
-            accent=True, collide=False,
+            "box",
+            (_SX, _SY, 0.0008),
+            (0.0, 0.0, TOASTER_TOP - 0.0008),
+            part="slot",
+            accent=True,
+            collide=False,
         ),
     ),
     height=TOASTER_TOP,
@@ -151,14 +163,22 @@ _EXTENSION_PLUG = ObjectKind(
         # outlet faces (visual): where a plug goes
         *(
             GeomShape(
-                "box", (0.018, 0.018, 0.0008), (x, 0.0, STRIP_TOP - 0.0006), part="socket",
-                accent=True, collide=False,
+                "box",
+                (0.018, 0.018, 0.0008),
+                (x, 0.0, STRIP_TOP - 0.0006),
+                part="socket",
+                accent=True,
+                collide=False,
             )
             for x in (-0.08, 0.0)
         ),
         GeomShape(
-            "box", (_WELL, _WELL, 0.0008), (CHARGER_OFFSET_X, 0.0, CHARGER_BOTTOM + 0.0008),
-            part="socket", accent=True, collide=False,
+            "box",
+            (_WELL, _WELL, 0.0008),
+            (CHARGER_OFFSET_X, 0.0, CHARGER_BOTTOM + 0.0008),
+            part="socket",
+            accent=True,
+            collide=False,
         ),
     ),
     height=STRIP_TOP,
@@ -239,14 +259,21 @@ _DIMMER = ObjectKind(
             (
                 GeomShape("cylinder", (0.02, 0.015, 0.0), (0.0, 0.0, 0.015)),
                 GeomShape(
-                    "box", (0.015, 0.002, 0.0008), (0.004, 0.0, 0.0302), accent=True,
+                    "box",
+                    (0.015, 0.002, 0.0008),
+                    (0.004, 0.0, 0.0302),
+                    accent=True,
                     collide=False,
                 ),
             ),
             # 270 deg of travel, starting half way
             JointSpec(
-                "hinge", (0.0, 0.0, 1.0), (-math.radians(135), math.radians(135)),
-                frictionloss=0.05, damping=0.002, armature=1e-4,
+                "hinge",
+                (0.0, 0.0, 1.0),
+                (-math.radians(135), math.radians(135)),
+                frictionloss=0.05,
+                damping=0.002,
+                armature=1e-4,
             ),
         ),
     ),

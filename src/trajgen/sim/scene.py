@@ -411,10 +411,12 @@ def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE
         if "/" in o.name or not o.name:
             raise SceneError(f"object name {o.name!r} must be non-empty and contain no '/'")
     spec = _base_spec(robot_model, table)
-    added = []
+    added: list[tuple[mujoco.MjsBody, list[tuple[mujoco.MjsGeom, str | None, bool]]]] = []
     for o, k in zip(scene.objects, kinds, strict=True):
         if k.kind in CLOTHS:
-            body, spheres = add_cloth(spec, o, CLOTHS[k.kind], list(colour_rgba(o.colour or k.colour)))
+            body, spheres = add_cloth(
+                spec, o, CLOTHS[k.kind], list(colour_rgba(o.colour or k.colour))
+            )
             added.append((body, [(g, None, True) for g in spheres]))
         else:
             added.append(_add_object(spec, o, k))

@@ -92,7 +92,11 @@ class World:
                     )
         self._set_initial_state()
         self.mechanisms: tuple[Mechanism, ...] = tuple(
-            [MECHANISMS[o.kind.kind].attach(self, o) for o in self.built.objects if o.kind.kind in MECHANISMS]
+            [
+                MECHANISMS[o.kind.kind].attach(self, o)
+                for o in self.built.objects
+                if o.kind.kind in MECHANISMS
+            ]
             + [ClothSignals(self, o) for o in self.built.objects if o.kind.kind in CLOTHS]
         )
         self._initial = self._snapshot()

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from trajgen.sim.kinds_fixtures import RACK_BAR_HALF_LENGTH, RACK_BAR_RADIUS, RACK_BAR_Z
+from trajgen.sim.kinds_fixtures import RACK_BAR_HALF_LENGTH, RACK_BAR_RADIUS
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks.articulated.common import fixture, in_frame, wrap
 from trajgen.tasks.base import Task, Verdict

@@ -96,7 +96,8 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 def beside(seen: Seen, start: Pose) -> Script:
     """Near miss: the bread let go 6 cm beside the slot (lands on the toaster's top)."""
-    (bread,), (slot,) = seen.need("bread", "toaster slot")
+    (slot,) = seen.get("toaster slot")
+    seen.get("bread")
     off = slot.yaw_width
     shifted = (slot.x + 0.06 * math.cos(off), slot.y + 0.06 * math.sin(off))
     fake = type(slot)(slot.name, *shifted, slot.z, slot.width, slot.length, slot.height,

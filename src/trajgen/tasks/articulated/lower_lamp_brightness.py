@@ -31,7 +31,9 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
     turned = float(angle[-1] - angle[0])
     m = {"turned_rad": turned, "required_rad": REQUIRED_RAD}
     if turned >= REQUIRED_RAD:
-        return Verdict(True, f"the dimmer was turned {math.degrees(turned):.0f} deg anticlockwise", m)
+        return Verdict(
+            True, f"the dimmer was turned {math.degrees(turned):.0f} deg anticlockwise", m
+        )
     sense = "clockwise" if turned < 0 else "anticlockwise"
     return Verdict(
         False,
