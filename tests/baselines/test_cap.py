@@ -139,6 +139,12 @@ def test_the_prompt_renders_preamble_api_and_examples(apple_env: SimEnvironment)
     assert "# place the apple in the bowl" not in base
     assert "# place the apple in the bowl\npick('apple')" in full
     assert not [h for h in HELD_OUT_INSTRUCTIONS if h in full]
+    for prompt in (base, full):
+        lower = prompt.lower()
+        leaked = [
+            w for w in HELD_OUT_WORDS if re.search(rf"(?<![a-z]){re.escape(w)}(?![a-z])", lower)
+        ]
+        assert not leaked, leaked
     assert "$" not in full.replace("$$", "")
 
 

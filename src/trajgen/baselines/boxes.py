@@ -75,7 +75,7 @@ class ObjectBox:
 class SceneName:
     """How the baseline names one object or part to the model.
 
-    name: e.g. "apple", "blue can", "can 2", "pan handle". object_name: the scene's
+    name: e.g. "apple", "blue can", "can 2", "mug handle". object_name: the scene's
     object. part: None for the whole object, else the part name. query: the words
     that select the same object for the camera (used to track it for success
     detection).
@@ -98,7 +98,7 @@ def scene_names(world: World) -> list[SceneName]:
 
     An object is called by its category when it is the only one of its kind, by colour
     and category when that tells it apart ("blue can"), else by category and number in
-    scene order ("can 2"). Parts are "<object name> <part>" ("pan handle").
+    scene order ("can 2"). Parts are "<object name> <part>" ("mug handle").
     """
     objects = world.built.objects
     described: list[tuple[SceneObject, str, str]] = []

@@ -38,7 +38,7 @@ def get_obj_names() -> list[str]:
 
 
 def get_obj_parts(name: str) -> list[str]:
-    """Names of the named object's parts, e.g. ["pan handle"] for "pan" ([] if none);
+    """Names of the named object's parts, e.g. ["mug handle"] for "mug" ([] if none);
     the other functions take them like object names."""
     raise _unbound("get_obj_parts")
 
@@ -70,8 +70,8 @@ def move_to(pose: list[float]) -> None:
 
 def move_along(waypoints: list[list[float]]) -> None:
     """Move the gripper through the waypoints in order without stopping, in straight
-    lines between them; each waypoint is [x, y, z] or [x, y, z, yaw]. Use it for paths
-    such as wiping, stirring, shaking or drawing."""
+    lines between them; each waypoint is [x, y, z] or [x, y, z, yaw]. Use it for curved
+    or back-and-forth paths."""
     raise _unbound("move_along")
 
 
