@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import pytest
@@ -14,8 +15,8 @@ from trajgen.bench.runner import RunSettings
 HAVE_RAY = importlib.util.find_spec("ray") is not None
 
 
-@pytest.mark.skipif(HAVE_RAY, reason="Ray is installed: the missing-Ray error cannot show")
-def test_missing_ray_says_how_to_install_it(tmp_path: Path) -> None:
+def test_missing_ray_says_how_to_install_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "ray", None)  # what an absent package looks like to import
     exp = Experiment("r", ("push_can_right",), 1, (Variant(),))
     with pytest.raises(ImportError, match=r"trajgen\[ray\]"):
         next(iter(execute(exp.episodes(), RunSettings(), workers=1, executor="ray")))
