@@ -16,15 +16,24 @@ from trajgen.sim import (
     build_scene,
 )
 
-ALL_KINDS = tuple(
-    ObjectSpec(f"{k}_1", k, -0.45 + 0.3 * (i % 4), 0.2 + 0.18 * (i // 4))
-    for i, k in enumerate(sorted(OBJECT_KINDS))
-)
+# kinds modelled standing inside their fixture (a task places them there), and the towel,
+# whose mass lies in its cloth vertices rather than in its body
+IN_FIXTURE = {"charger", "tissue"}
+CLOTH = {"towel"}
+PER_SCENE = 8  # a 4 x 2 grid, 30 cm apart: room for the largest fixtures
+KINDS = sorted(OBJECT_KINDS)
+SCENES = [
+    tuple(
+        ObjectSpec(f"{k}_1", k, -0.45 + 0.3 * (i % 4), 0.3 + 0.3 * (i // 4))
+        for i, k in enumerate(KINDS[start : start + PER_SCENE])
+    )
+    for start in range(0, len(KINDS), PER_SCENE)
+]
 
 
-@pytest.fixture(scope="module")
-def all_kinds_world() -> World:
-    return World(SceneSpec(ALL_KINDS))
+@pytest.fixture(scope="module", params=range(len(SCENES)), ids=lambda i: f"kinds{i}")
+def all_kinds_world(request: pytest.FixtureRequest) -> World:
+    return World(SceneSpec(SCENES[request.param]))
 
 
 def test_every_kind_rests_on_the_table(all_kinds_world: World) -> None:
@@ -35,6 +44,8 @@ def test_every_kind_rests_on_the_table(all_kinds_world: World) -> None:
     w.step_for(0.5)
     tr = w.stop_recording().trace
     for i, name in enumerate(w.object_names):
+        if w.built.object(name).kind.kind in IN_FIXTURE:
+            continue
         moved = np.linalg.norm(w.object_pose(name).pos - start[name])
         assert moved < 0.005, f"{name} moved {moved:.4f} m on its own"
         assert abs(tr.lowest_z[-1, i]) < 0.002, f"{name} bottom at {tr.lowest_z[-1, i]:.4f} m"
@@ -43,12 +54,22 @@ def test_every_kind_rests_on_the_table(all_kinds_world: World) -> None:
 
 def test_objects_have_their_sizes_and_masses(all_kinds_world: World) -> None:
     m = all_kinds_world.model
-    can = all_kinds_world.built.object("can_1")
-    g = can.collision_geom_ids[0]
-    assert m.geom_size[g][0] * 2 == pytest.approx(0.066, abs=1e-3)
-    assert m.geom_size[g][1] * 2 == pytest.approx(0.12, abs=1e-3)
     for obj in all_kinds_world.built.objects:
+        if obj.kind.kind in CLOTH:
+            continue
         assert m.body_subtreemass[obj.body_id] == pytest.approx(obj.kind.mass, rel=0.1), obj.name
+
+
+def test_a_can_is_a_soda_can() -> None:
+    world = World(SceneSpec((ObjectSpec("can_1", "can", 0.0, 0.5),)))
+    g = world.built.object("can_1").collision_geom_ids[0]
+    assert world.model.geom_size[g][0] * 2 == pytest.approx(0.066, abs=1e-3)
+    assert world.model.geom_size[g][1] * 2 == pytest.approx(0.12, abs=1e-3)
+
+
+def test_bowl_pan_and_mug_have_their_graspable_parts() -> None:
+    parts = {(k.category, p) for k in OBJECT_KINDS.values() for p in k.parts}
+    assert {("bowl", "rim"), ("pan", "handle"), ("mug", "handle")} <= parts
 
 
 def test_table_reaches_in_front_of_the_robot() -> None:
@@ -65,8 +86,8 @@ def test_labels_give_each_object_and_part_its_own_id(all_kinds_world: World) -> 
     ]
     assert len(ids) == len(set(ids)) == len(built.labels)
     assert 0 not in ids
-    parts = {(lab.category, lab.part) for lab in built.labels.values() if lab.part}
-    assert {("bowl", "rim"), ("pan", "handle"), ("mug", "handle")} <= parts
+    parts = {(lab.object_name, lab.part) for lab in built.labels.values() if lab.part}
+    assert parts == {(o.name, p) for o in built.objects for p in o.kind.parts}
     for obj in built.objects:
         lab = built.labels[obj.seg_id]
         assert lab.object_name == obj.name and lab.part is None
