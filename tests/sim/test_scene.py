@@ -16,9 +16,9 @@ from trajgen.sim import (
     build_scene,
 )
 
-# kinds modelled standing inside their fixture (a task places them there), and the towel,
+# kinds modelled standing in or on their fixture (a task places them there), and the towel,
 # whose mass lies in its cloth vertices rather than in its body
-IN_FIXTURE = {"charger", "tissue"}
+IN_FIXTURE = {"charger", "tissue", "dimmer"}
 CLOTH = {"towel"}
 PER_SCENE = 8  # a 4 x 2 grid, 30 cm apart: room for the largest fixtures
 KINDS = sorted(OBJECT_KINDS)
