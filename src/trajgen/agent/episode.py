@@ -12,7 +12,7 @@ from pathlib import Path
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.environment import SimEnvironment
 from trajgen.agent.loop import run_attempts
-from trajgen.agent.methods import get_method
+from trajgen.agent.methods import Method, get_method
 from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.record import EpisodeRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
@@ -78,9 +78,18 @@ def robot_facts(robot: SimPanda) -> RobotFacts:
     )
 
 
-def reference_llm(task: Task) -> ReferenceLLM:
-    """The task's scripted reference policy behind the LLM interface (not a language model)."""
-    return ReferenceLLM(task.reference, policy_name=task.id)
+def reference_llm(task: Task, method: Method | None = None) -> ReferenceLLM:
+    """The task's scripted reference policy for method (default: the paper's zero-shot
+    prompt) behind the LLM interface. It is not a language model."""
+    chosen = method or get_method("zero_shot")
+    policy = chosen.reference(task)
+    if policy is None:
+        raise ValueError(
+            f"method {chosen.name!r} has no scripted reference for task {task.id!r}; give a "
+            "language model (e.g. --llm openai:gpt-4o)"
+        )
+    name = task.id if chosen.name == "zero_shot" else f"{task.id}/{chosen.name}"
+    return ReferenceLLM(policy, policy_name=name)
 
 
 def _reference_judge(messages: Sequence[Message]) -> str:
@@ -113,14 +122,14 @@ def run_episode(
     t0 = time.perf_counter()
     task = get_task(task) if isinstance(task, str) else task
     config = config or EpisodeConfig()
-    model = llm or reference_llm(task)
+    method = get_method(config.method)
+    model = llm or reference_llm(task, method)
     scripted_judge = model.provider == "reference"
     judge_model = judge_llm or (ReferenceLLM(_reference_judge) if scripted_judge else model)
     variant = config.variant()
     scene = task.build_scene(episode_rng(task.id, trial, seed))
     env = SimEnvironment(task, scene, config)
     t_built = time.perf_counter()
-    method = get_method(config.method)
     runner = SandboxRunner(
         method.api(env, variant), trajectory_handler=env.api()["execute_trajectory"]
     )

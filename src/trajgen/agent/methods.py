@@ -17,6 +17,7 @@ from trajgen.agent.loop import LoopPrompts
 from trajgen.agent.prompting import VariantPrompts
 from trajgen.baselines.method import CAP_METHODS
 from trajgen.prompts import PromptVariant, RobotFacts, api_functions
+from trajgen.tasks import ReferencePolicy, Task
 
 __all__ = ["METHODS", "Method", "ZeroShot", "get_method"]
 
@@ -35,6 +36,11 @@ class Method(Protocol):
         """The functions the model's code may call, by name (handlers run in the host)."""
         ...
 
+    def reference(self, task: Task) -> ReferencePolicy | None:
+        """The scripted reference policy written for this method's prompt and API (not a
+        language model), or None when there is none for this task."""
+        ...
+
 
 @dataclass(frozen=True)
 class ZeroShot:
@@ -48,6 +54,9 @@ class ZeroShot:
     def api(self, env: SimEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
         allowed = {fn.__name__ for fn in api_functions(variant)}
         return {k: v for k, v in env.api().items() if k in allowed}
+
+    def reference(self, task: Task) -> ReferencePolicy | None:
+        return task.reference
 
 
 METHODS: dict[str, Method] = {"zero_shot": ZeroShot(), **CAP_METHODS}

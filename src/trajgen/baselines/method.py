@@ -8,14 +8,15 @@ unseen-task study (whose "0 extra" arm is "cap").
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from trajgen.baselines.examples import BASE_EXAMPLES, Example, task_examples
+from trajgen.baselines.examples import BASE_EXAMPLES, TASK_EXAMPLES, Example, task_examples
 from trajgen.baselines.primitives import CapPrimitives
 from trajgen.baselines.prompt import CapPrompts
 from trajgen.prompts import PromptVariant, RobotFacts
+from trajgen.tasks import REFERENCE_LABEL, MessageLike, ReferencePolicy, Task
 
 if TYPE_CHECKING:  # the agent package imports this one through its methods registry
     from trajgen.agent.environment import SimEnvironment
@@ -49,6 +50,20 @@ class CodeAsPolicies:
     def api(self, env: SimEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
         _check_variant(variant, self.name)
         return CapPrimitives(env).api()
+
+    def reference(self, task: Task) -> ReferencePolicy | None:
+        """A scripted reference in this method's own form: the task's CaP-style example
+        (not a language model), or None when the task has no example."""
+        example = next((e for e in TASK_EXAMPLES if e.task == task.instruction), None)
+        if example is None:
+            return None
+        reply = f"{REFERENCE_LABEL}\n```python\n{example.code.strip()}\n```"
+        done = f"{REFERENCE_LABEL}\n```python\ntask_completed()\n```"
+
+        def policy(messages: Sequence[MessageLike]) -> str:
+            return done if any(m.role == "assistant" for m in messages) else reply
+
+        return policy
 
 
 def _check_variant(variant: PromptVariant, method: str) -> None:
