@@ -15,6 +15,7 @@ from trajgen.tasks.reference import Detection, Script, angle_between
 __all__ = [
     "APPROACH_M",
     "LIFT_BY_M",
+    "beside_yaw",
     "carry_to",
     "easy_yaw",
     "grasp_height",
@@ -62,6 +63,13 @@ def grasp_height(det: Detection) -> float:
     """m, the controlled point's height for a grasp: 3 cm below the top, or halfway
     up for objects lower than 6 cm (the pads then hold the widest part)."""
     return max(0.012, det.top - min(0.03, det.top / 2))
+
+
+def beside_yaw(x: float, y: float, other_x: float, other_y: float) -> float:
+    """rad: a yaw for setting something down at (x, y) next to an object at (other_x,
+    other_y): the fingers side by side facing it (the hand's thin side towards it) and
+    the wrist, which sits towards yaw - pi/2, on the far side."""
+    return math.remainder(math.atan2(other_y - y, other_x - x) - math.pi / 2, 2 * math.pi)
 
 
 def pick_up(

@@ -154,6 +154,7 @@ class Seen:
 
 
 Pose = tuple[float, float, float, float]
+_YAW_PRINTABLE = 3.141  # rad, the largest |yaw| that stays within [-pi, pi] once printed
 
 
 def _fmt(v: float) -> str:
@@ -188,6 +189,8 @@ class Script:
         """One sub-trajectory: straight line from the current pose, a pose every `spacing` m."""
         self.step += 1
         k = self.step
+        # printed with 3 decimals, +-pi would read 3.142 and leave the yaw limits
+        yaw = max(-_YAW_PRINTABLE, min(_YAW_PRINTABLE, yaw))
         target: Pose = (x, y, z, yaw)
         self.blocks.append(
             f"# Step {k}: {why}\n"

@@ -10,7 +10,7 @@ from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import near, null_if_empty
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import carry_to, grasp_height, pick_up
+from trajgen.tasks.motions import beside_yaw, carry_to, grasp_height, pick_up
 from trajgen.tasks.reference import Detection, Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "move the lonely object to the others"
@@ -70,11 +70,12 @@ def plan(seen: Seen, start: Pose) -> Script:
     gx, gy = goal.x + ux * r, goal.y + uy * r
     s = Script(start).say(
         f"The lonely object is the one furthest from its nearest neighbour: {lone.name} "
-        f"({isolation(lone):.3f} m away). I will put it 2 cm from the nearest of the others, "
+        f"({isolation(lone):.3f} m away). I will set it down 2 cm from the nearest of the others, "
         f"{goal.name}, at ({gx:.3f}, {gy:.3f})."
     )
     pick_up(s, lone, lift_to=0.18, what=f"the {lone.name}", hold=False)
-    return carry_to(s, gx, gy, grasp_height(lone) + 0.01, what=f"the {lone.name}")
+    yaw = beside_yaw(gx, gy, goal.x, goal.y)
+    return carry_to(s, gx, gy, grasp_height(lone) + 0.003, what=f"the {lone.name}", yaw=yaw)
 
 
 TASK = Task(

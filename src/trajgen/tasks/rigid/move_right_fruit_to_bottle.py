@@ -10,7 +10,7 @@ from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import near
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import carry_to, grasp_height, pick_up, rightmost
+from trajgen.tasks.motions import beside_yaw, carry_to, grasp_height, pick_up, rightmost
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "move the fruit which is on the right towards the bottle"
@@ -49,7 +49,8 @@ def plan(seen: Seen, start: Pose) -> Script:
         f"down 2 cm from the bottle, on the side facing where it came from: ({gx:.3f}, {gy:.3f})."
     )
     pick_up(s, f, lift_to=0.15, what="the fruit", hold=False)
-    return carry_to(s, gx, gy, grasp_height(f) + 0.01, what="the fruit")
+    yaw = beside_yaw(gx, gy, bottle.x, bottle.y)
+    return carry_to(s, gx, gy, grasp_height(f) + 0.003, what="the fruit", yaw=yaw)
 
 
 TASK = Task(
