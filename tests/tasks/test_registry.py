@@ -21,12 +21,24 @@ SEEDS = range(5)
 
 
 def test_ids_and_unknown_task() -> None:
-    assert len(TASKS) == 18
+    assert len(TASKS) == 30
     for task_id, task in TASKS.items():
         assert task.id == task_id and task_id.isidentifier() and task_id.islower()
         assert task.tags and task.criterion and task.instruction
     with pytest.raises(KeyError, match="valid tasks: pick_left_chip_bag"):
         get_task("pick_the_moon")
+
+
+NESTED = {
+    frozenset(pair)
+    for pair in (
+        ("extension_plug", "charger"),
+        ("tissue_dispenser", "tissue"),
+        ("lamp", "dimmer"),
+        # a long thin bar: its footprint circle overstates it (the towel lies in front)
+        ("towel_rack", "towel"),
+    )
+}
 
 
 @pytest.mark.parametrize("task_id", list(TASKS))
@@ -45,6 +57,8 @@ def test_scene_reachable_non_overlapping_and_seeded(task_id: str) -> None:
             for b in scene.objects[i + 1 :]:
                 if {a.kind, b.kind} & set(CONTAINERS) and (a.x, a.y) == (b.x, b.y):
                     continue  # deliberately inside a container
+                if frozenset((a.kind, b.kind)) in NESTED:
+                    continue  # standing in or on its fixture, or beside a long one
                 gap = (
                     math.hypot(a.x - b.x, a.y - b.y)
                     - footprint_radius(a.kind, a.scale, lying=a.lying)
