@@ -183,12 +183,18 @@ NEAR_MISS: dict[str, tuple[PlanFn, str]] = {
 SEEDS = (0, 1, 2)
 
 
-def test_every_task_has_cases() -> None:
-    assert set(SUCCESS) == set(TASKS) == set(NEAR_MISS)
+SECOND_SUITE = ("trajgen.tasks.motion", "trajgen.tasks.articulated")
+"""Their checks are tested on their own mechanisms in test_motion.py and test_articulated.py."""
+FIRST_SUITE = [t for t in TASKS if not TASKS[t].check.__module__.startswith(SECOND_SUITE)]
+
+
+def test_every_first_suite_task_has_cases() -> None:
+    assert len(FIRST_SUITE) == 18
+    assert set(SUCCESS) == set(FIRST_SUITE) == set(NEAR_MISS)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-@pytest.mark.parametrize("task_id", list(TASKS))
+@pytest.mark.parametrize("task_id", FIRST_SUITE)
 def test_success_null_and_near_miss(task_id: str, seed: int) -> None:
     task = get_task(task_id)
     scene = task.build_scene(episode_rng(task_id, 0, seed))

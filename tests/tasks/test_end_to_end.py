@@ -15,7 +15,7 @@ from trajgen.tasks import TASKS, MessageLike, get_task
 from trajgen.tasks.motions import carry_to, grasp_height, leftmost, pick_up, rightmost
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
-TRIALS = (0, 1)
+TRIALS = (0, pytest.param(1, marks=pytest.mark.slow))
 NULL_REPLY = "```python\ntask_completed()\n```"
 CONFIG = EpisodeConfig(video=False)
 

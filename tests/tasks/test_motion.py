@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from trajgen.agent import EpisodeConfig, run_episode
-from trajgen.llm.scripted import ReferenceLLM
 from trajgen.sim import ObjectSpec, SceneSpec, World
 from trajgen.tasks import get_task
 from trajgen.tasks.geometry import axis_tilt
@@ -112,22 +111,9 @@ def _run(task, llm=None, trial: int = 0):  # type: ignore[no-untyped-def]
     return run_episode(task, llm=llm, trial=trial, seed=0, config=cfg)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("module", list(MODULES))
-def test_reference_succeeds(module: str) -> None:
-    rec = _run(_task(module).TASK)
-    assert rec.success_ground_truth, rec.attempts[-1].ground_truth.reason
+# The reference and the null policy of every task run in tests/tasks/test_end_to_end.py.
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("module", list(MODULES))
-def test_null_policy_fails(module: str) -> None:
-    null = ReferenceLLM(lambda _m: "```python\ntask_completed()\n```", policy_name="null")
-    rec = _run(_task(module).TASK, llm=null)
-    assert not rec.success_ground_truth
-
-
-@pytest.mark.slow
 @pytest.mark.parametrize(
     ("module", "why"),
     [
