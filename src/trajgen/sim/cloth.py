@@ -25,7 +25,23 @@ if TYPE_CHECKING:
     from trajgen.sim.scene import SceneObject
     from trajgen.sim.world import World
 
-__all__ = ["CLOTHS", "ClothSignals", "ClothSpec", "add_cloth"]
+__all__ = [
+    "CLOTHS",
+    "GRASP_RADIUS",
+    "GRASP_WIDTH",
+    "NOSLIP_ITERATIONS",
+    "ClothGrasp",
+    "ClothSpec",
+    "add_cloth",
+]
+
+NOSLIP_ITERATIONS = 3
+"""MuJoCo noslip solver passes in a scene with a cloth (soft friction otherwise creeps)."""
+GRASP_RADIUS = 0.025
+"""m, vertices within this distance of the fingertip point are held when the fingers close."""
+GRASP_WIDTH = 0.03
+"""m, the fingers close around cloth once the pads are nearer than this (a vertex sphere
+is 18 mm across)."""
 
 
 @dataclass(frozen=True)
@@ -67,20 +83,33 @@ def vertex_body(obj: str, k: int) -> str:
     return f"{obj}/flex_{k}"
 
 
+def grasp_equality(obj: str, k: int) -> str:
+    """The name of the (normally off) constraint that ties vertex k of `obj` to the hand."""
+    return f"{obj}/grasp_{k}"
+
+
 def add_cloth(
-    spec: mujoco.MjSpec, obj: ObjectSpec, cloth: ClothSpec, rgba: list[float]
+    spec: mujoco.MjSpec,
+    obj: ObjectSpec,
+    cloth: ClothSpec,
+    rgba: list[float],
+    hand: str | None = None,
 ) -> tuple[mujoco.MjsBody, list[mujoco.MjsGeom]]:
     """Add the cloth of `obj` flat on the table at (x, y, yaw); returns its centre vertex's
-    body and the vertex spheres."""
+    body and the vertex spheres. With `hand` (the robot's hand body name), also adds one
+    inactive connect constraint per vertex for the grasp mechanism (ClothGrasp)."""
     s = obj.scale
     r, sp = cloth.radius * s, cloth.spacing * s
     rgba_text = " ".join(f"{v:.3f}" for v in rgba)
     xml = f"""<mujoco><worldbody><body name="c">
       <flexcomp name="flex" type="grid" count="{cloth.nx} {cloth.ny} 1" spacing="{sp} {sp} {sp}"
                 radius="{r * 0.5}" dim="2" mass="{cloth.mass * s**3}" rgba="{rgba_text}">
-        <edge equality="true" damping="{cloth.damping}"/>
+        <edge equality="true" damping="{cloth.damping}" solref="0.004 1" solimp="0.95 0.99 0.001"/>
         <contact contype="0" conaffinity="0" selfcollide="none"/>
       </flexcomp></body></worldbody></mujoco>"""
+    # MuJoCo's soft friction lets a draped cloth creep ~1 mm/s over a bar and then slip in
+    # jumps; the noslip pass holds it (the scenes with a cloth get it, no other scene)
+    spec.option.noslip_iterations = max(spec.option.noslip_iterations, NOSLIP_ITERATIONS)
     child = mujoco.MjSpec.from_string(xml)
     n = cloth.nx * cloth.ny
     frame = spec.worldbody.add_frame(
@@ -107,24 +136,76 @@ def add_cloth(
             solimp=[0.99, 0.999, 0.001, 0.5, 2.0],
         )
         geoms.append(g)
+        if hand is not None:
+            eq = spec.add_equality(
+                name=grasp_equality(obj.name, k),
+                type=mujoco.mjtEq.mjEQ_CONNECT,
+                objtype=mujoco.mjtObj.mjOBJ_BODY,
+                name1=vertex_body(obj.name, k),
+                name2=hand,
+                active=False,
+            )
+            # anchors are set when the grasp closes; add_equality's default data is not zero
+            eq.data = np.zeros(len(eq.data))
+            eq.solref = [0.004, 1.0]
     centre = (cloth.ny // 2) * cloth.nx + cloth.nx // 2
     return spec.body(vertex_body(obj.name, centre)), geoms
 
 
-class ClothSignals:
-    """Records a cloth's vertex positions as "<object>/vertices" (V, 3) m."""
+class ClothGrasp:
+    """A cloth's grasp mechanism and signals.
+
+    Signals: "<object>/vertices" (V, 3) m, the vertex positions; "<object>/held" the
+    number of vertices tied to the hand now.
+    """
 
     def __init__(self, world: World, obj: SceneObject) -> None:
         m = world.model
         self.name = obj.name
-        n = CLOTHS[obj.kind.kind].nx * CLOTHS[obj.kind.kind].ny
+        cloth = CLOTHS[obj.kind.kind]
+        n = cloth.nx * cloth.ny
         self._bodies = np.array([m.body(vertex_body(obj.name, k)).id for k in range(n)])
+        names = [grasp_equality(obj.name, k) for k in range(n)]
+        found = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, e) for e in names]
+        # a cloth built without a hand (no robot) has nothing to grasp it
+        self._eqs = np.array(found if min(found, default=-1) >= 0 else [], dtype=np.int64)
+        rm = world.built.robot
+        self._hand = int(m.body(rm.prefix + rm.hand_body).id) if self._eqs.size else -1
+        self._radius = GRASP_RADIUS * obj.spec.scale
+        self._tried = False
 
     def step(self, world: World) -> None:
-        return None
+        if not self._eqs.size:
+            return
+        closed = world.gripper_commanded_closed()
+        if not closed:
+            if self._tried:
+                world.data.eq_active[self._eqs] = 0
+            self._tried = False
+        elif not self._tried and world.gripper_width() < GRASP_WIDTH:
+            self._tried = True
+            self._tie(world)
+
+    def _tie(self, world: World) -> None:
+        m, d = world.model, world.data
+        tip = d.site_xpos[world.tcp_site]
+        pos = d.xpos[self._bodies]
+        near = np.flatnonzero(np.linalg.norm(pos - tip, axis=1) < self._radius)
+        rot = d.xmat[self._hand].reshape(3, 3)
+        for k in near:
+            eq = int(self._eqs[k])
+            m.eq_data[eq, 0:3] = 0.0
+            m.eq_data[eq, 3:6] = rot.T @ (pos[k] - d.xpos[self._hand])
+            d.eq_active[eq] = 1
 
     def reset(self, world: World) -> None:
-        return None
+        if self._eqs.size:
+            world.data.eq_active[self._eqs] = 0
+        self._tried = False
 
     def signals(self, world: World) -> dict[str, NDArray[np.float64]]:
-        return {f"{self.name}/vertices": world.data.xpos[self._bodies].copy()}
+        held = float(world.data.eq_active[self._eqs].sum()) if self._eqs.size else 0.0
+        return {
+            f"{self.name}/vertices": world.data.xpos[self._bodies].copy(),
+            f"{self.name}/held": np.asarray(held),
+        }

@@ -415,7 +415,11 @@ def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE
     for o, k in zip(scene.objects, kinds, strict=True):
         if k.kind in CLOTHS:
             body, spheres = add_cloth(
-                spec, o, CLOTHS[k.kind], list(colour_rgba(o.colour or k.colour))
+                spec,
+                o,
+                CLOTHS[k.kind],
+                list(colour_rgba(o.colour or k.colour)),
+                hand=robot_model.prefix + robot_model.hand_body,
             )
             added.append((body, [(g, None, True) for g in spheres]))
         else:

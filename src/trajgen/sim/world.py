@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.sim.cameras import Renderers, camera_info
-from trajgen.sim.cloth import CLOTHS, ClothSignals
+from trajgen.sim.cloth import CLOTHS, ClothGrasp
 from trajgen.sim.contacts import ContactProbe
 from trajgen.sim.fixture_mechanisms import MECHANISMS
 from trajgen.sim.mechanisms import Mechanism
@@ -97,7 +97,7 @@ class World:
                 for o in self.built.objects
                 if o.kind.kind in MECHANISMS
             ]
-            + [ClothSignals(self, o) for o in self.built.objects if o.kind.kind in CLOTHS]
+            + [ClothGrasp(self, o) for o in self.built.objects if o.kind.kind in CLOTHS]
         )
         self._initial = self._snapshot()
 

@@ -22,6 +22,10 @@ STILL_S = 1.0
 """s, the closing window over which the towel must be still ("stable")."""
 STILL_M = 0.01
 """m, the most any towel vertex may move within the closing window."""
+SETTLE_S = 3.0
+"""s the reference waits at the end for the towel to stop swinging."""
+BEYOND = 0.07
+"""m past the bar's axis where the reference lowers the towel's edge (the hand clears the bar)."""
 _SPHERE_R = 0.009  # m, the towel's vertex spheres
 
 
@@ -96,8 +100,8 @@ def plan(seen: Seen, start: Pose) -> Script:
         f"The towel lies flat at ({towel.x:.3f}, {towel.y:.3f}), {towel.length:.3f} m long; the "
         f"rack's bar runs along yaw {rack.yaw_length:.3f} at ({rack.x:.3f}, {rack.y:.3f}), "
         f"{rack.top:.3f} m high. I will pick the towel up by its far edge, carry it hanging "
-        "over the bar so it drapes across, lower the edge on the far side until about half of "
-        "the towel is on each side, let go and move away."
+        "across the bar at a height where about half of it drapes over to each side, let go, "
+        "back away from it and move clear."
     )
     pick_edge(s, towel.x, towel.y, towel.length, towel.yaw_length)
     bar = rack.yaw_length
@@ -107,19 +111,31 @@ def plan(seen: Seen, start: Pose) -> Script:
         nx, ny = -nx, -ny
     # along the bar, turning the wrist the least from the grasp
     yaw = wrap(s.pose[3] + math.remainder(bar - s.pose[3], math.pi))
-    bar_z = rack.top - RACK_BAR_RADIUS
-    s.move("turn the hand along the bar", s.pose[0], s.pose[1], 0.45, yaw)
-    s.move("come to the near side of the bar", rack.x - 0.12 * nx, rack.y - 0.12 * ny, 0.45, yaw)
-    s.move("carry the towel across the bar", rack.x + 0.07 * nx, rack.y + 0.07 * ny, 0.45, yaw)
+    # carried this high, with its edge BEYOND m past the bar, half the towel's length reaches
+    # from the bar's top to the hand
+    carry = rack.top + math.sqrt(max(0.0, (towel.length / 2) ** 2 - BEYOND**2))
+    s.move("turn the hand along the bar", s.pose[0], s.pose[1], carry, yaw)
+    s.move("come to the near side of the bar", rack.x - 0.12 * nx, rack.y - 0.12 * ny, carry, yaw)
+    # the towel catches on the bar and drapes back over it as the hand goes on: about half
+    # of it runs from the bar up to the hand, the rest hangs down the near side
+    s.move("carry the towel across the bar", rack.x + BEYOND * nx, rack.y + BEYOND * ny, carry, yaw)
+    # as far below the bar's top as the hand was above it: the same length of towel reaches
+    # the hand, so nothing slides over the bar, and the far half ends hanging, not swinging
+    low = 2 * rack.top - carry
     s.move(
-        "lower the edge on the far side",
-        rack.x + 0.07 * nx, rack.y + 0.07 * ny, bar_z - 0.11, yaw, 0.004,
-    )  # fmt: skip
+        "lower the edge down the far side",
+        rack.x + BEYOND * nx,
+        rack.y + BEYOND * ny,
+        low,
+        yaw,
+        0.004,
+    )
     s.grip(False, "let go of the towel")
-    s.hold("let the fingers clear the towel", 0.3)
-    s.move("rise clear", rack.x + 0.07 * nx, rack.y + 0.07 * ny, bar_z + 0.09, yaw, 0.004)
-    s.move("move away from the rack", rack.x - 0.2 * nx, rack.y - 0.2 * ny, 0.45, yaw)
-    return s.hold("wait for the towel to settle", 3.0)
+    s.hold("let the towel settle", 0.5)
+    s.move("back away from the towel", rack.x + 0.10 * nx, rack.y + 0.10 * ny, low, yaw)
+    s.move("rise clear", rack.x + 0.10 * nx, rack.y + 0.10 * ny, 0.45, yaw)
+    s.move("move back over the rack", rack.x - 0.2 * nx, rack.y - 0.2 * ny, carry, yaw)
+    return s.hold("wait for the towel to settle", SETTLE_S)
 
 
 def beside(seen: Seen, start: Pose) -> Script:

@@ -44,14 +44,17 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
 
 
 def turn_knob(seen: Seen, start: Pose, turn: float) -> Script:
-    (knob,) = seen.get("dimmer switch")
+    (knob,), (lamp,) = seen.need("dimmer switch", "lamp")
     yaw = wrap(math.atan2(knob.y, knob.x) - math.pi / 2 + 0.5 - turn / 2)
+    # a straight line from the start to just above the knob can clip the lamp's shade
+    above = max(start[2], lamp.top + 0.06)
     s = Script(start).say(
-        f"The dimmer switch is at ({knob.x:.3f}, {knob.y:.3f}), {knob.top:.3f} m high. Turning a "
-        f"dimmer anticlockwise lowers the brightness: I will grip the knob and turn it "
-        f"{math.degrees(turn):.0f} deg."
+        f"The dimmer switch is at ({knob.x:.3f}, {knob.y:.3f}), {knob.top:.3f} m high, beside "
+        f"the lamp ({lamp.top:.3f} m high). Turning a dimmer anticlockwise lowers the "
+        f"brightness: I will come over the knob higher than the lamp, lower the fingers around "
+        f"it, grip it and turn it {math.degrees(turn):.0f} deg."
     )
-    s.move("move above the knob", knob.x, knob.y, knob.top + 0.08, yaw)
+    s.move("move above the knob, higher than the lamp", knob.x, knob.y, above, yaw)
     s.grip(False, "open before descending")
     s.move("lower the fingers around the knob", knob.x, knob.y, knob.top - 0.01, yaw, 0.003)
     s.grip(True, "grip the knob")
