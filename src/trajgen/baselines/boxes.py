@@ -169,7 +169,8 @@ class GraspSite:
     """Where a top-down grasp of an object (or part) closes.
 
     x, y: m, centre of the geom nearest the middle of the object's box (a banana's
-    middle segment, one piece of a bowl's rim). top: m, that geom's highest z.
+    middle segment, one piece of a bowl's rim; of geoms stacked there, the highest).
+    top: m, that geom's highest z.
     yaw: rad, the direction the fingers close along: across the whole object's narrow
     side, or across its long side when only that fits. span: m, the geom's extent along
     yaw (what the fingers must open around).
@@ -192,7 +193,14 @@ def grasp_site(
     obj = world.built.object(object_name)
     cx, cy, _ = whole.center
     pieces = [_geom_points(world, g) for g in _geoms(world, obj, part)]
-    piece = min(pieces, key=lambda p: math.hypot(*(p[:, :2].mean(axis=0) - (cx, cy))))
+    # nearest the middle; of pieces stacked there (a pen's barrel over its tip), the top one
+    piece = min(
+        pieces,
+        key=lambda p: (
+            round(math.hypot(*(p[:, :2].mean(axis=0) - (cx, cy))) / 0.005),
+            -float(p[:, 2].max()),
+        ),
+    )
     px, py = (piece[:, :2].min(axis=0) + piece[:, :2].max(axis=0)) / 2
     spans = []
     for yaw in (whole.yaw_width, whole.yaw_length):
