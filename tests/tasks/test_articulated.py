@@ -12,7 +12,9 @@ import pytest
 
 from trajgen.agent import run_episode
 from trajgen.agent.config import EpisodeConfig
+from trajgen.robots import SimPanda
 from trajgen.sim import ObjectSpec, SceneSpec, World
+from trajgen.sim.cloth import vertex_body
 from trajgen.sim.fixture_mechanisms import CHARGER_RELEASE_N
 from trajgen.sim.kinds_fixtures import CAP_UNLOCK_RAD, CHARGER_OFFSET_X
 from trajgen.tasks.registry import TASKS
@@ -134,15 +136,76 @@ def test_towel_lies_flat_and_a_dropped_towel_fails() -> None:
     assert not verdict.success and "table" in verdict.reason
 
 
+def _towel_edge(closed_above: bool) -> tuple[World, SimPanda, int]:
+    """A towel alone; the hand comes down over the middle of its far edge and closes
+    there (or closes 8 cm above it and then comes down to 2 cm above the table)."""
+    w = World(SceneSpec((ObjectSpec("towel", "towel", 0.0, 0.4),)))
+    p = SimPanda(w)
+    edge = w.model.body(vertex_body("towel", 2 * 7 + 6)).id
+    x, y, _ = w.data.xpos[edge]
+    yaw = math.pi / 4  # diagonal to the grid: the open fingers land between the beads
+
+    def to(z: float, n: int = 30) -> None:
+        a = p.ee_pose().to_list()
+        b = [x, y, z, yaw]
+        p.execute([[a[i] + (b[i] - a[i]) * (k + 1) / n for i in range(4)] for k in range(n)])
+
+    to(0.10)
+    if closed_above:
+        p.close_gripper()
+        to(0.03)
+    else:
+        to(0.017)
+        p.close_gripper()
+    to(0.35)
+    return w, p, edge
+
+
+def test_closing_on_the_towel_holds_it_and_opening_lets_go() -> None:
+    w, p, edge = _towel_edge(closed_above=False)
+    assert w.signals()["towel/held"] == 1.0
+    assert w.data.xpos[edge][2] > 0.33  # carried with the hand
+    # all of it hangs clear of the table (a vertex's sphere is 9 mm)
+    assert w.signals()["towel/vertices"][:, 2].min() > 0.03
+    p.open_gripper()
+    w.step_for(1.0)
+    # dropped in a heap on the table
+    assert w.signals()["towel/held"] == 0.0
+    assert w.signals()["towel/vertices"][:, 2].max() < 0.1
+    w.reset()
+    assert w.signals()["towel/held"] == 0.0
+
+
+def test_fingers_closed_in_the_air_do_not_pick_up_the_towel() -> None:
+    w, _, edge = _towel_edge(closed_above=True)
+    assert w.signals()["towel/held"] == 0.0 and w.data.xpos[edge][2] < 0.03
+
+
 def _run(task, seed: int = 0):  # type: ignore[no-untyped-def]
     return run_episode(task, llm=None, trial=0, seed=seed, config=EpisodeConfig(video=False))
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", MODULES)
-def test_reference_succeeds(name: str) -> None:
-    rec = _run(_module(name).TASK)
+@pytest.mark.parametrize(
+    ("name", "seed"),
+    [(m, 0) for m in MODULES]
+    # the towel's reference once dropped it on seeds 1 and 2; the lamp's clipped the shade on 5
+    + [("hang_towel_on_rack", 1), ("hang_towel_on_rack", 2), ("lower_lamp_brightness", 5)],
+)
+def test_reference_succeeds(name: str, seed: int) -> None:
+    rec = _run(_module(name).TASK, seed)
     assert rec.success_ground_truth, rec.attempts[-1].ground_truth.reason
+
+
+def _null(messages: object) -> str:
+    return "Nothing to do.\n\n```python\ntask_completed()\n```"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", MODULES)
+def test_null_policy_fails(name: str) -> None:
+    rec = _run(dataclasses.replace(_module(name).TASK, reference=_null))
+    assert not rec.success_ground_truth, rec.attempts[-1].ground_truth.reason
 
 
 @pytest.mark.slow
