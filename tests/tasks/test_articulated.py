@@ -7,12 +7,13 @@ import dataclasses
 import importlib
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
 from trajgen.agent import run_episode
 from trajgen.agent.config import EpisodeConfig
-from trajgen.robots import SimPanda
+from trajgen.robots import SimPanda, top_down_quat
 from trajgen.sim import ObjectSpec, SceneSpec, World
 from trajgen.sim.cloth import vertex_body
 from trajgen.sim.fixture_mechanisms import CHARGER_RELEASE_N
@@ -120,6 +121,35 @@ def test_dimmer_check_reads_the_direction() -> None:
         w.data.qpos[adr] = turn
         w.step_for(0.05)
         assert task.check(w.recording().trace, scene).success is ok, turn
+
+
+def test_the_lamp_never_stands_in_the_way_of_the_arm_turning_its_knob() -> None:
+    """Over seeds, an arm gripping the knob (at the twist's start and end yaw) clears the
+    lamp: its shade must not overhang the forearm."""
+    lamp_mod = _module("lower_lamp_brightness")
+    task = lamp_mod.TASK
+    turn = math.radians(90.0)
+    for seed in range(20):
+        w = World(task.build_scene(episode_rng(task.id, 0, seed)))
+        m, d = w.model, w.data
+        p = SimPanda(w)
+        knob = w.object_pose("dimmer").pos
+        lamp = [g for g in range(m.ngeom) if m.geom_bodyid[g] == w.built.object("lamp").body_id]
+        lamp = [g for g in lamp if m.geom_contype[g] or m.geom_conaffinity[g]]
+        yaw0 = lamp_mod.start_yaw(float(knob[0]), float(knob[1]), turn)
+        for yaw in (yaw0, yaw0 + turn):
+            q0 = d.qpos[w.arm_qpos_adr].copy()
+            r = p.ik.solve(np.array([knob[0], knob[1], 0.051]), top_down_quat(yaw), q0)
+            assert r.converged, (seed, yaw)
+            d.qpos[w.arm_qpos_adr] = r.q
+            mujoco.mj_forward(m, d)
+            gap = min(
+                mujoco.mj_geomDistance(m, d, a, b, 0.1, None)
+                for a in lamp
+                for b in w.built.robot_geom_ids
+            )
+            assert gap > 0.003, (seed, yaw, gap)
+        w.close()
 
 
 def test_towel_lies_flat_and_a_dropped_towel_fails() -> None:

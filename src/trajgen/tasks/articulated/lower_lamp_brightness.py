@@ -19,7 +19,10 @@ REQUIRED_RAD = math.radians(30.0)
 
 
 def build_scene(rng: np.random.Generator) -> SceneSpec:
-    lamp = fixture(rng, "lamp", "lamp", (-0.2, 0.1), (0.45, 0.58), yaw_spread=0.35)
+    # x <= -0.02: further right and turned towards the robot, the shade hangs over the
+    # forearm of an arm gripping the knob (at x 0.09, yaw 0.3 it jammed the hand 1 cm off;
+    # at -0.02 the forearm clears it by about 1 cm at any yaw)
+    lamp = fixture(rng, "lamp", "lamp", (-0.22, -0.02), (0.45, 0.58), yaw_spread=0.35)
     return SceneSpec((lamp, attached(lamp, "dimmer", "dimmer", DIMMER_OFFSET_X, fixed=True)))
 
 
@@ -43,9 +46,15 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
     )
 
 
+def start_yaw(x: float, y: float, turn: float) -> float:
+    """rad, the grasp yaw at a knob at (x, y) m from which a twist by `turn` rad stays in the
+    wrist's comfortable range (the twist is centred 0.5 rad anticlockwise of facing the knob)."""
+    return wrap(math.atan2(y, x) - math.pi / 2 + 0.5 - turn / 2)
+
+
 def turn_knob(seen: Seen, start: Pose, turn: float) -> Script:
     (knob,), (lamp,) = seen.need("dimmer switch", "lamp")
-    yaw = wrap(math.atan2(knob.y, knob.x) - math.pi / 2 + 0.5 - turn / 2)
+    yaw = start_yaw(knob.x, knob.y, turn)
     # a straight line from the start to just above the knob can clip the lamp's shade
     above = max(start[2], lamp.top + 0.06)
     s = Script(start).say(
