@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from trajgen.tasks.paper import UNSEEN_TASKS
+
 __all__ = [
     "BASE_EXAMPLES",
     "HELD_OUT_INSTRUCTIONS",
@@ -34,18 +36,7 @@ class Example:
         return f"# {self.query}\n{self.code.strip()}"
 
 
-HELD_OUT_INSTRUCTIONS: tuple[str, ...] = (
-    "open the bottle cap",
-    "insert the bread into the toaster",
-    "pick up the bowl",
-    "move the pan to the left",
-    "wipe the table with the sponge, while avoiding the plate on the table",
-    "draw a circle 10cm wide with its centre at [0.0,0.3,0.0] with the gripper closed",
-    "unplug the charger",
-    "take out tissue from the dispenser",
-    "lower the brightness of the lamp",
-    "hang the towel on the rack",
-)
+HELD_OUT_INSTRUCTIONS = UNSEEN_TASKS
 """The paper's ten unseen tasks (its appendix, Code as Policies comparison)."""
 
 
