@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 from trajgen.agent.record import AttemptRecord, CallRecord, EpisodeRecord
 from trajgen.sim.types import SceneSpec
+from trajgen.tasks.reference import Detection, parse_detections
 
 __all__ = [
     "CALIBRATION_TOLERANCE_M",
@@ -56,12 +57,6 @@ YAW_TOLERANCE_RAD = 0.35
 _ROUND_M = 0.01
 """Sides within 1 cm of each other: the box has no usable yaw (a can, a ball)."""
 
-_NUM = r"(-?\d+(?:\.\d+)?)"
-_BOX_LINE = re.compile(
-    rf"^(?P<name>[^\n:]+): position \[{_NUM}, {_NUM}, {_NUM}\], width {_NUM}, length {_NUM}, "
-    rf"height {_NUM}, yaw_width {_NUM}, yaw_length {_NUM}",
-    re.MULTILINE,
-)
 _HEADER = re.compile(r'^detect_object\("(?P<query>.*)"\): (?P<rest>.*)$', re.MULTILINE)
 
 
@@ -73,24 +68,8 @@ class Classification:
     rule: str
 
 
-@dataclass(frozen=True)
-class PrintedBox:
-    """A box as detect_object printed it: x, y, z centre (m), width <= length, height (m),
-    yaw_width / yaw_length: rad, the gripper yaws that close across each side."""
-
-    name: str
-    x: float
-    y: float
-    z: float
-    width: float
-    length: float
-    height: float
-    yaw_width: float
-    yaw_length: float
-
-    @property
-    def top(self) -> float:
-        return 2.0 * self.z
+PrintedBox = Detection
+"""A box as detect_object printed it (the printout's one parser lives with the reference)."""
 
 
 def _outputs(attempt: AttemptRecord) -> list[str]:
@@ -103,10 +82,7 @@ def _calls(attempt: AttemptRecord) -> list[CallRecord]:
 
 def printed_boxes(text: str) -> list[PrintedBox]:
     """Every box line of detect_object printouts in text."""
-    return [
-        PrintedBox(m.group("name").strip(), *(float(m.group(i)) for i in range(2, 10)))
-        for m in _BOX_LINE.finditer(text)
-    ]
+    return [d for section in parse_detections(text) for d in section.detections]
 
 
 def _failed_queries(attempt: AttemptRecord) -> list[str]:
