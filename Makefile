@@ -1,5 +1,6 @@
 # trajgen: two commands on a fresh machine.
-#   make demo   - a simulated Panda grasps and lifts a can; writes a video
+#   make demo   - a simulated Panda grasps and lifts a can, then one whole episode
+#                 (detect, code, trajectory, tracks, both verdicts, record, video)
 #   make test   - lint, type check and the test suite
 SHELL := /bin/bash
 PYTHON ?= python3
@@ -21,8 +22,11 @@ $(STAMP): requirements.lock pyproject.toml scripts/system-deps.sh
 
 venv: $(STAMP)
 
+DEMO_TASK ?= place_apple_in_bowl
+
 demo: $(STAMP)
-	$(BIN)/trajgen demo
+	$(BIN)/trajgen demo --out out
+	$(BIN)/trajgen run --task $(DEMO_TASK) --record out
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

@@ -104,7 +104,13 @@ def run_command(
     console.rule("result")
     console.print(f"task: {the_task.instruction}  ({the_task.id}, trial {trial}, seed {seed})")
     console.print(f"ground truth: {gt}" + (f" ({truth.reason})" if truth else ""))
-    console.print(f"the model's verdict: {judged}; episode ended: {record.end_reason}")
+    if record.scripted_reference:
+        console.print(
+            f"verdict of the scripted reference (it always reports completion): {judged}; "
+            f"episode ended: {record.end_reason}"
+        )
+    else:
+        console.print(f"the model's verdict: {judged}; episode ended: {record.end_reason}")
     console.print(
         f"{len(record.attempts)} attempt(s), {record.turns} turns, {record.tokens.total} tokens, "
         f"{record.wall_s:.1f} s"
