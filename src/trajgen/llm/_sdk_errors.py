@@ -6,12 +6,13 @@ anthropic package is imported only when its backend is used.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from types import ModuleType
 from typing import Any
 
 from trajgen.llm.errors import LLMAuthError, LLMError, ModelNotFoundError
-from trajgen.llm.retry import TransientError
+from trajgen.llm.retry import RetryPolicy, TransientError, call_with_retries
 
 __all__ = ["redact", "translate_error"]
 
@@ -99,3 +100,32 @@ def translate_error(
     if isinstance(exc, sdk.APIStatusError):
         return LLMError(f"{what}: request rejected (HTTP {status}): {message}")
     return exc
+
+
+def timed_sdk_call(
+    create: Callable[..., Any],
+    request: dict[str, Any],
+    *,
+    sdk: ModuleType,
+    base_error: type[Exception],
+    what: str,
+    model: str,
+    key_hint: str,
+    api_key: str | None,
+    list_models: Callable[[], list[str]],
+    retry: RetryPolicy,
+) -> tuple[Any, float]:
+    """create(**request) with retries, SDK errors translated to ours; returns (response, s)."""
+
+    def attempt() -> Any:
+        try:
+            return create(**request)
+        except base_error as exc:
+            raise translate_error(
+                exc, sdk, what=what, model=model, key_hint=key_hint, api_key=api_key,
+                list_models=list_models,
+            ) from None  # fmt: skip
+
+    t0 = time.perf_counter()
+    response = call_with_retries(attempt, retry, what=what)
+    return response, time.perf_counter() - t0

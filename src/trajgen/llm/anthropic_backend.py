@@ -10,14 +10,13 @@ temperature, top_p or seed; they stay in the cache key but are not sent.
 from __future__ import annotations
 
 import importlib
-import time
 from collections.abc import Sequence
 from types import ModuleType
 from typing import Any
 
-from trajgen.llm._sdk_errors import translate_error
+from trajgen.llm._sdk_errors import timed_sdk_call
 from trajgen.llm.errors import LLMConfigError
-from trajgen.llm.retry import RetryPolicy, call_with_retries
+from trajgen.llm.retry import RetryPolicy
 from trajgen.llm.types import Completion, GenerationParams, Message, ProviderModel, Usage
 
 __all__ = ["AnthropicLLM", "load_anthropic"]
@@ -91,23 +90,11 @@ class AnthropicLLM(ProviderModel):
         what = f"{self.name} at {self.base_url}"
         sdk = self._sdk
 
-        def attempt() -> Any:
-            try:
-                return self._client.messages.create(**req)
-            except sdk.AnthropicError as exc:
-                raise translate_error(
-                    exc,
-                    sdk,
-                    what=what,
-                    model=self._model,
-                    key_hint=self._key_hint,
-                    api_key=self._api_key,
-                    list_models=self._list_models,
-                ) from None
-
-        t0 = time.perf_counter()
-        resp = call_with_retries(attempt, self.retry, what=what)
-        latency = time.perf_counter() - t0
+        resp, latency = timed_sdk_call(
+            self._client.messages.create, req, sdk=sdk, base_error=sdk.AnthropicError,
+            what=what, model=self._model, key_hint=self._key_hint, api_key=self._api_key,
+            list_models=self._list_models, retry=self.retry,
+        )  # fmt: skip
         text = "".join(b.text for b in resp.content if getattr(b, "type", None) == "text")
         u = resp.usage
         read = int(getattr(u, "cache_read_input_tokens", None) or 0)

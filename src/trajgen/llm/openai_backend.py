@@ -7,14 +7,13 @@ part is read from usage.prompt_tokens_details.cached_tokens.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Sequence
 from typing import Any, cast
 
 import openai
 
-from trajgen.llm._sdk_errors import translate_error
-from trajgen.llm.retry import RetryPolicy, call_with_retries
+from trajgen.llm._sdk_errors import timed_sdk_call
+from trajgen.llm.retry import RetryPolicy
 from trajgen.llm.types import Completion, GenerationParams, Message, ProviderModel, Usage
 
 __all__ = ["OpenAICompatLLM"]
@@ -85,23 +84,11 @@ class OpenAICompatLLM(ProviderModel):
         req = self._request(messages, params)
         what = f"{self.name} at {self.base_url}"
 
-        def attempt() -> Any:
-            try:
-                return self._client.chat.completions.create(**req)
-            except openai.OpenAIError as exc:
-                raise translate_error(
-                    exc,
-                    openai,
-                    what=what,
-                    model=self._model,
-                    key_hint=self._key_hint,
-                    api_key=self._api_key,
-                    list_models=self._list_models,
-                ) from None
-
-        t0 = time.perf_counter()
-        resp = call_with_retries(attempt, self.retry, what=what)
-        latency = time.perf_counter() - t0
+        resp, latency = timed_sdk_call(
+            self._client.chat.completions.create, req, sdk=openai, base_error=openai.OpenAIError,
+            what=what, model=self._model, key_hint=self._key_hint, api_key=self._api_key,
+            list_models=self._list_models, retry=self.retry,
+        )  # fmt: skip
         choice = resp.choices[0] if resp.choices else None
         text = (choice.message.content if choice is not None else None) or ""
         usage = resp.usage
