@@ -13,12 +13,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.sim.types import ObjectSpec, Trace
-from trajgen.tasks.reference import Pose, Script
+from trajgen.tasks.motions import easy_yaw
+from trajgen.tasks.reference import Detection, Pose, Script
 
 __all__ = [
     "attached",
     "fixture",
     "in_frame",
+    "pull_straight_up",
     "twist",
     "wrap",
 ]
@@ -92,6 +94,19 @@ def twist(s: Script, why: str, turn: float, seconds: float) -> Script:
     end: Pose = (x, y, z, wrap(yaw + turn))
     s.pose = end
     return s
+
+
+def pull_straight_up(
+    s: Script, det: Detection, grip_z: float, by: float, *, what: str, hold: str
+) -> Script:
+    """Steps that grasp det across its thin side at grip_z (m) and pull it up by `by` (m)."""
+    yaw = easy_yaw(det.yaw_width, det.x, det.y)
+    s.move(f"move above the {what}", det.x, det.y, det.top + 0.08, yaw)
+    s.grip(False, "open before descending")
+    s.move(f"lower the fingers around the {what}", det.x, det.y, grip_z, yaw, 0.003)
+    s.grip(True, f"grip the {what}")
+    s.move(f"pull the {what} straight up", det.x, det.y, grip_z + by, yaw, 0.003)
+    return s.hold(hold)
 
 
 def last_value(trace: Trace, name: str) -> float:

@@ -6,10 +6,9 @@ import numpy as np
 
 from trajgen.sim.kinds_fixtures import DISPENSER_LID_TOP
 from trajgen.sim.types import SceneSpec, Trace
-from trajgen.tasks.articulated.common import attached, fixture
+from trajgen.tasks.articulated.common import attached, fixture, pull_straight_up
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
-from trajgen.tasks.motions import easy_yaw
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "take out tissue from the dispenser"
@@ -42,19 +41,13 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
 
 def pull(seen: Seen, start: Pose, by: float) -> Script:
     (tissue,) = seen.get("tissue")
-    yaw = easy_yaw(tissue.yaw_width, tissue.x, tissue.y)
     grip = tissue.top - 0.012
     s = Script(start).say(
         f"The tissue sticks out of the dispenser at ({tissue.x:.3f}, {tissue.y:.3f}), its top "
         f"{tissue.top:.3f} m high. I will pinch its top edge across its thin side and pull it "
         f"straight up {by:.2f} m."
     )
-    s.move("move above the tissue", tissue.x, tissue.y, tissue.top + 0.08, yaw)
-    s.grip(False, "open before descending")
-    s.move("lower the fingers around the tissue's edge", tissue.x, tissue.y, grip, yaw, 0.003)
-    s.grip(True, "pinch the tissue")
-    s.move("pull the tissue straight up", tissue.x, tissue.y, grip + by, yaw, 0.003)
-    return s.hold("hold it up")
+    return pull_straight_up(s, tissue, grip, by, what="tissue", hold="hold it up")
 
 
 def plan(seen: Seen, start: Pose) -> Script:

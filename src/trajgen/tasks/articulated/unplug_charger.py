@@ -6,10 +6,9 @@ import numpy as np
 
 from trajgen.sim.kinds_fixtures import CHARGER_OFFSET_X, STRIP_TOP
 from trajgen.sim.types import SceneSpec, Trace
-from trajgen.tasks.articulated.common import attached, fixture
+from trajgen.tasks.articulated.common import attached, fixture, pull_straight_up
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
-from trajgen.tasks.motions import easy_yaw
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "unplug the charger"
@@ -47,19 +46,15 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
 
 def pull(seen: Seen, start: Pose, by: float) -> Script:
     (charger,) = seen.get("charger")
-    yaw = easy_yaw(charger.yaw_width, charger.x, charger.y)
     grip = charger.top - 0.02
     s = Script(start).say(
         f"The charger stands in the socket at ({charger.x:.3f}, {charger.y:.3f}), its top "
         f"{charger.top:.3f} m high. I will grip it firmly and pull it straight up {by:.2f} m, "
         "out of the socket."
     )
-    s.move("move above the charger", charger.x, charger.y, charger.top + 0.08, yaw)
-    s.grip(False, "open before descending")
-    s.move("lower the fingers around the charger", charger.x, charger.y, grip, yaw, 0.003)
-    s.grip(True, "grip the charger")
-    s.move("pull it straight up", charger.x, charger.y, grip + by, yaw, 0.003)
-    return s.hold("hold it clear of the socket")
+    return pull_straight_up(
+        s, charger, grip, by, what="charger", hold="hold it clear of the socket"
+    )
 
 
 def plan(seen: Seen, start: Pose) -> Script:
