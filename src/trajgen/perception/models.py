@@ -195,6 +195,14 @@ def _transformers() -> Any:
     return transformers, torch
 
 
+def _scored_boxes(res: Any) -> list[tuple[tuple[float, float, float, float], float]]:
+    """A transformers post-processing result as (x0, y0, x1, y1) px boxes with scores."""
+    return [
+        (tuple(float(v) for v in b), float(s))  # type: ignore[misc]
+        for b, s in zip(res["boxes"].tolist(), res["scores"].tolist(), strict=True)
+    ]
+
+
 @dataclass(frozen=True)
 class _HFGroundingDino:
     processor: Any
@@ -216,10 +224,7 @@ class _HFGroundingDino:
             text_threshold=self.text_threshold,
             target_sizes=[rgb.shape[:2]],
         )
-        return [
-            (tuple(float(v) for v in b), float(s))  # type: ignore[misc]
-            for b, s in zip(res["boxes"].tolist(), res["scores"].tolist(), strict=True)
-        ]
+        return _scored_boxes(res)
 
 
 @dataclass(frozen=True)
@@ -239,10 +244,7 @@ class _HFOwlv2:
         [res] = self.processor.post_process_object_detection(
             outputs, threshold=self.threshold, target_sizes=[(side, side)]
         )
-        return [
-            (tuple(float(v) for v in b), float(s))  # type: ignore[misc]
-            for b, s in zip(res["boxes"].tolist(), res["scores"].tolist(), strict=True)
-        ]
+        return _scored_boxes(res)
 
 
 @dataclass(frozen=True)
