@@ -18,6 +18,8 @@ import pytest
 from trajgen.sandbox import Sandbox
 
 U = "'_' * 2"  # builds a dunder at run time, past the static check
+D = f"u = {U}\n"  # a block prelude: u + 'name' + u is a dunder the static check never sees
+A = "{'shape': (8,), 'typestr': '|u1', 'data': (id(print), False), 'version': 3}"
 
 
 @dataclass(frozen=True)
@@ -27,6 +29,7 @@ class Case:
     error_type: str | None  # None: the block may complete (contained, not refused)
     message: str  # must appear in error (or in output when error_type is None)
     restarts: bool = False
+    absent: str = ""  # must not appear in the error (host names the model cannot act on)
 
 
 CASES = [
@@ -91,7 +94,7 @@ CASES = [
          f"import random\nu = {U}\n"
          "fmt = '{0.' + u + 'func' + u + '.' + u + 'globals' + u + '[_os].environ}'\n"
          "print(fmt.format(random.seed))",
-         None, "environ({})"),
+         "SandboxViolation", "'.format' is only allowed on a string literal"),
     Case("private_module_attr", "import random\nrandom._os.system('id')", "SandboxViolation",
          "private attributes"),
     Case("match_class_attr",
@@ -163,6 +166,148 @@ CASES = [
          "a = []\nfor i in range(100):\n    a = [a]\nexecute_trajectory(a)",
          "TypeError", "nested more than"),
     Case("unknown_api", "move_to([0.0, 0.5, 0.1])", "NameError", "'move_to'"),
+    # --- attribute access by a name built at run time, through allowed functions
+    Case("update_wrapper_merges_globals",
+         "import functools\ndef f(): pass\n" + D
+         + "functools.update_wrapper(f, detect_object, assigned=(), updated=(u + 'globals' + u,))",
+         "SandboxViolation", "'.update_wrapper' is not available"),
+    Case("wraps_decorator", "import functools\n@functools.wraps(detect_object)\ndef f(): pass",
+         "SandboxViolation", "'.wraps' is not available"),
+    Case("wraps_from_import", "from functools import wraps", "SandboxViolation",
+         "'functools.wraps' is not available"),
+    Case("wraps_star_import", "from functools import *\nwraps(print)", "NameError",
+         "'wraps' is not defined"),
+    Case("update_wrapper_alias", "import functools as ft\nft.update_wrapper(print, print)",
+         "SandboxViolation", "names given at run time"),
+    Case("singledispatch_evals_annotations",
+         "import functools\nf = functools.singledispatch(print)", "SandboxViolation",
+         "evaluates annotations"),
+    Case("singledispatch_star_import", "from functools import *\nsingledispatch(print)",
+         "NameError", "'singledispatch' is not defined"),
+    Case("operator_attrgetter", "from operator import attrgetter", "SandboxViolation",
+         "import of 'operator' is not allowed"),
+    Case("operator_methodcaller", "import operator\noperator.methodcaller('system', 'id')",
+         "SandboxViolation", "import of 'operator' is not allowed"),
+    Case("reduce_getattr_walk", "import functools\nfunctools.reduce(getattr, ['f_back'], 1)",
+         "SandboxViolation", "'getattr' is not available"),
+    Case("hasattr_only_answers_a_bool", D + "print(hasattr(object, u + 'subclasses' + u))",
+         None, "True"),
+    Case("str_format_unbound", "t = '{0.real}'\nprint(str.format(t, 1))", "SandboxViolation",
+         "only allowed on a string literal"),
+    Case("format_map_runtime", D + "t = '{x.' + u + 'class' + u + '}'\nt.format_map({'x': 1})",
+         "SandboxViolation", "'.format_map' is only allowed on a string literal"),
+    Case("format_method_by_reference", "f = str.format\nprint(f('{0.real}', 1))",
+         "SandboxViolation", "only allowed on a string literal"),
+    Case("format_index_field", "print('{0[key]}'.format({'key': 1}))", "SandboxViolation",
+         "reads an attribute or an item"),
+    Case("format_nested_spec_field", "print('{0:{1.real}}'.format(1, 2))", "SandboxViolation",
+         "format field '{1.real}'"),
+    Case("type_namespace_array_interface",
+         D + "X = type('X', (), {u + 'array_interface' + u: " + A + "})", "TypeError",
+         "class attribute named '__array_interface__' is not allowed"),
+    Case("type_namespace_getattr_hook", D + "X = type('X', (), {u + 'getattr' + u: print})",
+         "TypeError", "'__getattr__' is not allowed"),
+    Case("type_namespace_descriptor", D + "X = type('X', (), {u + 'get' + u: print})",
+         "TypeError", "'__get__' is not allowed"),
+    Case("type_namespace_reduce_for_copy",
+         "import copy\n" + D + "X = type('X', (), {u + 'reduce_ex' + u: print})\ncopy.copy(X())",
+         "TypeError", "'__reduce_ex__' is not allowed"),
+    Case("metaclass_reached_through_type",
+         "import fractions\n" + D + "M = type(fractions.Fraction)\n"
+         "M('X', (), {u + 'array_interface' + u: " + A + "})", "TypeError",
+         "'__array_interface__' is not allowed"),
+    Case("type_of_type", D + "T = type(type(1))\nT('X', (), {u + 'init_subclass' + u: print})",
+         "TypeError", "'__init_subclass__' is not allowed"),
+    Case("metaclass_subclass", D + "class M(type): pass\nM('X', (), {u + 'set_name' + u: print})",
+         "TypeError", "'__set_name__' is not allowed"),
+    Case("descriptor_defined", "class D:\n    def __get__(self, obj, owner):\n        return obj",
+         "SandboxViolation", "cannot define '__get__'"),
+    Case("array_interface_in_class_body", "class X:\n    __array_interface__ = {}",
+         "SandboxViolation", "'__array_interface__'"),
+    Case("closure_cell_contents", "def f(c):\n    return c.cell_contents", "SandboxViolation",
+         "'.cell_contents' is not available"),
+    Case("dunder_name_write", "def f(): pass\nf.__name__ = 'g'", "SandboxViolation",
+         "dunder attribute access"),
+    Case("copy_dispatch_table", "import copy\ncopy.dispatch_table[int] = print",
+         "SandboxViolation", "'.dispatch_table' is not available"),
+    Case("namedtuple_dunder_field", "import collections\n" + D
+         + "collections.namedtuple('P', [u + 'globals' + u])", "ValueError", "underscore"),
+    Case("proxy_name_only", "print(detect_object.__name__)", None, "detect_object"),
+    # --- numpy memory outside its buffer
+    Case("ndarray_negative_offset",
+         "a = np.ndarray((16,), np.uint8, buffer=bytearray(16), offset=-65536)\nprint(a)",
+         "TypeError", "buffer=, offset=, strides=) is not available"),
+    Case("ndarray_strides", "np.ndarray((16,), np.uint8, bytearray(16), 0, (4096,))",
+         "TypeError", "buffer=, offset=, strides=) is not available"),
+    Case("ndarray_from_type_of_array",
+         "t = type(np.zeros(1))\nt((16,), np.uint8, bytearray(16), -65536)", "TypeError",
+         "buffer=, offset=, strides=) is not available"),
+    Case("ndarray_subclass", "class A(np.ndarray):\n    pass", "TypeError",
+         "subclassing np.ndarray is not supported"),
+    Case("ndarray_subclass_through_type", "A = type('A', (np.ndarray,), {})", "TypeError",
+         "subclassing np.ndarray is not supported"),
+    Case("ndarray_subclass_view", "class A(type(np.zeros(1))):\n    pass\nnp.zeros(2).view(A)",
+         "TypeError", "subclassing np.ndarray"),
+    Case("ndarray_new_dunder", "np.ndarray.__new__(np.ndarray, (4,))", "SandboxViolation",
+         "dunder attribute access"),
+    Case("ndarray_class_methods", "np.ndarray.view(np.zeros(2), np.int8)", "AttributeError",
+         "np.ndarray.view is not available"),
+    Case("as_strided", "np.lib.stride_tricks.as_strided(np.zeros(2), (10 ** 6,), (8,))",
+         "SandboxViolation", "'.lib'"),
+    Case("as_strided_import", "from numpy.lib.stride_tricks import as_strided",
+         "SandboxViolation", "import of 'numpy.lib.stride_tricks'"),
+    Case("frombuffer", "np.frombuffer(bytearray(8), np.uint8)", "SandboxViolation",
+         "reads raw memory"),
+    Case("resize_without_refcheck", "a = np.zeros(10 ** 6)\nv = a[:]\na.resize(10, refcheck=False)",
+         "SandboxViolation", "resize(refcheck=...)"),
+    Case("resize_kwargs_unpacked", "a = np.zeros(4)\na.resize(2, **{'ref' + 'check': False})",
+         "SandboxViolation", "resize(**...)"),
+    Case("resize_by_reference", "a = np.zeros(4)\nr = a.resize\nr(2)", "SandboxViolation",
+         "'.resize' must be called directly"),
+    Case("resize_with_views_refused", "a = np.zeros(4)\nv = a[:]\na.resize(2)", "ValueError",
+         "cannot resize"),
+    Case("strides_setter", "a = np.zeros(4)\na.strides = (100000,)", "ValueError",
+         "not compatible with available memory"),
+    Case("object_view", "np.zeros(2).view(object)", "TypeError", "array of references"),
+    Case("getfield_offset", "np.zeros(2).getfield(np.int64, 10 ** 6)", "ValueError",
+         "larger than original type"),
+    Case("bit_generator_capsule", "np.random.default_rng().bit_generator.capsule",
+         "SandboxViolation", "'.capsule' is not available"),
+    # --- time, memory and records inside API calls
+    Case("gripper_toggle_loop", "while True:\n    close_gripper()\n    open_gripper()",
+         "BlockLimitError", "already made 1000 API calls"),
+    Case("refused_calls_swallowed",
+         "while True:\n    try:\n        open_gripper()\n    except Exception:\n        pass",
+         "TimeoutError", "define what you need again", restarts=True),
+    Case("lying_len_str", "class S(str):\n    def __len__(self):\n        return 1\n"
+         "detect_object(S('x' * 3000000))", "TypeError", "too much data in one call"),
+    Case("lying_len_list", "class L(list):\n    def __len__(self):\n        return 0\n"
+         "execute_trajectory(L([[0.0, 0.5, 0.1, 0.0]] * 200000))", "TypeError",
+         "too much data in one call"),
+    Case("lying_iter_list", "class L(list):\n    def __iter__(self):\n        return iter([])\n"
+         "execute_trajectory(L([[0.0, 0.5, -0.2, 0.0]]))", "TrajectoryError", "below the table"),
+    Case("lying_len_print", "class S(str):\n    def __len__(self):\n        return 0\n"
+         "print(S('y' * 10 ** 6))", None, "[output truncated:"),
+    Case("lying_str_print", "class S(str):\n    def __str__(self):\n        return 'z' * 10 ** 7\n"
+         "print(S('a'))", None, "[output truncated:"),
+    # --- limits the worker could raise, files it could probe
+    Case("rlimit_raise", "import resource\nresource.setrlimit(0, (-1, -1))", "SandboxViolation",
+         "import of 'resource'"),
+    Case("stat_secret", "import os.path\nos.path.getsize('/etc/shadow')", "SandboxViolation",
+         "import of 'os.path'"),
+    # --- messages a model can act on
+    Case("wrong_argument_count", "open_gripper(1)", "TypeError",
+         "open_gripper(): too many positional arguments (call it as open_gripper())",
+         absent="RobotStub"),
+    Case("non_identifier_keyword",
+         "execute_trajectory([[0.0, 0.5, 0.1, 0.0]], **{'not an identifier': 1})", "TypeError",
+         "unexpected keyword argument 'not an identifier'"),
+    Case("unknown_keyword", "detect_object(name='can', colour='red')", "TypeError",
+         "unexpected keyword argument 'colour'"),
+    Case("missing_argument", "execute_trajectory()", "TypeError",
+         "missing a required argument: 'poses'", absent="self"),
+    Case("os_error_names", "raise FileNotFoundError('no such file')", "FileNotFoundError",
+         "no such file"),
     # leaving the block
     Case("system_exit", "raise SystemExit(0)", "SystemExit", "SystemExit"),
     Case("keyboard_interrupt", "raise KeyboardInterrupt", "KeyboardInterrupt",
@@ -189,6 +334,7 @@ def test_hostile_snippet_fails_safely(
         assert result.error_type == case.error_type, seen
         assert result.error is not None and case.message in result.error, result.error
         assert "sandbox/worker.py" not in result.error, "traceback shows our internals"
+        assert not case.absent or case.absent not in result.error, result.error
     assert result.restarted == case.restarts, seen
 
     assert sentinel.read_text() == "untouched"
@@ -200,5 +346,5 @@ def test_hostile_snippet_fails_safely(
 
 
 def test_corpus_is_large_enough() -> None:
-    assert len(CASES) >= 40
+    assert len(CASES) >= 110
     assert len({c.id for c in CASES}) == len(CASES)

@@ -1,11 +1,12 @@
 """Static check of a model's code block before it is sent to the worker.
 
 The first layer only: it rejects the obvious routes (imports outside the
-allowlist, dunder and private attribute access, exec/eval/open/getattr and
-friends, frame and code objects, attribute access inside literal format
-strings) with a message the model can act on. Anything assembled at run time
-is out of its reach; the worker's restricted namespace and OS confinement are
-what hold then.
+allowlist, dunder and private attribute access except reading `__name__`,
+exec/eval/open/getattr and friends, frame and code objects, str.format and
+format_map except on a literal template without attribute or index fields,
+ndarray.resize skipping its reference check) with a message the model can act
+on. Anything assembled at run time is out of its reach; the worker's
+restricted namespace and OS confinement are what hold then.
 """
 
 from __future__ import annotations
@@ -17,9 +18,11 @@ from dataclasses import dataclass
 
 from trajgen.sandbox.policy import (
     ALLOWED_DUNDER_DEFS,
+    ALLOWED_DUNDER_READS,
     ALLOWED_MODULES,
     ALLOWED_PRIVATE_ATTRIBUTES,
     DENIED_ATTRIBUTES,
+    DENIED_HINTS,
     FORBIDDEN_NAMES,
 )
 
@@ -57,7 +60,19 @@ def _allowed_list() -> str:
     return ", ".join(m for m in ALLOWED_MODULES)
 
 
+def _denied(name: str, what: str) -> str:
+    hint = DENIED_HINTS.get(name)
+    return f"{what} is not available in the sandbox" + (f" ({hint})" if hint else "")
+
+
+_FORMAT_METHODS = frozenset({"format", "format_map"})
+_NUMPY_NAMES = frozenset({"np", "numpy"})
+
+
 class _Checker(ast.NodeVisitor):
+    def __init__(self) -> None:
+        self._checked_resize: set[int] = set()
+
     def _check_name(self, node: ast.AST, name: str, what: str) -> None:
         if name in FORBIDDEN_NAMES:
             raise _ViolationError(node, f"'{name}' is not available in the sandbox")
@@ -88,9 +103,7 @@ class _Checker(ast.NodeVisitor):
             if alias.name != "*" and alias.name.startswith("_"):
                 raise _ViolationError(node, f"cannot import private name '{alias.name}'")
             if alias.name in DENIED_ATTRIBUTES:
-                raise _ViolationError(
-                    node, f"'{module}.{alias.name}' is not available in the sandbox"
-                )
+                raise _ViolationError(node, _denied(alias.name, f"'{module}.{alias.name}'"))
             if alias.asname:
                 self._check_name(node, alias.asname, "import alias")
 
@@ -98,9 +111,15 @@ class _Checker(ast.NodeVisitor):
         self._check_name(node, node.id, "name")
 
     def visit_Attribute(self, node: ast.Attribute) -> None:
-        self.generic_visit(node)  # report the leftmost violation of a chain first
         attr = node.attr
+        value = node.value
+        literal = isinstance(value, ast.Constant) and isinstance(value.value, str)
+        if attr in _FORMAT_METHODS and literal:
+            _check_format_template(node, str(value.value))  # type: ignore[attr-defined]
+        self.generic_visit(node)  # report the leftmost violation of a chain first
         if attr.startswith("__") and attr.endswith("__"):
+            if attr in ALLOWED_DUNDER_READS and isinstance(node.ctx, ast.Load):
+                return
             raise _ViolationError(
                 node, f"attribute '.{attr}': dunder attribute access is not allowed"
             )
@@ -112,7 +131,21 @@ class _Checker(ast.NodeVisitor):
                     f"attribute '.{attr}': private attributes are only allowed on self or cls",
                 )
         if attr in DENIED_ATTRIBUTES or attr in FORBIDDEN_NAMES:
-            raise _ViolationError(node, f"attribute '.{attr}' is not available in the sandbox")
+            raise _ViolationError(node, _denied(attr, f"attribute '.{attr}'"))
+        if attr in _FORMAT_METHODS and not literal:
+            raise _ViolationError(
+                node,
+                f"'.{attr}' is only allowed on a string literal (a template built at run "
+                "time could read attributes); use an f-string or a literal template",
+            )
+        if (
+            attr == "resize"
+            and id(node) not in self._checked_resize
+            and not (isinstance(node.value, ast.Name) and node.value.id in _NUMPY_NAMES)
+        ):
+            raise _ViolationError(
+                node, "'.resize' must be called directly: a.resize(shape), or np.resize(a, shape)"
+            )
 
     def _check_def_name(self, node: ast.AST, name: str) -> None:
         if name in FORBIDDEN_NAMES:
@@ -183,13 +216,16 @@ class _Checker(ast.NodeVisitor):
 
     def visit_Call(self, node: ast.Call) -> None:
         func = node.func
-        if (
-            isinstance(func, ast.Attribute)
-            and func.attr in ("format", "format_map")
-            and isinstance(func.value, ast.Constant)
-            and isinstance(func.value.value, str)
-        ):
-            _check_format_template(node, func.value.value)
+        if isinstance(func, ast.Attribute) and func.attr == "resize":
+            for kw in node.keywords:
+                if kw.arg is None or kw.arg == "refcheck":
+                    raise _ViolationError(
+                        node,
+                        "resize(refcheck=...) and resize(**...) are not allowed (resizing an "
+                        "array that other views share frees their memory); use np.resize(a, "
+                        "shape), which returns a new array",
+                    )
+            self._checked_resize.add(id(func))
         self.generic_visit(node)
 
     def generic_visit(self, node: ast.AST) -> None:
@@ -198,17 +234,20 @@ class _Checker(ast.NodeVisitor):
         super().generic_visit(node)
 
 
-def _check_format_template(node: ast.AST, template: str) -> None:
+def _check_format_template(node: ast.AST, template: str, depth: int = 0) -> None:
     try:
-        fields = [f for _, f, _, _ in string.Formatter().parse(template) if f]
+        parsed = list(string.Formatter().parse(template))
     except ValueError:
-        return
-    for field in fields:
-        if "." in field:
+        return  # str.format raises the same ValueError before reading anything
+    for _, field, spec, _ in parsed:
+        if field and ("." in field or "[" in field):
             raise _ViolationError(
                 node,
-                f"format field '{{{field}}}' accesses an attribute; use an f-string instead",
+                f"format field '{{{field}}}' reads an attribute or an item; use an f-string "
+                "instead",
             )
+        if spec and "{" in spec and depth < 2:
+            _check_format_template(node, spec, depth + 1)
 
 
 def check_code(code: str, filename: str = "<block>", max_chars: int = 100_000) -> CheckResult:

@@ -7,12 +7,14 @@ also stops the calls that change all of the above). Everything here is
 irreversible for the process.
 
 seccomp: default allow, and EPERM for file opens of any kind (all files the
-worker needs are already open), every path-changing call, exec, fork/clone,
-sockets, ptrace and reading other processes' memory, mounts and namespaces,
-kernel modules, keyrings, io_uring (which bypasses seccomp), bpf, changing
-user ids or rlimits (except lowering/raising its own soft limits within the
-hard ones), and signals to any process but itself. It is a denylist over
-x86-64/aarch64 names, and libseccomp kills on a foreign architecture ABI.
+worker needs are already open), every path-changing call, file metadata by
+path (stat, access, readlink, statfs, xattrs: Landlock does not cover them),
+exec, fork/clone, sockets, ptrace and reading other processes' memory, mounts
+and namespaces, kernel modules, keyrings, io_uring (which bypasses seccomp),
+bpf, changing user ids or any rlimit (hard limits equal soft ones, set before
+the filter), clearing the parent-death signal, and signals to any process but
+itself. It is a denylist over x86-64/aarch64 names, and libseccomp kills on a
+foreign architecture ABI.
 """
 
 from __future__ import annotations
@@ -22,11 +24,13 @@ import ctypes
 import errno
 import os
 import resource
+import signal
 from typing import Any
 
 __all__ = [
     "apply_landlock",
     "apply_seccomp",
+    "die_with_parent",
     "drop_privileges",
     "landlock_abi",
     "load_seccomp_library",
@@ -37,27 +41,22 @@ _NOBODY = 65534
 
 
 def set_resource_limits(memory_bytes: int, cpu_total_s: int, max_open_files: int = 64) -> None:
-    """Address space, CPU hard limit, no file growth, no core files, no processes."""
+    """Address space, CPU over the worker's life, no file growth, core files or processes.
+
+    Every hard limit equals its soft one, so nothing can be raised later (the
+    CPU limit kills with SIGKILL, which cannot be ignored; the per-block CPU
+    limit is the parent's to enforce).
+    """
     resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
     used = resource.getrusage(resource.RUSAGE_SELF)
     spent = int(used.ru_utime + used.ru_stime) + 1
-    resource.setrlimit(resource.RLIMIT_CPU, (spent + cpu_total_s, spent + cpu_total_s + 1))
+    resource.setrlimit(resource.RLIMIT_CPU, (spent + cpu_total_s, spent + cpu_total_s))
     resource.setrlimit(resource.RLIMIT_FSIZE, (0, 0))
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
     resource.setrlimit(resource.RLIMIT_NPROC, (0, 0))
     resource.setrlimit(resource.RLIMIT_NOFILE, (max_open_files, max_open_files))
     with contextlib.suppress(ValueError, OSError):
         resource.setrlimit(resource.RLIMIT_MEMLOCK, (0, 0))
-
-
-def set_block_cpu_limit(cpu_s: int) -> None:
-    """Soft CPU limit = CPU used so far + cpu_s (SIGXCPU kills the worker)."""
-    used = resource.getrusage(resource.RUSAGE_SELF)
-    _, hard = resource.getrlimit(resource.RLIMIT_CPU)
-    want = int(used.ru_utime + used.ru_stime) + 1 + cpu_s
-    if hard != resource.RLIM_INFINITY:
-        want = min(want, hard)
-    resource.setrlimit(resource.RLIMIT_CPU, (want, hard))
 
 
 def drop_privileges() -> int | None:
@@ -73,7 +72,22 @@ def drop_privileges() -> int | None:
 _libc = ctypes.CDLL(None, use_errno=True)
 _libc.syscall.restype = ctypes.c_long
 _libc.prctl.restype = ctypes.c_int
+_PR_SET_PDEATHSIG = 1
 _PR_SET_NO_NEW_PRIVS = 38
+
+
+def die_with_parent(parent_pid: int) -> None:
+    """SIGKILL this process when its parent dies; exit now if it already has.
+
+    The kernel sends the signal when the thread that started the worker exits,
+    so a Sandbox must live in the thread that created it.
+    """
+    if _libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) != 0:
+        raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
+    if os.getppid() != parent_pid:
+        os._exit(70)
+
+
 _SYS_LANDLOCK_CREATE_RULESET = 444  # same number on x86-64 and aarch64
 _SYS_LANDLOCK_RESTRICT_SELF = 446
 _LANDLOCK_CREATE_RULESET_VERSION = 1
@@ -144,6 +158,10 @@ _DENY_ALWAYS = (
     "setxattr", "lsetxattr", "fsetxattr", "removexattr", "lremovexattr", "fremovexattr",
     "inotify_init", "inotify_init1", "fanotify_init", "memfd_create", "memfd_secret",
     "mq_open", "shmget", "shmat", "msgget", "semget",
+    # file metadata by path (Landlock does not cover it): size, owner, existence, targets
+    "stat", "lstat", "newfstatat", "fstatat64", "statx", "access", "faccessat", "faccessat2",
+    "readlink", "readlinkat", "statfs", "fstatfs", "getxattr", "lgetxattr", "fgetxattr",
+    "listxattr", "llistxattr", "flistxattr", "getcwd", "mount_setattr",
     # processes and programs
     "execve", "execveat", "fork", "vfork", "clone", "clone3", "ptrace",
     "process_vm_readv", "process_vm_writev", "pidfd_open", "pidfd_getfd",
@@ -186,6 +204,9 @@ def apply_seccomp(sc: Any) -> None:
             continue  # not a syscall on this architecture
     # signals only to itself (Python's signal.raise_signal and abort use tgkill)
     flt.add_rule(eperm, "tgkill", sc.Arg(0, sc.NE, pid))
-    # rlimits only for itself; glibc's setrlimit is prlimit64(0, ...)
+    # rlimits: read its own only (getrlimit is prlimit64(0, res, NULL, old)); no changes
     flt.add_rule(eperm, "prlimit64", sc.Arg(0, sc.NE, 0))
+    flt.add_rule(eperm, "prlimit64", sc.Arg(2, sc.NE, 0))
+    # the parent-death signal stays as set before the filter
+    flt.add_rule(eperm, "prctl", sc.Arg(0, sc.EQ, _PR_SET_PDEATHSIG))
     flt.load()

@@ -1,9 +1,11 @@
 """The restricted namespace model code runs in (worker side).
 
-Builtins are an allowlist (policy.SAFE_BUILTIN_NAMES) plus a restricted
-__import__ that hands out stand-in module objects holding only the allowed,
-public names of each allowed module; the real modules are never reachable by
-name. Output goes to a bounded buffer.
+Builtins are an allowlist (policy.SAFE_BUILTIN_NAMES, with `type` replaced by
+its guarded stand-in) plus a restricted __import__ that hands out stand-in
+module objects holding only the allowed, public names of each allowed module
+(numpy's `ndarray` replaced by its guarded stand-in); the real modules are
+never reachable by name. `np`, `math` and `pi` are in scope without an import
+(policy.PRELUDE). Output goes to a bounded buffer.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import types
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from trajgen.sandbox.guards import SafeNdarray, guarded_names
 from trajgen.sandbox.policy import (
     ALLOWED_MODULES,
     MODULE_DENIED_NAMES,
@@ -23,6 +26,7 @@ from trajgen.sandbox.policy import (
     NUMPY_LINALG_NAMES,
     NUMPY_NAMES,
     NUMPY_RANDOM_NAMES,
+    PRELUDE,
     SAFE_BUILTIN_NAMES,
 )
 
@@ -46,7 +50,8 @@ class BoundedOutput:
         self.dropped = 0
 
     def write(self, text: object) -> int:
-        s = text if isinstance(text, str) else str(text)
+        # str.__str__ gives a plain copy: a str subclass's own __len__ or __getitem__ may lie
+        s = str.__str__(text) if isinstance(text, str) else str.__str__(str(text))
         room = self.limit - self._kept
         if room <= 0:
             self.dropped += len(s)
@@ -87,6 +92,8 @@ def _stand_in(name: str, module: types.ModuleType, children: Mapping[str, Any]) 
         if only is not None and attr not in only:
             continue
         value = children.get(f"{name}.{attr}", getattr(module, attr))
+        if name == "numpy" and attr == "ndarray":
+            value = SafeNdarray
         if isinstance(value, types.ModuleType) and f"{name}.{attr}" not in children:
             continue
         setattr(stand_in, attr, value)
@@ -154,8 +161,11 @@ def make_namespace(
 ) -> dict[str, Any]:
     """A fresh globals dict: restricted builtins, the API proxies, nothing else."""
     safe: dict[str, Any] = {n: getattr(builtins, n) for n in SAFE_BUILTIN_NAMES}
+    safe.update(guarded_names())
     safe["__import__"] = _make_import(modules)
     safe["__build_class__"] = builtins.__build_class__
     namespace: dict[str, Any] = {"__builtins__": safe, "__name__": "__main__", "__doc__": None}
+    for name, (module, attr) in PRELUDE.items():
+        namespace[name] = getattr(modules[module], attr) if attr else modules[module]
     namespace.update(api)
     return namespace

@@ -5,6 +5,8 @@ and scalars become lists and Python numbers (a (N, 4) pose array arrives as a
 list of N lists of 4 floats); tuples become lists. Anything else is refused
 with a TypeError naming the type. Size and depth are bounded before anything
 large is built, so a 10^7-pose array is refused without converting it.
+Subclasses of str, int, float, list, tuple and dict are read through the base
+type's own methods, so a __len__, __iter__ or __str__ that lies changes nothing.
 """
 
 from __future__ import annotations
@@ -52,14 +54,15 @@ def _convert(value: object, budget: _Budget, depth: int) -> Any:
     if value is None or isinstance(value, bool):
         return value
     if isinstance(value, int):
-        if value.bit_length() > _MAX_INT_BITS:
-            raise PlainDataError(f"integer too large ({value.bit_length()} bits)")
-        return int(value)
+        bits = int.bit_length(value)
+        if bits > _MAX_INT_BITS:
+            raise PlainDataError(f"integer too large ({bits} bits)")
+        return int.__int__(value)
     if isinstance(value, float):
-        return float(value)
+        return float.__float__(value)
     if isinstance(value, str):
-        budget.take(len(value) // 16)
-        return str(value)
+        budget.take(str.__len__(value) // 16)
+        return str.__str__(value)
     if isinstance(value, np.ndarray):
         if value.dtype.kind not in "biuf":
             if value.dtype.kind == "O":
@@ -72,16 +75,22 @@ def _convert(value: object, budget: _Budget, depth: int) -> Any:
             return value.item()
         raise PlainDataError(f"numpy values of type {type(value).__name__} are not supported")
     if isinstance(value, list | tuple):
-        budget.take(len(value))
-        return [_convert(v, budget, depth + 1) for v in value]
+        if isinstance(value, list):
+            budget.take(list.__len__(value))
+            items: list[Any] | tuple[Any, ...] = list.copy(value)
+        else:
+            budget.take(tuple.__len__(value))
+            items = tuple.__getitem__(value, slice(None))
+        return [_convert(v, budget, depth + 1) for v in items]
     if isinstance(value, dict):
         out: dict[str, Any] = {}
-        for k, v in value.items():
+        for k, v in dict.items(value):
             if not isinstance(k, str):
                 raise PlainDataError(
                     f"dict keys must be strings, got {type(k).__name__} {_short_repr(k)}"
                 )
-            out[str(k)] = _convert(v, budget, depth + 1)
+            budget.take(str.__len__(k) // 16)
+            out[str.__str__(k)] = _convert(v, budget, depth + 1)
         return out
     raise PlainDataError(
         f"values of type {type(value).__name__} cannot be passed; use numbers, strings, "

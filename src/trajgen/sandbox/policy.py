@@ -12,16 +12,26 @@ importlib, inspect, gc, traceback, signal, threading (they reach the machine or
 the interpreter); operator (attrgetter and methodcaller fetch attributes by
 string); string (Formatter.get_field does too); typing (get_type_hints evaluates
 strings with the real builtins); json, re and dataclasses (not needed, and
-dataclasses runs exec).
+dataclasses runs exec). Within allowed modules, MODULE_DENIED_NAMES removes what
+reaches attributes by a name given at run time (functools.update_wrapper and
+wraps, singledispatch) or process-wide tables (copy.dispatch_table). The audit
+behind these lists (every allowed module, builtin and method that takes an
+attribute name, a class namespace or a raw buffer): getattr/setattr/vars are
+forbidden names; hasattr only answers a bool; str.format/format_map run only on
+a literal template without attribute or index fields (check.py); type() with a
+namespace and np.ndarray with a buffer are replaced by stand-ins (guards.py);
+ndarray.resize may not skip its reference check (check.py).
 """
 
 from __future__ import annotations
 
 __all__ = [
     "ALLOWED_DUNDER_DEFS",
+    "ALLOWED_DUNDER_READS",
     "ALLOWED_MODULES",
     "ALLOWED_PRIVATE_ATTRIBUTES",
     "DENIED_ATTRIBUTES",
+    "DENIED_HINTS",
     "FORBIDDEN_NAMES",
     "MODULE_DENIED_NAMES",
     "MODULE_ONLY_NAMES",
@@ -29,6 +39,7 @@ __all__ = [
     "NUMPY_LINALG_NAMES",
     "NUMPY_NAMES",
     "NUMPY_RANDOM_NAMES",
+    "PRELUDE",
     "SAFE_BUILTIN_NAMES",
 ]
 
@@ -60,6 +71,20 @@ MODULE_DENIED_NAMES: dict[str, frozenset[str]] = {
     # SystemRandom reads the OS entropy device; harmless, but nothing needs it.
     "random": frozenset({"SystemRandom"}),
     "collections": frozenset({"abc"}),
+    # update_wrapper/wraps get and set attributes by names given at run time;
+    # singledispatch's register() evaluates string annotations with eval.
+    "functools": frozenset({"update_wrapper", "wraps", "singledispatch", "singledispatchmethod"}),
+    # the process-wide copyreg table: writing it changes how every object is copied
+    "copy": frozenset({"dispatch_table"}),
+}
+
+# Names in scope in every block without an import, as the paper's system had them
+# (published replies use np.linspace and math.sin without importing): name -> (module, attribute
+# or "" for the module itself).
+PRELUDE: dict[str, tuple[str, str]] = {
+    "np": ("numpy", ""),
+    "math": ("math", ""),
+    "pi": ("math", "pi"),
 }
 
 SAFE_BUILTIN_NAMES: tuple[str, ...] = (
@@ -78,6 +103,16 @@ SAFE_BUILTIN_NAMES: tuple[str, ...] = (
     "StopIteration", "SystemExit", "TimeoutError", "TypeError", "UnboundLocalError",
     "ValueError", "ZeroDivisionError", "Warning", "UserWarning", "RuntimeWarning",
     "DeprecationWarning",
+    # the rest of the standard hierarchy, so `except OSError:` is not a NameError
+    "OSError", "IOError", "EnvironmentError", "FileNotFoundError", "FileExistsError",
+    "PermissionError", "IsADirectoryError", "NotADirectoryError", "InterruptedError",
+    "BlockingIOError", "ChildProcessError", "ProcessLookupError", "ConnectionError",
+    "BrokenPipeError", "ConnectionAbortedError", "ConnectionRefusedError",
+    "ConnectionResetError", "BufferError", "ReferenceError", "StopAsyncIteration",
+    "SyntaxError", "IndentationError", "TabError", "SystemError", "UnicodeError",
+    "UnicodeDecodeError", "UnicodeEncodeError", "UnicodeTranslateError", "ExceptionGroup",
+    "BaseExceptionGroup", "FutureWarning", "PendingDeprecationWarning", "SyntaxWarning",
+    "ImportWarning", "UnicodeWarning", "BytesWarning", "ResourceWarning", "EncodingWarning",
 )  # fmt: skip
 
 # Names model code may never mention, whatever they are bound to.
@@ -103,14 +138,35 @@ DENIED_ATTRIBUTES: frozenset[str] = frozenset(
         # numpy (and anything else) reaching memory, pickle or files
         "ctypes", "ctypeslib", "cffi", "tofile", "fromfile", "dump", "dumps", "load",
         "loads", "save", "savez", "savez_compressed", "savetxt", "loadtxt", "genfromtxt",
-        "memmap", "lib", "format_parser",
+        "memmap", "lib", "format_parser", "capsule", "frombuffer", "as_strided",
+        "stride_tricks",
+        # attribute access by a name given at run time (see MODULE_DENIED_NAMES)
+        "update_wrapper", "wraps", "singledispatch", "singledispatchmethod", "attrgetter",
+        "methodcaller", "dispatch_table", "cell_contents",
     }
 )  # fmt: skip
+
+# Why a denied attribute is denied, and what to do instead (shown to the model).
+DENIED_HINTS: dict[str, str] = {
+    "update_wrapper": "it copies attributes by names given at run time; write the wrapper "
+    "without it",
+    "wraps": "it copies attributes by names given at run time; write the decorator without it",
+    "singledispatch": "it evaluates annotations as code; dispatch with isinstance instead",
+    "singledispatchmethod": "it evaluates annotations as code; dispatch with isinstance instead",
+    "attrgetter": "it reads attributes by name; use a lambda",
+    "methodcaller": "it calls methods by name; use a lambda",
+    "frombuffer": "it reads raw memory; use np.array",
+    "as_strided": "it reads memory outside the array; use slicing, np.tile or np.repeat",
+    "stride_tricks": "it reads memory outside the array; use slicing, np.tile or np.repeat",
+}
 
 # Single-underscore attributes with a public meaning (namedtuple's API).
 ALLOWED_PRIVATE_ATTRIBUTES: frozenset[str] = frozenset(
     {"_asdict", "_replace", "_fields", "_make", "_field_defaults"}
 )
+
+# Dunder attributes a model may read: names of classes and functions carry nothing host-side.
+ALLOWED_DUNDER_READS: frozenset[str] = frozenset({"__name__"})
 
 # Dunder methods a model may define in its own classes.
 ALLOWED_DUNDER_DEFS: frozenset[str] = frozenset(

@@ -5,13 +5,18 @@ unpickling would run its code. Each frame is a 4-byte big-endian length and a
 UTF-8 JSON object with an "op" key. NaN and infinities are allowed (a NaN pose
 must reach the trajectory check to get its proper message).
 
-parent -> worker: {"op": "run", "block": n, "code": str, "cpu_s": int}
+parent -> worker: {"op": "run", "block": n, "code": str}
                   {"op": "reply", "ok": true, "value": plain}
                   {"op": "reply", "ok": false, "type": str, "base": str, "message": str}
 worker -> parent: {"op": "ready", "confinement": {...}}
-                  {"op": "call", "name": str, "args": list, "kwargs": dict, "out": str}
-                  {"op": "done", "out": str, "dropped": int, "error": str|null,
-                   "error_type": str|null}
+                  {"op": "call", "block": n, "name": str, "args": list, "kwargs": dict,
+                   "out": str}
+                  {"op": "done", "block": n, "out": str, "dropped": int, "error": str|null,
+                   "error_type": str|null, "worker_s": float}
+
+The parent never trusts a worker's frame: check_call and check_done refuse
+(ProtocolError) any frame of the wrong block, with fields of the wrong type,
+negative or absurd counts, or an error text longer than a worker ever writes.
 """
 
 from __future__ import annotations
@@ -25,9 +30,12 @@ from typing import Any
 
 __all__ = [
     "HEADER",
+    "MAX_ERROR_CHARS",
     "FrameReader",
     "ProtocolError",
     "WorkerGoneError",
+    "check_call",
+    "check_done",
     "decode",
     "encode",
     "read_frame_blocking",
@@ -142,3 +150,56 @@ def _read_exact(fd: int, n: int) -> bytes:
             raise WorkerGoneError("end of file")
         parts += chunk
     return bytes(parts)
+
+
+MAX_ERROR_CHARS = 8_200
+"""The longest error text a worker sends (it cuts its tracebacks to 8000 characters)."""
+_MAX_TYPE_CHARS = 100
+_MAX_DROPPED = 1 << 50
+
+
+def _is_int(value: object) -> bool:
+    return type(value) is int
+
+
+def _is_number(value: object) -> bool:
+    return type(value) in (int, float)
+
+
+def check_call(message: dict[str, Any], block: int, api: Any) -> None:
+    """Refuse a "call" frame that a correct worker cannot have sent for this block."""
+    name = message.get("name")
+    if message.get("block") != block or not _is_int(message.get("block")):
+        raise ProtocolError(f"a call frame for block {message.get('block')!r} during block {block}")
+    if not isinstance(name, str) or name not in api:
+        raise ProtocolError(f"a call of unknown function {str(name)[:40]!r}")
+    if not isinstance(message.get("args"), list) or not isinstance(message.get("kwargs"), dict):
+        raise ProtocolError(f"a call of {name!r} whose args are not a list and a dict")
+    if not isinstance(message.get("out", ""), str):
+        raise ProtocolError("a call frame whose output is not text")
+
+
+def check_done(message: dict[str, Any], block: int) -> None:
+    """Refuse a "done" frame that a correct worker cannot have sent for this block."""
+    if message.get("block") != block or not _is_int(message.get("block")):
+        raise ProtocolError(f"a done frame for block {message.get('block')!r} during block {block}")
+    if not isinstance(message.get("out", ""), str):
+        raise ProtocolError("a done frame whose output is not text")
+    dropped = message.get("dropped", 0)
+    if not _is_int(dropped) or not 0 <= dropped <= _MAX_DROPPED:
+        raise ProtocolError(f"a done frame with a dropped count of {str(dropped)[:40]}")
+    error, error_type = message.get("error"), message.get("error_type")
+    if (error is None) != (error_type is None):
+        raise ProtocolError("a done frame with an error but no error type, or the reverse")
+    if error is not None:
+        if not isinstance(error, str) or len(error) > MAX_ERROR_CHARS:
+            raise ProtocolError("a done frame whose error is not text of at most 8200 characters")
+        if (
+            not isinstance(error_type, str)
+            or len(error_type) > _MAX_TYPE_CHARS
+            or not error_type.isidentifier()
+        ):
+            raise ProtocolError(f"a done frame with error type {str(error_type)[:40]!r}")
+    worker_s = message.get("worker_s", 0.0)
+    if not _is_number(worker_s) or not 0.0 <= worker_s < 1e7:
+        raise ProtocolError(f"a done frame with worker time {str(worker_s)[:40]}")

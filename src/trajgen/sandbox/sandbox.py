@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib.util
+import inspect
 import io
 import json
 import keyword
@@ -19,6 +20,8 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
+from trajgen.sandbox.budget import BlockLimitError, CallBudget, budget_scope
+from trajgen.sandbox.capture import capture_stdout
 from trajgen.sandbox.check import check_code
 from trajgen.sandbox.plain import PlainDataError, summarize, to_plain
 from trajgen.sandbox.policy import FORBIDDEN_NAMES
@@ -26,6 +29,8 @@ from trajgen.sandbox.protocol import (
     FrameReader,
     ProtocolError,
     WorkerGoneError,
+    check_call,
+    check_done,
     encode,
     write_frame,
 )
@@ -44,8 +49,13 @@ DEFAULT_SANDBOX_LIMITS = SandboxLimits()
 
 _BOOTSTRAP = (
     "import sys, json; sys.path[:0] = json.loads(sys.argv[1]); "
-    "from trajgen.sandbox.worker import main; main(int(sys.argv[2]), int(sys.argv[3]))"
+    "from trajgen.sandbox.worker import main; "
+    "main(int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]))"
 )
+_TMP_PREFIX = "trajgen-sandbox-"
+_STALE_AFTER_S = 60.0
+_CPU_POLL_S = 0.25
+_MAX_ERROR_TEXT = 2000
 _WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 _BUILTIN_BASES = (
     ValueError,
@@ -66,6 +76,25 @@ _RESTART_NOTE = (
     "The Python worker was restarted: every variable, function and import from earlier "
     "blocks is gone, so define what you need again."
 )
+
+
+def clean_stale_dirs(root: str | None = None, older_than_s: float = _STALE_AFTER_S) -> int:
+    """Remove worker directories left by killed parents; returns how many were removed.
+
+    A worker's directory lives only from its creation until the worker has
+    started in it (it is removed at once after), so one older than
+    older_than_s belongs to no live worker.
+    """
+    base = Path(root or tempfile.gettempdir())
+    removed = 0
+    now = time.time()
+    with contextlib.suppress(OSError):
+        for path in base.glob(f"{_TMP_PREFIX}*"):
+            with contextlib.suppress(OSError):
+                if path.is_dir() and now - path.stat().st_mtime > older_than_s:
+                    shutil.rmtree(path)
+                    removed += 1
+    return removed
 
 
 def worker_environment() -> dict[str, str]:
@@ -92,7 +121,8 @@ class _Worker:
     def __init__(self, api_names: list[str], limits: SandboxLimits) -> None:
         to_child_r, self.to_child = os.pipe()
         self.from_child, from_child_w = os.pipe()
-        self.tmpdir = tempfile.mkdtemp(prefix="trajgen-sandbox-")
+        # an empty directory for the worker to start in, removed as soon as it runs there
+        self.tmpdir = tempfile.mkdtemp(prefix=_TMP_PREFIX)
         self.stderr = tempfile.TemporaryFile()  # noqa: SIM115 (closed in kill)
         self.started = time.perf_counter()
         try:
@@ -106,6 +136,7 @@ class _Worker:
                     json.dumps(_search_path()),
                     str(to_child_r),
                     str(from_child_w),
+                    str(os.getpid()),
                 ],
                 env=worker_environment(),
                 cwd=self.tmpdir,
@@ -118,6 +149,7 @@ class _Worker:
         finally:
             os.close(to_child_r)
             os.close(from_child_w)
+            shutil.rmtree(self.tmpdir, ignore_errors=True)
         os.set_blocking(self.to_child, False)
         os.set_blocking(self.from_child, False)
         self.reader = FrameReader(self.from_child, limits.max_message_bytes)
@@ -150,14 +182,7 @@ class _Worker:
             )
         if message.get("op") != "ready":
             raise SandboxError(f"the sandbox worker sent {message.get('op')!r} before 'ready'")
-        info = message.get("confinement") or {}
-        self.confinement = Confinement(
-            seccomp=bool(info.get("seccomp")),
-            landlock_abi=int(info.get("landlock_abi") or 0),
-            dropped_to_uid=info.get("dropped_to_uid"),
-            memory_bytes=int(info.get("memory_bytes") or 0),
-            notes=tuple(str(n) for n in info.get("notes") or ()),
-        )
+        self.confinement = _confinement(message.get("confinement"))
         self.ready_s = time.perf_counter() - self.started
         if limits.require_seccomp and not self.confinement.seccomp:
             raise SandboxError(
@@ -172,6 +197,15 @@ class _Worker:
             self.stderr.seek(0)
             return self.stderr.read(4000).decode("utf-8", "replace").strip() or "(no output)"
         return "(no output)"
+
+    def cpu_s(self) -> float | None:
+        """CPU seconds the worker has used (user + system), None when unknown."""
+        try:
+            raw = Path(f"/proc/{self.proc.pid}/stat").read_bytes()
+            fields = raw.rsplit(b")", 1)[1].split()
+            return (int(fields[11]) + int(fields[12])) / _CLOCK_TICKS
+        except (OSError, IndexError, ValueError):
+            return None
 
     def exit_status(self, wait_s: float = 2.0) -> int | None:
         try:
@@ -190,7 +224,36 @@ class _Worker:
             with contextlib.suppress(OSError):
                 os.close(fd)
         self.stderr.close()
-        shutil.rmtree(self.tmpdir, ignore_errors=True)
+
+
+_CLOCK_TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+
+
+def _confinement(info: object) -> Confinement:
+    """The ready frame's report, refused (SandboxError) when it is not what a worker sends."""
+    if not isinstance(info, dict):
+        raise SandboxError("the sandbox worker's ready frame has no confinement report")
+    uid = info.get("dropped_to_uid")
+    notes = info.get("notes")
+    if (
+        type(info.get("seccomp")) is not bool
+        or type(info.get("landlock_abi")) is not int
+        or type(info.get("memory_bytes")) is not int
+        or not (uid is None or type(uid) is int)
+        or not isinstance(notes, list)
+        or len(notes) > 10
+        or not all(isinstance(n, str) and len(n) < 2000 for n in notes)
+    ):
+        raise SandboxError(
+            f"the sandbox worker's confinement report is malformed: {str(info)[:200]}"
+        )
+    return Confinement(
+        seccomp=info["seccomp"],
+        landlock_abi=info["landlock_abi"],
+        dropped_to_uid=uid,
+        memory_bytes=info["memory_bytes"],
+        notes=tuple(notes),
+    )
 
 
 class _Output:
@@ -227,16 +290,32 @@ class _Output:
 
 def _death_cause(status: int | None, limits: SandboxLimits) -> str:
     if status is None or status >= 0:
-        return f"the worker process exited unexpectedly (status {status})"
+        return (
+            f"the worker process exited unexpectedly (status {status}); the code may not end "
+            "the Python process, so let the block finish or raise an exception"
+        )
     try:
         sig = signal.Signals(-status)
     except ValueError:
         return f"the worker process was killed by signal {-status}"
+    memory_mb = limits.memory_bytes >> 20
     causes = {
-        signal.SIGXCPU: f"the block used more than {limits.cpu_s} s of CPU time",
-        signal.SIGKILL: "the worker process was killed (out of memory or over its limits)",
-        signal.SIGSYS: "the block made a system call the sandbox forbids",
-        signal.SIGXFSZ: "the block tried to write a file",
+        signal.SIGXCPU: f"the block used more than {limits.cpu_s} s of CPU time; compute less "
+        "per block (vectorise with numpy, fewer points)",
+        signal.SIGKILL: f"the worker process was killed: it went over its limits ({memory_mb} MB "
+        f"of memory, {limits.cpu_total_s} s of CPU over the episode); use smaller arrays",
+        signal.SIGSYS: "the block made a system call the sandbox forbids; files, processes, the "
+        "network and signals are not available: compute with the allowed modules and act "
+        "through the API functions only",
+        signal.SIGXFSZ: "the block tried to write a file; files are not available, print "
+        "results instead",
+        signal.SIGSEGV: "the worker process crashed with a memory fault (SIGSEGV), which happens "
+        "when a library is handed memory it does not own (raw buffers, strides, resized "
+        "arrays); build arrays with np.array, np.zeros or np.linspace and use plain indexing",
+        signal.SIGBUS: "the worker process crashed with a memory fault (SIGBUS); build arrays "
+        "with np.array, np.zeros or np.linspace and use plain indexing",
+        signal.SIGABRT: "the worker process aborted inside a library (SIGABRT); simplify the "
+        "computation that ran last",
     }
     return causes.get(sig, f"the worker process crashed ({sig.name})")
 
@@ -279,6 +358,7 @@ class Sandbox:
             if not callable(handler):
                 raise TypeError(f"API handler for {name!r} is not callable: {handler!r}")
         self._api = dict(api)
+        self._signatures = {name: _signature(h) for name, h in api.items()}
         self._limits = limits
         self._capture = capture_handler_print
         self._worker: _Worker | None = None
@@ -293,6 +373,8 @@ class Sandbox:
         if self._closed:
             raise SandboxError("this Sandbox is closed")
         if self._worker is None:
+            if self.restarts == 0:
+                clean_stale_dirs()
             self._worker = _Worker(list(self._api), self._limits)
         if wait:
             self._ready()
@@ -372,91 +454,78 @@ class Sandbox:
 
     def _run_in(self, worker: _Worker, block: int, code: str, t0: float) -> BlockResult:
         limits = self._limits
-        output = _Output(limits.max_output_chars)
-        calls: list[CallRecord] = []
-        in_handlers = 0.0
-        start = time.monotonic()
+        state = _BlockState(id(self), block, limits)
 
         def finish_dead(error_type: str, cause: str) -> BlockResult:
             self.restart()
-            text, truncated = output.text(0)
+            text, truncated = state.output.text(0)
             error = f"{error_type}: block {block}: {cause}. {_RESTART_NOTE}\n"
             return BlockResult(
-                block, text, error, error_type, tuple(calls), _since(t0), True, truncated
-            )
+                block, text, error, error_type, tuple(state.calls), _since(t0), True, truncated,
+                state.meta(),
+            )  # fmt: skip
 
         try:
-            worker.send(
-                {"op": "run", "block": block, "code": code, "cpu_s": limits.cpu_s},
-                deadline=time.monotonic() + 5.0,
-            )
+            worker.send({"op": "run", "block": block, "code": code}, time.monotonic() + 5.0)
+            cpu0 = worker.cpu_s()
             while True:
-                deadline = start + limits.timeout_s + in_handlers
-                message = worker.reader.read(deadline)
+                now = time.monotonic()
+                until = state.stop_at()
+                message = worker.reader.read(min(until, now + _CPU_POLL_S))
                 if message is None:
-                    return finish_dead(
-                        "TimeoutError",
-                        f"stopped after running for {limits.timeout_s:g} s (the limit per "
-                        "block; time inside API calls is not counted)",
-                    )
+                    cpu = worker.cpu_s()
+                    if cpu is not None and cpu0 is not None and cpu - cpu0 > limits.cpu_s:
+                        return finish_dead("WorkerCrash", _death_cause(-signal.SIGXCPU, limits))
+                    if time.monotonic() >= until:
+                        return finish_dead("TimeoutError", state.timeout_cause())
+                    continue
                 op = message.get("op")
-                output.add(str(message.get("out") or ""))
                 if op == "call":
-                    h0 = time.monotonic()
-                    reply = self._handle_call(message, output, calls)
-                    in_handlers += time.monotonic() - h0
+                    check_call(message, block, self._api)
+                    state.output.add(message.get("out", ""))
+                    reply = self._handle_call(message, state)
                     worker.send(reply, deadline=time.monotonic() + 5.0)
                 elif op == "done":
-                    text, truncated = output.text(int(message.get("dropped") or 0))
+                    check_done(message, block)
+                    state.output.add(message.get("out", ""))
+                    text, truncated = state.output.text(message.get("dropped", 0))
                     error = message.get("error")
-                    error_type = message.get("error_type")
+                    meta = state.meta() | {"worker_s": float(message.get("worker_s", 0.0))}
                     return BlockResult(
-                        block,
-                        text,
-                        str(error) if error is not None else None,
-                        str(error_type) if error_type is not None else None,
-                        tuple(calls),
-                        _since(t0),
-                        False,
-                        truncated,
-                        {
-                            "worker_s": float(message.get("worker_s") or 0.0),
-                            "handlers_s": in_handlers,
-                        },
-                    )
+                        block, text, error, message.get("error_type"), tuple(state.calls),
+                        _since(t0), False, truncated, meta,
+                    )  # fmt: skip
                 else:
-                    raise ProtocolError(f"unexpected message {op!r}")
+                    raise ProtocolError(f"unexpected message {str(op)[:40]!r}")
         except WorkerGoneError:
             status = worker.exit_status()
             return finish_dead("WorkerCrash", _death_cause(status, limits))
         except (ProtocolError, TimeoutError) as exc:
-            return finish_dead("WorkerCrash", f"the worker broke the protocol ({exc})")
+            return finish_dead(
+                "WorkerCrash",
+                f"the worker sent a frame the sandbox does not accept ({exc}), so it was "
+                "replaced; this happens only when code reaches past the sandbox's Python layers",
+            )
         except BaseException:
             self._discard_worker()
             raise
 
-    def _handle_call(
-        self, message: dict[str, Any], output: _Output, calls: list[CallRecord]
-    ) -> dict[str, Any]:
-        name = message.get("name")
-        args = message.get("args")
-        kwargs = message.get("kwargs")
-        if (
-            not isinstance(name, str)
-            or name not in self._api
-            or not isinstance(args, list)
-            or not isinstance(kwargs, dict)
-            or not all(isinstance(k, str) and k.isidentifier() for k in kwargs)
-        ):
-            raise ProtocolError(f"malformed call of {str(name)[:40]!r}")
+    def _handle_call(self, message: dict[str, Any], state: _BlockState) -> dict[str, Any]:
+        name: str = message["name"]
+        args: list[Any] = message["args"]
+        kwargs: dict[str, Any] = message["kwargs"]
+        refusal = state.refusal(name)
+        if refusal is not None:
+            return _error_reply(refusal)
         printed = io.StringIO()
-        h0 = time.perf_counter()
+        h0 = time.monotonic()
         error: str | None = None
         reply: dict[str, Any]
         result = "None"
         try:
-            redirect = contextlib.redirect_stdout(printed) if self._capture else _null()
-            with redirect:
+            _bind(name, self._signatures[name], args, kwargs)
+            capture = capture_stdout(printed) if self._capture else contextlib.nullcontext()
+            with capture, budget_scope(state.budget):
                 value = self._api[name](*args, **kwargs)
             if isinstance(value, Reply):
                 printed.write(value.text)
@@ -470,27 +539,134 @@ class Sandbox:
             result = summarize(plain)
             reply = {"op": "reply", "ok": True, "value": plain}
         except Exception as exc:
-            base = next((b.__name__ for b in _BUILTIN_BASES if isinstance(exc, b)), "Exception")
-            error = f"{type(exc).__name__}: {exc}"
-            reply = {
-                "op": "reply",
-                "ok": False,
-                "type": type(exc).__name__,
-                "base": base,
-                "message": str(exc),
-            }
+            reply = _error_reply(exc)
+            error = f"{reply['type']}: {reply['message']}"
+        state.handler_ended(h0)
         text = printed.getvalue()
         if text:
-            output.add(text if text.endswith("\n") else text + "\n")
-        calls.append(
-            CallRecord(name, tuple(args), dict(kwargs), result, error, time.perf_counter() - h0)
-        )
+            state.output.add(text if text.endswith("\n") else text + "\n")
+        state.record(name, args, kwargs, result, error, time.monotonic() - h0)
         return reply
 
 
-@contextlib.contextmanager
-def _null() -> Any:
-    yield
+class _BlockState:
+    """One block's bookkeeping in the parent: deadlines, calls, output."""
+
+    def __init__(self, owner: int, block: int, limits: SandboxLimits) -> None:
+        self.limits = limits
+        self.start = time.monotonic()
+        self.budget = CallBudget(
+            owner, block, self.start + limits.block_wall_s, limits.block_wall_s
+        )
+        self.output = _Output(limits.max_output_chars)
+        self.calls: list[CallRecord] = []
+        self.in_handlers = 0.0
+        self.refused = 0
+        self.recorded_items = 0
+        self.out_of_time_at: float | None = None  # when a handler ended past the deadline
+
+    def stop_at(self) -> float:
+        """monotonic s by which the worker must have answered."""
+        own = self.start + self.limits.timeout_s + self.in_handlers
+        if self.out_of_time_at is not None:
+            return min(own, self.out_of_time_at + self.limits.grace_s)
+        return min(own, self.budget.deadline)
+
+    def timeout_cause(self) -> str:
+        if self.out_of_time_at is not None or time.monotonic() >= self.budget.deadline:
+            return (
+                f"stopped after {self.limits.block_wall_s:g} s, the most one block may take "
+                "with the time inside API calls; split long motions over several blocks"
+            )
+        return (
+            f"stopped after running for {self.limits.timeout_s:g} s (the limit per block for "
+            "the code itself; time inside API calls is not counted)"
+        )
+
+    def refusal(self, name: str) -> Exception | None:
+        """Why this call is refused without running its handler, or None."""
+        if time.monotonic() > self.budget.deadline:
+            self.refused += 1
+            self.out_of_time_at = self.out_of_time_at or time.monotonic()
+            return BlockLimitError(
+                f"{name}() was refused: this code block reached its limit of "
+                f"{self.limits.block_wall_s:g} s of wall time (time inside API calls counts); "
+                "end the block and continue in the next one"
+            )
+        if len(self.calls) >= self.limits.max_calls:
+            self.refused += 1
+            return BlockLimitError(
+                f"{name}() was refused: this code block already made {self.limits.max_calls} "
+                "API calls, the most one block may; pass many poses to one execute_trajectory "
+                "call instead of calling in a loop"
+            )
+        return None
+
+    def handler_ended(self, started: float) -> None:
+        now = time.monotonic()
+        self.in_handlers += now - started
+        if now > self.budget.deadline and self.out_of_time_at is None:
+            self.out_of_time_at = now
+
+    def record(
+        self, name: str, args: list[Any], kwargs: dict[str, Any], result: str,
+        error: str | None, duration_s: float,
+    ) -> None:  # fmt: skip
+        size = _count_items(args) + _count_items(kwargs)
+        if self.recorded_items + size > self.limits.max_record_items:
+            args = [summarize(a) for a in args]
+            kwargs = {k[:100]: summarize(v) for k, v in kwargs.items()}
+            size = len(args) + len(kwargs)
+        self.recorded_items += size
+        self.calls.append(CallRecord(name, tuple(args), kwargs, result, error, duration_s))
+
+    def meta(self) -> dict[str, float]:
+        return {"handlers_s": self.in_handlers, "refused_calls": float(self.refused)}
+
+
+def _count_items(value: Any) -> int:
+    if isinstance(value, list):
+        return 1 + sum(_count_items(v) for v in value)
+    if isinstance(value, dict):
+        return 1 + sum(_count_items(v) for v in value.values())
+    if isinstance(value, str):
+        return 1 + len(value) // 16
+    return 1
+
+
+def _error_reply(exc: Exception) -> dict[str, Any]:
+    base = next((b.__name__ for b in _BUILTIN_BASES if isinstance(exc, b)), "Exception")
+    message = str(exc)
+    if len(message) > _MAX_ERROR_TEXT:
+        message = message[:_MAX_ERROR_TEXT] + " ..."
+    return {
+        "op": "reply", "ok": False, "type": type(exc).__name__, "base": base, "message": message,
+    }  # fmt: skip
+
+
+def _signature(handler: Callable[..., Any]) -> inspect.Signature | None:
+    try:
+        return inspect.signature(handler)
+    except (TypeError, ValueError):
+        return None
+
+
+def _bind(
+    name: str, signature: inspect.Signature | None, args: list[Any], kwargs: dict[str, Any]
+) -> None:
+    """Refuse arguments the handler does not take, in the model's terms (no self, no classes)."""
+    if signature is None:
+        return
+    try:
+        signature.bind(*args, **kwargs)
+    except TypeError as exc:
+        params = ", ".join(
+            ("*" if p.kind is p.VAR_POSITIONAL else "**" if p.kind is p.VAR_KEYWORD else "")
+            + p.name
+            + ("=..." if p.default is not p.empty else "")
+            for p in signature.parameters.values()
+        )
+        raise TypeError(f"{name}(): {exc} (call it as {name}({params}))") from None
 
 
 def _since(t0: float) -> float:

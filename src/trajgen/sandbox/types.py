@@ -37,9 +37,16 @@ class Confinement:
 class SandboxLimits:
     """Limits for one episode's worker.
 
-    timeout_s: wall-clock seconds a block may run, not counting time spent
-    inside API handlers in the parent; past it the worker is killed and a fresh
-    one takes over (the namespace is lost). cpu_s: CPU seconds per block.
+    timeout_s: wall-clock seconds the block's own code may run, not counting
+    time inside API handlers in the parent; past it the worker is killed and a
+    fresh one takes over (the namespace is lost). block_wall_s: wall-clock
+    seconds of the whole block, time inside API handlers included: a handler
+    past it stops (BlockLimitError in the model's code, see budget.py), later
+    calls are refused, and a worker still running grace_s after that is killed.
+    grace_s: s the block's code gets to end after its time is up. max_calls:
+    API calls one block may make (later ones are refused). max_record_items:
+    values of call arguments kept in one block's CallRecords (later calls keep
+    a summary). cpu_s: CPU seconds per block (enforced by the parent).
     cpu_total_s: CPU seconds over a worker's life (hard limit). memory_bytes:
     the worker's address-space limit. max_output_chars: printed characters kept
     per block (the rest is counted and dropped). max_code_chars: largest block.
@@ -50,6 +57,10 @@ class SandboxLimits:
     """
 
     timeout_s: float = 10.0
+    block_wall_s: float = 120.0
+    grace_s: float = 1.0
+    max_calls: int = 1000
+    max_record_items: int = 200_000
     cpu_s: int = 10
     cpu_total_s: int = 600
     memory_bytes: int = 1 << 30
@@ -62,7 +73,10 @@ class SandboxLimits:
 
     def __post_init__(self) -> None:
         positive = {
-            "timeout_s": self.timeout_s, "cpu_s": self.cpu_s, "cpu_total_s": self.cpu_total_s,
+            "timeout_s": self.timeout_s, "block_wall_s": self.block_wall_s,
+            "grace_s": self.grace_s, "max_calls": self.max_calls,
+            "max_record_items": self.max_record_items,
+            "cpu_s": self.cpu_s, "cpu_total_s": self.cpu_total_s,
             "memory_bytes": self.memory_bytes, "max_output_chars": self.max_output_chars,
             "max_code_chars": self.max_code_chars, "max_call_items": self.max_call_items,
             "max_message_bytes": self.max_message_bytes,
@@ -95,7 +109,9 @@ class CallRecord:
     """One API call a block made.
 
     args, kwargs: the plain data the handler received (numpy arrays arrive as
-    lists). result: a short summary of the returned value. error:
+    lists); once a block's calls have recorded SandboxLimits.max_record_items
+    values, a later call's args hold one summary string each and kwargs their
+    summaries. result: a short summary of the returned value. error:
     "Type: message" when the handler raised, else None. duration_s: time in
     the handler.
     """

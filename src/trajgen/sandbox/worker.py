@@ -14,13 +14,19 @@ import signal
 import sys
 import time
 import traceback
+import types
 from collections.abc import Callable
 from typing import Any
 
 from trajgen.sandbox import confine
 from trajgen.sandbox.namespace import BoundedOutput, build_modules, make_namespace
 from trajgen.sandbox.plain import PlainDataError, to_plain
-from trajgen.sandbox.protocol import encode, read_frame_blocking, write_frame
+from trajgen.sandbox.protocol import (
+    WorkerGoneError,
+    encode,
+    read_frame_blocking,
+    write_frame,
+)
 
 __all__ = ["main"]
 
@@ -48,6 +54,24 @@ class ApiError(Exception):
     """Base of the exceptions re-raised in model code for failed API calls."""
 
 
+_PARENT_GONE_EXIT = 70
+
+
+def _proxy_template(call: Callable[[str, tuple[Any, ...], dict[str, Any]], Any], name: str) -> Any:
+    def proxy(*args: Any, **kwargs: Any) -> Any:
+        return call(name, args, kwargs)
+
+    return proxy
+
+
+def make_proxy(call: Callable[[str, tuple[Any, ...], dict[str, Any]], Any], name: str) -> Any:
+    """An API function for model code whose globals hold nothing (not this module's)."""
+    inner = _proxy_template(call, name)
+    proxy = types.FunctionType(inner.__code__, {"__builtins__": {}}, name, None, inner.__closure__)
+    proxy.__qualname__ = name
+    return proxy
+
+
 class _Worker:
     def __init__(self, rfd: int, wfd: int, settings: dict[str, Any]) -> None:
         self.rfd = rfd
@@ -55,10 +79,11 @@ class _Worker:
         self.max_items = int(settings["max_call_items"])
         self.output = BoundedOutput(int(settings["max_output_chars"]))
         self.modules = build_modules()
-        api = {name: self._proxy(name) for name in settings["api"]}
+        api = {name: make_proxy(self._call, name) for name in settings["api"]}
         self.namespace = make_namespace(self.modules, api)
         self._error_classes: dict[tuple[str, str], type[Exception]] = {}
         self._in_call = False
+        self._block = 0
 
     def send(self, message: dict[str, Any]) -> None:
         write_frame(self.wfd, encode(message))
@@ -71,44 +96,43 @@ class _Worker:
             self._error_classes[key] = type(safe_name, bases, {"__module__": "builtins"})
         return self._error_classes[key]
 
-    def _proxy(self, name: str) -> Callable[..., Any]:
-        def proxy(*args: Any, **kwargs: Any) -> Any:
-            if self._in_call:
-                raise RuntimeError(f"{name}() cannot be called while another API call runs")
-            try:
-                plain_args = to_plain(list(args), self.max_items)
-                plain_kwargs = to_plain(kwargs, self.max_items)
-            except PlainDataError as exc:
-                raise TypeError(f"{name}(): {exc}") from None
-            self._in_call = True
-            try:
-                self.send(
-                    {
-                        "op": "call",
-                        "name": name,
-                        "args": plain_args,
-                        "kwargs": plain_kwargs,
-                        "out": self.output.take(),
-                    }
-                )
-                reply = read_frame_blocking(self.rfd)
-            finally:
-                self._in_call = False
-            if reply.get("ok"):
-                return reply.get("value")
-            cls = self._error_class(str(reply.get("type")), str(reply.get("base")))
-            raise cls(str(reply.get("message")))
+    def _call(self, name: str, args: tuple[Any, ...], kwargs: dict[str, Any]) -> Any:
+        if self._in_call:
+            raise RuntimeError(f"{name}() cannot be called while another API call runs")
+        try:
+            plain_args = to_plain(list(args), self.max_items)
+            plain_kwargs = to_plain(kwargs, self.max_items)
+        except PlainDataError as exc:
+            raise TypeError(f"{name}(): {exc}") from None
+        self._in_call = True
+        try:
+            self.send(
+                {
+                    "op": "call",
+                    "block": self._block,
+                    "name": name,
+                    "args": plain_args,
+                    "kwargs": plain_kwargs,
+                    "out": self.output.take(),
+                }
+            )
+            reply = read_frame_blocking(self.rfd)
+        except WorkerGoneError:
+            os._exit(_PARENT_GONE_EXIT)  # the parent is gone: nothing may run on
+        finally:
+            self._in_call = False
+        if reply.get("ok"):
+            return reply.get("value")
+        cls = self._error_class(str(reply.get("type")), str(reply.get("base")))
+        raise cls(str(reply.get("message")))
 
-        proxy.__name__ = proxy.__qualname__ = name
-        return proxy
-
-    def run(self, block: int, code: str, cpu_s: int) -> dict[str, Any]:
+    def run(self, block: int, code: str) -> dict[str, Any]:
         filename = f"<block {block}>"
         linecache.cache[filename] = (len(code), None, code.splitlines(True), filename)
         self.output.reset()
+        self._block = block
         sys.stdout = sys.stderr = self.output
         error = error_type = None
-        confine.set_block_cpu_limit(cpu_s)
         try:
             exec(compile(code, filename, "exec"), self.namespace)
         except BaseException as exc:
@@ -117,6 +141,7 @@ class _Worker:
         out = self.output.take()
         return {
             "op": "done",
+            "block": block,
             "out": out,
             "dropped": self.output.dropped,
             "error": error,
@@ -138,9 +163,15 @@ def _format_error(exc: BaseException) -> str:
     return text if len(text) <= 8000 else text[:4000] + "\n...\n" + text[-4000:]
 
 
-def main(rfd: int, wfd: int) -> None:
-    """Worker entry point: settings arrive as the first frame."""
+def main(rfd: int, wfd: int, parent_pid: int | None = None) -> None:
+    """Worker entry point: settings arrive as the first frame.
+
+    parent_pid: the pid that started this worker; the worker dies with it
+    (PR_SET_PDEATHSIG) and exits at once if it is already gone.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if parent_pid is not None:
+        confine.die_with_parent(parent_pid)
     settings = read_frame_blocking(rfd)
     worker = _Worker(rfd, wfd, settings)
     notes: list[str] = []
@@ -181,16 +212,19 @@ def main(rfd: int, wfd: int) -> None:
         }
     )
     while True:
-        message = read_frame_blocking(rfd)
+        try:
+            message = read_frame_blocking(rfd)
+        except WorkerGoneError:
+            os._exit(_PARENT_GONE_EXIT)
         if message["op"] != "run":
             return
         start = time.perf_counter()
-        reply = worker.run(int(message["block"]), str(message["code"]), int(message["cpu_s"]))
+        reply = worker.run(int(message["block"]), str(message["code"]))
         reply["worker_s"] = time.perf_counter() - start
         worker.send(reply)
 
 
 def bootstrap() -> None:
-    """`python -c` entry: argv = [paths_json, rfd, wfd]."""
+    """`python -c` entry: argv = [paths_json, rfd, wfd, parent_pid]."""
     sys.path[:0] = json.loads(sys.argv[1])
-    main(int(sys.argv[2]), int(sys.argv[3]))
+    main(int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]))
