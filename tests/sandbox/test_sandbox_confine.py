@@ -49,6 +49,30 @@ _PROBE = textwrap.dedent(
     attempt("setuid_root", lambda: os.setuid(0))
     attempt("raise_rlimit_of_parent",
             lambda: __import__("resource").prlimit(parent, __import__("resource").RLIMIT_CPU))
+    import ctypes, resource
+    soft, hard = resource.getrlimit(resource.RLIMIT_CPU)
+    results["cpu_hard_equals_soft"] = soft == hard
+    def lower_cpu():  # Python reports setrlimit's EPERM as this ValueError
+        try:
+            resource.setrlimit(resource.RLIMIT_CPU, (soft - 1, hard))
+        except ValueError as exc:
+            raise PermissionError(1, str(exc)) from None
+    attempt("lower_own_cpu_soft_limit", lower_cpu)
+    libc = ctypes.CDLL(None, use_errno=True)
+    def clear_pdeathsig():
+        if libc.prctl(1, 0, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "prctl")
+    attempt("clear_parent_death_signal", clear_pdeathsig)
+    attempt("stat_secret", lambda: os.stat(target))
+    attempt("lstat_secret", lambda: os.lstat(target))
+    def access_secret():  # os.access hides errors as False: ask libc
+        if libc.access(target.encode(), os.R_OK) != 0:
+            raise OSError(ctypes.get_errno(), "access")
+    attempt("access_secret", access_secret)
+    attempt("readlink", lambda: os.readlink("/proc/self/exe"))
+    attempt("statvfs", lambda: os.statvfs("/"))
+    attempt("listxattr", lambda: os.listxattr(target))
+    attempt("getxattr", lambda: os.getxattr(target, "user.x"))
     results["own_pipe_still_works"] = os.write(1, b"") == 0
     print(json.dumps(results))
     """
@@ -78,10 +102,16 @@ def probe(tmp_path_factory: pytest.TempPathFactory) -> dict[str, object]:
     "action",
     ["read_passwd", "read_parent_environ", "write_file", "create_file", "unlink", "mkdir",
      "socket", "unix_socket", "fork", "subprocess", "execv", "kill_parent", "setuid_root",
-     "raise_rlimit_of_parent"],
+     "raise_rlimit_of_parent", "lower_own_cpu_soft_limit", "clear_parent_death_signal",
+     "stat_secret", "lstat_secret", "access_secret", "readlink", "statvfs", "listxattr",
+     "getxattr"],
 )  # fmt: skip
 def test_os_layer_refuses(probe: dict[str, object], action: str) -> None:
     assert str(probe[action]).startswith(("PermissionError", "OSError")), probe[action]
+
+
+def test_hard_limits_equal_soft_ones(probe: dict[str, object]) -> None:
+    assert probe["cpu_hard_equals_soft"] is True
 
 
 def test_os_layer_leaves_files_alone_and_pipes_working(probe: dict[str, object]) -> None:

@@ -8,6 +8,7 @@ boxes over the frames recorded while it acted. It never sees the simulator.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -16,12 +17,12 @@ from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.record import GroundTruth
 from trajgen.perception import Detection, Segmenter, SimSegmenter, detect, format_tracks, track
 from trajgen.robots import SimPanda
-from trajgen.sandbox import Reply
+from trajgen.sandbox import BlockLimitError, Reply, current_budget
 from trajgen.sim import Frame, FrameStream, SceneSpec, World, write_video
 from trajgen.tasks import Task
 from trajgen.trajectory import validate_trajectory
 
-__all__ = ["DETECTION_SIZE", "TRACKING_SIZE", "SimEnvironment"]
+__all__ = ["DETECTION_SIZE", "MAX_BLOCK_SIM_S", "TRACKING_SIZE", "SimEnvironment"]
 
 DETECTION_SIZE = (640, 480)
 """px of the top-down image detect_object segments."""
@@ -29,6 +30,8 @@ TRACKING_SIZE = (320, 240)
 """px of the top-down frames kept for object tracks."""
 VIDEO_SIZE = (480, 360)
 """px of the front-camera video."""
+MAX_BLOCK_SIM_S = 60.0
+"""s of simulated time the API calls of one code block may run the world for (1200 poses)."""
 
 
 class SimEnvironment:
@@ -44,6 +47,7 @@ class SimEnvironment:
         config: EpisodeConfig,
         *,
         segmenter: Segmenter | None = None,
+        max_block_sim_s: float = MAX_BLOCK_SIM_S,
     ) -> None:
         self.task = task
         self.scene = scene
@@ -66,6 +70,10 @@ class SimEnvironment:
         self._queries: list[str] = []
         self._completed = False
         self._attempt_t0 = 0.0
+        self.max_block_sim_s = max_block_sim_s
+        self._block: tuple[int, int] | None = None
+        self._block_sim_t0 = 0.0
+        self.world.add_step_callback(self._block_guard)
 
     # --- the model's API -----------------------------------------------------------
     def api(self) -> Mapping[str, Callable[..., Any]]:
@@ -79,7 +87,36 @@ class SimEnvironment:
             handlers["close_gripper"] = self.close_gripper
         return handlers
 
+    def _block_guard(self, world: World) -> None:
+        """Stop a block's calls mid-motion once its wall or simulated time is used up."""
+        budget = current_budget()
+        if budget is None:
+            return
+        key = (budget.owner, budget.block)
+        if key != self._block:
+            self._block, self._block_sim_t0 = key, world.time
+        if world.time - self._block_sim_t0 > self.max_block_sim_s:
+            raise BlockLimitError(
+                f"the robot was stopped: this code block has moved it for "
+                f"{self.max_block_sim_s:g} s of simulated time, the most one block may; split "
+                "the motion over several code blocks"
+            )
+        if time.monotonic() > budget.deadline:
+            raise BlockLimitError(
+                f"the robot was stopped: this code block reached its limit of "
+                f"{budget.limit_s:g} s of wall time (time inside API calls counts); split the "
+                "motion over several code blocks"
+            )
+
+    def _refuse_after_completion(self, name: str) -> None:
+        if self._completed:
+            raise RuntimeError(
+                f"{name}() was refused: task_completed() was already called, which ends the "
+                "attempt; put task_completed() last, after every motion"
+            )
+
     def detect_object(self, object_name: object) -> Reply:
+        self._refuse_after_completion("detect_object")
         if not isinstance(object_name, str) or not object_name.strip():
             raise ValueError(
                 f"detect_object takes the object's name as a non-empty string, e.g. "
@@ -95,6 +132,7 @@ class SimEnvironment:
         return Reply(value=None, text=result.text)
 
     def execute_trajectory(self, trajectory: object) -> None:
+        self._refuse_after_completion("execute_trajectory")
         if self.config.variant().with_gripper_value:
             self._execute_with_gripper_values(trajectory)
         else:
@@ -116,9 +154,11 @@ class SimEnvironment:
                 start = i
 
     def open_gripper(self) -> None:
+        self._refuse_after_completion("open_gripper")
         self.robot.open_gripper()
 
     def close_gripper(self) -> None:
+        self._refuse_after_completion("close_gripper")
         self.robot.close_gripper()
 
     def task_completed(self) -> None:

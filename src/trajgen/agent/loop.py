@@ -77,9 +77,12 @@ class _Budget:
             return "budget_turns"
         if self.tokens.total >= self.config.max_tokens:
             return "budget_tokens"
-        if time.perf_counter() - self.started >= self.config.max_wall_s:
+        if self.out_of_time():
             return "budget_wall_time"
         return None
+
+    def out_of_time(self) -> bool:
+        return time.perf_counter() - self.started >= self.config.max_wall_s
 
 
 def _ask(
@@ -99,12 +102,19 @@ def _ask(
 
 
 def _run_parts(
-    reply: str, runner: CodeRunner, config: EpisodeConfig, env: Environment, obs: EpisodeObserver
+    reply: str,
+    runner: CodeRunner,
+    config: EpisodeConfig,
+    env: Environment,
+    obs: EpisodeObserver,
+    budget: _Budget,
 ) -> list[BlockRecord]:
     variant = config.variant()
     width = 5 if variant.with_gripper_value else 4
     blocks: list[BlockRecord] = []
     for part in split_reply(reply, code=True, trajectories=variant.output == "numbers"):
+        if budget.out_of_time():
+            break  # the episode's wall budget is spent: no further block starts
         if part.kind == "code":
             block = runner.run_code(part.text)
         else:
@@ -193,7 +203,7 @@ def run_attempts(
             budget.turns += 1
             messages.append(MessageRecord(role="assistant", content=reply))
             obs.reply(reply, len(turns))
-            blocks = _run_parts(reply, runner, config, env, obs)
+            blocks = _run_parts(reply, runner, config, env, obs, budget)
             error = next((b.error for b in blocks if b.error is not None), None)
             if error is not None:
                 failures += 1

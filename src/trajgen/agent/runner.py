@@ -8,7 +8,14 @@ from typing import Any, Literal
 
 from trajgen.agent.record import BlockRecord, CallRecord
 from trajgen.agent.replies import split_reply
-from trajgen.sandbox import BlockResult, Sandbox, SandboxLimits
+from trajgen.sandbox import (
+    BlockLimitError,
+    BlockResult,
+    CallBudget,
+    Sandbox,
+    SandboxLimits,
+    budget_scope,
+)
 from trajgen.sandbox import CallRecord as SandboxCall
 
 __all__ = ["SandboxJudge", "SandboxRunner"]
@@ -48,6 +55,7 @@ class SandboxRunner:
         self._execute = trajectory_handler or api.get("execute_trajectory")
         self.sandbox = Sandbox(api) if limits is None else Sandbox(api, limits)
         self.sandbox.start()
+        self._trajectories = 0
 
     def run_code(self, code: str) -> BlockRecord:
         return block_record(self.sandbox.run(code), code)
@@ -55,11 +63,15 @@ class SandboxRunner:
     def run_trajectory(self, poses: list[list[float]]) -> BlockRecord:
         t0 = time.perf_counter()
         error: str | None = None
+        self._trajectories += 1
+        limit = self.sandbox.limits.block_wall_s
+        budget = CallBudget(id(self), self._trajectories, time.monotonic() + limit, limit)
         try:
             if self._execute is None:
                 raise ValueError("this episode has no execute_trajectory to follow the poses")
-            self._execute(poses)
-        except ValueError as exc:
+            with budget_scope(budget):  # a trajectory is held to a code block's limits
+                self._execute(poses)
+        except (ValueError, BlockLimitError) as exc:
             error = f"{type(exc).__name__}: {exc}\n"
         text = "\n".join(str(p) for p in poses)
         call = CallRecord(

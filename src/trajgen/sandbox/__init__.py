@@ -53,8 +53,20 @@ cannot name them). seccomp is a denylist of known calls; Landlock is absent
 on older kernels (Confinement.landlock_abi says what is in force).
 """
 
+from trajgen.sandbox.budget import (
+    BlockLimitError,
+    CallBudget,
+    budget_scope,
+    check_budget,
+    current_budget,
+)
 from trajgen.sandbox.check import CheckResult, check_code
-from trajgen.sandbox.sandbox import DEFAULT_SANDBOX_LIMITS, Sandbox, worker_environment
+from trajgen.sandbox.sandbox import (
+    DEFAULT_SANDBOX_LIMITS,
+    Sandbox,
+    clean_stale_dirs,
+    worker_environment,
+)
 from trajgen.sandbox.types import (
     BlockResult,
     CallRecord,
@@ -66,7 +78,9 @@ from trajgen.sandbox.types import (
 
 __all__ = [
     "DEFAULT_SANDBOX_LIMITS",
+    "BlockLimitError",
     "BlockResult",
+    "CallBudget",
     "CallRecord",
     "CheckResult",
     "Confinement",
@@ -74,6 +88,10 @@ __all__ = [
     "Sandbox",
     "SandboxError",
     "SandboxLimits",
+    "budget_scope",
+    "check_budget",
     "check_code",
+    "clean_stale_dirs",
+    "current_budget",
     "worker_environment",
 ]

@@ -434,6 +434,10 @@ class Sandbox:
         return None if self._worker is None else self._worker.ready_s
 
     @property
+    def limits(self) -> SandboxLimits:
+        return self._limits
+
+    @property
     def worker_pid(self) -> int | None:
         return None if self._worker is None else self._worker.proc.pid
 

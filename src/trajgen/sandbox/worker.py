@@ -170,8 +170,6 @@ def main(rfd: int, wfd: int, parent_pid: int | None = None) -> None:
     (PR_SET_PDEATHSIG) and exits at once if it is already gone.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if parent_pid is not None:
-        confine.die_with_parent(parent_pid)
     settings = read_frame_blocking(rfd)
     worker = _Worker(rfd, wfd, settings)
     notes: list[str] = []
@@ -184,6 +182,8 @@ def main(rfd: int, wfd: int, parent_pid: int | None = None) -> None:
     os.dup2(devnull, 2)
     os.close(devnull)
     uid = confine.drop_privileges()
+    if parent_pid is not None:  # after the uid change, which clears the parent-death signal
+        confine.die_with_parent(parent_pid)
     memory = int(settings["memory_bytes"])
     confine.set_resource_limits(memory, int(settings["cpu_total_s"]))
     try:

@@ -1,0 +1,273 @@
+"""Limits the parent holds a block to, with real workers: wall time including handlers,
+call counts, bounded records, untrusted frames, per-call output, and no worker or
+directory outliving its parent."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import textwrap
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from trajgen.sandbox import (
+    BlockLimitError,
+    Sandbox,
+    SandboxLimits,
+    check_budget,
+    clean_stale_dirs,
+    current_budget,
+)
+from trajgen.sandbox.protocol import ProtocolError, check_call, check_done
+
+LIMITS = SandboxLimits(timeout_s=2.0, block_wall_s=1.5, grace_s=0.5, memory_bytes=768 << 20)
+
+
+def stepping_handler(steps: list[int]) -> Any:
+    """A handler shaped like a simulated trajectory: many short steps, checking the budget."""
+
+    def execute(n: int) -> str:
+        for i in range(n):
+            check_budget("execute()")
+            time.sleep(0.01)
+            steps.append(i)
+        return f"ran {n}"
+
+    return execute
+
+
+def test_a_long_handler_stops_at_the_blocks_wall_limit_and_the_namespace_survives() -> None:
+    steps: list[int] = []
+    with Sandbox({"execute": stepping_handler(steps)}, LIMITS) as sb:
+        assert sb.run("kept = 1").ok
+        t0 = time.monotonic()
+        result = sb.run("execute(10 ** 6)")
+        took = time.monotonic() - t0
+        assert result.error_type == "BlockLimitError", result.error
+        assert "reached its limit of 1.5 s of wall time" in (result.error or "")
+        assert not result.restarted
+        assert took < LIMITS.block_wall_s + LIMITS.grace_s + 1.0
+        assert 10 < len(steps) < 10**6
+        assert sb.run("print(kept)").output == "1\n"
+
+
+def test_calls_past_the_deadline_are_refused_and_a_block_that_goes_on_is_killed() -> None:
+    with Sandbox({"execute": stepping_handler([])}, LIMITS) as sb:
+        sb.start(wait=True)
+        t0 = time.monotonic()
+        result = sb.run(
+            "while True:\n    try:\n        execute(10 ** 6)\n    except TimeoutError as e:\n"
+            "        last = str(e)\n"
+        )
+        took = time.monotonic() - t0
+    assert result.error_type == "TimeoutError" and result.restarted
+    assert "the most one block may take with the time inside API calls" in (result.error or "")
+    assert took < LIMITS.block_wall_s + LIMITS.grace_s + 1.5
+    assert result.meta["refused_calls"] >= 1
+    assert result.calls[0].error is not None and "BlockLimitError" in result.calls[0].error
+
+
+def test_a_handler_that_ignores_the_budget_still_ends_the_block() -> None:
+    def sleepy() -> None:
+        time.sleep(2.0)
+
+    with Sandbox({"sleepy": sleepy}, LIMITS) as sb:
+        result = sb.run("sleepy()\nsleepy()\n")
+    assert result.error_type == "BlockLimitError"
+    assert "sleepy() was refused" in (result.error or "")
+    assert len(result.calls) == 1  # the second call never ran its handler
+
+
+def test_handlers_see_which_block_they_serve() -> None:
+    seen: list[tuple[int, float]] = []
+
+    def probe() -> None:
+        budget = current_budget()
+        assert budget is not None
+        seen.append((budget.block, budget.left_s()))
+
+    with Sandbox({"probe": probe}, LIMITS) as sb:
+        sb.run("probe()\nprobe()")
+        sb.run("probe()")
+    assert [b for b, _ in seen] == [1, 1, 2]
+    assert all(0 < left <= LIMITS.block_wall_s for _, left in seen)
+    assert current_budget() is None
+
+
+def test_call_records_are_bounded_per_block() -> None:
+    def take(poses: list[list[float]]) -> int:
+        return len(poses)
+
+    limits = SandboxLimits(max_record_items=50_000)
+    with Sandbox({"take": take}, limits) as sb:
+        result = sb.run("for i in range(40):\n    take([[0.0, 0.5, 0.1, 0.0]] * 5000)\n")
+    assert result.ok, result.error
+    assert len(result.calls) == 40
+    full = [c for c in result.calls if isinstance(c.args[0], list)]
+    summarized = [c for c in result.calls if isinstance(c.args[0], str)]
+    assert 1 <= len(full) <= 2 and len(summarized) >= 38
+    assert "list of 5000 lists of 4" in summarized[0].args[0]
+    assert all(c.result == "5000" for c in result.calls)
+
+
+def test_handler_prints_are_captured_per_call_not_process_wide(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    stop = threading.Event()
+
+    def chatter() -> None:
+        while not stop.is_set():
+            print("host thread noise")
+            time.sleep(0.001)
+
+    def slow_report() -> None:
+        print("from the handler")
+        time.sleep(0.2)
+
+    thread = threading.Thread(target=chatter)
+    thread.start()
+    try:
+        with Sandbox({"report": slow_report}) as sb:
+            result = sb.run("report()\nreport()")
+    finally:
+        stop.set()
+        thread.join()
+    assert result.output == "from the handler\nfrom the handler\n"
+    assert "host thread noise" in capsys.readouterr().out
+
+
+def test_wrong_arguments_are_reported_in_the_models_terms() -> None:
+    class Host:
+        def open_gripper(self) -> None:
+            pass
+
+    with Sandbox({"open_gripper": Host().open_gripper}) as sb:
+        result = sb.run("open_gripper(1)")
+        after = sb.run("open_gripper(**{'not an identifier': 2})")
+    assert result.error_type == "TypeError"
+    assert "open_gripper(): too many positional arguments" in (result.error or "")
+    assert "Host" not in (result.error or "") and "self" not in (result.error or "")
+    assert after.error_type == "TypeError" and not after.restarted
+    assert "unexpected keyword argument 'not an identifier'" in (after.error or "")
+
+
+FRAMES_OK_DONE = {
+    "op": "done", "block": 3, "out": "", "dropped": 0, "error": None, "error_type": None,
+    "worker_s": 0.1,
+}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"block": 2}, "for block 2 during block 3"),
+        ({"block": "3"}, "for block '3'"),
+        ({"dropped": -5}, "dropped count of -5"),
+        ({"dropped": 1.5}, "dropped count of 1.5"),
+        ({"error": "x" * 15_000_000, "error_type": "ValueError"}, "at most 8200 characters"),
+        ({"error": "boom", "error_type": None}, "an error but no error type"),
+        ({"error": "boom", "error_type": "not a name"}, "error type 'not a name'"),
+        ({"out": ["list"]}, "output is not text"),
+        ({"worker_s": -1.0}, "worker time -1.0"),
+    ],
+)
+def test_forged_done_frames_are_refused(change: dict[str, Any], message: str) -> None:
+    check_done(FRAMES_OK_DONE, 3)
+    with pytest.raises(ProtocolError, match="a done frame") as info:
+        check_done(FRAMES_OK_DONE | change, 3)
+    assert message in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("frame", "message"),
+    [
+        ({"block": 1, "name": "move", "args": [], "kwargs": {}}, "during block 2"),
+        ({"block": 2, "name": "rm", "args": [], "kwargs": {}}, "unknown function 'rm'"),
+        ({"block": 2, "name": "move", "args": {}, "kwargs": {}}, "not a list and a dict"),
+        ({"block": 2, "name": "move", "args": [], "kwargs": {}, "out": 5}, "not text"),
+    ],
+)
+def test_forged_call_frames_are_refused(frame: dict[str, Any], message: str) -> None:
+    check_call({"block": 2, "name": "move", "args": [], "kwargs": {}}, 2, {"move": print})
+    with pytest.raises(ProtocolError, match=message):
+        check_call(frame, 2, {"move": print})
+
+
+_PARENT = textwrap.dedent(
+    """
+    import json, sys, time
+    sys.path.insert(0, sys.argv[1])
+    from trajgen.sandbox import Sandbox, SandboxLimits
+    sb = Sandbox({}, SandboxLimits(timeout_s=600, block_wall_s=600, cpu_s=600))
+    sb.start(wait=True)
+    print(json.dumps({"worker": sb.worker_pid}), flush=True)
+    sb.run("while True:\\n    pass")
+    """
+)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    stat = Path(f"/proc/{pid}/stat")
+    return stat.exists() and stat.read_text().rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def test_the_worker_dies_with_a_killed_parent_and_leaves_no_directory() -> None:
+    src = str(Path(__file__).resolve().parents[2] / "src")
+    parent = subprocess.Popen(
+        [sys.executable, "-c", _PARENT, src], stdout=subprocess.PIPE, text=True,
+        start_new_session=True,
+    )  # fmt: skip
+    try:
+        assert parent.stdout is not None
+        worker = json.loads(parent.stdout.readline())["worker"]
+        time.sleep(0.5)  # the worker is busy in its endless block now
+        assert _alive(worker)
+        # the directory the worker started in is gone while it still runs
+        assert str(Path(f"/proc/{worker}/cwd").readlink()).endswith("(deleted)")
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(timeout=10)
+        deadline = time.monotonic() + 5.0
+        while _alive(worker) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not _alive(worker), "the worker outlived its parent"
+    finally:
+        parent.kill()
+        parent.wait()
+
+
+def test_stale_directories_are_cleaned_when_a_sandbox_starts(tmp_path: Path) -> None:
+    stale = tmp_path / "trajgen-sandbox-left-by-a-killed-parent"
+    fresh = tmp_path / "trajgen-sandbox-just-made"
+    other = tmp_path / "someone-else"
+    for d in (stale, fresh, other):
+        d.mkdir()
+    old = time.time() - 3600
+    os.utime(stale, (old, old))
+    os.utime(other, (old, old))
+    assert clean_stale_dirs(str(tmp_path)) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([fresh.name, other.name])
+
+
+def test_a_sandbox_start_removes_stale_directories_in_the_temp_dir() -> None:
+    stale = Path(tempfile.mkdtemp(prefix="trajgen-sandbox-"))
+    old = time.time() - 3600
+    os.utime(stale, (old, old))
+    with Sandbox({}) as sb:
+        sb.start(wait=True)
+        assert not stale.exists()
+
+
+def test_block_limit_error_is_a_timeout_error() -> None:
+    assert issubclass(BlockLimitError, TimeoutError)
