@@ -1,13 +1,15 @@
 """The functions the model may call, as documented stubs.
 
 Their signatures and docstrings are the single source of the prompt's API section and
-of the sandbox proxies' names and documentation: the runtime binds real
+of the names and keyword arguments the runtime accepts: the runtime binds real
 implementations under the same names; these stubs only describe them and raise if
-called directly.
+called directly. The main prompt's docstrings carry the paper's F2 (what each function
+does) and nothing more.
 """
 
 import inspect
 from collections.abc import Callable, Sequence
+from typing import TypeVar
 
 __all__ = [
     "MAIN_API",
@@ -15,13 +17,17 @@ __all__ = [
     "close_gripper",
     "describe_function",
     "detect_object",
+    "detect_whole_object",
     "execute_trajectory",
+    "finish_task",
     "function_signature",
     "open_gripper",
     "render_api",
     "task_completed",
     "task_failed",
 ]
+
+_F = TypeVar("_F", bound=Callable[..., None])
 
 
 def _unbound(name: str) -> RuntimeError:
@@ -31,37 +37,55 @@ def _unbound(name: str) -> RuntimeError:
     )
 
 
-def detect_object(object_name: str) -> None:
-    """Look for an object, or a part of an object, in the scene and print what was found.
+def _called(name: str) -> Callable[[_F], _F]:
+    """Give a stub the name the model calls it by (two stubs may document one name)."""
 
-    For every instance that matches object_name, prints its position (the centre of its
-    3-D bounding box), its orientation (the direction of its sides as yaw angles) and
-    its dimensions (width, length, height), in metres and radians. Nothing is returned:
-    read the printed values before planning. Call it once for each object or part you
-    need.
+    def rename(fn: _F) -> _F:
+        fn.__name__ = fn.__qualname__ = name
+        return fn
+
+    return rename
+
+
+def detect_object(object_or_object_part: str) -> None:
+    """Print the position, orientation and dimensions of every instance of an object or
+    of an object part found in the scene, in metres and radians. When several objects
+    or parts are needed, call it once for each of them, all before executing any
+    trajectory. Returns nothing.
+    """
+    raise _unbound("detect_object")
+
+
+@_called("detect_object")
+def detect_whole_object(object: str) -> None:
+    """Print the position, orientation and dimensions of every instance of an object
+    found in the scene, in metres and radians. When several objects are needed, call
+    it once for each of them, all before executing any trajectory. Returns nothing.
     """
     raise _unbound("detect_object")
 
 
 def execute_trajectory(trajectory: list[list[float]]) -> None:
-    """Move the gripper through the poses of trajectory, in order, at a fixed rate.
-
-    Each pose has the format stated at the top of these instructions. The trajectory is checked
-    before anything moves: a pose outside the workspace, below the table or too far from
-    the previous one is refused with an error naming it, and the robot stays still.
-    Returns nothing.
-    """
+    """Move the end effector through the poses of trajectory, in order. Returns nothing."""
     raise _unbound("execute_trajectory")
 
 
 def open_gripper() -> None:
-    """Open the two fingers fully. Returns nothing."""
+    """Open the gripper. Returns nothing."""
     raise _unbound("open_gripper")
 
 
 def close_gripper() -> None:
-    """Close the two fingers until they hold whatever is between them. Returns nothing."""
+    """Close the gripper. Returns nothing."""
     raise _unbound("close_gripper")
+
+
+@_called("task_completed")
+def finish_task() -> None:
+    """Say that the task is done; call it only once the task has been carried out.
+    Returns nothing.
+    """
+    raise _unbound("task_completed")
 
 
 def task_completed() -> None:
@@ -81,7 +105,7 @@ MAIN_API: tuple[Callable[..., None], ...] = (
     execute_trajectory,
     open_gripper,
     close_gripper,
-    task_completed,
+    finish_task,
 )
 """The functions of the main prompt, in the order the prompt lists them."""
 

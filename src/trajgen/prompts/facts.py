@@ -9,6 +9,26 @@ from trajgen.trajectory import WorkspaceLimits
 
 __all__ = ["RobotFacts"]
 
+_ANGLE_EPS = 1e-3
+"""rad: how close a yaw must be to a multiple of pi/2 to be named by its axis."""
+
+
+def _angle_text(value: float) -> str:
+    """-pi, pi, 0 or the value in rad to 3 decimals."""
+    for k, name in ((-1, "-pi"), (1, "pi")):
+        if abs(value - k * math.pi) < _ANGLE_EPS:
+            return name
+    return f"{value:.3f}"
+
+
+def _finger_axis(yaw: float) -> str:
+    """Which world axis the line through the two fingers is parallel to at yaw (rad)."""
+    if abs(math.sin(yaw)) < _ANGLE_EPS:
+        return "x-axis"
+    if abs(math.cos(yaw)) < _ANGLE_EPS:
+        return "y-axis"
+    return f"line at {yaw:.3f} rad anticlockwise from the x-axis"
+
 
 @dataclass(frozen=True)
 class RobotFacts:
@@ -16,9 +36,12 @@ class RobotFacts:
 
     finger_length_m: length of the fingers below the hand, m. max_opening_m: widest gap
     between the open fingers, m (the widest graspable side). start_pose: [x, y, z, yaw]
-    of the controlled point (midway between the fingertips) at the start, m and rad.
-    workspace: where poses may go. points_per_trajectory: poses in one trajectory at the
-    default speed. table_z_m: height of the table top, m.
+    of the controlled point (midway between the fingertips) at the start, m and rad; at
+    yaw 0 the line through the two fingers is parallel to the x-axis. workspace: where
+    poses may go (its yaw range is the rotation range the prompt states).
+    points_per_trajectory: poses in one trajectory at the default speed (code output).
+    point_spacing_m: m between consecutive poses at the default speed (numbers output).
+    table_z_m: height of the table top, m.
     """
 
     finger_length_m: float
@@ -26,6 +49,7 @@ class RobotFacts:
     start_pose: tuple[float, float, float, float]
     workspace: WorkspaceLimits
     points_per_trajectory: int
+    point_spacing_m: float = 0.01
     table_z_m: float = 0.0
 
     def __post_init__(self) -> None:
@@ -42,6 +66,11 @@ class RobotFacts:
             raise ValueError(
                 f"points_per_trajectory must be >= 2, got {self.points_per_trajectory}"
             )
+        if not 0 < self.point_spacing_m < self.workspace.max_step:
+            raise ValueError(
+                f"point_spacing_m must be in (0, {self.workspace.max_step}) m (the largest "
+                f"step the robot accepts), got {self.point_spacing_m}"
+            )
 
     def placeholders(self) -> dict[str, str]:
         """The values the prompt templates may name ($finger_length, ...), as text."""
@@ -51,7 +80,11 @@ class RobotFacts:
             "max_opening": f"{self.max_opening_m:.3f}",
             "start_position": f"[{x:.3f}, {y:.3f}, {z:.3f}]",
             "start_yaw": f"{yaw:.3f}",
+            "finger_axis": _finger_axis(yaw),
+            "yaw_min": _angle_text(self.workspace.yaw_min),
+            "yaw_max": _angle_text(self.workspace.yaw_max),
             "workspace": self.workspace.describe(),
             "points_per_trajectory": str(self.points_per_trajectory),
+            "point_spacing": f"{self.point_spacing_m:.3f}",
             "table_z": f"{self.table_z_m:.3f}",
         }

@@ -1,4 +1,5 @@
-"""Render the main prompt for a variant: which parts to drop, output and gripper modes."""
+"""Render the main prompt for a variant: which IDs to drop, which additions to add, the
+output and gripper modes; and say which instruction each rendered line carries."""
 
 from __future__ import annotations
 
@@ -9,26 +10,40 @@ from string import Template
 from trajgen.prompts.api import (
     MAIN_API,
     close_gripper,
-    execute_trajectory,
+    detect_object,
+    detect_whole_object,
+    finish_task,
     open_gripper,
     render_api,
 )
 from trajgen.prompts.facts import RobotFacts
-from trajgen.prompts.sections import MAIN_SECTIONS, GripperMode, OutputMode, Part, Section
+from trajgen.prompts.sections import (
+    ADDITIONS,
+    MAIN_SECTIONS,
+    SPEC_IDS,
+    GripperMode,
+    OutputMode,
+    Part,
+    Section,
+)
 
 __all__ = [
     "PromptError",
     "PromptVariant",
+    "RenderedPart",
+    "addition_names",
     "api_functions",
+    "explain_prompt",
     "fill",
-    "part_names",
+    "mode_ids",
     "render_main_prompt",
-    "section_names",
+    "render_parts",
 ]
 
 
 class PromptError(KeyError):
-    """A template names a value that was not supplied, or a variant names no such part."""
+    """A template names a value that was not supplied, or a variant names no such ID,
+    addition or mode."""
 
     def __str__(self) -> str:
         return str(self.args[0])
@@ -49,24 +64,37 @@ def fill(template: str, values: Mapping[str, str], *, where: str) -> str:
         ) from None
 
 
-def section_names(sections: Sequence[Section] = MAIN_SECTIONS) -> tuple[str, ...]:
-    return tuple(s.name for s in sections)
+def addition_names() -> tuple[str, ...]:
+    """trajgen's additions, by name, in the order they are defined."""
+    return tuple(a.name for a in ADDITIONS)
 
 
-def part_names(sections: Sequence[Section] = MAIN_SECTIONS) -> tuple[str, ...]:
-    """Every part name, once, in prompt order."""
-    return tuple(dict.fromkeys(p.name for s in sections for p in s.parts))
+def _in_mode(part: Part, output: OutputMode, gripper: GripperMode) -> bool:
+    return part.output in (None, output) and part.gripper in (None, gripper)
+
+
+def mode_ids(
+    output: OutputMode = "code",
+    gripper: GripperMode = "functions",
+    sections: Sequence[Section] = MAIN_SECTIONS,
+) -> tuple[str, ...]:
+    """The spec IDs the main prompt carries in these modes, in prompt order."""
+    found = {i for s in sections for p in s.parts if _in_mode(p, output, gripper) for i in p.ids}
+    return tuple(i for i in SPEC_IDS if i in found)
 
 
 @dataclass(frozen=True)
 class PromptVariant:
     """A version of the main prompt.
 
-    name: how results refer to it. removed: section or part names left out. headings:
-    print section headings. output: "code" (Python that computes poses) or "numbers"
-    (poses as literal numbers between <trajectory> tags). gripper: "functions"
-    (open_gripper/close_gripper) or "binary" (a fifth pose value). paper_column: the
-    column of the paper's prompt-ablation figure this variant reproduces, if any.
+    name: how results refer to it. removed: spec IDs left out (SPEC_IDS). headings: print
+    section headings. output: "code" (Python that computes poses) or "numbers" (poses as
+    literal numbers between <trajectory> tags, actions as tags; needs gripper "binary").
+    gripper: "functions" (open_gripper/close_gripper) or "binary" (a fifth pose value,
+    1 = open, 0 = closed). additions: names of trajgen's additions switched on
+    (sections.ADDITIONS). paper_column: the column of the paper's prompt-ablation figure
+    this variant reproduces, if any. Removing an ID the prompt of these modes does not
+    carry fails here, when the variant is defined.
     """
 
     name: str
@@ -75,30 +103,53 @@ class PromptVariant:
     headings: bool = True
     output: OutputMode = "code"
     gripper: GripperMode = "functions"
+    additions: tuple[str, ...] = ()
     paper_column: int | None = None
 
     def __post_init__(self) -> None:
-        valid = set(section_names()) | set(part_names())
-        unknown = sorted(set(self.removed) - valid)
-        if unknown:
-            raise PromptError(
-                f"variant {self.name!r} removes unknown section/part {', '.join(unknown)}; "
-                f"sections: {', '.join(section_names())}; parts: {', '.join(part_names())}"
-            )
         if self.output not in ("code", "numbers"):
             raise PromptError(f"output mode {self.output!r}; valid: code, numbers")
         if self.gripper not in ("functions", "binary"):
             raise PromptError(f"gripper mode {self.gripper!r}; valid: functions, binary")
+        if self.output == "numbers" and self.gripper != "binary":
+            raise PromptError(
+                f"variant {self.name!r}: numbers output has no gripper functions; its poses "
+                "carry the gripper state, so it needs gripper='binary'"
+            )
+        carried = mode_ids(self.output, self.gripper)
+        unknown = sorted(set(self.removed) - set(carried))
+        if unknown:
+            raise PromptError(
+                f"variant {self.name!r} removes {', '.join(unknown)}, which the "
+                f"{self.output}/{self.gripper} prompt does not carry; it carries: "
+                f"{', '.join(carried)}"
+            )
+        bad = [a for a in self.additions if a not in addition_names()]
+        if bad or len(set(self.additions)) != len(self.additions):
+            raise PromptError(
+                f"variant {self.name!r} adds {', '.join(bad) or 'an addition twice'}; "
+                f"additions: {', '.join(addition_names())}"
+            )
 
-    def without(self, *names: str, name: str | None = None) -> PromptVariant:
-        """This variant with more sections or parts removed."""
-        removed = self.removed | frozenset(names)
-        label = name or "-".join([self.name, *(f"no_{n}" for n in names)])
+    def without(self, *ids: str, name: str | None = None) -> PromptVariant:
+        """This variant with more spec IDs removed."""
+        label = name or "-".join([self.name, *(f"no_{i}" for i in ids)])
         return replace(
             self,
             name=label,
-            description=f"{self.description}; without {', '.join(names)}",
-            removed=removed,
+            description=f"{self.description}; without {', '.join(ids)}",
+            removed=self.removed | frozenset(ids),
+            paper_column=None,
+        )
+
+    def plus(self, *additions: str, name: str | None = None) -> PromptVariant:
+        """This variant with trajgen's additions switched on (names: ADDITIONS)."""
+        label = name or "+".join([self.name, *additions])
+        return replace(
+            self,
+            name=label,
+            description=f"{self.description}; plus trajgen's {', '.join(additions)}",
+            additions=(*self.additions, *additions),
             paper_column=None,
         )
 
@@ -109,41 +160,91 @@ class PromptVariant:
 
 
 def api_functions(variant: PromptVariant) -> tuple[Callable[..., None], ...]:
-    """The functions the variant's prompt documents (and the runtime should bind)."""
-    drop: set[Callable[..., None]] = set()
+    """The functions the variant's prompt documents, and the runtime binds (in numbers
+    output: the functions its two action tags call)."""
+    detect = detect_object if "P1" not in variant.removed else detect_whole_object
+    chosen: list[Callable[..., None]] = [detect if fn is detect_object else fn for fn in MAIN_API]
     if variant.gripper == "binary":
-        drop |= {open_gripper, close_gripper}
+        chosen = [fn for fn in chosen if fn not in (open_gripper, close_gripper)]
     if variant.output == "numbers":
-        drop.add(execute_trajectory)
-    return tuple(fn for fn in MAIN_API if fn not in drop)
+        chosen = [fn for fn in chosen if fn in (detect, finish_task)]
+    return tuple(chosen)
+
+
+@dataclass(frozen=True)
+class RenderedPart:
+    """One line (or inline continuation) of the rendered prompt and what it carries.
+
+    section: the section's name. ids: spec IDs (empty for an addition or a heading).
+    addition: the addition's name, if it is one. heading: this is a section heading.
+    """
+
+    section: str
+    text: str
+    ids: tuple[str, ...] = ()
+    addition: str | None = None
+    heading: bool = False
+    inline: bool = False
 
 
 def _applies(part: Part, variant: PromptVariant) -> bool:
     return (
-        part.name not in variant.removed
-        and part.output in (None, variant.output)
-        and part.gripper in (None, variant.gripper)
+        _in_mode(part, variant.output, variant.gripper)
+        and not set(part.ids) & variant.removed
+        and (part.only_with is None or part.only_with not in variant.removed)
+        and (part.only_without is None or part.only_without in variant.removed)
     )
 
 
-def _render_section(section: Section, variant: PromptVariant, values: Mapping[str, str]) -> str:
-    lines: list[str] = []
+def _section_parts(
+    section: Section, variant: PromptVariant, values: Mapping[str, str], addition: str | None
+) -> list[RenderedPart]:
+    out: list[RenderedPart] = []
     for part in section.parts:
         if not _applies(part, variant):
             continue
-        if part.name == "api":
-            lines.append(render_api(api_functions(variant)))
-            continue
-        text = fill(part.text, values, where=f"prompt part {section.name}.{part.name}")
-        if part.inline and lines:
-            lines[-1] = f"{lines[-1]} {text}"
+        text = fill(part.text, values, where=f"prompt part {section.name}.{'/'.join(part.ids)}")
+        out.append(RenderedPart(section.name, text, part.ids, addition, inline=part.inline))
+    title = section.title(variant.output)
+    if out and variant.headings and title:
+        out.insert(0, RenderedPart(section.name, f"{title}:", (), addition, True))
+    return out
+
+
+def render_parts(
+    facts: RobotFacts,
+    variant: PromptVariant | None = None,
+    *,
+    sections: Iterable[Section] = MAIN_SECTIONS,
+) -> list[RenderedPart]:
+    """The prompt for facts in variant's form (default: the paper's), part by part."""
+    chosen = variant or PromptVariant("main", "the full task-agnostic prompt")
+    values = {**facts.placeholders(), "api": render_api(api_functions(chosen))}
+    extra = {a.name: a for a in ADDITIONS if a.name in chosen.additions}
+    out: list[RenderedPart] = []
+    for section in sections:
+        out += _section_parts(section, chosen, values, None)
+        for addition in extra.values():
+            if addition.after == section.name:
+                out += _section_parts(addition.section, chosen, values, addition.name)
+    return out
+
+
+def _join(parts: Sequence[RenderedPart], show: Callable[[RenderedPart], str]) -> str:
+    blocks: list[list[str]] = []
+    current = ""
+    after_text = False
+    for part in parts:
+        if not blocks or part.section != current:
+            blocks.append([])
+            current, after_text = part.section, False
+        lines = blocks[-1]
+        if part.inline and after_text:
+            lines[-1] = f"{lines[-1]} {show(part)}"
         else:
-            lines.append(text)
-    if not lines:
-        return ""
-    if variant.headings and section.heading:
-        lines.insert(0, f"{section.heading}:")
-    return "\n".join(lines)
+            lines.append(show(part))
+        after_text = not part.heading
+    return "\n\n".join("\n".join(lines) for lines in blocks) + "\n"
 
 
 def render_main_prompt(
@@ -153,7 +254,20 @@ def render_main_prompt(
     sections: Iterable[Section] = MAIN_SECTIONS,
 ) -> str:
     """The task-agnostic prompt for facts, in variant's form (default: the full prompt)."""
-    chosen = variant or PromptVariant("main", "the full task-agnostic prompt")
-    values = facts.placeholders()
-    blocks = [_render_section(s, chosen, values) for s in sections if s.name not in chosen.removed]
-    return "\n\n".join(b for b in blocks if b) + "\n"
+    return _join(render_parts(facts, variant, sections=sections), lambda p: p.text)
+
+
+def _mark(part: RenderedPart) -> str:
+    if part.heading:
+        label = f"+{part.addition} heading" if part.addition else "heading"
+    elif part.addition:
+        label = f"addition: {part.addition}"
+    else:
+        label = ",".join(part.ids)
+    return f"[{label}] {part.text}"
+
+
+def explain_prompt(facts: RobotFacts, variant: PromptVariant | None = None) -> str:
+    """The prompt with every line (and inline continuation) marked with the spec IDs it
+    carries, "heading", or "addition: <name>"."""
+    return _join(render_parts(facts, variant), _mark)

@@ -1,11 +1,18 @@
-"""The task-agnostic main prompt as named data: sections made of named parts.
+"""The task-agnostic main prompt as named data: sections made of ID-tagged parts.
 
-A part is one instruction. Its text is a string.Template over the RobotFacts
-placeholders ($finger_length, ...). A part may apply to one output mode ("code" or
-"numbers") or one gripper mode ("functions" or "binary") only; parts sharing a name are
-alternatives for different modes. `inline` parts continue the previous line. The part
-named "api" is generated from the stubs in prompts.api. Section and part names are what
-prompt variants remove.
+Every part of MAIN_SECTIONS carries the IDs of the paper's instructions it states
+(SPEC_IDS: R1..P7 with the sub-IDs ablations remove on their own, e.g. G2f, P5g); the
+prompt for the paper's set-up holds each ID exactly once. A part's text is a
+string.Template over the RobotFacts placeholders ($start_position, ...) and $api. A part
+may apply to one output mode ("code" or "numbers") or one gripper mode ("functions" or
+"binary") only; parts carrying the same ID are that instruction's wording for different
+modes. `only_with` / `only_without` make a part depend on another ID being kept or
+removed (how an ablation rewords what remains). `inline` parts continue the previous
+line.
+
+ADDITIONS are trajgen's own instructions, which the paper's prompt does not contain:
+named sections outside the main prompt, each rendered after its `after` section when a
+variant switches it on, so its effect can be measured.
 """
 
 from __future__ import annotations
@@ -13,30 +20,79 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-__all__ = ["MAIN_SECTIONS", "GripperMode", "OutputMode", "Part", "Section"]
+__all__ = [
+    "ADDITIONS",
+    "MAIN_SECTIONS",
+    "SPEC_IDS",
+    "Addition",
+    "GripperMode",
+    "OutputMode",
+    "Part",
+    "Section",
+]
 
 OutputMode = Literal["code", "numbers"]
 GripperMode = Literal["functions", "binary"]
 
+SPEC_IDS: tuple[str, ...] = (
+    "R1", "R2",
+    "F1", "F2", "F3",
+    "E1", "E2", "E3", "E4", "E5", "E6",
+    "C1", "C2", "C2p",
+    "V1", "V2",
+    "G1", "G2", "G2f", "G2r", "G3", "G3x", "G4", "G5", "G6",
+    "P1", "P2", "P2s", "P3", "P4", "P5", "P5g", "P6", "P6n", "P7",
+)  # fmt: skip
+"""Every instruction ID of the paper's main prompt (PROMPT-SPEC), in prompt order."""
+
 
 @dataclass(frozen=True)
 class Part:
-    """One instruction. output/gripper: the only mode it applies to (None = all)."""
+    """One instruction.
 
-    name: str
+    ids: the spec IDs it carries (empty only in an addition). output / gripper: the only
+    mode it applies to (None = all). only_with / only_without: an ID that must be kept /
+    removed for this wording to apply.
+    """
+
+    ids: tuple[str, ...]
     text: str
     output: OutputMode | None = None
     gripper: GripperMode | None = None
     inline: bool = False
+    only_with: str | None = None
+    only_without: str | None = None
 
 
 @dataclass(frozen=True)
 class Section:
-    """A titled group of parts; heading is printed unless the variant drops headings."""
+    """A titled group of parts; heading is printed unless the variant drops headings
+    (and not at all when none of its parts applies). numbers_heading: the heading in
+    numbers output, when it differs."""
 
     name: str
     heading: str | None
     parts: tuple[Part, ...]
+    numbers_heading: str | None = None
+
+    def title(self, output: OutputMode) -> str | None:
+        return (
+            self.numbers_heading if output == "numbers" and self.numbers_heading else self.heading
+        )
+
+
+@dataclass(frozen=True)
+class Addition:
+    """One of trajgen's additions: a section outside the paper's prompt, placed right
+    after the main section named `after` when a variant switches it on."""
+
+    section: Section
+    after: str
+    description: str
+
+    @property
+    def name(self) -> str:
+        return self.section.name
 
 
 MAIN_SECTIONS: tuple[Section, ...] = (
@@ -45,300 +101,455 @@ MAIN_SECTIONS: tuple[Section, ...] = (
         None,
         (
             Part(
-                "role",
-                "You operate a robot arm with a two-finger gripper. You carry out the task "
-                "you are given by writing Python code that computes a dense sequence of "
-                "end-effector poses, which the robot then follows.",
+                ("R1",),
+                "You control a robot arm by writing Python code. What the code produces is "
+                "the list of end-effector poses the arm then follows, so as to carry out "
+                "the command the user gives you.",
                 output="code",
             ),
             Part(
-                "role",
-                "You operate a robot arm with a two-finger gripper. You carry out the task "
-                "you are given by writing out, as numbers, a dense sequence of end-effector "
-                "poses, which the robot then follows.",
+                ("R1",),
+                "You control a robot arm by writing out, as numbers, the list of "
+                "end-effector poses the arm then follows, so as to carry out the command "
+                "the user gives you.",
                 output="numbers",
             ),
             Part(
-                "pose_format",
-                "Every pose is a list of 4 numbers [x, y, z, yaw]: a position in metres and "
-                "a rotation in radians.",
+                ("R2",),
+                "A pose is four numbers [x, y, z, yaw]: a position in three dimensions and "
+                "one rotation.",
                 gripper="functions",
             ),
             Part(
-                "pose_format",
-                "Every pose is a list of 5 numbers [x, y, z, yaw, gripper]: a position in "
-                "metres, a rotation in radians, and the gripper state, 0 for open and 1 for "
-                "closed, which the gripper takes on when it reaches that pose.",
+                ("R2",),
+                "A pose is five numbers [x, y, z, yaw, gripper]: a position in three "
+                "dimensions, one rotation, and the state of the gripper at that pose.",
                 gripper="binary",
             ),
         ),
     ),
     Section(
         "functions",
-        "FUNCTIONS YOU CAN CALL",
+        "FUNCTIONS",
         (
             Part(
-                "monologue",
-                "Nobody will answer questions while you work: you are in charge, and you "
-                "must reach the final result yourself from the information given here, the "
-                "printed outputs, common sense and general knowledge. You may call these "
-                "Python functions as often as you need:",
+                ("F1",),
+                "You are talking to yourself: nobody will answer any question you ask. "
+                "Reach the final result on your own, from the information given here, "
+                "common sense and general knowledge.",
             ),
-            Part("api", ""),
             Part(
-                "trajectory_tags",
-                "Trajectories are not passed to a function: write each one as described "
-                "below, and it is executed where it appears in your reply.",
+                ("F2",),
+                "You may call these Python functions, as many times as you need:\n$api",
+                output="code",
+            ),
+            Part(
+                ("F2",),
+                "You do not call functions. You act by writing one of these tags in your "
+                "reply:\n"
+                "<detect>name</detect> prints the position, orientation and dimensions of "
+                "every instance of the object or object part called name found in the "
+                "scene, in metres and radians. When several objects or parts are needed, "
+                "write one detect tag for each of them, all before any trajectory.\n"
+                "<task_completed/> says that the task is done; write it only once the task "
+                "has been carried out.",
                 output="numbers",
+                only_with="P1",
             ),
             Part(
-                "detect_all_first",
-                "When several objects or object parts are needed, call detect_object once "
-                "for each of them before executing any trajectory.",
+                ("F2",),
+                "You do not call functions. You act by writing one of these tags in your "
+                "reply:\n"
+                "<detect>name</detect> prints the position, orientation and dimensions of "
+                "every instance of the object called name found in the scene, in metres and "
+                "radians. When several objects are needed, write one detect tag for each of "
+                "them, all before any trajectory.\n"
+                "<task_completed/> says that the task is done; write it only once the task "
+                "has been carried out.",
+                output="numbers",
+                only_without="P1",
             ),
             Part(
-                "stop_after_block",
-                "After each code block, stop writing and wait: the block is run and you are "
-                "shown what it printed, or the error it raised. Only then continue with the "
-                "next step of your plan, using what you were shown.",
+                ("F3",),
+                "Each time you call a function, end your reply there and wait until it has "
+                "run before going on.",
+                output="code",
+            ),
+            Part(
+                ("F3",),
+                "Each time you write an action tag, end your reply there and wait until it "
+                "has been carried out before going on.",
+                output="numbers",
             ),
         ),
     ),
     Section(
-        "workspace",
-        "THE WORKSPACE",
+        "environment",
+        "ENVIRONMENT",
         (
             Part(
-                "frame",
-                "Positions are in metres in a fixed frame: x increases to the right, y "
-                "increases away from the robot (depth), z increases upwards. The table top "
-                "is at z = $table_z.",
+                ("E1",),
+                "Axes: x is horizontal and grows to the right; y is depth and grows away "
+                "from the robot; z is vertical and grows upwards.",
             ),
             Part(
-                "start",
-                "At the start the gripper is at $start_position with yaw $start_yaw, and it "
-                "is open.",
-            ),
-            Part("limits", "Every pose must stay within these limits: $workspace."),
-            Part(
-                "top_down",
-                "The gripper always points straight down at the table. The only rotation "
-                "you control is yaw, the turn about the vertical z-axis, from -pi to pi "
-                "radians.",
+                ("E2",),
+                "At the start the end effector is at $start_position with yaw $start_yaw "
+                "(its rotation), and the gripper is open.",
+                gripper="functions",
             ),
             Part(
-                "rotation_sign",
-                "Positive yaw turns the gripper anticlockwise as seen from above; negative "
-                "yaw turns it clockwise.",
+                ("E2",),
+                "At the start the end effector is at $start_position with yaw $start_yaw "
+                "(its rotation), and the gripper is open: gripper value 1 (0 is closed).",
+                gripper="binary",
             ),
             Part(
-                "fingers",
-                "At yaw 0 the two fingers lie on a line parallel to the x-axis, so the "
-                "gripper closes along x. To grip across a side of an object whose direction "
-                "detect_object reports as the angle theta, use yaw theta.",
+                ("E3",),
+                "The set-up is top-down: the end effector faces down onto a tabletop and "
+                "turns about the z-axis only, from $yaw_min to $yaw_max.",
             ),
             Part(
-                "grasp_width",
-                "The open fingers are at most $max_opening m apart, so an object can only be "
-                "held across a side narrower than that.",
+                ("E4",),
+                "The gripper has two fingers, which are now parallel to the $finger_axis.",
             ),
             Part(
-                "finger_length",
-                "A pose places the point midway between the fingertips. The fingers are "
-                "$finger_length m long: an object can reach at most that far up between them "
-                "before it touches the hand.",
+                ("E5",),
+                "An object can only be grasped across a side shorter than $max_opening m, "
+                "the widest the fingers open.",
+            ),
+            Part(
+                ("E6",),
+                "Rotations are in radians: negative turns clockwise, positive anticlockwise.",
             ),
         ),
     ),
     Section(
         "collision",
-        "AVOIDING COLLISIONS",
+        "COLLISION AVOIDANCE",
         (
             Part(
-                "object_dimensions",
-                "When the task involves more than one object, use the detected widths, "
-                "lengths and heights so that the gripper and anything it carries do not hit "
-                "another object or the table, unless the contact is intended.",
+                ("C1",),
+                "When there are several objects, use their widths, lengths and heights so "
+                "that no object hits another or the tabletop, unless the task needs that "
+                "contact.",
             ),
             Part(
-                "extra_waypoints",
-                "Where it helps, add waypoints and extra sub-trajectories, computed from the "
-                "detected boxes, to keep away from collisions.",
+                ("C2",),
+                "Extra trajectories and waypoints worked out from the detected objects' "
+                "values can help you avoid collisions.",
             ),
             Part(
-                "clear_objects_phrase",
-                "Place them so that the gripper and what it holds clear objects and the tabletop.",
+                ("C2p",),
+                "They can also help you clear objects and the tabletop.",
                 inline=True,
             ),
         ),
     ),
     Section(
-        "speed",
-        "SPEED",
+        "velocity",
+        "VELOCITY",
         (
             Part(
-                "points_per_trajectory",
-                "The robot moves through the poses of a trajectory at a fixed rate, so the "
-                "number of poses sets the speed. At the default speed a trajectory has "
-                "$points_per_trajectory poses.",
-            ),
-            Part(
-                "faster_slower",
-                "For a faster motion use fewer poses over the same path; for a slower one, "
-                "use more.",
-            ),
-        ),
-    ),
-    Section(
-        "writing",
-        "WRITING THE TRAJECTORIES",
-        (
-            Part(
-                "motion_shape",
-                "First describe in words the shape of the motion the task calls for (for "
-                "instance a straight line, an arc, a circle or a back-and-forth wave).",
-            ),
-            Part(
-                "sub_trajectory_steps",
-                "Then break the motion down into a numbered sequence of sub-trajectory "
-                "steps and write this plan out, step by step, before any trajectory. Each "
-                "step at the default speed has at least $points_per_trajectory poses.",
-            ),
-            Part(
-                "reusable_functions",
-                "Write general functions for motions that recur, such as a straight line "
-                "between two poses, and reuse them for different steps; write a new function "
-                "whenever a step needs a new kind of motion. Pass heights, positions and yaw "
-                "in as parameters rather than fixing them inside a function.",
+                ("V1",),
+                "At the default speed a trajectory has $points_per_trajectory points.",
                 output="code",
             ),
             Part(
-                "document_functions",
-                "Document every function you define: each parameter with its type and unit, "
-                "and what it returns.",
-                output="code",
-            ),
-            Part(
-                "yaw_everywhere",
-                "Give the yaw explicitly in every pose, and as a parameter of every function "
-                "that makes poses.",
-                output="code",
-            ),
-            Part(
-                "yaw_everywhere",
-                "Give the yaw explicitly in every pose.",
+                ("V1",),
+                "At the default speed consecutive points of a trajectory are "
+                "$point_spacing m apart.",
                 output="numbers",
             ),
             Part(
-                "numbered_trajectories",
-                "Name the poses of each step after its number in your plan (trajectory_1, "
-                "trajectory_2, ...), so that every planned step has its own variable and none "
-                "is left out.",
+                ("V2",),
+                "To move faster use fewer points; to move slower, use more.",
                 output="code",
             ),
             Part(
-                "chain_steps",
-                "Chain the steps: each sub-trajectory starts exactly where the previous one "
-                "ended, so that the whole motion is continuous.",
-            ),
-            Part(
-                "execute_each_step",
-                "Call execute_trajectory once for each step, right after computing it.",
-                output="code",
-            ),
-            Part(
-                "print_values",
-                "To see a value you computed, print it with print(), rounded to 3 decimal "
-                "places; a bare variable name shows nothing. Do not print whole "
-                "trajectories: they are too long to read.",
-                output="code",
-            ),
-            Part(
-                "code_blocks",
-                "Put all code between ```python and ``` marks; text outside them is not run.",
-                output="code",
-            ),
-            Part(
-                "numbers_only",
-                "Write each trajectory as a literal list of poses, numbers only, between "
-                "<trajectory> and </trajectory> tags, one tagged list per step. Do not use "
-                "Python to compute trajectories: no functions, loops or variables. Calls to "
-                "the functions above go between ```python and ``` marks, one call per line "
-                "with literal arguments, and nothing else.",
+                ("V2",),
+                "To move faster space the points further apart; to move slower, closer together.",
                 output="numbers",
             ),
         ),
     ),
     Section(
-        "planning_detect",
-        "FIRST: WHAT TO LOOK AT",
+        "code_generation",
+        "WHEN WRITING THE CODE",
         (
             Part(
-                "object_part",
-                "If the task concerns a part of an object rather than the whole object (a "
-                "handle, a lid, a rim, a button), say which part the gripper should interact "
-                "with.",
+                ("G1",),
+                "Describe briefly the shape of the motion the task needs.",
             ),
             Part(
-                "detect",
-                "Then call detect_object for every object or part you need.",
+                ("G2",),
+                "You may split the trajectory into steps; at the default speed each step "
+                "has at least $points_per_trajectory points.",
+                output="code",
             ),
             Part(
-                "detect_stop",
-                "Stop after that code block and wait for the printed results.",
+                ("G2",),
+                "You may split the trajectory into steps.",
+                output="numbers",
+            ),
+            Part(
+                ("G2f",),
+                "Define general functions and reuse them for several steps, and define a "
+                "new one whenever a step needs a new kind of motion.",
+                output="code",
                 inline=True,
             ),
-        ),
-    ),
-    Section(
-        "planning_motion",
-        "THEN: PLANNING THE MOTION",
-        (
             Part(
-                "choose_instance",
-                "If several instances of an object were detected, decide in code which one "
-                "the task refers to.",
+                ("G2r",),
+                "Reason step by step before you write any code.",
                 output="code",
+                inline=True,
             ),
             Part(
-                "choose_instance",
-                "If several instances of an object were detected, say which one the task "
-                "refers to.",
+                ("G2r",),
+                "Reason step by step before you write any trajectory.",
+                output="numbers",
+                inline=True,
+            ),
+            Part(
+                ("G3",),
+                "Chain the steps: each one starts where the one before it ended "
+                "(trajectory_2 starts at the end of trajectory_1, and so on).",
+                output="code",
+                only_with="P6n",
+            ),
+            Part(
+                ("G3",),
+                "Chain the steps: each one starts where the one before it ended "
+                "(trajectory 2 starts at the end of trajectory 1, and so on).",
+                output="code",
+                only_without="P6n",
+            ),
+            Part(
+                ("G3",),
+                "Chain the steps: each one starts where the one before it ended (step 2 "
+                "starts at the end of step 1, and so on).",
                 output="numbers",
             ),
             Part(
-                "approach",
-                "Describe how the gripper should best approach the object or part (for "
-                "instance from above its centre, or at one of its edges), judging from its "
-                "dimensions.",
+                ("G3x",),
+                "Call execute_trajectory after each step.",
+                output="code",
+                inline=True,
             ),
             Part(
-                "grasp_pose",
-                "Work out the position and yaw of the gripper for that approach from the "
-                "detected values.",
-            ),
-            Part(
-                "lower_gripper",
-                "In your step-by-step plan, state at which steps the gripper is lowered to "
-                "make contact with an object, and to what height, taking the finger length "
-                "into account.",
-            ),
-            Part(
-                "gripper_actions",
-                "State at which steps the gripper opens or closes, and call open_gripper() or "
-                "close_gripper() between the trajectories at those moments.",
+                ("G4",),
+                "For every function you define, give its parameters, including the "
+                "orientation, and document them.",
+                output="code",
                 gripper="functions",
             ),
             Part(
-                "gripper_actions",
-                "State at which steps the gripper opens or closes, and set the last value of "
-                "every pose to match (0 open, 1 closed).",
+                ("G4",),
+                "For every function you define, give its parameters, including the "
+                "orientation and the gripper state, and document them.",
+                output="code",
                 gripper="binary",
             ),
             Part(
-                "finish",
-                "When every step has been executed, call task_completed().",
+                ("G5",),
+                "To see a value you computed, print it rounded to 3 decimal places; a bare "
+                "variable name shows nothing. Never print a trajectory: it is too long.",
+                output="code",
+            ),
+            Part(
+                ("G6",),
+                "Put code between ```python and ``` marks.",
+                output="code",
+            ),
+            Part(
+                ("G6",),
+                "Write the final trajectory in full, as a Python list of poses between "
+                "<trajectory> and </trajectory> tags: numbers only, no functions, and "
+                "nothing commented out.",
+                output="numbers",
+            ),
+        ),
+        numbers_heading="WHEN WRITING THE TRAJECTORY",
+    ),
+    Section(
+        "planning_1",
+        "INITIAL PLANNING 1",
+        (
+            Part(
+                ("P1",),
+                "If the task concerns a part of an object, say which part the gripper "
+                "would best interact with.",
+            ),
+            Part(
+                ("P2",),
+                "Then detect the objects you need.",
+            ),
+            Part(
+                ("P2s",),
+                "Stop there and wait for the printed detections.",
+                inline=True,
+            ),
+        ),
+    ),
+    Section(
+        "planning_2",
+        "INITIAL PLANNING 2",
+        (
+            Part(
+                ("P3",),
+                "Then, if several instances of an object were found, write code that "
+                "decides which one to use.",
+                output="code",
+            ),
+            Part(
+                ("P3",),
+                "Then, if several instances of an object were found, decide in words which "
+                "one to use.",
+                output="numbers",
+            ),
+            Part(
+                ("P4",),
+                "Then, from the task and the object's dimensions, describe how best to "
+                "approach the object (for example at its midpoint or at one of its edges).",
+            ),
+            Part(
+                ("P5",),
+                "Then write a detailed step-by-step plan of the trajectory.",
+            ),
+            Part(
+                ("P5g",),
+                "Include when to lower the gripper to make contact with the object, where "
+                "the task needs it.",
+                inline=True,
+            ),
+            Part(
+                ("P6",),
+                "Finally carry out the steps one at a time.",
+                output="code",
+            ),
+            Part(
+                ("P6",),
+                "Finally write out the poses of all the steps, one step after the other.",
+                output="numbers",
+            ),
+            Part(
+                ("P6n",),
+                "Name each step's trajectory variable with its number (trajectory_1, "
+                "trajectory_2, ...).",
+                output="code",
+                inline=True,
+            ),
+            Part(
+                ("P7",),
+                "Stop after each code block and wait for it to run before going on.",
+                output="code",
+            ),
+            Part(
+                ("P7",),
+                "Stop after each <trajectory> block and wait for it to be executed before "
+                "going on.",
+                output="numbers",
             ),
         ),
     ),
 )
+
+
+ADDITIONS: tuple[Addition, ...] = (
+    Addition(
+        Section(
+            "workspace",
+            "WORKSPACE",
+            (
+                Part(
+                    (),
+                    "The table top is at z = $table_z. Every pose must stay within these "
+                    "limits: $workspace. A trajectory that breaks one of them is refused "
+                    "with an error naming the pose, and the robot stays still.",
+                ),
+            ),
+        ),
+        after="environment",
+        description="the table height, the workspace limits and the safety layer's rules",
+    ),
+    Addition(
+        Section(
+            "fingers",
+            "FINGERS",
+            (
+                Part(
+                    (),
+                    "A pose places the point midway between the fingertips. The fingers "
+                    "are $finger_length m long: an object can reach at most that far up "
+                    "between them before it touches the hand, so choose the height at which "
+                    "the gripper is lowered onto an object with the finger length in mind.",
+                ),
+            ),
+        ),
+        after="environment",
+        description="the finger length and how it bounds the grasp height",
+    ),
+    Addition(
+        Section(
+            "grasp_yaw",
+            "GRASP ORIENTATION",
+            (
+                Part(
+                    (),
+                    "At yaw 0 the gripper closes along x. To grip across a side of an "
+                    "object whose direction detect_object prints as the angle theta, use "
+                    "yaw theta.",
+                ),
+            ),
+        ),
+        after="environment",
+        description="how to align the gripper's yaw with an object's side",
+    ),
+    Addition(
+        Section(
+            "gripper_plan",
+            "GRIPPER ACTIONS",
+            (
+                Part(
+                    (),
+                    "In your plan, state at which steps the gripper opens or closes, and "
+                    "call open_gripper() or close_gripper() between the trajectories at "
+                    "those moments.",
+                    gripper="functions",
+                ),
+                Part(
+                    (),
+                    "In your plan, state at which steps the gripper opens or closes, and "
+                    "set the last value of every pose to match (1 open, 0 closed).",
+                    gripper="binary",
+                ),
+            ),
+        ),
+        after="planning_2",
+        description="when to state and command the gripper's opening and closing",
+    ),
+)
+
+
+def _check() -> None:
+    """Fail at import if a part is tagged with an unknown ID, a main part is untagged or
+    an addition part is tagged."""
+    known = set(SPEC_IDS)
+    for section in MAIN_SECTIONS:
+        for part in section.parts:
+            where = f"main prompt section {section.name!r}"
+            if not part.ids:
+                raise ValueError(f"{where}: a part carries no spec ID: {part.text[:40]!r}")
+            for ref in (*part.ids, part.only_with, part.only_without):
+                if ref is not None and ref not in known:
+                    raise ValueError(f"{where}: unknown spec ID {ref!r}; valid: {SPEC_IDS}")
+    names = {s.name for s in MAIN_SECTIONS}
+    for addition in ADDITIONS:
+        if addition.after not in names:
+            raise ValueError(f"addition {addition.name!r} follows no section {addition.after!r}")
+        if any(p.ids for p in addition.section.parts):
+            raise ValueError(f"addition {addition.name!r} must not carry spec IDs")
+
+
+_check()

@@ -1,17 +1,27 @@
 """Every prompt variant the experiments use, by name.
 
-The twelve removal columns of the paper's prompt-ablation figure (one part of the
-main prompt removed each), the numbers-between-tags output mode and the binary
-gripper mode.
+The twelve columns of the paper's prompt-ablation figure (each removes exactly the
+spec IDs of PROMPT-SPEC's table), the numbers output mode and the binary gripper mode.
+trajgen's own additions are switched on with "+": "main+hints" (all of them),
+"main+grasp_yaw", "no_motion_shape+fingers+workspace", ...
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 
-from trajgen.prompts.render import PromptError, PromptVariant
+from trajgen.prompts.render import PromptError, PromptVariant, addition_names
 
-__all__ = ["ABLATIONS", "GRIPPER_BINARY", "MAIN", "OUTPUT_NUMBERS", "VARIANTS", "get_variant"]
+__all__ = [
+    "ABLATIONS",
+    "GRIPPER_BINARY",
+    "HINTS",
+    "MAIN",
+    "MAIN_HINTS",
+    "OUTPUT_NUMBERS",
+    "VARIANTS",
+    "get_variant",
+]
 
 MAIN = PromptVariant("main", "the full task-agnostic prompt")
 
@@ -19,38 +29,34 @@ _ABLATION_COLUMNS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
     (
         "no_sub_trajectory_steps",
         "break the trajectory down into sub-trajectory steps",
-        ("sub_trajectory_steps",),
+        ("G2", "G2f", "G2r", "G3", "G3x", "P5", "P5g", "P6", "P6n"),
     ),
-    ("no_lower_gripper_plan", "plan when to lower the gripper to make contact", ("lower_gripper",)),
+    ("no_lower_gripper_plan", "plan when to lower the gripper to make contact", ("P5g",)),
     (
         "no_stepwise_execution",
-        "stop after each code block and use its output",
-        ("stop_after_block", "detect_stop"),
+        "break generation and execution into steps: stop after each code block",
+        ("F3", "P2s", "P7"),
     ),
     (
         "no_reusable_functions",
-        "define reusable and specific functions, documented",
-        ("reusable_functions", "document_functions"),
+        "define reusable and specific functions, annotate them",
+        ("G2f", "G4"),
     ),
     (
         "no_numbered_trajectories",
         "name each trajectory variable with its step number",
-        ("numbered_trajectories",),
+        ("P6n",),
     ),
-    (
-        "no_clear_objects_phrase",
-        "the phrase 'clear objects and the tabletop'",
-        ("clear_objects_phrase",),
-    ),
-    ("no_approach_description", "describe how best to approach the object", ("approach",)),
-    ("no_motion_shape", "describe the shape of the motion trajectory", ("motion_shape",)),
-    ("no_object_part", "describe the object part most suitable for interaction", ("object_part",)),
-    ("no_collision_section", "the entire collision-avoidance section", ("collision",)),
+    ("no_clear_objects_phrase", "the phrase 'clear objects and the tabletop'", ("C2p",)),
+    ("no_approach_description", "describe how best to approach the object", ("P4",)),
+    ("no_motion_shape", "describe the shape of the motion trajectory", ("G1",)),
+    ("no_object_part", "describe the object part most suitable for interaction", ("P1",)),
+    ("no_collision_section", "the entire collision-avoidance section", ("C1", "C2", "C2p")),
     ("no_section_headings", "the section headings", ()),
     (
         "no_chain_steps",
         "chain sub-trajectories (start of one = end of the previous)",
-        ("chain_steps",),
+        ("G3", "G3x", "P6n"),
     ),
 )
 
@@ -68,24 +74,53 @@ ABLATIONS: Mapping[str, PromptVariant] = {
 
 OUTPUT_NUMBERS = PromptVariant(
     "output_numbers",
-    "poses as literal numbers between <trajectory> tags, no code that computes them",
+    "poses with the gripper state as literal numbers between <trajectory> tags, actions "
+    "as tags, no code",
     output="numbers",
+    gripper="binary",
 )
 GRIPPER_BINARY = PromptVariant(
     "gripper_binary",
-    "the gripper state as a fifth pose value (0 open, 1 closed) instead of functions",
+    "code as usual; the gripper state as a fifth pose value (1 open, 0 closed) instead of "
+    "functions",
     gripper="binary",
 )
 
+HINTS = "hints"
+"""The name that switches on every one of trajgen's additions at once."""
+
+MAIN_HINTS = MAIN.plus(*addition_names(), name=f"main+{HINTS}")
+
 VARIANTS: Mapping[str, PromptVariant] = {
-    v.name: v for v in (MAIN, *ABLATIONS.values(), OUTPUT_NUMBERS, GRIPPER_BINARY)
+    v.name: v for v in (MAIN, *ABLATIONS.values(), OUTPUT_NUMBERS, GRIPPER_BINARY, MAIN_HINTS)
 }
+"""The named variants. Any of them + additions ("no_motion_shape+grasp_yaw") also works
+through get_variant."""
+
+
+def _valid() -> str:
+    bases = [n for n in VARIANTS if "+" not in n]
+    return (
+        f"{', '.join(VARIANTS)}; or one of {', '.join(bases)} followed by +{HINTS} or any "
+        f"of +{', +'.join(addition_names())}"
+    )
 
 
 def get_variant(name: str) -> PromptVariant:
-    try:
+    """The variant called name: a VARIANTS key, or a base variant with '+addition'
+    suffixes. PromptError naming the valid names otherwise."""
+    if name in VARIANTS:
         return VARIANTS[name]
-    except KeyError:
+    base, *extra = name.split("+")
+    if base not in VARIANTS or "+" in base or not extra:
+        raise PromptError(f"unknown prompt variant {name!r}; valid: {_valid()}")
+    wanted = [a for e in extra for a in (addition_names() if e == HINTS else (e,))]
+    unknown = [a for a in wanted if a not in addition_names()]
+    if unknown:
         raise PromptError(
-            f"unknown prompt variant {name!r}; valid: {', '.join(VARIANTS)}"
-        ) from None
+            f"unknown prompt variant {name!r}: no addition {', '.join(unknown)}; valid: {_valid()}"
+        )
+    try:
+        return VARIANTS[base].plus(*wanted, name=name)
+    except PromptError as exc:
+        raise PromptError(f"prompt variant {name!r}: {exc}") from None
