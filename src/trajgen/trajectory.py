@@ -2,7 +2,8 @@
 
 A pose is [x, y, z, yaw] (m, m, m, rad): the gripper points straight down, yaw
 is about +z, anticlockwise positive, and at yaw 0 the fingers close along x.
-The gripper variant of the prompt adds a fifth value, 0 = open, 1 = closed.
+The gripper variant of the prompt adds a fifth value, GRIPPER_OPEN (1) or
+GRIPPER_CLOSED (0), as the paper's binary gripper state.
 The checks here are the ones a real robot's safety layer makes; each violation
 raises TrajectoryError naming the pose index, the offending value and the limit,
 so the message can go straight back to the language model.
@@ -17,7 +18,19 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["DEFAULT_LIMITS", "TrajectoryError", "WorkspaceLimits", "validate_trajectory"]
+__all__ = [
+    "DEFAULT_LIMITS",
+    "GRIPPER_CLOSED",
+    "GRIPPER_OPEN",
+    "TrajectoryError",
+    "WorkspaceLimits",
+    "validate_trajectory",
+]
+
+GRIPPER_OPEN = 1.0
+"""The fifth pose value for an open gripper (the paper's start state, value 1)."""
+GRIPPER_CLOSED = 0.0
+"""The fifth pose value for a closed gripper."""
 
 
 class TrajectoryError(ValueError):
@@ -112,7 +125,7 @@ def validate_trajectory(
     """Check a trajectory and return it as an (N, 4) or (N, 5) float64 array.
 
     poses: a list (or array) of poses [x, y, z, yaw] in m and rad, or
-    [x, y, z, yaw, gripper] with gripper 0 (open) or 1 (closed) when
+    [x, y, z, yaw, gripper] with gripper 1 (open) or 0 (closed) when
     with_gripper. start: the current [x, y, z, ...] of the controlled point; when
     given, the first pose must also lie within limits.max_step of it.
     Raises TrajectoryError naming the first violation; returns a copy.
@@ -155,11 +168,13 @@ def validate_trajectory(
             )
     if with_gripper:
         g = arr[:, 4]
-        out = np.flatnonzero((g != 0.0) & (g != 1.0))
+        out = np.flatnonzero((g != GRIPPER_OPEN) & (g != GRIPPER_CLOSED))
         if out.size:
             i = int(out[0])
             raise TrajectoryError(
-                f"pose {i} has gripper = {g[i]}; it must be 0 (open) or 1 (closed)", index=i
+                f"pose {i} has gripper = {g[i]}; it must be {GRIPPER_OPEN:g} (open) or "
+                f"{GRIPPER_CLOSED:g} (closed)",
+                index=i,
             )
     xyz = arr[:, :3]
     if start is not None:

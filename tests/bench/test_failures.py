@@ -123,9 +123,15 @@ def test_gripper_pose() -> None:
 
 
 def test_binary_gripper_value_marks_the_close_pose() -> None:
-    poses = [[0.2, 0.5, 0.3, 0.0, 0.0], [0.2, 0.5, 0.09, 0.0, 1.0]]
-    calls = [_call("detect_object", "can"), _call("execute_trajectory", poses)]
-    assert classify_failure(_record(calls)).category == "gripper_pose"
+    # 1 = open, 0 = closed: closing at the bottom (z 0.09, inside the can's height) is a
+    # plausible grasp; closing at the top (z 0.3) is a gripper_pose failure
+    down_then_close = [[0.1, 0.5, 0.3, 0.0, 1.0], [0.1, 0.5, 0.09, 0.0, 0.0]]
+    close_at_top = [[0.1, 0.5, 0.3, 0.0, 0.0], [0.1, 0.5, 0.09, 0.0, 0.0]]
+    for poses, category in ((down_then_close, "unclassifiable"), (close_at_top, "gripper_pose")):
+        calls = [_call("detect_object", "can"), _call("execute_trajectory", poses)]
+        assert classify_failure(_record(calls)).category == category
+    calls = [_call("detect_object", "can"), _call("execute_trajectory", close_at_top)]
+    assert "0.300" in classify_failure(_record(calls)).rule
 
 
 def test_every_category_is_a_known_one() -> None:

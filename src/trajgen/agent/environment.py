@@ -19,7 +19,7 @@ from trajgen.robots import SimPanda
 from trajgen.sandbox import Reply
 from trajgen.sim import Frame, FrameStream, SceneSpec, World, write_video
 from trajgen.tasks import Task
-from trajgen.trajectory import validate_trajectory
+from trajgen.trajectory import GRIPPER_CLOSED, validate_trajectory
 
 __all__ = ["DETECTION_SIZE", "TRACKING_SIZE", "SimEnvironment"]
 
@@ -105,13 +105,14 @@ class SimEnvironment:
         self.robot.plan(arr[:, :4])
         start = 0
         closed = self.robot.gripper_state().closed
+        wanted = arr[:, 4] == GRIPPER_CLOSED
         for i in range(len(arr) + 1):
-            if i < len(arr) and bool(arr[i, 4]) == closed:
+            if i < len(arr) and bool(wanted[i]) == closed:
                 continue
             if i > start:
                 self.robot.execute(arr[start:i, :4])
             if i < len(arr):
-                closed = bool(arr[i, 4])
+                closed = bool(wanted[i])
                 (self.robot.close_gripper if closed else self.robot.open_gripper)()
                 start = i
 

@@ -1,7 +1,8 @@
 """The episode loop: the paper's Algorithm 1, with error correction and re-planning.
 
 One attempt: prompt = task-agnostic prompt + instruction (+ the previous
-attempt's summary). Each reply's parts run in order; printed output and errors
+attempt's summary). Each reply's parts (code blocks; in the numbers output mode
+<trajectory> blocks and action tags instead) run in order; printed output and errors
 go back as the next message; after an error the reply's remaining parts are
 skipped. task_completed() -> tracked boxes -> the model judges with
 task_completed() or task_failed() -> on failure a summary, a reset and a
@@ -29,10 +30,16 @@ from trajgen.agent.record import (
     TokenCount,
     TurnRecord,
 )
-from trajgen.agent.replies import TrajectoryParseError, parse_number_trajectory, split_reply
+from trajgen.agent.replies import (
+    ACTION_FUNCTIONS,
+    ReplyPart,
+    TrajectoryParseError,
+    parse_number_trajectory,
+    split_reply,
+)
 from trajgen.llm import LLM, GenerationParams, LLMError, Message
 
-__all__ = ["EpisodeOutcome", "Judge", "LoopPrompts", "run_attempts"]
+__all__ = ["CODE_NOT_RUN", "EpisodeOutcome", "Judge", "LoopPrompts", "run_attempts"]
 
 
 class LoopPrompts(Protocol):
@@ -98,29 +105,46 @@ def _ask(
     return completion.text, tokens, completion.latency_s, completion.cached
 
 
+CODE_NOT_RUN = (
+    "code blocks are not run in this mode: write the poses as numbers between "
+    "<trajectory> and </trajectory> tags, and act with <detect>name</detect> and "
+    "<task_completed/> tags"
+)
+"""The error a ```python block gets in the numbers output mode (the paper's "no code")."""
+
+
+def _refused(kind: Literal["code", "trajectory"], text: str, error: str) -> BlockRecord:
+    return BlockRecord(kind=kind, code=text, output="", error=error, calls=[], duration_s=0.0)
+
+
+def _run_part(part: ReplyPart, runner: CodeRunner, numbers: bool, width: int) -> BlockRecord:
+    if part.kind == "code":
+        return _refused("code", part.text, CODE_NOT_RUN) if numbers else runner.run_code(part.text)
+    if part.kind == "trajectory":
+        try:
+            poses = parse_number_trajectory(part.text, width)
+        except TrajectoryParseError as exc:
+            return _refused("trajectory", part.text, str(exc))
+        return runner.run_trajectory(poses)
+    if part.kind == "detect":
+        return runner.run_action(
+            ACTION_FUNCTIONS[part.kind], [part.text], f"<detect>{part.text}</detect>"
+        )
+    return runner.run_action(ACTION_FUNCTIONS[part.kind], [], "<task_completed/>")
+
+
 def _run_parts(
     reply: str, runner: CodeRunner, config: EpisodeConfig, env: Environment, obs: EpisodeObserver
 ) -> list[BlockRecord]:
+    """Run a reply's parts in order; stop at the first error or at task completion.
+    In numbers output the parts are <trajectory> blocks and action tags; a code block
+    there is refused with an error (it counts as an output that could not be executed)."""
     variant = config.variant()
+    numbers = variant.output == "numbers"
     width = 5 if variant.with_gripper_value else 4
     blocks: list[BlockRecord] = []
-    for part in split_reply(reply, code=True, trajectories=variant.output == "numbers"):
-        if part.kind == "code":
-            block = runner.run_code(part.text)
-        else:
-            try:
-                poses = parse_number_trajectory(part.text, width)
-            except TrajectoryParseError as exc:
-                block = BlockRecord(
-                    kind="trajectory",
-                    code=part.text,
-                    output="",
-                    error=str(exc),
-                    calls=[],
-                    duration_s=0.0,
-                )
-            else:
-                block = runner.run_trajectory(poses)
+    for part in split_reply(reply, code=True, trajectories=numbers, actions=numbers):
+        block = _run_part(part, runner, numbers, width)
         blocks.append(block)
         obs.block(block)
         if block.error is not None or env.completed_called:

@@ -8,6 +8,7 @@ same environment, run by the same loop, sandbox and success checks.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -16,7 +17,7 @@ from trajgen.agent.environment import SimEnvironment
 from trajgen.agent.loop import LoopPrompts
 from trajgen.agent.prompting import VariantPrompts
 from trajgen.baselines.method import CAP_METHODS
-from trajgen.prompts import PromptVariant, RobotFacts, api_functions
+from trajgen.prompts import PromptVariant, RobotFacts, api_functions, function_signature
 from trajgen.tasks import ReferencePolicy, Task
 
 __all__ = ["METHODS", "Method", "ZeroShot", "get_method"]
@@ -42,6 +43,21 @@ class Method(Protocol):
         ...
 
 
+def _as_documented(stub: Callable[..., None], handler: Callable[..., Any]) -> Callable[..., Any]:
+    """handler, called with the arguments the prompt's stub documents (by position or by
+    its parameter names); other arguments are a TypeError naming the documented form."""
+    signature = inspect.signature(stub)
+
+    def call(*args: Any, **kwargs: Any) -> Any:
+        try:
+            bound = signature.bind(*args, **kwargs)
+        except TypeError as exc:
+            raise TypeError(f"{function_signature(stub)}: {exc}") from None
+        return handler(*bound.args)
+
+    return call
+
+
 @dataclass(frozen=True)
 class ZeroShot:
     """The paper's method: the task-agnostic prompt and its five functions."""
@@ -52,8 +68,12 @@ class ZeroShot:
         return VariantPrompts(variant, facts)
 
     def api(self, env: SimEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
-        allowed = {fn.__name__ for fn in api_functions(variant)}
-        return {k: v for k, v in env.api().items() if k in allowed}
+        handlers = env.api()
+        return {
+            fn.__name__: _as_documented(fn, handlers[fn.__name__])
+            for fn in api_functions(variant)
+            if fn.__name__ in handlers
+        }
 
     def reference(self, task: Task) -> ReferencePolicy | None:
         return task.reference

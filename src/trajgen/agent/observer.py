@@ -72,7 +72,7 @@ class ConsoleObserver:
 
     def block(self, block: BlockRecord) -> None:
         self._block += 1
-        kind = "code block" if block.kind == "code" else "trajectory block"
+        kind = {"code": "code block", "trajectory": "trajectory block"}.get(block.kind, "action")
         self.console.print(f"[bold blue]{kind} {self._block}[/bold blue]")
         lexer = "python" if block.kind == "code" else "text"
         self.console.print(Syntax(block.code, lexer, line_numbers=True, word_wrap=True))

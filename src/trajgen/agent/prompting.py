@@ -24,9 +24,9 @@ NO_CODE_MESSAGE = (
     "of your plan as code, or call task_completed() in a code block once the task is done."
 )
 NO_CODE_MESSAGE_NUMBERS = (
-    "Your reply had neither a ```python code block nor a <trajectory> block, so nothing ran. "
-    "Continue with the next step of your plan, or call task_completed() in a code block once "
-    "the task is done."
+    "Your reply had no <trajectory> block and no action tag, so nothing was carried out. "
+    "Continue with the next step of your plan, or write <task_completed/> once the task is "
+    "done."
 )
 
 

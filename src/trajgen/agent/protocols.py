@@ -58,6 +58,11 @@ class CodeRunner(Protocol):
 
     def run_trajectory(self, poses: list[list[float]]) -> BlockRecord: ...
 
+    def run_action(self, name: str, args: list[str], tag: str) -> BlockRecord:
+        """Call API function name with args in the host (an action tag of the numbers
+        output mode: plain strings the loop parsed, no code); tag: as written."""
+        ...
+
     def restart(self) -> None:
         """A fresh namespace (a new attempt)."""
         ...

@@ -77,9 +77,10 @@ class CallRecord(_Frozen):
 
 
 class BlockRecord(_Frozen):
-    """One executed part of a reply: a python block or a <trajectory> block."""
+    """One executed part of a reply: a python block, a <trajectory> block, or an action
+    tag of the numbers output mode (code: the tag as the model wrote it)."""
 
-    kind: Literal["code", "trajectory"]
+    kind: Literal["code", "trajectory", "action"]
     code: str
     output: str
     error: str | None

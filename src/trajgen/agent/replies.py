@@ -1,4 +1,5 @@
-"""Reading a model's reply: python code blocks and <trajectory> number blocks, in order."""
+"""Reading a model's reply: python code blocks, <trajectory> number blocks and the
+numbers mode's action tags (<detect>name</detect>, <task_completed/>), in order."""
 
 from __future__ import annotations
 
@@ -7,21 +8,40 @@ import re
 from dataclasses import dataclass
 from typing import Literal
 
-__all__ = ["ReplyPart", "TrajectoryParseError", "parse_number_trajectory", "split_reply"]
+__all__ = [
+    "ACTION_FUNCTIONS",
+    "ReplyPart",
+    "TrajectoryParseError",
+    "parse_number_trajectory",
+    "split_reply",
+]
 
 _FENCE = re.compile(r"```[ \t]*(python|py)?[ \t]*\n(.*?)(?:```|\Z)", re.DOTALL | re.IGNORECASE)
 _TRAJ = re.compile(r"<trajectory>(.*?)(?:</trajectory>|\Z)", re.DOTALL | re.IGNORECASE)
+_DETECT = re.compile(r"<detect>(.*?)(?:</detect>|\n|\Z)", re.IGNORECASE)
+_DONE = re.compile(r"<task_completed\s*/?>(?:\s*</task_completed>)?", re.IGNORECASE)
+_OPENING = re.compile(r"```|<trajectory>|<detect>|<task_completed\s*/?>", re.IGNORECASE)
+_INNER_FENCE = re.compile(r"^```[a-z]*[ \t]*\n?|\n?```$", re.IGNORECASE)
+
+PartKind = Literal["code", "trajectory", "detect", "task_completed"]
+
+ACTION_FUNCTIONS: dict[PartKind, str] = {
+    "detect": "detect_object",
+    "task_completed": "task_completed",
+}
+"""The function each action tag calls."""
 
 
 @dataclass(frozen=True)
 class ReplyPart:
     """One executable piece of a reply.
 
-    kind: "code" for a ```python block, "trajectory" for a <trajectory> block.
-    text: the block's contents. start: character offset in the reply.
+    kind: "code" for a ```python block, "trajectory" for a <trajectory> block, "detect"
+    or "task_completed" for an action tag. text: the block's contents (the detect
+    tag's query, "" for task_completed). start: character offset in the reply.
     """
 
-    kind: Literal["code", "trajectory"]
+    kind: PartKind
     text: str
     start: int
 
@@ -30,29 +50,50 @@ class TrajectoryParseError(ValueError):
     """A <trajectory> block that is not a list of numeric poses; the message is for the model."""
 
 
-def split_reply(reply: str, *, code: bool = True, trajectories: bool = False) -> list[ReplyPart]:
+def split_reply(
+    reply: str, *, code: bool = True, trajectories: bool = False, actions: bool = False
+) -> list[ReplyPart]:
     """The executable parts of a reply in the order they appear.
 
-    code: collect ```python blocks (a bare ``` block counts as python only when
-    it parses as Python). trajectories: collect <trajectory> blocks that are
-    outside code blocks.
+    code: collect ```python blocks (a bare ``` block counts as python only when it
+    parses as Python). trajectories: collect <trajectory> blocks. actions: collect
+    <detect>...</detect> and <task_completed/> tags. A construct inside another (a tag
+    in a code block, a fence inside a <trajectory> block) is part of the outer one.
     """
     parts: list[ReplyPart] = []
-    fenced: list[tuple[int, int]] = []
-    for m in _FENCE.finditer(reply):
-        fenced.append((m.start(), m.end()))
-        body = m.group(2).strip("\n")
-        if not code or not body.strip():
-            continue
-        if m.group(1) is None and not _is_python(body):
-            continue
-        parts.append(ReplyPart("code", body, m.start()))
-    if trajectories:
-        for m in _TRAJ.finditer(reply):
-            if any(a <= m.start() < b for a, b in fenced):
+    pos = 0
+    while (m := _OPENING.search(reply, pos)) is not None:
+        token = m.group(0).lower()
+        start = m.start()
+        pos = m.end()
+        if token == "```":
+            fence = _FENCE.match(reply, start)
+            if fence is None:
                 continue
-            parts.append(ReplyPart("trajectory", m.group(1).strip(), m.start()))
-    parts.sort(key=lambda p: p.start)
+            pos = fence.end()
+            body = fence.group(2).strip("\n")
+            if code and body.strip() and (fence.group(1) is not None or _is_python(body)):
+                parts.append(ReplyPart("code", body, start))
+        elif token == "<trajectory>":
+            if not trajectories:
+                continue
+            block = _TRAJ.match(reply, start)
+            assert block is not None
+            pos = block.end()
+            body = _INNER_FENCE.sub("", block.group(1).strip()).strip()
+            parts.append(ReplyPart("trajectory", body, start))
+        elif not actions:
+            continue
+        elif token == "<detect>":
+            tag = _DETECT.match(reply, start)
+            assert tag is not None
+            pos = tag.end()
+            parts.append(ReplyPart("detect", tag.group(1).strip().strip("'\"` "), start))
+        else:
+            tag = _DONE.match(reply, start)
+            assert tag is not None
+            pos = tag.end()
+            parts.append(ReplyPart("task_completed", "", start))
     return parts
 
 

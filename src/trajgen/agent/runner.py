@@ -8,7 +8,7 @@ from typing import Any, Literal
 
 from trajgen.agent.record import BlockRecord, CallRecord
 from trajgen.agent.replies import split_reply
-from trajgen.sandbox import BlockResult, Sandbox, SandboxLimits
+from trajgen.sandbox import BlockResult, Reply, Sandbox, SandboxLimits
 from trajgen.sandbox import CallRecord as SandboxCall
 
 __all__ = ["SandboxJudge", "SandboxRunner"]
@@ -33,9 +33,9 @@ def block_record(result: BlockResult, code: str) -> BlockRecord:
 class SandboxRunner:
     """The CodeRunner of an episode: one confined worker, the environment's API as proxies.
 
-    Number trajectories (the paper's <trajectory> output mode) contain no code:
-    they are parsed in the host and handed straight to execute_trajectory, whose
-    safety layer checks them like any other call.
+    Number trajectories and action tags (the paper's numbers output mode) contain no
+    code: they are parsed in the host and handed straight to execute_trajectory or the
+    tag's function, whose checks treat them like any other call.
     """
 
     def __init__(
@@ -45,6 +45,7 @@ class SandboxRunner:
         trajectory_handler: Callable[[list[list[float]]], Any] | None = None,
         limits: SandboxLimits | None = None,
     ) -> None:
+        self._api = dict(api)
         self._execute = trajectory_handler or api.get("execute_trajectory")
         self.sandbox = Sandbox(api) if limits is None else Sandbox(api, limits)
         self.sandbox.start()
@@ -68,6 +69,33 @@ class SandboxRunner:
         )  # fmt: skip
         return BlockRecord(
             kind="trajectory", code=text, output="", error=error, calls=[call],
+            duration_s=time.perf_counter() - t0,
+        )  # fmt: skip
+
+    def run_action(self, name: str, args: list[str], tag: str) -> BlockRecord:
+        t0 = time.perf_counter()
+        output = ""
+        error: str | None = None
+        result: Any = None
+        handler = self._api.get(name)
+        try:
+            if handler is None:
+                raise ValueError(
+                    f"this episode has no {name}; available: {', '.join(sorted(self._api))}"
+                )
+            result = handler(*args)
+        except Exception as exc:  # a handler's error is for the model, as in the sandbox
+            error = f"{type(exc).__name__}: {exc}\n"
+        if isinstance(result, Reply):
+            output, result = result.text, result.value
+        if output and not output.endswith("\n"):
+            output += "\n"
+        call = CallRecord(
+            name=name, args=list(args), result=None if result is None else repr(result)[:200],
+            error=None if error is None else error.strip(),
+        )  # fmt: skip
+        return BlockRecord(
+            kind="action", code=tag, output=output, error=error, calls=[call],
             duration_s=time.perf_counter() - t0,
         )  # fmt: skip
 

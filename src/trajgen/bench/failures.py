@@ -24,7 +24,7 @@ first three read the LAST attempt, the one the ground truth judged:
 7. task_planning: the attempt executed no trajectory, never called detect_object, or
    closed the gripper before any trajectory had run (grasping without approaching).
 8. gripper_pose: where the gripper first closed (the last pose before close_gripper,
-   or the first pose with gripper value 1 in the binary mode), the nearest printed box
+   or the first pose with gripper value 0, closed, in the binary mode), the nearest printed box
    is more than half its length away in x-y, or the tool point is above that box's
    top, or (for a box with distinct sides) the yaw is more than YAW_TOLERANCE_RAD
    from both of its side directions.
@@ -42,6 +42,7 @@ from dataclasses import dataclass
 from trajgen.agent.record import AttemptRecord, CallRecord, EpisodeRecord
 from trajgen.sim.types import SceneSpec
 from trajgen.tasks.reference import Detection, parse_detections
+from trajgen.trajectory import GRIPPER_CLOSED
 
 __all__ = [
     "CALIBRATION_TOLERANCE_M",
@@ -116,7 +117,7 @@ def _close_pose(calls: Sequence[CallRecord]) -> list[float] | None:
             continue
         for pose in poses:
             if isinstance(pose, list) and len(pose) >= 4:
-                if len(pose) >= 5 and float(pose[4]) >= 0.5:
+                if len(pose) >= 5 and float(pose[4]) == GRIPPER_CLOSED:
                     return [float(v) for v in pose[:4]]
                 last = [float(v) for v in pose[:4]]
     return None
