@@ -144,6 +144,25 @@ def run(
 
 
 @app.command()
+def prompt(
+    variant: Annotated[str, typer.Option(help="Prompt variant (main, main+hints, ...).")] = "main",
+    task: Annotated[str | None, typer.Option(help="Task id: its instruction and robot.")] = None,
+    explain: Annotated[
+        bool, typer.Option(help="Mark each line with its paper IDs or as an addition.")
+    ] = False,
+) -> None:
+    """Print exactly what the model receives first: the system and first user message."""
+    from trajgen.agent.preview import first_messages
+
+    try:
+        shown = first_messages(variant, task, explain=explain)
+    except KeyError as exc:  # PromptError or an unknown task, each naming the valid ones
+        typer.echo(f"trajgen prompt: {exc.args[0]}", err=True)
+        raise typer.Exit(2) from None
+    typer.echo(f"=== system ===\n{shown.system}\n=== user ===\n{shown.user}")
+
+
+@app.command()
 def report(
     db: Annotated[Path, typer.Argument(help="The results database `trajgen bench` wrote.")],
     out: Annotated[

@@ -367,7 +367,7 @@ def test_a_variant_that_removes_what_the_prompt_lacks_fails_when_defined() -> No
     [
         ("nope", "valid: main, no_sub_trajectory_steps"),
         ("main+wrist", "no addition wrist"),
-        ("nope+hints", "+hints or any of +workspace"),
+        ("nope+hints", "followed by +hints or by +workspace, +fingers"),
         ("main+hints+fingers", "adds an addition twice"),
     ],
 )

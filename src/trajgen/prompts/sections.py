@@ -498,7 +498,7 @@ ADDITIONS: tuple[Addition, ...] = (
                 Part(
                     (),
                     "At yaw 0 the gripper closes along x. To grip across a side of an "
-                    "object whose direction detect_object prints as the angle theta, use "
+                    "object whose direction the detection prints as the angle theta, use "
                     "yaw theta.",
                 ),
             ),

@@ -99,10 +99,9 @@ through get_variant."""
 
 
 def _valid() -> str:
-    bases = [n for n in VARIANTS if "+" not in n]
     return (
-        f"{', '.join(VARIANTS)}; or one of {', '.join(bases)} followed by +{HINTS} or any "
-        f"of +{', +'.join(addition_names())}"
+        f"{', '.join(VARIANTS)}; and any of these without '+' followed by +{HINTS} or by "
+        f"+{', +'.join(addition_names())}"
     )
 
 

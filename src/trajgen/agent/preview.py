@@ -1,0 +1,47 @@
+"""What the model receives first in an episode, for `trajgen prompt`: the system message
+and the first user message, rendered for the robot's own facts."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from trajgen.agent.episode import robot_facts
+from trajgen.agent.prompting import VariantPrompts
+from trajgen.prompts import explain_prompt, get_variant
+from trajgen.robots import SimPanda
+from trajgen.sim import SceneSpec, World
+from trajgen.tasks import episode_rng, get_task
+
+__all__ = ["PLACEHOLDER_INSTRUCTION", "FirstMessages", "first_messages"]
+
+PLACEHOLDER_INSTRUCTION = "<the task's instruction>"
+"""Stands for the instruction when no task is given."""
+
+
+@dataclass(frozen=True)
+class FirstMessages:
+    """system: the main prompt as sent (or, explained, with each line's spec IDs or
+    "addition"). user: the first user message."""
+
+    system: str
+    user: str
+
+
+def first_messages(
+    variant: str = "main", task: str | None = None, *, explain: bool = False
+) -> FirstMessages:
+    """The first two messages of an episode with prompt variant (a get_variant name) on
+    task (its trial-0 scene; None: no objects and a placeholder instruction).
+    PromptError / KeyError name the valid variants / tasks."""
+    chosen = get_variant(variant)
+    the_task = get_task(task) if task is not None else None
+    scene = the_task.build_scene(episode_rng(the_task.id, 0, 0)) if the_task else SceneSpec(())
+    world = World(scene)
+    try:
+        facts = robot_facts(SimPanda(world))
+    finally:
+        world.close()
+    prompts = VariantPrompts(chosen, facts)
+    system = explain_prompt(facts, chosen) if explain else prompts.system()
+    instruction = the_task.instruction if the_task else PLACEHOLDER_INSTRUCTION
+    return FirstMessages(system=system, user=prompts.instruction(instruction, None))
