@@ -78,7 +78,8 @@ def test_first_pose_is_checked_against_the_current_position() -> None:
 def test_gripper_column() -> None:
     out = validate_trajectory([[0.0, 0.5, 0.1, 0.0, 0], [0.0, 0.5, 0.1, 0.0, 1]], with_gripper=True)
     assert out.shape == (2, 5)
-    with pytest.raises(TrajectoryError, match=r"pose 1 has gripper = 0\.5.*1 \(open\) or 0 \(closed\)"):
+    one_or_zero = r"pose 1 has gripper = 0\.5.*1 \(open\) or 0 \(closed\)"
+    with pytest.raises(TrajectoryError, match=one_or_zero):
         validate_trajectory([[0.0, 0.5, 0.1, 0.0, 0], [0.0, 0.5, 0.1, 0.0, 0.5]], with_gripper=True)
     with pytest.raises(TrajectoryError, match="must have 5 values"):
         validate_trajectory([[0.0, 0.5, 0.1, 0.0]], with_gripper=True)
