@@ -68,3 +68,44 @@ def test_gripper_width_five() -> None:
     assert parse_number_trajectory("[[0, 0.4, 0.2, 0, 1]]", width=5) == [[0.0, 0.4, 0.2, 0.0, 1.0]]
     with pytest.raises(TrajectoryParseError, match="gripper"):
         parse_number_trajectory("[[0, 0.4, 0.2, 0]]", width=5)
+
+
+NUMBERS_REPLY = """I need the can and the bowl.
+<detect>can</detect> <detect>"blue bowl"</detect>
+```python
+s = "<detect>inside code</detect> <task_completed/>"
+```
+<trajectory>
+```python
+[[0.1, 0.4, 0.2, 0.0, 1], [0.1, 0.4, 0.1, 0.0, 0]]
+```
+</trajectory>
+<detect>plate
+Done: <task_completed></task_completed>
+"""
+
+
+def test_action_tags_and_trajectories_in_reply_order() -> None:
+    parts = split_reply(NUMBERS_REPLY, trajectories=True, actions=True)
+    assert [(p.kind, p.text) for p in parts if p.kind != "trajectory"] == [
+        ("detect", "can"),
+        ("detect", "blue bowl"),
+        ("code", 's = "<detect>inside code</detect> <task_completed/>"'),
+        ("detect", "plate"),  # an unclosed tag ends at the line's end
+        ("task_completed", ""),
+    ]
+    (traj,) = [p for p in parts if p.kind == "trajectory"]
+    assert parse_number_trajectory(traj.text, width=5)[1] == [0.1, 0.4, 0.1, 0.0, 0.0]
+    assert [p.kind for p in parts] == [
+        "detect", "detect", "code", "trajectory", "detect", "task_completed",
+    ]  # fmt: skip
+
+
+@pytest.mark.parametrize("tag", ["<task_completed/>", "<task_completed />", "<TASK_COMPLETED>"])
+def test_task_completed_tag_forms(tag: str) -> None:
+    assert [p.kind for p in split_reply(f"ok {tag}", actions=True)] == ["task_completed"]
+
+
+def test_tags_are_plain_text_where_the_mode_has_none() -> None:
+    # in code output the tags are text and the fenced list is a code block
+    assert [p.kind for p in split_reply(NUMBERS_REPLY)] == ["code", "code"]

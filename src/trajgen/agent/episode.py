@@ -32,6 +32,9 @@ __all__ = [
 ]
 
 POINTS_PER_TRAJECTORY = 100
+"""Poses of one trajectory at the default speed (code output; the paper's 100)."""
+POINT_SPACING_M = 0.01
+"""m between consecutive poses at the default speed (numbers output; the paper's 0.01)."""
 
 REFERENCE_JUDGE_REPLY = (
     "[scripted reference policy, not a language model] The scripted reference does not "
@@ -75,6 +78,7 @@ def robot_facts(robot: SimPanda) -> RobotFacts:
         start_pose=(round(home.x, 3), round(home.y, 3), round(home.z, 3), round(home.yaw, 3)),
         workspace=robot.limits,
         points_per_trajectory=POINTS_PER_TRAJECTORY,
+        point_spacing_m=POINT_SPACING_M,
     )
 
 

@@ -1,5 +1,7 @@
-"""The task-agnostic prompt as named sections of data, its variants, and the loop's
-other prompts; the API section is generated from the documented stubs in prompts.api."""
+"""The task-agnostic prompt as sections of parts tagged with the paper's instruction IDs,
+trajgen's switchable additions, the variants (ablation columns, numbers and binary
+modes), and the loop's other prompts; the API section is generated from the documented
+stubs in prompts.api."""
 
 from trajgen.prompts.api import (
     MAIN_API,
