@@ -12,6 +12,7 @@ from trajgen.sandbox import (
     BlockLimitError,
     BlockResult,
     CallBudget,
+    Reply,
     Sandbox,
     SandboxLimits,
     budget_scope,
@@ -40,9 +41,9 @@ def block_record(result: BlockResult, code: str) -> BlockRecord:
 class SandboxRunner:
     """The CodeRunner of an episode: one confined worker, the environment's API as proxies.
 
-    Number trajectories (the paper's <trajectory> output mode) contain no code:
-    they are parsed in the host and handed straight to execute_trajectory, whose
-    safety layer checks them like any other call.
+    Number trajectories and action tags (the paper's numbers output mode) contain no
+    code: they are parsed in the host and handed straight to execute_trajectory or the
+    tag's function, whose checks treat them like any other call.
     """
 
     def __init__(
@@ -52,10 +53,17 @@ class SandboxRunner:
         trajectory_handler: Callable[[list[list[float]]], Any] | None = None,
         limits: SandboxLimits | None = None,
     ) -> None:
+        self._api = dict(api)
         self._execute = trajectory_handler or api.get("execute_trajectory")
         self.sandbox = Sandbox(api) if limits is None else Sandbox(api, limits)
         self.sandbox.start()
-        self._trajectories = 0
+        self._host_blocks = 0
+
+    def _budget(self) -> CallBudget:
+        """The limits of a code block, for parts the host runs itself."""
+        self._host_blocks += 1
+        limit = self.sandbox.limits.block_wall_s
+        return CallBudget(id(self), self._host_blocks, time.monotonic() + limit, limit)
 
     def run_code(self, code: str) -> BlockRecord:
         return block_record(self.sandbox.run(code), code)
@@ -63,13 +71,10 @@ class SandboxRunner:
     def run_trajectory(self, poses: list[list[float]]) -> BlockRecord:
         t0 = time.perf_counter()
         error: str | None = None
-        self._trajectories += 1
-        limit = self.sandbox.limits.block_wall_s
-        budget = CallBudget(id(self), self._trajectories, time.monotonic() + limit, limit)
         try:
             if self._execute is None:
                 raise ValueError("this episode has no execute_trajectory to follow the poses")
-            with budget_scope(budget):  # a trajectory is held to a code block's limits
+            with budget_scope(self._budget()):  # held to a code block's limits
                 self._execute(poses)
         except (ValueError, BlockLimitError) as exc:
             error = f"{type(exc).__name__}: {exc}\n"
@@ -80,6 +85,34 @@ class SandboxRunner:
         )  # fmt: skip
         return BlockRecord(
             kind="trajectory", code=text, output="", error=error, calls=[call],
+            duration_s=time.perf_counter() - t0,
+        )  # fmt: skip
+
+    def run_action(self, name: str, args: list[str], tag: str) -> BlockRecord:
+        t0 = time.perf_counter()
+        output = ""
+        error: str | None = None
+        result: Any = None
+        handler = self._api.get(name)
+        try:
+            if handler is None:
+                raise ValueError(
+                    f"this episode has no {name}; available: {', '.join(sorted(self._api))}"
+                )
+            with budget_scope(self._budget()):
+                result = handler(*args)
+        except Exception as exc:  # a handler's error is for the model, as in the sandbox
+            error = f"{type(exc).__name__}: {exc}\n"
+        if isinstance(result, Reply):
+            output, result = result.text, result.value
+        if output and not output.endswith("\n"):
+            output += "\n"
+        call = CallRecord(
+            name=name, args=list(args), result=None if result is None else repr(result)[:200],
+            error=None if error is None else error.strip(),
+        )  # fmt: skip
+        return BlockRecord(
+            kind="action", code=tag, output=output, error=error, calls=[call],
             duration_s=time.perf_counter() - t0,
         )  # fmt: skip
 
