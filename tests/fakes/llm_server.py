@@ -15,19 +15,34 @@ unknown model 404 before the queue is touched. Prompt caching is emulated: OpenA
 reports prompt_tokens_details.cached_tokens for a first message seen before;
 Anthropic reports cache_creation/cache_read_input_tokens for a system block
 carrying cache_control. Token counts are estimated as ceil(chars / 4).
+
+Transport faults: a FakeFault in the script (or drawn by a FaultInjector given as
+`faults`, which fails a seeded share of chat requests) sends a 200 whose JSON body is
+cut off, closes the connection after some bytes, or stalls before answering.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import random
+import socket
 import threading
-from collections import deque
-from collections.abc import Callable, Iterable
+import time
+from collections import Counter, deque
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
-from typing import Any
+from typing import Any, Literal
 
-__all__ = ["FakeError", "FakeLLMServer", "FakeReply", "RecordedRequest"]
+__all__ = [
+    "FakeError",
+    "FakeFault",
+    "FakeLLMServer",
+    "FakeReply",
+    "FaultInjector",
+    "RecordedRequest",
+]
 
 
 def _tokens(text: str) -> int:
@@ -56,9 +71,65 @@ class FakeError:
 
 
 @dataclass(frozen=True)
+class FakeFault:
+    """A transport fault to inject.
+
+    kind: "truncated" = HTTP 200 whose JSON body is cut in half (its content-length
+    matches the cut body, so only the JSON is broken); "dropped" = the connection is
+    closed after after_bytes bytes of the response body (headers announce the whole
+    body; 0 = closed before any response); "stall" = wait stall_s, then answer as usual.
+    """
+
+    kind: Literal["truncated", "dropped", "stall"]
+    after_bytes: int = 0
+    stall_s: float = 3.0
+
+    @property
+    def label(self) -> str:
+        if self.kind == "dropped":
+            return "dropped" if self.after_bytes == 0 else "dropped_midway"
+        return self.kind
+
+
+def fault_label(item: FakeError | FakeFault) -> str:
+    return item.label if isinstance(item, FakeFault) else f"http_{item.status}"
+
+
+class FaultInjector:
+    """Fails `rate` of chat requests with one of `faults`, chosen at random but
+    reproducibly: the draw depends on the seed, the request's body and how often that
+    same body was seen before, never on the order in which concurrent clients arrive.
+    injected counts the faults sent, by label (http_500, http_429, stall, truncated,
+    dropped, dropped_midway)."""
+
+    def __init__(
+        self, faults: Sequence[FakeError | FakeFault], *, rate: float = 0.2, seed: int = 0
+    ) -> None:
+        self.faults = tuple(faults)
+        self.rate = rate
+        self.seed = seed
+        self._seen: Counter[str] = Counter()
+        self.injected: Counter[str] = Counter()
+        self._lock = threading.Lock()
+
+    def draw(self, body: dict[str, Any]) -> FakeError | FakeFault | None:
+        digest = hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
+        with self._lock:
+            occurrence = self._seen[digest]
+            self._seen[digest] += 1
+        rng = random.Random(f"{self.seed}:{digest}:{occurrence}")
+        if rng.random() >= self.rate:
+            return None
+        fault = rng.choice(self.faults)
+        with self._lock:
+            self.injected[fault_label(fault)] += 1
+        return fault
+
+
+@dataclass(frozen=True)
 class RecordedRequest:
     """What the server received. api: "openai", "anthropic" or "models". status: the
-    HTTP status it answered with."""
+    HTTP status it answered with. fault: the label of an injected fault, if any."""
 
     method: str
     path: str
@@ -66,6 +137,7 @@ class RecordedRequest:
     headers: dict[str, str]
     body: dict[str, Any]
     status: int = 0
+    fault: str | None = None
 
     @property
     def messages(self) -> list[dict[str, Any]]:
@@ -76,7 +148,13 @@ class RecordedRequest:
         return self.body.get("system")
 
 
-Item = str | FakeReply | FakeError | Callable[[RecordedRequest], "str | FakeReply | FakeError"]
+Item = (
+    str
+    | FakeReply
+    | FakeError
+    | FakeFault
+    | Callable[[RecordedRequest], "str | FakeReply | FakeError | FakeFault"]
+)
 
 _ANTHROPIC_ERROR_TYPES = {
     400: "invalid_request_error",
@@ -93,6 +171,7 @@ class FakeLLMServer:
     """Serve scripted chat replies on 127.0.0.1 (a free port) while in a `with` block.
 
     api_key: the only accepted key (None = accept any). models: the model ids served.
+    faults: injects faults into a share of chat requests (see FaultInjector).
     requests: every request received (including rejected ones), in order.
     """
 
@@ -103,8 +182,10 @@ class FakeLLMServer:
         default: Item | None = None,
         api_key: str | None = "test-key-0123456789",
         models: Iterable[str] = ("test-model",),
+        faults: FaultInjector | None = None,
     ) -> None:
         self._queue: deque[Item] = deque(replies)
+        self.faults = faults
         self.default = default
         self.api_key = api_key
         self.models = tuple(models)
@@ -174,7 +255,7 @@ class FakeLLMServer:
             self._queue.extend(items)
 
     # ---- request handling (called from the server threads) -----------------------
-    def _next_item(self, req: RecordedRequest) -> str | FakeReply | FakeError:
+    def _next_item(self, req: RecordedRequest) -> str | FakeReply | FakeError | FakeFault:
         with self._lock:
             item = self._queue.popleft() if self._queue else self.default
         if item is None:
@@ -192,7 +273,8 @@ class FakeLLMServer:
 
     def handle(
         self, method: str, path: str, headers: dict[str, str], body: dict[str, Any]
-    ) -> tuple[int, dict[str, str], dict[str, Any]]:
+    ) -> tuple[int, dict[str, str], dict[str, Any], FakeFault | None]:
+        """(status, extra headers, JSON payload, transport fault to apply or None)."""
         api = (
             "models"
             if path.startswith("/v1/models")
@@ -200,37 +282,44 @@ class FakeLLMServer:
         )
         is_anthropic = api == "anthropic" or "anthropic-version" in headers
         req = RecordedRequest(method, path, api, headers, body)
-        status, extra, payload = self._respond(req, is_anthropic)
+        drawn = self.faults.draw(body) if self.faults and api != "models" else None
+        fault: FakeFault | None = None
+        if isinstance(drawn, FakeError):
+            status, extra, payload = self._error(drawn, is_anthropic)
+        else:
+            status, extra, payload, fault = self._respond(req, is_anthropic)
+            fault = drawn or fault
+        label = None if drawn is None and fault is None else fault_label(drawn or fault)  # type: ignore[arg-type]
         with self._lock:
-            self.requests.append(RecordedRequest(method, path, api, headers, body, status))
-        return status, extra, payload
+            self.requests.append(RecordedRequest(method, path, api, headers, body, status, label))
+        return status, extra, payload, fault
 
     def _respond(
         self, req: RecordedRequest, is_anthropic: bool
-    ) -> tuple[int, dict[str, str], dict[str, Any]]:
+    ) -> tuple[int, dict[str, str], dict[str, Any], FakeFault | None]:
         if req.path not in ("/v1/chat/completions", "/v1/messages", "/v1/models"):
-            return self._error(FakeError(404, f"no route {req.path}"), is_anthropic)
+            return (*self._error(FakeError(404, f"no route {req.path}"), is_anthropic), None)
         bearer = req.headers.get("authorization", "").removeprefix("Bearer ")
         given = req.headers.get("x-api-key", bearer) if is_anthropic else bearer
         if self.api_key is not None and given != self.api_key:
-            return self._error(
-                FakeError(401, "invalid api key", code="invalid_api_key"), is_anthropic
-            )
+            error = FakeError(401, "invalid api key", code="invalid_api_key")
+            return (*self._error(error, is_anthropic), None)
         if req.api == "models":
-            return 200, {}, self._models_payload(is_anthropic)
+            return 200, {}, self._models_payload(is_anthropic), None
         model = str(req.body.get("model", ""))
         if model not in self.models:
-            return self._error(
-                FakeError(404, f"The model `{model}` does not exist", code="model_not_found"),
-                is_anthropic,
-            )
+            error = FakeError(404, f"The model `{model}` does not exist", code="model_not_found")
+            return (*self._error(error, is_anthropic), None)
         item = self._next_item(req)
         if isinstance(item, FakeError):
-            return self._error(item, is_anthropic)
+            return (*self._error(item, is_anthropic), None)
+        fault = item if isinstance(item, FakeFault) else None
+        if fault is not None:  # a scripted fault's body (cut, dropped or late) is this reply
+            item = FakeReply(f"reply sent with a {fault.label} fault")
         reply = item if isinstance(item, FakeReply) else FakeReply(str(item))
         if req.api == "anthropic":
-            return 200, {}, self._anthropic_payload(req, model, reply)
-        return 200, {}, self._openai_payload(req, model, reply)
+            return 200, {}, self._anthropic_payload(req, model, reply), fault
+        return 200, {}, self._openai_payload(req, model, reply), fault
 
     def _models_payload(self, is_anthropic: bool) -> dict[str, Any]:
         if is_anthropic:
@@ -354,15 +443,34 @@ def _make_handler(server: FakeLLMServer) -> type[BaseHTTPRequestHandler]:
                 body = {"_unparsed": raw.decode("utf-8", "replace")}
             headers = {k.lower(): v for k, v in self.headers.items()}
             path = self.path.split("?", 1)[0]
-            status, extra, payload = server.handle(method, path, headers, body)
+            status, extra, payload, fault = server.handle(method, path, headers, body)
             data = json.dumps(payload).encode("utf-8")
-            self.send_response(status)
-            self.send_header("content-type", "application/json")
-            self.send_header("content-length", str(len(data)))
-            for k, v in extra.items():
-                self.send_header(k, v)
-            self.end_headers()
-            self.wfile.write(data)
+            if fault is not None and fault.kind == "stall":
+                time.sleep(fault.stall_s)
+            if fault is not None and fault.kind == "truncated":
+                data = data[: len(data) // 2]
+            try:
+                if fault is not None and fault.kind == "dropped" and fault.after_bytes == 0:
+                    self._drop()
+                    return
+                self.send_response(status)
+                self.send_header("content-type", "application/json")
+                self.send_header("content-length", str(len(data)))
+                for k, v in extra.items():
+                    self.send_header(k, v)
+                self.end_headers()
+                if fault is not None and fault.kind == "dropped":
+                    self.wfile.write(data[: fault.after_bytes])
+                    self._drop()
+                    return
+                self.wfile.write(data)
+            except OSError:  # the client gave up (timed out) first
+                self.close_connection = True
+
+        def _drop(self) -> None:
+            self.wfile.flush()
+            self.close_connection = True
+            self.connection.shutdown(socket.SHUT_RDWR)
 
         def do_POST(self) -> None:
             self._serve("POST")

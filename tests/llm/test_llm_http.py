@@ -23,7 +23,7 @@ from trajgen.llm import (
     make_llm,
 )
 
-FAST = RetryPolicy(max_attempts=4, base_delay_s=0.01, max_delay_s=0.05)
+FAST = RetryPolicy(max_retries=3, base_delay_s=0.01, max_delay_s=0.05)
 PARAMS = GenerationParams(temperature=0.0, max_tokens=256)
 SYSTEM = Message("system", "You control a robot arm. " * 60)
 
@@ -104,9 +104,9 @@ def test_transient_errors_are_retried(api: str, status: int) -> None:
 def test_retries_give_up_with_the_reasons() -> None:
     with FakeLLMServer(default=FakeError(500, "backend on fire")) as srv:
         llm = _openai(srv)
-        with pytest.raises(LLMUnavailableError, match=r"4 attempt.*backend on fire"):
+        with pytest.raises(LLMUnavailableError, match=r"4 request.*3 retries.*backend on fire"):
             llm.complete([Message("user", "hi")], params=PARAMS)
-        assert srv.request_count == FAST.max_attempts
+        assert srv.request_count == FAST.max_retries + 1
 
 
 def test_timeouts_are_retried() -> None:
@@ -123,7 +123,7 @@ def test_no_server_is_a_clear_error() -> None:
     with FakeLLMServer() as srv:
         url = srv.openai_base_url
     llm = make_llm(
-        "ollama:llama3.1", base_url=url, retry=RetryPolicy(max_attempts=2, base_delay_s=0.01)
+        "ollama:llama3.1", base_url=url, retry=RetryPolicy(max_retries=1, base_delay_s=0.01)
     )
     with pytest.raises(LLMUnavailableError, match="is the server running"):
         llm.complete([Message("user", "hi")], params=PARAMS)

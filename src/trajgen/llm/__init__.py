@@ -14,6 +14,7 @@ from trajgen.llm.errors import (
     ScriptExhaustedError,
 )
 from trajgen.llm.factory import BackendSpec, DefaultChoice, choose_default_llm, make_llm, parse_spec
+from trajgen.llm.limits import CallSettings, RateLimits, SharedLimiter
 from trajgen.llm.openai_backend import OpenAICompatLLM
 from trajgen.llm.presets import PRESETS, Preset
 from trajgen.llm.retry import RetryPolicy
@@ -31,6 +32,7 @@ __all__ = [
     "CacheMissError",
     "CacheMode",
     "CachedLLM",
+    "CallSettings",
     "Completion",
     "DefaultChoice",
     "GenerationParams",
@@ -42,6 +44,7 @@ __all__ = [
     "ModelNotFoundError",
     "OpenAICompatLLM",
     "Preset",
+    "RateLimits",
     "ReferenceLLM",
     "ReplayLLM",
     "ReplyFn",
@@ -50,6 +53,7 @@ __all__ = [
     "Role",
     "ScriptExhaustedError",
     "ScriptedLLM",
+    "SharedLimiter",
     "Usage",
     "choose_default_llm",
     "make_llm",

@@ -6,15 +6,21 @@ anthropic package is imported only when its backend is used.
 
 from __future__ import annotations
 
+import json
+import re
 import time
 from collections.abc import Callable
 from types import ModuleType
 from typing import Any
 
 from trajgen.llm.errors import LLMAuthError, LLMError, ModelNotFoundError
+from trajgen.llm.limits import SharedLimiter
 from trajgen.llm.retry import RetryPolicy, TransientError, call_with_retries
 
-__all__ = ["redact", "translate_error"]
+__all__ = ["connection_problem", "redact", "timed_sdk_call", "translate_error"]
+
+_PARTIAL_BODY = re.compile(r"received (\d+) bytes, expected (\d+)")
+_NO_CONNECTION = ("ConnectError", "ConnectTimeout", "UnsupportedProtocol")
 
 
 def redact(text: str, secret: str | None) -> str:
@@ -59,20 +65,22 @@ def translate_error(
     key_hint: str,
     api_key: str | None,
     list_models: Callable[[], list[str]],
+    timeout_s: float | None = None,
 ) -> Exception:
     """The exception to raise for an SDK error: ours, or TransientError to retry.
 
     what: "<provider>:<model> at <base_url>" for messages. key_hint: how to fix bad
     credentials ("set OPENAI_API_KEY to a valid key"). list_models: best-effort list of
-    the server's model ids, called only on HTTP 404.
+    the server's model ids, called only on HTTP 404. timeout_s: the per-request timeout,
+    for the message.
     """
     message = redact(str(getattr(exc, "message", None) or exc), api_key)
     status = getattr(exc, "status_code", None)
     if isinstance(exc, sdk.APITimeoutError):
-        return TransientError("timed out")
+        limit = "" if timeout_s is None else f" within {timeout_s:g} s (--timeout)"
+        return TransientError(f"timed out: no response{limit}")
     if isinstance(exc, sdk.APIConnectionError):
-        cause = redact(str(exc.__cause__ or exc), api_key)
-        return TransientError(f"could not connect ({cause}); is the server running?")
+        return TransientError(connection_problem(exc.__cause__ or exc, api_key))
     if isinstance(exc, sdk.AuthenticationError | sdk.PermissionDeniedError):
         return LLMAuthError(
             f"{what} rejected the credentials (HTTP {status}): {message}. {key_hint}"
@@ -91,7 +99,9 @@ def translate_error(
     if isinstance(exc, sdk.RateLimitError):
         if _error_code(exc) == "insufficient_quota":
             return LLMError(f"{what}: the account has no quota left (HTTP 429): {message}")
-        return TransientError(f"HTTP 429 rate limited: {message}", _retry_after(exc))
+        return TransientError(
+            f"HTTP 429 rate limited: {message}", _retry_after(exc), rate_limited=True
+        )
     if isinstance(status, int) and (status >= 500 or status in (408, 409)):
         return TransientError(f"HTTP {status}: {message}", _retry_after(exc))
     retryable = getattr(sdk, "RetryableError", None)
@@ -100,6 +110,34 @@ def translate_error(
     if isinstance(exc, sdk.APIStatusError):
         return LLMError(f"{what}: request rejected (HTTP {status}): {message}")
     return exc
+
+
+def connection_problem(cause: BaseException, api_key: str | None = None) -> str:
+    """What went wrong on the connection, from the HTTP client's exception: refused or
+    unreachable ("could not connect"), or closed by the server (after how many bytes)."""
+    text = redact(str(cause), api_key)
+    name = type(cause).__name__
+    if name in _NO_CONNECTION or isinstance(cause, ConnectionRefusedError):
+        return f"could not connect ({text}); is the server running?"
+    partial = _PARTIAL_BODY.search(text)
+    if partial:
+        got, expected = partial.groups()
+        return (
+            f"the server closed the connection after {got} of the {expected} bytes of its "
+            "response body"
+        )
+    if "without sending a response" in text or "disconnected" in text.lower():
+        return "the server closed the connection before sending a complete response"
+    if name == "ReadError" or isinstance(cause, ConnectionResetError):
+        return f"the connection was reset while waiting for the response ({text})"
+    return f"the connection failed ({name}: {text})"
+
+
+def _cut_off(exc: json.JSONDecodeError) -> TransientError:
+    return TransientError(
+        f"HTTP 200 with a body that is not complete JSON ({len(exc.doc.encode())} bytes; "
+        f"parser: {exc.msg}, char {exc.pos}): the response was cut off"
+    )
 
 
 def timed_sdk_call(
@@ -114,18 +152,49 @@ def timed_sdk_call(
     api_key: str | None,
     list_models: Callable[[], list[str]],
     retry: RetryPolicy,
-) -> tuple[Any, float]:
-    """create(**request) with retries, SDK errors translated to ours; returns (response, s)."""
+    timeout_s: float | None = None,
+    limiter: SharedLimiter | None = None,
+    estimate_tokens: int = 0,
+    tokens_used: Callable[[Any], int] = lambda _resp: 0,
+    malformed: Callable[[Any], str | None] = lambda _resp: None,
+) -> tuple[Any, float, int]:
+    """create(**request) with retries, SDK errors translated to ours, each request held to
+    the limiter's limits; returns (response, s, retries).
 
-    def attempt() -> Any:
+    A 200 whose body is cut off (not complete JSON) is retried like a 5xx. An HTTP 429
+    pauses every client of the limiter for the retry's wait. estimate_tokens: the
+    request's expected tokens (taken from the limiter up front); tokens_used(response):
+    what it really used. malformed(response): what is wrong with a parsed response that
+    lacks what the backend reads (retried like a 5xx), or None.
+    """
+
+    def send() -> Any:
         try:
-            return create(**request)
+            response = create(**request)
+        except json.JSONDecodeError as exc:
+            raise _cut_off(exc) from None
         except base_error as exc:
             raise translate_error(
                 exc, sdk, what=what, model=model, key_hint=key_hint, api_key=api_key,
-                list_models=list_models,
+                list_models=list_models, timeout_s=timeout_s,
             ) from None  # fmt: skip
+        problem = malformed(response)
+        if problem is not None:
+            raise TransientError(f"HTTP 200 with an unusable body: {problem}")
+        return response
+
+    def limited() -> Any:
+        if limiter is None:
+            return send()
+        with limiter.request(estimate_tokens) as permit:
+            response = send()
+            permit.settle(tokens_used(response))
+            return response
+
+    def on_transient(exc: TransientError, delay_s: float) -> None:
+        if limiter is not None and exc.rate_limited:
+            limiter.pause(delay_s)
 
     t0 = time.perf_counter()
-    response = call_with_retries(attempt, retry, what=what)
-    return response, time.perf_counter() - t0
+    response, retries = call_with_retries(limited, retry, what=what, on_transient=on_transient)
+    return response, time.perf_counter() - t0, retries

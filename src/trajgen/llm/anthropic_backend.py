@@ -16,7 +16,9 @@ from typing import Any
 
 from trajgen.llm._sdk_errors import timed_sdk_call
 from trajgen.llm.errors import LLMConfigError
+from trajgen.llm.limits import SharedLimiter
 from trajgen.llm.retry import RetryPolicy
+from trajgen.llm.scripted import estimate_tokens
 from trajgen.llm.types import Completion, GenerationParams, Message, ProviderModel, Usage
 
 __all__ = ["AnthropicLLM", "load_anthropic"]
@@ -49,6 +51,7 @@ class AnthropicLLM(ProviderModel):
         retry: RetryPolicy,
         timeout_s: float = 120.0,
         provider: str = "anthropic",
+        limiter: SharedLimiter | None = None,
     ) -> None:
         self._sdk = load_anthropic()
         self._provider = provider
@@ -57,6 +60,8 @@ class AnthropicLLM(ProviderModel):
         self._api_key = api_key
         self._key_hint = key_hint
         self.retry = retry
+        self.timeout_s = timeout_s
+        self.limiter = limiter
         self._client: Any = self._sdk.Anthropic(
             api_key=api_key, base_url=base_url, max_retries=0, timeout=timeout_s
         )
@@ -90,25 +95,35 @@ class AnthropicLLM(ProviderModel):
         what = f"{self.name} at {self.base_url}"
         sdk = self._sdk
 
-        resp, latency = timed_sdk_call(
+        resp, latency, retries = timed_sdk_call(
             self._client.messages.create, req, sdk=sdk, base_error=sdk.AnthropicError,
             what=what, model=self._model, key_hint=self._key_hint, api_key=self._api_key,
-            list_models=self._list_models, retry=self.retry,
+            list_models=self._list_models, retry=self.retry, timeout_s=self.timeout_s,
+            limiter=self.limiter, estimate_tokens=sum(estimate_tokens(m.content) for m in messages),
+            tokens_used=lambda r: _usage(r).total_tokens,
+            malformed=lambda r: None
+            if isinstance(getattr(r, "content", None), list) and getattr(r, "usage", None)
+            else "no content or usage",
         )  # fmt: skip
         text = "".join(b.text for b in resp.content if getattr(b, "type", None) == "text")
-        u = resp.usage
-        read = int(getattr(u, "cache_read_input_tokens", None) or 0)
-        write = int(getattr(u, "cache_creation_input_tokens", None) or 0)
         return Completion(
             text=text,
-            usage=Usage(
-                prompt_tokens=int(u.input_tokens) + read + write,
-                cached_tokens=read,
-                completion_tokens=int(u.output_tokens),
-                cache_write_tokens=write,
-            ),
+            usage=_usage(resp),
             latency_s=latency,
             provider=self._provider,
             model=self._model,
             stop_reason=resp.stop_reason,
+            retries=retries,
         )
+
+
+def _usage(resp: Any) -> Usage:
+    u = resp.usage
+    read = int(getattr(u, "cache_read_input_tokens", None) or 0)
+    write = int(getattr(u, "cache_creation_input_tokens", None) or 0)
+    return Usage(
+        prompt_tokens=int(u.input_tokens) + read + write,
+        cached_tokens=read,
+        completion_tokens=int(u.output_tokens),
+        cache_write_tokens=write,
+    )

@@ -14,7 +14,12 @@ __all__ = [
 
 
 class LLMError(RuntimeError):
-    """Base class of every error raised by a backend."""
+    """Base class of every error raised by a backend.
+
+    retries: HTTP retries spent on the failed call before this error (0 when none).
+    """
+
+    retries: int = 0
 
 
 class LLMConfigError(LLMError, ValueError):
@@ -30,7 +35,8 @@ class ModelNotFoundError(LLMError):
 
 
 class LLMUnavailableError(LLMError):
-    """The provider kept failing (rate limits, 5xx, timeouts, no connection) past all retries."""
+    """The provider kept failing (rate limits, 5xx, timeouts, cut-off or dropped responses,
+    no connection) past all retries."""
 
 
 class CacheMissError(LLMError):

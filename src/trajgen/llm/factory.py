@@ -5,14 +5,15 @@ from __future__ import annotations
 import importlib.util
 import os
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from trajgen.llm.anthropic_backend import AnthropicLLM
 from trajgen.llm.cache import ResponseCache
 from trajgen.llm.caching import CachedLLM, ReplayLLM
 from trajgen.llm.errors import LLMConfigError
+from trajgen.llm.limits import CallSettings, RateLimits, SharedLimiter
 from trajgen.llm.openai_backend import OpenAICompatLLM
-from trajgen.llm.presets import PRESETS, find_api_key, get_preset
+from trajgen.llm.presets import PRESETS, Preset, find_api_key, get_preset
 from trajgen.llm.retry import RetryPolicy
 from trajgen.llm.scripted import ReferenceLLM, ReplyFn, ScriptedLLM
 from trajgen.llm.types import LLM
@@ -72,8 +73,9 @@ def make_llm(
     replies: Iterable[str | ReplyFn] | None = None,
     policy: ReplyFn | None = None,
     retry: RetryPolicy | None = None,
-    timeout_s: float = 120.0,
+    timeout_s: float | None = None,
     env: Mapping[str, str] | None = None,
+    calls: CallSettings | None = None,
 ) -> LLM:
     """The backend for spec, behind the response cache when one is given.
 
@@ -82,8 +84,11 @@ def make_llm(
     key needed, no socket opened). base_url: overrides the preset's endpoint (any
     OpenAI-compatible server). replies: for "scripted". policy: for "reference" (the
     task's scripted reference policy, policy(messages) -> str). retry: backoff policy
-    for live calls. timeout_s: per attempt. env: where API keys are read (default
-    os.environ). Raises LLMConfigError naming what would be valid.
+    for live calls. timeout_s: per request, s (default: calls.timeout_s, else the
+    preset's). env: where API keys are read (default os.environ). calls: timeout and
+    rate-limit overrides and the file where limits are shared (see CallSettings); the
+    preset's limits apply only to its own endpoint (not with base_url). Raises
+    LLMConfigError naming what would be valid.
     """
     parsed = parse_spec(spec)
     use_cache = cache is not None and cache.mode != "off"
@@ -94,7 +99,10 @@ def make_llm(
                 "(a directory of recordings) in mode 'replay'"
             )
         return ReplayLLM(parsed.provider, parsed.model, cache)
-    inner = _live(parsed, base_url, replies, policy, retry or RetryPolicy(), timeout_s, env)
+    settings = calls or CallSettings()
+    if timeout_s is not None:
+        settings = replace(settings, timeout_s=timeout_s)
+    inner = _live(parsed, base_url, replies, policy, retry or RetryPolicy(), settings, env)
     return CachedLLM(inner, cache) if use_cache and cache is not None else inner
 
 
@@ -104,7 +112,7 @@ def _live(
     replies: Iterable[str | ReplyFn] | None,
     policy: ReplyFn | None,
     retry: RetryPolicy,
-    timeout_s: float,
+    calls: CallSettings,
     env: Mapping[str, str] | None,
 ) -> LLM:
     if parsed.provider == "scripted":
@@ -131,6 +139,8 @@ def _live(
         )
     hint = f"Set {names} to a valid key." if preset.key_envs else "Check the server's auth."
     url = base_url or preset.base_url
+    timeout_s = calls.timeout_s or preset.timeout_s
+    limiter = _limiter(preset, parsed, url, base_url is None, calls, timeout_s, retry)
     if preset.api == "anthropic":
         assert key is not None
         return AnthropicLLM(
@@ -140,6 +150,7 @@ def _live(
             key_hint=hint,
             retry=retry,
             timeout_s=timeout_s,
+            limiter=limiter,
         )
     return OpenAICompatLLM(
         provider=parsed.provider,
@@ -150,7 +161,26 @@ def _live(
         retry=retry,
         timeout_s=timeout_s,
         use_max_completion_tokens=parsed.provider == "openai" and base_url is None,
+        limiter=limiter,
     )
+
+
+def _limiter(
+    preset: Preset,
+    parsed: BackendSpec,
+    url: str,
+    own_endpoint: bool,
+    calls: CallSettings,
+    timeout_s: float,
+    retry: RetryPolicy,
+) -> SharedLimiter | None:
+    """The limiter of a live backend, or None when it has no limits."""
+    limits = calls.limits(preset.limits if own_endpoint else RateLimits())
+    if limits.unlimited:
+        return None
+    stale_s = timeout_s + retry.max_delay_s + 60.0
+    key = f"{parsed.provider}:{parsed.model}@{url}"
+    return SharedLimiter(calls.limits_file, key, limits, stale_s=stale_s)
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,9 @@ from typing import Any, cast
 import openai
 
 from trajgen.llm._sdk_errors import timed_sdk_call
+from trajgen.llm.limits import SharedLimiter
 from trajgen.llm.retry import RetryPolicy
+from trajgen.llm.scripted import estimate_tokens
 from trajgen.llm.types import Completion, GenerationParams, Message, ProviderModel, Usage
 
 __all__ = ["OpenAICompatLLM"]
@@ -26,9 +28,10 @@ class OpenAICompatLLM(ProviderModel):
 
     provider: the preset name recorded with replies ("openai", "ollama", ...). base_url:
     the endpoint including /v1. api_key: None for servers that need none (never logged
-    or recorded). key_hint: how to fix rejected credentials. timeout_s: per attempt, s.
+    or recorded). key_hint: how to fix rejected credentials. timeout_s: per request, s.
     use_max_completion_tokens: send max_completion_tokens (OpenAI's current name) rather
-    than max_tokens (what most compatible servers read).
+    than max_tokens (what most compatible servers read). limiter: holds requests to the
+    backend's rate limits (None = no limits).
     """
 
     is_llm = True
@@ -44,6 +47,7 @@ class OpenAICompatLLM(ProviderModel):
         retry: RetryPolicy,
         timeout_s: float = 120.0,
         use_max_completion_tokens: bool = False,
+        limiter: SharedLimiter | None = None,
     ) -> None:
         self._provider = provider
         self._model = model
@@ -52,6 +56,8 @@ class OpenAICompatLLM(ProviderModel):
         self._key_hint = key_hint
         self.retry = retry
         self._max_completion = use_max_completion_tokens
+        self.timeout_s = timeout_s
+        self.limiter = limiter
         self._client = openai.OpenAI(
             api_key=api_key or _NO_KEY, base_url=base_url, max_retries=0, timeout=timeout_s
         )
@@ -84,27 +90,35 @@ class OpenAICompatLLM(ProviderModel):
         req = self._request(messages, params)
         what = f"{self.name} at {self.base_url}"
 
-        resp, latency = timed_sdk_call(
+        resp, latency, retries = timed_sdk_call(
             self._client.chat.completions.create, req, sdk=openai, base_error=openai.OpenAIError,
             what=what, model=self._model, key_hint=self._key_hint, api_key=self._api_key,
-            list_models=self._list_models, retry=self.retry,
+            list_models=self._list_models, retry=self.retry, timeout_s=self.timeout_s,
+            limiter=self.limiter, estimate_tokens=sum(estimate_tokens(m.content) for m in messages),
+            tokens_used=lambda r: _usage(r).total_tokens,
+            malformed=lambda r: None if getattr(r, "choices", None) else "no choices",
         )  # fmt: skip
         choice = resp.choices[0] if resp.choices else None
         text = (choice.message.content if choice is not None else None) or ""
-        usage = resp.usage
-        cached = 0
-        details = getattr(usage, "prompt_tokens_details", None)
-        if details is not None and details.cached_tokens:
-            cached = int(details.cached_tokens)
         return Completion(
             text=text,
-            usage=Usage(
-                prompt_tokens=int(usage.prompt_tokens or 0) if usage else 0,
-                cached_tokens=cached,
-                completion_tokens=int(usage.completion_tokens or 0) if usage else 0,
-            ),
+            usage=_usage(resp),
             latency_s=latency,
             provider=self._provider,
             model=self._model,
             stop_reason=cast(str | None, choice.finish_reason if choice is not None else None),
+            retries=retries,
         )
+
+
+def _usage(resp: Any) -> Usage:
+    usage = getattr(resp, "usage", None)
+    if usage is None:
+        return Usage()
+    details = getattr(usage, "prompt_tokens_details", None)
+    cached = int(details.cached_tokens or 0) if details is not None else 0
+    return Usage(
+        prompt_tokens=int(usage.prompt_tokens or 0),
+        cached_tokens=cached,
+        completion_tokens=int(usage.completion_tokens or 0),
+    )

@@ -108,7 +108,8 @@ class Completion:
     in s (for a cache hit, the time to read the cache). provider, model: who answered
     (e.g. "openai", "gpt-4o"). cached: True when the reply came from our response cache
     rather than a live call. stop_reason: the provider's finish reason ("stop",
-    "length", "end_turn", "max_tokens", ...) or None.
+    "length", "end_turn", "max_tokens", ...) or None. retries: HTTP requests sent again
+    before this reply came (0 for a cache hit or a stand-in).
     """
 
     text: str
@@ -118,6 +119,7 @@ class Completion:
     model: str
     cached: bool = False
     stop_reason: str | None = None
+    retries: int = 0
 
 
 class ProviderModel:
