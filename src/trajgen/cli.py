@@ -33,6 +33,21 @@ def version() -> None:
 
 _DEMO_OUT = Path("out")
 
+_Timeout = Annotated[
+    float | None,
+    typer.Option("--timeout", help="s per model request (default: the backend's; 120 cloud)."),
+]
+_MaxConcurrent = Annotated[
+    int | None,
+    typer.Option(help="Model requests in flight at once, per backend (0 = no limit)."),
+]
+_Rpm = Annotated[
+    float | None, typer.Option("--rpm", help="Model requests per minute, per backend (0 = none).")
+]
+_Tpm = Annotated[
+    float | None, typer.Option("--tpm", help="Model tokens per minute, per backend (0 = none).")
+]
+
 
 @app.command()
 def demo(
@@ -131,14 +146,24 @@ def run(
     video: Annotated[bool, typer.Option(help="Write an mp4 of the episode.")] = True,
     json_out: Annotated[bool, typer.Option("--json", help="Print a one-line summary.")] = False,
     quiet: Annotated[bool, typer.Option(help="Do not show the conversation.")] = False,
+    timeout: _Timeout = None,
+    max_concurrent: _MaxConcurrent = None,
+    rpm: _Rpm = None,
+    tpm: _Tpm = None,
 ) -> None:
-    """Run one episode: the model (or the scripted reference) acts; both verdicts at the end."""
-    from trajgen.commands import run_command
+    """Run one episode: the model (or the scripted reference) acts; both verdicts at the end.
+
+    Exit codes: 0 ran (whatever the result), 2 bad usage, 3 the model could not be
+    reached or refused after retries (end reason llm_error, record written), 4 harness
+    error.
+    """
+    from trajgen.commands import call_settings, run_command
 
     code = run_command(
         task=task, llm=llm, base_url=base_url, record_dir=record, cache_dir=cache,
         cache_mode=cache_mode, trial=trial, seed=seed, variant=variant, attempts=attempts,
         video=video, json_out=json_out, quiet=quiet,
+        calls=call_settings(timeout, max_concurrent, rpm, tpm),
     )  # fmt: skip
     raise typer.Exit(code)
 
@@ -190,7 +215,8 @@ def bench(
     seed: Annotated[int, typer.Option(help="Experiment seed: picks the scenes.")] = 0,
     video: Annotated[bool, typer.Option(help="Keep an mp4 per episode.")] = False,
     retry_errors: Annotated[
-        bool, typer.Option(help="Run crashed episodes again instead of skipping them.")
+        bool,
+        typer.Option(help="Run crashed and llm_error episodes again instead of skipping them."),
     ] = False,
     cache: Annotated[
         Path | None, typer.Option(help="Response cache directory (record/replay).")
@@ -199,15 +225,26 @@ def bench(
     base_url: Annotated[str | None, typer.Option(help="Any OpenAI-compatible endpoint.")] = None,
     list_presets: Annotated[bool, typer.Option(help="List the presets and exit.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON summary line.")] = False,
+    timeout: _Timeout = None,
+    max_concurrent: _MaxConcurrent = None,
+    rpm: _Rpm = None,
+    tpm: _Tpm = None,
 ) -> None:
-    """Run an experiment (tasks x trials x variants) into a results database; resumable."""
+    """Run an experiment (tasks x trials x variants) into a results database; resumable.
+
+    Rate limits hold for all workers together. Exit codes: 0 every episode ran, 2 bad
+    usage, 3 some episodes could not reach the model (llm_error rows; rerun with
+    --retry-errors), 4 some episodes crashed (harness error), 130 interrupted.
+    """
     from trajgen.bench.cli import bench_command
+    from trajgen.commands import call_settings
 
     code = bench_command(
         tasks=tasks, trials=trials, llms=llm or [], preset=preset, db=db, workers=workers,
         executor=executor, ray_address=ray_address, experiment=experiment, variant=variant,
         attempts=attempts, seed=seed, video=video, retry_errors=retry_errors, cache=cache,
         cache_mode=cache_mode, base_url=base_url, list_presets=list_presets, json_out=json_out,
+        calls=call_settings(timeout, max_concurrent, rpm, tpm),
     )  # fmt: skip
     raise typer.Exit(code)
 

@@ -1,19 +1,77 @@
-"""What the `trajgen run` command does, apart from parsing its options."""
+"""What the `trajgen run` command does, apart from parsing its options; the exit codes
+of `trajgen run` and `trajgen bench`."""
 
 from __future__ import annotations
 
 import json
+import logging
+import traceback
 from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.logging import RichHandler
 
 from trajgen.agent import ConsoleObserver, EpisodeConfig, EpisodeRecord, episode_id, run_episode
-from trajgen.llm import LLM, LLMError, ResponseCache, choose_default_llm, make_llm, parse_spec
+from trajgen.llm import (
+    LLM,
+    CallSettings,
+    LLMError,
+    ResponseCache,
+    choose_default_llm,
+    make_llm,
+    parse_spec,
+)
 from trajgen.prompts import PromptError
 from trajgen.tasks import get_task
 
-__all__ = ["resolve_llm", "run_command", "summary_line"]
+__all__ = [
+    "EXIT_HARNESS_ERROR",
+    "EXIT_MODEL_FAILED",
+    "EXIT_RAN",
+    "EXIT_USAGE",
+    "call_settings",
+    "resolve_llm",
+    "run_command",
+    "show_retries",
+    "summary_line",
+]
+
+EXIT_RAN = 0
+"""The episode (every episode of a sweep) ran to an end, whatever the result."""
+EXIT_USAGE = 2
+"""Bad usage: an unknown option value, task, backend or preset; a missing API key."""
+EXIT_MODEL_FAILED = 3
+"""The model could not be reached or refused (after retries): the episode ended as
+llm_error, its record written (in a sweep: at least one llm_error row)."""
+EXIT_HARNESS_ERROR = 4
+"""trajgen itself failed while running the episode (in a sweep: a crashed row)."""
+
+
+def call_settings(
+    timeout_s: float | None,
+    max_concurrent: int | None,
+    rpm: float | None,
+    tpm: float | None,
+) -> CallSettings:
+    """The CallSettings of the --timeout, --max-concurrent, --rpm and --tpm options."""
+    try:
+        return CallSettings(
+            timeout_s=timeout_s, max_concurrent=max_concurrent, requests_per_minute=rpm,
+            tokens_per_minute=tpm,
+        )  # fmt: skip
+    except ValueError as exc:
+        raise typer.BadParameter(str(exc)) from None
+
+
+def show_retries(console: Console) -> None:
+    """Print the backends' retry warnings ("HTTP 500 ...; retry 1 of 4 in 1.0 s") on console."""
+    logger = logging.getLogger("trajgen.llm")
+    if not any(isinstance(h, RichHandler) for h in logger.handlers):
+        handler = RichHandler(console=console, show_time=False, show_path=False)
+        handler.setLevel(logging.WARNING)
+        logger.addHandler(handler)
+        logger.propagate = False
 
 
 def resolve_llm(
@@ -23,10 +81,12 @@ def resolve_llm(
     cache_dir: Path | None = None,
     cache_mode: str = "record",
     console: Console | None = None,
+    calls: CallSettings | None = None,
 ) -> LLM | None:
     """The backend for spec (None = chosen from the environment, saying why).
 
-    Returns None for the task's scripted reference policy.
+    calls: timeout and rate limits (see trajgen.llm.CallSettings). Returns None for the
+    task's scripted reference policy.
     """
     if spec is None:
         choice = choose_default_llm()
@@ -36,7 +96,7 @@ def resolve_llm(
     if parse_spec(spec).provider == "reference":
         return None
     cache = ResponseCache(cache_dir, cache_mode) if cache_dir is not None else None  # type: ignore[arg-type]
-    return make_llm(spec, cache=cache, base_url=base_url)
+    return make_llm(spec, cache=cache, base_url=base_url, calls=calls)
 
 
 def summary_line(record: EpisodeRecord, path: Path | None) -> dict[str, object]:
@@ -51,6 +111,7 @@ def summary_line(record: EpisodeRecord, path: Path | None) -> dict[str, object]:
         "attempts": len(record.attempts),
         "turns": record.turns,
         "tokens": record.tokens.model_dump(),
+        "llm_retries": record.llm_retries,
         "wall_s": round(record.wall_s, 3),
         "record": None if path is None else str(path),
         "video": None if record.video is None or path is None else str(path.parent / record.video),
@@ -72,15 +133,18 @@ def run_command(
     video: bool,
     json_out: bool,
     quiet: bool,
+    calls: CallSettings | None = None,
 ) -> int:
-    """Run one episode as `trajgen run` does; returns the exit code (0 = ran, not = succeeded)."""
+    """Run one episode as `trajgen run` does; returns the exit code (EXIT_*)."""
     console = Console(stderr=json_out, highlight=False)
+    show_retries(console)
     try:
         the_task = get_task(task)
         config = EpisodeConfig(prompt_variant=variant, max_attempts=attempts, video=video)
         model = resolve_llm(
-            llm, base_url=base_url, cache_dir=cache_dir, cache_mode=cache_mode, console=console
-        )
+            llm, base_url=base_url, cache_dir=cache_dir, cache_mode=cache_mode, console=console,
+            calls=calls,
+        )  # fmt: skip
     except (KeyError, PromptError, LLMError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         raise typer.BadParameter(str(message)) from None
@@ -90,14 +154,27 @@ def run_command(
             "model, and its results never count as one's[/yellow]"
         )
     observer = None if quiet or json_out else ConsoleObserver(console)
-    record = run_episode(
-        the_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
-        observer=observer,
-    )  # fmt: skip
-    path = record_dir / f"{episode_id(the_task.id, trial, seed)}.json"
+    ident = episode_id(the_task.id, trial, seed)
+    try:
+        record = run_episode(
+            the_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
+            observer=observer,
+        )  # fmt: skip
+    except Exception as exc:  # a harness bug: say so in one line, keep the traceback
+        trace = record_dir / f"{ident}.error.txt"
+        record_dir.mkdir(parents=True, exist_ok=True)
+        trace.write_text(traceback.format_exc())
+        console.print(
+            f"[red]trajgen run: harness error, the episode could not run: "
+            f"{type(exc).__name__}: {exc}[/red]\ntraceback: {trace}",
+            markup=True,
+        )
+        return EXIT_HARNESS_ERROR
+    path = record_dir / f"{ident}.json"
+    code = EXIT_MODEL_FAILED if record.end_reason == "llm_error" else EXIT_RAN
     if json_out:
         typer.echo(json.dumps(summary_line(record, path)))
-        return 0
+        return code
     truth = record.attempts[-1].ground_truth
     gt = "[green]success[/green]" if record.success_ground_truth else "[red]failure[/red]"
     judged = {True: "success", False: "failure", None: "no verdict"}[record.success_model]
@@ -111,11 +188,15 @@ def run_command(
         )
     else:
         console.print(f"the model's verdict: {judged}; episode ended: {record.end_reason}")
+    retried = f", {record.llm_retries} HTTP retries" if record.llm_retries else ""
     console.print(
-        f"{len(record.attempts)} attempt(s), {record.turns} turns, {record.tokens.total} tokens, "
-        f"{record.wall_s:.1f} s"
+        f"{len(record.attempts)} attempt(s), {record.turns} turns, {record.tokens.total} tokens"
+        f"{retried}, {record.wall_s:.1f} s"
     )
     console.print(f"record: {path}")
     if record.video:
         console.print(f"video: {record_dir / record.video}")
-    return 0
+    if code == EXIT_MODEL_FAILED:
+        console.print("[red]the model could not be reached or refused: the episode did not run "
+                      "to its end (exit code 3)[/red]")  # fmt: skip
+    return code

@@ -182,6 +182,7 @@ def run_episode(
         video=None if video is None else video.name,
         git_commit=prov.commit,
         git_dirty=prov.dirty,
+        llm_retries=outcome.llm_retries,
     )  # fmt: skip
     if out_dir is not None:
         record.save(out_dir / f"{ident}.json")

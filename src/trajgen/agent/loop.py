@@ -5,9 +5,11 @@ attempt's summary). Each reply's parts run in order; printed output and errors
 go back as the next message; after an error the reply's remaining parts are
 skipped. task_completed() -> tracked boxes -> the model judges with
 task_completed() or task_failed() -> on failure a summary, a reset and a
-re-plan, up to the configured number of attempts. Budgets end an episode with
-a recorded reason. The ground-truth check is computed at the end of every
-attempt and never shown to the model.
+re-plan, up to the configured number of attempts. A verdict reply that calls
+neither (or both) ends the episode as "model_no_verdict", without re-planning.
+Budgets end an episode with a recorded reason; a model call that fails for good
+(after its HTTP retries) ends it as "llm_error". The ground-truth check is
+computed at the end of every attempt and never shown to the model.
 """
 
 from __future__ import annotations
@@ -54,23 +56,37 @@ class Judge(Protocol):
 
 @dataclass(frozen=True)
 class EpisodeOutcome:
-    """What run_attempts returns: the attempts, why the episode ended, totals."""
+    """What run_attempts returns: the attempts, why the episode ended, totals.
+
+    llm_retries: HTTP retries over every model call of the episode."""
 
     attempts: list[AttemptRecord]
     end_reason: EndReason
     tokens: TokenCount
     turns: int
     llm_s: float
+    llm_retries: int = 0
+
+
+@dataclass(frozen=True)
+class _Answer:
+    text: str
+    tokens: TokenCount
+    latency_s: float
+    cached: bool
+    retries: int
 
 
 class _Budget:
-    def __init__(self, config: EpisodeConfig, seed: int | None) -> None:
+    def __init__(self, config: EpisodeConfig, seed: int | None, obs: EpisodeObserver) -> None:
         self.config = config
         self.seed = seed
+        self.obs = obs
         self.started = time.perf_counter()
         self.tokens = TokenCount()
         self.llm_s = 0.0
         self.turns = 0
+        self.retries = 0
 
     def exhausted(self, turns_this_attempt: int) -> EndReason | None:
         if turns_this_attempt >= self.config.max_turns:
@@ -83,19 +99,30 @@ class _Budget:
 
 
 def _ask(
-    llm: LLM, messages: list[MessageRecord], config: EpisodeConfig, budget: _Budget
-) -> tuple[str, TokenCount, float, bool]:
+    llm: LLM, messages: list[MessageRecord], config: EpisodeConfig, budget: _Budget, purpose: str
+) -> _Answer:
+    """One model call; raises LLMError (with its retries counted) when it fails for good.
+
+    purpose: what the console's waiting line says ("the model", "the model's verdict")."""
     params = GenerationParams(
         temperature=config.temperature, max_tokens=config.max_reply_tokens, seed=budget.seed
     )
-    completion = llm.complete([Message(m.role, m.content) for m in messages], params=params)
+    try:
+        with budget.obs.waiting(purpose):
+            completion = llm.complete([Message(m.role, m.content) for m in messages], params=params)
+    except LLMError as exc:
+        budget.retries += exc.retries
+        raise
     usage = completion.usage
     tokens = TokenCount(
         prompt=usage.prompt_tokens, cached=usage.cached_tokens, completion=usage.completion_tokens
     )
     budget.tokens = budget.tokens + tokens
     budget.llm_s += completion.latency_s
-    return completion.text, tokens, completion.latency_s, completion.cached
+    budget.retries += completion.retries
+    return _Answer(
+        completion.text, tokens, completion.latency_s, completion.cached, completion.retries
+    )
 
 
 def _run_parts(
@@ -138,9 +165,23 @@ def _judge(
     budget: _Budget,
 ) -> ModelJudgement:
     messages = prompts.detection(instruction, tracks)
-    reply, tokens, _, _ = _ask(llm, messages, config, budget)
+    answer = _ask(llm, messages, config, budget, "the model's verdict")
     prompt = "\n\n".join(m.content for m in messages)
-    return ModelJudgement(prompt=prompt, reply=reply, verdict=judge.verdict(reply), tokens=tokens)
+    return ModelJudgement(
+        prompt=prompt, reply=answer.text, verdict=judge.verdict(answer.text),
+        tokens=answer.tokens, llm_retries=answer.retries,
+    )  # fmt: skip
+
+
+NO_VERDICT_WARNING = (
+    "the model's success-detection reply called neither task_completed() nor task_failed() "
+    "(or both): no verdict. The episode ends here (model_no_verdict), without re-planning."
+)
+_VERDICT_END: dict[str, EndReason] = {
+    "completed": "model_judged_success",
+    "failed": "model_judged_failure",
+    "unclear": "model_no_verdict",
+}
 
 
 def run_attempts(
@@ -163,7 +204,7 @@ def run_attempts(
     the response-cache key, so each trial of an experiment has its own replies.
     """
     obs = observer or SilentObserver()
-    budget = _Budget(config, sampling_seed)
+    budget = _Budget(config, sampling_seed, obs)
     attempts: list[AttemptRecord] = []
     summary: str | None = None
     end: EndReason = "model_judged_failure"
@@ -185,11 +226,12 @@ def run_attempts(
             if attempt_end is not None:
                 break
             try:
-                reply, tokens, latency, cached = _ask(llm, messages, config, budget)
+                answer = _ask(llm, messages, config, budget, "the model")
             except LLMError as exc:
-                obs.note(f"model call failed: {exc}")
+                obs.warning(f"the model call failed: {exc}")
                 attempt_end = "llm_error"
                 break
+            reply = answer.text
             budget.turns += 1
             messages.append(MessageRecord(role="assistant", content=reply))
             obs.reply(reply, len(turns))
@@ -207,13 +249,12 @@ def run_attempts(
                     judge_llm or llm, prompts, judge, instruction, env.tracks(), config, budget
                 )
                 obs.judgement(judgement)
-                attempt_end = (
-                    "model_judged_success"
-                    if judgement.verdict == "completed"
-                    else "model_judged_failure"
-                )
+                attempt_end = _VERDICT_END[judgement.verdict]
+                if attempt_end == "model_no_verdict":
+                    obs.warning(NO_VERDICT_WARNING)
             elif not blocks:
                 feedback = prompts.no_code()
+                obs.warning(f"no code in the reply, nothing ran. Sent to the model:\n{feedback}")
             else:
                 feedback = prompts.feedback(output, error, config.max_corrections - failures)
             if failures > config.max_corrections and attempt_end is None:
@@ -223,11 +264,12 @@ def run_attempts(
                 TurnRecord(
                     index=len(turns),
                     reply=reply,
-                    tokens=tokens,
-                    llm_latency_s=latency,
-                    from_cache=cached,
+                    tokens=answer.tokens,
+                    llm_latency_s=answer.latency_s,
+                    from_cache=answer.cached,
                     blocks=blocks,
                     feedback=feedback,
+                    llm_retries=answer.retries,
                 )
             )
             if feedback is not None:
@@ -240,9 +282,9 @@ def run_attempts(
             request = prompts.summary_request(tracks)
             ask = [*messages, MessageRecord(role="user", content=request)]
             try:
-                summary, _, _, _ = _ask(llm, ask, config, budget)
+                summary = _ask(llm, ask, config, budget, "the model's summary").text
             except LLMError as exc:
-                obs.note(f"model call failed: {exc}")
+                obs.warning(f"the model call failed: {exc}")
                 attempt_end, replan = "llm_error", False
         else:
             replan = False
@@ -269,4 +311,5 @@ def run_attempts(
         tokens=budget.tokens,
         turns=budget.turns,
         llm_s=budget.llm_s,
+        llm_retries=budget.retries,
     )

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import re
+import time
+from contextlib import AbstractContextManager, nullcontext
 from typing import Protocol
 
-from rich.console import Console
+from rich.console import Console, ConsoleOptions, RenderResult
 from rich.markdown import Markdown
 from rich.panel import Panel
 from rich.syntax import Syntax
@@ -24,6 +26,10 @@ class EpisodeObserver(Protocol):
     def judgement(self, judgement: ModelJudgement) -> None: ...
     def ground_truth(self, verdict: GroundTruth) -> None: ...
     def note(self, text: str) -> None: ...
+    def warning(self, text: str) -> None: ...
+    def waiting(self, purpose: str) -> AbstractContextManager[object]:
+        """Held while a model call is under way (purpose: "the model", ...)."""
+        ...
 
 
 class SilentObserver:
@@ -44,6 +50,23 @@ class SilentObserver:
 
     def note(self, text: str) -> None:
         pass
+
+    def warning(self, text: str) -> None:
+        pass
+
+    def waiting(self, purpose: str) -> AbstractContextManager[object]:
+        return nullcontext()
+
+
+class _Waiting:
+    """'waiting for <purpose> (12 s)', the seconds counted at each refresh."""
+
+    def __init__(self, purpose: str) -> None:
+        self.purpose = purpose
+        self.started = time.monotonic()
+
+    def __rich_console__(self, console: Console, options: ConsoleOptions) -> RenderResult:
+        yield f"waiting for {self.purpose} ({time.monotonic() - self.started:.0f} s)"
 
 
 class ConsoleObserver:
@@ -98,3 +121,12 @@ class ConsoleObserver:
 
     def note(self, text: str) -> None:
         self.console.print(f"[dim]{text}[/dim]")
+
+    def warning(self, text: str) -> None:
+        self.console.print(Panel(text, title="warning", border_style="yellow"))
+
+    def waiting(self, purpose: str) -> AbstractContextManager[object]:
+        """A live line on a terminal, counting the seconds; nothing elsewhere."""
+        if not self.console.is_terminal:
+            return nullcontext()
+        return self.console.status(_Waiting(purpose), spinner="dots")

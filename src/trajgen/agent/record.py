@@ -30,6 +30,7 @@ SCHEMA_VERSION = 1
 EndReason = Literal[
     "model_judged_success",
     "model_judged_failure",
+    "model_no_verdict",
     "non_executable",
     "budget_turns",
     "budget_tokens",
@@ -92,7 +93,8 @@ class TurnRecord(_Frozen):
     """One model reply and what running it produced.
 
     feedback: the user message sent back (printed output and errors), or None
-    when the turn ended the attempt.
+    when the turn ended the attempt. llm_retries: HTTP requests of this reply's model
+    call that were sent again (timeouts, 5xx, 429, cut-off or dropped responses).
     """
 
     index: int
@@ -102,15 +104,21 @@ class TurnRecord(_Frozen):
     from_cache: bool
     blocks: list[BlockRecord]
     feedback: str | None
+    llm_retries: int = 0
 
 
 class ModelJudgement(_Frozen):
-    """The model's own verdict from the tracked object motion (the paper's success detection)."""
+    """The model's own verdict from the tracked object motion (the paper's success detection).
+
+    verdict "unclear": the reply called neither task_completed() nor task_failed(), or
+    both; the attempt then ends as "model_no_verdict". llm_retries: as in TurnRecord.
+    """
 
     prompt: str
     reply: str
     verdict: Literal["completed", "failed", "unclear"]
     tokens: TokenCount
+    llm_retries: int = 0
 
 
 class GroundTruth(_Frozen):
@@ -137,7 +145,9 @@ class AttemptRecord(_Frozen):
 
 
 class EpisodeRecord(_Frozen):
-    """A whole episode. success_model is None when the model never judged."""
+    """A whole episode. success_model is None when the model never judged or gave no
+    verdict. llm_retries: HTTP retries over all of the episode's model calls (replies,
+    verdicts, summaries and the call that failed, if one did)."""
 
     schema_version: int = SCHEMA_VERSION
     task_id: str
@@ -158,6 +168,7 @@ class EpisodeRecord(_Frozen):
     video: str | None
     git_commit: str | None
     git_dirty: bool | None
+    llm_retries: int = 0
 
     def save(self, path: Path) -> Path:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -167,14 +178,19 @@ class EpisodeRecord(_Frozen):
         return path
 
     def without_timings(self) -> dict[str, Any]:
-        """The record as data with every wall-clock field removed, for replay comparisons."""
+        """The record as data without its wall-clock and transport fields (times, cache
+        hits, HTTP retries), for replay comparisons."""
         data = self.model_dump()
         data.pop("wall_s")
         data.pop("timings")
+        data.pop("llm_retries")
         for attempt in data["attempts"]:
+            if attempt["judgement"] is not None:
+                attempt["judgement"].pop("llm_retries")
             for turn in attempt["turns"]:
                 turn.pop("llm_latency_s")
                 turn.pop("from_cache")
+                turn.pop("llm_retries")
                 for block in turn["blocks"]:
                     block.pop("duration_s")
         return data

@@ -16,7 +16,8 @@ from trajgen.bench.presets import BENCH_PRESETS, build_experiment, select_tasks
 from trajgen.bench.progress import RichProgress, print_summary
 from trajgen.bench.runner import RunSettings
 from trajgen.bench.sweep import run_experiment
-from trajgen.llm import LLMError
+from trajgen.commands import EXIT_HARNESS_ERROR, EXIT_MODEL_FAILED, EXIT_RAN, show_retries
+from trajgen.llm import CallSettings, LLMError
 from trajgen.prompts import PromptError, get_variant
 
 __all__ = ["bench_command", "make_experiment"]
@@ -94,9 +95,12 @@ def bench_command(
     base_url: str | None,
     list_presets: bool,
     json_out: bool,
+    calls: CallSettings | None = None,
 ) -> int:
-    """Run `trajgen bench`; the exit code (0 = ran, whatever the success rate)."""
+    """Run `trajgen bench`; the exit code: 0 = every episode ran (whatever the success
+    rate), 3 = some ended as llm_error, 4 = some crashed, 130 = interrupted."""
     console = Console(stderr=json_out, highlight=False)
+    show_retries(console)
     if list_presets:
         Console().print(_presets_table())
         return 0
@@ -117,7 +121,9 @@ def bench_command(
             "[yellow]the scripted reference policy is not a language model; its rows are "
             "marked and never count as a model's[/yellow]"
         )
-    settings = RunSettings(cache_dir=cache, cache_mode=cache_mode, base_url=base_url)
+    settings = RunSettings(
+        cache_dir=cache, cache_mode=cache_mode, base_url=base_url, calls=calls or CallSettings()
+    )
     try:
         summary = run_experiment(
             exp, db, workers=workers, executor=executor, settings=settings,
@@ -132,4 +138,13 @@ def bench_command(
     if summary.interrupted:
         console.print("[yellow]interrupted: rerun the same command to resume[/yellow]")
         return EXIT_INTERRUPTED
-    return 0
+    if summary.errors:
+        console.print(f"[red]{summary.errors} episode(s) crashed: see their .error.txt[/red]")
+        return EXIT_HARNESS_ERROR
+    if summary.llm_errors:
+        console.print(
+            f"[red]{summary.llm_errors} episode(s) could not reach the model (llm_error); "
+            "rerun with --retry-errors to run them again[/red]"
+        )
+        return EXIT_MODEL_FAILED
+    return EXIT_RAN

@@ -112,7 +112,8 @@ def summary_table(summary: BenchSummary) -> Table:
         f"success {_pct(summary.success_rate)}",
         caption=(
             f"ran {summary.ran}, skipped {summary.skipped}, failed {summary.failed}, "
-            f"crashed {summary.errors}; {summary.wall_s:.0f} s on {summary.workers} "
+            f"crashed {summary.errors}, model unreachable {summary.llm_errors}; "
+            f"{summary.wall_s:.0f} s on {summary.workers} "
             f"{summary.executor} worker(s)" + (" — interrupted" if summary.interrupted else "")
         ),
     )

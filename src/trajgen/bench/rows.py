@@ -42,6 +42,7 @@ class EpisodeRow:
     were perceived ("camera" = detect_object over the simulated camera,
     "ground_truth" = the simulator's true poses, as the paper's CaP comparison);
     added after the first version, with a default, so older rows still load.
+    llm_retries: HTTP retries over the episode's model calls (added later, default 0).
     """
 
     experiment: str
@@ -72,3 +73,4 @@ class EpisodeRow:
     record_path: str | None
     video_path: str | None
     perception: str = "camera"
+    llm_retries: int = 0

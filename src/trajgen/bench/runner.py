@@ -17,7 +17,7 @@ from __future__ import annotations
 import tempfile
 import time
 import traceback
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from trajgen.agent import EpisodeRecord, episode_id, provenance, run_episode
@@ -25,6 +25,7 @@ from trajgen.bench.costs import estimate_cost
 from trajgen.bench.experiment import EpisodeSpec
 from trajgen.bench.failures import classify_failure
 from trajgen.bench.rows import EpisodeRow
+from trajgen.llm import CallSettings
 from trajgen.tasks import TASKS, episode_rng
 
 __all__ = [
@@ -40,11 +41,14 @@ __all__ = [
 @dataclass(frozen=True)
 class RunSettings:
     """What every episode of a run shares. cache_dir: response cache directory (None = no
-    cache); cache_mode: "record", "replay" or "off". base_url: an OpenAI-compatible endpoint."""
+    cache); cache_mode: "record", "replay" or "off". base_url: an OpenAI-compatible endpoint.
+    calls: timeout and rate limits of the backends; a sweep sets calls.limits_file so that
+    all its workers share the limits."""
 
     cache_dir: Path | None = None
     cache_mode: str = "record"
     base_url: str | None = None
+    calls: CallSettings = field(default_factory=CallSettings)
 
 
 @dataclass(frozen=True)
@@ -94,6 +98,7 @@ def row_from_record(spec: EpisodeSpec, record: EpisodeRecord) -> EpisodeRow:
         record_path=None,
         video_path=None,
         perception=spec.variant.perception,
+        llm_retries=record.llm_retries,
     )
 
 
@@ -122,7 +127,7 @@ def run_spec(spec: EpisodeSpec, settings: RunSettings | None = None) -> EpisodeR
         config = spec.variant.config(video=spec.video)
         llm = resolve_llm(
             spec.variant.llm, base_url=settings.base_url, cache_dir=settings.cache_dir,
-            cache_mode=settings.cache_mode,
+            cache_mode=settings.cache_mode, calls=settings.calls,
         )  # fmt: skip
         with tempfile.TemporaryDirectory(prefix="trajgen-bench-") as tmp:
             out = Path(tmp) if spec.video else None

@@ -52,6 +52,7 @@ _TYPES = {
     "record_path": "TEXT",
     "video_path": "TEXT",
     "perception": "TEXT NOT NULL DEFAULT 'camera'",
+    "llm_retries": "INTEGER NOT NULL DEFAULT 0",
 }
 _KEY = ("experiment", "variant", "task_id", "trial", "seed")
 
@@ -160,10 +161,12 @@ class ResultStore:
         return {(r[0], r[1], r[2], int(r[3]), int(r[4])) for r in cur}
 
     def delete_errors(self, experiment: str) -> int:
-        """Forget the crashed episodes of an experiment so they run again; how many."""
+        """Forget the crashed episodes of an experiment, and those whose model call failed
+        for good (end reason llm_error), so they run again; how many."""
         with self._transaction():
             cur = self.conn.execute(
-                "DELETE FROM episodes WHERE experiment = ? AND error_class IS NOT NULL",
+                "DELETE FROM episodes WHERE experiment = ? "
+                "AND (error_class IS NOT NULL OR end_reason = 'llm_error')",
                 (experiment,),
             )
         return cur.rowcount

@@ -6,7 +6,7 @@ import os
 import time
 from collections import defaultdict
 from collections.abc import Iterable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -16,7 +16,19 @@ from trajgen.bench.rows import EpisodeRow
 from trajgen.bench.runner import RunSettings, finish_paths
 from trajgen.bench.store import ResultStore, write_atomic
 
-__all__ = ["BenchSummary", "SweepObserver", "default_workers", "run_experiment", "summarize"]
+__all__ = [
+    "BenchSummary",
+    "SweepObserver",
+    "default_workers",
+    "limits_file",
+    "run_experiment",
+    "summarize",
+]
+
+
+def limits_file(db: Path) -> Path:
+    """Where a sweep's workers share the backends' rate limits: beside its database."""
+    return db.with_name(f"{db.stem}-limits.sqlite")
 
 
 def default_workers() -> int:
@@ -46,9 +58,12 @@ class BenchSummary:
     episodes: stored rows of the selection (tasks x trials x runnable variants);
     expected: how many the selection has; ran / skipped: this invocation's.
     failed: stored episodes whose ground truth is not success (crashes included);
-    errors: crashed episodes. success_rate: successes / episodes (None if none).
+    errors: crashed episodes. llm_errors: episodes whose model call failed for good
+    (end reason llm_error; they count as failed, and --retry-errors runs them again).
+    success_rate: successes / episodes (None if none).
     per_task, per_variant: success rates; per_task_variant: "task|variant" -> rate.
-    executable_rate: episodes whose output always ran. tokens: totals; cost_usd:
+    executable_rate: episodes whose output always ran. llm_retries: HTTP retries of the
+    selection's model calls. tokens: totals; cost_usd:
     summed over rows with a price (None when none has one). wall_s: this run.
     """
 
@@ -63,6 +78,8 @@ class BenchSummary:
     skipped: int
     failed: int
     errors: int
+    llm_errors: int
+    llm_retries: int
     success_rate: float | None
     executable_rate: float | None
     per_task: dict[str, float | None]
@@ -128,6 +145,8 @@ def summarize(
         skipped=skipped,
         failed=sum(not r.success_ground_truth for r in chosen),
         errors=sum(r.error_class is not None for r in chosen),
+        llm_errors=sum(r.end_reason == "llm_error" for r in chosen),
+        llm_retries=sum(r.llm_retries for r in chosen),
         success_rate=_rate(chosen),
         executable_rate=round(sum(r.executable for r in chosen) / len(chosen), 4)
         if chosen
@@ -170,9 +189,14 @@ def run_experiment(
     Each finished episode's artifacts are written (atomically) before its row is inserted
     (one transaction). KeyboardInterrupt stops the run: finished episodes stay stored,
     running ones are dropped and run on the next invocation; the summary says so.
+    The backends' rate limits are shared by all workers through limits_file(db) unless
+    settings name another file.
     """
     t0 = time.perf_counter()
     n_workers = workers or default_workers()
+    settings = settings or RunSettings()
+    if settings.calls.limits_file is None:
+        settings = replace(settings, calls=replace(settings.calls, limits_file=limits_file(db)))
     with ResultStore(db) as store:
         if retry_errors:
             store.delete_errors(experiment.name)
@@ -187,7 +211,7 @@ def run_experiment(
         try:
             if todo:
                 events = execute(
-                    todo, settings or RunSettings(), workers=n_workers, executor=executor,
+                    todo, settings, workers=n_workers, executor=executor,
                     ray_address=ray_address,
                 )  # fmt: skip
                 try:
