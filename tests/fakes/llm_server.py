@@ -77,10 +77,11 @@ class FakeFault:
     kind: "truncated" = HTTP 200 whose JSON body is cut in half (its content-length
     matches the cut body, so only the JSON is broken); "dropped" = the connection is
     closed after after_bytes bytes of the response body (headers announce the whole
-    body; 0 = closed before any response); "stall" = wait stall_s, then answer as usual.
+    body; 0 = closed before any response); "stall" = wait stall_s, then answer as usual;
+    "hollow" = HTTP 200 with valid JSON that holds no reply.
     """
 
-    kind: Literal["truncated", "dropped", "stall"]
+    kind: Literal["truncated", "dropped", "stall", "hollow"]
     after_bytes: int = 0
     stall_s: float = 3.0
 
@@ -172,7 +173,9 @@ class FakeLLMServer:
 
     api_key: the only accepted key (None = accept any). models: the model ids served.
     faults: injects faults into a share of chat requests (see FaultInjector).
-    requests: every request received (including rejected ones), in order.
+    requests: every request received (including rejected ones), in order; arrivals:
+    time.time() of each chat request's arrival; max_in_flight: the most chat requests
+    handled at once.
     """
 
     def __init__(
@@ -190,6 +193,9 @@ class FakeLLMServer:
         self.api_key = api_key
         self.models = tuple(models)
         self.requests: list[RecordedRequest] = []
+        self.arrivals: list[float] = []
+        self.max_in_flight = 0
+        self._in_flight = 0
         self._seen_prefixes: set[tuple[str, str]] = set()
         self._lock = threading.Lock()
         self._server: ThreadingHTTPServer | None = None
@@ -282,6 +288,22 @@ class FakeLLMServer:
         )
         is_anthropic = api == "anthropic" or "anthropic-version" in headers
         req = RecordedRequest(method, path, api, headers, body)
+        if api == "models":
+            return self._handle_one(req, is_anthropic)
+        with self._lock:
+            self.arrivals.append(time.time())
+            self._in_flight += 1
+            self.max_in_flight = max(self.max_in_flight, self._in_flight)
+        try:
+            return self._handle_one(req, is_anthropic)
+        finally:
+            with self._lock:
+                self._in_flight -= 1
+
+    def _handle_one(
+        self, req: RecordedRequest, is_anthropic: bool
+    ) -> tuple[int, dict[str, str], dict[str, Any], FakeFault | None]:
+        method, path, api, headers, body = req.method, req.path, req.api, req.headers, req.body
         drawn = self.faults.draw(body) if self.faults and api != "models" else None
         fault: FakeFault | None = None
         if isinstance(drawn, FakeError):
@@ -449,6 +471,8 @@ def _make_handler(server: FakeLLMServer) -> type[BaseHTTPRequestHandler]:
                 time.sleep(fault.stall_s)
             if fault is not None and fault.kind == "truncated":
                 data = data[: len(data) // 2]
+            if fault is not None and fault.kind == "hollow":
+                data = b'{"id": "hollow"}'
             try:
                 if fault is not None and fault.kind == "dropped" and fault.after_bytes == 0:
                     self._drop()

@@ -182,7 +182,9 @@ class SharedLimiter:
         return f"SharedLimiter({self.key!r}, {self.limits.describe()}, path={self.path})"
 
     def _connect(self) -> sqlite3.Connection:
-        return sqlite3.connect(self._uri, uri=True, timeout=60.0, isolation_level=None)
+        conn = sqlite3.connect(self._uri, uri=True, timeout=60.0, isolation_level=None)
+        conn.execute("PRAGMA synchronous=NORMAL")  # the state need not survive a power cut
+        return conn
 
     @contextmanager
     def _transaction(self) -> Iterator[sqlite3.Connection]:
