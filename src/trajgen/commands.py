@@ -161,14 +161,17 @@ def run_command(
             observer=observer,
         )  # fmt: skip
     except Exception as exc:  # a harness bug: say so in one line, keep the traceback
-        trace = record_dir / f"{ident}.error.txt"
-        record_dir.mkdir(parents=True, exist_ok=True)
-        trace.write_text(traceback.format_exc())
         console.print(
             f"[red]trajgen run: harness error, the episode could not run: "
-            f"{type(exc).__name__}: {exc}[/red]\ntraceback: {trace}",
-            markup=True,
+            f"{type(exc).__name__}: {exc}[/red]"
         )
+        trace = record_dir / f"{ident}.error.txt"
+        try:
+            record_dir.mkdir(parents=True, exist_ok=True)
+            trace.write_text(traceback.format_exc())
+            console.print(f"traceback: {trace}")
+        except OSError:
+            console.print(traceback.format_exc(), markup=False)
         return EXIT_HARNESS_ERROR
     path = record_dir / f"{ident}.json"
     code = EXIT_MODEL_FAILED if record.end_reason == "llm_error" else EXIT_RAN

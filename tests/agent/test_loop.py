@@ -6,11 +6,12 @@ real piece.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import AbstractContextManager, contextmanager
 
 import pytest
 
-from trajgen.agent import EpisodeConfig, EpisodeRecord, run_episode
+from trajgen.agent import EpisodeConfig, EpisodeRecord, SilentObserver, run_episode
 from trajgen.llm import Message, ScriptedLLM
 
 TASK = "pick_rightmost_can"
@@ -25,9 +26,30 @@ COMPLETED = code("task_completed()")
 FAILED = code("task_failed()")
 
 
-def run(replies: Sequence[str], config: EpisodeConfig = FAST) -> tuple[EpisodeRecord, ScriptedLLM]:
+class Watcher(SilentObserver):
+    """Keeps the warnings and the model calls waited for."""
+
+    def __init__(self) -> None:
+        self.warnings: list[str] = []
+        self.waited: list[str] = []
+
+    def warning(self, text: str) -> None:
+        self.warnings.append(text)
+
+    def waiting(self, purpose: str) -> AbstractContextManager[object]:
+        @contextmanager
+        def held() -> Iterator[None]:
+            self.waited.append(purpose)
+            yield
+
+        return held()
+
+
+def run(
+    replies: Sequence[str], config: EpisodeConfig = FAST, observer: Watcher | None = None
+) -> tuple[EpisodeRecord, ScriptedLLM]:
     llm = ScriptedLLM(replies)
-    return run_episode(TASK, llm, config=config), llm
+    return run_episode(TASK, llm, config=config, observer=observer), llm
 
 
 def user_messages(calls: Sequence[tuple[Message, ...]], i: int) -> list[str]:
@@ -91,9 +113,13 @@ def test_repeated_errors_end_the_attempt_as_non_executable() -> None:
     assert len(record.attempts[0].turns) == FAST.max_corrections + 1
 
 
-def test_a_reply_without_code_gets_told_so() -> None:
-    _, llm = run(["I am thinking about it.", COMPLETED, COMPLETED])
-    assert "no ```python code block" in user_messages(llm.calls, 1)[-1]
+def test_a_reply_without_code_gets_told_so_and_the_console_shows_it() -> None:
+    watcher = Watcher()
+    _, llm = run(["I am thinking about it.", COMPLETED, COMPLETED], observer=watcher)
+    nudge = user_messages(llm.calls, 1)[-1]
+    assert "no ```python code block" in nudge
+    assert len(watcher.warnings) == 1 and nudge in watcher.warnings[0]
+    assert watcher.waited == ["the model", "the model", "the model's verdict"]
 
 
 def test_success_detection_sees_the_tracks_and_ends_on_completed() -> None:
@@ -144,9 +170,21 @@ def test_replanning_off_stops_after_the_first_failed_verdict() -> None:
 
 
 @pytest.mark.parametrize("verdict", ["both", "neither"])
-def test_an_ambiguous_verdict_is_unclear(verdict: str) -> None:
+def test_an_ambiguous_verdict_is_no_verdict_everywhere(verdict: str) -> None:
     reply = code("task_completed()\ntask_failed()") if verdict == "both" else "It went fine."
-    record, _ = run([COMPLETED, reply])
+    watcher = Watcher()
+    replan = FAST.model_copy(update={"max_attempts": 3})
+    record, llm = run([COMPLETED, reply, "unused summary"], replan, watcher)
     judgement = record.attempts[0].judgement
     assert judgement is not None and judgement.verdict == "unclear"
     assert record.success_model is None
+    assert record.end_reason == record.attempts[0].end_reason == "model_no_verdict"
+    assert len(record.attempts) == 1 and llm.remaining == 1  # no summary, no re-plan
+    assert any("no verdict" in w for w in watcher.warnings)
+
+
+def test_a_model_call_that_fails_ends_the_episode_as_llm_error_with_a_warning() -> None:
+    watcher = Watcher()
+    record, _ = run([code("print('one')")], observer=watcher)  # the second call has no reply
+    assert record.end_reason == "llm_error" and record.turns == 1
+    assert any("the model call failed" in w and "no reply left" in w for w in watcher.warnings)
