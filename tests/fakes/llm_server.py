@@ -97,9 +97,10 @@ def fault_label(item: FakeError | FakeFault) -> str:
 
 
 class FaultInjector:
-    """Fails `rate` of chat requests with one of `faults`, chosen at random but
-    reproducibly: the draw depends on the seed, the request's body and how often that
-    same body was seen before, never on the order in which concurrent clients arrive.
+    """Fails `rate` of chat requests, chosen at random but reproducibly: whether a request
+    fails depends on the seed, the request's body and how often that same body was seen
+    before, never on the order in which concurrent clients arrive. The faults take the
+    kinds in `faults` in turn, so that any len(faults) injected faults cover every kind.
     injected counts the faults sent, by label (http_500, http_429, stall, truncated,
     dropped, dropped_midway)."""
 
@@ -112,6 +113,7 @@ class FaultInjector:
         self._seen: Counter[str] = Counter()
         self.injected: Counter[str] = Counter()
         self._lock = threading.Lock()
+        self._turn = 0
 
     def draw(self, body: dict[str, Any]) -> FakeError | FakeFault | None:
         digest = hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
@@ -121,8 +123,9 @@ class FaultInjector:
         rng = random.Random(f"{self.seed}:{digest}:{occurrence}")
         if rng.random() >= self.rate:
             return None
-        fault = rng.choice(self.faults)
         with self._lock:
+            fault = self.faults[self._turn % len(self.faults)]
+            self._turn += 1
             self.injected[fault_label(fault)] += 1
         return fault
 

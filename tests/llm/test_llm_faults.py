@@ -70,8 +70,9 @@ def test_faults_are_drawn_reproducibly_per_request_body() -> None:
     bodies = [{"messages": [{"content": f"m{i}"}]} for i in range(200)]
     a = FaultInjector([FakeError(500), FakeFault("truncated")], rate=0.2, seed=3)
     b = FaultInjector([FakeError(500), FakeFault("truncated")], rate=0.2, seed=3)
-    first = [a.draw(x) for x in bodies]
-    second = [b.draw(x) for x in reversed(bodies)][::-1]  # another arrival order
+    first = [a.draw(x) is not None for x in bodies]
+    second = [b.draw(x) is not None for x in reversed(bodies)][::-1]  # another arrival order
     assert first == second
-    assert 20 <= sum(f is not None for f in first) <= 60
-    assert sum(a.injected.values()) == sum(f is not None for f in first)
+    assert 20 <= sum(first) <= 60
+    assert a.injected == b.injected and sum(a.injected.values()) == sum(first)
+    assert a.injected["http_500"] - a.injected["truncated"] in (0, 1)  # the kinds take turns

@@ -163,6 +163,7 @@ class SharedLimiter:
         self._clock = clock
         self._sleep = sleep
         self._anchor: sqlite3.Connection | None = None
+        self._local = threading.local()
         # shared-cache memory databases fail at once on contention instead of waiting:
         # serialise this process's transactions on them
         self._lock = threading.Lock() if path is None else None
@@ -186,10 +187,21 @@ class SharedLimiter:
         conn.execute("PRAGMA synchronous=NORMAL")  # the state need not survive a power cut
         return conn
 
+    def _thread_connection(self) -> sqlite3.Connection:
+        """This thread's connection, kept open: closing the last connection of a WAL
+        database checkpoints it and syncs to disk, ~60 ms per request on a busy disk."""
+        local = self._local
+        if getattr(local, "pid", None) != os.getpid():
+            local.conn = self._connect()
+            local.pid = os.getpid()
+        conn: sqlite3.Connection = local.conn
+        return conn
+
     @contextmanager
     def _transaction(self) -> Iterator[sqlite3.Connection]:
-        """One BEGIN IMMEDIATE ... COMMIT (ROLLBACK on error) on a fresh connection."""
-        with self._lock or nullcontext(), closing(self._connect()) as conn:
+        """One BEGIN IMMEDIATE ... COMMIT (ROLLBACK on error) on this thread's connection."""
+        with self._lock or nullcontext():
+            conn = self._thread_connection()
             conn.execute("BEGIN IMMEDIATE")
             try:
                 yield conn
