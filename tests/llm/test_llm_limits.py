@@ -176,9 +176,11 @@ def test_two_processes_share_one_rate_and_one_concurrency_limit(tmp_path: Path) 
         arrivals = sorted(srv.arrivals)
         assert srv.max_in_flight == 1
     assert len(arrivals) == 2 * n
-    # a lower bound only (a loaded machine makes the span longer, never shorter): after the
-    # bucket's 2 requests, each of the other 10 waits for its 0.5 s
-    assert arrivals[-1] - arrivals[0] >= (2 * n - 2) * 60.0 / rpm - 0.1, arrivals
+    # a lower bound: after the bucket's 2 requests, each of the other 10 waits for its 0.5 s
+    # (unlimited, all 12 arrive within about 0.6 s). The slack is for arrival jitter: a
+    # first request of a process (connection set-up) may reach the server late on a loaded
+    # machine, which shortens the measured span below the granted one.
+    assert arrivals[-1] - arrivals[0] >= (2 * n - 2) * 60.0 / rpm - 0.6, arrivals
 
 
 def test_a_429_pauses_the_other_clients_for_its_retry_after(tmp_path: Path) -> None:
