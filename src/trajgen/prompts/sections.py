@@ -546,6 +546,8 @@ def _check() -> None:
                     raise ValueError(f"{where}: unknown spec ID {ref!r}; valid: {SPEC_IDS}")
     names = {s.name for s in MAIN_SECTIONS}
     for addition in ADDITIONS:
+        if addition.name in names:
+            raise ValueError(f"addition {addition.name!r} has a main section's name")
         if addition.after not in names:
             raise ValueError(f"addition {addition.name!r} follows no section {addition.after!r}")
         if any(p.ids for p in addition.section.parts):
