@@ -176,9 +176,10 @@ def test_two_processes_share_one_rate_and_one_concurrency_limit(tmp_path: Path) 
         arrivals = sorted(srv.arrivals)
         assert srv.max_in_flight == 1
     assert len(arrivals) == 2 * n
-    # a lower bound only (a loaded machine makes the span longer, never shorter): after the
-    # bucket's 2 requests, each of the other 10 waits for its 0.5 s
-    assert arrivals[-1] - arrivals[0] >= (2 * n - 2) * 60.0 / rpm - 0.1, arrivals
+    # a lower bound: 12 grants need (12 - 2 in the bucket) / 2 per s = 5 s. Arrivals lag
+    # their grants (a first request also opens its connection), hence 0.5 s of slack; two
+    # limiters of their own would have let it all through in about 2 s
+    assert arrivals[-1] - arrivals[0] >= (2 * n - 2) * 60.0 / rpm - 0.5, arrivals
 
 
 def test_a_429_pauses_the_other_clients_for_its_retry_after(tmp_path: Path) -> None:

@@ -16,11 +16,11 @@ from typing import Any
 import pytest
 
 from fakes import FakeError, FakeFault, FakeLLMServer, FaultInjector, RecordedRequest
+from fakes.reference_model import reference_replies
 from trajgen.agent import load_record
 from trajgen.bench import Experiment, ResultStore, Variant, run_experiment
 from trajgen.bench.runner import RunSettings
-from trajgen.llm import CallSettings, Message
-from trajgen.tasks import TASKS
+from trajgen.llm import CallSettings
 
 TASK_IDS = ("pick_rightmost_can", "push_can_right", "knock_over_left_bottle")
 TRIALS = 4
@@ -36,15 +36,6 @@ FAULTS = (
     FakeFault("dropped", after_bytes=64),
 )
 CALLS = CallSettings(timeout_s=1.0, max_concurrent=2, requests_per_minute=600)
-
-
-def reference_replies(request: RecordedRequest) -> str:
-    """The scripted reference of the task whose instruction the conversation carries."""
-    messages = [Message(m["role"], m["content"]) for m in request.messages]
-    text = "\n".join(m.content for m in messages if m.role == "user")
-    matching = [t for t in TASKS.values() if t.instruction in text]
-    task = max(matching, key=lambda t: len(t.instruction))
-    return task.reference(messages)
 
 
 def _sweep(
@@ -89,6 +80,7 @@ def test_a_sweep_under_injected_faults_gives_one_row_and_record_per_episode_and_
     records = sorted((tmp_path / "faulty-artifacts").rglob("*.json"))
     assert len(records) == expected
 
+    assert {r.end_reason for r in rows} == {"model_judged_success"}
     by_key = {(r.task_id, r.trial): r for r in clean_rows}
     assert (clean.errors, clean.llm_errors, clean.llm_retries) == (0, 0, 0)
     for row in rows:

@@ -90,6 +90,11 @@ class RichProgress:
                 f"[red]crashed[/red] {row.task_id} trial {row.trial} ({row.variant}): "
                 f"{row.error_class}"
             )
+        elif row.end_reason == "llm_error":
+            self.console.print(
+                f"[yellow]model unreachable[/yellow] {row.task_id} trial {row.trial} "
+                f"({row.variant}): stored as llm_error (its record says why)"
+            )
         self._refresh()
 
     def _refresh(self) -> None:

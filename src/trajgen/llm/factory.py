@@ -102,7 +102,9 @@ def make_llm(
     settings = calls or CallSettings()
     if timeout_s is not None:
         settings = replace(settings, timeout_s=timeout_s)
-    inner = _live(parsed, base_url, replies, policy, retry or RetryPolicy(), settings, env)
+    if retry is None:
+        retry = RetryPolicy() if settings.max_retries is None else RetryPolicy(settings.max_retries)
+    inner = _live(parsed, base_url, replies, policy, retry, settings, env)
     return CachedLLM(inner, cache) if use_cache and cache is not None else inner
 
 

@@ -24,6 +24,7 @@ this process only. Times are wall-clock s (time.time), shared by all processes.
 from __future__ import annotations
 
 import itertools
+import logging
 import os
 import sqlite3
 import threading
@@ -46,6 +47,10 @@ CREATE TABLE IF NOT EXISTS inflight (
 );
 """
 _memory_ids = itertools.count()
+_NOTICE_S = 2.0
+"""A wait for the limits longer than this is logged (once per limiter)."""
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -98,7 +103,8 @@ class CallSettings:
     tokens_per_minute: override each backend's preset limits (None = keep the preset's,
     0 = no limit). limits_file: the SQLite file where the limits are shared; a sweep
     puts one beside its results database so all its workers share it (None = shared by
-    this process's threads only).
+    this process's threads only). max_retries: HTTP retries per model call (None = the
+    RetryPolicy default).
     """
 
     timeout_s: float | None = None
@@ -106,8 +112,11 @@ class CallSettings:
     requests_per_minute: float | None = None
     tokens_per_minute: float | None = None
     limits_file: Path | None = None
+    max_retries: int | None = None
 
     def __post_init__(self) -> None:
+        if self.max_retries is not None and self.max_retries < 0:
+            raise ValueError(f"max_retries must be >= 0, got {self.max_retries}")
         if self.timeout_s is not None and self.timeout_s <= 0:
             raise ValueError(f"the timeout must be positive (s), got {self.timeout_s}")
         for name in ("max_concurrent", "requests_per_minute", "tokens_per_minute"):
@@ -164,6 +173,7 @@ class SharedLimiter:
         self._sleep = sleep
         self._anchor: sqlite3.Connection | None = None
         self._local = threading.local()
+        self._told = False
         # shared-cache memory databases fail at once on contention instead of waiting:
         # serialise this process's transactions on them
         self._lock = threading.Lock() if path is None else None
@@ -306,6 +316,12 @@ class SharedLimiter:
                 break
             if on_wait is not None:
                 on_wait(wait)
+            if wait > _NOTICE_S and not self._told:
+                self._told = True
+                log.warning(
+                    "%s: holding requests back %.0f s for the rate limits (%s; --max-concurrent, "
+                    "--rpm and --tpm change them)", self.key, wait, self.limits.describe(),
+                )  # fmt: skip
             self._sleep(min(wait, 1.0))
         permit = Permit(max(0, estimate_tokens))
         try:
