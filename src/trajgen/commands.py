@@ -67,11 +67,12 @@ def call_settings(
 def show_retries(console: Console) -> None:
     """Print the backends' retry warnings ("HTTP 500 ...; retry 1 of 4 in 1.0 s") on console."""
     logger = logging.getLogger("trajgen.llm")
-    if not any(isinstance(h, RichHandler) for h in logger.handlers):
-        handler = RichHandler(console=console, show_time=False, show_path=False)
-        handler.setLevel(logging.WARNING)
-        logger.addHandler(handler)
-        logger.propagate = False
+    for old in [h for h in logger.handlers if isinstance(h, RichHandler)]:
+        logger.removeHandler(old)  # an earlier command's console (tests run several)
+    handler = RichHandler(console=console, show_time=False, show_path=False)
+    handler.setLevel(logging.WARNING)
+    logger.addHandler(handler)
+    logger.propagate = False
 
 
 def resolve_llm(

@@ -111,9 +111,9 @@ class ConsoleObserver:
 
     def judgement(self, judgement: ModelJudgement) -> None:
         style = {"completed": "green", "failed": "red", "unclear": "yellow"}[judgement.verdict]
-        self.console.print(
-            Panel(Markdown(judgement.reply), title="model's success detection", border_style=style)
-        )
+        said = {"completed": "completed", "failed": "failed", "unclear": "no verdict"}
+        title = f"model's success detection: {said[judgement.verdict]}"
+        self.console.print(Panel(Markdown(judgement.reply), title=title, border_style=style))
 
     def ground_truth(self, verdict: GroundTruth) -> None:
         mark = "[green]success[/green]" if verdict.success else "[red]failure[/red]"
