@@ -25,6 +25,9 @@ ACCEPTED = [
     "def gen():\n    yield from range(3)\nprint(list(gen()))",
     "try:\n    pass\nexcept (ValueError, TypeError) as exc:\n    print(exc)",
     "match [1, 2]:\n    case [a, b]:\n        print(a + b)",
+    "try:\n    1 / 0\nexcept Exception as e:\n    print(type(e).__name__, e)",
+    "print('{name}: {0:.3f} {x!r:>8}'.format(1.0, name='z', x=2))",
+    "a = np.zeros(4)\na.resize(8)\nb = np.resize(a, (2, 4))",
 ]
 
 REJECTED = [
@@ -45,6 +48,13 @@ REJECTED = [
     ("'{0.real}'.format(1)", 1, "format field '{0.real}'"),
     ("x = 'a__dict__b'", 1, "'__dict__'"),
     ("try:\n    pass\nexcept Exception as __e:\n    pass", 3, "double-underscore"),
+    ("t = '{}'\nt.format(1)", 2, "'.format' is only allowed on a string literal"),
+    ("print('{0[k]}'.format({'k': 1}))", 1, "reads an attribute or an item"),
+    ("print('{:{0.real}}'.format(1))", 1, "format field '{0.real}'"),
+    ("f = lambda: 0\nf.__name__ = 'g'", 2, "dunder attribute access"),
+    ("a.resize(2, refcheck=False)", 1, "resize(refcheck=...)"),
+    ("m = a.resize", 1, "'.resize' must be called directly"),
+    ("import functools\nfunctools.wraps(print)", 2, "'.wraps' is not available"),
 ]
 
 

@@ -227,3 +227,35 @@ def test_numpy_surface_used_by_typical_model_code(sandbox: Sandbox) -> None:
         "[2. 1.] 0.5 [1 2]",
         "45.0 [0 0 1]",
     ]
+
+
+def test_np_math_and_pi_are_in_scope_without_an_import(sandbox: Sandbox, robot: Any) -> None:
+    result = sandbox.run(
+        "t = np.linspace(0.0, 1.0, 5)\n"
+        "poses = [[0.1 * math.sin(pi * s), 0.5, 0.1, 0.0] for s in t]\n"
+        "execute_trajectory(poses)\n"
+        "print(round(math.sin(pi / 2), 3), np.pi == pi, len(poses))\n"
+    )
+    assert result.ok, result.error
+    assert result.output == "1.0 True 5\n"
+    assert robot.trajectories[0][2] == pytest.approx([0.1, 0.5, 0.1, 0.0])
+    imported = sandbox.run("import numpy as np\nimport math\nfrom math import pi\nprint(pi)")
+    assert imported.output == "3.141592653589793\n"
+
+
+def test_exceptions_read_like_python(sandbox: Sandbox) -> None:
+    result = sandbox.run(
+        "try:\n    execute_trajectory([[0.0, 0.5, -1.0, 0.0]])\n"
+        "except ValueError as e:\n    print(type(e).__name__)\n"
+        "try:\n    raise FileNotFoundError('no file')\nexcept OSError as e:\n"
+        "    print(type(e).__name__, isinstance(e, OSError), type(e) is FileNotFoundError)\n"
+        "print(isinstance(np.zeros(2), np.ndarray), type(np.zeros(2)) is np.ndarray)\n"
+        "print(type(int).__name__, isinstance(int, type))\n"
+    )
+    assert result.ok, result.error
+    assert result.output.splitlines() == [
+        "TrajectoryError",
+        "FileNotFoundError True True",
+        "True True",
+        "type True",
+    ]

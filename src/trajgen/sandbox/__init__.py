@@ -16,25 +16,40 @@ Layers, outermost first:
    only two pipes inherited; JSON (never pickle) on the pipes; every argument
    bounded and converted to plain data before the host sees it.
 2. Static check (check.py): imports only from policy.ALLOWED_MODULES; no
-   dunder or private attribute access; no exec/eval/compile/open/input/
-   globals/locals/vars/breakpoint/getattr/setattr; no frame, code or
-   traceback attributes; no attribute access in literal format strings.
-3. Restricted namespace (namespace.py): builtins from an allowlist, a
-   restricted __import__ that hands out stand-in modules carrying only the
-   allowed public names (numpy through explicit allowlists: no file I/O,
-   ctypeslib, pickle, load or memmap).
-4. Resource limits: RLIMIT_AS (memory), RLIMIT_CPU per block and per worker,
-   RLIMIT_FSIZE 0, RLIMIT_NPROC 0, RLIMIT_NOFILE, RLIMIT_CORE 0; bounded
-   output and code size; a wall-clock timeout per block (time in API handlers
-   excluded) after which the worker is killed and a fresh one continues the
-   episode, the model being told its namespace is gone.
+   dunder or private attribute access (reading __name__ is allowed); no
+   exec/eval/compile/open/input/globals/locals/vars/breakpoint/getattr/
+   setattr; no frame, code, cell or traceback attributes; str.format and
+   format_map only on literal templates without attribute or index fields;
+   no ndarray.resize that skips its reference check.
+3. Restricted namespace (namespace.py, guards.py): builtins from an
+   allowlist, a restricted __import__ that hands out stand-in modules carrying
+   only the allowed public names (numpy through explicit allowlists: no file
+   I/O, ctypeslib, pickle, load, memmap, frombuffer or stride tricks; functools
+   without the wrappers that copy attributes by name); `type` and
+   `np.ndarray` replaced by stand-ins that refuse class namespaces with hooks
+   and arrays over raw buffers; API proxies whose globals hold nothing.
+4. Resource limits: RLIMIT_AS (memory), RLIMIT_CPU over the worker's life,
+   RLIMIT_FSIZE 0, RLIMIT_NPROC 0, RLIMIT_NOFILE, RLIMIT_CORE 0, every hard
+   limit equal to its soft one; CPU per block measured and enforced by the
+   parent; bounded output and code size. Two clocks per block: timeout_s for
+   the block's own code (time in API handlers excluded) and block_wall_s for
+   everything; handlers see the deadline (budget.py) and stop themselves at
+   it, later calls are refused, and a worker that runs on is killed, a fresh
+   one continuing the episode, the model being told its namespace is gone.
+   Calls per block and the argument data kept in their records are bounded.
+   The parent validates every frame a worker sends (a bad one counts as a
+   crash) and captures what each handler prints per call and thread.
 5. OS confinement (confine.py): when started as root the worker becomes
-   nobody; Landlock (when the kernel has it) removes all file system access,
-   TCP, and signals or abstract sockets outside the worker; seccomp (pyseccomp
-   over the system libseccomp) refuses file opens, path changes, exec,
-   fork/clone, sockets, ptrace and other processes' memory, mounts and
-   namespaces, io_uring, bpf and identity changes, even if every Python-level
-   layer were bypassed.
+   nobody; it gets SIGKILL when its parent dies (PR_SET_PDEATHSIG, and it
+   exits on end-of-file from the parent's pipe); its start directory is
+   removed as soon as it runs (stale ones are cleaned when a Sandbox starts);
+   Landlock (when the kernel has it) removes all file system access, TCP, and
+   signals or abstract sockets outside the worker; seccomp (pyseccomp over the
+   system libseccomp) refuses file opens, file metadata by path (stat, access,
+   readlink, statfs, xattrs, which Landlock does not cover), path changes,
+   exec, fork/clone, sockets, ptrace and other processes' memory, mounts and
+   namespaces, io_uring, bpf, identity and rlimit changes and clearing the
+   parent-death signal, even if every Python-level layer were bypassed.
 
 Defends against: reading or writing files, the network, starting programs or
 processes, reading the host's environment or memory, reaching the simulator's
