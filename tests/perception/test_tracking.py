@@ -52,23 +52,6 @@ def test_camera_tracks_follow_position_lift_and_unwrapped_yaw() -> None:
     assert can.round and np.isnan(can.yaw).all() and can.found.all()
 
 
-def test_track_table_is_compact_and_marks_gaps() -> None:
-    dets = SimSegmenter().segment(FRAMES[0], "box")
-    text = format_tracks(track(FRAMES[:8], dets), max_rows=8)
-    lines = text.splitlines()
-    assert lines[1].startswith("box (width ") and lines[1].endswith("):")
-    sizes = [float(w.strip(",):")) for w in lines[1].split()[2::2]]
-    np.testing.assert_allclose(sizes, [0.05, 0.10, 0.04], atol=0.004)
-    assert lines[2].split() == ["t", "x", "y", "z", "top", "yaw"]
-    rows = lines[3:]
-    assert len(rows) == 8
-    assert rows[5].split() == ["0.50", "not", "visible"]
-    assert rows[0].split()[0] == "0.00" and rows[-1].split()[0] == "0.70"
-    sampled = format_tracks(track(FRAMES, dets), max_rows=6).splitlines()[3:]
-    assert len(sampled) == 6
-    assert sampled[0].split()[0] == "0.00" and sampled[-1].split()[0] == "4.00"
-
-
 def test_learned_detections_without_ids_cannot_be_tracked() -> None:
     [det] = SimSegmenter().segment(FRAMES[0], "box")
     from dataclasses import replace
@@ -101,7 +84,6 @@ def test_ground_truth_tracks_from_a_trace() -> None:
     np.testing.assert_allclose(tr.yaw, yaw[::2], atol=1e-9)
     np.testing.assert_allclose(tr.position, pos[::2, 0])
     assert tracks.source == "simulator state"
-    text = format_tracks(tracks, max_rows=4)
-    assert "size unknown" in text and len(text.splitlines()) == 3 + 4
+    assert "size unknown" in format_tracks(tracks)
     with pytest.raises(KeyError, match="box_1"):
         track_from_trace(trace, {"x": "nope"})

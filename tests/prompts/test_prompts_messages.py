@@ -12,6 +12,7 @@ from trajgen.prompts import (
     render_summary_request,
     render_task_message,
 )
+from trajgen.prompts.messages import SUCCESS_PARTS
 
 
 def test_task_and_output_messages() -> None:
@@ -29,11 +30,27 @@ def test_error_feedback_keeps_the_error_verbatim() -> None:
         render_error_feedback(err, tries_left=-1)
 
 
-def test_success_check_lists_both_verdict_functions() -> None:
-    text = render_success_check("lift the can", "can: t=0.0 s z=0.050; t=3.0 s z=0.150")
-    assert "lift the can" in text and "z=0.150" in text
-    assert "1. task_completed() -> None" in text and "2. task_failed() -> None" in text
-    assert "```python" in text
+def test_success_check_carries_s1_to_s6() -> None:
+    assert [p.ids for p in SUCCESS_PARTS] == [(f"S{i}",) for i in range(1, 7)]
+    table = "can: size unknown\n  positions (2 of 9 frames):\n  0.00 0.1 0.5 0.05"
+    text = render_success_check("  lift the can ", table)
+    paragraphs = text.split("\n\n")
+    assert len(paragraphs) == 6
+    s1, s2, s3, s4, s5, s6 = paragraphs
+    assert "positions and orientations" in s1 and "changed" in s1
+    # S2: the main prompt's axes, metres
+    assert "x is horizontal and grows to the right" in s2 and "away" in s2
+    assert "z is vertical and grows upwards" in s2 and "metres" in s2
+    # S3: rotation about z, range and sign
+    assert "z-axis only" in s3 and "radians" in s3 and "-pi to pi" in s3
+    assert "negative is clockwise and positive anticlockwise" in s3
+    assert s4 == 'The command: "lift the can"'
+    # S5: describe the expected change, decide, answer with one call, do not define them
+    for words in ("Describe how", "decide whether", "one ```python block", "task_completed()",
+                  "task_failed()", "do not define them"):  # fmt: skip
+        assert words in s5, words
+    assert s5.index("Describe") < s5.index("decide") < s5.index("task_completed()")
+    assert "positions, then its orientations, to 3 decimals" in s6 and s6.endswith(table)
 
 
 def test_summary_and_replan() -> None:

@@ -56,7 +56,7 @@ def test_report_of_real_episodes(recorded: tuple[Path, list[EpisodeRow]], tmp_pa
     assert "&lt;script&gt;document.title=&#34;pwned&#34;&lt;/script&gt;" in model_page
     assert model_page.count("<script") == 1
     assert "detect_object(&#34;can&#34;)" in model_page and "can 3: position" in model_page
-    assert "Object tracks (camera)" in model_page and "task_failed()" in model_page
+    assert "Tracked objects (camera)" in model_page and "task_failed()" in model_page
     assert "failed" in model_page and "success" in model_page  # the two verdicts
     assert '<video controls muted preload="auto" src="../media/' in ref_page
     assert "<video" not in model_page  # recorded without video

@@ -26,7 +26,8 @@ from trajgen.perception.segment import (
     SimSegmenter,
     visible_objects,
 )
-from trajgen.perception.tracking import Track, Tracks, format_tracks, track, track_from_trace
+from trajgen.perception.track_table import TableTrack, format_tracks, parse_track_table
+from trajgen.perception.tracking import Track, Tracks, track, track_from_trace
 
 __all__ = [
     "PRINTOUT_FORMAT",
@@ -41,6 +42,7 @@ __all__ = [
     "SegmentationError",
     "Segmenter",
     "SimSegmenter",
+    "TableTrack",
     "Track",
     "Tracks",
     "detect",
@@ -51,6 +53,7 @@ __all__ = [
     "format_tracks",
     "look_at",
     "parse_query",
+    "parse_track_table",
     "points_to_box",
     "side_yaw",
     "track",

@@ -1,4 +1,4 @@
-"""Object tracks over an episode, and the compact table the success check reads.
+"""Object tracks over an episode (the table the success check reads is in track_table).
 
 `track` follows every detected instance through recorded frames the way a
 camera pipeline would: per frame, the instance's mask (the simulator's ids, as
@@ -26,7 +26,7 @@ from trajgen.perception.camera import Camera
 from trajgen.perception.segment import Detection
 from trajgen.sim.types import Frame, Trace
 
-__all__ = ["Track", "Tracks", "format_tracks", "track", "track_from_trace"]
+__all__ = ["Track", "Tracks", "track", "track_from_trace"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -179,49 +179,3 @@ def track_from_trace(trace: Trace, names: Mapping[str, str], every: int = 1) -> 
             )
         )
     return Tracks(tracks=tuple(out), source="simulator state")
-
-
-def _sample(n: int, max_rows: int) -> list[int]:
-    if n <= max_rows:
-        return list(range(n))
-    return sorted({round(i) for i in np.linspace(0, n - 1, max_rows)})
-
-
-def _f(v: float, digits: int = 3) -> str:
-    if not math.isfinite(v):
-        return "-"
-    r = round(v, digits)
-    return f"{(r if r != 0 else 0.0):.{digits}f}"
-
-
-def format_tracks(tracks: Tracks, max_rows: int = 10) -> str:
-    """The compact table of object motion for the success-detection prompt:
-    per object, at most max_rows samples evenly spread over the episode (first
-    and last included); metres, radians, seconds, 3 decimals; '-' where a value
-    is unknown and 'not visible' where the object was not seen."""
-    if max_rows < 2:
-        raise ValueError(f"max_rows must be >= 2 (first and last sample); got {max_rows}")
-    lines = [
-        f"Object tracks ({tracks.source}); t: s; x, y, z: box centre, m; top: box top z, m; "
-        "yaw: rad, direction of the width side, unwrapped across samples."
-    ]
-    for tr in tracks.tracks:
-        size = (
-            f"width {_f(tr.width)}, length {_f(tr.length)}, height {_f(tr.height)}"
-            if math.isfinite(tr.width)
-            else "size unknown"
-        )
-        note = "; round, yaw not observable" if tr.round else ""
-        lines.append(f"{tr.name} ({size}{note}):")
-        if not tr.found.any():
-            lines.append("  not visible in any frame")
-            continue
-        lines.append(f"  {'t':>6} {'x':>7} {'y':>7} {'z':>7} {'top':>7} {'yaw':>7}")
-        for i in _sample(tr.time.size, max_rows):
-            if not tr.found[i]:
-                lines.append(f"  {tr.time[i]:>6.2f} not visible")
-                continue
-            x, y, z = tr.position[i]
-            vals = " ".join(f"{_f(v):>7}" for v in (x, y, z, tr.top_z[i], tr.yaw[i]))
-            lines.append(f"  {tr.time[i]:>6.2f} {vals}")
-    return "\n".join(lines)

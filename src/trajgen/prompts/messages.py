@@ -6,16 +6,19 @@ Each is a template with named placeholders; a missing value raises PromptError.
 
 from __future__ import annotations
 
-from trajgen.prompts.api import SUCCESS_API, render_api
+from dataclasses import dataclass
+
 from trajgen.prompts.render import fill
 
 __all__ = [
     "ERROR_TEMPLATE",
     "OUTPUT_TEMPLATE",
     "REPLAN_TEMPLATE",
+    "SUCCESS_PARTS",
     "SUCCESS_TEMPLATE",
     "SUMMARY_TEMPLATE",
     "TASK_TEMPLATE",
+    "SuccessPart",
     "render_code_output",
     "render_error_feedback",
     "render_replan_message",
@@ -40,15 +43,55 @@ ERROR_TEMPLATE = (
     "$tries_left."
 )
 
-SUCCESS_TEMPLATE = (
-    "The robot has executed your trajectories for the task: $instruction\n\n"
-    "Below are the 3-D bounding boxes of the objects you detected, tracked while the "
-    "robot moved (positions and dimensions in metres, yaw in radians), from the first "
-    "recorded frame to the last:\n$tracks\n\n"
-    "Judge only from these numbers whether the task was achieved. Reason step by step: "
-    "what the task required of each object, and how each one actually moved. Then answer "
-    "with one ```python block holding exactly one call to one of these functions:\n$api"
+
+@dataclass(frozen=True)
+class SuccessPart:
+    """One instruction of the success-detection message. ids: the success-detection IDs
+    of the paper's prompt it carries (S1..S6). text: a string.Template."""
+
+    ids: tuple[str, ...]
+    text: str
+
+
+SUCCESS_PARTS: tuple[SuccessPart, ...] = (
+    SuccessPart(
+        ("S1",),
+        "The robot has finished following your trajectories. Decide whether the command "
+        "was achieved, judging from how the positions and orientations of the relevant "
+        "objects changed while the robot moved.",
+    ),
+    SuccessPart(
+        ("S2",),
+        "The axes are those of the task: x is horizontal and grows to the right, y is the "
+        "depth and grows away from you, z is vertical and grows upwards. Positions and "
+        "sizes are in metres.",
+    ),
+    SuccessPart(
+        ("S3",),
+        "Objects turn about the z-axis only. An orientation is that angle in radians, "
+        "from -pi to pi: negative is clockwise and positive anticlockwise, as seen from "
+        "above, so a falling angle is a clockwise turn and a rising one an anticlockwise "
+        "turn. Along a track the angle goes on past -pi or pi instead of jumping, so a "
+        "full turn changes it by 2*pi.",
+    ),
+    SuccessPart(("S4",), 'The command: "$instruction"'),
+    SuccessPart(
+        ("S5",),
+        "Work in three steps. 1. Describe how the positions and orientations of the "
+        "objects should have changed if the command was achieved. 2. Compare that with "
+        "the values below and decide whether it was achieved. 3. Answer with one ```python "
+        "block that calls task_completed() if it was achieved, or task_failed() if it was "
+        "not. Both functions exist already: do not define them.",
+    ),
+    SuccessPart(
+        ("S6",),
+        "The objects you detected, tracked over the execution: for each, its positions, "
+        "then its orientations, to 3 decimals.\n$tracks",
+    ),
 )
+"""The success-detection message, part by part, each tagged with the IDs it carries."""
+
+SUCCESS_TEMPLATE = "\n\n".join(p.text for p in SUCCESS_PARTS)
 
 SUMMARY_TEMPLATE = (
     "The attempt did not achieve the task. The scene will now be reset to its starting "
@@ -91,14 +134,11 @@ def render_error_feedback(error: str, *, tries_left: int) -> str:
 
 
 def render_success_check(instruction: str, tracks: str) -> str:
-    """The success-detection prompt; tracks: the printed object tracks."""
+    """The success-detection message (S1..S6); tracks: the track table of the detected
+    objects (perception.format_tracks)."""
     return fill(
         SUCCESS_TEMPLATE,
-        {
-            "instruction": instruction.strip(),
-            "tracks": tracks.rstrip("\n"),
-            "api": render_api(SUCCESS_API),
-        },
+        {"instruction": instruction.strip(), "tracks": tracks.rstrip("\n")},
         where="success detection message",
     )
 

@@ -1,0 +1,340 @@
+"""The track table the success check reads: written from Tracks, and parsed back.
+
+Per tracked object the table prints its size, then its positions, then its
+orientations (the paper's success-detection message), 3 decimals. Rows are
+chosen adaptively instead of every n-th frame: of the frames recorded at the
+episode's tracking rate, a row is kept wherever the motion starts, stops or
+turns, so that joining the kept rows by straight lines reproduces every frame
+within POSITION_TOL_M (each of x, y, z, top) and YAW_TOL_RAD. Rows are added
+greedily, the frame farthest from the line through the rows kept so far first
+(a Douglas-Peucker split on the values at each frame's time), so a turning point
+of a shake or the start of a push is kept before any row on a straight stretch.
+The first and last frame, and the frames where an object appears or disappears,
+are always kept.
+
+Budget per object: at most MAX_POSITION_ROWS position rows and MAX_YAW_ROWS
+orientation rows, i.e. at most about 2,600 characters (a position row is 41
+characters, an orientation row 19), about 650 tokens at 4 characters per token
+(up to ~1,000 with tokenizers that split every digit). A track that needs more
+rows than the budget keeps its largest turns and is marked as such in its
+header.
+
+`parse_track_table` reads the text back: the one parser of this format, used by
+the table-only judges of the tasks.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from trajgen.perception.tracking import Track, Tracks
+
+__all__ = [
+    "MAX_POSITION_ROWS",
+    "MAX_YAW_ROWS",
+    "POSITION_TOL_M",
+    "YAW_TOL_RAD",
+    "TableTrack",
+    "format_tracks",
+    "parse_track_table",
+    "select_rows",
+]
+
+POSITION_TOL_M = 0.003
+"""m: between two kept rows, every frame lies within this of the straight line joining them."""
+YAW_TOL_RAD = 0.02
+"""rad: the same for orientations."""
+MAX_POSITION_ROWS = 48
+"""Position rows per object at most."""
+MAX_YAW_ROWS = 24
+"""Orientation rows per object at most."""
+
+_INTRO = (
+    "Tracked objects ({source}). t: s since the attempt began. Positions: x, y, z of the "
+    "centre of the object's box and top, the z of its top face, m. Orientations: the "
+    "angle of the object's width side about z, rad. A row is shown wherever the motion "
+    "starts, stops or turns: between two rows the object moved in a straight line "
+    "(within {pos_mm:.0f} mm, {yaw:.2f} rad)."
+)
+
+
+def select_rows(
+    time: NDArray[np.float64],
+    values: NDArray[np.float64],
+    tol: NDArray[np.float64] | float,
+    max_rows: int,
+) -> tuple[list[int], bool]:
+    """(indices of the rows to print for one series in time order, whether they
+    reproduce every frame within tol).
+
+    time: (T,) s. values: (T, k), NaN where unknown (a row with any NaN breaks
+    the series: the first and last frame of a gap and of a run are always kept). tol: (k,) or
+    scalar, in the values' units. max_rows: rows to add at most (>= 2); the
+    first and last frames and the gap edges are kept even beyond it.
+    """
+    if max_rows < 2:
+        raise ValueError(f"max_rows must be >= 2 (first and last row); got {max_rows}")
+    n = time.size
+    if n == 0:
+        return [], True
+    vals = values.reshape(n, -1)
+    scale = np.broadcast_to(np.asarray(tol, dtype=np.float64), (vals.shape[1],))
+    known: NDArray[np.bool_] = np.asarray(np.isfinite(vals).all(axis=1))
+    runs = _runs(known)
+    keep = {0, n - 1}
+    for a, b in [*runs, *_runs(np.logical_not(known))]:
+        keep.update((a, b))
+    while True:
+        best, best_err = -1, 1.0
+        for a, b in runs:
+            inside = sorted(k for k in keep if a <= k <= b)
+            for lo, hi in itertools.pairwise(inside):
+                if hi - lo < 2:
+                    continue
+                i, err = _worst(time, vals, scale, lo, hi)
+                if err > best_err:
+                    best, best_err = i, err
+        if best < 0:
+            return sorted(keep), True
+        if len(keep) >= max_rows:
+            return sorted(keep), False
+        keep.add(best)
+
+
+def _runs(known: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    out: list[tuple[int, int]] = []
+    start: int | None = None
+    for i, k in enumerate(known):
+        if k and start is None:
+            start = i
+        if not k and start is not None:
+            out.append((start, i - 1))
+            start = None
+    if start is not None:
+        out.append((start, known.size - 1))
+    return out
+
+
+def _worst(
+    time: NDArray[np.float64],
+    vals: NDArray[np.float64],
+    scale: NDArray[np.float64],
+    lo: int,
+    hi: int,
+) -> tuple[int, float]:
+    t = time[lo : hi + 1]
+    span = time[hi] - time[lo]
+    w = (t - time[lo]) / span if span > 0 else np.linspace(0.0, 1.0, t.size)
+    line = vals[lo] + w[:, None] * (vals[hi] - vals[lo])
+    err = (np.abs(vals[lo : hi + 1] - line) / scale).max(axis=1)
+    k = int(np.argmax(err))
+    return lo + k, float(err[k])
+
+
+def _f(v: float) -> str:
+    if not math.isfinite(v):
+        return "-"
+    r = round(v, 3)
+    return f"{(r if r != 0 else 0.0):.3f}"
+
+
+def _size(tr: Track) -> str:
+    if not math.isfinite(tr.width):
+        return "size unknown"
+    return f"width {_f(tr.width)}, length {_f(tr.length)}, height {_f(tr.height)} (m)"
+
+
+def _position_values(tr: Track) -> NDArray[np.float64]:
+    vals = np.column_stack([tr.position, tr.top_z])
+    if not np.isfinite(tr.top_z).any():
+        vals = tr.position.copy()
+    vals[~tr.found] = np.nan
+    return vals
+
+
+def format_tracks(
+    tracks: Tracks,
+    *,
+    max_position_rows: int = MAX_POSITION_ROWS,
+    max_yaw_rows: int = MAX_YAW_ROWS,
+) -> str:
+    """The success check's table: per object its size, positions, then orientations.
+
+    Positions: t (s), x, y, z (box centre, m), top (box top z, m); orientations: t,
+    rotation (rad about z, unwrapped). '-' marks an unknown value; a frame where
+    the object was not seen prints 'not visible'.
+    """
+    lines = [_INTRO.format(source=tracks.source, pos_mm=POSITION_TOL_M * 1000, yaw=YAW_TOL_RAD)]
+    for tr in tracks.tracks:
+        lines.extend(_object_lines(tr, max_position_rows, max_yaw_rows))
+    return "\n".join(lines)
+
+
+def _kept(rows: list[int], frames: int, whole: bool) -> str:
+    text = f"{len(rows)} of {frames} frames"
+    return text if whole else text + "; row budget reached, the smallest turns left out"
+
+
+def _object_lines(tr: Track, max_pos: int, max_yaw: int) -> list[str]:
+    lines = [f"{tr.name}: {_size(tr)}"]
+    if not tr.found.any():
+        return [*lines, "  not visible in any frame"]
+    pos = _position_values(tr)
+    rows, whole = select_rows(tr.time, pos, POSITION_TOL_M, max_pos)
+    lines.append(f"  positions ({_kept(rows, tr.time.size, whole)}):")
+    lines.append(f"  {'t':>6} {'x':>7} {'y':>7} {'z':>7} {'top':>7}")
+    for i in rows:
+        if not tr.found[i]:
+            lines.append(f"  {tr.time[i]:>6.2f} not visible")
+            continue
+        x, y, z = tr.position[i]
+        lines.append(
+            f"  {tr.time[i]:>6.2f} " + " ".join(f"{_f(v):>7}" for v in (x, y, z, tr.top_z[i]))
+        )
+    if tr.round:
+        lines.append("  orientations: not observable (round footprint)")
+        return lines
+    yaw = np.where(tr.found, tr.yaw, np.nan)
+    rows, whole = select_rows(tr.time, yaw[:, None], YAW_TOL_RAD, max_yaw)
+    lines.append(f"  orientations ({_kept(rows, tr.time.size, whole)}):")
+    lines.append(f"  {'t':>6} {'rotation':>8}")
+    for i in rows:
+        text = "not visible" if not tr.found[i] else f"{_f(float(tr.yaw[i])):>8}"
+        lines.append(f"  {tr.time[i]:>6.2f} {text}")
+    return lines
+
+
+@dataclass(frozen=True)
+class TableTrack:
+    """One object as the table shows it.
+
+    name: as printed ("can 2"). width, length, height: m (NaN when unknown).
+    positions: (N, 5) [t s, x m, y m, z m, top m], rows where it was seen (NaN for
+    '-'). orientations: (M, 2) [t s, rotation rad]; empty when round (round=True).
+    hidden: (K,) s, the times of rows that said 'not visible'. visible: seen at all.
+    """
+
+    name: str
+    width: float
+    length: float
+    height: float
+    positions: NDArray[np.float64]
+    orientations: NDArray[np.float64]
+    hidden: NDArray[np.float64]
+    round: bool
+    visible: bool
+
+    @property
+    def t(self) -> NDArray[np.float64]:
+        return self.positions[:, 0]
+
+    @property
+    def x(self) -> NDArray[np.float64]:
+        return self.positions[:, 1]
+
+    @property
+    def y(self) -> NDArray[np.float64]:
+        return self.positions[:, 2]
+
+    @property
+    def z(self) -> NDArray[np.float64]:
+        return self.positions[:, 3]
+
+    @property
+    def top(self) -> NDArray[np.float64]:
+        return self.positions[:, 4]
+
+    @property
+    def rotation(self) -> NDArray[np.float64]:
+        return self.orientations[:, 1]
+
+    def first(self) -> NDArray[np.float64]:
+        """[t, x, y, z, top] of the first row where it was seen."""
+        return np.asarray(self.positions[0], dtype=np.float64)
+
+    def last(self) -> NDArray[np.float64]:
+        """[t, x, y, z, top] of the last row where it was seen."""
+        return np.asarray(self.positions[-1], dtype=np.float64)
+
+
+_NUM = r"-?\d+(?:\.\d+)?|-"
+_HEAD = re.compile(
+    rf"^(?P<name>\S.*?): (?:width (?P<w>{_NUM}), length (?P<l>{_NUM}), height "
+    rf"(?P<h>{_NUM}) \(m\)|size unknown)$"
+)
+_ROW = re.compile(r"^\s+(?P<t>-?\d+\.\d+)\s+(?P<rest>.*)$")
+
+
+def _num(s: str) -> float:
+    return float("nan") if s == "-" else float(s)
+
+
+@dataclass
+class _Building:
+    name: str
+    size: tuple[float, float, float]
+    pos: list[list[float]] = field(default_factory=list)
+    yaw: list[list[float]] = field(default_factory=list)
+    hidden: list[float] = field(default_factory=list)
+    round: bool = False
+    visible: bool = True
+
+    def done(self) -> TableTrack:
+        return TableTrack(
+            name=self.name, width=self.size[0], length=self.size[1], height=self.size[2],
+            positions=np.array(self.pos, dtype=np.float64).reshape(-1, 5),
+            orientations=np.array(self.yaw, dtype=np.float64).reshape(-1, 2),
+            hidden=np.array(self.hidden, dtype=np.float64), round=self.round,
+            visible=self.visible,
+        )  # fmt: skip
+
+
+def parse_track_table(text: str) -> dict[str, TableTrack]:
+    """Every object of a table written by format_tracks (found anywhere in text), by name."""
+    done: list[TableTrack] = []
+    cur: _Building | None = None
+    section = ""
+    for line in text.splitlines():
+        head = _HEAD.match(line)
+        if head:
+            if cur is not None:
+                done.append(cur.done())
+            size = tuple(_num(head.group(k)) if head.group(k) else math.nan for k in "wlh")
+            cur, section = _Building(head.group("name"), size), ""  # type: ignore[arg-type]
+            continue
+        if cur is None:
+            continue
+        stripped = line.strip()
+        row = _ROW.match(line)
+        if stripped.startswith("positions"):
+            section = "pos"
+        elif stripped.startswith("orientations"):
+            section = "yaw"
+            cur.round = "not observable" in stripped
+        elif stripped == "not visible in any frame":
+            cur.visible = False
+        elif row is not None:
+            _add_row(cur, section, float(row.group("t")), row.group("rest").split())
+        elif stripped and not stripped.startswith("t "):
+            done.append(cur.done())
+            cur = None
+    if cur is not None:
+        done.append(cur.done())
+    return {t.name: t for t in done}
+
+
+def _add_row(cur: _Building, section: str, t: float, rest: list[str]) -> None:
+    if rest == ["not", "visible"]:
+        if section == "pos":
+            cur.hidden.append(t)
+    elif section == "pos" and len(rest) in (3, 4):
+        vals = [_num(v) for v in rest] + [math.nan] * (4 - len(rest))
+        cur.pos.append([t, *vals])
+    elif section == "yaw" and len(rest) == 1:
+        cur.yaw.append([t, _num(rest[0])])
