@@ -12,9 +12,20 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.record import GroundTruth
-from trajgen.perception import Detection, Segmenter, SimSegmenter, detect, format_tracks, track
+from trajgen.perception import (
+    Detection,
+    Segmenter,
+    SimSegmenter,
+    Tracks,
+    detect,
+    format_tracks,
+    gripper_track,
+    track,
+)
 from trajgen.robots import SimPanda
 from trajgen.sandbox import Reply
 from trajgen.sim import Frame, FrameStream, SceneSpec, World, write_video
@@ -148,10 +159,17 @@ class SimEnvironment:
         return list(self._queries)
 
     def tracks(self) -> str:
-        frames = self.world.recording().frames["top"]
-        if not self._detections:
+        """The track table of the attempt: every detected object over the recorded top
+        frames, and the gripper itself for a task whose criterion needs it."""
+        recording = self.world.recording()
+        frames = recording.frames["top"]
+        found = track(frames, self._detections).tracks if self._detections else ()
+        if self.task.track_gripper and frames:
+            times = np.array([f.time for f in frames], dtype=np.float64)
+            found = (*found, gripper_track(recording.trace, times))
+        if not found:
             return "No object was detected in this attempt, so there are no tracks."
-        return format_tracks(track(frames, self._detections))
+        return format_tracks(Tracks(tracks=tuple(found), source="camera"))
 
     def judge(self) -> GroundTruth:
         verdict = self.task.check(self.world.recording().trace, self.scene)

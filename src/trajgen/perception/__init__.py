@@ -27,9 +27,17 @@ from trajgen.perception.segment import (
     visible_objects,
 )
 from trajgen.perception.track_table import TableTrack, format_tracks, parse_track_table
-from trajgen.perception.tracking import Track, Tracks, track, track_from_trace
+from trajgen.perception.tracking import (
+    GRIPPER,
+    Track,
+    Tracks,
+    gripper_track,
+    track,
+    track_from_trace,
+)
 
 __all__ = [
+    "GRIPPER",
     "PRINTOUT_FORMAT",
     "Box3D",
     "BoxFitParams",
@@ -51,6 +59,7 @@ __all__ = [
     "format_box",
     "format_detections",
     "format_tracks",
+    "gripper_track",
     "look_at",
     "parse_query",
     "parse_track_table",

@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from trajgen.perception.tracking import Track, Tracks
 
 __all__ = [
+    "GRIPPER_NOTE",
     "MAX_POSITION_ROWS",
     "MAX_YAW_ROWS",
     "POSITION_TOL_M",
@@ -150,12 +151,20 @@ def _size(tr: Track) -> str:
     return f"width {_f(tr.width)}, length {_f(tr.length)}, height {_f(tr.height)} (m)"
 
 
-def _position_values(tr: Track) -> NDArray[np.float64]:
-    vals = np.column_stack([tr.position, tr.top_z])
-    if not np.isfinite(tr.top_z).any():
-        vals = tr.position.copy()
+GRIPPER_NOTE = "end effector (from the robot's joint readings, not the camera)"
+
+
+def _position_values(tr: Track) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(values the rows are chosen on, their tolerances)."""
+    if tr.closed is not None:
+        vals = np.column_stack([tr.position, tr.closed.astype(np.float64)])
+        tol = np.array([POSITION_TOL_M] * 3 + [0.5])
+    elif np.isfinite(tr.top_z).any():
+        vals, tol = np.column_stack([tr.position, tr.top_z]), np.full(4, POSITION_TOL_M)
+    else:
+        vals, tol = tr.position.copy(), np.full(3, POSITION_TOL_M)
     vals[~tr.found] = np.nan
-    return vals
+    return vals, tol
 
 
 def format_tracks(
@@ -171,6 +180,11 @@ def format_tracks(
     the object was not seen prints 'not visible'.
     """
     lines = [_INTRO.format(source=tracks.source, pos_mm=POSITION_TOL_M * 1000, yaw=YAW_TOL_RAD)]
+    if any(tr.closed is not None for tr in tracks.tracks):
+        lines[0] += (
+            " The gripper's positions are the point midway between its fingertips; fingers: "
+            "closed or open; its orientation is its rotation about z."
+        )
     for tr in tracks.tracks:
         lines.extend(_object_lines(tr, max_position_rows, max_yaw_rows))
     return "\n".join(lines)
@@ -182,21 +196,24 @@ def _kept(rows: list[int], frames: int, whole: bool) -> str:
 
 
 def _object_lines(tr: Track, max_pos: int, max_yaw: int) -> list[str]:
-    lines = [f"{tr.name}: {_size(tr)}"]
+    lines = [f"{tr.name}: {GRIPPER_NOTE if tr.closed is not None else _size(tr)}"]
     if not tr.found.any():
         return [*lines, "  not visible in any frame"]
-    pos = _position_values(tr)
-    rows, whole = select_rows(tr.time, pos, POSITION_TOL_M, max_pos)
+    pos, tol = _position_values(tr)
+    rows, whole = select_rows(tr.time, pos, tol, max_pos)
+    last = "top" if tr.closed is None else "fingers"
     lines.append(f"  positions ({_kept(rows, tr.time.size, whole)}):")
-    lines.append(f"  {'t':>6} {'x':>7} {'y':>7} {'z':>7} {'top':>7}")
+    lines.append(f"  {'t':>6} {'x':>7} {'y':>7} {'z':>7} {last:>7}")
     for i in rows:
         if not tr.found[i]:
             lines.append(f"  {tr.time[i]:>6.2f} not visible")
             continue
-        x, y, z = tr.position[i]
-        lines.append(
-            f"  {tr.time[i]:>6.2f} " + " ".join(f"{_f(v):>7}" for v in (x, y, z, tr.top_z[i]))
-        )
+        cells = [f"{_f(v):>7}" for v in tr.position[i]]
+        if tr.closed is None:
+            cells.append(f"{_f(float(tr.top_z[i])):>7}")
+        else:
+            cells.append(f"{'closed' if tr.closed[i] else 'open':>7}")
+        lines.append(f"  {tr.time[i]:>6.2f} " + " ".join(cells))
     if tr.round:
         lines.append("  orientations: not observable (round footprint)")
         return lines
@@ -214,10 +231,13 @@ def _object_lines(tr: Track, max_pos: int, max_yaw: int) -> list[str]:
 class TableTrack:
     """One object as the table shows it.
 
-    name: as printed ("can 2"). width, length, height: m (NaN when unknown).
-    positions: (N, 5) [t s, x m, y m, z m, top m], rows where it was seen (NaN for
-    '-'). orientations: (M, 2) [t s, rotation rad]; empty when round (round=True).
+    name: as printed ("can 2"; "gripper" for the robot's end effector). width,
+    length, height: m (NaN when unknown). positions: (N, 5) [t s, x m, y m, z m,
+    top m], rows where it was seen (NaN for '-'; top is NaN for the gripper).
+    orientations: (M, 2) [t s, rotation rad]; empty when round (round=True).
     hidden: (K,) s, the times of rows that said 'not visible'. visible: seen at all.
+    fingers: (N,) 1.0 closed / 0.0 open per position row for the gripper, NaN for an
+    object. gripper: this is the robot's own end effector.
     """
 
     name: str
@@ -229,6 +249,8 @@ class TableTrack:
     hidden: NDArray[np.float64]
     round: bool
     visible: bool
+    fingers: NDArray[np.float64]
+    gripper: bool = False
 
     @property
     def t(self) -> NDArray[np.float64]:
@@ -266,7 +288,7 @@ class TableTrack:
 _NUM = r"-?\d+(?:\.\d+)?|-"
 _HEAD = re.compile(
     rf"^(?P<name>\S.*?): (?:width (?P<w>{_NUM}), length (?P<l>{_NUM}), height "
-    rf"(?P<h>{_NUM}) \(m\)|size unknown)$"
+    rf"(?P<h>{_NUM}) \(m\)|size unknown|(?P<gripper>{re.escape(GRIPPER_NOTE)}))$"
 )
 _ROW = re.compile(r"^\s+(?P<t>-?\d+\.\d+)\s+(?P<rest>.*)$")
 
@@ -284,6 +306,8 @@ class _Building:
     hidden: list[float] = field(default_factory=list)
     round: bool = False
     visible: bool = True
+    fingers: list[float] = field(default_factory=list)
+    gripper: bool = False
 
     def done(self) -> TableTrack:
         return TableTrack(
@@ -291,7 +315,8 @@ class _Building:
             positions=np.array(self.pos, dtype=np.float64).reshape(-1, 5),
             orientations=np.array(self.yaw, dtype=np.float64).reshape(-1, 2),
             hidden=np.array(self.hidden, dtype=np.float64), round=self.round,
-            visible=self.visible,
+            visible=self.visible, fingers=np.array(self.fingers, dtype=np.float64),
+            gripper=self.gripper,
         )  # fmt: skip
 
 
@@ -307,6 +332,7 @@ def parse_track_table(text: str) -> dict[str, TableTrack]:
                 done.append(cur.done())
             size = tuple(_num(head.group(k)) if head.group(k) else math.nan for k in "wlh")
             cur, section = _Building(head.group("name"), size), ""  # type: ignore[arg-type]
+            cur.gripper = head.group("gripper") is not None
             continue
         if cur is None:
             continue
@@ -334,7 +360,11 @@ def _add_row(cur: _Building, section: str, t: float, rest: list[str]) -> None:
         if section == "pos":
             cur.hidden.append(t)
     elif section == "pos" and len(rest) in (3, 4):
+        fingers = {"closed": 1.0, "open": 0.0}.get(rest[-1], math.nan)
+        if len(rest) == 4 and math.isfinite(fingers):
+            rest = [*rest[:3], "-"]
         vals = [_num(v) for v in rest] + [math.nan] * (4 - len(rest))
         cur.pos.append([t, *vals])
+        cur.fingers.append(fingers)
     elif section == "yaw" and len(rest) == 1:
         cur.yaw.append([t, _num(rest[0])])

@@ -26,7 +26,10 @@ from trajgen.perception.camera import Camera
 from trajgen.perception.segment import Detection
 from trajgen.sim.types import Frame, Trace
 
-__all__ = ["Track", "Tracks", "track", "track_from_trace"]
+__all__ = ["GRIPPER", "Track", "Tracks", "gripper_track", "track", "track_from_trace"]
+
+GRIPPER = "gripper"
+"""The name the robot's own end effector is tracked under."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,6 +42,8 @@ class Track:
     (NaN where not seen or when round). found: (T,) bool. width, length,
     height: m, from the first frame the object was seen (NaN if never, or when
     unknown). round: a round footprint, whose yaw is not observable.
+    closed: (T,) bool, the fingers closed, for the gripper's own track (None
+    for an object).
     """
 
     name: str
@@ -52,6 +57,7 @@ class Track:
     length: float
     height: float
     round: bool = False
+    closed: NDArray[np.bool_] | None = None
 
 
 @dataclass(frozen=True)
@@ -179,3 +185,27 @@ def track_from_trace(trace: Trace, names: Mapping[str, str], every: int = 1) -> 
             )
         )
     return Tracks(tracks=tuple(out), source="simulator state")
+
+
+def gripper_track(trace: Trace, times: NDArray[np.float64]) -> Track:
+    """The robot's end effector at the given times (s), from the trace the robot itself
+    records (its joint readings, not the camera): tool centre point [x, y, z] m, yaw rad
+    (unwrapped) and whether the fingers are closed; each time takes the last sample at
+    or before it."""
+    n = times.size
+    if trace.time.size == 0:
+        raise ValueError("the trace has no samples, so the gripper has no track")
+    k = np.clip(np.searchsorted(trace.time, times + 1e-9, side="right") - 1, 0, None)
+    return Track(
+        name=GRIPPER,
+        object_name=GRIPPER,
+        time=times.astype(np.float64),
+        position=trace.tcp[k, :3].astype(np.float64),
+        top_z=np.full(n, np.nan),
+        yaw=np.unwrap(trace.tcp[k, 3].astype(np.float64)),
+        found=np.ones(n, dtype=bool),
+        width=float("nan"),
+        length=float("nan"),
+        height=float("nan"),
+        closed=trace.gripper_closed[k].astype(bool),
+    )

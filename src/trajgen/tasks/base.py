@@ -10,7 +10,7 @@ import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
 
-__all__ = ["MessageLike", "ReferencePolicy", "Task", "Verdict"]
+__all__ = ["MessageLike", "ReferencePolicy", "TableJudge", "Task", "Verdict"]
 
 
 class MessageLike(Protocol):
@@ -26,6 +26,10 @@ class MessageLike(Protocol):
 
 ReferencePolicy = Callable[[Sequence[MessageLike]], str]
 """The conversation so far -> the next assistant reply (reasoning + ```python blocks)."""
+
+TableJudge = Callable[[str], bool]
+"""The success-check message the model's judge receives (its text only) -> True when the
+tracked motion shows the task achieved. Scripted, not a language model."""
 
 
 @dataclass(frozen=True)
@@ -58,6 +62,13 @@ class Task:
     per trial). check: (recorded trace, the scene it ran on) -> Verdict.
     reference: the scripted reference policy (not a language model): the
     conversation so far -> the next reply, written as a model would write it.
+    table_judge: the scripted verdict from the success-check message alone (the
+    track table the model's judge reads, never the simulator): the scripted
+    reference's and the controls' verdict, so that verdict-vs-ground-truth
+    agreement is measured offline. None: the task has none yet.
+    track_gripper: the track table also follows the robot's own end effector
+    (position, yaw, fingers closed) for a criterion about the gripper or a turn
+    the camera's boxes cannot show (a round knob or cap).
     """
 
     id: str
@@ -67,6 +78,8 @@ class Task:
     build_scene: Callable[[np.random.Generator], SceneSpec]
     check: Callable[[Trace, SceneSpec], Verdict]
     reference: ReferencePolicy
+    table_judge: TableJudge | None = None
+    track_gripper: bool = False
 
     def __post_init__(self) -> None:
         if not self.id.isidentifier() or self.id.lower() != self.id:

@@ -8,6 +8,7 @@ import numpy as np
 
 from trajgen.sim.kinds_fixtures import RACK_BAR_HALF_LENGTH, RACK_BAR_RADIUS
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.articulated.common import fixture, in_frame, wrap
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
@@ -150,6 +151,16 @@ def beside(seen: Seen, start: Pose) -> Script:
     return s.hold("wait", 1.5)
 
 
+def judge_table(message: str) -> bool:
+    """Table-only judge: the towel ends off the table (its top >= 10 cm up) over the rack
+    (its footprint within 5 cm of the rack's)."""
+    table = tc.read(message)
+    towel, rack = tc.one(table, "towel"), tc.one(table, "rack")
+    if towel is None or rack is None:
+        return False
+    return float(towel.top[-1]) >= 0.1 and tc.box_gap(towel, rack) <= 0.05
+
+
 TASK = Task(
     id="hang_towel_on_rack",
     instruction=INSTRUCTION,
@@ -158,5 +169,6 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
 NEAR_MISS = scripted_policy(INSTRUCTION, beside)

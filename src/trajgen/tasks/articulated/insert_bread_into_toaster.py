@@ -9,6 +9,7 @@ import numpy as np
 from trajgen.sim.kinds_fixtures import TOASTER_SLOT, TOASTER_TOP
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.articulated.common import fixture, in_frame
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
@@ -106,6 +107,22 @@ def beside(seen: Seen, start: Pose) -> Script:
     return plan(seen, start)
 
 
+def judge_table(message: str) -> bool:
+    """Table-only judge: the bread's last seen position lies over a toaster slot (within
+    1 cm of its footprint), and it then disappeared into it or its bottom sank below
+    the slot's top."""
+    table = tc.read(message)
+    bread = tc.one(table, "bread")
+    slots = tc.instances(table, "toaster slot") or tc.instances(table, "toaster")
+    if bread is None or not slots:
+        return False
+    slot = min(slots, key=lambda s: tc.box_gap(bread, s))
+    over = tc.box_gap(bread, slot) <= 0.01
+    vanished = bread.hidden.size > 0 and float(bread.hidden[-1]) > float(bread.t[-1])
+    sunk = float(tc.bottom(bread)[-1]) < float(slot.top[-1])
+    return over and (vanished or sunk)
+
+
 TASK = Task(
     id="insert_bread_into_toaster",
     instruction=INSTRUCTION,
@@ -114,5 +131,6 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
 NEAR_MISS = scripted_policy(INSTRUCTION, beside)

@@ -8,6 +8,7 @@ import numpy as np
 
 from trajgen.sim.kinds_fixtures import DIMMER_OFFSET_X
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.articulated.common import attached, fixture, twist, wrap
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
@@ -82,6 +83,16 @@ def clockwise(seen: Seen, start: Pose) -> Script:
     return turn_knob(seen, start, -math.radians(30.0))
 
 
+def judge_table(message: str) -> bool:
+    """Table-only judge: the gripper, closed on the dimmer switch, turned it
+    anticlockwise (a rising angle) by >= REQUIRED_RAD in all."""
+    table = tc.read(message)
+    knob, hand = tc.one(table, "dimmer switch") or tc.one(table, "dimmer"), tc.gripper(table)
+    if knob is None or hand is None:
+        return False
+    return tc.twist_while_holding(hand, float(knob.x[0]), float(knob.y[0])) >= REQUIRED_RAD
+
+
 TASK = Task(
     id="lower_lamp_brightness",
     instruction=INSTRUCTION,
@@ -90,5 +101,7 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
+    track_gripper=True,
 )
 NEAR_MISS = scripted_policy(INSTRUCTION, clockwise)

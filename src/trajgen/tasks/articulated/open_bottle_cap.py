@@ -8,6 +8,7 @@ import numpy as np
 
 from trajgen.sim.kinds_fixtures import CAP_UNLOCK_RAD
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.articulated.common import fixture, twist, wrap
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
@@ -101,6 +102,19 @@ def one_twist(seen: Seen, start: Pose) -> Script:
     return s.move("rise", cap.x, cap.y, z + 0.06, yaw)
 
 
+def judge_table(message: str) -> bool:
+    """Table-only judge: the gripper, closed on the cap, turned it anticlockwise by at
+    least the thread's CAP_UNLOCK_RAD in all, or the cap was then lifted >= 2 cm."""
+    table = tc.read(message)
+    cap, hand = tc.one(table, "bottle cap") or tc.one(table, "cap"), tc.gripper(table)
+    if cap is None:
+        return False
+    if tc.held_lift(cap) >= 0.02:
+        return True
+    turned = 0.0 if hand is None else tc.twist_while_holding(hand, float(cap.x[0]), float(cap.y[0]))
+    return turned >= CAP_UNLOCK_RAD
+
+
 TASK = Task(
     id="open_bottle_cap",
     instruction=INSTRUCTION,
@@ -110,5 +124,7 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
+    track_gripper=True,
 )
 NEAR_MISS = scripted_policy(INSTRUCTION, one_twist)

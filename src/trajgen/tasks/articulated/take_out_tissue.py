@@ -6,6 +6,7 @@ import numpy as np
 
 from trajgen.sim.kinds_fixtures import DISPENSER_LID_TOP
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.articulated.common import attached, fixture, pull_straight_up
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
@@ -59,6 +60,17 @@ def short_pull(seen: Seen, start: Pose) -> Script:
     return pull(seen, start, 0.03)
 
 
+def judge_table(message: str) -> bool:
+    """Table-only judge: the tissue ends >= 8 cm higher than it started (drawn clear of
+    the dispenser, not just tugged)."""
+    tissue = tc.one(tc.read(message), "tissue")
+    return tissue is not None and float(tissue.top[-1] - tissue.top[0]) >= PULLED_OUT_M
+
+
+PULLED_OUT_M = 0.08
+"""m, how far the tissue's top must rise for the table-only judge to read it as out."""
+
+
 TASK = Task(
     id="take_out_tissue",
     instruction=INSTRUCTION,
@@ -67,5 +79,6 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
 NEAR_MISS = scripted_policy(INSTRUCTION, short_pull)

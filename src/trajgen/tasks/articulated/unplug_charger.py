@@ -6,6 +6,7 @@ import numpy as np
 
 from trajgen.sim.kinds_fixtures import CHARGER_OFFSET_X, STRIP_TOP
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.articulated.common import attached, fixture, pull_straight_up
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
@@ -66,6 +67,13 @@ def wiggle(seen: Seen, start: Pose) -> Script:
     return pull(seen, start, 0.005)
 
 
+def judge_table(message: str) -> bool:
+    """Table-only judge: the charger ends with its bottom >= 5 cm above the table (out of
+    the socket)."""
+    charger = tc.one(tc.read(message), "charger")
+    return charger is not None and float(tc.bottom(charger)[-1]) >= 0.05
+
+
 TASK = Task(
     id="unplug_charger",
     instruction=INSTRUCTION,
@@ -74,5 +82,6 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
 NEAR_MISS = scripted_policy(INSTRUCTION, wiggle)

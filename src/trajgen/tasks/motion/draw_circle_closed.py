@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
 from trajgen.tasks.layout import Item, Region, place
@@ -97,6 +98,28 @@ def _near_miss(seen: Seen, start: Pose) -> Script:
     return plan_circle(seen, start, centre=(0.0, 0.33))
 
 
+def judge_table(message: str) -> bool:
+    """Table-only judge: the gripper's own track, rebuilt between the rows, while its
+    fingers are closed and it is within 5 cm of the table: a circle (RMS < 1 cm) 10 +- 2
+    cm wide, centred within 1.5 cm of (0.0, 0.3), swept >= 330 deg."""
+    hand = tc.gripper(tc.read(message))
+    if hand is None:
+        return False
+    t, v = tc.dense(hand)
+    on = tc.fingers_closed(hand, t) & (v[:, 2] < NEAR_TABLE_M)
+    pts = v[on, :2]
+    if len(pts) < 20:
+        return False
+    fit = fit_circle(pts)
+    off = math.hypot(fit.centre[0] - CENTRE[0], fit.centre[1] - CENTRE[1])
+    return (
+        fit.rms < RMS_MAX_M
+        and abs(2 * fit.radius - DIAMETER_M) <= DIAMETER_TOL_M
+        and off <= CENTRE_TOL_M
+        and swept_angle(pts, fit.centre) >= SWEEP_MIN_RAD
+    )
+
+
 TASK = Task(
     id="draw_circle_closed_gripper",
     instruction=INSTRUCTION,
@@ -108,6 +131,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
+    track_gripper=True,
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.geometry import axis_tilt, quat_to_matrix
 from trajgen.tasks.judge import null_if_empty
@@ -168,6 +169,32 @@ def _near_miss(seen: Seen, start: Pose) -> Script:
     return _near_miss_plan(seen, start)
 
 
+def judge_table(message: str) -> bool:
+    """Table-only judge: rebuilt between the rows, the pen's bottom touches the table
+    (within 3 mm) for >= 90% of the time between its first and last touch after it was
+    lifted, and that path fits a five-pointed star 10 +- 2 cm wide (the check's fit)."""
+    pen = tc.one(tc.read(message), "pen")
+    if pen is None:
+        return False
+    _t, v = tc.dense(pen)
+    bottom = v[:, 3] - pen.height
+    lifted = np.flatnonzero(bottom > LIFTED_M)
+    if lifted.size == 0:
+        return False
+    touch = bottom <= 0.003
+    touch[: lifted[0]] = False
+    hits = np.flatnonzero(touch)
+    if hits.size < 10:
+        return False
+    a, b = int(hits[0]), int(hits[-1]) + 1
+    if touch[a:b].mean() < CONTACT_FRACTION:
+        return False
+    drawn = v[a:b][touch[a:b], :2]
+    fit = fit_star(drawn)
+    star = fit.chamfer < CHAMFER_MAX_M and fit.worst_template_gap < CORNER_GAP_MAX_M
+    return star and abs(width_of(drawn) - WIDTH_M) <= WIDTH_TOL_M
+
+
 TASK = Task(
     id="draw_star_with_pen",
     instruction=INSTRUCTION,
@@ -179,6 +206,7 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)

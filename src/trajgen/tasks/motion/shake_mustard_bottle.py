@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
 from trajgen.tasks.layout import Item, Region, place
@@ -114,6 +115,21 @@ def _near_miss(seen: Seen, start: Pose) -> Script:
     return plan_shake(seen, start, cycles=1)
 
 
+def judge_table(message: str) -> bool:
+    """Table-only judge: while first lifted (its bottom >= 3 cm up), the bottle's position
+    reverses >= 4 times (3 cm hysteresis) along x, y or z: two shakes."""
+    table = tc.read(message)
+    bottle = tc.one(table, "mustard bottle") or tc.one(table, "bottle")
+    if bottle is None:
+        return False
+    _t, v = tc.dense(bottle)
+    up = np.flatnonzero(v[:, 3] - bottle.height >= LIFTED_M)
+    if up.size == 0:
+        return False
+    up = up[: np.argmax(np.diff(np.append(up, up[-1] + 2)) > 1) + 1]
+    return max(reversals(v[up, k], HYSTERESIS_M) for k in range(3)) // 2 >= SHAKES
+
+
 TASK = Task(
     id="shake_mustard_bottle",
     instruction=INSTRUCTION,
@@ -125,6 +141,7 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)

@@ -8,11 +8,13 @@ import numpy as np
 
 from trajgen.sim.kinds_tools import MUG_INNER_RADIUS_M, MUG_RIM_M
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.geometry import axis_tilt, quat_to_matrix
 from trajgen.tasks.judge import null_if_empty
 from trajgen.tasks.kinds import kind_info
 from trajgen.tasks.layout import Item, Region, place
+from trajgen.tasks.motion.fits import swept_angle
 from trajgen.tasks.motion.paths import circle
 from trajgen.tasks.motions import APPROACH_M, easy_yaw
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
@@ -151,6 +153,25 @@ def _near_miss(seen: Seen, start: Pose) -> Script:
     return plan_stir(seen, start, turns=0.5)
 
 
+def judge_table(message: str) -> bool:
+    """Table-only judge: rebuilt between the rows, the spoon's bottom is inside the mug
+    (its centre within the mug's footprint, >= 2 cm below the mug's top) and, there, it
+    goes round at least once (>= 360 deg about the centre of its path inside)."""
+    table = tc.read(message)
+    spoon, mug = tc.one(table, "spoon"), tc.one(table, "mug")
+    if spoon is None or mug is None:
+        return False
+    _t, v = tc.dense(spoon)
+    r = min(mug.width, mug.length) / 2
+    off = np.hypot(v[:, 0] - float(mug.x[0]), v[:, 1] - float(mug.y[0]))
+    inside = (off < r) & (v[:, 3] - spoon.height < float(mug.top[0]) - BELOW_RIM_M)
+    if inside.sum() < 3:
+        return False
+    pts = v[inside, :2]
+    centre = pts.mean(axis=0)
+    return swept_angle(pts, (float(centre[0]), float(centre[1]))) >= STIR_MIN_RAD
+
+
 TASK = Task(
     id="stir_mug_with_spoon",
     instruction=INSTRUCTION,
@@ -162,6 +183,7 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)

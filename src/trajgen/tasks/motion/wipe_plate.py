@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
 from trajgen.tasks.layout import Item, Region, place
@@ -105,6 +106,22 @@ def _near_miss(seen: Seen, start: Pose) -> Script:
     return plan_wipe(seen, start, press=-0.003)
 
 
+def judge_table(message: str) -> bool:
+    """Table-only judge: rebuilt between the rows, the sponge's bottom is at or below the
+    plate's top (within 1 mm) while over the plate, and over that window the sponge
+    wipes (measure_wipe: path, turns or sweep; >= 95% in contact)."""
+    table = tc.read(message)
+    sponge, plate = tc.one(table, "sponge"), tc.one(table, "plate")
+    if sponge is None or plate is None:
+        return False
+    _t, v = tc.dense(sponge)
+    low = v[:, 3] - sponge.height <= float(plate.top[0]) + 0.001
+    r = max(plate.width, plate.length) / 2
+    over = np.hypot(v[:, 0] - float(plate.x[0]), v[:, 1] - float(plate.y[0])) < r
+    wipe = measure_wipe(v[:, :2], low & over)
+    return wipe is not None and wipe.contact_fraction >= CONTACT_FRACTION and wipe.is_wiping
+
+
 TASK = Task(
     id="wipe_plate_with_sponge",
     instruction=INSTRUCTION,
@@ -116,6 +133,7 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
 from trajgen.tasks.layout import Item, Region, place
@@ -117,6 +118,29 @@ def _near_miss(seen: Seen, start: Pose) -> Script:
     return plan_wipe_table(seen, start, offset=0.13)
 
 
+def judge_table(message: str) -> bool:
+    """Table-only judge: rebuilt between the rows, the sponge's footprint never overlaps
+    the plate's while its bottom is within 1 mm of the plate's top or lower, and it wipes
+    the table (its bottom within 2 mm of the table; measure_wipe)."""
+    table = tc.read(message)
+    sponge, plate = tc.one(table, "sponge"), tc.one(table, "plate")
+    if sponge is None or plate is None:
+        return False
+    _t, v = tc.dense(sponge)
+    bottom = v[:, 3] - sponge.height
+    reach = max(plate.width, plate.length) / 2 + max(sponge.width, sponge.length) / 2
+    near = np.hypot(v[:, 0] - float(plate.x[0]), v[:, 1] - float(plate.y[0])) < reach
+    if (near & (bottom <= float(plate.top[0]) + 0.001)).any():
+        return False
+    lifted = np.flatnonzero(bottom > LIFTED_M)
+    if lifted.size == 0:
+        return False
+    contact = bottom <= 0.002
+    contact[: lifted[0]] = False
+    wipe = measure_wipe(v[:, :2], contact)
+    return wipe is not None and wipe.contact_fraction >= CONTACT_FRACTION and wipe.is_wiping
+
+
 TASK = Task(
     id="wipe_table_avoid_plate",
     instruction=INSTRUCTION,
@@ -128,6 +152,7 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)

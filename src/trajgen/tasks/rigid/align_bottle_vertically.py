@@ -8,6 +8,7 @@ import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.geometry import yaw_of_axis
 from trajgen.tasks.judge import null_if_empty
@@ -79,6 +80,29 @@ def plan(seen: Seen, start: Pose) -> Script:
     return s.move("rise clear", bottle.x, bottle.y, 0.2, yaw)
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    (bottle,) = seen.get("bottle")
+    s = Script(start).say("Near miss: turn the bottle to point 45 deg off the table's y-axis.")
+    pick_up(s, bottle, lift_to=0.10, what="the bottle", hold=False)
+    _, _, _, grasp_yaw = s.pose
+    yaw = grasp_yaw - math.remainder(grasp_yaw, math.pi) + math.pi / 4
+    s.move("turn the bottle 45 deg off the y-axis", bottle.x, bottle.y, 0.10, yaw, 0.004)
+    s.move("put it back down", bottle.x, bottle.y, grasp_height(bottle) + 0.008, yaw, 0.004)
+    s.grip(False, "release the bottle")
+    return s.move("rise clear", bottle.x, bottle.y, 0.2, yaw)
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the bottle ends lying (its top no higher than its width plus
+    1 cm) with its length along y: the width side's angle within 15 deg of 0 or pi."""
+    bottle = tc.one(tc.read(message), "bottle")
+    if bottle is None or bottle.round or len(bottle.orientations) == 0:
+        return False
+    lying = float(bottle.top[-1]) <= bottle.width + 0.01
+    off = abs(math.remainder(float(bottle.rotation[-1]), math.pi))
+    return lying and off <= TOLERANCE_RAD
+
+
 TASK = Task(
     id="align_bottle_vertically",
     instruction=INSTRUCTION,
@@ -88,4 +112,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it lays the bottle down 45 deg off the y-axis."""

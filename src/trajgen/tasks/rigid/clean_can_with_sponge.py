@@ -6,6 +6,7 @@ import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
 from trajgen.tasks.layout import Item, Region, place
@@ -63,6 +64,37 @@ def plan(seen: Seen, start: Pose) -> Script:
     return s.move("move the sponge away", can.x, can.y - reach - 0.06, 0.18, 0.0)
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    (sponge,), (can,) = seen.need("sponge", "can")
+    s = Script(start).say("Near miss: wave the sponge in front of the can, 4 cm short of it.")
+    pick_up(s, sponge, lift_to=0.18, what="the sponge", hold=False)
+    short = can.y - can.width / 2 - sponge.length / 2 - 0.04
+    s.move("carry the sponge in front of the can", can.x, short - 0.05, 0.18, 0.0)
+    s.move("lower it to the can's middle height", can.x, short - 0.05, 0.07, 0.0)
+    s.move("move it up to 4 cm short of the can", can.x, short, 0.07, 0.0, 0.003)
+    s.move("wave it up", can.x, short, 0.10, 0.0, 0.003)
+    return s.move("move the sponge away", can.x, short - 0.06, 0.18, 0.0)
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: at some moment the sponge's footprint comes within 1 cm of the
+    can's while the sponge is lower than the can's top."""
+    table = tc.read(message)
+    sponge, can = tc.one(table, "sponge"), tc.one(table, "can")
+    if sponge is None or can is None:
+        return False
+    for k in range(len(sponge.t)):
+        c = int(np.clip(np.searchsorted(can.t, sponge.t[k]), 0, len(can.t) - 1))
+        low = float(sponge.top[k]) - sponge.height < float(can.top[c])
+        if low and tc.box_gap(sponge, can, k, c) <= TOUCH_M:
+            return True
+    return False
+
+
+TOUCH_M = 0.01
+"""m, a footprint gap this small reads as touching (boxes are measured to a few mm)."""
+
+
 TASK = Task(
     id="clean_can_with_sponge",
     instruction=INSTRUCTION,
@@ -71,4 +103,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it waves the sponge 4 cm in front of the can without touching it."""

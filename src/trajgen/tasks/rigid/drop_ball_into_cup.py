@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import inside
 from trajgen.tasks.layout import Item, Region, place
@@ -44,6 +47,25 @@ def plan(seen: Seen, start: Pose) -> Script:
     return s.move("rise clear", cup.x, cup.y, cup.top + 0.15, yaw)
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    (ball,), (cup,) = seen.need("ball", "cup")
+    x = cup.x + math.copysign(cup.width / 2 + 0.06, -cup.x if cup.x != 0 else 1.0)
+    s = Script(start).say("Near miss: drop the ball 6 cm beside the cup.")
+    pick_up(s, ball, lift_to=cup.top + 0.12, what="the ball", hold=False)
+    _, _, _, yaw = s.pose
+    s.move("carry the ball beside the cup", x, cup.y, cup.top + 0.12, yaw)
+    s.move("lower it", x, cup.y, cup.top + 0.06, yaw, spacing=0.004)
+    s.grip(False, "drop the ball")
+    return s.move("rise clear", x, cup.y, cup.top + 0.15, yaw)
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the ball ends within the cup's footprint, below its rim."""
+    table = tc.read(message)
+    ball, cup = tc.one(table, "ball"), tc.one(table, "cup")
+    return ball is not None and cup is not None and tc.ended_inside(ball, cup, wall=0.005)
+
+
 TASK = Task(
     id="drop_ball_into_cup",
     instruction=INSTRUCTION,
@@ -52,4 +74,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it drops the ball beside the cup."""

@@ -7,10 +7,11 @@ import math
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import lying_on_side
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import leftmost, push
+from trajgen.tasks.motions import leftmost, push, rightmost
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "knock over the left bottle"
@@ -45,6 +46,19 @@ def plan(seen: Seen, start: Pose) -> Script:
     return push(s, bottle, math.pi / 2, 0.12, height, what="the left bottle")
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    bottle = rightmost(seen.get("bottle"))
+    s = Script(start).say("Near miss: knock over the right bottle instead of the left one.")
+    return push(s, bottle, math.pi / 2, 0.12, 0.8 * bottle.top, what="the right bottle")
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the bottle with the smallest starting x ends toppled (its top at
+    most 60% of its standing height)."""
+    bottle = tc.leftmost(tc.instances(tc.read(message), "bottle"))
+    return bottle is not None and tc.lying_on_side(bottle)
+
+
 TASK = Task(
     id="knock_over_left_bottle",
     instruction=INSTRUCTION,
@@ -53,4 +67,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it knocks over the right bottle instead of the left one."""

@@ -7,6 +7,8 @@ import math
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import near
 from trajgen.tasks.layout import Item, Region, place
@@ -76,6 +78,24 @@ def plan(seen: Seen, start: Pose) -> Script:
     return carry_to(s, tx, ty, grasp_height(banana) + 0.01, what="the banana", yaw=final)
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    (_banana,), (pear,) = seen.need("banana", "pear")
+    s = Script(start).say("Near miss: move the pear a little instead of the banana.")
+    pick_up(s, pear, lift_to=0.15, what="the pear", hold=False)
+    return carry_to(s, pear.x, pear.y + 0.05, grasp_height(pear) + 0.003, what="the pear")
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the banana ends within 5 cm (gap between footprints) of the pear,
+    back down on the table."""
+    table = tc.read(message)
+    banana, pear = tc.one(table, "banana"), tc.one(table, "pear")
+    if banana is None or pear is None:
+        return False
+    down = float(banana.top[-1]) - banana.height < 0.02
+    return down and tc.box_gap(banana, pear) <= checks.NEAR_M
+
+
 TASK = Task(
     id="move_banana_near_pear",
     instruction=INSTRUCTION,
@@ -84,4 +104,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it moves the pear 5 cm away instead of bringing the banana to it."""

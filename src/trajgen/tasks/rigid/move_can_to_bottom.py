@@ -9,6 +9,7 @@ import numpy as np
 from trajgen.sim.scene import TABLE
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty, spec_of
 from trajgen.tasks.kinds import kind_info
@@ -65,6 +66,29 @@ def plan(seen: Seen, start: Pose) -> Script:
     return carry_to(s, gx, gy, grasp_height(can) + 0.01, what="the can")
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    (can,) = seen.get("can")
+    gy = max(can.y - 0.08, 0.33)
+    s = Script(start).say("Near miss: move the can only part of the way towards the bottom.")
+    pick_up(s, can, lift_to=0.2, what="the can", hold=False)
+    return carry_to(s, can.x, gy, grasp_height(can) + 0.01, what="the can")
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the can ends back on the table with its near side within 10 cm
+    of the table's bottom edge (y = 0.1 m, the edge nearest the robot)."""
+    can = tc.one(tc.read(message), "can")
+    if can is None:
+        return False
+    near_side = float(can.y[-1]) - can.width / 2
+    down = float(can.top[-1]) - can.height < 0.01
+    return down and near_side <= BOTTOM_EDGE_Y_M + WITHIN_M
+
+
+BOTTOM_EDGE_Y_M = 0.1
+"""m, the y of the table's bottom edge, as the judge of the task reads "the bottom"."""
+
+
 TASK = Task(
     id="move_can_to_bottom",
     instruction=INSTRUCTION,
@@ -73,4 +97,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it sets the can down mid-table, short of the bottom edge."""

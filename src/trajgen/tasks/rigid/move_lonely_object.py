@@ -6,7 +6,10 @@ import math
 
 import numpy as np
 
+from trajgen.perception import TableTrack
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import near, null_if_empty
 from trajgen.tasks.layout import Item, Region, place
@@ -78,6 +81,26 @@ def plan(seen: Seen, start: Pose) -> Script:
     return carry_to(s, gx, gy, grasp_height(lone) + 0.003, what=f"the {lone.name}", yaw=yaw)
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    s = plan(seen, start)
+    s.blocks = s.blocks[:4]  # the start pose and the three steps of the pick: it stays held up
+    return s.say("Near miss: lift the lonely object and stop there, holding it in the air.")
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the object farthest (at the start) from its nearest neighbour
+    ends within 5 cm of one of the others."""
+    table = [t for t in tc.read(message).values() if t.visible and len(t.t) and not t.gripper]
+    if len(table) < 2:
+        return False
+
+    def nearest(t: TableTrack) -> float:
+        return min(tc.box_gap(t, o, 0, 0) for o in table if o is not t)
+
+    lonely = max(table, key=nearest)
+    return min(tc.box_gap(lonely, o) for o in table if o is not lonely) <= checks.NEAR_M
+
+
 TASK = Task(
     id="move_lonely_object",
     instruction=INSTRUCTION,
@@ -86,4 +109,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it lifts the lonely object and stops, holding it in the air."""

@@ -7,6 +7,8 @@ import math
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import moved_along
 from trajgen.tasks.layout import Item, Region, place
@@ -55,6 +57,26 @@ def plan(seen: Seen, start: Pose) -> Script:
     return push(s, body, math.pi, 0.15, 0.02, what="the pan")
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    (pan,), (handle,) = seen.need("pan", "handle of the pan")
+    ux, uy = math.cos(pan.yaw_length), math.sin(pan.yaw_length)
+    if (pan.x - handle.x) * ux + (pan.y - handle.y) * uy < 0:
+        ux, uy = -ux, -uy
+    shift = (pan.length - pan.width) / 2
+    cx, cy = pan.x + ux * shift, pan.y + uy * shift
+    body = Detection("pan body", cx, cy, pan.z, pan.width, pan.width, pan.height, 0.0, 0.0)
+    s = Script(start).say("Near miss: push the pan only 4 cm to the left.")
+    return push(s, body, math.pi, 0.04, 0.02, what="the pan")
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the pan (or its handle, when only that was tracked) ends >= 10 cm
+    further in -x than it started."""
+    table = tc.read(message)
+    pan = tc.one(table, "pan") or tc.one(table, "pan handle")
+    return pan is not None and float(-tc.moved(pan)[0]) >= checks.LIFT_M
+
+
 TASK = Task(
     id="move_pan_left",
     instruction=INSTRUCTION,
@@ -63,4 +85,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it pushes the pan only 4 cm to the left."""

@@ -7,6 +7,8 @@ import math
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import near
 from trajgen.tasks.layout import Item, Region, place
@@ -53,6 +55,26 @@ def plan(seen: Seen, start: Pose) -> Script:
     return carry_to(s, gx, gy, grasp_height(f) + 0.003, what="the fruit", yaw=yaw)
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    fruit, (_bottle,) = seen.need("fruit", "bottle")
+    f = rightmost(fruit)
+    s = Script(start).say("Near miss: lift the right fruit and put it back where it was.")
+    pick_up(s, f, lift_to=0.15, what="the fruit", hold=False)
+    return carry_to(s, f.x, f.y, grasp_height(f) + 0.003, what="the fruit")
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the fruit with the largest starting x ends within 5 cm (gap
+    between footprints) of the bottle, back down on the table."""
+    table = tc.read(message)
+    fruit = tc.rightmost(tc.instances(table, "fruit"))
+    bottle = tc.one(table, "bottle")
+    if fruit is None or bottle is None:
+        return False
+    down = float(fruit.top[-1]) - fruit.height < 0.02
+    return down and tc.box_gap(fruit, bottle) <= checks.NEAR_M
+
+
 TASK = Task(
     id="move_right_fruit_to_bottle",
     instruction=INSTRUCTION,
@@ -61,4 +83,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it puts the right fruit back where it was, far from the bottle."""

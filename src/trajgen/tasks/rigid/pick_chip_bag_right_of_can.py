@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import lifted
 from trajgen.tasks.layout import Item, Region, place
@@ -47,6 +49,25 @@ def plan(seen: Seen, start: Pose) -> Script:
     return pick_up(s, bag, what="the chip bag")
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    (can,), bags = seen.need("can", "chip bag")
+    bag = max((b for b in bags if b.x < can.x), key=lambda b: b.x)
+    s = Script(start).say("Near miss: lift the chip bag on the left of the can.")
+    return pick_up(s, bag, what="the chip bag left of the can")
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the chip bag that started right of the can (the nearest such)
+    rose >= 10 cm and stayed up for HOLD_S."""
+    table = tc.read(message)
+    can = tc.one(table, "can")
+    if can is None:
+        return False
+    right = [b for b in tc.instances(table, "chip bag") if b.x[0] > can.x[0]]
+    bag = tc.leftmost(right)
+    return bag is not None and tc.held_lift(bag) >= checks.LIFT_M
+
+
 TASK = Task(
     id="pick_chip_bag_right_of_can",
     instruction=INSTRUCTION,
@@ -55,4 +76,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it lifts the chip bag on the left of the can."""

@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import lifted
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import leftmost, pick_up
+from trajgen.tasks.motions import leftmost, pick_up, rightmost
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "pick the chip bag on the left of the table"
@@ -42,6 +44,19 @@ def plan(seen: Seen, start: Pose) -> Script:
     return pick_up(s, bag, what="the left chip bag")
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    bag = rightmost(seen.get("chip bag"))
+    s = Script(start).say("Near miss: lift the chip bag on the right instead of the left one.")
+    return pick_up(s, bag, what="the right chip bag")
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the chip bag with the smallest x at the start rose >= 10 cm and
+    stayed up for HOLD_S."""
+    bag = tc.leftmost(tc.instances(tc.read(message), "chip bag"))
+    return bag is not None and tc.held_lift(bag) >= checks.LIFT_M
+
+
 TASK = Task(
     id="pick_left_chip_bag",
     instruction=INSTRUCTION,
@@ -50,4 +65,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it lifts the right chip bag instead of the left one."""

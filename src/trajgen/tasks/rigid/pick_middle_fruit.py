@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import lifted
 from trajgen.tasks.layout import Item, Region, place
@@ -46,6 +48,21 @@ def plan(seen: Seen, start: Pose) -> Script:
     return pick_up(s, mid, what="the middle fruit")
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    fruit = min(seen.get("fruit"), key=lambda d: d.x)
+    s = Script(start).say("Near miss: lift the leftmost fruit instead of the middle one.")
+    return pick_up(s, fruit, what="the leftmost fruit")
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: of the fruit sorted by starting x, the middle one rose >= 10 cm
+    and stayed up for HOLD_S."""
+    fruit = sorted(tc.instances(tc.read(message), "fruit"), key=lambda t: float(t.x[0]))
+    if len(fruit) < 3:
+        return False
+    return tc.held_lift(fruit[len(fruit) // 2]) >= checks.LIFT_M
+
+
 TASK = Task(
     id="pick_middle_fruit",
     instruction=INSTRUCTION,
@@ -54,4 +71,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it lifts the leftmost fruit instead of the middle one."""

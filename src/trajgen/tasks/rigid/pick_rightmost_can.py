@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import lifted
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import pick_up, rightmost
+from trajgen.tasks.motions import grasp_height, pick_up, rightmost
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "pick the rightmost can"
@@ -43,6 +45,19 @@ def plan(seen: Seen, start: Pose) -> Script:
     return pick_up(s, can, what="the rightmost can")
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    can = rightmost(seen.get("can"))
+    s = Script(start).say("Near miss: lift the rightmost can only 5 cm.")
+    return pick_up(s, can, lift_to=grasp_height(can) + 0.05, what="the rightmost can")
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the can with the largest x at the start rose >= 10 cm and stayed
+    up for HOLD_S."""
+    can = tc.rightmost(tc.instances(tc.read(message), "can"))
+    return can is not None and tc.held_lift(can) >= checks.LIFT_M
+
+
 TASK = Task(
     id="pick_rightmost_can",
     instruction=INSTRUCTION,
@@ -51,4 +66,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it lifts the rightmost can only 5 cm."""

@@ -7,6 +7,8 @@ import math
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import lifted
 from trajgen.tasks.layout import Item, Region, place
@@ -51,6 +53,28 @@ def plan(seen: Seen, start: Pose) -> Script:
     return s.move("lift the bowl", gx, gy, 0.32, yaw, spacing=0.004)
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    (rim,) = seen.get("rim of the bowl")
+    r = rim.length / 2 - WALL_M / 2
+    gx, gy, z, yaw = rim.x, rim.y - r, rim.top - 0.012, -math.pi / 2
+    s = Script(start).say("Near miss: pinch the bowl's rim and lift it only 5 cm.")
+    s.move("move above the near side of the rim", gx, gy, rim.top + APPROACH_M, yaw)
+    s.grip(False, "open before descending")
+    s.move("lower the fingers around the rim", gx, gy, z, yaw, spacing=0.004)
+    s.grip(True, "pinch the rim")
+    return s.move("lift the bowl only 5 cm", gx, gy, z + 0.05, yaw, spacing=0.004)
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the bowl (or its rim, when that is what was tracked) rose
+    >= 10 cm and stayed up for HOLD_S."""
+    table = tc.read(message)
+    bowl = tc.one(table, "bowl") or next(
+        (t for n, t in table.items() if "bowl" in n and t.visible and len(t.t)), None
+    )
+    return bowl is not None and tc.held_lift(bowl) >= checks.LIFT_M
+
+
 TASK = Task(
     id="pick_up_bowl",
     instruction=INSTRUCTION,
@@ -59,4 +83,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it lifts the bowl only 5 cm."""

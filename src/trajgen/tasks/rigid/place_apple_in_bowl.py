@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import inside
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import carry_to, pick_up
+from trajgen.tasks.motions import carry_to, grasp_height, pick_up
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "place the apple in the bowl"
@@ -40,6 +41,22 @@ def plan(seen: Seen, start: Pose) -> Script:
     return carry_to(s, bowl.x, bowl.y, bowl.top + 0.035, what="the apple")
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    (apple,), (bowl,) = seen.need("apple", "bowl")
+    side = -1.0 if bowl.x > 0 else 1.0
+    gx = bowl.x + side * (bowl.length / 2 + apple.width / 2 + 0.03)
+    s = Script(start).say("Near miss: put the apple down beside the bowl.")
+    pick_up(s, apple, lift_to=0.2, what="the apple", hold=False)
+    return carry_to(s, gx, bowl.y, grasp_height(apple) + 0.01, what="the apple")
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the apple ends within the bowl's footprint, below its rim."""
+    table = tc.read(message)
+    apple, bowl = tc.one(table, "apple"), tc.one(table, "bowl")
+    return apple is not None and bowl is not None and tc.ended_inside(apple, bowl)
+
+
 TASK = Task(
     id="place_apple_in_bowl",
     instruction=INSTRUCTION,
@@ -48,4 +65,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it puts the apple down beside the bowl."""

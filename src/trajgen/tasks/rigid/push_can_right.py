@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import moved_along
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import push
+from trajgen.tasks.motions import carry_to, grasp_height, pick_up, push
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "push the can towards the right"
@@ -38,6 +40,26 @@ def plan(seen: Seen, start: Pose) -> Script:
     return push(s, can, 0.0, 0.15, 0.04, what="the can")
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    (can,) = seen.get("can")
+    s = Script(start).say("Near miss: carry the can 15 cm to the right instead of pushing it.")
+    pick_up(s, can, lift_to=grasp_height(can) + 0.03, what="the can", hold=False)
+    return carry_to(s, can.x + 0.15, can.y, grasp_height(can) + 0.005, what="the can")
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the can moved >= 10 cm in +x and its top never rose more than
+    2 cm (pushed, not carried)."""
+    can = tc.one(tc.read(message), "can")
+    if can is None:
+        return False
+    return float(tc.moved(can)[0]) >= checks.LIFT_M and tc.max_rise(can) <= PUSH_RISE_M
+
+
+PUSH_RISE_M = 0.02
+"""m, the most a pushed object's box top may rise in the table."""
+
+
 TASK = Task(
     id="push_can_right",
     instruction=INSTRUCTION,
@@ -47,4 +69,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it carries the can 15 cm to the right instead of pushing it."""

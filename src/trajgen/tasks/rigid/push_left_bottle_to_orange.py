@@ -7,10 +7,12 @@ import math
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import near
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import leftmost, push
+from trajgen.tasks.motions import carry_to, grasp_height, leftmost, pick_up, push
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "push the bottle on the left side to the orange"
@@ -53,6 +55,33 @@ def plan(seen: Seen, start: Pose) -> Script:
     return push(s, b, heading, distance, 0.04, what="the left bottle")
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    bottles, (orange,) = seen.need("bottle", "orange")
+    b = leftmost(bottles)
+    d = math.hypot(orange.x - b.x, orange.y - b.y)
+    reach = b.width / 2 + orange.width / 2 + 0.02
+    gx, gy = orange.x - (orange.x - b.x) / d * reach, orange.y - (orange.y - b.y) / d * reach
+    s = Script(start).say("Near miss: carry the left bottle to the orange instead of pushing it.")
+    pick_up(s, b, lift_to=grasp_height(b) + 0.04, what="the left bottle", hold=False)
+    return carry_to(s, gx, gy, grasp_height(b) + 0.005, what="the left bottle")
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the bottle with the smallest starting x never rose more than 2 cm
+    (pushed, not carried) and ends within 5 cm of the orange."""
+    table = tc.read(message)
+    bottle = tc.leftmost(tc.instances(table, "bottle"))
+    orange = tc.one(table, "orange")
+    if bottle is None or orange is None:
+        return False
+    return tc.max_rise(bottle) <= PUSH_RISE_M and tc.box_gap(bottle, orange) <= checks.NEAR_M
+
+
+PUSH_RISE_M = 0.02
+"""m, the most a pushed object's box top may rise in the table (a pushed bottle tilts a
+little; a carried one is lifted clear)."""
+
+
 TASK = Task(
     id="push_left_bottle_to_orange",
     instruction=INSTRUCTION,
@@ -62,4 +91,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it carries the left bottle to the orange instead of pushing it."""

@@ -8,11 +8,12 @@ import numpy as np
 
 from trajgen.sim.types import ObjectSpec, SceneSpec, Trace
 from trajgen.tasks import checks
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty, spec_of
 from trajgen.tasks.kinds import kind_info
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import carry_to, pick_up
+from trajgen.tasks.motions import carry_to, grasp_height, pick_up
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "pick the apple from the bowl and place it on the table"
@@ -63,6 +64,23 @@ def plan(seen: Seen, start: Pose) -> Script:
     return carry_to(s, gx, gy, apple.width / 2 + 0.012, what="the apple")
 
 
+def _near_miss(seen: Seen, start: Pose) -> Script:
+    (apple,), (bowl,) = seen.need("apple", "bowl")
+    s = Script(start).say("Near miss: lift the apple and put it back into the bowl.")
+    pick_up(s, apple, lift_to=0.22, what="the apple", hold=False)
+    return carry_to(s, bowl.x, bowl.y, grasp_height(apple) + 0.005, what="the apple")
+
+
+def judge_table(message: str) -> bool:
+    """Table-only judge: the apple ends outside the bowl's footprint, on the table."""
+    table = tc.read(message)
+    apple, bowl = tc.one(table, "apple"), tc.one(table, "bowl")
+    if apple is None or bowl is None:
+        return False
+    down = float(apple.top[-1]) - apple.height < 0.01
+    return down and tc.box_gap(apple, bowl) > 0.0
+
+
 TASK = Task(
     id="take_apple_out_of_bowl",
     instruction=INSTRUCTION,
@@ -71,4 +89,8 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
+
+NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
+"""A control that must fail: it lifts the apple and puts it back into the bowl."""
