@@ -12,8 +12,17 @@ from trajgen.agent import ConsoleObserver, EpisodeConfig, EpisodeRecord, episode
 from trajgen.llm import LLM, LLMError, ResponseCache, choose_default_llm, make_llm, parse_spec
 from trajgen.prompts import PromptError
 from trajgen.tasks import get_task
+from trajgen.tasks.controls import near_miss
 
-__all__ = ["resolve_llm", "run_command", "summary_line"]
+__all__ = ["control_of", "resolve_llm", "run_command", "summary_line"]
+
+
+def control_of(spec: str | None) -> str | None:
+    """The control a backend spec names ("null", "near-miss"), else None."""
+    if spec is None:
+        return None
+    parsed = parse_spec(spec)
+    return parsed.model if parsed.provider == "control" else None
 
 
 def resolve_llm(
@@ -26,14 +35,15 @@ def resolve_llm(
 ) -> LLM | None:
     """The backend for spec (None = chosen from the environment, saying why).
 
-    Returns None for the task's scripted reference policy.
+    Returns None for the task's scripted reference policy and for a control (which the
+    episode builds per task: see control_of).
     """
     if spec is None:
         choice = choose_default_llm()
         if console is not None:
             console.print(f"[yellow]model:[/yellow] {choice.spec} ({choice.reason})")
         spec = choice.spec
-    if parse_spec(spec).provider == "reference":
+    if parse_spec(spec).provider in ("reference", "control"):
         return None
     cache = ResponseCache(cache_dir, cache_mode) if cache_dir is not None else None  # type: ignore[arg-type]
     return make_llm(spec, cache=cache, base_url=base_url)
@@ -45,6 +55,9 @@ def summary_line(record: EpisodeRecord, path: Path | None) -> dict[str, object]:
         "task": record.task_id,
         "llm": record.llm,
         "scripted_reference": record.scripted_reference,
+        "control": record.llm.removeprefix("control:").split("/")[0]
+        if record.llm.startswith("control:")
+        else None,
         "success_ground_truth": record.success_ground_truth,
         "success_model": record.success_model,
         "end_reason": record.end_reason,
@@ -81,10 +94,18 @@ def run_command(
         model = resolve_llm(
             llm, base_url=base_url, cache_dir=cache_dir, cache_mode=cache_mode, console=console
         )
+        control = control_of(llm)
+        if control == "near-miss":
+            near_miss(the_task.id)
     except (KeyError, PromptError, LLMError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         raise typer.BadParameter(str(message)) from None
-    if model is None:
+    if control is not None:
+        console.print(
+            f"[yellow]running the {control} control: a scripted policy made to fail, not a "
+            "language model; its results never count as one's[/yellow]"
+        )
+    elif model is None:
         console.print(
             "[yellow]running the task's scripted reference policy: it is not a language "
             "model, and its results never count as one's[/yellow]"
@@ -92,7 +113,7 @@ def run_command(
     observer = None if quiet or json_out else ConsoleObserver(console)
     record = run_episode(
         the_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
-        observer=observer,
+        observer=observer, control=control,
     )  # fmt: skip
     path = record_dir / f"{episode_id(the_task.id, trial, seed)}.json"
     if json_out:
@@ -106,7 +127,7 @@ def run_command(
     console.print(f"ground truth: {gt}" + (f" ({truth.reason})" if truth else ""))
     if record.scripted_reference:
         console.print(
-            f"verdict of the scripted reference (it always reports completion): {judged}; "
+            f"verdict of the task's table-only scripted judge: {judged}; "
             f"episode ended: {record.end_reason}"
         )
     else:

@@ -5,15 +5,13 @@ policies fail for the right reason on the same scene as the reference."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-
 import pytest
 
 from trajgen.agent import EpisodeConfig, EpisodeRecord, SilentObserver, run_episode
-from trajgen.llm import LLM, ReferenceLLM, ScriptedLLM
-from trajgen.tasks import TASKS, MessageLike, get_task
-from trajgen.tasks.motions import carry_to, grasp_height, leftmost, pick_up, rightmost
-from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
+from trajgen.llm import LLM, ScriptedLLM
+from trajgen.tasks import TASKS
+from trajgen.tasks.controls import CONTROL_LABEL
+from trajgen.tasks.controls import NEAR_MISSES as CONTROL_NEAR_MISSES
 
 TRIALS = (0, pytest.param(1, marks=pytest.mark.slow))
 NULL_REPLY = "```python\ntask_completed()\n```"
@@ -56,64 +54,33 @@ def test_null_policy_fails(task_id: str) -> None:
     assert rec.success_ground_truth is False
 
 
-def policy(task_id: str, plan: Callable[[Seen, Pose], Script]) -> ReferenceLLM:
-    task = get_task(task_id)
-    reply = scripted_policy(task.instruction, plan)
-
-    def fn(messages: Sequence[MessageLike]) -> str:
-        return reply(messages)
-
-    return ReferenceLLM(fn, policy_name=f"{task_id}-near-miss")
-
-
-def lift_5cm(seen: Seen, start: Pose) -> Script:
-    can = rightmost(seen.get("can"))
-    s = Script(start).say("Near miss: lift the right can only 5 cm.")
-    return pick_up(s, can, lift_to=grasp_height(can) + 0.05, what="the rightmost can")
-
-
-def wrong_can(seen: Seen, start: Pose) -> Script:
-    can = leftmost(seen.get("can"))
-    return pick_up(Script(start).say("Near miss: lift the leftmost can."), can, what="a can")
-
-
-def apple_beside_bowl(seen: Seen, start: Pose) -> Script:
-    (apple,), (bowl,) = seen.need("apple", "bowl")
-    side = -1.0 if bowl.x > 0 else 1.0
-    gx = bowl.x + side * (bowl.length / 2 + apple.width / 2 + 0.03)
-    s = Script(start).say("Near miss: put the apple down beside the bowl.")
-    pick_up(s, apple, lift_to=0.2, what="the apple", hold=False)
-    return carry_to(s, gx, bowl.y, grasp_height(apple) + 0.01, what="the apple")
-
-
-def can_carried_right(seen: Seen, start: Pose) -> Script:
-    (can,) = seen.get("can")
-    s = Script(start).say("Near miss: carry the can 15 cm to the right instead of pushing it.")
-    pick_up(s, can, lift_to=grasp_height(can) + 0.03, what="the can", hold=False)
-    return carry_to(s, can.x + 0.15, can.y, grasp_height(can) + 0.005, what="the can")
-
-
 NEAR_MISSES = {
-    "lift_5cm": ("pick_rightmost_can", lift_5cm, "lifted only"),
-    "wrong_can": ("pick_rightmost_can", wrong_can, "lifted only"),
-    "apple_beside_bowl": ("place_apple_in_bowl", apple_beside_bowl, "is not inside"),
-    "can_carried_not_pushed": ("push_can_right", can_carried_right, "not pushed"),
+    "pick_rightmost_can": "lifted only",
+    "place_apple_in_bowl": "is not inside",
+    "push_can_right": "not pushed",
 }
 
 
-@pytest.mark.parametrize("name", list(NEAR_MISSES))
-def test_near_miss_fails_for_the_right_reason(name: str) -> None:
-    task_id, plan, expected = NEAR_MISSES[name]
-    rec = episode(task_id, policy(task_id, plan))
+@pytest.mark.parametrize("task_id", list(NEAR_MISSES))
+def test_near_miss_fails_for_the_right_reason(task_id: str) -> None:
+    expected = NEAR_MISSES[task_id]
+    rec = run_episode(
+        task_id, trial=0, seed=0, config=CONFIG, observer=SilentObserver(), control="near-miss"
+    )
     ok, reason, measured = verdict(rec)
+    assert rec.llm == f"control:near-miss/{task_id}" and rec.scripted_reference
+    assert rec.attempts[0].turns[0].reply.startswith(CONTROL_LABEL)
     assert not errors(rec), errors(rec)
     assert not ok and expected in reason, reason
-    if name == "lift_5cm":
+    if task_id == "pick_rightmost_can":
         assert 0.03 < measured["lift_m"] < 0.07, measured
-    if name == "wrong_can":
-        assert abs(measured["lift_m"]) < 0.005, measured  # the target never left the table
-    if name == "apple_beside_bowl":
+    if task_id == "place_apple_in_bowl":
         assert measured["offset_m"] > measured["inner_radius_m"], measured
     # same trial and seed -> the same scene: replaying the first reply prints the same boxes
     replay = ScriptedLLM([rec.attempts[0].turns[0].reply] + [NULL_REPLY] * 4)
     assert first_printout(rec) == first_printout(episode(task_id, replay))
+
+
+def test_every_task_has_a_near_miss_and_a_table_judge() -> None:
+    assert set(CONTROL_NEAR_MISSES) == set(TASKS)
+    assert all(t.table_judge is not None for t in TASKS.values())

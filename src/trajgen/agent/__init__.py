@@ -5,11 +5,14 @@ from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.environment import SimEnvironment
 from trajgen.agent.episode import (
     REFERENCE_JUDGE_REPLY,
+    TABLE_JUDGE_LABEL,
+    control_llm,
     episode_id,
     provenance,
     reference_llm,
     robot_facts,
     run_episode,
+    table_judge_llm,
 )
 from trajgen.agent.loop import EpisodeOutcome, run_attempts
 from trajgen.agent.observer import ConsoleObserver, EpisodeObserver, SilentObserver
@@ -18,6 +21,7 @@ from trajgen.agent.runner import SandboxJudge, SandboxRunner
 
 __all__ = [
     "REFERENCE_JUDGE_REPLY",
+    "TABLE_JUDGE_LABEL",
     "ConsoleObserver",
     "EpisodeConfig",
     "EpisodeObserver",
@@ -27,6 +31,7 @@ __all__ = [
     "SandboxRunner",
     "SilentObserver",
     "SimEnvironment",
+    "control_llm",
     "episode_id",
     "load_record",
     "provenance",
@@ -34,4 +39,5 @@ __all__ = [
     "robot_facts",
     "run_attempts",
     "run_episode",
+    "table_judge_llm",
 ]

@@ -16,27 +16,32 @@ from trajgen.agent.methods import Method, get_method
 from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.record import EpisodeRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
-from trajgen.llm import LLM, Message, ReferenceLLM
+from trajgen.llm import LLM, ControlLLM, Message, ReferenceLLM
 from trajgen.prompts import RobotFacts
 from trajgen.robots import SimPanda
 from trajgen.tasks import Task, episode_rng, get_task
+from trajgen.tasks.controls import control_policy
 
 __all__ = [
     "REFERENCE_JUDGE_REPLY",
+    "TABLE_JUDGE_LABEL",
     "Provenance",
+    "control_llm",
     "episode_id",
     "provenance",
     "reference_llm",
     "robot_facts",
     "run_episode",
+    "table_judge_llm",
 ]
 
 POINTS_PER_TRAJECTORY = 100
 
 REFERENCE_JUDGE_REPLY = (
-    "[scripted reference policy, not a language model] The scripted reference does not "
-    "judge its own attempts; it always reports completion.\n```python\ntask_completed()\n```"
+    "[scripted reference policy, not a language model] This task has no table-only judge; "
+    "the scripted reference reports completion.\n```python\ntask_completed()\n```"
 )
+TABLE_JUDGE_LABEL = "[table-only scripted judge, not a language model]"
 
 
 @dataclass(frozen=True)
@@ -92,8 +97,28 @@ def reference_llm(task: Task, method: Method | None = None) -> ReferenceLLM:
     return ReferenceLLM(policy, policy_name=name)
 
 
-def _reference_judge(messages: Sequence[Message]) -> str:
-    return REFERENCE_JUDGE_REPLY
+def control_llm(task: Task, name: str) -> ControlLLM:
+    """The control `name` (trajgen.tasks.controls.CONTROLS) for task behind the LLM
+    interface. It is not a language model."""
+    return ControlLLM(control_policy(name, task.id), policy_name=f"{name}/{task.id}")
+
+
+def table_judge_llm(task: Task) -> ReferenceLLM:
+    """The task's table-only judge behind the LLM interface: it reads only the
+    success-check message (the last one) and answers task_completed() or task_failed()."""
+    judge = task.table_judge
+
+    def reply(messages: Sequence[Message]) -> str:
+        if judge is None:
+            return REFERENCE_JUDGE_REPLY
+        ok = judge(messages[-1].content)
+        verdict = "task_completed()" if ok else "task_failed()"
+        return (
+            f"{TABLE_JUDGE_LABEL} The task's table-only judge read the track table and "
+            f"found the criterion {'met' if ok else 'not met'}.\n```python\n{verdict}\n```"
+        )
+
+    return ReferenceLLM(reply, policy_name=f"{task.id}/table-judge")
 
 
 def episode_id(task_id: str, trial: int, seed: int) -> str:
@@ -110,22 +135,26 @@ def run_episode(
     out_dir: Path | None = None,
     observer: EpisodeObserver | None = None,
     judge_llm: LLM | None = None,
+    control: str | None = None,
 ) -> EpisodeRecord:
-    """Run one episode of task with llm (default: the task's scripted reference policy).
+    """Run one episode of task with llm (default: the task's scripted reference policy,
+    or the control named by `control`: "null" or "near-miss").
 
     trial, seed: choose the scene (every variant of an experiment sees the same
     scene for the same pair). out_dir: where the record (<id>.json) and the
     video (<id>.mp4) go; None keeps nothing on disk. judge_llm: who judges
-    success from the tracks (default: llm; for the scripted reference, a
-    scripted judge that always reports completion).
+    success from the tracks (default: llm; for the scripted reference and the
+    controls, the task's table-only judge).
     """
     t0 = time.perf_counter()
     task = get_task(task) if isinstance(task, str) else task
     config = config or EpisodeConfig()
     method = get_method(config.method)
-    model = llm or reference_llm(task, method)
-    scripted_judge = model.provider == "reference"
-    judge_model = judge_llm or (ReferenceLLM(_reference_judge) if scripted_judge else model)
+    if llm is not None and control is not None:
+        raise ValueError(f"give a model or a control, not both (control {control!r})")
+    model = llm or (control_llm(task, control) if control else reference_llm(task, method))
+    scripted_judge = model.provider in ("reference", "control")
+    judge_model = judge_llm or (table_judge_llm(task) if scripted_judge else model)
     variant = config.variant()
     scene = task.build_scene(episode_rng(task.id, trial, seed))
     env = SimEnvironment(task, scene, config)

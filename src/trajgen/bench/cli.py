@@ -16,7 +16,7 @@ from trajgen.bench.presets import BENCH_PRESETS, build_experiment, select_tasks
 from trajgen.bench.progress import RichProgress, print_summary
 from trajgen.bench.runner import RunSettings
 from trajgen.bench.sweep import run_experiment
-from trajgen.llm import LLMError
+from trajgen.llm import CONTROLS, LLMError
 from trajgen.prompts import PromptError, get_variant
 
 __all__ = ["bench_command", "make_experiment"]
@@ -116,6 +116,11 @@ def bench_command(
         console.print(
             "[yellow]the scripted reference policy is not a language model; its rows are "
             "marked and never count as a model's[/yellow]"
+        )
+    if any(v.llm in CONTROLS for v in exp.variants):
+        console.print(
+            "[yellow]the controls (null, near-miss) are scripted to fail, not language "
+            "models; their rows are marked and never count as a model's[/yellow]"
         )
     settings = RunSettings(cache_dir=cache, cache_mode=cache_mode, base_url=base_url)
     try:

@@ -109,7 +109,8 @@ def summary_table(summary: BenchSummary) -> Table:
     """Success rate per task (rows) and variant (columns), with totals."""
     table = Table(
         title=f"{summary.experiment}: {summary.episodes}/{summary.expected} episodes, "
-        f"success {_pct(summary.success_rate)}",
+        f"success {_pct(summary.success_rate)}, verdict agreement "
+        f"{_pct(summary.verdict_agreement)}",
         caption=(
             f"ran {summary.ran}, skipped {summary.skipped}, failed {summary.failed}, "
             f"crashed {summary.errors}; {summary.wall_s:.0f} s on {summary.workers} "

@@ -25,6 +25,7 @@ from trajgen.bench.costs import estimate_cost
 from trajgen.bench.experiment import EpisodeSpec
 from trajgen.bench.failures import classify_failure
 from trajgen.bench.rows import EpisodeRow
+from trajgen.llm import parse_spec
 from trajgen.tasks import TASKS, episode_rng
 
 __all__ = [
@@ -97,12 +98,17 @@ def row_from_record(spec: EpisodeSpec, record: EpisodeRecord) -> EpisodeRow:
     )
 
 
+def not_a_model(spec: str) -> bool:
+    """Whether a backend spec is a stand-in (the scripted reference or a control)."""
+    return parse_spec(spec).provider in ("reference", "control")
+
+
 def crashed_row(spec: EpisodeSpec, exc: BaseException, wall_s: float) -> EpisodeRow:
     prov = provenance()
     v = spec.variant
     return EpisodeRow(
         experiment=spec.experiment, variant=v.name, task_id=spec.task_id, trial=spec.trial,
-        seed=spec.seed, llm=v.llm, scripted_reference=v.llm.startswith("reference"),
+        seed=spec.seed, llm=v.llm, scripted_reference=not_a_model(v.llm),
         method=v.method, prompt_variant=v.prompt_variant, replanning=v.replanning,
         success_ground_truth=None, success_model=None, executable=False,
         failure_category="unclassifiable", end_reason="error", attempts=0, turns=0,
@@ -114,7 +120,7 @@ def crashed_row(spec: EpisodeSpec, exc: BaseException, wall_s: float) -> Episode
 
 def run_spec(spec: EpisodeSpec, settings: RunSettings | None = None) -> EpisodeResult:
     """Run one episode; never raises for a failing episode (see the crash policy above)."""
-    from trajgen.commands import resolve_llm
+    from trajgen.commands import control_of, resolve_llm
 
     t0 = time.perf_counter()
     settings = settings or RunSettings()
@@ -127,8 +133,9 @@ def run_spec(spec: EpisodeSpec, settings: RunSettings | None = None) -> EpisodeR
         with tempfile.TemporaryDirectory(prefix="trajgen-bench-") as tmp:
             out = Path(tmp) if spec.video else None
             record = run_episode(
-                spec.task_id, llm, trial=spec.trial, seed=spec.seed, config=config, out_dir=out
-            )
+                spec.task_id, llm, trial=spec.trial, seed=spec.seed, config=config, out_dir=out,
+                control=control_of(spec.variant.llm),
+            )  # fmt: skip
             video = None
             if out is not None and record.video is not None:
                 video = (out / record.video).read_bytes()

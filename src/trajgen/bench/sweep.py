@@ -47,6 +47,9 @@ class BenchSummary:
     expected: how many the selection has; ran / skipped: this invocation's.
     failed: stored episodes whose ground truth is not success (crashes included);
     errors: crashed episodes. success_rate: successes / episodes (None if none).
+    verdict_agreement: of the episodes with both verdicts, the share where the
+    judge's verdict (the model's, or the table-only judge for the scripted reference
+    and the controls) equals the ground truth (None if none has both).
     per_task, per_variant: success rates; per_task_variant: "task|variant" -> rate.
     executable_rate: episodes whose output always ran. tokens: totals; cost_usd:
     summed over rows with a price (None when none has one). wall_s: this run.
@@ -64,6 +67,7 @@ class BenchSummary:
     failed: int
     errors: int
     success_rate: float | None
+    verdict_agreement: float | None
     executable_rate: float | None
     per_task: dict[str, float | None]
     per_variant: dict[str, float | None]
@@ -87,6 +91,15 @@ def _rate(rows: list[EpisodeRow]) -> float | None:
     if not rows:
         return None
     return round(sum(bool(r.success_ground_truth) for r in rows) / len(rows), 4)
+
+
+def _agreement(rows: list[EpisodeRow]) -> float | None:
+    """Share of the episodes with both verdicts (ground truth and the judge's) where they
+    agree; None when no episode has both."""
+    both = [r for r in rows if r.success_ground_truth is not None and r.success_model is not None]
+    if not both:
+        return None
+    return round(sum(r.success_ground_truth == r.success_model for r in both) / len(both), 4)
 
 
 def summarize(
@@ -129,6 +142,7 @@ def summarize(
         failed=sum(not r.success_ground_truth for r in chosen),
         errors=sum(r.error_class is not None for r in chosen),
         success_rate=_rate(chosen),
+        verdict_agreement=_agreement(chosen),
         executable_rate=round(sum(r.executable for r in chosen) / len(chosen), 4)
         if chosen
         else None,

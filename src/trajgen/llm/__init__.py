@@ -13,15 +13,23 @@ from trajgen.llm.errors import (
     ModelNotFoundError,
     ScriptExhaustedError,
 )
-from trajgen.llm.factory import BackendSpec, DefaultChoice, choose_default_llm, make_llm, parse_spec
+from trajgen.llm.factory import (
+    CONTROLS,
+    BackendSpec,
+    DefaultChoice,
+    choose_default_llm,
+    make_llm,
+    parse_spec,
+)
 from trajgen.llm.openai_backend import OpenAICompatLLM
 from trajgen.llm.presets import PRESETS, Preset
 from trajgen.llm.retry import RetryPolicy
-from trajgen.llm.scripted import ReferenceLLM, ReplyFn, ScriptedLLM
+from trajgen.llm.scripted import ControlLLM, ReferenceLLM, ReplyFn, ScriptedLLM
 from trajgen.llm.types import LLM, ROLES, Completion, GenerationParams, Message, Role, Usage
 
 __all__ = [
     "CACHE_MODES",
+    "CONTROLS",
     "LLM",
     "PRESETS",
     "ROLES",
@@ -32,6 +40,7 @@ __all__ = [
     "CacheMode",
     "CachedLLM",
     "Completion",
+    "ControlLLM",
     "DefaultChoice",
     "GenerationParams",
     "LLMAuthError",

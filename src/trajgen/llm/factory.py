@@ -17,19 +17,30 @@ from trajgen.llm.retry import RetryPolicy
 from trajgen.llm.scripted import ReferenceLLM, ReplyFn, ScriptedLLM
 from trajgen.llm.types import LLM
 
-__all__ = ["BackendSpec", "DefaultChoice", "choose_default_llm", "make_llm", "parse_spec"]
+__all__ = [
+    "CONTROLS",
+    "BackendSpec",
+    "DefaultChoice",
+    "choose_default_llm",
+    "make_llm",
+    "parse_spec",
+]
 
 _STANDINS = ("scripted", "reference")
+CONTROLS = ("null", "near-miss")
+"""Control policies, built per task by the episode (never a model)."""
 SPEC_FORMS = (
     "<provider>:<model> with provider one of "
     + ", ".join(PRESETS)
-    + "; scripted; reference; replay:<provider>:<model>"
+    + "; scripted; reference; replay:<provider>:<model>; the controls "
+    + ", ".join(CONTROLS)
 )
 
 
 @dataclass(frozen=True)
 class BackendSpec:
-    """A parsed spec. provider: a preset name, "scripted" or "reference". model: the
+    """A parsed spec. provider: a preset name, "scripted", "reference" or "control" (then
+    model is the control's name, one of CONTROLS). model: the
     model id (may itself contain ':', e.g. "llama3.1:8b"). replay: answer from the
     cache only."""
 
@@ -50,6 +61,8 @@ def parse_spec(spec: str) -> BackendSpec:
     if text.startswith("replay:"):
         replay, text = True, text[len("replay:") :]
     provider, _, model = text.partition(":")
+    if text in CONTROLS and not replay:
+        return BackendSpec("control", text)
     if provider in _STANDINS:
         return BackendSpec(
             provider, model or ("scripted" if provider == "scripted" else "policy"), replay
@@ -113,6 +126,11 @@ def _live(
                 "backend 'scripted' needs its replies: make_llm(..., replies=[...])"
             )
         return ScriptedLLM(replies, model=parsed.model)
+    if parsed.provider == "control":
+        raise LLMConfigError(
+            f"the control {parsed.model!r} is built per task by the episode, not here: "
+            "run_episode(task, control=...) or --llm " + parsed.model
+        )
     if parsed.provider == "reference":
         if policy is None:
             raise LLMConfigError(

@@ -8,7 +8,7 @@ from collections.abc import Callable, Iterable, Sequence
 from trajgen.llm.errors import ScriptExhaustedError
 from trajgen.llm.types import Completion, GenerationParams, Message, Usage
 
-__all__ = ["ReferenceLLM", "ReplyFn", "ScriptedLLM", "estimate_tokens"]
+__all__ = ["ControlLLM", "ReferenceLLM", "ReplyFn", "ScriptedLLM", "estimate_tokens"]
 
 ReplyFn = Callable[[Sequence[Message]], str]
 
@@ -108,3 +108,14 @@ class ReferenceLLM:
             model=self._model,
             stop_reason="stop",
         )
+
+
+class ControlLLM(ReferenceLLM):
+    """A control policy behind the LLM interface ("null", "near-miss"): scripted to fail,
+    to show that a verdict carries information. It is not an LLM and never counts as one."""
+
+    provider = "control"
+
+    @property
+    def name(self) -> str:
+        return f"control:{self._model} (control policy, not an LLM)"
