@@ -111,7 +111,8 @@ def run(
         str | None,
         typer.Option(
             help="Backend and model, e.g. openai:gpt-4o, anthropic:claude-sonnet-4-5, "
-            "ollama:llama3.1, reference. Default: chosen from the environment."
+            "ollama:llama3.1, reference, or a control (null, near-miss). Default: chosen "
+            "from the environment."
         ),
     ] = None,
     base_url: Annotated[str | None, typer.Option(help="Any OpenAI-compatible endpoint.")] = None,
@@ -173,7 +174,10 @@ def bench(
     ] = None,
     llm: Annotated[
         list[str] | None,
-        typer.Option(help="Backend(s); repeat or comma-separate. Default: reference."),
+        typer.Option(
+            help="Backend(s); repeat or comma-separate; the controls null and near-miss too. "
+            "Default: reference."
+        ),
     ] = None,
     preset: Annotated[
         str | None, typer.Option(help="A paper experiment by name (see --list-presets).")

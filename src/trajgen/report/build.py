@@ -160,10 +160,13 @@ def _overview(episodes: Sequence[Episode]) -> Table:
 _POPULATIONS = (
     ("model", "Language-model results", ""),
     ("reference", f"The {REFERENCE_LABEL}",
-     "These rows come from per-task scripted replies, not from a language model. They show "
-     "that each task is solvable through the public API; they are never counted in a "
-     "model's rows or totals. The reference's success verdict is scripted (always "
-     "'completed'), so its success-detection table says nothing about a model."),
+     "These rows come from per-task scripted replies, not from a language model: the "
+     "scripted reference, and the controls (null, near-miss, labelled 'control:'), which are "
+     "scripted to fail. They show that each task is solvable through the public API and "
+     "that a failure is seen; they are never counted in a model's rows or totals. Their "
+     "success verdict is the task's table-only scripted judge, which reads only the track "
+     "table a model's judge receives, so their success-detection table measures the "
+     "table, not a model."),
 )  # fmt: skip
 
 
