@@ -85,7 +85,8 @@ def _near_miss(seen: Seen, start: Pose) -> Script:
     s = Script(start).say("Near miss: turn the bottle to point 45 deg off the table's y-axis.")
     pick_up(s, bottle, lift_to=0.10, what="the bottle", hold=False)
     _, _, _, grasp_yaw = s.pose
-    yaw = grasp_yaw - math.remainder(grasp_yaw, math.pi) + math.pi / 4
+    base = grasp_yaw - math.remainder(grasp_yaw, math.pi)
+    yaw = min((base + math.pi / 4, base - math.pi / 4), key=abs)  # within the wrist's range
     s.move("turn the bottle 45 deg off the y-axis", bottle.x, bottle.y, 0.10, yaw, 0.004)
     s.move("put it back down", bottle.x, bottle.y, grasp_height(bottle) + 0.008, yaw, 0.004)
     s.grip(False, "release the bottle")
