@@ -37,6 +37,7 @@ __all__ = [
     "one",
     "read",
     "rightmost",
+    "toppled",
 ]
 
 DENSE_S = 0.05
@@ -125,13 +126,22 @@ def _yaw_at(tr: TableTrack, t: float) -> float:
     return float(np.interp(t, tr.orientations[:, 0], tr.orientations[:, 1]))
 
 
+def toppled(tr: TableTrack, row: int = -1) -> bool:
+    """Whether the object's top at a row is below 80% of its first-seen height: it fell
+    over, so its first-seen width and length no longer describe its footprint."""
+    return bool(float(tr.top[row]) < 0.8 * tr.height)
+
+
 def footprint(tr: TableTrack, row: int = -1, n: int = 12) -> NDArray[np.float64]:
-    """(4n, 2) m, points on the outline of the box's footprint at a row (a circle of
-    half the width for a round footprint)."""
+    """(4n, 2) m, points on the outline of the box's footprint at a row: a circle of
+    half the width for a round footprint, of half the largest size for a toppled one
+    (its height now lies along the table, in a direction the table does not say)."""
     x, y = float(tr.x[row]), float(tr.y[row])
-    if tr.round:
+    if tr.round or toppled(tr, row):
         a = np.linspace(0, 2 * math.pi, 4 * n, endpoint=False)
         r = max(tr.width, tr.length) / 2
+        if toppled(tr, row):
+            r = max(r, tr.height / 2)
         return np.column_stack([x + r * np.cos(a), y + r * np.sin(a)])
     yaw = _yaw_at(tr, float(tr.t[row]))
     u = np.array([math.cos(yaw), math.sin(yaw)]) * tr.width / 2  # along the width side
@@ -145,8 +155,9 @@ def footprint(tr: TableTrack, row: int = -1, n: int = 12) -> NDArray[np.float64]
 
 def _inside_outline(p: NDArray[np.float64], tr: TableTrack, row: int) -> bool:
     d = p - np.array([tr.x[row], tr.y[row]])
-    if tr.round:
-        return bool(np.hypot(*d) <= max(tr.width, tr.length) / 2)
+    if tr.round or toppled(tr, row):
+        r = max(tr.width, tr.length, tr.height if toppled(tr, row) else 0.0) / 2
+        return bool(np.hypot(*d) <= r)
     yaw = _yaw_at(tr, float(tr.t[row]))
     a = abs(d[0] * math.cos(yaw) + d[1] * math.sin(yaw))
     b = abs(-d[0] * math.sin(yaw) + d[1] * math.cos(yaw))
