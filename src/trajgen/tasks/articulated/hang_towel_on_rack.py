@@ -152,13 +152,15 @@ def beside(seen: Seen, start: Pose) -> Script:
 
 
 def judge_table(message: str) -> bool:
-    """Table-only judge: the towel ends off the table (its top >= 10 cm up) over the rack
-    (its footprint within 5 cm of the rack's)."""
+    """Table-only judge: the towel ends up at the rack's bar (its top at least 3/4 of the
+    rack's height: hung over the bar, not heaped below it) and over the rack (its
+    footprint within 5 cm of the rack's)."""
     table = tc.read(message)
     towel, rack = tc.one(table, "towel"), tc.one(table, "rack")
     if towel is None or rack is None:
         return False
-    return float(towel.top[-1]) >= 0.1 and tc.box_gap(towel, rack) <= 0.05
+    up = float(towel.top[-1]) >= 0.75 * float(rack.top[-1])
+    return up and tc.box_gap(towel, rack) <= 0.05
 
 
 TASK = Task(
