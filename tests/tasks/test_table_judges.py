@@ -1,5 +1,5 @@
 """Table-only judges: on real episodes of the scripted reference and of each task's
-near-miss control, the judge reads only the success-check message and its verdict
+near-miss and null controls, the judge reads only the success-check message and its verdict
 matches the ground truth; the information it needs is in the table."""
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ FAST = ("shake_mustard_bottle", "pick_rightmost_can", "lower_lamp_brightness")
 CASES = [
     pytest.param(t, c, marks=() if t in FAST else pytest.mark.slow)
     for t in TASKS
-    for c in ("reference", "near-miss")
+    for c in ("reference", "near-miss", "null")
 ]
 
 

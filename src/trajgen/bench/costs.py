@@ -24,7 +24,9 @@ PRICES: Mapping[str, Price] = {
 }
 """List prices published by the providers (2025); an unknown model gets no estimate."""
 
-FREE_PROVIDERS = frozenset({"reference", "scripted", "ollama", "vllm", "llamacpp", "lmstudio"})
+FREE_PROVIDERS = frozenset(
+    {"reference", "control", "scripted", "ollama", "vllm", "llamacpp", "lmstudio"}
+)
 """Local servers and stand-ins: no per-token price (the machine's cost is not counted)."""
 
 
