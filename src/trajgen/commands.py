@@ -24,6 +24,7 @@ from trajgen.llm import (
 )
 from trajgen.prompts import PromptError
 from trajgen.tasks import get_task
+from trajgen.tasks.controls import near_miss
 
 __all__ = [
     "EXIT_HARNESS_ERROR",
@@ -31,6 +32,7 @@ __all__ = [
     "EXIT_RAN",
     "EXIT_USAGE",
     "call_settings",
+    "control_of",
     "resolve_llm",
     "run_command",
     "show_retries",
@@ -75,6 +77,14 @@ def show_retries(console: Console) -> None:
     logger.propagate = False
 
 
+def control_of(spec: str | None) -> str | None:
+    """The control a backend spec names ("null", "near-miss"), else None."""
+    if spec is None:
+        return None
+    parsed = parse_spec(spec)
+    return parsed.model if parsed.provider == "control" else None
+
+
 def resolve_llm(
     spec: str | None,
     *,
@@ -87,14 +97,15 @@ def resolve_llm(
     """The backend for spec (None = chosen from the environment, saying why).
 
     calls: timeout and rate limits (see trajgen.llm.CallSettings). Returns None for the
-    task's scripted reference policy.
+    task's scripted reference policy and for a control (which the episode builds per
+    task: see control_of).
     """
     if spec is None:
         choice = choose_default_llm()
         if console is not None:
             console.print(f"[yellow]model:[/yellow] {choice.spec} ({choice.reason})")
         spec = choice.spec
-    if parse_spec(spec).provider == "reference":
+    if parse_spec(spec).provider in ("reference", "control"):
         return None
     cache = ResponseCache(cache_dir, cache_mode) if cache_dir is not None else None  # type: ignore[arg-type]
     return make_llm(spec, cache=cache, base_url=base_url, calls=calls)
@@ -106,6 +117,9 @@ def summary_line(record: EpisodeRecord, path: Path | None) -> dict[str, object]:
         "task": record.task_id,
         "llm": record.llm,
         "scripted_reference": record.scripted_reference,
+        "control": record.llm.removeprefix("control:").split("/")[0]
+        if record.llm.startswith("control:")
+        else None,
         "success_ground_truth": record.success_ground_truth,
         "success_model": record.success_model,
         "end_reason": record.end_reason,
@@ -146,10 +160,18 @@ def run_command(
             llm, base_url=base_url, cache_dir=cache_dir, cache_mode=cache_mode, console=console,
             calls=calls,
         )  # fmt: skip
+        control = control_of(llm)
+        if control == "near-miss":
+            near_miss(the_task.id)
     except (KeyError, PromptError, LLMError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         raise typer.BadParameter(str(message)) from None
-    if model is None:
+    if control is not None:
+        console.print(
+            f"[yellow]running the {control} control: a scripted policy made to fail, not a "
+            "language model; its results never count as one's[/yellow]"
+        )
+    elif model is None:
         console.print(
             "[yellow]running the task's scripted reference policy: it is not a language "
             "model, and its results never count as one's[/yellow]"
@@ -159,7 +181,7 @@ def run_command(
     try:
         record = run_episode(
             the_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
-            observer=observer,
+            observer=observer, control=control,
         )  # fmt: skip
     except Exception as exc:  # a harness bug: say so in one line, keep the traceback
         console.print(
@@ -187,7 +209,7 @@ def run_command(
     console.print(f"ground truth: {gt}" + (f" ({truth.reason})" if truth else ""))
     if record.scripted_reference:
         console.print(
-            f"verdict of the scripted reference (it always reports completion): {judged}; "
+            f"verdict of the task's table-only scripted judge: {judged}; "
             f"episode ended: {record.end_reason}"
         )
     else:

@@ -61,6 +61,9 @@ class BenchSummary:
     errors: crashed episodes. llm_errors: episodes whose model call failed for good
     (end reason llm_error; they count as failed, and --retry-errors runs them again).
     success_rate: successes / episodes (None if none).
+    verdict_agreement: of the episodes with both verdicts, the share where the
+    judge's verdict (the model's, or the table-only judge for the scripted reference
+    and the controls) equals the ground truth (None if none has both).
     per_task, per_variant: success rates; per_task_variant: "task|variant" -> rate.
     executable_rate: episodes whose output always ran. llm_retries: HTTP retries of the
     selection's model calls. tokens: totals; cost_usd:
@@ -81,6 +84,7 @@ class BenchSummary:
     llm_errors: int
     llm_retries: int
     success_rate: float | None
+    verdict_agreement: float | None
     executable_rate: float | None
     per_task: dict[str, float | None]
     per_variant: dict[str, float | None]
@@ -104,6 +108,15 @@ def _rate(rows: list[EpisodeRow]) -> float | None:
     if not rows:
         return None
     return round(sum(bool(r.success_ground_truth) for r in rows) / len(rows), 4)
+
+
+def _agreement(rows: list[EpisodeRow]) -> float | None:
+    """Share of the episodes with both verdicts (ground truth and the judge's) where they
+    agree; None when no episode has both."""
+    both = [r for r in rows if r.success_ground_truth is not None and r.success_model is not None]
+    if not both:
+        return None
+    return round(sum(r.success_ground_truth == r.success_model for r in both) / len(both), 4)
 
 
 def summarize(
@@ -148,6 +161,7 @@ def summarize(
         llm_errors=sum(r.end_reason == "llm_error" for r in chosen),
         llm_retries=sum(r.llm_retries for r in chosen),
         success_rate=_rate(chosen),
+        verdict_agreement=_agreement(chosen),
         executable_rate=round(sum(r.executable for r in chosen) / len(chosen), 4)
         if chosen
         else None,

@@ -13,16 +13,24 @@ from trajgen.llm.errors import (
     ModelNotFoundError,
     ScriptExhaustedError,
 )
-from trajgen.llm.factory import BackendSpec, DefaultChoice, choose_default_llm, make_llm, parse_spec
+from trajgen.llm.factory import (
+    CONTROLS,
+    BackendSpec,
+    DefaultChoice,
+    choose_default_llm,
+    make_llm,
+    parse_spec,
+)
 from trajgen.llm.limits import CallSettings, RateLimits, SharedLimiter
 from trajgen.llm.openai_backend import OpenAICompatLLM
 from trajgen.llm.presets import PRESETS, Preset
 from trajgen.llm.retry import RetryPolicy
-from trajgen.llm.scripted import ReferenceLLM, ReplyFn, ScriptedLLM
+from trajgen.llm.scripted import ControlLLM, ReferenceLLM, ReplyFn, ScriptedLLM
 from trajgen.llm.types import LLM, ROLES, Completion, GenerationParams, Message, Role, Usage
 
 __all__ = [
     "CACHE_MODES",
+    "CONTROLS",
     "LLM",
     "PRESETS",
     "ROLES",
@@ -34,6 +42,7 @@ __all__ = [
     "CachedLLM",
     "CallSettings",
     "Completion",
+    "ControlLLM",
     "DefaultChoice",
     "GenerationParams",
     "LLMAuthError",

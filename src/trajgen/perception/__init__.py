@@ -26,9 +26,18 @@ from trajgen.perception.segment import (
     SimSegmenter,
     visible_objects,
 )
-from trajgen.perception.tracking import Track, Tracks, format_tracks, track, track_from_trace
+from trajgen.perception.track_table import TableTrack, format_tracks, parse_track_table
+from trajgen.perception.tracking import (
+    GRIPPER,
+    Track,
+    Tracks,
+    gripper_track,
+    track,
+    track_from_trace,
+)
 
 __all__ = [
+    "GRIPPER",
     "PRINTOUT_FORMAT",
     "Box3D",
     "BoxFitParams",
@@ -41,6 +50,7 @@ __all__ = [
     "SegmentationError",
     "Segmenter",
     "SimSegmenter",
+    "TableTrack",
     "Track",
     "Tracks",
     "detect",
@@ -49,8 +59,10 @@ __all__ = [
     "format_box",
     "format_detections",
     "format_tracks",
+    "gripper_track",
     "look_at",
     "parse_query",
+    "parse_track_table",
     "points_to_box",
     "side_yaw",
     "track",

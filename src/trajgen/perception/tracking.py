@@ -1,4 +1,4 @@
-"""Object tracks over an episode, and the compact table the success check reads.
+"""Object tracks over an episode (the table the success check reads is in track_table).
 
 `track` follows every detected instance through recorded frames the way a
 camera pipeline would: per frame, the instance's mask (the simulator's ids, as
@@ -26,7 +26,10 @@ from trajgen.perception.camera import Camera
 from trajgen.perception.segment import Detection
 from trajgen.sim.types import Frame, Trace
 
-__all__ = ["Track", "Tracks", "format_tracks", "track", "track_from_trace"]
+__all__ = ["GRIPPER", "Track", "Tracks", "gripper_track", "track", "track_from_trace"]
+
+GRIPPER = "gripper"
+"""The name the robot's own end effector is tracked under."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,6 +42,8 @@ class Track:
     (NaN where not seen or when round). found: (T,) bool. width, length,
     height: m, from the first frame the object was seen (NaN if never, or when
     unknown). round: a round footprint, whose yaw is not observable.
+    closed: (T,) bool, the fingers closed, for the gripper's own track (None
+    for an object).
     """
 
     name: str
@@ -52,6 +57,7 @@ class Track:
     length: float
     height: float
     round: bool = False
+    closed: NDArray[np.bool_] | None = None
 
 
 @dataclass(frozen=True)
@@ -181,47 +187,25 @@ def track_from_trace(trace: Trace, names: Mapping[str, str], every: int = 1) -> 
     return Tracks(tracks=tuple(out), source="simulator state")
 
 
-def _sample(n: int, max_rows: int) -> list[int]:
-    if n <= max_rows:
-        return list(range(n))
-    return sorted({round(i) for i in np.linspace(0, n - 1, max_rows)})
-
-
-def _f(v: float, digits: int = 3) -> str:
-    if not math.isfinite(v):
-        return "-"
-    r = round(v, digits)
-    return f"{(r if r != 0 else 0.0):.{digits}f}"
-
-
-def format_tracks(tracks: Tracks, max_rows: int = 10) -> str:
-    """The compact table of object motion for the success-detection prompt:
-    per object, at most max_rows samples evenly spread over the episode (first
-    and last included); metres, radians, seconds, 3 decimals; '-' where a value
-    is unknown and 'not visible' where the object was not seen."""
-    if max_rows < 2:
-        raise ValueError(f"max_rows must be >= 2 (first and last sample); got {max_rows}")
-    lines = [
-        f"Object tracks ({tracks.source}); t: s; x, y, z: box centre, m; top: box top z, m; "
-        "yaw: rad, direction of the width side, unwrapped across samples."
-    ]
-    for tr in tracks.tracks:
-        size = (
-            f"width {_f(tr.width)}, length {_f(tr.length)}, height {_f(tr.height)}"
-            if math.isfinite(tr.width)
-            else "size unknown"
-        )
-        note = "; round, yaw not observable" if tr.round else ""
-        lines.append(f"{tr.name} ({size}{note}):")
-        if not tr.found.any():
-            lines.append("  not visible in any frame")
-            continue
-        lines.append(f"  {'t':>6} {'x':>7} {'y':>7} {'z':>7} {'top':>7} {'yaw':>7}")
-        for i in _sample(tr.time.size, max_rows):
-            if not tr.found[i]:
-                lines.append(f"  {tr.time[i]:>6.2f} not visible")
-                continue
-            x, y, z = tr.position[i]
-            vals = " ".join(f"{_f(v):>7}" for v in (x, y, z, tr.top_z[i], tr.yaw[i]))
-            lines.append(f"  {tr.time[i]:>6.2f} {vals}")
-    return "\n".join(lines)
+def gripper_track(trace: Trace, times: NDArray[np.float64]) -> Track:
+    """The robot's end effector at the given times (s), from the trace the robot itself
+    records (its joint readings, not the camera): tool centre point [x, y, z] m, yaw rad
+    (unwrapped) and whether the fingers are closed; each time takes the last sample at
+    or before it."""
+    n = times.size
+    if trace.time.size == 0:
+        raise ValueError("the trace has no samples, so the gripper has no track")
+    k = np.clip(np.searchsorted(trace.time, times + 1e-9, side="right") - 1, 0, None)
+    return Track(
+        name=GRIPPER,
+        object_name=GRIPPER,
+        time=times.astype(np.float64),
+        position=trace.tcp[k, :3].astype(np.float64),
+        top_z=np.full(n, np.nan),
+        yaw=np.unwrap(trace.tcp[k, 3].astype(np.float64)),
+        found=np.ones(n, dtype=bool),
+        width=float("nan"),
+        length=float("nan"),
+        height=float("nan"),
+        closed=trace.gripper_closed[k].astype(bool),
+    )

@@ -8,6 +8,7 @@ import numpy as np
 
 from trajgen.sim.kinds_fixtures import RACK_BAR_HALF_LENGTH, RACK_BAR_RADIUS
 from trajgen.sim.types import SceneSpec, Trace
+from trajgen.tasks import table_checks as tc
 from trajgen.tasks.articulated.common import fixture, in_frame, wrap
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
@@ -150,6 +151,18 @@ def beside(seen: Seen, start: Pose) -> Script:
     return s.hold("wait", 1.5)
 
 
+def judge_table(message: str) -> bool:
+    """Table-only judge: the towel ends up at the rack's bar (its top at least 3/4 of the
+    rack's height: hung over the bar, not heaped below it) and over the rack (its
+    footprint within 5 cm of the rack's)."""
+    table = tc.read(message)
+    towel, rack = tc.one(table, "towel"), tc.one(table, "rack")
+    if towel is None or rack is None:
+        return False
+    up = float(towel.top[-1]) >= 0.75 * float(rack.top[-1])
+    return up and tc.box_gap(towel, rack) <= 0.05
+
+
 TASK = Task(
     id="hang_towel_on_rack",
     instruction=INSTRUCTION,
@@ -158,5 +171,6 @@ TASK = Task(
     build_scene=build_scene,
     check=check,
     reference=scripted_policy(INSTRUCTION, plan),
+    table_judge=judge_table,
 )
 NEAR_MISS = scripted_policy(INSTRUCTION, beside)
