@@ -58,7 +58,10 @@ def test_model_segmenter_thresholds_dedupes_and_orders_left_to_right() -> None:
 
 def test_nothing_found_by_a_model_says_so_without_listing() -> None:
     res = detect(FRAME, "banana", ModelSegmenter(FakeModel()))
-    assert res.text == 'detect_object("banana"): nothing matches.'
+    assert res.text == (
+        'detect_object("banana"): nothing matches. detect_object("objects") finds every '
+        "object on the table."
+    )
 
 
 def test_detector_boxes_become_masks() -> None:

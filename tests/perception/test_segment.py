@@ -107,6 +107,43 @@ def test_negatives() -> None:
     assert _objects("rim of the can") == []
 
 
+EVERY_OBJECT = {
+    "can_1", "can_2", "can_3", "mustard_bottle_1", "apple_1", "bowl_1", "pan_1"
+}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "query", ["object", "objects", "all objects", "everything", "items", "things", "all items",
+              "every object", "the objects on the table", "everything in the scene", "stuff"],
+)  # fmt: skip
+def test_a_generic_query_returns_every_whole_object(query: str) -> None:
+    found = SimSegmenter().segment(FRAME, query)
+    assert {d.object_name for d in found} == EVERY_OBJECT
+    assert [d.name for d in found] == [f"object {i}" for i in range(1, 8)]
+    assert all(d.part is None for d in found)
+    assert parse_query(query).generic
+
+
+def test_a_generic_query_keeps_its_colour() -> None:
+    assert sorted(_names("red objects")) == ["apple_1", "can_1", "can_3"]
+    assert {d.name for d in SimSegmenter().segment(FRAME, "red objects")} == {
+        "red object 1", "red object 2", "red object 3"
+    }  # fmt: skip
+
+
+def test_specific_queries_are_not_generic() -> None:
+    for q in ("cans", "all cans", "the object next to the bowl", "red apple"):
+        assert not parse_query(q).generic, q
+
+
+def test_a_part_word_alone_names_that_part_of_whichever_object_has_it() -> None:
+    assert _objects("handle") == [("handle", "pan_1")]
+    [rim] = SimSegmenter().segment(FRAME, "rim")
+    assert FRAME.segmentation is not None
+    assert set(FRAME.segmentation[rim.mask].tolist()) == {7}
+    assert _objects("the rims") == [("rim", "bowl_1")]
+
+
 def test_a_query_naming_nothing_is_an_error() -> None:
     with pytest.raises(ValueError, match="names nothing"):
         parse_query("the")

@@ -11,6 +11,7 @@ from trajgen.perception.box import (
 )
 from trajgen.perception.camera import Camera, look_at
 from trajgen.perception.detect import (
+    GENERIC_QUERY,
     PRINTOUT_FORMAT,
     DetectionResult,
     detect,
@@ -24,11 +25,11 @@ from trajgen.perception.segment import (
     SegmentationError,
     Segmenter,
     SimSegmenter,
-    visible_objects,
 )
 from trajgen.perception.tracking import Track, Tracks, format_tracks, track, track_from_trace
 
 __all__ = [
+    "GENERIC_QUERY",
     "PRINTOUT_FORMAT",
     "Box3D",
     "BoxFitParams",
@@ -55,5 +56,4 @@ __all__ = [
     "side_yaw",
     "track",
     "track_from_trace",
-    "visible_objects",
 ]

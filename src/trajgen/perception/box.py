@@ -90,8 +90,12 @@ class BoxFitParams:
     largest part are specks (stray pixels, bleed) and dropped.
     pixel_pad: fraction of one pixel footprint added to each side length, the
     expected shortfall of the outermost pixel centres from the true edge.
-    min_height: m, points lower than table_z + min_height are table bleed and
-    dropped (unless that would leave fewer than min_pixels).
+    min_height: m, points lower than the box's bottom + min_height are bleed from
+    the surface below and dropped (unless that would leave fewer than min_pixels).
+    ring_px: px, the width of the band just outside a mask whose depth tells the
+    surface the object stands on (its bottom, see fit_box).
+    support_percentile: the percentile of that band's heights taken as the surface:
+    low, so a band that also touches a taller neighbour still finds the table.
     """
 
     table_z: float = 0.0
@@ -99,6 +103,8 @@ class BoxFitParams:
     speck_fraction: float = 0.05
     pixel_pad: float = 0.5
     min_height: float = 0.002
+    ring_px: int = 3
+    support_percentile: float = 25.0
 
 
 DEFAULT_PARAMS = BoxFitParams()
@@ -126,20 +132,27 @@ def _clean_mask(
 
 
 def points_to_box(
-    points: ArrayLike, pixel_size: float = 0.0, params: BoxFitParams = DEFAULT_PARAMS
+    points: ArrayLike,
+    pixel_size: float = 0.0,
+    params: BoxFitParams = DEFAULT_PARAMS,
+    bottom_z: float | None = None,
 ) -> Box3D | None:
     """The box of world points (N, 3) m seen from above: the minimum-area
-    rectangle of their (x, y), the top at their highest z, the bottom on the
-    table. pixel_size: m, one pixel's footprint (for the edge padding).
-    None when fewer than params.min_pixels finite points remain."""
+    rectangle of their (x, y), the top at their highest z, the bottom at
+    bottom_z (m; default the table, params.table_z). pixel_size: m, one pixel's
+    footprint (for the edge padding). None when fewer than params.min_pixels
+    finite points remain."""
     p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    return _box_of_finite(p[np.isfinite(p).all(axis=1)], pixel_size, params)
+    return _box_of_finite(p[np.isfinite(p).all(axis=1)], pixel_size, params, bottom_z)
 
 
-def _box_of_finite(p: NDArray[np.float64], pixel_size: float, params: BoxFitParams) -> Box3D | None:
+def _box_of_finite(
+    p: NDArray[np.float64], pixel_size: float, params: BoxFitParams, bottom_z: float | None
+) -> Box3D | None:
     if p.shape[0] < params.min_pixels:
         return None
-    above = p[:, 2] >= params.table_z + params.min_height
+    floor = params.table_z if bottom_z is None else max(params.table_z, bottom_z)
+    above = p[:, 2] >= floor + params.min_height
     n_above = int(np.count_nonzero(above))
     if params.min_pixels <= n_above < p.shape[0]:
         p = p[above]
@@ -164,7 +177,7 @@ def _box_of_finite(p: NDArray[np.float64], pixel_size: float, params: BoxFitPara
         short_dir, long_dir = np.array([1.0, 0.0]), np.array([0.0, 1.0])
     yaw_w = side_yaw(float(short_dir[0]), float(short_dir[1]))
     top = max(float(p[:, 2].max()), params.table_z)
-    bottom = params.table_z
+    bottom = min(floor, top)
     return Box3D(
         center=(float(centre[0]), float(centre[1]), (top + bottom) / 2),
         width=width + pad,
@@ -191,6 +204,13 @@ def fit_box(
     NaN/<= 0 invalid. Specks are dropped; None (not found) when fewer than
     params.min_pixels pixels with valid depth remain, so an empty or 1-2 pixel
     mask never becomes a box.
+
+    A camera above the table sees an object's top, not its bottom. The top is the
+    highest point under the mask; the bottom is the surface the object stands on,
+    read from the depth in a band params.ring_px wide just outside the mask (its
+    params.support_percentile-th height, never below the table): the table for an
+    object on the table, the bottle's shoulder for its cap, the plate for what lies
+    on it. So height spans the object (or part) itself.
     """
     m = np.asarray(mask)
     d = np.asarray(depth)
@@ -210,4 +230,32 @@ def fit_box(
         return None
     rows, cols, z = rows[ok], cols[ok], z[ok]
     points = camera.deproject_pixels(cols, rows, z)
-    return _box_of_finite(points, camera.ground_sample(float(z.mean())), params)
+    support = _support_z(rows, cols, d, camera, params)
+    return _box_of_finite(points, camera.ground_sample(float(z.mean())), params, support)
+
+
+def _support_z(
+    rows: NDArray[np.intp],
+    cols: NDArray[np.intp],
+    depth: NDArray[np.generic],
+    camera: Camera,
+    params: BoxFitParams,
+) -> float | None:
+    """m, the height of the surface seen just around the mask's pixels (rows,
+    cols); None when the band around it has no valid depth."""
+    r = params.ring_px
+    h, w = depth.shape
+    r0, r1 = max(0, int(rows.min()) - r), min(h, int(rows.max()) + r + 1)
+    c0, c1 = max(0, int(cols.min()) - r), min(w, int(cols.max()) + r + 1)
+    inside = np.zeros((r1 - r0, c1 - c0), dtype=np.uint8)
+    inside[rows - r0, cols - c0] = 1
+    grown = cv2.dilate(inside, np.ones((2 * r + 1, 2 * r + 1), dtype=np.uint8))
+    ring_r, ring_c = np.nonzero(grown & (1 - inside))
+    if ring_r.size == 0:
+        return None
+    z = depth[ring_r + r0, ring_c + c0].astype(np.float64)
+    ok = np.isfinite(z) & (z > 0)
+    if not ok.any():
+        return None
+    pts = camera.deproject_pixels(ring_c[ok] + c0, ring_r[ok] + r0, z[ok])
+    return float(np.percentile(pts[:, 2], params.support_percentile))

@@ -6,7 +6,10 @@ optional part word; a SegmentLabel matches when every object word (singular,
 any order) is among the words of its category and synonyms, the colour (if
 any) is its colour, and the part (if any) is the part of one of its part labels.
 Articles, quantifiers, size and place words, plurals, case and punctuation do
-not matter.
+not matter. A part word alone ("cap", "handle") names that part of whichever
+object has it. A generic query ("object", "objects", "all objects",
+"everything", "items", "things on the table", "red objects") names every object,
+as a text-prompted segmenter returns every object for such a prompt.
 """
 
 from __future__ import annotations
@@ -17,7 +20,15 @@ from dataclasses import dataclass
 
 from trajgen.sim.types import SegmentLabel
 
-__all__ = ["COLOURS", "Query", "label_matches", "parse_query", "part_matches", "singular"]
+__all__ = [
+    "COLOURS",
+    "GENERIC_WORDS",
+    "Query",
+    "label_matches",
+    "parse_query",
+    "part_matches",
+    "singular",
+]
 
 COLOURS = frozenset(
     [
@@ -41,6 +52,13 @@ COLOURS = frozenset(
         "violet",
     ]
 )
+
+GENERIC_WORDS = frozenset(
+    ["object", "thing", "item", "everything", "anything", "stuff", "all", "every", "each"]
+)
+"""Words (singular) that make a query generic when nothing more specific than a
+colour is left: "all objects", "everything", "items", "things"."""
+_SCENE_PHRASE = re.compile(r"\b(?:on|in|of|at)\s+(?:the\s+)?(?:table|scene|image|view|picture)\b")
 
 _IGNORED = frozenset(
     [
@@ -139,23 +157,28 @@ class Query:
     colours: tuple[str, ...]
     part: str | None
     plural: bool
+    generic: bool = False
 
     @property
     def display(self) -> str:
         """The name detections are printed under: colours, object words, part
-        ("red apple", "bowl rim"), singular."""
+        ("red apple", "bowl rim", "cap"), singular; "object" for a generic query
+        ("red object")."""
         words = [*self.colours, *self.objects]
         if self.part:
             words.append(self.part)
+        if self.generic:
+            words.append("object")
         return " ".join(words)
 
 
 def parse_query(text: str, part_words: Iterable[str] = ()) -> Query:
     """Parse a query. part_words: the part names that exist in the scene
-    ("rim", "handle"); a trailing one of them ("bowl rim") is read as a part.
-    Raises ValueError on a query with no words."""
+    ("rim", "handle"); a trailing one of them ("bowl rim"), or one alone ("cap"),
+    is read as a part. Raises ValueError on a query with no words."""
     raw = text.strip()
-    lowered = raw.lower()
+    lowered = _SCENE_PHRASE.sub(" ", raw.lower())
+    generic = _is_generic(lowered)
     parts = {singular(p) for p in part_words}
     part: str | None = None
     m_of = re.match(r"^(.*?)\s+of\s+(.+)$", lowered)
@@ -172,17 +195,31 @@ def parse_query(text: str, part_words: Iterable[str] = ()) -> Query:
     if part_tokens:
         part = part_tokens[-1]
         tokens = part_tokens[:-1] + tokens
-    elif len(tokens) > 1 and tokens[-1] in parts:
+    elif tokens and tokens[-1] in parts:
         part = tokens.pop()
-    raw_words = [w for w in _WORD.findall(object_text) if w not in _IGNORED]
-    plural = bool(raw_words) and singular(raw_words[-1]) != raw_words[-1]
-    if not tokens and part is None:
-        raise ValueError(f"the query {text!r} names nothing; give an object, e.g. 'red apple'")
+    raw_words = [w for w in _WORD.findall(object_text) if w not in _IGNORED - GENERIC_WORDS]
+    plural = generic or (bool(raw_words) and singular(raw_words[-1]) != raw_words[-1])
+    tokens = [w for w in tokens if w not in GENERIC_WORDS]
+    if not tokens and part is None and not generic:
+        raise ValueError(
+            f"the query {text!r} names nothing; give an object, e.g. 'red apple', or ask for "
+            "every object with 'objects'"
+        )
     colours = tuple(w for w in tokens if w in COLOURS)
     objects = tuple(w for w in tokens if w not in COLOURS)
-    if not objects and part is not None:
-        objects, part = (part,), None
-    return Query(text=raw, objects=objects, colours=colours, part=part, plural=plural)
+    generic = generic and not objects and part is None
+    return Query(
+        text=raw, objects=objects, colours=colours, part=part, plural=plural, generic=generic
+    )
+
+
+def _is_generic(lowered: str) -> bool:
+    """Whether a query asks for every object: only generic words (and colours,
+    articles, quantifiers) are left."""
+    words = [singular(w) for w in _WORD.findall(lowered)]
+    skip = (_IGNORED - GENERIC_WORDS) | _QUALIFIERS | COLOURS
+    rest = [w for w in words if w not in skip]
+    return bool(rest) and all(w in GENERIC_WORDS for w in rest)
 
 
 def _vocabulary(label: SegmentLabel) -> set[str]:

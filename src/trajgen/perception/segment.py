@@ -34,7 +34,6 @@ __all__ = [
     "SimSegmenter",
     "name_instances",
     "order_left_to_right",
-    "visible_objects",
 ]
 
 
@@ -100,32 +99,6 @@ def order_left_to_right(frame: Frame, masks: Sequence[NDArray[np.bool_]]) -> lis
 def name_instances(base: str, count: int) -> list[str]:
     """Printed names: "can" for one instance, "can 1" .. "can N" for several."""
     return [base] if count == 1 else [f"{base} {i + 1}" for i in range(count)]
-
-
-def visible_objects(frame: Frame, min_pixels: int = 3) -> list[str]:
-    """What the frame shows: one entry per category with at least min_pixels
-    pixels, "can (x2)" for several instances, sorted by name."""
-    if frame.segmentation is None:
-        return []
-    ids, counts = np.unique(frame.segmentation, return_counts=True)
-    pixels = dict(zip(ids.tolist(), counts.tolist(), strict=True))
-    per_object: dict[str, str] = {}
-    seen: dict[str, int] = {}
-    for seg_id, label in frame.labels.items():
-        if seg_id == 0:
-            continue
-        seen[label.object_name] = seen.get(label.object_name, 0) + pixels.get(seg_id, 0)
-        if label.part is None or label.object_name not in per_object:
-            per_object[label.object_name] = _describe(label)
-    counted: dict[str, int] = {}
-    for name, category in per_object.items():
-        if seen[name] >= min_pixels:
-            counted[category] = counted.get(category, 0) + 1
-    return [c if n == 1 else f"{c} (x{n})" for c, n in sorted(counted.items())]
-
-
-def _describe(label: SegmentLabel) -> str:
-    return f"{label.colour} {label.category}".strip()
 
 
 @dataclass(frozen=True)

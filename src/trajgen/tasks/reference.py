@@ -71,8 +71,9 @@ _START = re.compile(
 
 @dataclass(frozen=True)
 class Detection:
-    """One printed instance: name ("can 2"), position [x, y, z] (z halfway up), width <=
-    length, height (table to top), yaw_width / yaw_length (rad): m and rad as printed."""
+    """One printed instance: name ("can 2"), position [x, y, z] (z halfway between its
+    bottom and its top), width <= length, height (bottom to top), yaw_width / yaw_length
+    (rad): m and rad as printed."""
 
     name: str
     x: float
@@ -86,18 +87,22 @@ class Detection:
 
     @property
     def top(self) -> float:
-        """m, the object's top above the table."""
-        return self.height
+        """m, the height of the object's top."""
+        return self.z + self.height / 2
+
+    @property
+    def bottom(self) -> float:
+        """m, the height of the surface it stands on (0 = the table)."""
+        return self.z - self.height / 2
 
 
 @dataclass(frozen=True)
 class Printout:
-    """One detect_object section: the query, its instances, and the visible list when
-    nothing matched (empty otherwise)."""
+    """One detect_object section: the query and its instances (none when nothing
+    matched)."""
 
     query: str
     detections: tuple[Detection, ...]
-    visible: tuple[str, ...] = ()
 
 
 def parse_detections(text: str) -> list[Printout]:
@@ -106,13 +111,8 @@ def parse_detections(text: str) -> list[Printout]:
     out: list[Printout] = []
     for k, h in enumerate(heads):
         body = text[h.end() : heads[k + 1].start() if k + 1 < len(heads) else len(text)]
-        rest = h.group("rest")
-        visible: tuple[str, ...] = ()
-        if "nothing matches" in rest:
-            m = re.search(r"Visible: (.*)\.\s*$", rest)
-            if m and m.group(1) != "no objects":
-                visible = tuple(v.strip() for v in m.group(1).split(","))
-            out.append(Printout(h.group("query"), (), visible))
+        if "nothing matches" in h.group("rest"):
+            out.append(Printout(h.group("query"), ()))
             continue
         dets = tuple(
             Detection(m.group("name").strip(), *(float(m.group(i)) for i in range(2, 10)))
@@ -146,11 +146,6 @@ class Seen:
         if missing:
             raise NeedDetection(missing)
         return [self.printouts[q].detections for q in queries]
-
-    def visible(self, query: str) -> tuple[str, ...]:
-        """What the printout listed as visible when `query` matched nothing."""
-        self.need(query)
-        return self.printouts[query].visible
 
 
 Pose = tuple[float, float, float, float]

@@ -52,8 +52,7 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
 
 
 def plan(seen: Seen, start: Pose) -> Script:
-    names = [v.split(" (x")[0] for v in seen.visible("lonely object")]
-    dets: list[Detection] = [d for group in seen.need(*names) for d in group]
+    dets: list[Detection] = list(seen.get("objects"))
     if len(dets) < 2:
         raise ValueError(f"need at least two objects, saw {len(dets)}")
 
