@@ -26,7 +26,7 @@ SETTLE_S = 3.0
 """s the reference waits at the end for the towel to stop swinging."""
 BEYOND = 0.07
 """m past the bar's axis where the reference lowers the towel's edge (the hand clears the bar)."""
-_SPHERE_R = 0.009  # m, the towel's vertex spheres
+_EDGE_IN_M = 0.01  # m: a cloth is pinched about a centimetre in from its edge
 
 
 def build_scene(rng: np.random.Generator) -> SceneSpec:
@@ -83,7 +83,7 @@ def pick_edge(s: Script, towel_x: float, towel_y: float, towel_len: float, axis:
     ux, uy = math.cos(axis), math.sin(axis)
     if uy < 0:
         ux, uy = -ux, -uy
-    reach = towel_len / 2 - _SPHERE_R
+    reach = towel_len / 2 - _EDGE_IN_M
     ex, ey = towel_x + ux * reach, towel_y + uy * reach
     # diagonal to the grid, the open fingers land between the towel's beads
     yaw = easy_yaw(axis - math.pi / 4, ex, ey)

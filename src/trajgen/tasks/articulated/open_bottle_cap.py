@@ -15,9 +15,12 @@ from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "open the bottle cap"
 TWIST_RAD = 5.0
-"""rad the reference turns the cap per grasp (the wrist turns at most about 5.8)."""
-TWISTS = 2
-"""grasps the reference uses: 2 x 286 deg leaves 120 deg for slip above the 450 needed."""
+"""rad the reference turns the cap per grasp: most of the full turn the prompt's rotation
+range (-pi to pi) allows, with a margin for where the grasp starts."""
+TURNS_TO_OPEN = 2.0
+"""Full turns that open a screw cap (common sense: one to two)."""
+TWISTS = math.ceil(TURNS_TO_OPEN * 2 * math.pi / TWIST_RAD)
+"""grasps the reference uses: enough twists for TURNS_TO_OPEN full turns."""
 _GRIP_BELOW_TOP_M = 0.012
 
 
@@ -92,7 +95,7 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 
 def one_twist(seen: Seen, start: Pose) -> Script:
-    """Near miss: a single grasp and turn (about 286 deg, short of the 450 needed)."""
+    """Near miss: a single grasp and turn (about 286 deg, short of what the thread needs)."""
     (cap,) = seen.get("bottle cap")
     s = Script(start).say("One turn of the cap.")
     unscrew(s, cap.x, cap.y, cap.top, 1)

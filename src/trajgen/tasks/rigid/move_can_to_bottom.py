@@ -55,11 +55,16 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
 
 def plan(seen: Seen, start: Pose) -> Script:
     (can,) = seen.get("can")
-    gy = TABLE.y_min + 0.06 + can.width / 2
+    # Nothing printed shows the table's edge. The bottom edge is the one nearest the robot,
+    # which stands there; the arm starts hovering in front of its base, so 15 cm nearer to
+    # the robot than the start pose and a little to the side is towards that edge and still
+    # within comfortable reach of an arm this size.
+    gy = start[1] - 0.15
     gx = math.copysign(max(abs(can.x), 0.22), can.x if can.x != 0 else 1.0)
     s = Script(start).say(
-        f"The bottom edge of the table is the one nearest the robot, at y = {TABLE.y_min:.3f}. "
-        f"I will carry the can to ({gx:.3f}, {gy:.3f}), 6 cm from that edge, and set it down."
+        "The bottom of the table is its edge nearest the robot. I will carry the can towards "
+        f"the robot, to ({gx:.3f}, {gy:.3f}), 15 cm nearer than where the gripper started, "
+        "and set it down."
     )
     pick_up(s, can, lift_to=0.2, what="the can", hold=False)
     return carry_to(s, gx, gy, grasp_height(can) + 0.01, what="the can")

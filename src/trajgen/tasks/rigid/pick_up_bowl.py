@@ -14,8 +14,9 @@ from trajgen.tasks.motions import APPROACH_M
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "pick up the bowl"
-WALL_M = 0.006
-"""m, how thick the reference assumes a bowl's rim to be (it grasps the middle of it)."""
+INSIDE_EDGE_M = 0.004
+"""m inside the rim's outer edge where the reference pinches: a bowl's wall is thin (a
+few mm), and the open fingers straddle whatever lies within 4 cm of the grasp point."""
 
 
 def build_scene(rng: np.random.Generator) -> SceneSpec:
@@ -35,7 +36,7 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
 
 def plan(seen: Seen, start: Pose) -> Script:
     (rim,) = seen.get("rim of the bowl")
-    r = rim.length / 2 - WALL_M / 2
+    r = rim.length / 2 - INSIDE_EDGE_M
     gx, gy = rim.x, rim.y - r
     z = rim.top - 0.012
     yaw = -math.pi / 2

@@ -1,0 +1,95 @@
+"""Perception is an episode setting: the camera's boxes, or the simulator's geometry
+through the same detect_object printout; every bench variant field changes the episode."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from trajgen.agent import EpisodeConfig, SilentObserver, run_episode
+from trajgen.agent.config import PERCEPTION_MODES
+from trajgen.agent.environment import SimEnvironment
+from trajgen.bench import Variant
+from trajgen.llm import ScriptedLLM
+from trajgen.tasks import episode_rng, get_task
+from trajgen.tasks.reference import parse_detections
+
+
+def _env(task_id: str, perception: str) -> SimEnvironment:
+    task = get_task(task_id)
+    scene = task.build_scene(episode_rng(task.id, 0, 0))
+    return SimEnvironment(task, scene, EpisodeConfig(video=False, perception=perception))
+
+
+def _printout(task_id: str, perception: str, query: str) -> str:
+    env = _env(task_id, perception)
+    try:
+        env.begin_attempt(0)
+        return env.detect_object(query).text
+    finally:
+        env.close()
+
+
+def test_ground_truth_prints_the_true_geometry_in_the_camera_format() -> None:
+    camera = _printout("open_bottle_cap", "camera", "bottle cap")
+    truth = _printout("open_bottle_cap", "ground-truth", "bottle cap")
+    [cam_det] = parse_detections(camera)[0].detections
+    [true_det] = parse_detections(truth)[0].detections
+    assert cam_det.name == true_det.name == "bottle cap"
+    # the cap is 2.4 cm tall on a neck the top camera cannot see
+    assert true_det.height == pytest.approx(0.024, abs=0.001)
+    assert true_det.bottom == pytest.approx(0.18, abs=0.002)
+    assert cam_det.height > true_det.height + 0.02
+    assert cam_det.top == pytest.approx(true_det.top, abs=0.003)
+    assert (cam_det.x, cam_det.y) == pytest.approx((true_det.x, true_det.y), abs=0.003)
+    assert camera.splitlines()[0] == truth.splitlines()[0]
+
+
+def test_unknown_perception_mode_names_the_valid_ones() -> None:
+    with pytest.raises(ValueError, match="camera, ground-truth"):
+        EpisodeConfig(perception="lidar")
+    with pytest.raises(ValueError, match="camera, ground-truth"):
+        Variant(perception="ground_truth")
+    assert PERCEPTION_MODES == ("camera", "ground-truth")
+
+
+DETECT = '```python\ndetect_object("bottle cap")\n```'
+DONE = "```python\ntask_completed()\n```"
+ALTERNATIVES: dict[str, object] = {
+    "llm": "null",
+    "prompt_variant": "output_numbers",
+    "method": "cap",
+    "replanning": False,
+    "perception": "ground-truth",
+    "attempts": 1,
+}
+"""For each field of a bench Variant, another value than the default."""
+
+
+def test_every_variant_field_but_the_label_changes_the_episode_config_or_model() -> None:
+    fields = {f.name for f in dataclasses.fields(Variant)} - {"label"}
+    assert fields == set(ALTERNATIVES), "a new Variant field needs an entry here"
+    base = Variant()
+    for name, value in ALTERNATIVES.items():
+        if name == "llm":
+            continue  # the model itself (checked by the episode below)
+        other = dataclasses.replace(base, **{name: value})
+        assert other.config(video=False) != base.config(video=False), name
+        assert other.name != base.name, name
+    assert dataclasses.replace(base, label="x").name == base.name
+
+
+def test_the_perception_field_changes_what_the_model_reads() -> None:
+    outputs = []
+    for mode in PERCEPTION_MODES:
+        llm = ScriptedLLM([DETECT, DONE, DONE, "summary"] * 3, model="probe")
+        rec = run_episode(
+            "open_bottle_cap", llm, config=EpisodeConfig(video=False, perception=mode,
+                                                         max_attempts=1),
+            observer=SilentObserver(),
+        )  # fmt: skip
+        outputs.append(rec.attempts[0].turns[0].blocks[0].output)
+        assert rec.config["perception"] == mode
+    assert outputs[0] != outputs[1]
+    assert all("bottle cap: position" in o for o in outputs)
