@@ -128,6 +128,9 @@ def run(
     seed: Annotated[int, typer.Option(help="Experiment seed: picks the scene.")] = 0,
     variant: Annotated[str, typer.Option(help="Prompt variant (main, ...).")] = "main",
     attempts: Annotated[int, typer.Option(help="Attempts incl. re-plans (1 = off).")] = 3,
+    perception: Annotated[
+        str, typer.Option(help="How detect_object measures: camera or ground-truth.")
+    ] = "camera",
     video: Annotated[bool, typer.Option(help="Write an mp4 of the episode.")] = True,
     json_out: Annotated[bool, typer.Option("--json", help="Print a one-line summary.")] = False,
     quiet: Annotated[bool, typer.Option(help="Do not show the conversation.")] = False,
@@ -138,7 +141,7 @@ def run(
     code = run_command(
         task=task, llm=llm, base_url=base_url, record_dir=record, cache_dir=cache,
         cache_mode=cache_mode, trial=trial, seed=seed, variant=variant, attempts=attempts,
-        video=video, json_out=json_out, quiet=quiet,
+        video=video, json_out=json_out, quiet=quiet, perception=perception,
     )  # fmt: skip
     raise typer.Exit(code)
 
@@ -187,6 +190,10 @@ def bench(
     ] = None,
     variant: Annotated[str, typer.Option(help="Prompt variant without a preset.")] = "main",
     attempts: Annotated[int, typer.Option(help="Attempts incl. re-plans (1 = off).")] = 3,
+    perception: Annotated[
+        str | None,
+        typer.Option(help="camera or ground-truth, without a preset (presets set their own)."),
+    ] = None,
     seed: Annotated[int, typer.Option(help="Experiment seed: picks the scenes.")] = 0,
     video: Annotated[bool, typer.Option(help="Keep an mp4 per episode.")] = False,
     retry_errors: Annotated[
@@ -206,7 +213,8 @@ def bench(
     code = bench_command(
         tasks=tasks, trials=trials, llms=llm or [], preset=preset, db=db, workers=workers,
         executor=executor, ray_address=ray_address, experiment=experiment, variant=variant,
-        attempts=attempts, seed=seed, video=video, retry_errors=retry_errors, cache=cache,
+        attempts=attempts, perception=perception, seed=seed, video=video,
+        retry_errors=retry_errors, cache=cache,
         cache_mode=cache_mode, base_url=base_url, list_presets=list_presets, json_out=json_out,
     )  # fmt: skip
     raise typer.Exit(code)

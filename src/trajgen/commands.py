@@ -9,6 +9,7 @@ import typer
 from rich.console import Console
 
 from trajgen.agent import ConsoleObserver, EpisodeConfig, EpisodeRecord, episode_id, run_episode
+from trajgen.agent.config import PERCEPTION_MODES
 from trajgen.llm import LLM, LLMError, ResponseCache, choose_default_llm, make_llm, parse_spec
 from trajgen.prompts import PromptError
 from trajgen.tasks import get_task
@@ -72,12 +73,19 @@ def run_command(
     video: bool,
     json_out: bool,
     quiet: bool,
+    perception: str = "camera",
 ) -> int:
     """Run one episode as `trajgen run` does; returns the exit code (0 = ran, not = succeeded)."""
     console = Console(stderr=json_out, highlight=False)
     try:
         the_task = get_task(task)
-        config = EpisodeConfig(prompt_variant=variant, max_attempts=attempts, video=video)
+        if perception not in PERCEPTION_MODES:
+            raise ValueError(
+                f"unknown perception mode {perception!r}; valid: {', '.join(PERCEPTION_MODES)}"
+            )
+        config = EpisodeConfig(
+            prompt_variant=variant, max_attempts=attempts, video=video, perception=perception
+        )
         model = resolve_llm(
             llm, base_url=base_url, cache_dir=cache_dir, cache_mode=cache_mode, console=console
         )

@@ -10,6 +10,7 @@ import pytest
 from trajgen.agent import EpisodeConfig, SilentObserver, run_episode
 from trajgen.agent.config import PERCEPTION_MODES
 from trajgen.agent.environment import SimEnvironment
+from trajgen.baselines.primitives import CapPrimitives
 from trajgen.bench import Variant
 from trajgen.llm import ScriptedLLM
 from trajgen.tasks import episode_rng, get_task
@@ -52,6 +53,20 @@ def test_unknown_perception_mode_names_the_valid_ones() -> None:
     with pytest.raises(ValueError, match="camera, ground-truth"):
         Variant(perception="ground_truth")
     assert PERCEPTION_MODES == ("camera", "ground-truth")
+
+
+def test_the_baseline_measures_objects_as_the_perception_mode_does() -> None:
+    boxes = {}
+    for mode in PERCEPTION_MODES:
+        env = _env("open_bottle_cap", mode)
+        try:
+            env.begin_attempt(0)
+            boxes[mode] = CapPrimitives(env).get_obj_box("bottle cap")
+        finally:
+            env.close()
+    assert boxes["ground-truth"]["height"] == pytest.approx(0.024, abs=0.001)
+    assert boxes["camera"]["height"] > 0.045  # the neck under the cap is hidden from above
+    assert boxes["camera"]["top"] == pytest.approx(boxes["ground-truth"]["top"], abs=0.003)
 
 
 DETECT = '```python\ndetect_object("bottle cap")\n```'

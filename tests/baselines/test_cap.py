@@ -33,7 +33,10 @@ from trajgen.prompts import MAIN, OUTPUT_NUMBERS
 from trajgen.sandbox import check_code
 from trajgen.tasks import TASKS, episode_rng, get_task
 
-FAST = EpisodeConfig(video=False, max_attempts=1, max_turns=4, method="cap")
+FAST = EpisodeConfig(
+    video=False, max_attempts=1, max_turns=4, method="cap", perception="ground-truth"
+)
+"""The baseline as the paper ran it: ground-truth perception."""
 PAPER_APPENDIX_TASKS = 30
 
 
@@ -122,7 +125,7 @@ def apple_env() -> Iterator[SimEnvironment]:
     """One place_apple_in_bowl world for the tests that move nothing."""
     task = get_task("place_apple_in_bowl")
     env = SimEnvironment(task, task.build_scene(episode_rng(task.id, 0, 0)),
-                         EpisodeConfig(video=False))  # fmt: skip
+                         EpisodeConfig(video=False, perception="ground-truth"))  # fmt: skip
     env.begin_attempt(0)
     yield env
     env.close()
@@ -162,7 +165,7 @@ def test_api_stubs_and_handlers_have_the_same_names_and_parameters(
 def test_names_are_unique_and_boxes_match_the_scene() -> None:
     task = get_task("pick_rightmost_can")
     scene = task.build_scene(episode_rng(task.id, 0, 0))
-    env = SimEnvironment(task, scene, EpisodeConfig(video=False))
+    env = SimEnvironment(task, scene, EpisodeConfig(video=False, perception="ground-truth"))
     try:
         names = scene_names(env.world)
         assert len({n.name for n in names}) == len(names) == len(scene.objects)

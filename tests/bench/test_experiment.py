@@ -15,7 +15,7 @@ def test_variant_name_covers_every_field_that_changes_a_result() -> None:
         Variant(prompt_variant="output_numbers"),
         Variant(method="cap"),
         Variant(replanning=False),
-        Variant(perception="ground_truth"),
+        Variant(perception="ground-truth"),
         Variant(attempts=5),
     ]
     names = {base.name, *(v.name for v in others)}
@@ -30,7 +30,7 @@ def test_replanning_off_is_one_attempt() -> None:
 
 
 def test_unknown_perception_names_the_valid_modes() -> None:
-    with pytest.raises(ValueError, match="camera, ground_truth"):
+    with pytest.raises(ValueError, match="camera, ground-truth"):
         Variant(perception="lidar")
 
 

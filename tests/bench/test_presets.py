@@ -41,13 +41,14 @@ def test_llm_comparison_has_one_variant_per_backend() -> None:
     assert [v.llm for v in exp.variants] == ["openai:gpt-4o", "ollama:llama3.1"]
 
 
-def test_cap_presets_use_ground_truth_perception_and_example_counts() -> None:
+def test_cap_presets_run_both_arms_on_ground_truth_perception() -> None:
     seen = build_experiment("cap-seen")
     assert {(v.method, v.perception) for v in seen.variants} == {
-        ("zero_shot", "camera"), ("cap", "ground_truth"),
+        ("zero_shot", "ground-truth"), ("cap", "ground-truth"),
     }  # fmt: skip
     unseen = build_experiment("cap-unseen")
     assert [v.method for v in unseen.variants] == ["zero_shot", "cap", "cap_10", "cap_20"]
+    assert {v.perception for v in unseen.variants} == {"ground-truth"}
     assert len(get_preset("cap-unseen").tasks) == 10
 
 

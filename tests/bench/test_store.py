@@ -31,13 +31,13 @@ def test_insert_round_trips_and_a_key_counts_once(tmp_path: Path) -> None:
     with ResultStore(db) as store:
         assert store.insert(first)
         assert not store.insert(_row(success_ground_truth=False))
-        assert store.insert(_row(trial=1, perception="ground_truth"))
+        assert store.insert(_row(trial=1, perception="ground-truth"))
         keys = {("e", "v", "push_can_right", t, 0) for t in (0, 1)}
         assert store.finished("e") == keys
         assert store.finished("other") == set()
     rows = read_rows(db)
     assert rows[0] == first
-    assert rows[1].perception == "ground_truth"
+    assert rows[1].perception == "ground-truth"
     assert isinstance(rows[0].executable, bool)
     conn = sqlite3.connect(db)
     assert conn.execute("PRAGMA journal_mode").fetchone()[0] == "wal"

@@ -6,7 +6,13 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from trajgen.prompts import PromptVariant, get_variant
 
-__all__ = ["EpisodeConfig"]
+__all__ = ["PERCEPTION_MODES", "EpisodeConfig"]
+
+PERCEPTION_MODES = ("camera", "ground-truth")
+"""How detect_object measures what it prints. camera: the top camera's depth image,
+segmented and boxed (the paper's pipeline). ground-truth: the same printout from the
+simulator's object geometry (the paper's Code-as-Policies comparison ran both methods
+so). The success-detection tracks come from the camera in both."""
 
 
 class EpisodeConfig(BaseModel):
@@ -25,6 +31,7 @@ class EpisodeConfig(BaseModel):
     temperature: sampling temperature; max_reply_tokens: per reply.
     video: write an mp4 of the episode. video_fps: frames per second of it.
     track_hz: Hz at which top-camera frames are kept for object tracking.
+    perception: one of PERCEPTION_MODES.
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -41,6 +48,16 @@ class EpisodeConfig(BaseModel):
     video: bool = True
     video_fps: float = Field(default=10.0, gt=0, le=60)
     track_hz: float = Field(default=5.0, gt=0, le=50)
+    perception: str = "camera"
+
+    @field_validator("perception")
+    @classmethod
+    def _known_perception(cls, mode: str) -> str:
+        if mode not in PERCEPTION_MODES:
+            raise ValueError(
+                f"unknown perception mode {mode!r}; valid: {', '.join(PERCEPTION_MODES)}"
+            )
+        return mode
 
     @field_validator("prompt_variant")
     @classmethod

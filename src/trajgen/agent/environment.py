@@ -12,9 +12,22 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.record import GroundTruth
-from trajgen.perception import Detection, Segmenter, SimSegmenter, detect, format_tracks, track
+from trajgen.perception import (
+    Box3D,
+    Camera,
+    Detection,
+    Segmenter,
+    SimSegmenter,
+    detect,
+    fit_box,
+    format_tracks,
+    track,
+)
+from trajgen.perception.truth import true_box
 from trajgen.robots import SimPanda
 from trajgen.sandbox import Reply
 from trajgen.sim import Frame, FrameStream, SceneSpec, World, write_video
@@ -62,6 +75,7 @@ class SimEnvironment:
             self._streams.append(FrameStream("front", fps=config.video_fps, width=w, height=h))
         self._video_frames: list[Frame] = []
         self._start_frame: Frame | None = None
+        self._start_boxes: dict[tuple[str, str | None], Box3D] = {}
         self._detections: list[Detection] = []
         self._queries: list[str] = []
         self._completed = False
@@ -88,11 +102,50 @@ class SimEnvironment:
         if self._start_frame is None:
             w, h = DETECTION_SIZE
             self._start_frame = self.world.render("top", width=w, height=h)
-        result = detect(self._start_frame, object_name, self.segmenter)
+            if self.config.perception == "ground-truth":
+                self._start_boxes = self._all_true_boxes()
+        measure = self._true_box if self.config.perception == "ground-truth" else None
+        result = detect(self._start_frame, object_name, self.segmenter, measure=measure)
         self._queries.append(object_name)
-        known = {d.name for d in self._detections}
-        self._detections.extend(d for d in result.detections if d.name not in known)
+        for d in result.detections:
+            # an object found again under another name ("object 2", "can") is tracked once
+            if all(
+                d.name != k.name and (not d.seg_ids or d.seg_ids != k.seg_ids)
+                for k in self._detections
+            ):
+                self._detections.append(d)
         return Reply(value=None, text=result.text)
+
+    def measure(self, object_name: str, part: str | None = None) -> Box3D | None:
+        """The box of a scene object (or its part) now, measured as this episode's
+        perception mode measures: the top camera's depth (None when it sees too little
+        of it) or the simulator's geometry. For methods that query objects by their
+        scene name (the Code-as-Policies-style baseline)."""
+        if self.config.perception == "ground-truth":
+            return true_box(self.world, object_name, part)
+        obj = self.world.built.object(object_name)
+        ids = (
+            [obj.part_seg_ids[part]]
+            if part is not None
+            else [obj.seg_id, *obj.part_seg_ids.values()]
+        )
+        w, h = DETECTION_SIZE
+        frame = self.world.render("top", width=w, height=h, rgb=False)
+        assert frame.segmentation is not None and frame.depth is not None
+        mask = np.isin(frame.segmentation, ids)
+        return fit_box(mask, frame.depth, Camera.from_info(frame.camera))
+
+    def _all_true_boxes(self) -> dict[tuple[str, str | None], Box3D]:
+        """Every object's and part's true box now (when the start frame is taken)."""
+        out: dict[tuple[str, str | None], Box3D] = {}
+        for obj in self.world.built.objects:
+            for part in (None, *obj.part_seg_ids):
+                out[(obj.name, part)] = true_box(self.world, obj.name, part)
+        return out
+
+    def _true_box(self, detection: Detection) -> Box3D | None:
+        """The ground-truth box of a detection, as the scene was at the start frame."""
+        return self._start_boxes.get((detection.object_name, detection.part))
 
     def execute_trajectory(self, trajectory: object) -> None:
         if self.config.variant().with_gripper_value:
@@ -130,6 +183,7 @@ class SimEnvironment:
             self._keep_video()
             self.world.reset()
         self._start_frame = None
+        self._start_boxes = {}
         self._detections = []
         self._queries = []
         self._completed = False

@@ -12,25 +12,23 @@ import math
 from dataclasses import dataclass
 
 import cv2
-import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from trajgen.perception import Box3D
+from trajgen.perception.truth import geom_points, object_geoms
 from trajgen.sim import SceneObject, World
 
 __all__ = [
     "GraspSite",
     "ObjectBox",
     "SceneName",
+    "as_object_box",
     "fold_half_turn",
     "grasp_site",
     "object_box",
     "scene_names",
 ]
-
-_UNIT_CORNERS = np.array(
-    [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=np.float64
-)
 
 
 @dataclass(frozen=True)
@@ -124,29 +122,16 @@ def scene_names(world: World) -> list[SceneName]:
     return out
 
 
-def _geoms(world: World, obj: SceneObject, part: str | None) -> list[int]:
-    seg = world.built.geom_seg
-    if part is None:
-        chosen = list(obj.geom_ids)
-    else:
-        chosen = [g for g in obj.geom_ids if int(seg[g]) == obj.part_seg_ids[part]]
-    colliding = [g for g in chosen if g in set(obj.collision_geom_ids)]
-    return colliding or chosen
-
-
-def _geom_points(world: World, geom: int) -> NDArray[np.float64]:
-    """World points that bound one geom: a mesh's vertices, else its box's 8 corners."""
-    m, d = world.model, world.data
-    mesh = int(m.geom_dataid[geom])
-    if int(m.geom_type[geom]) == int(mujoco.mjtGeom.mjGEOM_MESH) and mesh >= 0:
-        start, count = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
-        local = np.asarray(m.mesh_vert[start : start + count], dtype=np.float64)
-    else:
-        aabb = m.geom_aabb[geom]
-        local = aabb[:3] + _UNIT_CORNERS * aabb[3:]
-    rot = d.geom_xmat[geom].reshape(3, 3)
-    out: NDArray[np.float64] = local @ rot.T + d.geom_xpos[geom]
-    return out
+def as_object_box(box: Box3D) -> ObjectBox:
+    """A perception box (camera or ground truth) as the baseline's ObjectBox."""
+    return ObjectBox(
+        center=box.center,
+        width=box.width,
+        length=box.length,
+        height=box.height,
+        yaw_width=fold_half_turn(box.yaw_width),
+        yaw_length=fold_half_turn(box.yaw_length),
+    )
 
 
 def object_box(world: World, object_name: str, part: str | None = None) -> ObjectBox:
@@ -158,10 +143,10 @@ def object_box(world: World, object_name: str, part: str | None = None) -> Objec
         raise KeyError(
             f"object {object_name!r} has no part {part!r}; parts: {sorted(obj.part_seg_ids)}"
         )
-    geoms = _geoms(world, obj, part)
+    geoms = object_geoms(world, obj, part)
     if not geoms:
         raise ValueError(f"object {object_name!r} has no geometry to measure")
-    return _box_of(np.concatenate([_geom_points(world, g) for g in geoms]))
+    return _box_of(np.concatenate([geom_points(world, g) for g in geoms]))
 
 
 @dataclass(frozen=True)
@@ -192,7 +177,7 @@ def grasp_site(
     whole = object_box(world, object_name, part)
     obj = world.built.object(object_name)
     cx, cy, _ = whole.center
-    pieces = [_geom_points(world, g) for g in _geoms(world, obj, part)]
+    pieces = [geom_points(world, g) for g in object_geoms(world, obj, part)]
     # nearest the middle; of pieces stacked there (a pen's barrel over its tip), the top one
     piece = min(
         pieces,

@@ -299,12 +299,13 @@ task_completed()
 import math
 
 x, y, _ = get_obj_pos('can')
-box = get_obj_box('can')
-# the bottom edge is the one nearest the robot (y = 0.1); the arm cannot reach
-# straight in front of its own base, so stay at least 0.22 m to the side
+# the bottom edge is the one nearest the robot: carry the can 15 cm nearer to the
+# robot than where the gripper starts; the arm cannot reach straight in front of its
+# own base, so stay at least 0.22 m to the side
+start = get_ee_pose()
 side = x if x != 0 else 1.0
 pick('can')
-place([math.copysign(max(abs(x), 0.22), side), 0.16 + box['width'] / 2])
+place([math.copysign(max(abs(x), 0.22), side), start[1] - 0.15])
 task_completed()
 """,
     ),

@@ -2,8 +2,9 @@
 
 Every motion is a dense straight-line trajectory handed to env.robot.execute, so the
 same safety layer (workspace, step size, reachability) checks it as any model-written
-trajectory. Object positions and sizes come from the simulator's current state
-(boxes.py); the success check is never read.
+trajectory. Object positions and sizes are measured now, as the episode's perception
+mode measures (SimEnvironment.measure: the top camera, or the simulator's geometry as
+in the paper's comparison); the success check is never read.
 
 Success detection reuses the loop's object tracks: on the first call of an attempt
 every scene object is registered with env.detect_object (its printout is not shown
@@ -19,7 +20,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from trajgen.baselines.boxes import SceneName, grasp_site, object_box, scene_names
+from trajgen.baselines.boxes import (
+    GraspSite,
+    ObjectBox,
+    SceneName,
+    as_object_box,
+    grasp_site,
+    scene_names,
+)
 
 if TYPE_CHECKING:  # the agent package imports this one through its methods registry
     from trajgen.agent.environment import SimEnvironment
@@ -155,6 +163,24 @@ class CapPrimitives:
             out.append(float(v))
         return out
 
+    def _box(self, n: SceneName) -> ObjectBox:
+        """The named object's box, measured as the episode's perception mode measures."""
+        box = self.env.measure(n.object_name, n.part)
+        if box is None:
+            raise ValueError(f"{n.name!r} cannot be measured: the camera sees too little of it")
+        return as_object_box(box)
+
+    def _site(self, n: SceneName, whole: ObjectBox, max_open: float) -> GraspSite:
+        """Where pick closes: the simulator's geometry with ground-truth perception, else
+        the middle of the measured box, across its narrow side (or its long one when only
+        that fits the opening)."""
+        if self.env.config.perception == "ground-truth":
+            return grasp_site(self.world, n.object_name, n.part, max_open)
+        x, y, _ = whole.center
+        narrow = whole.width <= max_open or whole.length > max_open
+        yaw, span = (whole.yaw_width, whole.width) if narrow else (whole.yaw_length, whole.length)
+        return GraspSite(x, y, whole.top, yaw, span)
+
     def _pose_now(self) -> list[float]:
         return self.robot.ee_pose().to_list()
 
@@ -178,12 +204,12 @@ class CapPrimitives:
     def get_obj_pos(self, name: object) -> list[float]:
         self._begin_call()
         n = self._lookup(name, "get_obj_pos")
-        return [round(v, 4) for v in object_box(self.world, n.object_name, n.part).center]
+        return [round(v, 4) for v in self._box(n).center]
 
     def get_obj_box(self, name: object) -> dict[str, object]:
         self._begin_call()
         n = self._lookup(name, "get_obj_box")
-        return object_box(self.world, n.object_name, n.part).as_dict()
+        return self._box(n).as_dict()
 
     def get_ee_pose(self) -> list[float]:
         self._begin_call()
@@ -225,8 +251,8 @@ class CapPrimitives:
         max_open = self.robot.gripper.max_opening
         if isinstance(target, str):
             n = self._lookup(target, "pick")
-            whole = object_box(self.world, n.object_name, n.part)
-            site = grasp_site(self.world, n.object_name, n.part, max_open)
+            whole = self._box(n)
+            site = self._site(n, whole, max_open)
             if site.span > max_open:
                 raise ValueError(
                     f"pick({n.name!r}): it is {site.span:.3f} m across where it would be "
@@ -266,7 +292,7 @@ class CapPrimitives:
         offset = _DEFAULT_HOLD_OFFSET_M if self._hold_offset is None else self._hold_offset
         if isinstance(target, str):
             n = self._lookup(target, "place")
-            box = object_box(self.world, n.object_name, n.part)
+            box = self._box(n)
             x, y, _ = box.center
             release = box.top + offset + _RELEASE_CLEARANCE_M
         else:

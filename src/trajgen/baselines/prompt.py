@@ -17,7 +17,6 @@ from typing import TYPE_CHECKING
 from trajgen.baselines.cap_api import CAP_API
 from trajgen.baselines.examples import Example
 from trajgen.prompts import SUCCESS_API, RobotFacts, fill, render_api
-from trajgen.sim import TABLE, TableSpec
 
 if TYPE_CHECKING:  # the agent package imports this one through its methods registry
     from trajgen.agent.record import MessageRecord
@@ -30,13 +29,11 @@ table. Each query comes as a comment line; answer it with one ```python code blo
 that calls the functions below, and end the program with task_completed().
 
 The world: metres and radians; x points to the right, y away from the robot, z up. The \
-robot's base is at the origin. The table top is at z = 0 and spans x from $x_min to \
-$x_max (left to right) and y from $y_min (the bottom edge, nearest the robot) to $y_max \
-(the top edge). The gripper always points straight down; a gripper pose is \
+gripper always points straight down; a gripper pose is \
 [x, y, z, yaw], where yaw turns it anticlockwise about +z and at yaw 0 the two fingers \
 close along the x axis. The fingers open $max_opening m wide. Poses must stay inside: \
-$workspace. Object positions come from the scene's exact state. You may import math \
-and numpy; whatever you print is shown to you after the program runs."""
+$workspace. You may import math and numpy; whatever you print is shown to you after the \
+program runs."""
 
 EXAMPLES_HEADER = "Examples of queries and the programs that answer them:"
 
@@ -78,17 +75,11 @@ def _comment(text: str) -> str:
     return "\n".join(f"# {line}".rstrip() for line in text.strip().splitlines())
 
 
-def render_cap_prompt(
-    facts: RobotFacts, examples: Sequence[Example], table: TableSpec = TABLE
-) -> str:
+def render_cap_prompt(facts: RobotFacts, examples: Sequence[Example]) -> str:
     """The system prompt: preamble, the API generated from cap_api's stubs, the examples."""
     preamble = fill(
         PREAMBLE,
         {
-            "x_min": f"{table.x_min:.2f}",
-            "x_max": f"{table.x_max:.2f}",
-            "y_min": f"{table.y_min:.2f}",
-            "y_max": f"{table.y_max:.2f}",
             "max_opening": f"{facts.max_opening_m:.3f}",
             "workspace": facts.workspace.describe(),
         },

@@ -40,10 +40,16 @@ def make_experiment(
     attempts: int,
     seed: int,
     video: bool,
+    perception: str | None = None,
 ) -> Experiment:
     """The experiment the options describe (a preset, or tasks x trials x llms)."""
     specs = _split(llms)
     if preset is not None:
+        if perception is not None:
+            raise ValueError(
+                f"preset {preset!r} sets its own perception; --perception is for runs "
+                "without a preset"
+            )
         subset = None if tasks == "all" else select_tasks(tasks)
         return build_experiment(
             preset, llms=specs, trials=trials, seed=seed, name=experiment, video=video,
@@ -51,7 +57,13 @@ def make_experiment(
         )  # fmt: skip
     get_variant(variant)
     variants = tuple(
-        Variant(llm=s, prompt_variant=variant, replanning=attempts > 1, attempts=attempts)
+        Variant(
+            llm=s,
+            prompt_variant=variant,
+            replanning=attempts > 1,
+            attempts=attempts,
+            perception=perception or "camera",
+        )
         for s in specs or ["reference"]
     )
     return Experiment(
@@ -89,6 +101,7 @@ def bench_command(
     seed: int,
     video: bool,
     retry_errors: bool,
+    perception: str | None = None,
     cache: Path | None,
     cache_mode: str,
     base_url: str | None,
@@ -107,7 +120,7 @@ def bench_command(
     try:
         exp = make_experiment(
             tasks=tasks, trials=trials, llms=llms, preset=preset, experiment=experiment,
-            variant=variant, attempts=attempts, seed=seed, video=video,
+            variant=variant, attempts=attempts, seed=seed, video=video, perception=perception,
         )  # fmt: skip
     except (KeyError, PromptError, LLMError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from trajgen.agent import EpisodeConfig
+from trajgen.agent.config import PERCEPTION_MODES
 from trajgen.llm import parse_spec
 
 __all__ = [
@@ -17,11 +18,6 @@ __all__ = [
     "Variant",
     "episode_key",
 ]
-
-PERCEPTION_MODES = ("camera", "ground_truth")
-"""camera: detect_object segments the simulated camera's frame and fits boxes (the paper's
-pipeline). ground_truth: the method reads the simulator's true object poses (the paper ran its
-Code-as-Policies comparison this way); which one a method uses is the method's own doing."""
 
 DEFAULT_ATTEMPTS = 3
 """Attempts per episode with re-planning on (the first plus two re-plans)."""
@@ -35,7 +31,8 @@ class Variant:
     prompt_variant: a key of trajgen.prompts.VARIANTS (it sets the output and gripper
     modes too). method: a key of trajgen.agent.methods.METHODS. replanning: more than
     one attempt (max_attempts = attempts) or exactly one. perception: one of
-    PERCEPTION_MODES. label: a short name for tables; the variant's identity is `name`.
+    trajgen.agent.config.PERCEPTION_MODES (how detect_object, and the baseline's object
+    queries, measure objects). label: a short name for tables; the variant's identity is `name`.
     """
 
     llm: str = "reference"
@@ -75,15 +72,12 @@ class Variant:
 
     def config(self, *, video: bool) -> EpisodeConfig:
         """The EpisodeConfig of this variant (validates prompt variant and method)."""
-        extra: dict[str, object] = {}
-        if "perception" in EpisodeConfig.model_fields:
-            extra["perception"] = self.perception
         return EpisodeConfig(
             prompt_variant=self.prompt_variant,
             method=self.method,
             max_attempts=self.max_attempts,
             video=video,
-            **extra,
+            perception=self.perception,
         )
 
 

@@ -104,8 +104,8 @@ def _cap_seen(llms: Sequence[str]) -> tuple[Variant, ...]:
         v
         for llm in llms
         for v in (
-            Variant(llm=llm, label="zero-shot"),
-            Variant(llm=llm, method="cap", perception="ground_truth", label="CaP"),
+            Variant(llm=llm, perception="ground-truth", label="zero-shot"),
+            Variant(llm=llm, method="cap", perception="ground-truth", label="CaP"),
         )
     )
 
@@ -115,9 +115,9 @@ def _cap_unseen(llms: Sequence[str]) -> tuple[Variant, ...]:
         v
         for llm in llms
         for v in (
-            Variant(llm=llm, label="zero-shot"),
+            Variant(llm=llm, perception="ground-truth", label="zero-shot"),
             *(
-                Variant(llm=llm, method=m, perception="ground_truth", label=f"CaP ({n})")
+                Variant(llm=llm, method=m, perception="ground-truth", label=f"CaP ({n})")
                 for m, n in zip(CAP_METHODS, (0, 10, 20), strict=True)
             ),
         )
@@ -174,14 +174,16 @@ BENCH_PRESETS: dict[str, BenchPreset] = {
         ),
         BenchPreset(
             "cap-seen",
-            "Code-as-Policies-style baseline (ground-truth perception) vs zero-shot, 30 tasks",
+            "Code-as-Policies-style baseline vs zero-shot, both with ground-truth perception, "
+            "30 tasks",
             ALL_TASKS,
             _cap_seen,
             paper="22.0% (CaP) vs 57.3% (zero-shot)",
         ),
         BenchPreset(
             "cap-unseen",
-            "the 10 held-out tasks: CaP-style with 0, 10 or 20 extra examples vs zero-shot",
+            "the 10 held-out tasks: CaP-style with 0, 10 or 20 extra examples vs zero-shot, "
+            "both with ground-truth perception",
             UNSEEN_TASKS,
             _cap_unseen,
             paper="best CaP 34.0% vs zero-shot 46.0%",

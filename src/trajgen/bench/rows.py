@@ -40,7 +40,7 @@ class EpisodeRow:
     git_commit / git_dirty: the code that ran. record_path / video_path:
     relative to the database's directory, or None. perception: how objects
     were perceived ("camera" = detect_object over the simulated camera,
-    "ground_truth" = the simulator's true poses, as the paper's CaP comparison);
+    "ground-truth" = the simulator's true geometry, as the paper's CaP comparison);
     added after the first version, with a default, so older rows still load.
     """
 
