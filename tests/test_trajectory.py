@@ -71,8 +71,19 @@ def test_pose_count_is_bounded() -> None:
 
 def test_first_pose_is_checked_against_the_current_position() -> None:
     validate_trajectory(straight(3), start=[-0.25, 0.5, 0.1])
-    with pytest.raises(TrajectoryError, match=r"pose 0 is 0\.400 m from the gripper's current"):
+    with pytest.raises(
+        TrajectoryError,
+        match=r"pose 0 is 0\.400 m from where the gripper is now, \[-0\.200, 0\.500, 0\.500\]",
+    ):
         validate_trajectory(straight(3), start=[-0.2, 0.5, 0.5])
+
+
+def test_the_reach_band_is_stated_and_validated() -> None:
+    banded = WorkspaceLimits(reach_min=0.3, reach_max=0.7)
+    assert "between 0.300 and 0.700 m" in banded.describe()
+    assert "every yaw" not in DEFAULT_LIMITS.describe()
+    with pytest.raises(ValueError, match="reach_min must be >= 0 and below reach_max"):
+        WorkspaceLimits(reach_min=0.8, reach_max=0.7)
 
 
 def test_gripper_column() -> None:

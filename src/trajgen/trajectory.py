@@ -36,6 +36,11 @@ class WorkspaceLimits:
     fingertips just above the table). yaw range: rad. max_step: m, the largest
     allowed distance between consecutive poses (positions only). max_poses: the
     largest number of poses one execute_trajectory call may take.
+    reach_min, reach_max: m, the band of horizontal distances from the robot's base
+    (the z axis through the origin) in which every pose of the box is reachable at
+    every yaw, as measured for the robot (benchmarks/reach.py); nearer the base or
+    further out only some poses are, and the robot's reach check (not this box) says
+    which. Stated to the model; not enforced here.
     """
 
     x_min: float = -0.6
@@ -48,14 +53,31 @@ class WorkspaceLimits:
     yaw_max: float = math.pi
     max_step: float = 0.10
     max_poses: int = 5000
+    reach_min: float = 0.0
+    reach_max: float = math.inf
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.reach_min < self.reach_max:
+            raise ValueError(
+                f"reach_min must be >= 0 and below reach_max; got {self.reach_min} and "
+                f"{self.reach_max}"
+            )
 
     def describe(self) -> str:
         """A one-line human-readable summary, for prompts and errors."""
+        band = ""
+        if self.reach_min > 0.0 or math.isfinite(self.reach_max):
+            band = (
+                f"; every yaw is reachable where the horizontal distance from the robot's "
+                f"base (x = y = 0) is between {self.reach_min:.3f} and {self.reach_max:.3f} m "
+                "(nearer or further, only some poses are)"
+            )
         return (
             f"x in [{self.x_min:.3f}, {self.x_max:.3f}] m, y in [{self.y_min:.3f}, "
             f"{self.y_max:.3f}] m, z in [{self.z_min:.3f}, {self.z_max:.3f}] m, yaw in "
-            f"[{self.yaw_min:.3f}, {self.yaw_max:.3f}] rad, at most {self.max_step:.3f} m "
-            f"between consecutive poses, at most {self.max_poses} poses per call"
+            f"[{self.yaw_min:.3f}, {self.yaw_max:.3f}] rad{band}{';' if band else ','} at most "
+            f"{self.max_step:.3f} m between consecutive poses, at most {self.max_poses} "
+            "poses per call"
         )
 
 
@@ -170,9 +192,11 @@ def validate_trajectory(
         k = int(far[0])
         i = k if start is None else k - 1
         if i < 0:
+            here = ", ".join(f"{float(v):.3f}" for v in xyz[0])
             raise TrajectoryError(
-                f"pose 0 is {steps[k]:.3f} m from the gripper's current position; consecutive "
-                f"poses may be at most {limits.max_step:.3f} m apart (add intermediate poses)",
+                f"pose 0 is {steps[k]:.3f} m from where the gripper is now, [{here}]; "
+                f"consecutive poses may be at most {limits.max_step:.3f} m apart (start the "
+                "trajectory at or near the gripper's position, or add intermediate poses)",
                 index=0,
             )
         raise TrajectoryError(

@@ -66,7 +66,10 @@ def test_tracks_the_path_between_poses(fresh: SimPanda) -> None:
         ([[0.0, 0.35, 0.35, 0.0], [0.0, 0.35, -0.01, 0.0]], "pose 1 has z = -0.010 m, below"),
         ([[0.0, 0.35, 0.4, 0.0], [0.7, 0.35, 0.4, 0.0]], "pose 1 has x = 0.700 m, outside"),
         ([[0.0, 0.35, 0.4, 4.0]], "pose 0 has yaw = 4.000 rad"),
-        ([[0.0, 0.6, 0.4, 0.0]], "pose 0 is 0.250 m from the gripper's current position"),
+        (
+            [[0.0, 0.6, 0.4, 0.0]],
+            "pose 0 is 0.250 m from where the gripper is now, \\[0.000, 0.350, 0.400\\]",
+        ),
     ],
 )
 def test_bad_input_raises_before_anything_moves(
@@ -81,11 +84,12 @@ def test_bad_input_raises_before_anything_moves(
 
 def test_unreachable_pose_names_its_index(fresh: SimPanda) -> None:
     w = fresh.world
-    poses = line(fresh.ee_pose().to_list(), [0.58, 0.84, 0.6, 0.0], 12)
+    poses = line(fresh.ee_pose().to_list(), [0.58, 0.84, 0.45, 0.0], 12)
     q0 = w.data.qpos.copy()
     with pytest.raises(TrajectoryError, match=r"pose \d+ \[.*\] is out of the arm's reach") as e:
         fresh.execute(poses)
     assert e.value.index is not None and e.value.index > 0
+    assert "every yaw is reachable where the horizontal distance" in str(e.value)
     assert np.array_equal(w.data.qpos, q0)
 
 

@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 
 from trajgen.robots import MAX_JOINT_JUMP, SimPanda
+from trajgen.robots.ik import top_down_quat
+from trajgen.robots.panda import IK_POS_TOL, IK_ROT_TOL, PANDA_LIMITS
 from trajgen.sim import SceneSpec, World
-from trajgen.trajectory import TrajectoryError
+from trajgen.trajectory import TrajectoryError, WorkspaceLimits
 
 
 @pytest.fixture(scope="module")
@@ -46,3 +48,41 @@ def test_a_path_that_needs_another_arm_configuration_is_refused_by_name(
     with pytest.raises(TrajectoryError, match=r"another configuration|out of the arm's reach") as e:
         robot.plan(line(home, [0.0, 0.2, 0.05, 0.0], 60))
     assert e.value.index is not None and e.value.index > 0
+
+
+def test_a_pose_reached_within_the_tolerance_is_not_called_a_wrist_limit() -> None:
+    # at the edge of the arm's reach the solver stops a fraction of a millimetre short
+    # of its own tolerance; the robot's (1 mm) accepts it instead of blaming the wrist
+    tall = SimPanda(World(SceneSpec(())), limits=WorkspaceLimits(z_max=0.75))
+    home = tall.ee_pose().to_list()
+    _, qs = tall.plan(line(home, [-0.129, 0.502, 0.700, 0.0], 40))
+    pos, _ = tall.ik.site_pose(qs[-1])
+    assert np.linalg.norm(pos - np.array([-0.129, 0.502, 0.700])) < IK_POS_TOL
+
+
+def _reaches(robot: SimPanda, pos: np.ndarray, yaw: float) -> bool:
+    """Whether the IK reaches pos at yaw (or yaw + pi) from one of the robot's seeds."""
+    for y in (yaw, yaw + math.pi):
+        for q0 in robot._seeds:
+            r = robot.ik.solve(pos, top_down_quat(y), q0)
+            if r.pos_err < IK_POS_TOL and r.rot_err < IK_ROT_TOL:
+                return True
+    return False
+
+
+@pytest.mark.slow
+def test_the_stated_workspace_is_reachable_everywhere_in_it_at_every_yaw(
+    robot: SimPanda,
+) -> None:
+    lim = robot.limits
+    assert lim == PANDA_LIMITS and math.isfinite(lim.reach_max)
+    rng = np.random.default_rng(3)
+    tried = 0
+    while tried < 80:
+        x, y = rng.uniform(lim.x_min, lim.x_max), rng.uniform(lim.y_min, lim.y_max)
+        if not lim.reach_min <= math.hypot(x, y) <= lim.reach_max:
+            continue
+        z, yaw = rng.uniform(lim.z_min, lim.z_max), rng.uniform(lim.yaw_min, lim.yaw_max)
+        assert _reaches(robot, np.array([x, y, z]), yaw), (x, y, z, yaw)
+        tried += 1
+    assert "every yaw is reachable" in lim.describe()

@@ -20,13 +20,16 @@ from numpy.typing import NDArray
 from trajgen.robots.base import ExecutionResult, GripperSpec, GripperState, Pose
 from trajgen.robots.ik import IKResult, IKSolver, top_down_quat
 from trajgen.sim.world import CONTROL_TICK_STEPS, World
-from trajgen.trajectory import DEFAULT_LIMITS, TrajectoryError, WorkspaceLimits, validate_trajectory
+from trajgen.trajectory import TrajectoryError, WorkspaceLimits, validate_trajectory
 
 __all__ = [
     "CONTROL_PERIOD",
     "GRIPPER_RAMP",
+    "IK_POS_TOL",
+    "IK_ROT_TOL",
     "MAX_JOINT_JUMP",
     "MAX_JOINT_SPEED",
+    "PANDA_LIMITS",
     "SETTLE_TIMEOUT",
     "SimPanda",
     "wrap_angle",
@@ -41,8 +44,10 @@ GRIPPER_RAMP = 0.5
 GRIPPER_TIMEOUT = 1.0
 """s, the longest a gripper command waits (after its ramp) for the fingers to stop."""
 _FEEDFORWARD = 0.1  # the Panda actuators' kv / kp
-_IK_POS_TOL = 1e-3  # m; a pose the IK cannot reach this closely is unreachable
-_IK_ROT_TOL = 1e-2  # rad
+IK_POS_TOL = 1e-3
+"""m: a pose the IK cannot reach this closely is unreachable."""
+IK_ROT_TOL = 1e-2
+"""rad: the orientation tolerance of the same test."""
 _HOLDING_WIDTH = 0.005  # m
 MAX_JOINT_JUMP = 0.5
 """rad, the largest change of any arm joint between the IK solutions of consecutive
@@ -51,6 +56,10 @@ MAX_JOINT_SPEED = 2.0
 """rad/s, the fastest any arm joint is driven (the Panda's limits are 2.1-2.6 rad/s): a
 pose whose joint change needs longer than CONTROL_PERIOD at this speed gets longer."""
 _N_SEEDS = 24  # IK restarts where the warm start fails or jumps
+PANDA_LIMITS = WorkspaceLimits(z_max=0.5, reach_min=0.35, reach_max=0.70)
+"""The workspace the simulated Panda states: the table's box up to z_max, and the band of
+distances from the base in which every pose of the box is reachable at every yaw, as
+benchmarks/reach.py measures it with this robot's IK and restart seeds (see the README)."""
 
 
 def wrap_angle(a: float) -> float:
@@ -65,7 +74,7 @@ class SimPanda:
         self,
         world: World,
         *,
-        limits: WorkspaceLimits = DEFAULT_LIMITS,
+        limits: WorkspaceLimits = PANDA_LIMITS,
         control_period: float = CONTROL_PERIOD,
         settle_timeout: float = SETTLE_TIMEOUT,
     ) -> None:
@@ -186,7 +195,7 @@ class SimPanda:
             if jump > MAX_JOINT_JUMP:
                 if int(np.argmax(np.abs(r.q - qs[i - 1]))) == len(r.q) - 1:
                     # the wrist ran out of turn and would have to unwind
-                    raise self._unreachable(i, arr[i], 0.0, jump)
+                    raise self._wrist_limit(i, arr[i])
                 raise self._jump(i, arr[i], jump)
             qs[i] = r.q
         self._plan_offset = offset
@@ -199,9 +208,10 @@ class SimPanda:
         MAX_JOINT_JUMP, restarts from the fixed seeds and keeps the closest solution."""
         quat = top_down_quat(yaw)
         r = self.ik.solve(pos, quat, q_prev)
-        ok = r.pos_err < _IK_POS_TOL and r.rot_err < _IK_ROT_TOL
+        ok = r.pos_err < IK_POS_TOL and r.rot_err < IK_ROT_TOL
         if ok and float(np.abs(r.q - q_prev).max()) <= MAX_JOINT_JUMP:
-            return r
+            # reached within the robot's tolerance, though maybe not the solver's tighter one
+            return IKResult(r.q, r.pos_err, r.rot_err, r.iterations, True)
         alt = self.ik.solve_restarts(pos, quat, q_prev, self._seeds)
         if alt is not None and (
             not ok or np.abs(alt.q - q_prev).max() < np.abs(r.q - q_prev).max()
@@ -223,17 +233,25 @@ class SimPanda:
         self, i: int, pose: NDArray[np.float64], pos_err: float, rot_err: float
     ) -> TrajectoryError:
         x, y, z, yaw = (float(v) for v in pose)
-        if pos_err < _IK_POS_TOL:
-            return TrajectoryError(
-                f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] needs the wrist to turn past "
-                f"its joint limit (yaw off by {math.degrees(rot_err):.0f} deg): the gripper can "
-                "turn only about 330 deg in one go; open, turn back and regrasp",
-                index=i,
-            )
+        if pos_err < IK_POS_TOL:
+            # the position is reached; only the yaw is not
+            return self._wrist_limit(i, pose, rot_err)
         return TrajectoryError(
             f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] is out of the arm's reach with the "
             f"gripper pointing down (closest {pos_err * 1000:.0f} mm away); the base is at the "
-            f"origin, poses must be within about 0.8 m of it; {self.limits.describe()}",
+            f"origin. The workspace: {self.limits.describe()}",
+            index=i,
+        )
+
+    def _wrist_limit(
+        self, i: int, pose: NDArray[np.float64], rot_err: float | None = None
+    ) -> TrajectoryError:
+        x, y, z, yaw = (float(v) for v in pose)
+        off = "" if rot_err is None else f" (yaw off by {math.degrees(rot_err):.0f} deg)"
+        return TrajectoryError(
+            f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] needs the wrist to turn past "
+            f"its joint limit{off}: the gripper can turn only about 330 deg in one go; "
+            "open, turn back and regrasp",
             index=i,
         )
 
