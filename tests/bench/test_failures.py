@@ -80,7 +80,7 @@ def test_loop_endings() -> None:
 
 
 def test_detection_that_found_nothing() -> None:
-    out = 'detect_object("mug"): nothing matches. Visible: can.'
+    out = 'detect_object("mug"): nothing matches. detect_object("objects") finds every object.'
     assert classify_failure(_record(GOOD, out)).category == "detection"
     found_later = out + "\n" + CAN.replace('"can"', '"mug"')
     assert classify_failure(_record(GOOD, found_later)).category != "detection"
