@@ -6,12 +6,14 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
+from typer.testing import CliRunner
 
 from trajgen.agent import EpisodeConfig, SilentObserver, run_episode
 from trajgen.agent.config import PERCEPTION_MODES
 from trajgen.agent.environment import SimEnvironment
 from trajgen.baselines.primitives import CapPrimitives
 from trajgen.bench import Variant
+from trajgen.cli import app
 from trajgen.llm import ScriptedLLM
 from trajgen.tasks import episode_rng, get_task
 from trajgen.tasks.reference import parse_detections
@@ -108,3 +110,16 @@ def test_the_perception_field_changes_what_the_model_reads() -> None:
         assert rec.config["perception"] == mode
     assert outputs[0] != outputs[1]
     assert all("bottle cap: position" in o for o in outputs)
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["run", "--task", "pick_rightmost_can", "--perception", "lidar"],
+        ["bench", "--tasks", "pick_rightmost_can", "--perception", "lidar", "--db", "unused.db"],
+    ],
+)
+def test_the_cli_names_the_valid_perception_modes(args: list[str]) -> None:
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 2
+    assert "camera, ground-truth" in " ".join(result.output.split())
