@@ -3,7 +3,8 @@ what do its primitives cost?
 
 1. Every implemented task that has a task example (the paper's tasks outside the ten
    held out) runs through the real loop with method "cap", a scripted model replying
-   with that example's code, for --seeds scenes each; the ground-truth check judges.
+   with that example's code, for --seeds scenes each, with ground-truth perception (as
+   the paper ran the comparison); the ground-truth check judges.
    This measures the examples and primitives, not a language model.
 2. pick("apple") and place("bowl") on place_apple_in_bowl: wall time and simulated
    time per call.
@@ -41,7 +42,9 @@ def example_success(seeds: int) -> dict[str, object]:
         wins = 0
         for seed in range(seeds):
             llm = ScriptedLLM([f"```python\n{example.code}\n```", JUDGE])
-            config = EpisodeConfig(video=False, max_attempts=1, method="cap")
+            config = EpisodeConfig(
+                video=False, max_attempts=1, method="cap", perception="ground-truth"
+            )
             record = run_episode(task, llm, seed=seed, config=config)
             wins += bool(record.success_ground_truth)
         per_task[task.id] = f"{wins}/{seeds}"
@@ -58,7 +61,9 @@ def example_success(seeds: int) -> dict[str, object]:
 def primitive_cost() -> dict[str, float]:
     task = get_task("place_apple_in_bowl")
     env = SimEnvironment(
-        task, task.build_scene(episode_rng(task.id, 0, 0)), EpisodeConfig(video=False)
+        task,
+        task.build_scene(episode_rng(task.id, 0, 0)),
+        EpisodeConfig(video=False, perception="ground-truth"),
     )
     try:
         env.begin_attempt(0)
