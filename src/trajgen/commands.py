@@ -13,6 +13,7 @@ from rich.console import Console
 from rich.logging import RichHandler
 
 from trajgen.agent import ConsoleObserver, EpisodeConfig, EpisodeRecord, episode_id, run_episode
+from trajgen.agent.config import PERCEPTION_MODES
 from trajgen.llm import (
     LLM,
     CallSettings,
@@ -149,13 +150,20 @@ def run_command(
     json_out: bool,
     quiet: bool,
     calls: CallSettings | None = None,
+    perception: str = "camera",
 ) -> int:
     """Run one episode as `trajgen run` does; returns the exit code (EXIT_*)."""
     console = Console(stderr=json_out, highlight=False)
     show_retries(console)
     try:
         the_task = get_task(task)
-        config = EpisodeConfig(prompt_variant=variant, max_attempts=attempts, video=video)
+        if perception not in PERCEPTION_MODES:
+            raise ValueError(
+                f"unknown perception mode {perception!r}; valid: {', '.join(PERCEPTION_MODES)}"
+            )
+        config = EpisodeConfig(
+            prompt_variant=variant, max_attempts=attempts, video=video, perception=perception
+        )
         model = resolve_llm(
             llm, base_url=base_url, cache_dir=cache_dir, cache_mode=cache_mode, console=console,
             calls=calls,

@@ -11,6 +11,7 @@ from trajgen.perception.box import (
 )
 from trajgen.perception.camera import Camera, look_at
 from trajgen.perception.detect import (
+    GENERIC_QUERY,
     PRINTOUT_FORMAT,
     DetectionResult,
     detect,
@@ -24,7 +25,6 @@ from trajgen.perception.segment import (
     SegmentationError,
     Segmenter,
     SimSegmenter,
-    visible_objects,
 )
 from trajgen.perception.track_table import TableTrack, format_tracks, parse_track_table
 from trajgen.perception.tracking import (
@@ -37,6 +37,7 @@ from trajgen.perception.tracking import (
 )
 
 __all__ = [
+    "GENERIC_QUERY",
     "GRIPPER",
     "PRINTOUT_FORMAT",
     "Box3D",
@@ -67,5 +68,4 @@ __all__ = [
     "side_yaw",
     "track",
     "track_from_trace",
-    "visible_objects",
 ]
