@@ -3,6 +3,29 @@
 A language model, given one task-agnostic prompt and an object detector, writes
 code that outputs dense end-effector pose sequences; a robot follows them; the
 model judges from tracked object motion whether it succeeded and re-plans if not.
+
+The Python API (trajgen.api; imported on first use, so `import trajgen` stays light):
+run(task=... | instruction=..., scene=...) -> Episode, Session(...) for several
+commands in one scene, tasks(), kinds(), checks().
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
 __version__ = "0.1.0"
+
+__all__ = ["Episode", "Session", "__version__", "checks", "kinds", "run", "tasks"]
+
+if TYPE_CHECKING:
+    from trajgen.api import Episode, Session, checks, kinds, run, tasks
+
+_API = frozenset({"Episode", "Session", "checks", "kinds", "run", "tasks"})
+
+
+def __getattr__(name: str) -> Any:
+    if name in _API:
+        from trajgen import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'trajgen' has no attribute {name!r}")

@@ -17,11 +17,28 @@ app = typer.Typer(
     help="Language models as zero-shot trajectory generators, in simulation.",
     no_args_is_help=True,
     add_completion=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
 )
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(__version__)
+        raise typer.Exit()
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            help="Print the version and exit.",
+            callback=_print_version,
+            is_eager=True,
+        ),
+    ] = False,
+) -> None:
     """Language models as zero-shot trajectory generators, in simulation."""
 
 
@@ -32,6 +49,32 @@ def version() -> None:
 
 
 _DEMO_OUT = Path("out")
+
+_TasksFrom = Annotated[
+    list[Path] | None,
+    typer.Option(
+        "--tasks-from", help="A Python file defining TASK or TASKS (repeatable).", metavar="PATH"
+    ),
+]
+_Detector = Annotated[
+    str,
+    typer.Option(help="What detect_object segments with: sim, langsam, owlv2 or gdino-sam."),
+]
+_Weights = Annotated[
+    Path | None,
+    typer.Option(help="Local weights directory for --detector (never downloaded)."),
+]
+
+
+def _load_tasks(files: list[Path] | None) -> None:
+    """Register tasks from --tasks-from files, TRAJGEN_TASKS_FROM and entry points."""
+    from trajgen.tasks import load_external_tasks
+    from trajgen.tasks.external import TaskModuleError
+
+    try:
+        load_external_tasks(files or ())
+    except (TaskModuleError, ValueError) as exc:
+        raise typer.BadParameter(str(exc), param_hint="--tasks-from") from None
 
 
 @app.command()
@@ -77,11 +120,14 @@ def demo(
 def tasks_command(
     tag: Annotated[str | None, typer.Option(help="Only tasks with this tag.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="One JSON line per task.")] = False,
+    tasks_from: _TasksFrom = None,
 ) -> None:
-    """List the benchmark tasks with their tags and success criteria."""
+    """List the benchmark tasks (and tasks from outside) with tags and success criteria."""
     import json
 
     from trajgen.tasks import TASKS
+
+    _load_tasks(tasks_from)
 
     chosen = [t for t in TASKS.values() if tag is None or tag in t.tags]
     if tag is not None and not chosen:
@@ -98,7 +144,7 @@ def tasks_command(
     table = Table(title=f"{len(chosen)} tasks", show_lines=False)
     table.add_column("id", no_wrap=True)
     for column in ("instruction", "tags", "success criterion"):
-        table.add_column(column, overflow="fold")
+        table.add_column(column)
     for t in chosen:
         table.add_row(t.id, t.instruction, ", ".join(t.tags), t.criterion)
     Console().print(table)
@@ -106,7 +152,25 @@ def tasks_command(
 
 @app.command()
 def run(
-    task: Annotated[str, typer.Option("--task", help="Task id (see `trajgen tasks`).")],
+    task: Annotated[
+        str | None, typer.Option("--task", help="Task id (see `trajgen tasks`).")
+    ] = None,
+    instruction: Annotated[
+        str | None,
+        typer.Option(
+            help="A free-form instruction instead of a task (with --scene or --scene-from)."
+        ),
+    ] = None,
+    scene: Annotated[
+        str | None,
+        typer.Option(
+            help='Objects for --instruction, e.g. "red apple, bowl, blue can" or '
+            '"apple@0.1,0.5; bowl" (see `trajgen kinds`).'
+        ),
+    ] = None,
+    scene_from: Annotated[
+        str | None, typer.Option(help="Use this task's scene for --instruction.")
+    ] = None,
     llm: Annotated[
         str | None,
         typer.Option(
@@ -124,34 +188,116 @@ def run(
     cache_mode: Annotated[
         str, typer.Option(help="record, replay or off (with --cache).")
     ] = "record",
-    trial: Annotated[int, typer.Option(help="Trial number: picks the scene.")] = 0,
+    trial: Annotated[int, typer.Option(help="Trial number: picks the scene.", min=0)] = 0,
     seed: Annotated[int, typer.Option(help="Experiment seed: picks the scene.")] = 0,
     variant: Annotated[str, typer.Option(help="Prompt variant (main, ...).")] = "main",
-    attempts: Annotated[int, typer.Option(help="Attempts incl. re-plans (1 = off).")] = 3,
+    attempts: Annotated[
+        int, typer.Option(help="Attempts incl. re-plans (1 = off).", min=1, max=20)
+    ] = 3,
     video: Annotated[bool, typer.Option(help="Write an mp4 of the episode.")] = True,
     json_out: Annotated[bool, typer.Option("--json", help="Print a one-line summary.")] = False,
-    quiet: Annotated[bool, typer.Option(help="Do not show the conversation.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", help="Do not show the conversation.")] = False,
+    detector: _Detector = "sim",
+    weights: _Weights = None,
+    tasks_from: _TasksFrom = None,
 ) -> None:
     """Run one episode: the model (or the scripted reference) acts; both verdicts at the end."""
     from trajgen.commands import run_command
 
+    _load_tasks(tasks_from)
     code = run_command(
         task=task, llm=llm, base_url=base_url, record_dir=record, cache_dir=cache,
         cache_mode=cache_mode, trial=trial, seed=seed, variant=variant, attempts=attempts,
-        video=video, json_out=json_out, quiet=quiet,
+        video=video, json_out=json_out, quiet=quiet, instruction=instruction, scene=scene,
+        scene_from=scene_from, detector=detector, weights=weights,
+    )  # fmt: skip
+    raise typer.Exit(code)
+
+
+@app.command()
+def kinds(
+    json_out: Annotated[bool, typer.Option("--json", help="One JSON line per kind.")] = False,
+) -> None:
+    """List the object kinds a scene can hold: size, parts, colours, what moves."""
+    from trajgen.catalogue_cli import kinds_command
+
+    kinds_command(json_out=json_out)
+
+
+@app.command()
+def checks(
+    json_out: Annotated[bool, typer.Option("--json", help="One JSON line per check.")] = False,
+) -> None:
+    """List the ready-made success checks a task can use, each with its criterion."""
+    from trajgen.catalogue_cli import checks_command
+
+    checks_command(json_out=json_out)
+
+
+@app.command()
+def chat(
+    task: Annotated[
+        str | None, typer.Option("--task", help="Use this task's scene (default: --scene).")
+    ] = None,
+    scene: Annotated[
+        str | None, typer.Option(help='Objects, e.g. "red apple, bowl, blue can".')
+    ] = None,
+    llm: Annotated[
+        str | None,
+        typer.Option(help="Backend and model (as for run). Default: chosen from the environment."),
+    ] = None,
+    base_url: Annotated[str | None, typer.Option(help="Any OpenAI-compatible endpoint.")] = None,
+    record: Annotated[
+        Path, typer.Option(help="Directory for the session record, episodes and videos.")
+    ] = Path("runs"),
+    trial: Annotated[int, typer.Option(help="Trial number: picks the scene.", min=0)] = 0,
+    seed: Annotated[int, typer.Option(help="Seed: picks the scene.")] = 0,
+    variant: Annotated[str, typer.Option(help="Prompt variant (main, ...).")] = "main",
+    attempts: Annotated[
+        int, typer.Option(help="Attempts per command incl. re-plans.", min=1, max=20)
+    ] = 3,
+    fresh_context: Annotated[
+        bool,
+        typer.Option(
+            "--fresh-context", help="Start every command from the main prompt (no history)."
+        ),
+    ] = False,
+    video: Annotated[bool, typer.Option(help="Write an mp4 per command.")] = True,
+    detector: _Detector = "sim",
+    weights: _Weights = None,
+    tasks_from: _TasksFrom = None,
+) -> None:
+    """Type commands for the robot, one after another, in one scene that is never reset."""
+    from trajgen.chat import chat_command
+
+    _load_tasks(tasks_from)
+    code = chat_command(
+        task=task, scene=scene, llm=llm, base_url=base_url, record_dir=record, trial=trial,
+        seed=seed, variant=variant, attempts=attempts, fresh_context=fresh_context,
+        video=video, detector=detector, weights=weights,
     )  # fmt: skip
     raise typer.Exit(code)
 
 
 @app.command()
 def report(
-    db: Annotated[Path, typer.Argument(help="The results database `trajgen bench` wrote.")],
+    db: Annotated[
+        Path,
+        typer.Argument(help="The results database `trajgen bench` wrote, or a chat session file."),
+    ],
     out: Annotated[
         Path | None, typer.Option("--out", help="Report directory (default: <db dir>/report).")
     ] = None,
+    tasks_from: _TasksFrom = None,
 ) -> None:
     """Tables, plots and an HTML page (linking every number to its episodes) from a results db."""
     from trajgen.report import write_report
+
+    _load_tasks(tasks_from)
+    if db.suffix == ".json":
+        from trajgen.chat import report_session
+
+        raise typer.Exit(report_session(db))
 
     try:
         written = write_report(db, out)
@@ -186,31 +332,43 @@ def bench(
         str | None, typer.Option(help="Experiment name in the db (default: preset or 'sweep').")
     ] = None,
     variant: Annotated[str, typer.Option(help="Prompt variant without a preset.")] = "main",
-    attempts: Annotated[int, typer.Option(help="Attempts incl. re-plans (1 = off).")] = 3,
+    attempts: Annotated[
+        int, typer.Option(help="Attempts incl. re-plans (1 = off).", min=1, max=20)
+    ] = 3,
     seed: Annotated[int, typer.Option(help="Experiment seed: picks the scenes.")] = 0,
-    video: Annotated[bool, typer.Option(help="Keep an mp4 per episode.")] = False,
+    video: Annotated[bool, typer.Option("--video", help="Keep an mp4 per episode.")] = False,
     retry_errors: Annotated[
-        bool, typer.Option(help="Run crashed episodes again instead of skipping them.")
+        bool,
+        typer.Option("--retry-errors", help="Run crashed episodes again instead of skipping them."),
     ] = False,
     cache: Annotated[
         Path | None, typer.Option(help="Response cache directory (record/replay).")
     ] = None,
     cache_mode: Annotated[str, typer.Option(help="record, replay or off.")] = "record",
     base_url: Annotated[str | None, typer.Option(help="Any OpenAI-compatible endpoint.")] = None,
-    list_presets: Annotated[bool, typer.Option(help="List the presets and exit.")] = False,
+    list_presets: Annotated[
+        bool, typer.Option("--list-presets", help="List the presets and exit.")
+    ] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON summary line.")] = False,
+    detector: _Detector = "sim",
+    weights: _Weights = None,
+    tasks_from: _TasksFrom = None,
 ) -> None:
     """Run an experiment (tasks x trials x variants) into a results database; resumable."""
     from trajgen.bench.cli import bench_command
 
+    _load_tasks(tasks_from)
     code = bench_command(
         tasks=tasks, trials=trials, llms=llm or [], preset=preset, db=db, workers=workers,
         executor=executor, ray_address=ray_address, experiment=experiment, variant=variant,
         attempts=attempts, seed=seed, video=video, retry_errors=retry_errors, cache=cache,
         cache_mode=cache_mode, base_url=base_url, list_presets=list_presets, json_out=json_out,
+        detector=detector, weights=weights,
     )  # fmt: skip
     raise typer.Exit(code)
 
 
 def main() -> None:
-    app()
+    from trajgen.cli_help import tidy_command
+
+    tidy_command(typer.main.get_command(app))(prog_name="trajgen")

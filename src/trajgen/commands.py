@@ -9,11 +9,72 @@ import typer
 from rich.console import Console
 
 from trajgen.agent import ConsoleObserver, EpisodeConfig, EpisodeRecord, episode_id, run_episode
+from trajgen.agent.nomodel import no_model_help
 from trajgen.llm import LLM, LLMError, ResponseCache, choose_default_llm, make_llm, parse_spec
+from trajgen.perception import Segmenter
+from trajgen.perception.detectors import DetectorSetupError, make_segmenter
 from trajgen.prompts import PromptError
-from trajgen.tasks import get_task
+from trajgen.tasks import Task, get_task
+from trajgen.tasks.scenes import SceneError
 
-__all__ = ["resolve_llm", "run_command", "summary_line"]
+__all__ = [
+    "backend_line",
+    "choose_segmenter",
+    "resolve_llm",
+    "resolve_task",
+    "run_command",
+    "summary_line",
+]
+
+
+def resolve_task(
+    task: str | None, instruction: str | None, scene: str | None, scene_from: str | None
+) -> Task:
+    """The task the options name: a registered one (--task), or a free-form instruction on
+    a scene text (--scene) or a task's scene (--scene-from). BadParameter when unclear."""
+    from trajgen.tasks.freeform import freeform_task
+
+    if instruction is None:
+        if scene is not None or scene_from is not None:
+            raise typer.BadParameter("--scene and --scene-from go with --instruction")
+        if task is None:
+            raise typer.BadParameter(
+                "give --task ID (see `trajgen tasks`) or --instruction TEXT with --scene or "
+                "--scene-from"
+            )
+        return get_task(task)
+    if task is not None:
+        raise typer.BadParameter("--task and --instruction exclude each other; for a task's "
+                                 "scene with your own instruction use --scene-from ID")  # fmt: skip
+    if (scene is None) == (scene_from is None):
+        raise typer.BadParameter(
+            '--instruction needs exactly one of --scene "red apple, bowl" (see `trajgen kinds`) '
+            "or --scene-from TASK"
+        )
+    where: str | Task = get_task(scene_from) if scene_from is not None else str(scene)
+    return freeform_task(instruction, where)
+
+
+def choose_segmenter(detector: str, weights: Path | None) -> Segmenter | None:
+    """The segmenter of --detector (None = the default simulated one); BadParameter naming
+    what to install or where weights go."""
+    if detector == "sim":
+        return None
+    try:
+        return make_segmenter(detector, weights)
+    except (DetectorSetupError, ImportError, FileNotFoundError) as exc:
+        raise typer.BadParameter(str(exc), param_hint="--detector") from None
+
+
+def backend_line(model: LLM | None) -> str:
+    """Which backend, model and endpoint an episode talks to, in one line."""
+    if model is None:
+        return "backend: scripted reference policy (not a language model; no endpoint)"
+    url = getattr(model, "base_url", None) or getattr(
+        getattr(model, "inner", None), "base_url", None
+    )
+    where = f", endpoint: {url}" if url else ""
+    return f"backend: {model.provider}, model: {model.model}{where}"
 
 
 def resolve_llm(
@@ -43,6 +104,8 @@ def summary_line(record: EpisodeRecord, path: Path | None) -> dict[str, object]:
     """The one-line JSON summary of an episode."""
     return {
         "task": record.task_id,
+        "task_source": record.task_source,
+        "instruction": record.instruction,
         "llm": record.llm,
         "scripted_reference": record.scripted_reference,
         "success_ground_truth": record.success_ground_truth,
@@ -59,7 +122,7 @@ def summary_line(record: EpisodeRecord, path: Path | None) -> dict[str, object]:
 
 def run_command(
     *,
-    task: str,
+    task: str | None,
     llm: str | None,
     base_url: str | None,
     record_dir: Path,
@@ -72,11 +135,16 @@ def run_command(
     video: bool,
     json_out: bool,
     quiet: bool,
+    instruction: str | None = None,
+    scene: str | None = None,
+    scene_from: str | None = None,
+    detector: str = "sim",
+    weights: Path | None = None,
 ) -> int:
     """Run one episode as `trajgen run` does; returns the exit code (0 = ran, not = succeeded)."""
     console = Console(stderr=json_out, highlight=False)
     try:
-        the_task = get_task(task)
+        the_task = resolve_task(task, instruction, scene, scene_from)
         config = EpisodeConfig(prompt_variant=variant, max_attempts=attempts, video=video)
         model = resolve_llm(
             llm, base_url=base_url, cache_dir=cache_dir, cache_mode=cache_mode, console=console
@@ -84,22 +152,34 @@ def run_command(
     except (KeyError, PromptError, LLMError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         raise typer.BadParameter(str(message)) from None
+    if model is None and the_task.reference is None:
+        raise typer.BadParameter(no_model_help(the_task.instruction), param_hint="--llm")
+    segmenter = choose_segmenter(detector, weights)
+    console.print(f"[dim]{backend_line(model)}[/dim]")
     if model is None:
         console.print(
             "[yellow]running the task's scripted reference policy: it is not a language "
             "model, and its results never count as one's[/yellow]"
         )
     observer = None if quiet or json_out else ConsoleObserver(console)
-    record = run_episode(
-        the_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
-        observer=observer,
-    )  # fmt: skip
+    try:
+        record = run_episode(
+            the_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
+            observer=observer, segmenter=segmenter,
+        )  # fmt: skip
+    except SceneError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--scene") from None
     path = record_dir / f"{episode_id(the_task.id, trial, seed)}.json"
     if json_out:
         typer.echo(json.dumps(summary_line(record, path)))
         return 0
     truth = record.attempts[-1].ground_truth
-    gt = "[green]success[/green]" if record.success_ground_truth else "[red]failure[/red]"
+    gt_words: dict[bool | None, str] = {
+        True: "[green]success[/green]",
+        False: "[red]failure[/red]",
+        None: "none (no success check: the model's verdict only)",
+    }
+    gt = gt_words[record.success_ground_truth]
     judged = {True: "success", False: "failure", None: "no verdict"}[record.success_model]
     console.rule("result")
     console.print(f"task: {the_task.instruction}  ({the_task.id}, trial {trial}, seed {seed})")

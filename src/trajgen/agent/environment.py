@@ -153,7 +153,9 @@ class SimEnvironment:
             return "No object was detected in this attempt, so there are no tracks."
         return format_tracks(track(frames, self._detections))
 
-    def judge(self) -> GroundTruth:
+    def judge(self) -> GroundTruth | None:
+        if self.task.check is None:
+            return None
         verdict = self.task.check(self.world.recording().trace, self.scene)
         return GroundTruth(
             success=verdict.success, reason=verdict.reason, measured=dict(verdict.measured)

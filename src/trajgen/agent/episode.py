@@ -13,10 +13,12 @@ from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.environment import SimEnvironment
 from trajgen.agent.loop import run_attempts
 from trajgen.agent.methods import Method, get_method
+from trajgen.agent.nomodel import NoModelError, no_model_help
 from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.record import EpisodeRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.llm import LLM, Message, ReferenceLLM
+from trajgen.perception import Segmenter
 from trajgen.prompts import RobotFacts
 from trajgen.robots import SimPanda
 from trajgen.tasks import Task, episode_rng, get_task
@@ -82,6 +84,8 @@ def reference_llm(task: Task, method: Method | None = None) -> ReferenceLLM:
     """The task's scripted reference policy for method (default: the paper's zero-shot
     prompt) behind the LLM interface. It is not a language model."""
     chosen = method or get_method("zero_shot")
+    if task.reference is None:
+        raise NoModelError(no_model_help(task.instruction))
     policy = chosen.reference(task)
     if policy is None:
         raise ValueError(
@@ -110,6 +114,7 @@ def run_episode(
     out_dir: Path | None = None,
     observer: EpisodeObserver | None = None,
     judge_llm: LLM | None = None,
+    segmenter: Segmenter | None = None,
 ) -> EpisodeRecord:
     """Run one episode of task with llm (default: the task's scripted reference policy).
 
@@ -117,7 +122,8 @@ def run_episode(
     scene for the same pair). out_dir: where the record (<id>.json) and the
     video (<id>.mp4) go; None keeps nothing on disk. judge_llm: who judges
     success from the tracks (default: llm; for the scripted reference, a
-    scripted judge that always reports completion).
+    scripted judge that always reports completion). segmenter: what
+    detect_object segments with (default: the simulated camera's segmentation).
     """
     t0 = time.perf_counter()
     task = get_task(task) if isinstance(task, str) else task
@@ -128,7 +134,7 @@ def run_episode(
     judge_model = judge_llm or (ReferenceLLM(_reference_judge) if scripted_judge else model)
     variant = config.variant()
     scene = task.build_scene(episode_rng(task.id, trial, seed))
-    env = SimEnvironment(task, scene, config)
+    env = SimEnvironment(task, scene, config, segmenter=segmenter)
     t_built = time.perf_counter()
     runner = SandboxRunner(
         method.api(env, variant), trajectory_handler=env.api()["execute_trajectory"]
@@ -159,6 +165,7 @@ def run_episode(
     wall = time.perf_counter() - t0
     record = EpisodeRecord(
         task_id=task.id,
+        task_source=task.source,
         instruction=task.instruction,
         trial=trial,
         seed=seed,

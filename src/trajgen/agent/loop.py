@@ -13,6 +13,7 @@ attempt and never shown to the model.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal, Protocol
 
@@ -155,13 +156,20 @@ def run_attempts(
     config: EpisodeConfig,
     observer: EpisodeObserver | None = None,
     sampling_seed: int | None = None,
+    context: Sequence[MessageRecord] = (),
+    should_stop: Callable[[], bool] | None = None,
 ) -> EpisodeOutcome:
     """Run attempts until the model judges success, attempts run out, or a budget ends it.
 
     judge_llm: who answers the success-detection prompt (default: llm).
     sampling_seed: sent with every request (where the API takes one) and part of
     the response-cache key, so each trial of an experiment has its own replies.
+    context: the earlier conversation of a session (beginning with its system
+    prompt); when given, each attempt continues it instead of starting from the
+    system prompt. should_stop: polled before each model call and after each
+    reply's code; True ends the episode as "stopped" (the user interrupted it).
     """
+    stop = should_stop or (lambda: False)
     obs = observer or SilentObserver()
     budget = _Budget(config, sampling_seed)
     attempts: list[AttemptRecord] = []
@@ -172,8 +180,9 @@ def run_attempts(
         if index:
             runner.restart()
         obs.attempt_started(index, instruction, summary)
+        head = list(context) or [MessageRecord(role="system", content=prompts.system())]
         messages = [
-            MessageRecord(role="system", content=prompts.system()),
+            *head,
             MessageRecord(role="user", content=prompts.instruction(instruction, summary)),
         ]
         turns: list[TurnRecord] = []
@@ -181,7 +190,7 @@ def run_attempts(
         judgement: ModelJudgement | None = None
         attempt_end: EndReason | None = None
         while attempt_end is None:
-            attempt_end = budget.exhausted(len(turns))
+            attempt_end = "stopped" if stop() else budget.exhausted(len(turns))
             if attempt_end is not None:
                 break
             try:
@@ -193,6 +202,15 @@ def run_attempts(
             budget.turns += 1
             messages.append(MessageRecord(role="assistant", content=reply))
             obs.reply(reply, len(turns))
+            if stop():
+                turns.append(
+                    TurnRecord(
+                        index=len(turns), reply=reply, tokens=tokens, llm_latency_s=latency,
+                        from_cache=cached, blocks=[], feedback=None,
+                    )
+                )  # fmt: skip
+                attempt_end = "stopped"
+                break
             blocks = _run_parts(reply, runner, config, env, obs)
             error = next((b.error for b in blocks if b.error is not None), None)
             if error is not None:
@@ -219,6 +237,8 @@ def run_attempts(
             if failures > config.max_corrections and attempt_end is None:
                 attempt_end = "non_executable"
                 feedback = None
+            if stop() and attempt_end is None:
+                attempt_end, feedback = "stopped", None
             turns.append(
                 TurnRecord(
                     index=len(turns),
@@ -232,8 +252,11 @@ def run_attempts(
             )
             if feedback is not None:
                 messages.append(MessageRecord(role="user", content=feedback))
-        verdict: GroundTruth = env.judge()
-        obs.ground_truth(verdict)
+        verdict: GroundTruth | None = env.judge()
+        if verdict is None:
+            obs.note("no success check for this instruction: the model's verdict only")
+        else:
+            obs.ground_truth(verdict)
         tracks = env.tracks() if env.detected() else None
         replan = attempt_end == "model_judged_failure" and index + 1 < config.max_attempts
         if replan and budget.exhausted(0) is None:

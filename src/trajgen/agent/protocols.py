@@ -42,8 +42,9 @@ class Environment(Protocol):
         """The tracked boxes of every detected object over the attempt, as printed for the model."""
         ...
 
-    def judge(self) -> GroundTruth:
-        """The task's success check over the attempt's ground-truth trace."""
+    def judge(self) -> GroundTruth | None:
+        """The task's success check over the attempt's ground-truth trace; None when the
+        task has none (a free-form instruction: the model's verdict only)."""
         ...
 
     def sim_time(self) -> float:

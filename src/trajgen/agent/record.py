@@ -35,6 +35,7 @@ EndReason = Literal[
     "budget_tokens",
     "budget_wall_time",
     "llm_error",
+    "stopped",
 ]
 
 
@@ -137,10 +138,14 @@ class AttemptRecord(_Frozen):
 
 
 class EpisodeRecord(_Frozen):
-    """A whole episode. success_model is None when the model never judged."""
+    """A whole episode. success_model is None when the model never judged;
+    success_ground_truth is None when the task has no success check (a free-form
+    instruction). task_source: where the task came from ("trajgen", a module or a
+    file of the user's, or the free-form instruction's scene)."""
 
     schema_version: int = SCHEMA_VERSION
     task_id: str
+    task_source: str | None = None
     instruction: str
     trial: int
     seed: int

@@ -17,6 +17,7 @@ from trajgen.bench.progress import RichProgress, print_summary
 from trajgen.bench.runner import RunSettings
 from trajgen.bench.sweep import run_experiment
 from trajgen.llm import LLMError
+from trajgen.perception.detectors import DetectorSetupError, make_segmenter
 from trajgen.prompts import PromptError, get_variant
 
 __all__ = ["bench_command", "make_experiment"]
@@ -67,7 +68,7 @@ def make_experiment(
 def _presets_table() -> Table:
     table = Table(title="bench presets (the paper's experiments)")
     for column in ("name", "experiment", "tasks", "paper"):
-        table.add_column(column, overflow="fold")
+        table.add_column(column)
     for p in BENCH_PRESETS.values():
         table.add_row(p.name, p.description, str(len(p.tasks)), p.paper)
     return table
@@ -94,6 +95,8 @@ def bench_command(
     base_url: str | None,
     list_presets: bool,
     json_out: bool,
+    detector: str = "sim",
+    weights: Path | None = None,
 ) -> int:
     """Run `trajgen bench`; the exit code (0 = ran, whatever the success rate)."""
     console = Console(stderr=json_out, highlight=False)
@@ -117,7 +120,15 @@ def bench_command(
             "[yellow]the scripted reference policy is not a language model; its rows are "
             "marked and never count as a model's[/yellow]"
         )
-    settings = RunSettings(cache_dir=cache, cache_mode=cache_mode, base_url=base_url)
+    if detector != "sim":
+        try:
+            make_segmenter(detector, weights)
+        except (DetectorSetupError, ImportError, FileNotFoundError) as exc:
+            raise typer.BadParameter(str(exc), param_hint="--detector") from None
+    settings = RunSettings(
+        cache_dir=cache, cache_mode=cache_mode, base_url=base_url, detector=detector,
+        weights=weights,
+    )  # fmt: skip
     try:
         summary = run_experiment(
             exp, db, workers=workers, executor=executor, settings=settings,

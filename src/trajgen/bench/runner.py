@@ -25,6 +25,7 @@ from trajgen.bench.costs import estimate_cost
 from trajgen.bench.experiment import EpisodeSpec
 from trajgen.bench.failures import classify_failure
 from trajgen.bench.rows import EpisodeRow
+from trajgen.perception.detectors import make_segmenter
 from trajgen.tasks import TASKS, episode_rng
 
 __all__ = [
@@ -40,11 +41,15 @@ __all__ = [
 @dataclass(frozen=True)
 class RunSettings:
     """What every episode of a run shares. cache_dir: response cache directory (None = no
-    cache); cache_mode: "record", "replay" or "off". base_url: an OpenAI-compatible endpoint."""
+    cache); cache_mode: "record", "replay" or "off". base_url: an OpenAI-compatible endpoint.
+    detector, weights: the segmenter by name and its local weights directory
+    (trajgen.perception.detectors; "sim" = the simulated camera's segmentation)."""
 
     cache_dir: Path | None = None
     cache_mode: str = "record"
     base_url: str | None = None
+    detector: str = "sim"
+    weights: Path | None = None
 
 
 @dataclass(frozen=True)
@@ -124,11 +129,15 @@ def run_spec(spec: EpisodeSpec, settings: RunSettings | None = None) -> EpisodeR
             spec.variant.llm, base_url=settings.base_url, cache_dir=settings.cache_dir,
             cache_mode=settings.cache_mode,
         )  # fmt: skip
+        segmenter = None
+        if settings.detector != "sim":
+            segmenter = make_segmenter(settings.detector, settings.weights)
         with tempfile.TemporaryDirectory(prefix="trajgen-bench-") as tmp:
             out = Path(tmp) if spec.video else None
             record = run_episode(
-                spec.task_id, llm, trial=spec.trial, seed=spec.seed, config=config, out_dir=out
-            )
+                spec.task_id, llm, trial=spec.trial, seed=spec.seed, config=config, out_dir=out,
+                segmenter=segmenter,
+            )  # fmt: skip
             video = None
             if out is not None and record.video is not None:
                 video = (out / record.video).read_bytes()

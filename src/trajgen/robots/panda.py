@@ -286,6 +286,15 @@ class SimPanda:
             prev = width
         return self.gripper_state()
 
+    def hold(self) -> None:
+        """Stop following the current motion: the arm's target becomes the joints it has
+        now, so it stays where it is (the gripper keeps its command)."""
+        d = self.world.data
+        q = d.qpos[self.world.arm_qpos_adr].copy()
+        self._q_from = q
+        self._q_to = q.copy()
+        self._t0 = self._t1 = float(d.time)
+
     def open_gripper(self) -> GripperState:
         """Open the fingers fully (ramped over GRIPPER_RAMP)."""
         return self._gripper_to(self._rm.gripper_ctrl_open)

@@ -7,7 +7,7 @@ an episode comes from.
 
 from trajgen.tasks.base import MessageLike, ReferencePolicy, Task, Verdict
 from trajgen.tasks.reference import REFERENCE_LABEL
-from trajgen.tasks.registry import TASKS, get_task, tasks_with_tag
+from trajgen.tasks.registry import TASKS, add_tasks, get_task, load_external_tasks, tasks_with_tag
 from trajgen.tasks.seeding import episode_rng
 
 __all__ = [
@@ -17,7 +17,9 @@ __all__ = [
     "ReferencePolicy",
     "Task",
     "Verdict",
+    "add_tasks",
     "episode_rng",
     "get_task",
+    "load_external_tasks",
     "tasks_with_tag",
 ]

@@ -55,9 +55,12 @@ class Task:
     the model verbatim. tags: selection labels ("pick", "push", "place",
     "spatial-reasoning", ...). criterion: the paper's success criterion, one line.
     build_scene: the episode's generator -> the scene (positions and yaw drawn
-    per trial). check: (recorded trace, the scene it ran on) -> Verdict.
+    per trial). check: (recorded trace, the scene it ran on) -> Verdict, or None
+    for a free-form instruction (no ground truth: the model's verdict only).
     reference: the scripted reference policy (not a language model): the
-    conversation so far -> the next reply, written as a model would write it.
+    conversation so far -> the next reply, written as a model would write it; None
+    when there is none (a free-form instruction). source: where the task came
+    from ("trajgen" for the package's own, else the module or file that defined it).
     """
 
     id: str
@@ -65,8 +68,9 @@ class Task:
     tags: tuple[str, ...]
     criterion: str
     build_scene: Callable[[np.random.Generator], SceneSpec]
-    check: Callable[[Trace, SceneSpec], Verdict]
-    reference: ReferencePolicy
+    check: Callable[[Trace, SceneSpec], Verdict] | None
+    reference: ReferencePolicy | None
+    source: str = "trajgen"
 
     def __post_init__(self) -> None:
         if not self.id.isidentifier() or self.id.lower() != self.id:

@@ -4,7 +4,8 @@ Each function applies one of the appendix's criteria literally to a named
 object of the scene and returns a Verdict whose `measured` holds the numbers
 it used: lifted at least 10 cm off the table; placed within 5 cm of another
 object; pushed (in contact with the table throughout); lying on its side;
-inside a container; moved at least 10 cm along a direction.
+inside a container; moved at least 10 cm along a direction; resting on top of
+another object.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ __all__ = [
     "moved_along",
     "near",
     "null_if_empty",
+    "on_top_of",
     "spec_of",
 ]
 
@@ -176,3 +178,30 @@ def moved_along(
     if along >= required:
         return Verdict(True, f"{what} moved {along:.3f} m (>= {required} m)", m)
     return Verdict(False, f"{what} moved only {along:.3f} m (< {required} m)", m)
+
+
+def on_top_of(trace: Trace, scene: SceneSpec, item: str, base: str, what: str) -> Verdict:
+    """`item` rests on top of `base` at the end: released, touching `base` (within
+    1 mm), not touching the table, and its centre within `base`'s footprint radius of
+    `base`'s centre."""
+    if (v := null_if_empty(trace)) is not None:
+        return v
+    i, j = trace.index(item), trace.index(base)
+    radius = kind_info(*spec_of(scene, base)).footprint_radius
+    offset = checks.horizontal_offset(trace, i, j)
+    m = {
+        "offset_m": offset,
+        "footprint_radius_m": radius,
+        "lowest_z_m": float(trace.lowest_z[-1, i]),
+    }
+    if not checks.released_at_end(trace, i):
+        return Verdict(False, f"{what} is still held by the gripper at the end", m)
+    if not bool(trace.touching[-1, i, j] or trace.touching[-1, j, i]):
+        return Verdict(False, f"{what} does not touch the {base} at the end", m)
+    if bool(trace.touching_table[-1, i]):
+        return Verdict(False, f"{what} touches the table, so it is not on top of the {base}", m)
+    if offset > radius:
+        return Verdict(
+            False, f"{what} hangs off the {base} ({offset:.3f} m from its centre > {radius:.3f})", m
+        )
+    return Verdict(True, f"{what} rests on the {base} ({offset:.3f} m from its centre)", m)

@@ -82,10 +82,19 @@ def pick_up(
     yaw: float | None = None,
 ) -> Script:
     """Open, come above `det`, descend, close across its width (or at `yaw`), lift to
-    `lift_to` m (default: LIFT_BY_M above the grasp height) and, with hold, keep it up 0.5 s."""
+    `lift_to` m (default: LIFT_BY_M above the grasp height) and, with hold, keep it up 0.5 s.
+
+    Without yaw, an object wider than MAX_OPENING_M raises ValueError (it is not
+    silently grasped along its length)."""
     if yaw is None:
-        side = det.yaw_width if det.width <= MAX_OPENING_M else det.yaw_length
-        yaw = easy_yaw(side, det.x, det.y)
+        if det.width > MAX_OPENING_M:
+            raise ValueError(
+                f"{what} is {det.width:.3f} m wide, more than the {MAX_OPENING_M} m the "
+                f"gripper grasps across; pick_up will not grasp it along its "
+                f"{det.length:.3f} m length by itself: pass yaw= for a grasp you chose "
+                "(e.g. across a narrower part)"
+            )
+        yaw = easy_yaw(det.yaw_width, det.x, det.y)
     z = grasp_height(det)
     lift_to = z + LIFT_BY_M if lift_to is None else lift_to
     s.move(

@@ -1,6 +1,15 @@
-"""The one registry of benchmark tasks, in the paper's order."""
+"""The one registry of benchmark tasks, in the paper's order, then tasks from outside.
+
+Tasks of the user's own (trajgen.tasks.external) join the same registry through
+add_tasks: `--tasks-from` files, TRAJGEN_TASKS_FROM and the `trajgen.tasks`
+entry points, which get_task loads the first time it meets an id it lacks.
+"""
 
 from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from pathlib import Path
 
 from trajgen.tasks.articulated import (
     hang_towel_on_rack,
@@ -40,7 +49,7 @@ from trajgen.tasks.rigid import (
     take_apple_out_of_bowl,
 )
 
-__all__ = ["TASKS", "get_task", "tasks_with_tag"]
+__all__ = ["TASKS", "add_tasks", "get_task", "load_external_tasks", "tasks_with_tag"]
 
 TASKS: dict[str, Task] = {
     t.id: t
@@ -79,8 +88,53 @@ TASKS: dict[str, Task] = {
 }
 
 
+def add_tasks(tasks: Iterable[Task]) -> list[Task]:
+    """Register tasks from outside the package; ValueError if an id is taken by another."""
+    added = list(tasks)
+    for t in added:
+        old = TASKS.get(t.id)
+        if old is not None and old.source != t.source:
+            raise ValueError(
+                f"task id {t.id!r} from {t.source} is already taken by the one from {old.source}"
+            )
+    for t in added:
+        TASKS[t.id] = t
+    return added
+
+
+_entry_points_loaded: list[bool] = []
+
+
+def load_external_tasks(files: Iterable[Path] = ()) -> list[Task]:
+    """Register the tasks of files, of TRAJGEN_TASKS_FROM and (once) of the entry points,
+    and put files in TRAJGEN_TASKS_FROM so worker processes load them too."""
+    from trajgen.tasks.external import (
+        TASKS_FROM_ENV,
+        entry_point_tasks,
+        env_task_files,
+        tasks_from_file,
+    )
+
+    paths = [Path(f).expanduser().resolve() for f in files]
+    known = env_task_files()
+    added: list[Task] = []
+    for path in [*known, *(p for p in paths if p not in known)]:
+        added += add_tasks(tasks_from_file(path))
+    if paths:
+        os.environ[TASKS_FROM_ENV] = os.pathsep.join(
+            str(p) for p in [*known, *(p for p in paths if p not in known)]
+        )
+    if not _entry_points_loaded:
+        _entry_points_loaded.append(True)
+        added += add_tasks(entry_point_tasks())
+    return added
+
+
 def get_task(task_id: str) -> Task:
-    """The task with this id; KeyError naming the valid ids."""
+    """The task with this id (loading tasks from outside the package when it is not a
+    built-in one); KeyError naming the valid ids."""
+    if task_id not in TASKS:
+        load_external_tasks()
     try:
         return TASKS[task_id]
     except KeyError:

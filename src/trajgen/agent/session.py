@@ -1,0 +1,435 @@
+"""Several commands in one scene: each starts where the last one left the world.
+
+A Session builds one world (a task's scene or a scene text) and runs each typed
+command as an episode of the same loop as `trajgen run` (detect, plan, execute,
+judge, re-plan), without resetting between commands. A re-plan resets the world
+to the state the command began in, not to the scene's first state.
+
+By default the commands form one conversation, as in the paper's own program: a
+command goes to the model as the next user message after the previous command's
+messages, stating the arm's current pose and how the previous command ended;
+the model code's namespace persists too. fresh_context starts every command
+from the main prompt instead (and a fresh namespace).
+
+The conversation is kept within max_context_tokens (estimated as characters / 4,
+the common rule of thumb for English and code): when the whole history would
+exceed it, the oldest commands' turns are replaced by a two-message digest (the
+command, and what ran and how it ended) until it fits; the system prompt and the
+newest command are always kept whole.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict
+
+from trajgen.agent.config import EpisodeConfig
+from trajgen.agent.environment import SimEnvironment
+from trajgen.agent.episode import REFERENCE_JUDGE_REPLY, provenance, reference_llm, robot_facts
+from trajgen.agent.loop import LoopPrompts, run_attempts
+from trajgen.agent.methods import get_method
+from trajgen.agent.nomodel import NoModelError, no_model_help
+from trajgen.agent.observer import EpisodeObserver
+from trajgen.agent.record import EpisodeRecord, MessageRecord
+from trajgen.agent.runner import SandboxJudge, SandboxRunner
+from trajgen.llm import LLM, Message, ReferenceLLM
+from trajgen.perception import Segmenter
+from trajgen.robots import Pose
+from trajgen.sim import SceneSpec, World
+from trajgen.tasks import TASKS, Task, episode_rng
+
+__all__ = [
+    "CHARS_PER_TOKEN",
+    "CommandEntry",
+    "MotionStoppedError",
+    "NoModelError",
+    "Session",
+    "SessionRecord",
+    "estimate_tokens",
+    "load_session",
+    "no_model_help",
+]
+
+CHARS_PER_TOKEN = 4
+"""Characters per token assumed when estimating a conversation's size."""
+DEFAULT_CONTEXT_TOKENS = 60_000
+"""Estimated tokens a session's conversation is kept under (models of 2024 take 128k)."""
+
+
+def estimate_tokens(messages: list[MessageRecord]) -> int:
+    """Estimated tokens of messages (characters / CHARS_PER_TOKEN, rounded up)."""
+    return sum(-(-len(m.content) // CHARS_PER_TOKEN) + 4 for m in messages)
+
+
+class MotionStoppedError(RuntimeError):
+    """Raised inside a motion the user stopped; the model's code sees it as an error."""
+
+
+class CommandEntry(BaseModel):
+    """One command of a session and its episode record. video: file name, or None."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    index: int
+    instruction: str
+    record: EpisodeRecord
+
+
+class SessionRecord(BaseModel):
+    """Every command of a session, in order, in one JSON file.
+
+    kind: always "session" (tells it apart from an episode record). scene: the
+    objects as placed (name, kind, x, y, yaw, colour, ...). scene_source: the
+    task whose scene it is, or the scene text. fresh_context: whether each
+    command started from the main prompt. resets: command indices before which
+    the scene was reset (/reset).
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    kind: Literal["session"] = "session"
+    scene_source: str
+    scene: list[dict[str, Any]]
+    llm: str
+    fresh_context: bool
+    max_context_tokens: int
+    commands: list[CommandEntry]
+    resets: list[int]
+    git_commit: str | None
+    git_dirty: bool | None
+
+    def save(self, path: Path) -> Path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        tmp.write_text(self.model_dump_json(indent=1))
+        tmp.replace(path)
+        return path
+
+
+def load_session(path: Path) -> SessionRecord:
+    """Read a session record written by Session.save."""
+    return SessionRecord.model_validate_json(path.read_text())
+
+
+@dataclass(frozen=True)
+class _Turns:
+    """One command's share of the conversation: its full messages and a short digest."""
+
+    full: list[MessageRecord]
+    digest: list[MessageRecord]
+
+
+class _CommandPrompts:
+    """The method's prompts, with the session's state said before the instruction."""
+
+    def __init__(self, inner: LoopPrompts, preamble: str) -> None:
+        self._inner = inner
+        self._preamble = preamble
+
+    def system(self) -> str:
+        return self._inner.system()
+
+    def instruction(self, instruction: str, summary: str | None) -> str:
+        text = self._inner.instruction(instruction, summary)
+        return f"{self._preamble}\n\n{text}" if self._preamble else text
+
+    def feedback(self, output: str, error: str | None, tries_left: int) -> str:
+        return self._inner.feedback(output, error, tries_left)
+
+    def no_code(self) -> str:
+        return self._inner.no_code()
+
+    def detection(self, instruction: str, tracks: str) -> list[MessageRecord]:
+        return self._inner.detection(instruction, tracks)
+
+    def summary_request(self, tracks: str | None) -> str:
+        return self._inner.summary_request(tracks)
+
+
+def _reference_judge(messages: Sequence[Message]) -> str:
+    return REFERENCE_JUDGE_REPLY
+
+
+_VERDICT_WORDS = {True: "success", False: "failure", None: "no verdict"}
+
+
+class Session:
+    """One scene, many commands. scene_task: the task whose scene is built (a benchmark
+    task, or a free-form one from trajgen.tasks.freeform); llm: the model (None = the
+    scripted reference, which answers benchmark instructions only).
+
+    trial, seed: choose the scene as in `trajgen run`. out_dir: where each command's
+    record and video go (None keeps nothing on disk). max_context_tokens: see the
+    module docstring.
+    """
+
+    def __init__(
+        self,
+        scene_task: Task,
+        llm: LLM | None = None,
+        *,
+        trial: int = 0,
+        seed: int = 0,
+        config: EpisodeConfig | None = None,
+        out_dir: Path | None = None,
+        observer: EpisodeObserver | None = None,
+        fresh_context: bool = False,
+        max_context_tokens: int = DEFAULT_CONTEXT_TOKENS,
+        segmenter: Segmenter | None = None,
+        scene_source: str | None = None,
+    ) -> None:
+        self.task = scene_task
+        self.llm = llm
+        self.trial, self.seed = trial, seed
+        config = config or EpisodeConfig()
+        if out_dir is None and config.video:
+            config = config.model_copy(update={"video": False})
+        self.config = config
+        self.out_dir = out_dir
+        self.id = f"session-{scene_task.id}-{time.strftime('%Y%m%d-%H%M%S')}"
+        self.observer = observer
+        self.fresh_context = fresh_context
+        self.max_context_tokens = max_context_tokens
+        self.scene_source = scene_source or scene_task.id
+        self.scene: SceneSpec = scene_task.build_scene(episode_rng(scene_task.id, trial, seed))
+        self._method = get_method(self.config.method)
+        self._variant = self.config.variant()
+        self.env = SimEnvironment(scene_task, self.scene, self.config, segmenter=segmenter)
+        self.runner = SandboxRunner(
+            self._method.api(self.env, self._variant),
+            trajectory_handler=self.env.api()["execute_trajectory"],
+        )
+        self.judge = SandboxJudge()
+        self._prompts = self._method.prompts(self._variant, robot_facts(self.env.robot))
+        self._history: list[_Turns] = []
+        self._previous: EpisodeRecord | None = None
+        self.commands: list[CommandEntry] = []
+        self.resets: list[int] = []
+        self.last_video: Path | None = None
+        self._stop = False
+        self._stopped_motion = False
+        self.env.world.add_step_callback(self._stop_check)
+
+    # --- stopping (safe to call from a signal handler) ---------------------------------
+    def request_stop(self) -> None:
+        """Stop the current motion as soon as the next physics step begins, and end the
+        command after the model's code returns (no further model call)."""
+        self._stop = True
+
+    def _stop_check(self, world: World) -> None:
+        if self._stop:
+            self._stopped_motion = True
+            self.env.robot.hold()
+            raise MotionStoppedError("the user stopped the motion; the arm holds where it is")
+
+    @property
+    def stopped(self) -> bool:
+        """Whether the last command's motion was stopped by request_stop."""
+        return self._stopped_motion
+
+    # --- state --------------------------------------------------------------------------
+    @property
+    def pose(self) -> Pose:
+        """The arm's controlled point now ([x, y, z] m, yaw rad)."""
+        return self.env.robot.ee_pose()
+
+    def _state_text(self) -> str:
+        p = self.pose
+        grip = self.env.robot.gripper_state()
+        hand = "closed" if grip.closed else "open"
+        held = " and holding something" if grip.holding else ""
+        pose = f"[{p.x:.3f}, {p.y:.3f}, {p.z:.3f}, {p.yaw:.3f}]"
+        text = (
+            f"The scene was not reset after the previous command. The gripper is now at "
+            f"{pose} (x, y, z in m, yaw in rad), {hand}{held}."
+        )
+        prev = self._previous
+        if prev is not None:
+            judged = _VERDICT_WORDS[prev.success_model]
+            ended = prev.end_reason.replace("_", " ")
+            text = (
+                f"The previous command ({prev.instruction!r}) ended: {ended} (your verdict: "
+                f"{judged}). {text}"
+            )
+        return text
+
+    def context(self) -> list[MessageRecord]:
+        """The conversation the next command continues (empty with fresh_context): the
+        system prompt, then each earlier command whole or as its digest, within
+        max_context_tokens."""
+        if self.fresh_context or not self._history:
+            return []
+        system = MessageRecord(role="system", content=self._prompts.system())
+        parts = [h.full for h in self._history]
+        i = 0
+        while estimate_tokens([system, *(m for p in parts for m in p)]) > self.max_context_tokens:
+            if i >= len(parts) - 1:
+                break
+            parts[i] = self._history[i].digest
+            i += 1
+        return [system, *(m for p in parts for m in p)]
+
+    def reset(self) -> None:
+        """Put the scene back as it was first built and forget the conversation."""
+        self.env.world.reset()
+        self.env.robot.hold()
+        self.env.world.mark_initial_state()
+        self.runner.restart()
+        self._history = []
+        self._previous = None
+        self.resets.append(len(self.commands))
+
+    # --- one command ----------------------------------------------------------------------
+    def _command_task(self, instruction: str) -> Task:
+        """The task whose success check applies: the scene's own task for its instruction,
+        else none (the model's verdict only)."""
+        if instruction == self.task.instruction:
+            return self.task
+        from trajgen.tasks.freeform import freeform_task
+
+        return freeform_task(instruction, self.task)
+
+    def _model(self, instruction: str) -> tuple[LLM, LLM]:
+        if self.llm is not None:
+            return self.llm, self.llm
+        bench = next((t for t in TASKS.values() if t.instruction == instruction), None)
+        if bench is None or bench.reference is None:
+            raise NoModelError(no_model_help(instruction))
+        return reference_llm(bench, self._method), ReferenceLLM(_reference_judge)
+
+    def run(self, instruction: str) -> EpisodeRecord:
+        """Run one command from the state the last one left; returns its episode record.
+
+        Raises ValueError for an empty instruction and NoModelError when the scripted
+        reference cannot answer it.
+        """
+        text = " ".join(instruction.split())
+        if not text:
+            raise ValueError("the instruction is empty: type what the robot should do")
+        model, judge_model = self._model(text)
+        t0 = time.perf_counter()
+        task = self._command_task(text)
+        self.env.task = task
+        self.env.world.mark_initial_state()
+        self._stop = self._stopped_motion = False
+        context = self.context()
+        if self.fresh_context:
+            self.runner.restart()
+        preamble = self._state_text() if self.commands or self.resets else ""
+        index = len(self.commands)
+        outcome = run_attempts(
+            instruction=text,
+            llm=model,
+            judge_llm=judge_model,
+            env=self.env,
+            runner=self.runner,
+            prompts=_CommandPrompts(self._prompts, preamble),
+            judge=self.judge,
+            config=self.config,
+            observer=self.observer,
+            sampling_seed=self.seed * 1_000_003 + self.trial + 7919 * index,
+            context=context,
+            should_stop=lambda: self._stop,
+        )
+        ident = f"{self.id}-c{index:02d}"
+        video = None
+        if self.out_dir is not None:
+            video = self.env.write_video(self.out_dir / f"{ident}.mp4")
+        self.last_video = video
+        record = self._record(text, task, model, outcome, video, time.perf_counter() - t0)
+        if self.out_dir is not None:
+            record.save(self.out_dir / f"{ident}.json")
+        last = outcome.attempts[-1]
+        own = last.messages[len(context) or 1 :]
+        digest = [
+            own[0],
+            MessageRecord(
+                role="assistant",
+                content=(
+                    f"(earlier turns left out to fit the context window) I answered in "
+                    f"{len(last.turns)} replies; the command ended: "
+                    f"{outcome.end_reason.replace('_', ' ')}."
+                ),
+            ),
+        ]
+        self._history.append(_Turns(own, digest))
+        self._previous = record
+        self.commands.append(CommandEntry(index=index, instruction=text, record=record))
+        return record
+
+    def _record(
+        self,
+        text: str,
+        task: Task,
+        model: LLM,
+        outcome: Any,
+        video: Path | None,
+        wall: float,
+    ) -> EpisodeRecord:
+        last = outcome.attempts[-1]
+        judged = last.judgement
+        prov = provenance()
+        return EpisodeRecord(
+            task_id=task.id,
+            task_source=task.source,
+            instruction=text,
+            trial=self.trial,
+            seed=self.seed,
+            llm=f"{model.provider}:{model.model}",
+            scripted_reference=not model.is_llm,
+            config=self.config.model_dump(),
+            attempts=outcome.attempts,
+            success_ground_truth=None if last.ground_truth is None else last.ground_truth.success,
+            success_model=None
+            if judged is None or judged.verdict == "unclear"
+            else judged.verdict == "completed",
+            end_reason=outcome.end_reason,
+            turns=outcome.turns,
+            tokens=outcome.tokens,
+            wall_s=wall,
+            timings={
+                "llm_s": outcome.llm_s,
+                "sim_s": sum(a.sim_time_s for a in outcome.attempts),
+                "wall_s": wall,
+            },
+            video=None if video is None else video.name,
+            git_commit=prov.commit,
+            git_dirty=prov.dirty,
+        )
+
+    # --- the whole session --------------------------------------------------------------
+    def record(self) -> SessionRecord:
+        """Every command so far, as one record."""
+        prov = provenance()
+        llm = "reference" if self.llm is None else f"{self.llm.provider}:{self.llm.model}"
+        return SessionRecord(
+            scene_source=self.scene_source,
+            scene=[vars(o) for o in self.scene.objects],
+            llm=llm,
+            fresh_context=self.fresh_context,
+            max_context_tokens=self.max_context_tokens,
+            commands=list(self.commands),
+            resets=list(self.resets),
+            git_commit=prov.commit,
+            git_dirty=prov.dirty,
+        )
+
+    def save(self, path: Path) -> Path:
+        """Write the session record (every command and its episode record) to path."""
+        return self.record().save(path)
+
+    def close(self) -> None:
+        self.runner.close()
+        self.judge.close()
+        self.env.close()
+
+    def __enter__(self) -> Session:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,283 @@
+"""`trajgen chat`: type commands for the robot, one after another, in one scene.
+
+Each line is a command the model carries out as in `trajgen run` (detect, plan,
+execute, judge, re-plan) from the state the previous one left; lines starting
+with "/" are the session's own commands (/help lists them). Ctrl-C during a
+command stops the motion (the arm holds where it is) and returns to the prompt;
+a second Ctrl-C exits. Input history is kept with readline. On exit the session
+record (every command and its episode record) is written to the record directory.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import sys
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from types import FrameType
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from trajgen.agent import ConsoleObserver, EpisodeConfig
+from trajgen.agent.nomodel import NoModelError
+from trajgen.agent.session import Session, estimate_tokens, load_session
+from trajgen.commands import backend_line, choose_segmenter, resolve_llm
+from trajgen.llm import LLMError
+from trajgen.prompts import PromptError
+from trajgen.tasks import Task, get_task
+from trajgen.tasks.scenes import SceneError
+
+__all__ = ["SLASH_COMMANDS", "chat_command", "report_session"]
+
+EXIT_INTERRUPTED = 130
+HISTORY_FILE = Path.home() / ".trajgen_history"
+"""Where readline keeps the typed lines between sessions."""
+
+SLASH_COMMANDS = {
+    "/help": "list these commands",
+    "/reset": "put the scene back as it was first built and forget the conversation",
+    "/scene": "the objects: where they were placed and where they are now",
+    "/prompt": "the conversation the next command continues (sizes, and the system prompt)",
+    "/video": "where the last command's video is",
+    "/save": "write the session record now (/save PATH to choose the file)",
+    "/quit": "write the session record and leave (also Ctrl-D)",
+}
+
+
+def _readline(history: Path) -> Callable[[], None]:
+    """Turn on readline history for input(); returns what saves it."""
+    try:
+        import readline
+    except ImportError:  # not on every platform
+        return lambda: None
+    with contextlib.suppress(OSError):
+        readline.read_history_file(history)
+    readline.set_history_length(1000)
+
+    def save() -> None:
+        with contextlib.suppress(OSError):
+            readline.write_history_file(history)
+
+    return save
+
+
+@contextlib.contextmanager
+def _interruptible(session: Session, console: Console) -> Iterator[None]:
+    """While a command runs: the first Ctrl-C stops its motion, a second one exits."""
+    presses = 0
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        nonlocal presses
+        presses += 1
+        if presses > 1:
+            raise KeyboardInterrupt
+        session.request_stop()
+        sys.stderr.write("\nstopping the motion (Ctrl-C again to leave) ...\n")
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _scene_table(session: Session) -> Table:
+    table = Table(title="scene (m, rad)")
+    for column in ("object", "kind", "colour", "placed at", "now at"):
+        table.add_column(column)
+    for o in session.scene.objects:
+        x, y, z = (float(v) for v in session.env.world.object_pose(o.name).pos)
+        table.add_row(
+            o.name, o.kind, o.colour or "(default)", f"({o.x:.3f}, {o.y:.3f})",
+            f"({x:.3f}, {y:.3f}, {z:.3f})",
+        )  # fmt: skip
+    return table
+
+
+def _show_prompt(session: Session, console: Console) -> None:
+    context = session.context()
+    if not context:
+        why = "--fresh-context is on" if session.fresh_context else "no command has run yet"
+        console.print(f"the next command starts from the main prompt ({why}):")
+        console.print(session._prompts.system())
+        return
+    console.print(
+        f"the next command continues {len(context)} messages, about "
+        f"{estimate_tokens(context)} tokens (kept under {session.max_context_tokens}):"
+    )
+    for m in context[1:]:
+        first = m.content.strip().splitlines()[0] if m.content.strip() else ""
+        console.print(f"  {m.role:9} {len(m.content):6} chars  {first[:60]}")
+
+
+def _result_line(session: Session) -> str:
+    rec = session.commands[-1].record
+    judged = {True: "success", False: "failure", None: "no verdict"}[rec.success_model]
+    truth = {True: "success", False: "failure", None: "none (no success check)"}[
+        rec.success_ground_truth
+    ]
+    who = "the scripted reference's verdict" if rec.scripted_reference else "the model's verdict"
+    return (
+        f"{who}: {judged}; ground truth: {truth}; ended: {rec.end_reason.replace('_', ' ')}; "
+        f"{len(rec.attempts)} attempt(s), {rec.turns} turns, {rec.tokens.total} tokens"
+    )
+
+
+def _slash(line: str, session: Session, console: Console, record_dir: Path) -> bool:
+    """Run a slash command; False when the session should end."""
+    word, _, rest = line.partition(" ")
+    if word == "/help":
+        for name, text in SLASH_COMMANDS.items():
+            console.print(f"  {name:8} {text}")
+        console.print("  anything else is a command for the robot; Ctrl-C stops a motion")
+    elif word == "/reset":
+        session.reset()
+        console.print("the scene is as first built; the conversation starts afresh")
+    elif word == "/scene":
+        console.print(_scene_table(session))
+        p = session.pose
+        console.print(f"gripper at [{p.x:.3f}, {p.y:.3f}, {p.z:.3f}, {p.yaw:.3f}]")
+    elif word == "/prompt":
+        _show_prompt(session, console)
+    elif word == "/video":
+        if session.last_video is None:
+            console.print("no video yet (or --no-video)")
+        else:
+            console.print(f"video: {session.last_video}")
+    elif word == "/save":
+        path = Path(rest.strip()) if rest.strip() else record_dir / f"{session.id}.json"
+        console.print(f"session record: {session.save(path)}")
+    elif word in ("/quit", "/exit"):
+        return False
+    else:
+        console.print(f"unknown command {word!r}; commands: {', '.join(SLASH_COMMANDS)}")
+    return True
+
+
+def _scene_task(task: str | None, scene: str | None) -> Task:
+    from trajgen.tasks.freeform import scene_task
+
+    if (task is None) == (scene is None):
+        raise typer.BadParameter(
+            'give exactly one of --task ID (its scene) or --scene "red apple, bowl, blue can"'
+        )
+    return get_task(task) if task is not None else scene_task(str(scene))
+
+
+def _command(session: Session, line: str, console: Console) -> None:
+    with _interruptible(session, console):
+        try:
+            session.run(line)
+        except NoModelError as exc:
+            console.print(f"[yellow]{exc}[/yellow]")
+            return
+    if session.stopped:
+        console.print("[yellow]stopped: the arm holds where it is[/yellow]")
+    console.print(_result_line(session))
+
+
+def chat_command(
+    *,
+    task: str | None,
+    scene: str | None,
+    llm: str | None,
+    base_url: str | None,
+    record_dir: Path,
+    trial: int,
+    seed: int,
+    variant: str,
+    attempts: int,
+    fresh_context: bool,
+    video: bool,
+    detector: str,
+    weights: Path | None,
+    history: Path = HISTORY_FILE,
+) -> int:
+    """Run the interactive session; returns the exit code."""
+    console = Console(highlight=False)
+    try:
+        scene_task = _scene_task(task, scene)
+        config = EpisodeConfig(prompt_variant=variant, max_attempts=attempts, video=video)
+        model = resolve_llm(llm, base_url=base_url, console=console)
+    except (KeyError, PromptError, LLMError, ValueError) as exc:
+        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        raise typer.BadParameter(str(message)) from None
+    segmenter = choose_segmenter(detector, weights)
+    console.print(f"[dim]{backend_line(model)}[/dim]")
+    if model is None:
+        console.print(
+            "[yellow]the scripted reference is not a language model: it answers the benchmark "
+            "instructions (`trajgen tasks`) only[/yellow]"
+        )
+    try:
+        session = Session(
+            scene_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
+            observer=ConsoleObserver(console), fresh_context=fresh_context,
+            segmenter=segmenter,
+        )  # fmt: skip
+    except SceneError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--scene") from None
+    save_history = _readline(history)
+    names = ", ".join(o.name for o in session.scene.objects)
+    console.print(f"scene: {names}. Type a command for the robot, or /help.")
+    code = 0
+    presses = 0
+    try:
+        while True:
+            try:
+                line = input("trajgen> ").strip()
+            except EOFError:
+                break
+            except KeyboardInterrupt:
+                presses += 1
+                if presses > 1:
+                    code = EXIT_INTERRUPTED
+                    break
+                console.print("\n(Ctrl-C again, or /quit, to leave)")
+                continue
+            presses = 0
+            if not line:
+                continue
+            if line.startswith("/"):
+                if not _slash(line, session, console, record_dir):
+                    break
+                continue
+            _command(session, line, console)
+    except KeyboardInterrupt:
+        code = EXIT_INTERRUPTED
+    finally:
+        save_history()
+        path = session.save(record_dir / f"{session.id}.json")
+        session.close()
+        console.print(f"\nsession record ({len(session.commands)} commands): {path}")
+    return code
+
+
+def report_session(path: Path) -> int:
+    """Print a session record: each command, how it ended, and its verdicts."""
+    console = Console(highlight=False)
+    try:
+        rec = load_session(path)
+    except (OSError, ValueError) as exc:
+        console.print(f"trajgen report: {path} is not a session record ({exc})")
+        return 2
+    console.print(
+        f"session on {rec.scene_source} with {rec.llm}: {len(rec.commands)} commands"
+        + (", one conversation" if not rec.fresh_context else ", each from the main prompt")
+    )
+    table = Table()
+    for column in ("#", "command", "model's verdict", "ground truth", "ended", "attempts"):
+        table.add_column(column)
+    words = {True: "success", False: "failure", None: "-"}
+    for c in rec.commands:
+        r = c.record
+        mark = " (after /reset)" if c.index in rec.resets else ""
+        table.add_row(
+            str(c.index + 1), c.instruction + mark, words[r.success_model],
+            words[r.success_ground_truth], r.end_reason.replace("_", " "), str(len(r.attempts)),
+        )  # fmt: skip
+    console.print(table)
+    return 0
