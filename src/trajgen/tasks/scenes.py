@@ -12,7 +12,6 @@ position must be within that reach too.
 from __future__ import annotations
 
 import difflib
-import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -34,8 +33,9 @@ __all__ = [
     "resolve_kind",
 ]
 
-FREE_AREA = Region(-0.45, 0.45, 0.0, REACH_MAX_M)
-"""Where objects without a position are drawn (m); only its part within reach is used."""
+FREE_AREA = Region(-0.45, 0.45, 0.25, REACH_MAX_M)
+"""Where objects without a position are drawn (m); only its part within reach is used
+(y >= 0.25 m keeps them clear of the arm's base and inside its workspace)."""
 FIXTURES = frozenset(
     {"capped_bottle", "toaster", "extension_plug", "tissue_dispenser", "lamp", "towel_rack"}
 )
@@ -133,19 +133,28 @@ def parse_scene(text: str) -> tuple[SceneItem, ...]:
                 f"a {item.kind} sits inside a fixture, not on the table; use "
                 f"--scene-from {INSIDE_FIXTURES[item.kind]} for a scene with one"
             )
-        if item.at is not None and not reachable(*item.at):
+        if item.at is not None and not (reachable(*item.at) and item.at[1] >= FREE_AREA.y_min):
             raise SceneError(
                 f"{item.kind}@{item.at[0]},{item.at[1]} is out of the arm's reach: a position "
-                f"must be {REACH_MIN_M}-{REACH_MAX_M} m from the base (0, 0) with y > 0"
+                f"must be {REACH_MIN_M}-{REACH_MAX_M} m from the base (0, 0) with y >= "
+                f"{FREE_AREA.y_min}"
             )
     return items
+
+
+def _free_area_m2(n: int = 200) -> float:
+    """m^2 of FREE_AREA within reach (counted on an n x n grid)."""
+    a = FREE_AREA
+    xs = np.linspace(a.x_min, a.x_max, n)
+    ys = np.linspace(a.y_min, a.y_max, n)
+    inside = sum(reachable(float(x), float(y)) for x in xs for y in ys)
+    return inside / n**2 * (a.x_max - a.x_min) * (a.y_max - a.y_min)
 
 
 def _area_text() -> str:
     return (
         f"the free area is the table within {REACH_MIN_M}-{REACH_MAX_M} m of the robot base "
-        f"(x in [{FREE_AREA.x_min}, {FREE_AREA.x_max}] m, y > 0), about "
-        f"{math.pi / 2 * (REACH_MAX_M**2 - REACH_MIN_M**2):.2f} m^2"
+        f"with y >= {FREE_AREA.y_min} m, about {_free_area_m2():.2f} m^2"
     )
 
 

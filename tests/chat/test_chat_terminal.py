@@ -1,0 +1,129 @@
+"""`trajgen chat` at a real (pseudo-)terminal, against a stand-in model endpoint.
+
+The chat runs as a separate program on a pty and talks to FakeLLMServer through the
+real openai SDK; the test types commands and Ctrl-C as a person would.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from fakes.llm_server import FakeLLMServer, RecordedRequest
+from fakes.terminal import Terminal
+
+FIRST = "pick up the apple"
+SECOND = "put the apple in the bowl"
+SLOW = "wave slowly"
+PROMPT = r"trajgen> "
+
+DETECT = "I look at the table first.\n```python\ndetect_object('apple')\n```"
+DONE = "Done.\n```python\ntask_completed()\n```"
+LONG_MOTION = (
+    "LONG-MOTION-STARTS: a slow wave from side to side.\n```python\n"
+    "import numpy as np\n"
+    "poses = []\n"
+    "for i in range(4000):\n"
+    "    poses.append([0.1 * np.sin(i / 100), 0.35, 0.4, 0.0])\n"
+    "execute_trajectory(poses)\n"
+    "task_completed()\n```"
+)
+
+
+def _reply(req: RecordedRequest) -> str:
+    """Answer like a model would: detection on a new command, then done; the judge's
+    prompt (it offers task_failed) is answered with task_completed()."""
+    last = str(req.messages[-1]["content"])
+    if "task_failed" in last:
+        return DONE
+    if SLOW in last:
+        return LONG_MOTION
+    if FIRST in last or SECOND in last:
+        return DETECT
+    return DONE
+
+
+def _chat(url: str, key: str, tmp: Path) -> Terminal:
+    env = {
+        **os.environ,
+        "OPENAI_API_KEY": key,
+        "HOME": str(tmp),
+        "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
+    }
+    env.pop("TRAJGEN_LLM", None)
+    argv = [
+        sys.executable, "-c", "from trajgen.cli import main; main()", "chat",
+        "--scene", "red apple, bowl", "--llm", "openai:test-model", "--base-url", url,
+        "--record", str(tmp / "runs"), "--no-video",
+    ]  # fmt: skip
+    return Terminal(argv, env=env)
+
+
+def _session_record(tmp: Path) -> dict[str, Any]:
+    records = [json.loads(p.read_text()) for p in (tmp / "runs").glob("session-*.json")]
+    [data] = [r for r in records if r.get("kind") == "session"]
+    return dict(data)
+
+
+def test_two_commands_in_a_row_the_second_continues_the_first(tmp_path: Path) -> None:
+    with (
+        FakeLLMServer(default=_reply) as srv,
+        _chat(srv.openai_base_url, srv.api_key or "", tmp_path) as t,
+    ):
+        t.expect(PROMPT, timeout=120)
+        t.send_line(FIRST)
+        t.expect(r"model's verdict: success; ground truth: none", timeout=120)
+        t.expect(PROMPT)
+        t.send_line(SECOND)
+        t.expect(r"model's verdict: success", timeout=120)
+        t.expect(PROMPT)
+        t.send_line("/quit")
+        assert t.wait() == 0
+        requests = list(srv.chat_requests)
+    second = next(r for r in requests if SECOND in str(r.messages[-1]["content"]))
+    history = [str(m["content"]) for m in second.messages]
+    # the same conversation: the first command, its detection and its output come before
+    assert any(FIRST in h for h in history[:-1])
+    assert DETECT in history
+    assert any(h.startswith("Your code ran") and "apple: position" in h for h in history)
+    # the new command states how the last one ended and where the arm is now
+    assert f"The previous command ('{FIRST}') ended: model judged success" in history[-1]
+    assert "The gripper is now at [" in history[-1]
+    record = _session_record(tmp_path)
+    assert [c["instruction"] for c in record["commands"]] == [FIRST, SECOND]
+    for c in record["commands"]:
+        assert c["record"]["success_ground_truth"] is None
+        assert c["record"]["success_model"] is True
+
+
+def test_ctrl_c_stops_the_motion_and_returns_to_the_prompt(tmp_path: Path) -> None:
+    with (
+        FakeLLMServer(default=_reply) as srv,
+        _chat(srv.openai_base_url, srv.api_key or "", tmp_path) as t,
+    ):
+        t.expect(PROMPT, timeout=120)
+        t.send_line(SLOW)
+        t.expect("LONG-MOTION-STARTS", timeout=120)
+        time.sleep(2.0)  # the block is running: its panel is printed only when it ends
+        t.send_interrupt()
+        t.expect("stopping the motion", timeout=30)
+        t.expect("stopped: the arm holds where it is", timeout=60)
+        t.expect(PROMPT)
+        t.send_line("/scene")
+        t.expect("gripper at", timeout=30)
+        t.send_interrupt()
+        t.expect(r"Ctrl-C again", timeout=30)
+        t.send_interrupt()
+        assert t.wait() == 130
+    record = _session_record(tmp_path)
+    [command] = record["commands"]
+    episode = command["record"]
+    assert episode["end_reason"] == "stopped"
+    [block] = episode["attempts"][-1]["turns"][-1]["blocks"]
+    assert "MotionStoppedError" in (block["error"] or "")
+    # the motion ended early: far less than the 4000 poses x 0.05 s it asked for
+    assert episode["timings"]["sim_s"] < 100.0
