@@ -158,6 +158,7 @@ def episode_html(
     )  # fmt: skip
     facts = _kv([
         ("instruction", record.instruction if record else None),
+        ("task from", record.task_source if record else None),
         ("experiment", row.experiment), ("variant", row.variant),
         ("model", REFERENCE_LABEL if row.scripted_reference else row.llm),
         ("method / prompt", f"{row.method} / {row.prompt_variant}"),
