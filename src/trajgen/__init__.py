@@ -6,7 +6,7 @@ model judges from tracked object motion whether it succeeded and re-plans if not
 
 The Python API (trajgen.api; imported on first use, so `import trajgen` stays light):
 run(task=... | instruction=..., scene=...) -> Episode, Session(...) for several
-commands in one scene, tasks(), kinds(), checks().
+commands in one scene, all_tasks(), kinds(), checks().
 """
 
 from __future__ import annotations
@@ -15,12 +15,12 @@ from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
-__all__ = ["Episode", "Session", "__version__", "checks", "kinds", "run", "tasks"]
+__all__ = ["Episode", "Session", "__version__", "all_tasks", "checks", "kinds", "run"]
 
 if TYPE_CHECKING:
-    from trajgen.api import Episode, Session, checks, kinds, run, tasks
+    from trajgen.api import Episode, Session, all_tasks, checks, kinds, run
 
-_API = frozenset({"Episode", "Session", "checks", "kinds", "run", "tasks"})
+_API = frozenset({"Episode", "Session", "all_tasks", "checks", "kinds", "run"})
 
 
 def __getattr__(name: str) -> Any:

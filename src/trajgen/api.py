@@ -33,7 +33,7 @@ from trajgen.perception.detectors import make_segmenter
 from trajgen.tasks import TASKS, Task, get_task, load_external_tasks
 from trajgen.tasks.catalogue import CheckInfo, KindSummary, check_infos, kind_summaries
 
-__all__ = ["Episode", "Session", "checks", "kinds", "run", "tasks"]
+__all__ = ["Episode", "Session", "all_tasks", "checks", "kinds", "run"]
 
 DEFAULT_OUT = Path("runs")
 """Where records and videos go unless out_dir is given."""
@@ -177,8 +177,10 @@ def run(
     return Episode(record, path, None if record.video is None else out_dir / record.video)
 
 
-def tasks(tag: str | None = None, *, tasks_from: Path | None = None) -> list[Task]:
-    """The registered tasks (with tag), after loading tasks_from and the entry points."""
+def all_tasks(tag: str | None = None, *, tasks_from: Path | None = None) -> list[Task]:
+    """The registered tasks (with tag), after loading tasks_from and the entry points.
+
+    (Not `trajgen.tasks`: that name is the package the tasks live in.)"""
     load_external_tasks([tasks_from] if tasks_from is not None else ())
     return [t for t in TASKS.values() if tag is None or tag in t.tags]
 
