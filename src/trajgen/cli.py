@@ -141,13 +141,21 @@ def tasks_command(
     from rich.console import Console
     from rich.table import Table
 
+    console = Console(highlight=False)
+    if console.width < 110:  # a table this narrow would break words: one block per task
+        console.print(f"{len(chosen)} tasks")
+        for t in chosen:
+            console.print(f"\n[bold]{t.id}[/bold]  ({', '.join(t.tags)})")
+            console.print(f"  {t.instruction}\n  success: {t.criterion}")
+        return
     table = Table(title=f"{len(chosen)} tasks", show_lines=False)
     table.add_column("id", no_wrap=True)
-    for column in ("instruction", "tags", "success criterion"):
-        table.add_column(column)
+    table.add_column("instruction", ratio=3)
+    table.add_column("tags", no_wrap=True)
+    table.add_column("success criterion", ratio=3)
     for t in chosen:
         table.add_row(t.id, t.instruction, ", ".join(t.tags), t.criterion)
-    Console().print(table)
+    console.print(table)
 
 
 @app.command()

@@ -15,14 +15,22 @@ _WORDS = {"int": "INT", "float": "FLOAT", "str": "TEXT", "path": "PATH", "bool":
 
 
 def _tidy_param(param: Any) -> None:
-    if getattr(param, "param_type_name", "") != "option" or param.metavar:
+    kind = getattr(param, "param_type_name", "")
+    if param.metavar or kind not in ("option", "argument"):
+        return
+    if kind == "argument":  # typer shows an argument's type whatever its metavar
+        word = _word(param)
+        param.display_type_rich = lambda ctx: word
         return
     if param.is_flag:
         param.metavar = " "
         return
+    param.metavar = _word(param)
+
+
+def _word(param: Any) -> str:
     name = str(param.bare_type()).lower()
-    inner = name.removeprefix("list[").removesuffix("]")
-    param.metavar = _WORDS.get(inner, "VALUE")
+    return _WORDS.get(name.removeprefix("list[").removesuffix("]"), "VALUE")
 
 
 def tidy_command(command: Any) -> Any:
@@ -30,6 +38,15 @@ def tidy_command(command: Any) -> Any:
     sub-commands too; returns it."""
     for param in command.params:
         _tidy_param(param)
+    make_help = command.get_help_option
+
+    def help_option(ctx: Any) -> Any:
+        option = make_help(ctx)
+        if option is not None:
+            _tidy_param(option)
+        return option
+
+    command.get_help_option = help_option
     for sub in getattr(command, "commands", {}).values():
         tidy_command(sub)
     return command

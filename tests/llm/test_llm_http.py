@@ -104,7 +104,9 @@ def test_transient_errors_are_retried(api: str, status: int) -> None:
 def test_retries_give_up_with_the_reasons() -> None:
     with FakeLLMServer(default=FakeError(500, "backend on fire")) as srv:
         llm = _openai(srv)
-        with pytest.raises(LLMUnavailableError, match=r"4 attempt.*backend on fire"):
+        with pytest.raises(
+            LLMUnavailableError, match=r"4 request\(s\) \(3 retries\).*backend on fire"
+        ):
             llm.complete([Message("user", "hi")], params=PARAMS)
         assert srv.request_count == FAST.max_attempts
 

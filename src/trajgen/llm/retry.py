@@ -83,7 +83,7 @@ def call_with_retries(
                 break
             delay = policy.delay_s(n, exc.retry_after_s)
             log.warning(
-                "%s: attempt %d/%d failed (%s); retrying in %.2f s",
+                "%s: request %d/%d failed (%s); retry in %.2f s",
                 what,
                 n,
                 policy.max_attempts,
@@ -92,5 +92,6 @@ def call_with_retries(
             )
             sleep(delay)
     raise LLMUnavailableError(
-        f"{what}: gave up after {policy.max_attempts} attempt(s); errors: {'; '.join(reasons)}"
+        f"{what}: gave up after {policy.max_attempts} request(s) ({policy.max_attempts - 1} "
+        f"retries); errors: {'; '.join(reasons)}"
     )

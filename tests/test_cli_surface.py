@@ -1,0 +1,88 @@
+"""The command line as people expect it: help, version, plain errors."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from trajgen import __version__
+from trajgen.tasks import TASKS
+
+COMMANDS = ["run", "bench", "report", "tasks", "kinds", "checks", "chat", "demo"]
+
+
+def trajgen(*args: str, columns: int = 80) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "COLUMNS": str(columns), "TERM": "dumb"}
+    env.pop("TRAJGEN_LLM", None)
+    return subprocess.run(
+        [sys.executable, "-c", "from trajgen.cli import main; main()", *args],
+        capture_output=True, text=True, env=env, timeout=120, check=False,
+    )  # fmt: skip
+
+
+def test_version_and_short_help() -> None:
+    assert trajgen("--version").stdout.strip() == __version__
+    short, long = trajgen("-h"), trajgen("--help")
+    assert short.returncode == 0 and short.stdout == long.stdout
+    for name in COMMANDS:
+        assert name in short.stdout
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_help_has_no_type_noise_and_no_twins_for_switches(command: str) -> None:
+    out = trajgen(command, "-h")
+    assert out.returncode == 0, out.stderr
+    assert not re.search(r"<(bool|str|int|path|list\[\w+\]|int range)>", out.stdout), out.stdout
+    for switch in ("--no-list-presets", "--no-json", "--no-quiet", "--no-retry-errors"):
+        assert switch not in out.stdout
+
+
+def test_tasks_at_80_columns_breaks_no_word() -> None:
+    out = trajgen("tasks", columns=80).stdout
+    words = {w for t in TASKS.values() for w in f"{t.id} {t.instruction} {t.criterion}".split()}
+    words |= {f"({', '.join(t.tags)})" for t in TASKS.values()}
+    for line in out.splitlines():
+        assert len(line) <= 80
+    printed = set(out.replace("success:", " ").split()) - {"30", "tasks"}
+    joined = " ".join(sorted(words))
+    broken = [w for w in printed if w not in joined]
+    assert not broken, broken
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["--trial", "-1"], "--trial"),
+        (["--attempts", "0"], "--attempts"),
+        (["--task", "no_such_task"], "unknown task 'no_such_task'; valid tasks"),
+        (["--instruction", "wave"], "exactly one of --scene"),
+        (["--instruction", " ", "--scene", "apple"], "the instruction is empty"),
+        (["--instruction", "wave", "--scene", "aple"], "did you mean 'apple'"),
+        (["--instruction", "wave", "--scene", "apple", "--llm", "reference"],
+         "only solves the benchmark tasks"),
+        (["--task", "pick_up_bowl", "--detector", "owlv2"], "needs --weights DIR"),
+        (["--task", "pick_up_bowl", "--detector", "yolo"], "valid: sim, langsam, owlv2, gdino-sam"),
+    ],
+)  # fmt: skip
+def test_bad_run_input_is_a_short_error(args: list[str], expected: str) -> None:
+    out = trajgen("run", *args, columns=200)
+    assert out.returncode == 2
+    assert expected in " ".join(out.stderr.split())
+    assert "Traceback" not in out.stderr and "validation error" not in out.stderr
+
+
+def test_detector_weights_directory_is_checked(tmp_path: Path) -> None:
+    out = trajgen("run", "--task", "pick_up_bowl", "--detector", "gdino-sam", "--weights",
+                  str(tmp_path), columns=200)  # fmt: skip
+    assert out.returncode == 2
+    assert "no grounding-dino/ in" in " ".join(out.stderr.split())
+
+
+def test_results_folder_is_ignored_like_runs() -> None:
+    ignored = (Path(__file__).parents[1] / ".gitignore").read_text().split()
+    assert "runs/" in ignored and "results/" in ignored
