@@ -105,8 +105,6 @@ def test_retries_give_up_with_the_reasons() -> None:
     with FakeLLMServer(default=FakeError(500, "backend on fire")) as srv:
         llm = _openai(srv)
         with pytest.raises(LLMUnavailableError, match=r"4 request\(s\) \(3 retries\).*on fire"):
-            LLMUnavailableError, match=r"4 request\(s\) \(3 retries\).*backend on fire"
-        ):
             llm.complete([Message("user", "hi")], params=PARAMS)
         assert srv.request_count == FAST.max_attempts
 
