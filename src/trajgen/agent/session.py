@@ -163,6 +163,9 @@ class Session:
     task, or a free-form one from trajgen.tasks.freeform); llm: the model (None = the
     scripted reference, which answers benchmark instructions only).
 
+    The scripted reference reads its start pose from the main prompt: each of its
+    commands starts a fresh conversation whose prompt states the arm's pose now.
+
     trial, seed: choose the scene as in `trajgen run`. out_dir: where each command's
     record and video go (None keeps nothing on disk). max_context_tokens: see the
     module docstring.
@@ -317,8 +320,14 @@ class Session:
         self.env.task = task
         self.env.world.mark_initial_state()
         self._stop = self._stopped_motion = False
+        prompts = self._prompts
         context = self.context()
-        if self.fresh_context:
+        if self.llm is None:
+            # the scripted reference plans from the start pose its prompt states: state the
+            # pose the arm is at now, in a fresh conversation
+            prompts = self._method.prompts(self._variant, robot_facts(self.env.robot))
+            context = []
+        if self.fresh_context or self.llm is None:
             self.runner.restart()
         preamble = self._state_text() if self.commands or self.resets else ""
         index = len(self.commands)
@@ -328,7 +337,7 @@ class Session:
             judge_llm=judge_model,
             env=self.env,
             runner=self.runner,
-            prompts=_CommandPrompts(self._prompts, preamble),
+            prompts=_CommandPrompts(prompts, preamble),
             judge=self.judge,
             config=self.config,
             observer=self.observer,
