@@ -86,8 +86,8 @@ class SessionRecord(BaseModel):
     kind: always "session" (tells it apart from an episode record). scene: the
     objects as placed (name, kind, x, y, yaw, colour, ...). scene_source: the
     task whose scene it is, or the scene text. fresh_context: whether each
-    command started from the main prompt. resets: command indices before which
-    the scene was reset (/reset).
+    command started from the main prompt (always, for the scripted reference).
+    resets: command indices before which the scene was reset (/reset).
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -420,7 +420,7 @@ class Session:
             scene_source=self.scene_source,
             scene=[vars(o) for o in self.scene.objects],
             llm=llm,
-            fresh_context=self.fresh_context,
+            fresh_context=self.fresh_context or self.llm is None,
             max_context_tokens=self.max_context_tokens,
             commands=list(self.commands),
             resets=list(self.resets),
