@@ -105,3 +105,21 @@ def test_bench_and_report_run_a_task_file(tmp_path: Path) -> None:
     assert report.returncode == 0, report.stderr[-2000:]
     pages = list((tmp_path / "report" / "episodes").glob("*apple_on_plate*.html"))
     assert pages and f"file {USER_TASK.resolve()}" in pages[0].read_text()
+
+
+def test_bench_refuses_a_task_without_a_success_check(tmp_path: Path) -> None:
+    path = tmp_path / "unchecked.py"
+    path.write_text(
+        "from dataclasses import replace\n"
+        "from trajgen.tasks.rigid.place_apple_in_bowl import TASK as T\n"
+        "TASK = replace(T, id='apple_unchecked', check=None)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != TASKS_FROM_ENV} | {"COLUMNS": "200"}
+    out = subprocess.run(
+        [sys.executable, "-c", "from trajgen.cli import main; main()", "bench", "--tasks",
+         "apple_unchecked", "--tasks-from", str(path), "--db", str(tmp_path / "b.db")],
+        capture_output=True, text=True, env=env, timeout=300, check=False,
+    )  # fmt: skip
+    assert out.returncode == 2
+    assert "apple_unchecked have no success check" in out.stderr
+    assert not (tmp_path / "b.db").exists()

@@ -19,6 +19,7 @@ from trajgen.bench.sweep import run_experiment
 from trajgen.llm import LLMError
 from trajgen.perception.detectors import DetectorSetupError, make_segmenter
 from trajgen.prompts import PromptError, get_variant
+from trajgen.tasks import TASKS
 
 __all__ = ["bench_command", "make_experiment"]
 
@@ -115,6 +116,13 @@ def bench_command(
     except (KeyError, PromptError, LLMError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         raise typer.BadParameter(str(message)) from None
+    unchecked = [t for t in exp.task_ids if t in TASKS and TASKS[t].check is None]
+    if unchecked:
+        raise typer.BadParameter(
+            f"task(s) {', '.join(unchecked)} have no success check, so bench cannot score them; "
+            "run them with `trajgen run` or `trajgen chat` (the model's verdict only)",
+            param_hint="--tasks",
+        )
     if any(v.llm.startswith("reference") for v in exp.variants):
         console.print(
             "[yellow]the scripted reference policy is not a language model; its rows are "
