@@ -14,6 +14,7 @@ from rich.logging import RichHandler
 
 from trajgen.agent import ConsoleObserver, EpisodeConfig, EpisodeRecord, episode_id, run_episode
 from trajgen.agent.config import PERCEPTION_MODES
+from trajgen.agent.nomodel import no_model_help
 from trajgen.llm import (
     LLM,
     CallSettings,
@@ -23,18 +24,24 @@ from trajgen.llm import (
     make_llm,
     parse_spec,
 )
+from trajgen.perception import Segmenter
+from trajgen.perception.detectors import DetectorSetupError, make_segmenter
 from trajgen.prompts import PromptError
-from trajgen.tasks import get_task
+from trajgen.tasks import Task, get_task
 from trajgen.tasks.controls import near_miss
+from trajgen.tasks.scenes import SceneError
 
 __all__ = [
     "EXIT_HARNESS_ERROR",
     "EXIT_MODEL_FAILED",
     "EXIT_RAN",
     "EXIT_USAGE",
+    "backend_line",
     "call_settings",
+    "choose_segmenter",
     "control_of",
     "resolve_llm",
+    "resolve_task",
     "run_command",
     "show_retries",
     "summary_line",
@@ -86,6 +93,56 @@ def control_of(spec: str | None) -> str | None:
     return parsed.model if parsed.provider == "control" else None
 
 
+def resolve_task(
+    task: str | None, instruction: str | None, scene: str | None, scene_from: str | None
+) -> Task:
+    """The task the options name: a registered one (--task), or a free-form instruction on
+    a scene text (--scene) or a task's scene (--scene-from). BadParameter when unclear."""
+    from trajgen.tasks.freeform import freeform_task
+
+    if instruction is None:
+        if scene is not None or scene_from is not None:
+            raise typer.BadParameter("--scene and --scene-from go with --instruction")
+        if task is None:
+            raise typer.BadParameter(
+                "give --task ID (see `trajgen tasks`) or --instruction TEXT with --scene or "
+                "--scene-from"
+            )
+        return get_task(task)
+    if task is not None:
+        raise typer.BadParameter("--task and --instruction exclude each other; for a task's "
+                                 "scene with your own instruction use --scene-from ID")  # fmt: skip
+    if (scene is None) == (scene_from is None):
+        raise typer.BadParameter(
+            '--instruction needs exactly one of --scene "red apple, bowl" (see `trajgen kinds`) '
+            "or --scene-from TASK"
+        )
+    where: str | Task = get_task(scene_from) if scene_from is not None else str(scene)
+    return freeform_task(instruction, where)
+
+
+def choose_segmenter(detector: str, weights: Path | None) -> Segmenter | None:
+    """The segmenter of --detector (None = the default simulated one); BadParameter naming
+    what to install or where weights go."""
+    if detector == "sim":
+        return None
+    try:
+        return make_segmenter(detector, weights)
+    except (DetectorSetupError, ImportError, FileNotFoundError) as exc:
+        raise typer.BadParameter(str(exc), param_hint="--detector") from None
+
+
+def backend_line(model: LLM | None) -> str:
+    """Which backend, model and endpoint an episode talks to, in one line."""
+    if model is None:
+        return "backend: scripted reference policy (not a language model; no endpoint)"
+    url = getattr(model, "base_url", None) or getattr(
+        getattr(model, "inner", None), "base_url", None
+    )
+    where = f", endpoint: {url}" if url else ""
+    return f"backend: {model.provider}, model: {model.model}{where}"
+
+
 def resolve_llm(
     spec: str | None,
     *,
@@ -116,6 +173,8 @@ def summary_line(record: EpisodeRecord, path: Path | None) -> dict[str, object]:
     """The one-line JSON summary of an episode."""
     return {
         "task": record.task_id,
+        "task_source": record.task_source,
+        "instruction": record.instruction,
         "llm": record.llm,
         "scripted_reference": record.scripted_reference,
         "control": record.llm.removeprefix("control:").split("/")[0]
@@ -136,7 +195,7 @@ def summary_line(record: EpisodeRecord, path: Path | None) -> dict[str, object]:
 
 def run_command(
     *,
-    task: str,
+    task: str | None,
     llm: str | None,
     base_url: str | None,
     record_dir: Path,
@@ -151,12 +210,17 @@ def run_command(
     quiet: bool,
     calls: CallSettings | None = None,
     perception: str = "camera",
+    instruction: str | None = None,
+    scene: str | None = None,
+    scene_from: str | None = None,
+    detector: str = "sim",
+    weights: Path | None = None,
 ) -> int:
     """Run one episode as `trajgen run` does; returns the exit code (EXIT_*)."""
     console = Console(stderr=json_out, highlight=False)
     show_retries(console)
     try:
-        the_task = get_task(task)
+        the_task = resolve_task(task, instruction, scene, scene_from)
         if perception not in PERCEPTION_MODES:
             raise ValueError(
                 f"unknown perception mode {perception!r}; valid: {', '.join(PERCEPTION_MODES)}"
@@ -174,6 +238,13 @@ def run_command(
     except (KeyError, PromptError, LLMError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         raise typer.BadParameter(str(message)) from None
+    if model is None and control is None and the_task.reference is None:
+        raise typer.BadParameter(no_model_help(the_task.instruction), param_hint="--llm")
+    segmenter = choose_segmenter(detector, weights)
+    if control is not None:
+        console.print(f"[dim]backend: the {control} control (not a language model)[/dim]")
+    else:
+        console.print(f"[dim]{backend_line(model)}[/dim]")
     if control is not None:
         console.print(
             f"[yellow]running the {control} control: a scripted policy made to fail, not a "
@@ -189,8 +260,10 @@ def run_command(
     try:
         record = run_episode(
             the_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
-            observer=observer, control=control,
+            observer=observer, control=control, segmenter=segmenter,
         )  # fmt: skip
+    except SceneError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--scene") from None
     except Exception as exc:  # a harness bug: say so in one line, keep the traceback
         console.print(
             f"[red]trajgen run: harness error, the episode could not run: "
@@ -210,7 +283,12 @@ def run_command(
         typer.echo(json.dumps(summary_line(record, path)))
         return code
     truth = record.attempts[-1].ground_truth
-    gt = "[green]success[/green]" if record.success_ground_truth else "[red]failure[/red]"
+    gt_words: dict[bool | None, str] = {
+        True: "[green]success[/green]",
+        False: "[red]failure[/red]",
+        None: "none (no success check: the model's verdict only)",
+    }
+    gt = gt_words[record.success_ground_truth]
     judged = {True: "success", False: "failure", None: "no verdict"}[record.success_model]
     console.rule("result")
     console.print(f"task: {the_task.instruction}  ({the_task.id}, trial {trial}, seed {seed})")

@@ -13,10 +13,12 @@ from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.environment import SimEnvironment
 from trajgen.agent.loop import run_attempts
 from trajgen.agent.methods import Method, get_method
+from trajgen.agent.nomodel import NoModelError, no_model_help
 from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.record import EpisodeRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.llm import LLM, ControlLLM, Message, ReferenceLLM
+from trajgen.perception import Segmenter
 from trajgen.prompts import RobotFacts
 from trajgen.robots import SimPanda
 from trajgen.tasks import Task, episode_rng, get_task
@@ -91,6 +93,8 @@ def reference_llm(task: Task, method: Method | None = None) -> ReferenceLLM:
     """The task's scripted reference policy for method (default: the paper's zero-shot
     prompt) behind the LLM interface. It is not a language model."""
     chosen = method or get_method("zero_shot")
+    if task.reference is None:
+        raise NoModelError(no_model_help(task.instruction))
     policy = chosen.reference(task)
     if policy is None:
         raise ValueError(
@@ -140,6 +144,7 @@ def run_episode(
     observer: EpisodeObserver | None = None,
     judge_llm: LLM | None = None,
     control: str | None = None,
+    segmenter: Segmenter | None = None,
 ) -> EpisodeRecord:
     """Run one episode of task with llm (default: the task's scripted reference policy,
     or the control named by `control`: "null" or "near-miss").
@@ -148,7 +153,8 @@ def run_episode(
     scene for the same pair). out_dir: where the record (<id>.json) and the
     video (<id>.mp4) go; None keeps nothing on disk. judge_llm: who judges
     success from the tracks (default: llm; for the scripted reference and the
-    controls, the task's table-only judge).
+    controls, the task's table-only judge). segmenter: what
+    detect_object segments with (default: the simulated camera's segmentation).
     """
     t0 = time.perf_counter()
     task = get_task(task) if isinstance(task, str) else task
@@ -161,7 +167,7 @@ def run_episode(
     judge_model = judge_llm or (table_judge_llm(task) if scripted_judge else model)
     variant = config.variant()
     scene = task.build_scene(episode_rng(task.id, trial, seed))
-    env = SimEnvironment(task, scene, config)
+    env = SimEnvironment(task, scene, config, segmenter=segmenter)
     t_built = time.perf_counter()
     runner = SandboxRunner(
         method.api(env, variant), trajectory_handler=env.api()["execute_trajectory"]
@@ -192,6 +198,7 @@ def run_episode(
     wall = time.perf_counter() - t0
     record = EpisodeRecord(
         task_id=task.id,
+        task_source=task.source,
         instruction=task.instruction,
         trial=trial,
         seed=seed,

@@ -18,7 +18,9 @@ from trajgen.bench.runner import RunSettings
 from trajgen.bench.sweep import run_experiment
 from trajgen.commands import EXIT_HARNESS_ERROR, EXIT_MODEL_FAILED, EXIT_RAN, show_retries
 from trajgen.llm import CONTROLS, CallSettings, LLMError
+from trajgen.perception.detectors import DetectorSetupError, make_segmenter
 from trajgen.prompts import PromptError, get_variant
+from trajgen.tasks import TASKS
 
 __all__ = ["bench_command", "make_experiment"]
 
@@ -80,7 +82,7 @@ def make_experiment(
 def _presets_table() -> Table:
     table = Table(title="bench presets (the paper's experiments)")
     for column in ("name", "experiment", "tasks", "paper"):
-        table.add_column(column, overflow="fold")
+        table.add_column(column)
     for p in BENCH_PRESETS.values():
         table.add_row(p.name, p.description, str(len(p.tasks)), p.paper)
     return table
@@ -109,6 +111,8 @@ def bench_command(
     list_presets: bool,
     json_out: bool,
     calls: CallSettings | None = None,
+    detector: str = "sim",
+    weights: Path | None = None,
 ) -> int:
     """Run `trajgen bench`; the exit code: 0 = every episode ran (whatever the success
     rate), 3 = some ended as llm_error, 4 = some crashed, 130 = interrupted."""
@@ -129,6 +133,13 @@ def bench_command(
     except (KeyError, PromptError, LLMError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         raise typer.BadParameter(str(message)) from None
+    unchecked = [t for t in exp.task_ids if t in TASKS and TASKS[t].check is None]
+    if unchecked:
+        raise typer.BadParameter(
+            f"task(s) {', '.join(unchecked)} have no success check, so bench cannot score them; "
+            "run them with `trajgen run` or `trajgen chat` (the model's verdict only)",
+            param_hint="--tasks",
+        )
     if any(v.llm.startswith("reference") for v in exp.variants):
         console.print(
             "[yellow]the scripted reference policy is not a language model; its rows are "
@@ -139,9 +150,15 @@ def bench_command(
             "[yellow]the controls (null, near-miss) are scripted to fail, not language "
             "models; their rows are marked and never count as a model's[/yellow]"
         )
+    if detector != "sim":
+        try:
+            make_segmenter(detector, weights)
+        except (DetectorSetupError, ImportError, FileNotFoundError) as exc:
+            raise typer.BadParameter(str(exc), param_hint="--detector") from None
     settings = RunSettings(
-        cache_dir=cache, cache_mode=cache_mode, base_url=base_url, calls=calls or CallSettings()
-    )
+        cache_dir=cache, cache_mode=cache_mode, base_url=base_url, detector=detector,
+        weights=weights, calls=calls or CallSettings(),
+    )  # fmt: skip
     try:
         summary = run_experiment(
             exp, db, workers=workers, executor=executor, settings=settings,

@@ -26,6 +26,7 @@ from trajgen.bench.experiment import EpisodeSpec
 from trajgen.bench.failures import classify_failure
 from trajgen.bench.rows import EpisodeRow
 from trajgen.llm import CallSettings, parse_spec
+from trajgen.perception.detectors import make_segmenter
 from trajgen.tasks import TASKS, episode_rng
 
 __all__ = [
@@ -43,12 +44,17 @@ class RunSettings:
     """What every episode of a run shares. cache_dir: response cache directory (None = no
     cache); cache_mode: "record", "replay" or "off". base_url: an OpenAI-compatible endpoint.
     calls: timeout and rate limits of the backends; a sweep sets calls.limits_file so that
-    all its workers share the limits."""
+    all its workers share the limits.
+
+    detector, weights: the segmenter by name and its local weights directory
+    (trajgen.perception.detectors; "sim" = the simulated camera's segmentation)."""
 
     cache_dir: Path | None = None
     cache_mode: str = "record"
     base_url: str | None = None
     calls: CallSettings = field(default_factory=CallSettings)
+    detector: str = "sim"
+    weights: Path | None = None
 
 
 @dataclass(frozen=True)
@@ -134,11 +140,15 @@ def run_spec(spec: EpisodeSpec, settings: RunSettings | None = None) -> EpisodeR
             spec.variant.llm, base_url=settings.base_url, cache_dir=settings.cache_dir,
             cache_mode=settings.cache_mode, calls=settings.calls,
         )  # fmt: skip
+        segmenter = None
+        if settings.detector != "sim":
+            segmenter = make_segmenter(settings.detector, settings.weights)
         with tempfile.TemporaryDirectory(prefix="trajgen-bench-") as tmp:
             out = Path(tmp) if spec.video else None
             record = run_episode(
                 spec.task_id, llm, trial=spec.trial, seed=spec.seed, config=config, out_dir=out,
                 control=control_of(spec.variant.llm),
+                segmenter=segmenter,
             )  # fmt: skip
             video = None
             if out is not None and record.video is not None:
