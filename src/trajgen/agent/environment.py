@@ -30,8 +30,8 @@ TRACKING_SIZE = (320, 240)
 """px of the top-down frames kept for object tracks."""
 VIDEO_SIZE = (480, 360)
 """px of the front-camera video."""
-MAX_BLOCK_SIM_S = 60.0
-"""s of simulated time the API calls of one code block may run the world for (1200 poses)."""
+MAX_BLOCK_SIM_S = 30.0
+"""s of simulated time the API calls of one code block may run the world for (600 poses)."""
 
 
 class SimEnvironment:
