@@ -8,10 +8,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import time
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+from measure import compare, machine  # first: pins thread pools before numpy loads
+
+# isort: split
 
 import mujoco
 import numpy as np
@@ -21,30 +22,49 @@ from trajgen.sim import ObjectSpec, SceneSpec, World
 from trajgen.sim.demo import DEMO_SCENE, line
 
 
-def physics(world: World, steps: int = 20_000) -> dict[str, float]:
+def physics(world: World, steps: int = 5_000) -> dict[str, object]:
+    """Steps/s of bare mj_step, of the world with the robot's controller, and of the same
+    with the ground-truth trace recorded (and assembled), interleaved; the headline is
+    recording / controller (the trace's cost: 0.8 = it adds 25%)."""
     m, d = world.model, world.data
     world.reset()
-    t = time.perf_counter()
-    for _ in range(steps):
-        mujoco.mj_step(m, d)
-    raw = steps / (time.perf_counter() - t)
-    world.reset()
+
+    def raw() -> None:
+        world.reset()
+        for _ in range(steps):
+            mujoco.mj_step(m, d)
+
     SimPanda(world)  # controller callback, as during an episode
-    t = time.perf_counter()
-    world.step(steps // 4)
-    ctl = (steps // 4) / (time.perf_counter() - t)
-    world.reset()
-    world.start_recording()
-    t = time.perf_counter()
-    world.step(steps // 4)
-    rec = (steps // 4) / (time.perf_counter() - t)
-    world.stop_recording()
+
+    def controller() -> None:
+        world.reset()
+        world.step(steps)
+
+    def recording() -> None:
+        world.reset()
+        world.start_recording()
+        world.step(steps)
+        world.stop_recording()
+
+    cmp = compare(
+        {"controller": controller, "recording": recording, "raw": raw},
+        baseline="controller",
+        time_cap_s=45,
+    )
+    t = cmp.timings
     dt = float(m.opt.timestep)
+    rec = cmp.ratios["recording"]
     return {
-        "physics_steps_per_s": raw,
-        "physics_realtime_factor": raw * dt,
-        "world_steps_per_s_with_controller": ctl,
-        "world_steps_per_s_recording": rec,
+        "physics_steps_per_s": steps / t["raw"].median_s,
+        "physics_realtime_factor": steps / t["raw"].median_s * dt,
+        "world_steps_per_s_with_controller": steps / t["controller"].median_s,
+        "world_steps_per_s_recording": steps / t["recording"].median_s,
+        "trace_ratio_recording_over_controller": rec.median,
+        "trace_ratio_p25": rec.p25,
+        "trace_ratio_p75": rec.p75,
+        "trace_ratio_of_min_times": rec.of_mins,
+        "physics_rounds": cmp.rounds,
+        "physics_settled": cmp.settled,
     }
 
 
@@ -145,10 +165,18 @@ def lift_slip() -> dict[str, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--json", action="store_true", help="print one JSON line")
+    ap.add_argument("--only-trace", action="store_true", help="only the physics/trace figures")
     args = ap.parse_args()
     world = World(DEMO_SCENE)  # Panda + 3 objects
-    results: dict[str, float] = {}
+    results: dict[str, object] = dict(machine())
     results.update(physics(world))
+    if args.only_trace:
+        print(
+            json.dumps(results)
+            if args.json
+            else "\n".join(f"{k:45s} {v}" for k, v in results.items())
+        )
+        return
     results.update(ik(world))
     results.update(render(world))
     results.update(trajectory(World(DEMO_SCENE)))
@@ -156,10 +184,10 @@ def main() -> None:
     results.update(lift_slip())
     world.close()
     if args.json:
-        print(json.dumps({k: round(v, 6) for k, v in results.items()}))
+        print(json.dumps(results))
     else:
         for k, v in results.items():
-            print(f"{k:45s} {v:12.4f}")
+            print(f"{k:45s} {v}")
 
 
 if __name__ == "__main__":

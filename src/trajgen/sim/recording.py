@@ -10,6 +10,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from trajgen.sim.contacts import ContactFlags
+from trajgen.sim.gather import Gather
 from trajgen.sim.types import Frame, Trace
 
 if TYPE_CHECKING:
@@ -48,8 +50,18 @@ class Recording:
     frames: dict[str, tuple[Frame, ...]]
 
 
+_CHUNK = 64
+"""Control ticks of raw geom poses kept before their contact flags are computed."""
+
+
 class Recorder:
-    """Accumulates samples; World drives it (see World.start_recording)."""
+    """Accumulates samples; World drives it (see World.start_recording).
+
+    Per tick it reads the raw state it needs (object poses, the controlled point, the
+    fingers, the colliding geoms' poses) with one Gather call; contact flags and lowest
+    points are computed from the geom poses in batches of _CHUNK ticks
+    (ContactProbe.evaluate), so memory stays bounded and a tick costs about one copy.
+    """
 
     def __init__(self, world: World, streams: Sequence[FrameStream]) -> None:
         for s in streams:
@@ -58,35 +70,42 @@ class Recorder:
             if not s.fps > 0:
                 raise ValueError(f"stream fps must be > 0, got {s.fps}")
         self._world = world
+        self._probe = world.contact_probe
+        bodies = np.array([o.body_id for o in world.built.objects], dtype=np.int64)
+        one = np.zeros(1, dtype=np.int64)
+        self._gather = Gather(
+            world.data,
+            [
+                ("pos", "xpos", bodies),
+                ("quat", "xquat", bodies),
+                ("tcp_pos", "site_xpos", one + world.tcp_site),
+                ("tcp_mat", "site_xmat", one + world.tcp_site),
+                ("fingers", "qpos", np.asarray(world.finger_qpos_adr, dtype=np.int64)),
+                ("ctrl", "ctrl", one + world.gripper_act),
+                ("geom_pos", "geom_xpos", self._probe.geom_ids),
+                ("geom_mat", "geom_xmat", self._probe.geom_ids),
+            ],
+        )
         self._streams = tuple(streams)
         self._next_frame = [world.data.time for _ in streams]
         self._frames: list[list[Frame]] = [[] for _ in streams]
         self._signals: dict[str, list[np.ndarray]] = {}
-        self._rows: dict[str, list[np.ndarray]] = {
-            k: []
-            for k in (
-                "time",
-                "pos",
-                "quat",
-                "tcp",
-                "gripper_width",
-                "gripper_closed",
-                "touching_table",
-                "touching_robot",
-                "touching",
-                "lowest_z",
-            )
-        }
+        self._time: list[float] = []
+        self._raw: list[np.ndarray] = []
+        self._chunks: list[dict[str, np.ndarray]] = []
+        self._flags: list[ContactFlags] = []
 
     def sample(self) -> None:
         """Record the current state (called by the world at every control tick)."""
         w = self._world
-        s = w.state_sample()
-        for k, v in s.items():
-            self._rows[k].append(v)
-        for k, v in w.signals().items():
-            self._signals.setdefault(k, []).append(v)
         t = w.data.time
+        self._time.append(t)
+        self._raw.append(self._gather.sample())
+        if len(self._raw) >= _CHUNK:
+            self._flush()
+        if w.has_signals:
+            for k, v in w.signals().items():
+                self._signals.setdefault(k, []).append(v)
         for i, stream in enumerate(self._streams):
             if t + 1e-9 >= self._next_frame[i]:
                 self._frames[i].append(
@@ -103,30 +122,50 @@ class Recorder:
                 k = max(1, math.floor((t - self._next_frame[i]) / stream.period) + 1)
                 self._next_frame[i] += k * stream.period
 
+    def _flush(self) -> None:
+        if not self._raw:
+            return
+        f = self._gather.split(np.stack(self._raw))
+        self._raw = []
+        n = f["geom_mat"].shape[0]
+        self._flags.append(
+            self._probe.evaluate(f.pop("geom_pos"), f.pop("geom_mat").reshape(n, -1, 9))
+        )
+        self._chunks.append(f)
+
     def recording(self) -> Recording:
         """Everything recorded so far."""
-        names = tuple(o.name for o in self._world.built.objects)
+        self._flush()
+        w = self._world
+        names = tuple(o.name for o in w.built.objects)
         n = len(names)
-        r = self._rows
-        t = len(r["time"])
 
-        def stack(key: str, shape: tuple[int, ...], dtype: type) -> np.ndarray:
-            if t == 0:
+        def column(key: str, shape: tuple[int, ...]) -> np.ndarray:
+            if not self._chunks:
+                return np.zeros((0, *shape), dtype=np.float64)
+            return np.concatenate([c[key] for c in self._chunks]).reshape(-1, *shape)
+
+        def flags(field: str, shape: tuple[int, ...], dtype: type) -> np.ndarray:
+            if not self._flags:
                 return np.zeros((0, *shape), dtype=dtype)
-            return np.stack(r[key]).astype(dtype)
+            return np.concatenate([getattr(f, field) for f in self._flags]).astype(dtype)
 
+        mat = column("tcp_mat", (9,))
+        yaw = np.arctan2(mat[:, 3], mat[:, 0])
+        rm = w.built.robot
+        fingers = column("fingers", (len(w.finger_qpos_adr),))
         trace = Trace(
             object_names=names,
-            time=stack("time", (), np.float64),
-            pos=stack("pos", (n, 3), np.float64),
-            quat=stack("quat", (n, 4), np.float64),
-            tcp=stack("tcp", (4,), np.float64),
-            gripper_width=stack("gripper_width", (), np.float64),
-            gripper_closed=stack("gripper_closed", (), np.bool_),
-            touching_table=stack("touching_table", (n,), np.bool_),
-            touching_robot=stack("touching_robot", (n,), np.bool_),
-            touching=stack("touching", (n, n), np.bool_),
-            lowest_z=stack("lowest_z", (n,), np.float64),
+            time=np.asarray(self._time, dtype=np.float64),
+            pos=column("pos", (n, 3)),
+            quat=column("quat", (n, 4)),
+            tcp=np.concatenate([column("tcp_pos", (3,)), yaw[:, None]], axis=1),
+            gripper_width=fingers.sum(axis=1) + rm.width_offset,
+            gripper_closed=column("ctrl", ()) < (rm.gripper_ctrl_open + rm.gripper_ctrl_closed) / 2,
+            touching_table=flags("table", (n,), np.bool_),
+            touching_robot=flags("robot", (n,), np.bool_),
+            touching=flags("pair", (n, n), np.bool_),
+            lowest_z=flags("lowest_z", (n,), np.float64),
             signals={k: np.stack(v).astype(np.float64) for k, v in self._signals.items()},
         )
         frames = {}

@@ -79,7 +79,7 @@ class World:
         self._reset_callbacks: list[StepCallback] = []
         self._renderers: Renderers | None = None
         self._recorder: Recorder | None = None
-        self._probe = ContactProbe(self.built)
+        self.contact_probe = ContactProbe(self.built)
         self._step_count = 0
         # (signal name, qpos address, body id) of every link joint
         self._links: list[tuple[str, int, int]] = []
@@ -99,6 +99,8 @@ class World:
             ]
             + [ClothGrasp(self, o) for o in self.built.objects if o.kind.kind in CLOTHS]
         )
+        self.has_signals = bool(self._links or self.mechanisms)
+        """Whether signals() reports anything (links or mechanisms)."""
         self._initial = self._snapshot()
 
     # --- state -----------------------------------------------------------------
@@ -189,8 +191,7 @@ class World:
         """One row of ground truth (the fields of Trace at the current time)."""
         d = self.data
         ids = [o.body_id for o in self.built.objects]
-        lowest = self._probe.lowest_z(d)
-        table, robot, pair = self._probe.touching(d, lowest)
+        flags = self.contact_probe.now(d)
         return {
             "time": np.asarray(d.time),
             "pos": d.xpos[ids].copy(),
@@ -198,10 +199,10 @@ class World:
             "tcp": self.tcp_pose(),
             "gripper_width": np.asarray(self.gripper_width()),
             "gripper_closed": np.asarray(self.gripper_commanded_closed()),
-            "touching_table": table,
-            "touching_robot": robot,
-            "touching": pair,
-            "lowest_z": lowest,
+            "touching_table": flags.table[0],
+            "touching_robot": flags.robot[0],
+            "touching": flags.pair[0],
+            "lowest_z": flags.lowest_z[0],
         }
 
     def signals(self) -> dict[str, NDArray[np.float64]]:
