@@ -104,6 +104,33 @@ def test_frames_at_the_configured_rate_and_video(world: World, tmp_path: Path) -
     assert n_read == len(front) and tuple(meta["size"]) == (160, 120)
 
 
+def test_video_streams_to_disk_and_matches_rendered_frames(world: World, tmp_path: Path) -> None:
+    world.reset()
+    video = world.video_writer("front", tmp_path / "s.mp4", fps=10, width=160, height=120)
+    world.start_recording([FrameStream("front", fps=10, width=160, height=120)], video)
+    world.step_for(1.0)
+    rec = world.stop_recording()
+    world.reset()  # a second attempt continues the same file
+    world.start_recording((), video)
+    world.step_for(0.5)
+    world.stop_recording()
+    path = video.close()
+    assert path is not None and video.frames == len(rec.frames["front"]) + 6
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    images = [np.frombuffer(b, np.uint8).reshape(120, 160, 3) for b in reader]
+    assert len(images) == video.frames and tuple(meta["size"]) == (160, 120)
+    # the streamed frame shows what the in-memory render of the same state showed
+    first = rec.frames["front"][0].rgb
+    assert first is not None
+    assert np.abs(images[0].astype(int) - first.astype(int)).mean() < 6  # H.264 loss only
+
+
+def test_a_video_without_frames_leaves_no_file(world: World, tmp_path: Path) -> None:
+    video = world.video_writer("front", tmp_path / "none.mp4", fps=10, width=160, height=120)
+    assert video.close() is None and not (tmp_path / "none.mp4").exists()
+
+
 def test_unknown_camera_names_the_valid_ones(world: World) -> None:
     with pytest.raises(KeyError, match="cameras: \\['front', 'top'\\]"):
         world.render("wrist")

@@ -8,7 +8,7 @@ boxes over the frames recorded while it acted. It never sees the simulator.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +17,7 @@ from trajgen.agent.record import GroundTruth
 from trajgen.perception import Detection, Segmenter, SimSegmenter, detect, format_tracks, track
 from trajgen.robots import SimPanda
 from trajgen.sandbox import Reply
-from trajgen.sim import Frame, FrameStream, SceneSpec, World, write_video
+from trajgen.sim import Frame, FrameStream, SceneSpec, VideoWriter, World
 from trajgen.tasks import Task
 from trajgen.trajectory import validate_trajectory
 
@@ -34,7 +34,8 @@ VIDEO_SIZE = (480, 360)
 class SimEnvironment:
     """One episode's world: scene, robot, cameras, the model's API, ground truth.
 
-    Built once per episode; begin_attempt resets it for a re-plan.
+    Built once per episode; begin_attempt resets it for a re-plan. video_path: where the
+    front-camera mp4 is streamed when config.video is on (None: no video).
     """
 
     def __init__(
@@ -44,6 +45,7 @@ class SimEnvironment:
         config: EpisodeConfig,
         *,
         segmenter: Segmenter | None = None,
+        video_path: Path | None = None,
     ) -> None:
         self.task = task
         self.scene = scene
@@ -57,10 +59,12 @@ class SimEnvironment:
                 rgb=False, depth=True, segmentation=True,
             ),
         ]  # fmt: skip
-        if config.video:
+        self._video: VideoWriter | None = None
+        if config.video and video_path is not None:
             w, h = VIDEO_SIZE
-            self._streams.append(FrameStream("front", fps=config.video_fps, width=w, height=h))
-        self._video_frames: list[Frame] = []
+            self._video = self.world.video_writer(
+                "front", video_path, fps=config.video_fps, width=w, height=h
+            )
         self._start_frame: Frame | None = None
         self._detections: list[Detection] = []
         self._queries: list[str] = []
@@ -127,14 +131,13 @@ class SimEnvironment:
     # --- what the loop asks --------------------------------------------------------
     def begin_attempt(self, index: int) -> None:
         if index:
-            self._keep_video()
             self.world.reset()
         self._start_frame = None
         self._detections = []
         self._queries = []
         self._completed = False
         self._attempt_t0 = self.world.time
-        self.world.start_recording(self._streams)
+        self.world.start_recording(self._streams, self._video)
 
     @property
     def completed_called(self) -> bool:
@@ -163,20 +166,16 @@ class SimEnvironment:
         return self.world.time - self._attempt_t0
 
     # --- video -----------------------------------------------------------------------
-    def _keep_video(self) -> None:
-        if self.config.video:
-            self._video_frames.extend(self.world.recording().frames.get("front", ()))
-
-    def write_video(self, path: Path) -> Path | None:
-        """Write every attempt's front-camera frames to path (mp4); None when video is off."""
-        if not self.config.video:
+    def finish_video(self) -> Path | None:
+        """Finish the mp4 of every attempt's front-camera frames (streamed to disk while the
+        episode ran); its path, or None when video is off or no frame was recorded."""
+        if self._video is None:
             return None
-        self._keep_video()
-        frames: Sequence[Frame] = self._video_frames
-        self._video_frames = []
-        if not frames:
-            return None
-        return write_video(path, frames, self.config.video_fps)
+        video, self._video = self._video, None
+        return video.close()
 
     def close(self) -> None:
+        if self._video is not None:
+            self._video.close()
+            self._video = None
         self.world.close()

@@ -128,7 +128,9 @@ def run_episode(
     judge_model = judge_llm or (ReferenceLLM(_reference_judge) if scripted_judge else model)
     variant = config.variant()
     scene = task.build_scene(episode_rng(task.id, trial, seed))
-    env = SimEnvironment(task, scene, config)
+    ident = episode_id(task.id, trial, seed)
+    video_path = out_dir / f"{ident}.mp4" if out_dir is not None else None
+    env = SimEnvironment(task, scene, config, video_path=video_path)
     t_built = time.perf_counter()
     runner = SandboxRunner(
         method.api(env, variant), trajectory_handler=env.api()["execute_trajectory"]
@@ -147,8 +149,7 @@ def run_episode(
             observer=observer,
             sampling_seed=seed * 1_000_003 + trial,
         )
-        ident = episode_id(task.id, trial, seed)
-        video = env.write_video(out_dir / f"{ident}.mp4") if out_dir is not None else None
+        video = env.finish_video()
     finally:
         runner.close()
         judge.close()

@@ -43,6 +43,7 @@ from trajgen.sim.types import (
     SegmentLabel,
     Trace,
 )
+from trajgen.sim.video import VideoWriter
 from trajgen.sim.world import CONTROL_TICK_STEPS, ObjectPose, StepCallback, World
 
 __all__ = [
@@ -77,6 +78,7 @@ __all__ = [
     "Trace",
     "UnknownObjectError",
     "UnknownRobotError",
+    "VideoWriter",
     "World",
     "build_scene",
     "camera_info",

@@ -1,4 +1,5 @@
-"""Recording an episode: ground truth at every control tick, frames at set rates, mp4."""
+"""Recording an episode: ground truth at every control tick, frames at set rates, video
+states at its frame rate (trajgen.sim.video streams them to disk), mp4 from frames."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from trajgen.sim.gather import Gather
 from trajgen.sim.types import Frame, Trace
 
 if TYPE_CHECKING:
+    from trajgen.sim.video import VideoWriter
     from trajgen.sim.world import World
 
 __all__ = ["FrameStream", "Recorder", "Recording", "write_video"]
@@ -63,7 +65,9 @@ class Recorder:
     (ContactProbe.evaluate), so memory stays bounded and a tick costs about one copy.
     """
 
-    def __init__(self, world: World, streams: Sequence[FrameStream]) -> None:
+    def __init__(
+        self, world: World, streams: Sequence[FrameStream], video: VideoWriter | None = None
+    ) -> None:
         for s in streams:
             if s.camera not in world.cameras:
                 raise KeyError(f"unknown camera {s.camera!r}; cameras: {sorted(world.cameras)}")
@@ -88,6 +92,8 @@ class Recorder:
         )
         self._streams = tuple(streams)
         self._next_frame = [world.data.time for _ in streams]
+        self._video = video
+        self._next_video = world.data.time
         self._frames: list[list[Frame]] = [[] for _ in streams]
         self._signals: dict[str, list[np.ndarray]] = {}
         self._time: list[float] = []
@@ -106,6 +112,10 @@ class Recorder:
         if w.has_signals:
             for k, v in w.signals().items():
                 self._signals.setdefault(k, []).append(v)
+        if self._video is not None and t + 1e-9 >= self._next_video:
+            self._video.capture(w.data)
+            k = max(1, math.floor((t - self._next_video) / self._video.period) + 1)
+            self._next_video += k * self._video.period
         for i, stream in enumerate(self._streams):
             if t + 1e-9 >= self._next_frame[i]:
                 self._frames[i].append(

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -24,6 +25,7 @@ from trajgen.sim.mechanisms import Mechanism
 from trajgen.sim.recording import FrameStream, Recorder, Recording
 from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, TableSpec, build_scene
 from trajgen.sim.types import CameraInfo, Frame, SceneSpec
+from trajgen.sim.video import VideoWriter
 
 __all__ = ["CONTROL_TICK_STEPS", "ObjectPose", "StepCallback", "World"]
 
@@ -289,9 +291,12 @@ class World:
             show_robot=show_robot,
         )
 
-    def start_recording(self, streams: Sequence[FrameStream] = ()) -> None:
-        """Record ground truth at every control tick (and frames of streams) from now on."""
-        self._recorder = Recorder(self, streams)
+    def start_recording(
+        self, streams: Sequence[FrameStream] = (), video: VideoWriter | None = None
+    ) -> None:
+        """Record ground truth at every control tick (and frames of streams) from now on;
+        hand video the state at each of its frame times."""
+        self._recorder = Recorder(self, streams, video)
         self._recorder.sample()
 
     def recording(self) -> Recording:
@@ -305,6 +310,14 @@ class World:
         rec = self.recording()
         self._recorder = None
         return rec
+
+    def video_writer(
+        self, camera: str, path: str | Path, *, fps: float, width: int, height: int
+    ) -> VideoWriter:
+        """A writer streaming camera's frames to path; pass it to start_recording."""
+        return VideoWriter(
+            self.built, self._camera(camera), path, fps=fps, width=width, height=height
+        )
 
     def close(self) -> None:
         """Free rendering contexts."""
