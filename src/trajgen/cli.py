@@ -179,7 +179,10 @@ def bench(
         str | None, typer.Option(help="A paper experiment by name (see --list-presets).")
     ] = None,
     db: Annotated[Path, typer.Option(help="Results database (SQLite).")] = Path("results/bench.db"),
-    workers: Annotated[int | None, typer.Option(help="Parallel episodes (default: cores).")] = None,
+    workers: Annotated[int | None, typer.Option(help="Worker processes (default: cores).")] = None,
+    per_worker: Annotated[
+        int, typer.Option(help="Episodes each worker runs at once (they wait on the model).")
+    ] = 1,
     executor: Annotated[str, typer.Option(help="local or ray.")] = "local",
     ray_address: Annotated[str | None, typer.Option(help="Ray cluster to join.")] = None,
     experiment: Annotated[
@@ -205,7 +208,8 @@ def bench(
 
     code = bench_command(
         tasks=tasks, trials=trials, llms=llm or [], preset=preset, db=db, workers=workers,
-        executor=executor, ray_address=ray_address, experiment=experiment, variant=variant,
+        per_worker=per_worker, executor=executor, ray_address=ray_address, experiment=experiment,
+        variant=variant,
         attempts=attempts, seed=seed, video=video, retry_errors=retry_errors, cache=cache,
         cache_mode=cache_mode, base_url=base_url, list_presets=list_presets, json_out=json_out,
     )  # fmt: skip

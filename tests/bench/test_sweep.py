@@ -48,3 +48,26 @@ def test_a_crashing_episode_is_stored_as_failed_with_its_error_class(tmp_path: P
     assert len(error_files) == 1 and "valid tasks" in error_files[0].read_text()
     assert run_experiment(exp, db, workers=1).ran == 0
     assert run_experiment(exp, db, workers=1, retry_errors=True).ran == 1
+
+
+def test_episodes_sharing_a_worker_give_the_same_rows_and_records(tmp_path: Path) -> None:
+    tasks = ("pick_rightmost_can", "push_can_right", "place_apple_in_bowl")
+    exp = Experiment("shared", tasks, 1, (Variant(),))
+    alone = run_experiment(exp, tmp_path / "alone.db", workers=3)
+    shared = run_experiment(exp, tmp_path / "shared.db", workers=1, per_worker=3)
+    assert (shared.ran, shared.episodes, shared.errors) == (3, 3, 0)
+    assert shared.per_task_variant == alone.per_task_variant
+    with ResultStore(tmp_path / "alone.db") as a, ResultStore(tmp_path / "shared.db") as b:
+        rows_a = {r.task_id: r for r in a.rows("shared")}
+        rows_b = {r.task_id: r for r in b.rows("shared")}
+    assert sorted(rows_b) == sorted(tasks)
+    for task in tasks:
+        ra, rb = rows_a[task], rows_b[task]
+        assert (ra.success_ground_truth, ra.turns, ra.end_reason, ra.failure_category) == (
+            rb.success_ground_truth, rb.turns, rb.end_reason, rb.failure_category,
+        )  # fmt: skip
+        assert ra.record_path is not None and rb.record_path is not None
+        ga = load_record(tmp_path / ra.record_path).attempts[-1].ground_truth
+        gb = load_record(tmp_path / rb.record_path).attempts[-1].ground_truth
+        assert ga is not None and gb is not None
+        assert (ga.success, ga.reason, ga.measured) == (gb.success, gb.reason, gb.measured)

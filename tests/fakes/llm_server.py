@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import threading
+import time
 from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -93,6 +94,7 @@ class FakeLLMServer:
     """Serve scripted chat replies on 127.0.0.1 (a free port) while in a `with` block.
 
     api_key: the only accepted key (None = accept any). models: the model ids served.
+    delay_s: s each chat reply waits before it is sent (a model's latency).
     requests: every request received (including rejected ones), in order.
     """
 
@@ -103,8 +105,10 @@ class FakeLLMServer:
         default: Item | None = None,
         api_key: str | None = "test-key-0123456789",
         models: Iterable[str] = ("test-model",),
+        delay_s: float = 0.0,
     ) -> None:
         self._queue: deque[Item] = deque(replies)
+        self.delay_s = delay_s
         self.default = default
         self.api_key = api_key
         self.models = tuple(models)
@@ -225,6 +229,8 @@ class FakeLLMServer:
                 is_anthropic,
             )
         item = self._next_item(req)
+        if self.delay_s > 0:
+            time.sleep(self.delay_s)
         if isinstance(item, FakeError):
             return self._error(item, is_anthropic)
         reply = item if isinstance(item, FakeReply) else FakeReply(str(item))

@@ -82,6 +82,7 @@ def bench_command(
     db: Path,
     workers: int | None,
     executor: str,
+    per_worker: int = 1,
     ray_address: str | None,
     experiment: str | None,
     variant: str,
@@ -104,6 +105,8 @@ def bench_command(
         raise typer.BadParameter(f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
     if workers is not None and workers < 1:
         raise typer.BadParameter(f"--workers must be >= 1; got {workers}")
+    if per_worker < 1:
+        raise typer.BadParameter(f"--per-worker must be >= 1; got {per_worker}")
     try:
         exp = make_experiment(
             tasks=tasks, trials=trials, llms=llms, preset=preset, experiment=experiment,
@@ -120,7 +123,7 @@ def bench_command(
     settings = RunSettings(cache_dir=cache, cache_mode=cache_mode, base_url=base_url)
     try:
         summary = run_experiment(
-            exp, db, workers=workers, executor=executor, settings=settings,
+            exp, db, workers=workers, executor=executor, settings=settings, per_worker=per_worker,
             observer=RichProgress(console), retry_errors=retry_errors, ray_address=ray_address,
         )  # fmt: skip
     except ImportError as exc:

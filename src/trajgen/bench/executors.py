@@ -2,14 +2,16 @@
 
 An executor takes episode specs and yields events as they happen: Started (a worker
 took the episode), Finished (its result), Retried (its worker died; it runs again).
-Only the caller writes to the database, so a worker that dies loses only the episode
+Only the caller writes to the database, so a worker that dies loses only the episodes
 it was running, never a finished one.
 
 Local workers are fresh interpreters (no forked MuJoCo or rendering state, and no
-re-import of the caller's main module), one episode at a time each, asked to die with
+re-import of the caller's main module), each running up to per_worker episodes at once
+in threads (an episode mostly waits for its model, and MuJoCo steps without holding the
+GIL; every episode has its own world, renderers and sandbox worker), asked to die with
 their parent (PR_SET_PDEATHSIG), in their own session so Ctrl-C at the terminal reaches
 only the parent, which decides what stops. A worker that dies mid-episode is
-replaced and the episode retried; after MAX_WORKER_DEATHS deaths on the same episode
+replaced and its episodes retried; after MAX_WORKER_DEATHS deaths on the same episode
 it is stored as crashed with error class "WorkerDiedError".
 """
 
@@ -24,10 +26,12 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from collections import deque
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
@@ -79,27 +83,36 @@ def _die_with_parent() -> None:
         libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
 
 
-def worker_main(fd: int, parent_pid: int) -> None:
-    """A local worker: receive a (spec, settings) pair, run it, send the result; until EOF."""
+def worker_main(fd: int, parent_pid: int, concurrency: int = 1) -> None:
+    """A local worker: receive (spec, settings) pairs, run up to concurrency of them at
+    once (threads: an episode mostly waits for its model, and MuJoCo steps without the
+    GIL), send each result when it is done; after None or EOF, finish the running ones."""
     _die_with_parent()
     if os.getppid() != parent_pid:
         return
     conn = Connection(fd)
-    while True:
-        try:
-            message = conn.recv()
-        except (EOFError, OSError):
-            return
-        if message is None:
-            return
-        spec, settings = message
-        conn.send(run_spec(spec, settings))
+    sending = threading.Lock()
+
+    def run(spec: EpisodeSpec, settings: RunSettings) -> None:
+        result = run_spec(spec, settings)
+        with sending, contextlib.suppress(OSError):
+            conn.send(result)
+
+    with ThreadPoolExecutor(max_workers=concurrency, thread_name_prefix="episode") as pool:
+        while True:
+            try:
+                message = conn.recv()
+            except (EOFError, OSError):
+                return
+            if message is None:
+                break
+            pool.submit(run, *message)
 
 
 _BOOTSTRAP = (
     "import json, sys; sys.path[:0] = json.loads(sys.argv[1]); "
     "from trajgen.bench.executors import worker_main; "
-    "worker_main(int(sys.argv[2]), int(sys.argv[3]))"
+    "worker_main(int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]))"
 )
 
 
@@ -107,17 +120,17 @@ _BOOTSTRAP = (
 class _Worker:
     proc: subprocess.Popen[bytes]
     conn: Connection
-    spec: EpisodeSpec | None = None
+    running: list[EpisodeSpec] = field(default_factory=list)
 
 
-def _start_worker() -> _Worker:
+def _start_worker(concurrency: int) -> _Worker:
     """A fresh interpreter in its own session (Ctrl-C at the terminal does not reach it)."""
     ours, theirs = socket.socketpair()
     paths = [p for p in sys.path if p and Path(p).is_dir()]
     try:
         proc = subprocess.Popen(
             [sys.executable, "-c", _BOOTSTRAP, json.dumps(paths), str(theirs.fileno()),
-             str(os.getpid())],
+             str(os.getpid()), str(concurrency)],
             pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL, start_new_session=True,
         )  # fmt: skip
     finally:
@@ -147,22 +160,26 @@ def _died(spec: EpisodeSpec, reason: str) -> EpisodeResult:
 
 
 def local_events(
-    specs: Sequence[EpisodeSpec], settings: RunSettings, workers: int
+    specs: Sequence[EpisodeSpec], settings: RunSettings, workers: int, per_worker: int = 1
 ) -> Iterator[Event]:
-    """Run specs on `workers` local processes; yields events until all have finished."""
+    """Run specs on `workers` local processes, each running up to per_worker episodes at
+    once; yields events until all have finished. A worker that dies takes its running
+    episodes with it: each is retried (or stored as crashed after MAX_WORKER_DEATHS)."""
     todo: deque[EpisodeSpec] = deque(specs)
     deaths: dict[tuple[str, str, str, int, int], int] = {}
-    pool = [_start_worker() for _ in range(min(workers, len(todo)))]
+    n_procs = min(workers, -(-len(todo) // per_worker))
+    pool = [_start_worker(per_worker) for _ in range(n_procs)]
     remaining = len(todo)
     graceful = False
     try:
         while remaining:
             for w in pool:
-                if w.spec is None and todo:
-                    w.spec = todo.popleft()
+                while len(w.running) < per_worker and todo:
+                    spec = todo.popleft()
+                    w.running.append(spec)
                     with contextlib.suppress(OSError):  # a dead worker is handled below
-                        w.conn.send((w.spec, settings))
-                    yield Started(w.spec)
+                        w.conn.send((spec, settings))
+                    yield Started(spec)
             ready = wait([w.conn for w in pool])
             for i, w in enumerate(list(pool)):
                 if w.conn not in ready:
@@ -172,26 +189,24 @@ def local_events(
                 except (EOFError, OSError):
                     result = None
                 if result is not None:
-                    w.spec = None
+                    w.running = [s for s in w.running if s.key != result.spec.key]
                     remaining -= 1
                     yield Finished(result)
                     continue
-                spec = w.spec
                 with contextlib.suppress(subprocess.TimeoutExpired):
                     w.proc.wait(5.0)
                 code = w.proc.poll()
                 w.conn.close()
-                pool[i] = _start_worker()
-                if spec is None:
-                    continue
+                pool[i] = _start_worker(per_worker)
                 reason = f"worker process ended with exit code {code} during the episode"
-                deaths[spec.key] = deaths.get(spec.key, 0) + 1
-                if deaths[spec.key] >= MAX_WORKER_DEATHS:
-                    remaining -= 1
-                    yield Finished(_died(spec, reason))
-                else:
-                    todo.appendleft(spec)
-                    yield Retried(spec, reason)
+                for spec in reversed(w.running):
+                    deaths[spec.key] = deaths.get(spec.key, 0) + 1
+                    if deaths[spec.key] >= MAX_WORKER_DEATHS:
+                        remaining -= 1
+                        yield Finished(_died(spec, reason))
+                    else:
+                        todo.appendleft(spec)
+                        yield Retried(spec, reason)
         graceful = True
     finally:
         _stop(pool, graceful=graceful)
@@ -209,21 +224,27 @@ def _import_ray() -> Any:
 
 
 def ray_events(
-    specs: Sequence[EpisodeSpec], settings: RunSettings, workers: int, address: str | None = None
+    specs: Sequence[EpisodeSpec],
+    settings: RunSettings,
+    workers: int,
+    address: str | None = None,
+    per_worker: int = 1,
 ) -> Iterator[Event]:
-    """Run specs as Ray tasks (one CPU each) on the cluster at address (None = start a local
-    one, or join RAY_ADDRESS). Results come back to this process, which writes them."""
+    """Run specs as Ray tasks on the cluster at address (None = start a local one, or join
+    RAY_ADDRESS), each asking 1 / per_worker CPU (so per_worker episodes share a core while
+    they wait for the model). Results come back to this process, which writes them."""
     ray = _import_ray()
     if not ray.is_initialized():
         ray.init(
             address=address, include_dashboard=False, log_to_driver=False,
             **({} if address else {"num_cpus": workers}),
         )  # fmt: skip
-    task = ray.remote(num_cpus=1, max_retries=MAX_WORKER_DEATHS - 1)(run_spec)
+    task = ray.remote(num_cpus=1 / per_worker, max_retries=MAX_WORKER_DEATHS - 1)(run_spec)
     pending = {task.remote(s, settings): s for s in specs}
-    for s in list(pending.values())[:workers]:
+    slots = workers * per_worker
+    for s in list(pending.values())[:slots]:
         yield Started(s)
-    started = min(workers, len(pending))
+    started = min(slots, len(pending))
     order = list(pending.values())
     try:
         while pending:
@@ -251,12 +272,16 @@ def execute(
     workers: int,
     executor: str = "local",
     ray_address: str | None = None,
+    per_worker: int = 1,
 ) -> Iterator[Event]:
-    """Events of running specs on the chosen executor ("local" or "ray")."""
+    """Events of running specs on the chosen executor ("local" or "ray"); per_worker:
+    episodes each worker (process, or Ray CPU) runs at once."""
     if workers < 1:
         raise ValueError(f"workers must be >= 1; got {workers}")
+    if per_worker < 1:
+        raise ValueError(f"episodes per worker must be >= 1; got {per_worker}")
     if executor == "local":
-        return local_events(specs, settings, workers)
+        return local_events(specs, settings, workers, per_worker)
     if executor == "ray":
-        return ray_events(specs, settings, workers, ray_address)
+        return ray_events(specs, settings, workers, ray_address, per_worker)
     raise ValueError(f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")

@@ -164,12 +164,14 @@ def run_experiment(
     observer: SweepObserver | None = None,
     retry_errors: bool = False,
     ray_address: str | None = None,
+    per_worker: int = 1,
 ) -> BenchSummary:
     """Run every episode of experiment not yet stored in db; the summary of the selection.
 
     Each finished episode's artifacts are written (atomically) before its row is inserted
     (one transaction). KeyboardInterrupt stops the run: finished episodes stay stored,
     running ones are dropped and run on the next invocation; the summary says so.
+    per_worker: episodes each worker runs at once (see trajgen.bench.executors).
     """
     t0 = time.perf_counter()
     n_workers = workers or default_workers()
@@ -188,7 +190,7 @@ def run_experiment(
             if todo:
                 events = execute(
                     todo, settings or RunSettings(), workers=n_workers, executor=executor,
-                    ray_address=ray_address,
+                    ray_address=ray_address, per_worker=per_worker,
                 )  # fmt: skip
                 try:
                     for event in events:
