@@ -2,7 +2,7 @@
 same algorithm, outputs checked equal) and the latency of a whole detect_object
 call (render, segment, boxes, printout) at 640x480.
 
-Usage: python benchmarks/perception.py [--json] [--repeats N]
+Usage: python benchmarks/perception.py [--json] [--repeats N] [--cap S] [--boxes-only]
 """
 
 from __future__ import annotations
@@ -10,14 +10,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import statistics
 import time
 from collections import deque
 from collections.abc import Callable
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+from measure import compare, machine  # first: pins thread pools before numpy loads
+
+# isort: split
 
 import cv2
 import numpy as np
@@ -144,7 +144,9 @@ def _median_ms(fn: Callable[[], object], repeats: int) -> float:
     return 1e3 * statistics.median(times)
 
 
-def bench_boxes(width: int, height: int, repeats: int) -> dict[str, float | int | bool]:
+def bench_boxes(width: int, height: int, cap_s: float) -> dict[str, object]:
+    """fit_box vs the per-pixel loop and the authors' contour loop, interleaved in rounds
+    (measure.compare); fit_box runs in batches long enough to time (~the loop's length)."""
     info = top_down_camera(width, height, fovy_deg=45.0, eye=(0.0, 0.46, 1.0))
     cam = Camera.from_info(info)
     label = SegmentLabel(1, "sponge_1", "sponge")
@@ -152,23 +154,51 @@ def bench_boxes(width: int, height: int, repeats: int) -> dict[str, float | int 
     assert frame.segmentation is not None and frame.depth is not None
     mask = frame.segmentation == 1
     mask[3, 3] = True  # a speck, so both versions exercise speck removal
-    fast = fit_box(mask, frame.depth, cam)
-    slow = loop_fit_box(mask, frame.depth, cam)
-    authors = contour_loop_fit_box(mask, frame.depth, cam)
-    vec_ms = _median_ms(lambda: fit_box(mask, frame.depth, cam), repeats * 20)
-    loop_ms = _median_ms(lambda: loop_fit_box(mask, frame.depth, cam), max(3, repeats // 4))
-    contour_ms = _median_ms(
-        lambda: contour_loop_fit_box(mask, frame.depth, cam), max(2, repeats // 10)
+    depth = frame.depth
+    fast = fit_box(mask, depth, cam)
+    slow = loop_fit_box(mask, depth, cam)
+    authors = contour_loop_fit_box(mask, depth, cam)
+    t0 = time.perf_counter()
+    contour_loop_fit_box(mask, depth, cam)
+    one = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for _ in range(20):
+        fit_box(mask, depth, cam)
+    batch = max(20, round(one / ((time.perf_counter() - t0) / 20)))
+
+    def vectorised() -> None:
+        for _ in range(batch):
+            fit_box(mask, depth, cam)
+
+    cmp = compare(
+        {
+            "vectorised": vectorised,
+            "loop": lambda: loop_fit_box(mask, depth, cam),
+            "contour_loop": lambda: contour_loop_fit_box(mask, depth, cam),
+        },
+        baseline="vectorised",
+        per_call={"vectorised": batch},
+        time_cap_s=cap_s,
     )
+    t = cmp.timings
     return {
         "mask_pixels": int(mask.sum()),
-        "vectorised_ms": round(vec_ms, 4),
-        "loop_ms": round(loop_ms, 2),
-        "speedup": round(loop_ms / vec_ms, 1),
+        "vectorised_ms_min": round(t["vectorised"].min_s * 1e3, 4),
+        "vectorised_ms_median": round(t["vectorised"].median_s * 1e3, 4),
+        "loop_ms_median": round(t["loop"].median_s * 1e3, 2),
+        "contour_loop_ms_min": round(t["contour_loop"].min_s * 1e3, 2),
+        "contour_loop_ms_median": round(t["contour_loop"].median_s * 1e3, 2),
+        "speedup": round(1 / cmp.ratios["loop"].median, 1),
+        "contour_loop_speedup": round(1 / cmp.ratios["contour_loop"].median, 1),
+        "contour_loop_speedup_p25_p75": [
+            round(1 / cmp.ratios["contour_loop"].p75, 1),
+            round(1 / cmp.ratios["contour_loop"].p25, 1),
+        ],
+        "contour_loop_speedup_of_mins": round(1 / cmp.ratios["contour_loop"].of_mins, 1),
         "equal": _same(fast, slow),
-        "contour_loop_ms": round(contour_ms, 2),
-        "contour_loop_speedup": round(contour_ms / vec_ms, 1),
         "contour_loop_equal": _same(fast, authors),
+        "rounds": cmp.rounds,
+        "settled": cmp.settled,
     }
 
 
@@ -213,11 +243,19 @@ def bench_detect(repeats: int) -> dict[str, float | str]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print one JSON line of results")
-    ap.add_argument("--repeats", type=int, default=20)
+    ap.add_argument("--repeats", type=int, default=20, help="samples per detect timing")
+    ap.add_argument("--cap", type=float, default=40.0, help="s per box comparison at most")
+    ap.add_argument("--boxes-only", action="store_true", help="skip the detect_object timing")
     args = ap.parse_args()
     results: dict[str, object] = {
-        "box_256x256": bench_boxes(256, 256, args.repeats),
-        "box_640x480": bench_boxes(640, 480, args.repeats),
+        "machine": machine(),
+        "box_256x256": bench_boxes(256, 256, args.cap),
+    }
+    if args.boxes_only:
+        print(json.dumps(results) if args.json else results)
+        return
+    results |= {
+        "box_640x480": bench_boxes(640, 480, args.cap),
         "detect_640x480": bench_detect(args.repeats),
     }
     if args.json:
