@@ -176,6 +176,7 @@ class FakeLLMServer:
 
     api_key: the only accepted key (None = accept any). models: the model ids served.
     faults: injects faults into a share of chat requests (see FaultInjector).
+    delay_s: s each chat reply waits before it is sent (a model's latency).
     requests: every request received (including rejected ones), in order; arrivals:
     time.time() of each chat request's arrival; max_in_flight: the most chat requests
     handled at once.
@@ -189,9 +190,11 @@ class FakeLLMServer:
         api_key: str | None = "test-key-0123456789",
         models: Iterable[str] = ("test-model",),
         faults: FaultInjector | None = None,
+        delay_s: float = 0.0,
     ) -> None:
         self._queue: deque[Item] = deque(replies)
         self.faults = faults
+        self.delay_s = delay_s
         self.default = default
         self.api_key = api_key
         self.models = tuple(models)
@@ -336,6 +339,8 @@ class FakeLLMServer:
             error = FakeError(404, f"The model `{model}` does not exist", code="model_not_found")
             return (*self._error(error, is_anthropic), None)
         item = self._next_item(req)
+        if self.delay_s > 0:
+            time.sleep(self.delay_s)
         if isinstance(item, FakeError):
             return (*self._error(item, is_anthropic), None)
         fault = item if isinstance(item, FakeFault) else None

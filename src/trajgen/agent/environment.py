@@ -9,7 +9,7 @@ boxes over the frames recorded while it acted. It never sees the simulator.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +33,7 @@ from trajgen.perception import (
 from trajgen.perception.truth import true_box
 from trajgen.robots import SimPanda
 from trajgen.sandbox import BlockLimitError, Reply, current_budget
-from trajgen.sim import Frame, FrameStream, SceneSpec, World, write_video
+from trajgen.sim import Frame, FrameStream, SceneSpec, VideoWriter, World
 from trajgen.tasks import Task
 from trajgen.trajectory import GRIPPER_CLOSED, validate_trajectory
 
@@ -52,7 +52,8 @@ MAX_BLOCK_SIM_S = 30.0
 class SimEnvironment:
     """One episode's world: scene, robot, cameras, the model's API, ground truth.
 
-    Built once per episode; begin_attempt resets it for a re-plan.
+    Built once per episode; begin_attempt resets it for a re-plan. video_path: where the
+    front-camera mp4 is streamed when config.video is on (None: no video).
     """
 
     def __init__(
@@ -63,6 +64,7 @@ class SimEnvironment:
         *,
         segmenter: Segmenter | None = None,
         max_block_sim_s: float = MAX_BLOCK_SIM_S,
+        video_path: Path | None = None,
     ) -> None:
         self.task = task
         self.scene = scene
@@ -76,10 +78,9 @@ class SimEnvironment:
                 rgb=False, depth=True, segmentation=True,
             ),
         ]  # fmt: skip
-        if config.video:
-            w, h = VIDEO_SIZE
-            self._streams.append(FrameStream("front", fps=config.video_fps, width=w, height=h))
-        self._video_frames: list[Frame] = []
+        self._video: VideoWriter | None = None
+        if video_path is not None:
+            self.start_video(video_path)
         self._start_frame: Frame | None = None
         self._start_boxes: dict[tuple[str, str | None], Box3D] = {}
         self._detections: list[Detection] = []
@@ -223,7 +224,6 @@ class SimEnvironment:
     # --- what the loop asks --------------------------------------------------------
     def begin_attempt(self, index: int) -> None:
         if index:
-            self._keep_video()
             self.world.reset()
         self._start_frame = None
         self._start_boxes = {}
@@ -231,7 +231,7 @@ class SimEnvironment:
         self._queries = []
         self._completed = False
         self._attempt_t0 = self.world.time
-        self.world.start_recording(self._streams)
+        self.world.start_recording(self._streams, self._video)
 
     @property
     def completed_called(self) -> bool:
@@ -269,20 +269,26 @@ class SimEnvironment:
         return self.world.time - self._attempt_t0
 
     # --- video -----------------------------------------------------------------------
-    def _keep_video(self) -> None:
+    def start_video(self, path: Path) -> None:
+        """Stream the front camera's frames from now on to path (an mp4), when
+        config.video is on; a video already being written is finished first."""
+        self.finish_video()
         if self.config.video:
-            self._video_frames.extend(self.world.recording().frames.get("front", ()))
+            w, h = VIDEO_SIZE
+            self._video = self.world.video_writer(
+                "front", path, fps=self.config.video_fps, width=w, height=h
+            )
 
-    def write_video(self, path: Path) -> Path | None:
-        """Write every attempt's front-camera frames to path (mp4); None when video is off."""
-        if not self.config.video:
+    def finish_video(self) -> Path | None:
+        """Finish the mp4 of every attempt's front-camera frames (streamed to disk while the
+        episode ran); its path, or None when video is off or no frame was recorded."""
+        if self._video is None:
             return None
-        self._keep_video()
-        frames: Sequence[Frame] = self._video_frames
-        self._video_frames = []
-        if not frames:
-            return None
-        return write_video(path, frames, self.config.video_fps)
+        video, self._video = self._video, None
+        return video.close()
 
     def close(self) -> None:
+        if self._video is not None:
+            self._video.close()
+            self._video = None
         self.world.close()

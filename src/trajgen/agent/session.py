@@ -331,6 +331,9 @@ class Session:
             self.runner.restart()
         preamble = self._state_text() if self.commands or self.resets else ""
         index = len(self.commands)
+        ident = f"{self.id}-c{index:02d}"
+        if self.out_dir is not None:
+            self.env.start_video(self.out_dir / f"{ident}.mp4")
         outcome = run_attempts(
             instruction=text,
             llm=model,
@@ -345,10 +348,7 @@ class Session:
             context=context,
             should_stop=lambda: self._stop,
         )
-        ident = f"{self.id}-c{index:02d}"
-        video = None
-        if self.out_dir is not None:
-            video = self.env.write_video(self.out_dir / f"{ident}.mp4")
+        video = self.env.finish_video()
         self.last_video = video
         record = self._record(text, task, model, outcome, video, time.perf_counter() - t0)
         if self.out_dir is not None:

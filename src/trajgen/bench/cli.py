@@ -97,6 +97,7 @@ def bench_command(
     db: Path,
     workers: int | None,
     executor: str,
+    per_worker: int = 1,
     ray_address: str | None,
     experiment: str | None,
     variant: str,
@@ -125,6 +126,8 @@ def bench_command(
         raise typer.BadParameter(f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
     if workers is not None and workers < 1:
         raise typer.BadParameter(f"--workers must be >= 1; got {workers}")
+    if per_worker < 1:
+        raise typer.BadParameter(f"--per-worker must be >= 1; got {per_worker}")
     try:
         exp = make_experiment(
             tasks=tasks, trials=trials, llms=llms, preset=preset, experiment=experiment,
@@ -161,7 +164,7 @@ def bench_command(
     )  # fmt: skip
     try:
         summary = run_experiment(
-            exp, db, workers=workers, executor=executor, settings=settings,
+            exp, db, workers=workers, executor=executor, settings=settings, per_worker=per_worker,
             observer=RichProgress(console), retry_errors=retry_errors, ray_address=ray_address,
         )  # fmt: skip
     except ImportError as exc:

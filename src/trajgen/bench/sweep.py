@@ -197,6 +197,7 @@ def run_experiment(
     observer: SweepObserver | None = None,
     retry_errors: bool = False,
     ray_address: str | None = None,
+    per_worker: int = 1,
 ) -> BenchSummary:
     """Run every episode of experiment not yet stored in db; the summary of the selection.
 
@@ -205,6 +206,7 @@ def run_experiment(
     running ones are dropped and run on the next invocation; the summary says so.
     The backends' rate limits are shared by all workers through limits_file(db) unless
     settings name another file.
+    per_worker: episodes each worker runs at once (see trajgen.bench.executors).
     """
     t0 = time.perf_counter()
     n_workers = workers or default_workers()
@@ -225,8 +227,8 @@ def run_experiment(
         try:
             if todo:
                 events = execute(
-                    todo, settings, workers=n_workers, executor=executor,
-                    ray_address=ray_address,
+                    todo, settings or RunSettings(), workers=n_workers, executor=executor,
+                    ray_address=ray_address, per_worker=per_worker,
                 )  # fmt: skip
                 try:
                     for event in events:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -24,6 +25,7 @@ from trajgen.sim.mechanisms import Mechanism
 from trajgen.sim.recording import FrameStream, Recorder, Recording
 from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, TableSpec, build_scene
 from trajgen.sim.types import CameraInfo, Frame, SceneSpec
+from trajgen.sim.video import VideoWriter
 
 __all__ = ["CONTROL_TICK_STEPS", "ObjectPose", "StepCallback", "World"]
 
@@ -79,7 +81,7 @@ class World:
         self._reset_callbacks: list[StepCallback] = []
         self._renderers: Renderers | None = None
         self._recorder: Recorder | None = None
-        self._probe = ContactProbe(self.built)
+        self.contact_probe = ContactProbe(self.built)
         self._step_count = 0
         # (signal name, qpos address, body id) of every link joint
         self._links: list[tuple[str, int, int]] = []
@@ -99,6 +101,8 @@ class World:
             ]
             + [ClothGrasp(self, o) for o in self.built.objects if o.kind.kind in CLOTHS]
         )
+        self.has_signals = bool(self._links or self.mechanisms)
+        """Whether signals() reports anything (links or mechanisms)."""
         self._initial = self._snapshot()
 
     # --- state -----------------------------------------------------------------
@@ -189,8 +193,7 @@ class World:
         """One row of ground truth (the fields of Trace at the current time)."""
         d = self.data
         ids = [o.body_id for o in self.built.objects]
-        lowest = self._probe.lowest_z(d)
-        table, robot, pair = self._probe.touching(d, lowest)
+        flags = self.contact_probe.now(d)
         return {
             "time": np.asarray(d.time),
             "pos": d.xpos[ids].copy(),
@@ -198,10 +201,10 @@ class World:
             "tcp": self.tcp_pose(),
             "gripper_width": np.asarray(self.gripper_width()),
             "gripper_closed": np.asarray(self.gripper_commanded_closed()),
-            "touching_table": table,
-            "touching_robot": robot,
-            "touching": pair,
-            "lowest_z": lowest,
+            "touching_table": flags.table[0],
+            "touching_robot": flags.robot[0],
+            "touching": flags.pair[0],
+            "lowest_z": flags.lowest_z[0],
         }
 
     def signals(self) -> dict[str, NDArray[np.float64]]:
@@ -288,9 +291,12 @@ class World:
             show_robot=show_robot,
         )
 
-    def start_recording(self, streams: Sequence[FrameStream] = ()) -> None:
-        """Record ground truth at every control tick (and frames of streams) from now on."""
-        self._recorder = Recorder(self, streams)
+    def start_recording(
+        self, streams: Sequence[FrameStream] = (), video: VideoWriter | None = None
+    ) -> None:
+        """Record ground truth at every control tick (and frames of streams) from now on;
+        hand video the state at each of its frame times."""
+        self._recorder = Recorder(self, streams, video)
         self._recorder.sample()
 
     def recording(self) -> Recording:
@@ -304,6 +310,14 @@ class World:
         rec = self.recording()
         self._recorder = None
         return rec
+
+    def video_writer(
+        self, camera: str, path: str | Path, *, fps: float, width: int, height: int
+    ) -> VideoWriter:
+        """A writer streaming camera's frames to path; pass it to start_recording."""
+        return VideoWriter(
+            self.built, self._camera(camera), path, fps=fps, width=width, height=height
+        )
 
     def close(self) -> None:
         """Free rendering contexts."""
