@@ -67,7 +67,9 @@ def test_a_huge_trajectory_stops_at_the_blocks_wall_limit() -> None:
     finally:
         env.close()
     assert result.error_type == "BlockLimitError", result.error
-    assert "reached its limit of 2 s of wall time" in (result.error or "")
+    assert "the robot's motion was stopped: this code block reached its limit of 2 s" in (
+        result.error or ""
+    )
     assert took < limits.block_wall_s + limits.grace_s + 1.0
     assert env.sim_time() < 5000 * 0.05
 

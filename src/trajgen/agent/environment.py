@@ -8,7 +8,6 @@ boxes over the frames recorded while it acted. It never sees the simulator.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -17,7 +16,7 @@ from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.record import GroundTruth
 from trajgen.perception import Detection, Segmenter, SimSegmenter, detect, format_tracks, track
 from trajgen.robots import SimPanda
-from trajgen.sandbox import BlockLimitError, Reply, current_budget
+from trajgen.sandbox import BlockLimitError, Reply, check_budget, current_budget
 from trajgen.sim import Frame, FrameStream, SceneSpec, World, write_video
 from trajgen.tasks import Task
 from trajgen.trajectory import validate_trajectory
@@ -101,12 +100,7 @@ class SimEnvironment:
                 f"{self.max_block_sim_s:g} s of simulated time, the most one block may; split "
                 "the motion over several code blocks"
             )
-        if time.monotonic() > budget.deadline:
-            raise BlockLimitError(
-                f"the robot was stopped: this code block reached its limit of "
-                f"{budget.limit_s:g} s of wall time (time inside API calls counts); split the "
-                "motion over several code blocks"
-            )
+        check_budget("the robot's motion")
 
     def _refuse_after_completion(self, name: str) -> None:
         if self._completed:
