@@ -330,7 +330,10 @@ class Sandbox:
     text; anything they print to stdout is shown too (capture_handler_print).
     A handler's exception is re-raised in the model's code as an exception
     of the same class name (a subclass of its builtin base, e.g. ValueError
-    for TrajectoryError) with the same message.
+    for TrajectoryError) with the same message. Arguments are bound against
+    the handler's signature first, so a wrong call is a TypeError in the
+    model's terms (no self, no host class). While a handler runs,
+    budget.current_budget() gives its block's deadline.
 
     Use as a context manager; the worker starts at once in the background.
     """
