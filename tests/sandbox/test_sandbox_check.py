@@ -28,6 +28,7 @@ ACCEPTED = [
     "try:\n    1 / 0\nexcept Exception as e:\n    print(type(e).__name__, e)",
     "print('{name}: {0:.3f} {x!r:>8}'.format(1.0, name='z', x=2))",
     "a = np.zeros(4)\na.resize(8)\nb = np.resize(a, (2, 4))",
+    "class P(list):\n    def __init__(self, xs):\n        super().__init__(xs)",
 ]
 
 REJECTED = [
@@ -55,6 +56,9 @@ REJECTED = [
     ("a.resize(2, refcheck=False)", 1, "resize(refcheck=...)"),
     ("m = a.resize", 1, "'.resize' must be called directly"),
     ("import functools\nfunctools.wraps(print)", 2, "'.wraps' is not available"),
+    ("super().__init_subclass__()", 1, "dunder attribute access"),
+    ("super().__call__('X', (), {})", 1, "dunder attribute access"),
+    ("super(M, M).__init__('X', (), {})", 1, "dunder attribute access"),
 ]
 
 

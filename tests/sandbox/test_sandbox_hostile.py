@@ -220,6 +220,12 @@ CASES = [
          "TypeError", "'__init_subclass__' is not allowed"),
     Case("metaclass_subclass", D + "class M(type): pass\nM('X', (), {u + 'set_name' + u: print})",
          "TypeError", "'__set_name__' is not allowed"),
+    Case("super_call_past_type",
+         D + "class M(type):\n    def make(self):\n        return super().__call__('X', (), {})\n"
+         "M.make(M)", "SandboxViolation", "'.__call__': dunder attribute access"),
+    Case("super_init_in_a_subclass",
+         "class P(list):\n    def __init__(self, xs):\n        super().__init__(xs)\n"
+         "print(P([1, 2]))", None, "[1, 2]"),
     Case("descriptor_defined", "class D:\n    def __get__(self, obj, owner):\n        return obj",
          "SandboxViolation", "cannot define '__get__'"),
     Case("array_interface_in_class_body", "class X:\n    __array_interface__ = {}",

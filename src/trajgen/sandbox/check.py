@@ -69,6 +69,18 @@ _FORMAT_METHODS = frozenset({"format", "format_map"})
 _NUMPY_NAMES = frozenset({"np", "numpy"})
 
 
+def _is_super(node: ast.expr) -> bool:
+    """A bare super() (super().__init__ is ordinary class code; other dunders through super,
+    e.g. super(M, M).__call__, would create classes past the type() stand-in)."""
+    return (
+        isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Name)
+        and node.func.id == "super"
+        and not node.args
+        and not node.keywords
+    )
+
+
 class _Checker(ast.NodeVisitor):
     def __init__(self) -> None:
         self._checked_resize: set[int] = set()
@@ -118,7 +130,9 @@ class _Checker(ast.NodeVisitor):
             _check_format_template(node, str(value.value))  # type: ignore[attr-defined]
         self.generic_visit(node)  # report the leftmost violation of a chain first
         if attr.startswith("__") and attr.endswith("__"):
-            if attr in ALLOWED_DUNDER_READS and isinstance(node.ctx, ast.Load):
+            if isinstance(node.ctx, ast.Load) and (
+                attr in ALLOWED_DUNDER_READS or (attr == "__init__" and _is_super(value))
+            ):
                 return
             raise _ViolationError(
                 node, f"attribute '.{attr}': dunder attribute access is not allowed"
