@@ -29,7 +29,7 @@ from trajgen.baselines import (
     task_examples,
 )
 from trajgen.llm import ScriptedLLM
-from trajgen.prompts import MAIN, OUTPUT_NUMBERS
+from trajgen.prompts import MAIN, OUTPUT_NUMBERS, get_variant
 from trajgen.sandbox import check_code
 from trajgen.tasks import TASKS, episode_rng, get_task
 
@@ -68,6 +68,12 @@ def test_an_unsupported_example_count_or_output_mode_is_refused() -> None:
         CodeAsPolicies("cap_5", 5)
     with pytest.raises(ValueError, match="output 'code'"):
         CAP_METHODS["cap"].api(None, OUTPUT_NUMBERS)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("variant", ["no_motion_shape", "main+hints", "no_section_headings"])
+def test_a_zero_shot_prompt_variant_is_refused_not_ignored(variant: str) -> None:
+    with pytest.raises(ValueError, match="prompt of its own"):
+        CAP_METHODS["cap"].api(None, get_variant(variant))  # type: ignore[arg-type]
 
 
 # --- examples never leak the held-out tasks ----------------------------------------------

@@ -74,6 +74,12 @@ def _check_variant(variant: PromptVariant, method: str) -> None:
             f"{variant.gripper!r}: use a variant with output 'code' and gripper 'functions' "
             "(e.g. 'main')"
         )
+    if variant.removed or variant.additions or not variant.headings:
+        raise ValueError(
+            f"method {method!r} has a prompt of its own, which prompt variant "
+            f"{variant.name!r} would not change (its removals, additions and headings are "
+            "parts of the zero-shot prompt): use 'main' with this method"
+        )
 
 
 CAP_METHODS: dict[str, CodeAsPolicies] = {

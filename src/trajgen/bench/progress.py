@@ -24,7 +24,7 @@ def _eta(seconds: float | None) -> str:
 
 
 class RichProgress:
-    """A rich progress bar over the episodes still to run; one line per crash or retry.
+    """A rich progress bar over the episodes still to run; one line per crash or episode run again.
 
     ETA: the mean wall time per finished episode of this run times those left (episodes
     run in parallel, so this is measured throughput, not per-episode time).
@@ -75,7 +75,7 @@ class RichProgress:
             self.running -= 1
             s = event.spec
             self.console.print(
-                f"[yellow]retry[/yellow] {s.task_id} trial {s.trial}: {event.reason}"
+                f"[yellow]run again[/yellow] {s.task_id} trial {s.trial}: {event.reason}"
             )
         elif isinstance(event, Finished):
             self.running -= 1
