@@ -21,7 +21,6 @@ newest command are always kept whole.
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -30,14 +29,14 @@ from pydantic import BaseModel, ConfigDict
 
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.environment import SimEnvironment
-from trajgen.agent.episode import REFERENCE_JUDGE_REPLY, provenance, reference_llm, robot_facts
+from trajgen.agent.episode import provenance, reference_llm, robot_facts, table_judge_llm
 from trajgen.agent.loop import LoopPrompts, run_attempts
 from trajgen.agent.methods import get_method
 from trajgen.agent.nomodel import NoModelError, no_model_help
 from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.record import EpisodeRecord, MessageRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
-from trajgen.llm import LLM, Message, ReferenceLLM
+from trajgen.llm import LLM
 from trajgen.perception import Segmenter
 from trajgen.robots import Pose
 from trajgen.sim import SceneSpec, World
@@ -149,10 +148,6 @@ class _CommandPrompts:
 
     def summary_request(self, tracks: str | None) -> str:
         return self._inner.summary_request(tracks)
-
-
-def _reference_judge(messages: Sequence[Message]) -> str:
-    return REFERENCE_JUDGE_REPLY
 
 
 _VERDICT_WORDS = {True: "success", False: "failure", None: "no verdict"}
@@ -303,7 +298,7 @@ class Session:
         bench = next((t for t in TASKS.values() if t.instruction == instruction), None)
         if bench is None or bench.reference is None:
             raise NoModelError(no_model_help(instruction))
-        return reference_llm(bench, self._method), ReferenceLLM(_reference_judge)
+        return reference_llm(bench, self._method), table_judge_llm(bench)
 
     def run(self, instruction: str) -> EpisodeRecord:
         """Run one command from the state the last one left; returns its episode record.
