@@ -8,7 +8,9 @@ import pytest
 
 from trajgen.perception import (
     SimSegmenter,
+    Tracks,
     format_tracks,
+    gripper_track,
     parse_track_table,
     track,
     track_from_trace,
@@ -117,3 +119,18 @@ def test_camera_table_round_trips_and_marks_gaps() -> None:
         np.testing.assert_allclose(row[1:4], tracks["box"].position[i], atol=5e-4)
     assert box.rotation[-1] - box.rotation[0] == pytest.approx(math.radians(200), abs=0.06)
     assert can.round and can.orientations.size == 0 and len(can.t) == 2
+
+
+def test_the_gripper_track_keeps_every_open_and_close() -> None:
+    pos = np.tile([0.0, 0.4, 0.3], (40, 1))
+    trace = _trace(pos, np.zeros(40))
+    closed = np.zeros(40, bool)
+    closed[10:25] = True
+    trace = type(trace)(**{**trace.__dict__, "gripper_closed": closed, "tcp": np.zeros((40, 4))})
+    hand = gripper_track(trace, trace.time)
+    table = parse_track_table(format_tracks(Tracks((hand,), "camera")))["gripper"]
+    assert table.gripper and np.isnan(table.top).all()
+    # a row on each side of every change of the fingers, so a step function reads them right
+    t = trace.time
+    k = np.clip(np.searchsorted(table.t, t, side="right") - 1, 0, None)
+    assert (table.fingers[k] > 0.5).tolist() == closed.tolist()

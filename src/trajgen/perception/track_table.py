@@ -158,7 +158,7 @@ def _position_values(tr: Track) -> tuple[NDArray[np.float64], NDArray[np.float64
     """(values the rows are chosen on, their tolerances)."""
     if tr.closed is not None:
         vals = np.column_stack([tr.position, tr.closed.astype(np.float64)])
-        tol = np.array([POSITION_TOL_M] * 3 + [0.5])
+        tol = np.array([POSITION_TOL_M] * 3 + [0.1])  # keeps both sides of every change
     elif np.isfinite(tr.top_z).any():
         vals, tol = np.column_stack([tr.position, tr.top_z]), np.full(4, POSITION_TOL_M)
     else:
