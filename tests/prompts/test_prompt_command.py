@@ -38,7 +38,7 @@ def test_explain_marks_ids_and_additions() -> None:
     system, user = _sections(out.output)
     assert system.startswith("[R1] ") and "[addition: grasp_yaw] " in system
     assert "[P6,P6n]" not in system and "[P6n] Name each" in system
-    assert user == "The task: <the task's instruction>"
+    assert user == 'The task: "<the task\'s instruction>"'
 
 
 def test_bad_names_list_the_valid_ones() -> None:

@@ -16,10 +16,13 @@ from trajgen.prompts.messages import SUCCESS_PARTS
 
 
 def test_task_and_output_messages() -> None:
-    assert render_task_message("  open the drawer \n").endswith("open the drawer")
+    assert render_task_message("  open the drawer \n").endswith('"open the drawer"')
     out = render_code_output("can: position [0.100, 0.400, 0.050]\n")
+    assert out.startswith("Your code ran")
     assert "can: position [0.100, 0.400, 0.050]\n\nContinue" in out
     assert "(nothing)" in render_code_output("")
+    tags = render_code_output("can: position [0.100, 0.400, 0.050]\n", numbers=True)
+    assert "code" not in tags and "action tags were carried out" in tags
 
 
 def test_error_feedback_keeps_the_error_verbatim() -> None:

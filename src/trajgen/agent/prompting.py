@@ -47,7 +47,7 @@ class VariantPrompts:
 
     def feedback(self, output: str, error: str | None, tries_left: int) -> str:
         if error is None:
-            return render_code_output(output)
+            return render_code_output(output, numbers=self.variant.output == "numbers")
         shown = f"{output.rstrip()}\n{error}" if output.strip() else error
         return render_error_feedback(shown, tries_left=max(0, tries_left))
 

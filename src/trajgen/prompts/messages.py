@@ -27,12 +27,14 @@ __all__ = [
     "render_task_message",
 ]
 
-TASK_TEMPLATE = "The task: $instruction"
+TASK_TEMPLATE = 'The task: "$instruction"'
 
 OUTPUT_TEMPLATE = (
-    "Your code ran. It printed:\n$output\n\n"
-    "Continue with the next step of your plan, using these values."
+    "$what. It printed:\n$output\n\nContinue with the next step of your plan, using these values."
 )
+RAN_CODE = "Your code ran"
+RAN_NUMBERS = "Your trajectory and action tags were carried out"
+"""The first words of OUTPUT_TEMPLATE in the code and the numbers output modes."""
 NO_OUTPUT = "(nothing)"
 
 ERROR_TEMPLATE = (
@@ -102,7 +104,7 @@ SUMMARY_TEMPLATE = (
 )
 
 REPLAN_TEMPLATE = (
-    "The task: $instruction\n\n"
+    'The task: "$instruction"\n\n'
     "This task was attempted before, and the attempt failed. The scene has been reset to "
     "its starting state, so detect the objects again before moving. Summary of the "
     "previous attempt:\n$summary\n\n"
@@ -115,10 +117,12 @@ def render_task_message(instruction: str) -> str:
     return fill(TASK_TEMPLATE, {"instruction": instruction.strip()}, where="task message")
 
 
-def render_code_output(output: str) -> str:
-    """Feedback after a block ran without error; output: what it printed (may be empty)."""
+def render_code_output(output: str, *, numbers: bool = False) -> str:
+    """Feedback after a reply ran without error; output: what it printed (may be empty).
+    numbers: the reply was the numbers output mode's trajectories and tags, not code."""
     text = output.rstrip("\n") or NO_OUTPUT
-    return fill(OUTPUT_TEMPLATE, {"output": text}, where="code output message")
+    what = RAN_NUMBERS if numbers else RAN_CODE
+    return fill(OUTPUT_TEMPLATE, {"output": text, "what": what}, where="code output message")
 
 
 def render_error_feedback(error: str, *, tries_left: int) -> str:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 from collections.abc import Iterable
 from pathlib import Path
+from types import ModuleType
 
 from trajgen.tasks.articulated import (
     hang_towel_on_rack,
@@ -49,43 +50,51 @@ from trajgen.tasks.rigid import (
     take_apple_out_of_bowl,
 )
 
-__all__ = ["TASKS", "add_tasks", "get_task", "load_external_tasks", "tasks_with_tag"]
+__all__ = [
+    "PAPER_MODULES",
+    "TASKS",
+    "add_tasks",
+    "get_task",
+    "load_external_tasks",
+    "tasks_with_tag",
+]
 
-TASKS: dict[str, Task] = {
-    t.id: t
-    for t in (
-        pick_left_chip_bag.TASK,
-        pick_rightmost_can.TASK,
-        pick_middle_fruit.TASK,
-        pick_chip_bag_right_of_can.TASK,
-        knock_over_left_bottle.TASK,
-        move_right_fruit_to_bottle.TASK,
-        move_banana_near_pear.TASK,
-        push_left_bottle_to_orange.TASK,
-        move_can_to_bottom.TASK,
-        move_lonely_object.TASK,
-        push_can_right.TASK,
-        clean_can_with_sponge.TASK,
-        place_apple_in_bowl.TASK,
-        take_apple_out_of_bowl.TASK,
-        drop_ball_into_cup.TASK,
-        align_bottle_vertically.TASK,
-        pick_up_bowl.TASK,
-        move_pan_left.TASK,
-        open_bottle_cap.TASK,
-        insert_bread_into_toaster.TASK,
-        unplug_charger.TASK,
-        take_out_tissue.TASK,
-        lower_lamp_brightness.TASK,
-        hang_towel_on_rack.TASK,
-        wipe_plate.TASK,
-        shake_mustard_bottle.TASK,
-        stir_mug_with_spoon.TASK,
-        draw_star_with_pen.TASK,
-        wipe_table_avoid_plate.TASK,
-        draw_circle_closed.TASK,
-    )
-}
+PAPER_MODULES: tuple[ModuleType, ...] = (
+    pick_left_chip_bag,
+    pick_rightmost_can,
+    pick_middle_fruit,
+    pick_chip_bag_right_of_can,
+    knock_over_left_bottle,
+    move_right_fruit_to_bottle,
+    move_banana_near_pear,
+    push_left_bottle_to_orange,
+    move_can_to_bottom,
+    move_lonely_object,
+    push_can_right,
+    clean_can_with_sponge,
+    place_apple_in_bowl,
+    take_apple_out_of_bowl,
+    drop_ball_into_cup,
+    align_bottle_vertically,
+    pick_up_bowl,
+    move_pan_left,
+    open_bottle_cap,
+    insert_bread_into_toaster,
+    unplug_charger,
+    take_out_tissue,
+    lower_lamp_brightness,
+    hang_towel_on_rack,
+    wipe_plate,
+    shake_mustard_bottle,
+    stir_mug_with_spoon,
+    draw_star_with_pen,
+    wipe_table_avoid_plate,
+    draw_circle_closed,
+)
+"""The modules of the paper's 30 tasks, in the paper's order (each defines TASK, and may
+define NEAR_MISS: see trajgen.tasks.controls)."""
+
+TASKS: dict[str, Task] = {m.TASK.id: m.TASK for m in PAPER_MODULES}
 
 
 def add_tasks(tasks: Iterable[Task]) -> list[Task]:
