@@ -21,6 +21,16 @@ from trajgen.llm.factory import (
     make_llm,
     parse_spec,
 )
+from trajgen.llm.images import (
+    DETAILS,
+    Detail,
+    ImageLimit,
+    ImagePart,
+    ImageSupport,
+    encode_png,
+    fit_image,
+    image_support,
+)
 from trajgen.llm.limits import CallSettings, RateLimits, SharedLimiter
 from trajgen.llm.openai_backend import OpenAICompatLLM
 from trajgen.llm.presets import PRESETS, Preset
@@ -31,6 +41,7 @@ from trajgen.llm.types import LLM, ROLES, Completion, GenerationParams, Message,
 __all__ = [
     "CACHE_MODES",
     "CONTROLS",
+    "DETAILS",
     "LLM",
     "PRESETS",
     "ROLES",
@@ -44,7 +55,11 @@ __all__ = [
     "Completion",
     "ControlLLM",
     "DefaultChoice",
+    "Detail",
     "GenerationParams",
+    "ImageLimit",
+    "ImagePart",
+    "ImageSupport",
     "LLMAuthError",
     "LLMConfigError",
     "LLMError",
@@ -65,6 +80,9 @@ __all__ = [
     "SharedLimiter",
     "Usage",
     "choose_default_llm",
+    "encode_png",
+    "fit_image",
+    "image_support",
     "make_llm",
     "parse_spec",
     "request_key",

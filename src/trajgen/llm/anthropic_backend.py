@@ -9,6 +9,7 @@ temperature, top_p or seed; they stay in the cache key but are not sent.
 
 from __future__ import annotations
 
+import base64
 import importlib
 from collections.abc import Sequence
 from types import ModuleType
@@ -16,6 +17,7 @@ from typing import Any
 
 from trajgen.llm._sdk_errors import timed_sdk_call
 from trajgen.llm.errors import LLMConfigError
+from trajgen.llm.images import ANTHROPIC_LIMIT, ImagePart, ImageSupport, model_image_support
 from trajgen.llm.limits import SharedLimiter
 from trajgen.llm.retry import RetryPolicy
 from trajgen.llm.scripted import estimate_tokens
@@ -37,7 +39,8 @@ def load_anthropic() -> ModuleType:
 
 
 class AnthropicLLM(ProviderModel):
-    """A Claude model behind /v1/messages. Arguments as for OpenAICompatLLM."""
+    """A Claude model behind /v1/messages. Arguments as for OpenAICompatLLM. A message's
+    images go as base64 image blocks after its text block."""
 
     is_llm = True
 
@@ -62,6 +65,7 @@ class AnthropicLLM(ProviderModel):
         self.retry = retry
         self.timeout_s = timeout_s
         self.limiter = limiter
+        self.image_support: ImageSupport = model_image_support(provider, model, ANTHROPIC_LIMIT)
         self._client: Any = self._sdk.Anthropic(
             api_key=api_key, base_url=base_url, max_retries=0, timeout=timeout_s
         )
@@ -71,7 +75,7 @@ class AnthropicLLM(ProviderModel):
 
     def _request(self, messages: Sequence[Message], params: GenerationParams) -> dict[str, Any]:
         system = "\n\n".join(m.content for m in messages if m.role == "system")
-        turns = [{"role": m.role, "content": m.content} for m in messages if m.role != "system"]
+        turns = [_turn(m) for m in messages if m.role != "system"]
         if not turns:
             raise ValueError("the anthropic API needs at least one user message")
         req: dict[str, Any] = {
@@ -115,6 +119,21 @@ class AnthropicLLM(ProviderModel):
             stop_reason=resp.stop_reason,
             retries=retries,
         )
+
+
+def _image(image: ImagePart) -> dict[str, Any]:
+    data = base64.b64encode(image.png).decode("ascii")
+    return {
+        "type": "image",
+        "source": {"type": "base64", "media_type": image.media_type, "data": data},
+    }
+
+
+def _turn(m: Message) -> dict[str, Any]:
+    if not m.images:
+        return {"role": m.role, "content": m.content}
+    blocks = [{"type": "text", "text": m.content}, *(_image(i) for i in m.images)]
+    return {"role": m.role, "content": blocks}
 
 
 def _usage(resp: Any) -> Usage:

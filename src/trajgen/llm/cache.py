@@ -1,11 +1,11 @@
 """The response cache: recorded replies on disk, one small JSON file per request.
 
 A request is identified by the SHA-256 of a canonical JSON of (provider, model,
-messages, generation parameters); API keys and base URLs are never part of it, so a
-recording can be committed and replayed anywhere. Layout:
-``<root>/<provider>/<model>/<key>.json`` (model sanitised for file names). An entry
-keeps the reply, its usage and only the last message of the request (the whole
-conversation is in the episode record), so files stay small and diff well.
+messages with the SHA-256 of each of their images, generation parameters); API keys
+and base URLs are never part of it, so a recording can be committed and replayed
+anywhere. Layout: ``<root>/<provider>/<model>/<key>.json`` (model sanitised for file names).
+An entry keeps the reply, its usage and only the last message of the request (the
+whole conversation is in the episode record), so files stay small and diff well.
 """
 
 from __future__ import annotations
@@ -39,11 +39,17 @@ def request_key(
         "format": _FORMAT,
         "provider": provider,
         "model": model,
-        "messages": [[m.role, m.content] for m in messages],
+        "messages": [_message_key(m) for m in messages],
         "params": params.as_dict(),
     }
     blob = json.dumps(payload, sort_keys=True, ensure_ascii=False, separators=(",", ":"))
     return hashlib.sha256(blob.encode("utf-8")).hexdigest()
+
+
+def _message_key(m: Message) -> list[str]:
+    """[role, content] (the key of a text-only message, unchanged since format 1), plus
+    "<sha256>:<detail>" of each image in order."""
+    return [m.role, m.content, *(f"{i.sha256}:{i.detail}" for i in m.images)]
 
 
 def first_words(text: str, n: int = 12) -> str:

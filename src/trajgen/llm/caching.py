@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 from trajgen.llm.cache import CacheEntry, ResponseCache, first_words, request_key
 from trajgen.llm.errors import CacheMissError, LLMConfigError
+from trajgen.llm.images import ImageSupport, image_support
 from trajgen.llm.types import LLM, Completion, GenerationParams, Message, ProviderModel
 
 __all__ = ["CachedLLM", "ReplayLLM"]
@@ -43,6 +44,10 @@ class CachedLLM:
     def is_llm(self) -> bool:
         return self.inner.is_llm
 
+    @property
+    def image_support(self) -> ImageSupport:
+        return image_support(self.inner)
+
     def complete(self, messages: Sequence[Message], *, params: GenerationParams) -> Completion:
         _check(messages)
         t0 = time.perf_counter()
@@ -71,9 +76,11 @@ class CachedLLM:
 
 
 class ReplayLLM(ProviderModel):
-    """Answers only from recorded replies of (provider, model); opens no connection."""
+    """Answers only from recorded replies of (provider, model); opens no connection.
+    Images count only through their hashes in the request key, so any recording replays."""
 
     is_llm = True
+    image_support = ImageSupport("yes")
 
     def __init__(self, provider: str, model: str, cache: ResponseCache) -> None:
         if cache.mode == "off":

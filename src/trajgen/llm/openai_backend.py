@@ -7,12 +7,14 @@ part is read from usage.prompt_tokens_details.cached_tokens.
 
 from __future__ import annotations
 
+import base64
 from collections.abc import Sequence
 from typing import Any, cast
 
 import openai
 
 from trajgen.llm._sdk_errors import timed_sdk_call
+from trajgen.llm.images import OPENAI_LIMIT, ImagePart, ImageSupport, model_image_support
 from trajgen.llm.limits import SharedLimiter
 from trajgen.llm.retry import RetryPolicy
 from trajgen.llm.scripted import estimate_tokens
@@ -31,7 +33,9 @@ class OpenAICompatLLM(ProviderModel):
     or recorded). key_hint: how to fix rejected credentials. timeout_s: per request, s.
     use_max_completion_tokens: send max_completion_tokens (OpenAI's current name) rather
     than max_tokens (what most compatible servers read). limiter: holds requests to the
-    backend's rate limits (None = no limits).
+    backend's rate limits (None = no limits). A message's images go as image_url parts
+    (PNG data URLs with their detail) after its text; image_support says whether the
+    model takes them.
     """
 
     is_llm = True
@@ -58,6 +62,7 @@ class OpenAICompatLLM(ProviderModel):
         self._max_completion = use_max_completion_tokens
         self.timeout_s = timeout_s
         self.limiter = limiter
+        self.image_support: ImageSupport = model_image_support(provider, model, OPENAI_LIMIT)
         self._client = openai.OpenAI(
             api_key=api_key or _NO_KEY, base_url=base_url, max_retries=0, timeout=timeout_s
         )
@@ -68,7 +73,7 @@ class OpenAICompatLLM(ProviderModel):
     def _request(self, messages: Sequence[Message], params: GenerationParams) -> dict[str, Any]:
         req: dict[str, Any] = {
             "model": self._model,
-            "messages": [{"role": m.role, "content": m.content} for m in messages],
+            "messages": [_message(m) for m in messages],
         }
         req["max_completion_tokens" if self._max_completion else "max_tokens"] = params.max_tokens
         if params.temperature is not None:
@@ -109,6 +114,19 @@ class OpenAICompatLLM(ProviderModel):
             stop_reason=cast(str | None, choice.finish_reason if choice is not None else None),
             retries=retries,
         )
+
+
+def _image(image: ImagePart) -> dict[str, Any]:
+    data = base64.b64encode(image.png).decode("ascii")
+    url = f"data:{image.media_type};base64,{data}"
+    return {"type": "image_url", "image_url": {"url": url, "detail": image.detail}}
+
+
+def _message(m: Message) -> dict[str, Any]:
+    if not m.images:
+        return {"role": m.role, "content": m.content}
+    parts = [{"type": "text", "text": m.content}, *(_image(i) for i in m.images)]
+    return {"role": m.role, "content": parts}
 
 
 def _usage(resp: Any) -> Usage:

@@ -6,6 +6,7 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 
 from trajgen.llm.errors import ScriptExhaustedError
+from trajgen.llm.images import ImageSupport
 from trajgen.llm.types import Completion, GenerationParams, Message, Usage
 
 __all__ = ["ControlLLM", "ReferenceLLM", "ReplyFn", "ScriptedLLM", "estimate_tokens"]
@@ -23,11 +24,15 @@ class ScriptedLLM:
 
     Usage is estimated from text length (estimate_tokens) so token budgets can be
     exercised. Asking past the last reply raises ScriptExhaustedError. calls holds
-    every request received, in order.
+    every request received, in order. It takes no images (image_support "no"): a
+    test that needs image input goes through a stand-in HTTP endpoint instead.
     """
 
     provider = "scripted"
     is_llm = False
+    image_support = ImageSupport(
+        "no", reason="scripted replies stand in for a text model and read no images"
+    )
 
     def __init__(self, replies: Iterable[str | ReplyFn], *, model: str = "scripted") -> None:
         self._replies = list(replies)
@@ -76,10 +81,13 @@ class ReferenceLLM:
 
     policy(messages) -> reply text, written in the format a model would use. Usage is
     all zeros (no model is called). policy_name names the policy (e.g. the task id).
+    Images are accepted and ignored (image_support "ignored"): the policy reads only the
+    printed text, so a vision variant still runs end to end with it as a control.
     """
 
     provider = "reference"
     is_llm = False
+    image_support = ImageSupport("ignored")
 
     def __init__(self, policy: ReplyFn, *, policy_name: str = "policy") -> None:
         self._policy = policy

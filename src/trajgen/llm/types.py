@@ -6,6 +6,8 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Literal, Protocol, runtime_checkable
 
+from trajgen.llm.images import ImagePart
+
 __all__ = [
     "LLM",
     "ROLES",
@@ -26,16 +28,20 @@ class Message:
     """One turn of a conversation.
 
     role: "system" (at most one, first), "user" or "assistant". content: plain text.
+    images: sent after the text, in order (user messages only).
     """
 
     role: Role
     content: str
+    images: tuple[ImagePart, ...] = ()
 
     def __post_init__(self) -> None:
         if self.role not in ROLES:
             raise ValueError(f"unknown message role {self.role!r}; valid roles: {', '.join(ROLES)}")
         if not isinstance(self.content, str):
             raise TypeError(f"message content must be str, got {type(self.content).__name__}")
+        if self.images and self.role != "user":
+            raise ValueError(f"only user messages carry images; got {self.role} message with some")
 
 
 @dataclass(frozen=True)
