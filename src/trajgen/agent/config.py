@@ -4,15 +4,27 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from trajgen.prompts import PromptVariant, get_variant
+from trajgen.llm.images import DETAILS
+from trajgen.prompts import VISION, PromptVariant, get_variant
 
-__all__ = ["PERCEPTION_MODES", "EpisodeConfig"]
+__all__ = ["JUDGE_MODES", "PERCEPTION_MODES", "VISION_MODES", "EpisodeConfig"]
 
 PERCEPTION_MODES = ("camera", "ground-truth")
 """How detect_object measures what it prints. camera: the top camera's depth image,
 segmented and boxed (the paper's pipeline). ground-truth: the same printout from the
 simulator's object geometry (the paper's Code-as-Policies comparison ran both methods
 so). The success-detection tracks come from the camera in both."""
+
+VISION_MODES = ("none", "start", "every-detect")
+"""Which camera images the model sees. none: numbers only (the paper's). start: the
+top-down RGB image (and the front view with vision_front) in the first user message,
+beside the instruction. every-detect: each detect_object result comes with the top-down
+image it was measured in, the detected boxes drawn on it."""
+
+JUDGE_MODES = ("tracks", "frames", "both")
+"""What the success-detection message shows. tracks: the track table (the paper's).
+frames: judge_frames top-down and front images sampled over the attempt, time-stamped,
+instead of the table. both: the table and the frames."""
 
 
 class EpisodeConfig(BaseModel):
@@ -32,6 +44,12 @@ class EpisodeConfig(BaseModel):
     video: write an mp4 of the episode. video_fps: frames per second of it.
     track_hz: Hz at which top-camera frames are kept for object tracking.
     perception: one of PERCEPTION_MODES.
+    vision: one of VISION_MODES; any but "none" switches on the prompt's "vision"
+    addition. vision_front: with "start", the front view as well. vision_size: px of
+    the longer side of images sent for planning (a provider's own limit may lower it,
+    with a note in the record). vision_detail: OpenAI's detail level (DETAILS).
+    judge: one of JUDGE_MODES. judge_frames: time steps sampled for "frames"/"both"
+    (each a top-down and a front image). judge_size: px of the longer side of those.
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -49,6 +67,34 @@ class EpisodeConfig(BaseModel):
     video_fps: float = Field(default=10.0, gt=0, le=60)
     track_hz: float = Field(default=5.0, gt=0, le=50)
     perception: str = "camera"
+    vision: str = "none"
+    vision_front: bool = False
+    vision_size: int = Field(default=640, ge=16, le=8192)
+    vision_detail: str = "auto"
+    judge: str = "tracks"
+    judge_frames: int = Field(default=6, ge=1, le=32)
+    judge_size: int = Field(default=320, ge=16, le=8192)
+
+    @field_validator("vision")
+    @classmethod
+    def _known_vision(cls, mode: str) -> str:
+        if mode not in VISION_MODES:
+            raise ValueError(f"unknown vision mode {mode!r}; valid: {', '.join(VISION_MODES)}")
+        return mode
+
+    @field_validator("vision_detail")
+    @classmethod
+    def _known_detail(cls, detail: str) -> str:
+        if detail not in DETAILS:
+            raise ValueError(f"unknown image detail {detail!r}; valid: {', '.join(DETAILS)}")
+        return detail
+
+    @field_validator("judge")
+    @classmethod
+    def _known_judge(cls, mode: str) -> str:
+        if mode not in JUDGE_MODES:
+            raise ValueError(f"unknown judge mode {mode!r}; valid: {', '.join(JUDGE_MODES)}")
+        return mode
 
     @field_validator("perception")
     @classmethod
@@ -74,5 +120,14 @@ class EpisodeConfig(BaseModel):
         return name
 
     def variant(self) -> PromptVariant:
-        """The prompt variant, with its output and gripper modes."""
-        return get_variant(self.prompt_variant)
+        """The prompt variant, with its output and gripper modes (and the "vision"
+        addition when images are sent for planning)."""
+        variant = get_variant(self.prompt_variant)
+        if self.vision != "none" and VISION not in variant.additions:
+            return variant.plus(VISION)
+        return variant
+
+    @property
+    def images_to_model(self) -> bool:
+        """Whether the planning model or the judge is sent images."""
+        return self.vision != "none" or self.judge != "tracks"

@@ -11,12 +11,14 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.record import GroundTruth
+from trajgen.agent.vision import draw_boxes, resized, rgb_image, stamp
+from trajgen.llm import Detail, ImagePart
 from trajgen.perception import (
     Box3D,
     Camera,
@@ -43,6 +45,8 @@ DETECTION_SIZE = (640, 480)
 """px of the top-down image detect_object segments."""
 TRACKING_SIZE = (320, 240)
 """px of the top-down frames kept for object tracks."""
+JUDGE_FRONT_HZ = 2.0
+"""Hz at which front-camera frames are kept for a judge that sees frames."""
 VIDEO_SIZE = (480, 360)
 """px of the front-camera video."""
 MAX_BLOCK_SIM_S = 30.0
@@ -72,12 +76,21 @@ class SimEnvironment:
         self.world = World(scene)
         self.robot = SimPanda(self.world)
         self.segmenter = segmenter or SimSegmenter()
+        frames = config.judge != "tracks"
         self._streams = [
             FrameStream(
                 "top", fps=config.track_hz, width=TRACKING_SIZE[0], height=TRACKING_SIZE[1],
-                rgb=False, depth=True, segmentation=True,
+                rgb=frames, depth=True, segmentation=True,
             ),
         ]  # fmt: skip
+        if frames:
+            self._streams.append(
+                FrameStream(
+                    "front", fps=min(config.track_hz, JUDGE_FRONT_HZ), width=TRACKING_SIZE[0],
+                    height=TRACKING_SIZE[1], rgb=True, depth=False, segmentation=False,
+                )
+            )  # fmt: skip
+        self._seen: list[ImagePart] = []
         self._video: VideoWriter | None = None
         if video_path is not None:
             self.start_video(video_path)
@@ -147,6 +160,10 @@ class SimEnvironment:
         measure = self._true_box if self.config.perception == "ground-truth" else None
         result = detect(self._start_frame, object_name, self.segmenter, measure=measure)
         self._queries.append(object_name)
+        if self.config.vision == "every-detect" and self._start_frame.rgb is not None:
+            drawn = draw_boxes(self._start_frame.rgb, [(d.name, d.mask) for d in result.detections])
+            label = f"top camera, the frame detect_object({object_name!r}) was measured in"
+            self._seen.append(rgb_image(drawn, self.config.vision_size, label, self._detail()))
         for d in result.detections:
             # an object found again under another name ("object 2", "can") is tracked once
             if all(
@@ -221,6 +238,45 @@ class SimEnvironment:
     def task_completed(self) -> None:
         self._completed = True
 
+    # --- images for the model (agent.vision.VisionSource) ----------------------------
+    def _detail(self) -> Detail:
+        return cast(Detail, self.config.vision_detail)
+
+    def start_images(self, size: int, front: bool, detail: Detail) -> list[ImagePart]:
+        cameras = ("top", "front") if front else ("top",)
+        w, h = DETECTION_SIZE
+        out = []
+        for camera in cameras:
+            frame = self.world.render(camera, width=w, height=h, depth=False, segmentation=False)
+            assert frame.rgb is not None
+            view = "top-down camera" if camera == "top" else "front camera"
+            out.append(rgb_image(frame.rgb, size, f"{view} at the start of the attempt", detail))
+        return out
+
+    def take_detection_images(self) -> list[ImagePart]:
+        seen, self._seen = self._seen, []
+        return seen
+
+    def judge_frames(self, n: int, size: int, detail: Detail) -> list[ImagePart]:
+        frames = self.world.recording().frames
+        top = [f for f in frames.get("top", ()) if f.rgb is not None]
+        front = [f for f in frames.get("front", ()) if f.rgb is not None]
+        if not top:
+            return []
+        picks = sorted({round(i) for i in np.linspace(0, len(top) - 1, min(n, len(top)))})
+        out = []
+        for i in picks:
+            t = top[i].time
+            shots = [("top-down camera", top[i])]
+            if front:
+                shots.append(("front camera", min(front, key=lambda f: abs(f.time - t))))
+            for view, frame in shots:
+                assert frame.rgb is not None
+                rel = frame.time - self._attempt_t0
+                img = stamp(resized(frame.rgb, size), f"t={rel:.2f} s")
+                out.append(rgb_image(img, size, f"{view} at t={rel:.2f} s", detail))
+        return out
+
     # --- what the loop asks --------------------------------------------------------
     def begin_attempt(self, index: int) -> None:
         if index:
@@ -229,6 +285,7 @@ class SimEnvironment:
         self._start_boxes = {}
         self._detections = []
         self._queries = []
+        self._seen = []
         self._completed = False
         self._attempt_t0 = self.world.time
         self.world.start_recording(self._streams, self._video)

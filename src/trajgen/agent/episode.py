@@ -11,12 +11,13 @@ from pathlib import Path
 
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.environment import SimEnvironment
-from trajgen.agent.loop import run_attempts
+from trajgen.agent.loop import EpisodeOutcome, run_attempts
 from trajgen.agent.methods import Method, get_method
 from trajgen.agent.nomodel import NoModelError, no_model_help
 from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.record import EpisodeRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
+from trajgen.agent.vision import check_image_support, image_file
 from trajgen.llm import LLM, ControlLLM, Message, ReferenceLLM
 from trajgen.perception import Segmenter
 from trajgen.prompts import RobotFacts
@@ -25,6 +26,7 @@ from trajgen.tasks import Task, episode_rng, get_task
 from trajgen.tasks.controls import control_policy
 
 __all__ = [
+    "FRAMES_JUDGE_REPLY",
     "REFERENCE_JUDGE_REPLY",
     "TABLE_JUDGE_LABEL",
     "Provenance",
@@ -34,6 +36,7 @@ __all__ = [
     "reference_llm",
     "robot_facts",
     "run_episode",
+    "save_images",
     "table_judge_llm",
 ]
 
@@ -47,6 +50,11 @@ REFERENCE_JUDGE_REPLY = (
     "the scripted reference reports completion.\n```python\ntask_completed()\n```"
 )
 TABLE_JUDGE_LABEL = "[table-only scripted judge, not a language model]"
+FRAMES_JUDGE_REPLY = (
+    "[scripted reference policy, not a language model] No scripted judge reads camera "
+    "frames and this message has no track table; the scripted reference reports "
+    "completion.\n```python\ntask_completed()\n```"
+)
 
 
 @dataclass(frozen=True)
@@ -111,12 +119,16 @@ def control_llm(task: Task, name: str) -> ControlLLM:
     return ControlLLM(control_policy(name, task.id), policy_name=f"{name}/{task.id}")
 
 
-def table_judge_llm(task: Task) -> ReferenceLLM:
+def table_judge_llm(task: Task, judge_mode: str = "tracks") -> ReferenceLLM:
     """The task's table-only judge behind the LLM interface: it reads only the
-    success-check message (the last one) and answers task_completed() or task_failed()."""
+    success-check message (the last one) and answers task_completed() or task_failed().
+    In judge mode "frames" that message has no table and it cannot judge: it reports
+    completion, labelled as such (no scripted judge reads images)."""
     judge = task.table_judge
 
     def reply(messages: Sequence[Message]) -> str:
+        if judge_mode == "frames":
+            return FRAMES_JUDGE_REPLY
         if judge is None:
             return REFERENCE_JUDGE_REPLY
         ok = judge(messages[-1].content)
@@ -164,7 +176,8 @@ def run_episode(
         raise ValueError(f"give a model or a control, not both (control {control!r})")
     model = llm or (control_llm(task, control) if control else reference_llm(task, method))
     scripted_judge = model.provider in ("reference", "control")
-    judge_model = judge_llm or (table_judge_llm(task) if scripted_judge else model)
+    judge_model = judge_llm or (table_judge_llm(task, config.judge) if scripted_judge else model)
+    check_image_support(model, judge_model, config)
     variant = config.variant()
     scene = task.build_scene(episode_rng(task.id, trial, seed))
     ident = episode_id(task.id, trial, seed)
@@ -187,6 +200,7 @@ def run_episode(
             config=config,
             observer=observer,
             sampling_seed=seed * 1_000_003 + trial,
+            vision=env if config.images_to_model else None,
         )
         video = env.finish_video()
     finally:
@@ -226,5 +240,19 @@ def run_episode(
         llm_retries=outcome.llm_retries,
     )  # fmt: skip
     if out_dir is not None:
+        if outcome.images:
+            record = record.model_copy(update={"images": save_images(out_dir, ident, outcome)})
         record.save(out_dir / f"{ident}.json")
     return record
+
+
+def save_images(out_dir: Path, ident: str, outcome: EpisodeOutcome) -> str:
+    """Write every image the episode sent as <out_dir>/<ident>.images/<file>; the folder's
+    name (relative to out_dir, as the record keeps it)."""
+    folder = f"{ident}.images"
+    (out_dir / folder).mkdir(parents=True, exist_ok=True)
+    for image in (outcome.images or {}).values():
+        path = out_dir / folder / image_file(image)
+        if not path.exists():
+            path.write_bytes(image.png)
+    return folder

@@ -18,7 +18,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import Literal, Protocol, cast
 
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.observer import EpisodeObserver, SilentObserver
@@ -28,6 +28,7 @@ from trajgen.agent.record import (
     BlockRecord,
     EndReason,
     GroundTruth,
+    ImageRecord,
     MessageRecord,
     ModelJudgement,
     TokenCount,
@@ -40,7 +41,15 @@ from trajgen.agent.replies import (
     parse_number_trajectory,
     split_reply,
 )
-from trajgen.llm import LLM, GenerationParams, LLMError, Message
+from trajgen.agent.vision import (
+    FRAMES_INSTEAD_OF_TRACKS,
+    VisionSource,
+    fit_for,
+    frames_text,
+    image_record,
+    to_message,
+)
+from trajgen.llm import LLM, Detail, GenerationParams, ImagePart, LLMError
 
 __all__ = ["CODE_NOT_RUN", "EpisodeOutcome", "Judge", "LoopPrompts", "run_attempts"]
 
@@ -66,7 +75,8 @@ class Judge(Protocol):
 class EpisodeOutcome:
     """What run_attempts returns: the attempts, why the episode ended, totals.
 
-    llm_retries: HTTP retries over every model call of the episode."""
+    llm_retries: HTTP retries over every model call of the episode. images: every image
+    sent, by sha256 (the records' ImageRecord entries name them)."""
 
     attempts: list[AttemptRecord]
     end_reason: EndReason
@@ -74,6 +84,7 @@ class EpisodeOutcome:
     turns: int
     llm_s: float
     llm_retries: int = 0
+    images: dict[str, ImagePart] | None = None
 
 
 @dataclass(frozen=True)
@@ -95,6 +106,17 @@ class _Budget:
         self.llm_s = 0.0
         self.turns = 0
         self.retries = 0
+        self.images: dict[str, ImagePart] = {}
+
+    def attach(self, llm: LLM, images: list[ImagePart]) -> list[ImageRecord]:
+        """images fitted to llm's limits, kept for sending, as record entries; a
+        downscaled image's note also goes to the observer."""
+        fitted = fit_for(llm, images)
+        for image in fitted:
+            self.images[image.sha256] = image
+            if image.note is not None:
+                self.obs.note(f"{image.label}: {image.note}")
+        return [image_record(i) for i in fitted]
 
     def exhausted(self, turns_this_attempt: int) -> EndReason | None:
         if turns_this_attempt >= self.config.max_turns:
@@ -120,7 +142,9 @@ def _ask(
     )
     try:
         with budget.obs.waiting(purpose):
-            completion = llm.complete([Message(m.role, m.content) for m in messages], params=params)
+            completion = llm.complete(
+                [to_message(m, budget.images) for m in messages], params=params
+            )
     except LLMError as exc:
         budget.retries += exc.retries
         raise
@@ -198,14 +222,32 @@ def _judge(
     tracks: str,
     config: EpisodeConfig,
     budget: _Budget,
+    vision: VisionSource | None,
 ) -> ModelJudgement:
-    messages = prompts.detection(instruction, tracks)
+    """The success-detection call. In judge modes frames and both, the last message also
+    carries time-stamped frames of the attempt (frames: in place of the track table)."""
+    frames: list[ImagePart] = []
+    if config.judge != "tracks" and vision is not None:
+        frames = vision.judge_frames(config.judge_frames, config.judge_size, _detail(config))
+    shown = FRAMES_INSTEAD_OF_TRACKS if config.judge == "frames" else tracks
+    messages = prompts.detection(instruction, shown)
+    refs: list[ImageRecord] = []
+    if frames:
+        refs = budget.attach(llm, frames)
+        last = messages[-1]
+        messages[-1] = MessageRecord(
+            role=last.role, content=f"{last.content}\n\n{frames_text(frames)}", images=refs
+        )
     answer = _ask(llm, messages, config, budget, "the model's verdict")
     prompt = "\n\n".join(m.content for m in messages)
     return ModelJudgement(
         prompt=prompt, reply=answer.text, verdict=judge.verdict(answer.text),
-        tokens=answer.tokens, llm_retries=answer.retries,
+        tokens=answer.tokens, llm_retries=answer.retries, images=refs,
     )  # fmt: skip
+
+
+def _detail(config: EpisodeConfig) -> Detail:
+    return cast(Detail, config.vision_detail)  # validated by EpisodeConfig against DETAILS
 
 
 NO_VERDICT_WARNING = (
@@ -233,6 +275,7 @@ def run_attempts(
     sampling_seed: int | None = None,
     context: Sequence[MessageRecord] = (),
     should_stop: Callable[[], bool] | None = None,
+    vision: VisionSource | None = None,
 ) -> EpisodeOutcome:
     """Run attempts until the model judges success, attempts run out, or a budget ends it.
 
@@ -243,6 +286,7 @@ def run_attempts(
     prompt); when given, each attempt continues it instead of starting from the
     system prompt. should_stop: polled before each model call and after each
     reply's code; True ends the episode as "stopped" (the user interrupted it).
+    vision: renders the images config.vision and config.judge send (None: none are sent).
     """
     stop = should_stop or (lambda: False)
     obs = observer or SilentObserver()
@@ -256,9 +300,16 @@ def run_attempts(
             runner.restart()
         obs.attempt_started(index, instruction, summary)
         head = list(context) or [MessageRecord(role="system", content=prompts.system())]
+        start: list[ImageRecord] = []
+        if config.vision == "start" and vision is not None:
+            start = budget.attach(
+                llm, vision.start_images(config.vision_size, config.vision_front, _detail(config))
+            )
         messages = [
             *head,
-            MessageRecord(role="user", content=prompts.instruction(instruction, summary)),
+            MessageRecord(
+                role="user", content=prompts.instruction(instruction, summary), images=start
+            ),
         ]
         turns: list[TurnRecord] = []
         failures = 0
@@ -295,12 +346,14 @@ def run_attempts(
             elif blocks:
                 failures = 0
             output = "".join(b.output for b in blocks)
+            seen = vision.take_detection_images() if vision is not None else []
             feedback: str | None
             if env.take_completed():
                 feedback = None
                 judgement = _judge(
-                    judge_llm or llm, prompts, judge, instruction, env.tracks(), config, budget
-                )
+                    judge_llm or llm, prompts, judge, instruction, env.tracks(), config, budget,
+                    vision,
+                )  # fmt: skip
                 obs.judgement(judgement)
                 attempt_end = _VERDICT_END[judgement.verdict]
                 if attempt_end == "model_no_verdict":
@@ -328,7 +381,8 @@ def run_attempts(
                 )
             )
             if feedback is not None:
-                messages.append(MessageRecord(role="user", content=feedback))
+                refs = budget.attach(llm, seen) if seen else []
+                messages.append(MessageRecord(role="user", content=feedback, images=refs))
         verdict: GroundTruth | None = env.judge()
         if verdict is None:
             obs.note("no success check for this instruction: the model's verdict only")
@@ -370,4 +424,5 @@ def run_attempts(
         turns=budget.turns,
         llm_s=budget.llm_s,
         llm_retries=budget.retries,
+        images=budget.images,
     )

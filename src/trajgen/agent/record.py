@@ -18,6 +18,7 @@ __all__ = [
     "CallRecord",
     "EpisodeRecord",
     "GroundTruth",
+    "ImageRecord",
     "MessageRecord",
     "ModelJudgement",
     "TokenCount",
@@ -63,9 +64,31 @@ class TokenCount(_Frozen):
         return self.prompt + self.completion
 
 
+class ImageRecord(_Frozen):
+    """One image sent to a model, kept as a PNG file beside the record.
+
+    file: its name inside the episode's images folder (EpisodeRecord.images). label: what
+    it shows. width, height: px as sent. bytes: size of the PNG file. sha256: of the PNG
+    bytes (as in the response-cache key). detail: OpenAI's detail level. note: why it
+    differs from the rendered image (e.g. downscaled to a provider's limit), or None.
+    """
+
+    file: str
+    label: str
+    width: int
+    height: int
+    bytes: int
+    sha256: str
+    detail: str
+    note: str | None = None
+
+
 class MessageRecord(_Frozen):
+    """One message as the model received it; images: sent after the text, in order."""
+
     role: Literal["system", "user", "assistant"]
     content: str
+    images: list[ImageRecord] = Field(default_factory=list)
 
 
 class CallRecord(_Frozen):
@@ -114,6 +137,7 @@ class ModelJudgement(_Frozen):
 
     verdict "unclear": the reply called neither task_completed() nor task_failed(), or
     both; the attempt then ends as "model_no_verdict". llm_retries: as in TurnRecord.
+    images: the frames the judge was shown (judge modes frames and both), in order.
     """
 
     prompt: str
@@ -121,6 +145,7 @@ class ModelJudgement(_Frozen):
     verdict: Literal["completed", "failed", "unclear"]
     tokens: TokenCount
     llm_retries: int = 0
+    images: list[ImageRecord] = Field(default_factory=list)
 
 
 class GroundTruth(_Frozen):
@@ -152,7 +177,9 @@ class EpisodeRecord(_Frozen):
     free-form instruction). llm_retries: HTTP retries over all of the episode's model
     calls (replies, verdicts, summaries and the call that failed, if one did).
     task_source: where the task came from ("trajgen", a module or a file of the user's,
-    or the free-form instruction's scene)."""
+    or the free-form instruction's scene). images: the folder beside the record (a name
+    relative to it) holding the PNG files of every ImageRecord, or None when no image
+    was sent."""
 
     schema_version: int = SCHEMA_VERSION
     task_id: str
@@ -175,6 +202,7 @@ class EpisodeRecord(_Frozen):
     git_commit: str | None
     git_dirty: bool | None
     llm_retries: int = 0
+    images: str | None = None
 
     def save(self, path: Path) -> Path:
         path.parent.mkdir(parents=True, exist_ok=True)

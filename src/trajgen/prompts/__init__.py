@@ -52,11 +52,13 @@ from trajgen.prompts.sections import (
 from trajgen.prompts.variants import (
     ABLATIONS,
     GRIPPER_BINARY,
+    HINT_ADDITIONS,
     HINTS,
     MAIN,
     MAIN_HINTS,
     OUTPUT_NUMBERS,
     VARIANTS,
+    VISION,
     get_variant,
 )
 
@@ -65,6 +67,7 @@ __all__ = [
     "ADDITIONS",
     "GRIPPER_BINARY",
     "HINTS",
+    "HINT_ADDITIONS",
     "MAIN",
     "MAIN_API",
     "MAIN_HINTS",
@@ -73,6 +76,7 @@ __all__ = [
     "SPEC_IDS",
     "SUCCESS_API",
     "VARIANTS",
+    "VISION",
     "Addition",
     "GripperMode",
     "OutputMode",

@@ -529,6 +529,29 @@ ADDITIONS: tuple[Addition, ...] = (
         after="planning_2",
         description="when to state and command the gripper's opening and closing",
     ),
+    Addition(
+        Section(
+            "vision",
+            "IMAGES",
+            (
+                Part(
+                    (),
+                    "Some messages carry camera images beside their text. The top-down image "
+                    "comes from a camera looking straight down at the table: the image's right "
+                    "is +x and its top is +y, away from the robot; the arm is not drawn in it. "
+                    "The front image looks at the table from beyond its far edge, back "
+                    "towards the robot: there +x runs to the image's left and +z up. An image "
+                    "that comes with a detection result is the frame the detection was "
+                    "measured in, each detected box drawn on it with its printed name. The "
+                    "printed numbers stay the measurements to plan poses with; the images "
+                    "show the scene around them.",
+                ),
+            ),
+        ),
+        after="environment",
+        description="what the attached camera images show and how they relate to the frame "
+        "(switched on by any --vision other than none)",
+    ),
 )
 
 

@@ -16,10 +16,12 @@ __all__ = [
     "ABLATIONS",
     "GRIPPER_BINARY",
     "HINTS",
+    "HINT_ADDITIONS",
     "MAIN",
     "MAIN_HINTS",
     "OUTPUT_NUMBERS",
     "VARIANTS",
+    "VISION",
     "get_variant",
 ]
 
@@ -87,9 +89,13 @@ GRIPPER_BINARY = PromptVariant(
 )
 
 HINTS = "hints"
-"""The name that switches on every one of trajgen's additions at once."""
+"""The name that switches on trajgen's text additions at once (all but VISION)."""
+VISION = "vision"
+"""The addition describing attached camera images; an episode's vision setting (other
+than none) switches it on, so "hints" leaves it out."""
+HINT_ADDITIONS: tuple[str, ...] = tuple(a for a in addition_names() if a != VISION)
 
-MAIN_HINTS = MAIN.plus(*addition_names(), name=f"main+{HINTS}")
+MAIN_HINTS = MAIN.plus(*HINT_ADDITIONS, name=f"main+{HINTS}")
 
 VARIANTS: Mapping[str, PromptVariant] = {
     v.name: v for v in (MAIN, *ABLATIONS.values(), OUTPUT_NUMBERS, GRIPPER_BINARY, MAIN_HINTS)
@@ -113,7 +119,7 @@ def get_variant(name: str) -> PromptVariant:
     base, *extra = name.split("+")
     if base not in VARIANTS or "+" in base or not extra:
         raise PromptError(f"unknown prompt variant {name!r}; valid: {_valid()}")
-    wanted = [a for e in extra for a in (addition_names() if e == HINTS else (e,))]
+    wanted = [a for e in extra for a in (HINT_ADDITIONS if e == HINTS else (e,))]
     unknown = [a for a in wanted if a not in addition_names()]
     if unknown:
         raise PromptError(
