@@ -75,6 +75,21 @@ _Detector = Annotated[
     str,
     typer.Option(help="What detect_object segments with: sim, langsam, owlv2 or gdino-sam."),
 ]
+_Vision = Annotated[
+    str,
+    typer.Option(
+        help="Camera images for planning: none (numbers only, the paper's), start (the "
+        "top-down image beside the instruction) or every-detect (each detection's image, "
+        "boxes drawn)."
+    ),
+]
+_Judge = Annotated[
+    str,
+    typer.Option(
+        help="What the success judge sees: tracks (the track table, the paper's), frames "
+        "(time-stamped top-down and front images instead) or both."
+    ),
+]
 _Weights = Annotated[
     Path | None,
     typer.Option(help="Local weights directory for --detector (never downloaded)."),
@@ -221,6 +236,20 @@ def run(
     perception: Annotated[
         str, typer.Option(help="How detect_object measures: camera or ground-truth.")
     ] = "camera",
+    vision: _Vision = "none",
+    vision_front: Annotated[
+        bool, typer.Option(help="With --vision start, the front view as well.")
+    ] = False,
+    vision_size: Annotated[
+        int, typer.Option(help="px of the longer side of planning images.", min=16, max=8192)
+    ] = 640,
+    vision_detail: Annotated[
+        str, typer.Option(help="OpenAI image detail: low, high or auto.")
+    ] = "auto",
+    judge: _Judge = "tracks",
+    judge_frames: Annotated[
+        int, typer.Option(help="Time steps shown to a frames judge.", min=1, max=32)
+    ] = 6,
     video: Annotated[bool, typer.Option(help="Write an mp4 of the episode.")] = True,
     json_out: Annotated[bool, typer.Option("--json", help="Print a one-line summary.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", help="Do not show the conversation.")] = False,
@@ -247,6 +276,8 @@ def run(
         video=video, json_out=json_out, quiet=quiet, perception=perception,
         calls=call_settings(timeout, max_concurrent, rpm, tpm), instruction=instruction,
         scene=scene, scene_from=scene_from, detector=detector, weights=weights,
+        images={"vision": vision, "vision_front": vision_front, "vision_size": vision_size,
+                "vision_detail": vision_detail, "judge": judge, "judge_frames": judge_frames},
     )  # fmt: skip
     raise typer.Exit(code)
 
@@ -401,6 +432,8 @@ def bench(
         str | None,
         typer.Option(help="camera or ground-truth, without a preset (presets set their own)."),
     ] = None,
+    vision: _Vision = "none",
+    judge: _Judge = "tracks",
     seed: Annotated[int, typer.Option(help="Experiment seed: picks the scenes.")] = 0,
     video: Annotated[bool, typer.Option("--video", help="Keep an mp4 per episode.")] = False,
     retry_errors: Annotated[
@@ -441,7 +474,7 @@ def bench(
         tasks=tasks, trials=trials, llms=llm or [], preset=preset, db=db, workers=workers,
         per_worker=per_worker, executor=executor, ray_address=ray_address, experiment=experiment,
         variant=variant, attempts=attempts, perception=perception, seed=seed, video=video,
-        retry_errors=retry_errors, cache=cache,
+        vision=vision, judge=judge, retry_errors=retry_errors, cache=cache,
         cache_mode=cache_mode, base_url=base_url, list_presets=list_presets, json_out=json_out,
         calls=call_settings(timeout, max_concurrent, rpm, tpm),
         detector=detector, weights=weights,

@@ -6,15 +6,18 @@ from __future__ import annotations
 import json
 import logging
 import traceback
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import typer
 from rich.console import Console
 from rich.logging import RichHandler
 
 from trajgen.agent import ConsoleObserver, EpisodeConfig, EpisodeRecord, episode_id, run_episode
-from trajgen.agent.config import PERCEPTION_MODES
+from trajgen.agent.config import JUDGE_MODES, PERCEPTION_MODES, VISION_MODES
 from trajgen.agent.nomodel import no_model_help
+from trajgen.agent.vision import check_image_support
 from trajgen.llm import (
     LLM,
     CallSettings,
@@ -215,8 +218,10 @@ def run_command(
     scene_from: str | None = None,
     detector: str = "sim",
     weights: Path | None = None,
+    images: Mapping[str, Any] | None = None,
 ) -> int:
-    """Run one episode as `trajgen run` does; returns the exit code (EXIT_*)."""
+    """Run one episode as `trajgen run` does; returns the exit code (EXIT_*).
+    images: EpisodeConfig's image settings (vision, judge, ...) by field name."""
     console = Console(stderr=json_out, highlight=False)
     show_retries(console)
     try:
@@ -225,9 +230,14 @@ def run_command(
             raise ValueError(
                 f"unknown perception mode {perception!r}; valid: {', '.join(PERCEPTION_MODES)}"
             )
+        for field, valid in (("vision", VISION_MODES), ("judge", JUDGE_MODES)):
+            value = (images or {}).get(field, valid[0])
+            if value not in valid:
+                raise ValueError(f"unknown {field} mode {value!r}; valid: {', '.join(valid)}")
         config = EpisodeConfig(
-            prompt_variant=variant, max_attempts=attempts, video=video, perception=perception
-        )
+            prompt_variant=variant, max_attempts=attempts, video=video, perception=perception,
+            **dict(images or {}),
+        )  # fmt: skip
         model = resolve_llm(
             llm, base_url=base_url, cache_dir=cache_dir, cache_mode=cache_mode, console=console,
             calls=calls,
@@ -235,6 +245,8 @@ def run_command(
         control = control_of(llm)
         if control == "near-miss":
             near_miss(the_task.id)
+        if model is not None:
+            check_image_support(model, model, config)
     except (KeyError, PromptError, LLMError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         raise typer.BadParameter(str(message)) from None

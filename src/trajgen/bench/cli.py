@@ -17,7 +17,8 @@ from trajgen.bench.progress import RichProgress, print_summary
 from trajgen.bench.runner import RunSettings
 from trajgen.bench.sweep import run_experiment
 from trajgen.commands import EXIT_HARNESS_ERROR, EXIT_MODEL_FAILED, EXIT_RAN, show_retries
-from trajgen.llm import CONTROLS, CallSettings, LLMError
+from trajgen.llm import CONTROLS, CallSettings, LLMConfigError, LLMError, parse_spec
+from trajgen.llm.images import model_image_support
 from trajgen.perception.detectors import DetectorSetupError, make_segmenter
 from trajgen.prompts import PromptError, get_variant
 from trajgen.tasks import TASKS
@@ -44,10 +45,17 @@ def make_experiment(
     seed: int,
     video: bool,
     perception: str | None = None,
+    vision: str = "none",
+    judge: str = "tracks",
 ) -> Experiment:
     """The experiment the options describe (a preset, or tasks x trials x llms)."""
     specs = _split(llms)
     if preset is not None:
+        if (vision, judge) != ("none", "tracks"):
+            raise ValueError(
+                f"preset {preset!r} sets its own image settings; --vision and --judge are for "
+                "runs without a preset (see the vision-planning and vision-judging presets)"
+            )
         if perception is not None:
             raise ValueError(
                 f"preset {preset!r} sets its own perception; --perception is for runs "
@@ -66,6 +74,8 @@ def make_experiment(
             replanning=attempts > 1,
             attempts=attempts,
             perception=perception or "camera",
+            vision=vision,
+            judge=judge,
         )
         for s in specs or ["reference"]
     )
@@ -77,6 +87,20 @@ def make_experiment(
         seed=seed,
         video=video,
     )
+
+
+def check_variant_images(variants: Sequence[Variant]) -> None:
+    """LLMConfigError before any episode when a variant sends images to a backend that
+    takes none (the scripted reference and the controls ignore them)."""
+    for v in variants:
+        if (v.vision, v.judge) == ("none", "tracks"):
+            continue
+        spec = parse_spec(v.llm)
+        if spec.provider in ("reference", "control"):
+            continue
+        support = model_image_support(spec.provider, spec.model)
+        if support.accepts == "no":
+            raise LLMConfigError(f"variant {v.name} sends camera images, but {support.reason}")
 
 
 def _presets_table() -> Table:
@@ -106,6 +130,8 @@ def bench_command(
     video: bool,
     retry_errors: bool,
     perception: str | None = None,
+    vision: str = "none",
+    judge: str = "tracks",
     cache: Path | None,
     cache_mode: str,
     base_url: str | None,
@@ -132,7 +158,9 @@ def bench_command(
         exp = make_experiment(
             tasks=tasks, trials=trials, llms=llms, preset=preset, experiment=experiment,
             variant=variant, attempts=attempts, seed=seed, video=video, perception=perception,
+            vision=vision, judge=judge,
         )  # fmt: skip
+        check_variant_images(exp.variants)
     except (KeyError, PromptError, LLMError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         raise typer.BadParameter(str(message)) from None

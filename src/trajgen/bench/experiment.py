@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from trajgen.agent import EpisodeConfig
-from trajgen.agent.config import PERCEPTION_MODES
+from trajgen.agent.config import JUDGE_MODES, PERCEPTION_MODES, VISION_MODES
 from trajgen.llm import parse_spec
 
 __all__ = [
@@ -32,7 +32,9 @@ class Variant:
     modes too). method: a key of trajgen.agent.methods.METHODS. replanning: more than
     one attempt (max_attempts = attempts) or exactly one. perception: one of
     trajgen.agent.config.PERCEPTION_MODES (how detect_object, and the baseline's object
-    queries, measure objects). label: a short name for tables; the variant's identity is `name`.
+    queries, measure objects). vision, judge: one of trajgen.agent.config.VISION_MODES /
+    JUDGE_MODES (images for planning; what the success judge sees). label: a short name
+    for tables; the variant's identity is `name`.
     """
 
     llm: str = "reference"
@@ -42,6 +44,8 @@ class Variant:
     perception: str = "camera"
     attempts: int = DEFAULT_ATTEMPTS
     label: str = ""
+    vision: str = "none"
+    judge: str = "tracks"
 
     def __post_init__(self) -> None:
         parse_spec(self.llm)
@@ -49,6 +53,12 @@ class Variant:
             raise ValueError(
                 f"unknown perception mode {self.perception!r}; valid: {', '.join(PERCEPTION_MODES)}"
             )
+        if self.vision not in VISION_MODES:
+            raise ValueError(
+                f"unknown vision mode {self.vision!r}; valid: {', '.join(VISION_MODES)}"
+            )
+        if self.judge not in JUDGE_MODES:
+            raise ValueError(f"unknown judge mode {self.judge!r}; valid: {', '.join(JUDGE_MODES)}")
         if self.attempts < 1:
             raise ValueError(f"attempts must be >= 1; got {self.attempts}")
 
@@ -61,7 +71,10 @@ class Variant:
         """The variant's identity in the database: every field that changes a result."""
         replan = f"replan{self.max_attempts}" if self.replanning else "noreplan"
         llm = parse_spec(self.llm).text
-        return f"{llm}|{self.prompt_variant}|{self.method}|{replan}|{self.perception}"
+        name = f"{llm}|{self.prompt_variant}|{self.method}|{replan}|{self.perception}"
+        # the paper's settings add nothing, so names (and stored rows) from before stay valid
+        name += "" if self.vision == "none" else f"|vision={self.vision}"
+        return name + ("" if self.judge == "tracks" else f"|judge={self.judge}")
 
     @property
     def slug(self) -> str:
@@ -78,6 +91,8 @@ class Variant:
             max_attempts=self.max_attempts,
             video=video,
             perception=self.perception,
+            vision=self.vision,
+            judge=self.judge,
         )
 
 

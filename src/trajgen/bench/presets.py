@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from trajgen.agent.config import JUDGE_MODES, VISION_MODES
 from trajgen.agent.methods import METHODS
 from trajgen.bench.experiment import Experiment, Variant, unique
 from trajgen.prompts import ABLATIONS, GRIPPER_BINARY, OUTPUT_NUMBERS
@@ -124,6 +125,20 @@ def _cap_unseen(llms: Sequence[str]) -> tuple[Variant, ...]:
     )
 
 
+def _vision_planning(llms: Sequence[str]) -> tuple[Variant, ...]:
+    return tuple(
+        Variant(llm=llm, vision=mode, label=f"vision {mode}")
+        for llm in llms
+        for mode in VISION_MODES
+    )
+
+
+def _vision_judging(llms: Sequence[str]) -> tuple[Variant, ...]:
+    return tuple(
+        Variant(llm=llm, judge=mode, label=f"judge {mode}") for llm in llms for mode in JUDGE_MODES
+    )
+
+
 BENCH_PRESETS: dict[str, BenchPreset] = {
     p.name: p
     for p in (
@@ -187,6 +202,22 @@ BENCH_PRESETS: dict[str, BenchPreset] = {
             UNSEEN_TASKS,
             _cap_unseen,
             paper="best CaP 34.0% vs zero-shot 46.0%",
+        ),
+        BenchPreset(
+            "vision-planning",
+            "camera images for planning: none (numbers only) vs the top-down image at the "
+            "start vs an image with boxes drawn at every detection, on the 5 ablation tasks",
+            ABLATION_TASKS,
+            _vision_planning,
+            paper="not in the paper (numbers only, as vision none)",
+        ),
+        BenchPreset(
+            "vision-judging",
+            "success detection from the track table vs from time-stamped camera frames vs "
+            "both, all 30 tasks",
+            ALL_TASKS,
+            _vision_judging,
+            paper="not in the paper (the track table only, as judge tracks)",
         ),
     )
 }

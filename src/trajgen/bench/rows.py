@@ -43,6 +43,8 @@ class EpisodeRow:
     "ground-truth" = the simulator's true geometry, as the paper's CaP comparison);
     added after the first version, with a default, so older rows still load.
     llm_retries: HTTP retries over the episode's model calls (added later, default 0).
+    vision, judge: the episode's image settings (trajgen.agent.config.VISION_MODES,
+    JUDGE_MODES; added later, defaults the paper's).
     """
 
     experiment: str
@@ -74,3 +76,5 @@ class EpisodeRow:
     video_path: str | None
     perception: str = "camera"
     llm_retries: int = 0
+    vision: str = "none"
+    judge: str = "tracks"

@@ -105,6 +105,8 @@ def row_from_record(spec: EpisodeSpec, record: EpisodeRecord) -> EpisodeRow:
         video_path=None,
         perception=spec.variant.perception,
         llm_retries=record.llm_retries,
+        vision=spec.variant.vision,
+        judge=spec.variant.judge,
     )
 
 
@@ -124,7 +126,8 @@ def crashed_row(spec: EpisodeSpec, exc: BaseException, wall_s: float) -> Episode
         failure_category="unclassifiable", end_reason="error", attempts=0, turns=0,
         prompt_tokens=0, cached_tokens=0, completion_tokens=0, cost_usd=None, wall_s=wall_s,
         error_class=type(exc).__name__, git_commit=prov.commit, git_dirty=prov.dirty,
-        record_path=None, video_path=None, perception=v.perception,
+        record_path=None, video_path=None, perception=v.perception, vision=v.vision,
+        judge=v.judge,
     )  # fmt: skip
 
 

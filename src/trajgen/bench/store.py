@@ -53,6 +53,8 @@ _TYPES = {
     "video_path": "TEXT",
     "perception": "TEXT NOT NULL DEFAULT 'camera'",
     "llm_retries": "INTEGER NOT NULL DEFAULT 0",
+    "vision": "TEXT NOT NULL DEFAULT 'none'",
+    "judge": "TEXT NOT NULL DEFAULT 'tracks'",
 }
 _KEY = ("experiment", "variant", "task_id", "trial", "seed")
 

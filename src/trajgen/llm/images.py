@@ -151,7 +151,7 @@ VISION_MARKERS: tuple[str, ...] = (
 LOCAL_PROVIDERS: tuple[str, ...] = ("ollama", "vllm", "llamacpp", "lmstudio")
 
 
-def model_image_support(provider: str, model: str, limit: ImageLimit) -> ImageSupport:
+def model_image_support(provider: str, model: str, limit: ImageLimit | None = None) -> ImageSupport:
     """Whether provider:model takes images: a cloud model unless its name is a known
     text-only one; a local server's model only when its name marks it as a vision model."""
     name = model.lower()
