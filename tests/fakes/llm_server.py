@@ -23,6 +23,7 @@ cut off, closes the connection after some bytes, or stalls before answering.
 
 from __future__ import annotations
 
+import base64
 import hashlib
 import json
 import random
@@ -41,7 +42,9 @@ __all__ = [
     "FakeLLMServer",
     "FakeReply",
     "FaultInjector",
+    "ReceivedImage",
     "RecordedRequest",
+    "text_of",
 ]
 
 
@@ -147,9 +150,66 @@ class RecordedRequest:
     def messages(self) -> list[dict[str, Any]]:
         return list(self.body.get("messages", []))
 
+    def images(self) -> list[list[ReceivedImage]]:
+        """Per message (in order), the images it carried, decoded: OpenAI image_url parts
+        (data URLs) or Anthropic base64 image blocks."""
+        return [_images_of(m.get("content")) for m in self.messages]
+
+    def texts(self) -> list[str]:
+        """Per message, its text (the text parts joined when the content is a list)."""
+        return [text_of(m.get("content")) for m in self.messages]
+
     @property
     def system(self) -> Any:
         return self.body.get("system")
+
+
+@dataclass(frozen=True)
+class ReceivedImage:
+    """An image as the server received it. api_format: "image_url" (OpenAI) or "image"
+    (Anthropic). media_type: as declared. width, height: px read from the PNG header
+    (0 when the bytes are not a PNG). detail: OpenAI's detail (None for Anthropic)."""
+
+    api_format: str
+    media_type: str
+    data: bytes
+    width: int
+    height: int
+    detail: str | None
+
+    @property
+    def is_png(self) -> bool:
+        return self.data[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _png_size(data: bytes) -> tuple[int, int]:
+    if data[:8] != b"\x89PNG\r\n\x1a\n" or data[12:16] != b"IHDR":
+        return 0, 0
+    return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+
+
+def text_of(content: Any) -> str:
+    """A message content's text: the string, or its text parts joined by newlines."""
+    if isinstance(content, list):
+        return "\n".join(str(p.get("text", "")) for p in content if p.get("type") == "text")
+    return str(content or "")
+
+
+def _images_of(content: Any) -> list[ReceivedImage]:
+    out: list[ReceivedImage] = []
+    for part in content if isinstance(content, list) else []:
+        if part.get("type") == "image_url":
+            url = str(part["image_url"]["url"])
+            head, _, b64 = url.partition(",")
+            media = head.removeprefix("data:").removesuffix(";base64")
+            data = base64.b64decode(b64)
+            detail = part["image_url"].get("detail")
+            out.append(ReceivedImage("image_url", media, data, *_png_size(data), detail))
+        elif part.get("type") == "image":
+            src = part["source"]
+            data = base64.b64decode(src["data"])
+            out.append(ReceivedImage("image", src["media_type"], data, *_png_size(data), None))
+    return out
 
 
 Item = (
@@ -367,8 +427,8 @@ class FakeLLMServer:
 
     def _openai_payload(self, req: RecordedRequest, model: str, reply: FakeReply) -> dict[str, Any]:
         msgs = req.messages
-        prompt = sum(_tokens(str(m.get("content", ""))) for m in msgs)
-        first = str(msgs[0].get("content", "")) if msgs else ""
+        prompt = sum(_tokens(text_of(m.get("content"))) for m in msgs)
+        first = text_of(msgs[0].get("content")) if msgs else ""
         cached = _tokens(first) if msgs and self._cache_hit("openai", model, first) else 0
         completion = reply.completion_tokens or _tokens(reply.text)
         return {
@@ -400,7 +460,7 @@ class FakeLLMServer:
         )
         sys_text = "".join(str(b.get("text", "")) for b in blocks)
         marked = any(b.get("cache_control") for b in blocks)
-        turns = sum(_tokens(str(m.get("content", ""))) for m in req.messages)
+        turns = sum(_tokens(text_of(m.get("content"))) for m in req.messages)
         read = write = 0
         uncached = turns
         if marked and sys_text:

@@ -23,6 +23,7 @@ __all__ = [
     "failure_table",
     "group_label",
     "groups",
+    "judges",
     "success_table",
     "tokens_table",
     "verdict_matrix",
@@ -153,46 +154,63 @@ def confusion_counts(rows: Sequence[EpisodeRow]) -> dict[tuple[str, str], int]:
     return counts
 
 
+def judges(episodes: Sequence[Episode]) -> list[str]:
+    """The judge modes present (tracks, frames, both), in first-seen order."""
+    return list(dict.fromkeys(e.row.judge for e in episodes))
+
+
 def verdict_matrix(episodes: Sequence[Episode], name: str = "verdicts") -> Table:
-    """The model's verdict (columns) against the ground truth (rows), over all episodes given."""
-    counts = confusion_counts([e.row for e in episodes])
+    """The model's verdict (columns) against the ground truth (rows), one block of rows
+    per judge mode (what the judge saw: the track table, frames or both)."""
+    modes = judges(episodes)
     rows = []
-    for t in _TRUTH:
-        cells = [Cell(f"ground truth: {t}")]
-        for v in _VERDICT:
-            eps = [e for e in episodes if _truth(e.row) == t and _verdict(e.row) == v]
-            agree = (t, v) in {("success", "completed"), ("failure", "failed")}
-            kind = "ok" if agree and eps else "bad" if eps and t != _TRUTH[2] else ""
-            cells.append(Cell(str(counts[t, v]), tuple(_mark(e) for e in eps), kind))
-        rows.append(tuple(cells))
+    for mode in modes:
+        of_mode = [e for e in episodes if e.row.judge == mode]
+        counts = confusion_counts([e.row for e in of_mode])
+        for t in _TRUTH:
+            label = f"ground truth: {t}" if len(modes) == 1 else f"judge {mode}, truth: {t}"
+            cells = [Cell(label)]
+            for v in _VERDICT:
+                eps = [e for e in of_mode if _truth(e.row) == t and _verdict(e.row) == v]
+                agree = (t, v) in {("success", "completed"), ("failure", "failed")}
+                kind = "ok" if agree and eps else "bad" if eps and t != _TRUTH[2] else ""
+                cells.append(Cell(str(counts[t, v]), tuple(_mark(e) for e in eps), kind))
+            rows.append(tuple(cells))
     return Table(
         name, "Success detection: the model's verdict vs the ground truth",
         ("", *(f"model: {v}" for v in _VERDICT)), tuple(rows),
-        "The model judges from the tracked object boxes (the paper's success detection); the "
-        "ground truth is the task's check over the simulator's trace.",
+        "The model judges from what its judge mode shows (tracks: the tracked object boxes, "
+        "the paper's; frames: time-stamped camera images; both); the ground truth is the "
+        "task's check over the simulator's trace.",
     )  # fmt: skip
 
 
 def confusion_table(episodes: Sequence[Episode], name: str = "confusion") -> Table:
-    """Per variant: the four verdict outcomes, no verdict, and the agreement rate."""
+    """Per variant: its judge mode, the four verdict outcomes, no verdict, the agreement
+    rate; then one row per judge mode over all its variants."""
+    keyed = [(g, [e for e in episodes if group_label(e.row) == g]) for g in groups(episodes)]
+    modes = judges(episodes)
+    if len(modes) > 1:
+        keyed += [(f"all with judge {m}", [e for e in episodes if e.row.judge == m]) for m in modes]
     rows = []
-    for g in groups(episodes):
-        eps = [e for e in episodes if group_label(e.row) == g]
+    for label, eps in keyed:
         c = confusion_counts([e.row for e in eps])
         judged = [e for e in eps if _truth(e.row) != _TRUTH[2] and _verdict(e.row) != _VERDICT[2]]
         agree = _rate_cell(judged, lambda r: r.success_model == r.success_ground_truth)
         no_verdict = sum(c[t, _VERDICT[2]] for t in _TRUTH)
+        mode = ", ".join(dict.fromkeys(e.row.judge for e in eps))
         rows.append((
-            Cell(g), Cell(str(c["success", "completed"])), Cell(str(c["failure", "completed"])),
-            Cell(str(c["success", "failed"])), Cell(str(c["failure", "failed"])),
-            Cell(str(no_verdict)), Cell(agree.text, agree.links),
+            Cell(label), Cell(mode), Cell(str(c["success", "completed"])),
+            Cell(str(c["failure", "completed"])), Cell(str(c["success", "failed"])),
+            Cell(str(c["failure", "failed"])), Cell(str(no_verdict)), Cell(agree.text, agree.links),
         ))  # fmt: skip
     return Table(
-        name, "Success detection per variant",
-        ("variant", "true success", "false success", "false failure", "true failure",
+        name, "Success detection per variant and judge mode",
+        ("variant", "judge", "true success", "false success", "false failure", "true failure",
          "no verdict", "agreement"), tuple(rows),
         "true/false success: the model said completed and the ground truth agreed/disagreed; "
-        "agreement is over episodes with both verdicts.",
+        "agreement (with the ground truth) is over episodes with both verdicts. With several "
+        "judge modes, the last rows pool each mode's variants.",
     )  # fmt: skip
 
 
