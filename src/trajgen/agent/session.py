@@ -190,6 +190,12 @@ class Session:
         self.llm = llm
         self.trial, self.seed = trial, seed
         config = config or EpisodeConfig()
+        if config.images_to_model:
+            raise ValueError(
+                "a chat session sends no camera images (vision "
+                f"{config.vision!r}, judge {config.judge!r}); valid here: vision 'none' and "
+                "judge 'tracks' (images work in `trajgen run` and `trajgen bench`)"
+            )
         if out_dir is None and config.video:
             config = config.model_copy(update={"video": False})
         self.config = config
