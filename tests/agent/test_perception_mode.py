@@ -80,6 +80,8 @@ ALTERNATIVES: dict[str, object] = {
     "replanning": False,
     "perception": "ground-truth",
     "attempts": 1,
+    "vision": "every-detect",
+    "judge": "frames",
 }
 """For each field of a bench Variant, another value than the default."""
 
