@@ -12,6 +12,7 @@ import json
 import socket
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fakes import FakeLLMServer
@@ -19,6 +20,7 @@ from fakes.llm_server import ReceivedImage, RecordedRequest
 from fakes.reference_model import reference_replies
 from trajgen.agent import EpisodeConfig, EpisodeRecord, run_episode
 from trajgen.llm import (
+    LLM,
     ImageLimit,
     ImagePart,
     ImageSupport,
@@ -36,7 +38,7 @@ SMALL = {"vision_size": 64, "judge_size": 48, "judge_frames": 2, "video": False}
 MODEL = "stand-in"
 
 
-def _llm(server: FakeLLMServer, cache: ResponseCache | None = None):  # type: ignore[no-untyped-def]
+def _llm(server: FakeLLMServer, cache: ResponseCache | None = None) -> LLM:
     return make_llm(
         f"openai:{MODEL}", base_url=server.openai_base_url, cache=cache,
         env={"OPENAI_API_KEY": server.api_key or ""},
@@ -224,8 +226,7 @@ def test_an_image_above_the_provider_limit_is_downscaled_with_a_note(tmp_path: P
 
 
 def test_fit_image_meets_a_byte_limit_by_shrinking() -> None:
-    rng = __import__("numpy").random.default_rng(0)
-    noise = rng.integers(0, 255, (120, 160, 3), dtype="uint8")
+    noise = np.random.default_rng(0).integers(0, 255, (120, 160, 3), dtype=np.uint8)
     image = encode_png(noise, "noise")
     fitted = fit_image(image, ImageLimit(max_side_px=4096, max_bytes=len(image.png) // 4))
     assert len(fitted.png) <= len(image.png) // 4 and fitted.width < 160

@@ -53,9 +53,11 @@ def test_a_judging_sweep_through_the_stand_in_reports_agreement_per_judge(tmp_pa
                 "--db", str(db), "--json"]  # fmt: skip
         result = CliRunner().invoke(app, args)
         judge_requests = [r for r in srv.chat_requests if len(r.messages) == 1]
+        planning = [r for r in srv.chat_requests if len(r.messages) > 1]
     assert result.exit_code == 0, result.output
     assert json.loads(result.stdout.strip().splitlines()[-1])["ran"] == 3
     assert [sum(len(i) for i in r.images()) for r in judge_requests] == [0, 12, 12]
+    assert planning and all(not i for r in planning for i in r.images())  # vision none
     rows = ResultStore(db).rows("vision-judging")
     assert sorted(r.judge for r in rows) == ["both", "frames", "tracks"]
     eps = [Episode(r, f"e/{i}.html") for i, r in enumerate(rows)]

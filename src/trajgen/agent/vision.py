@@ -24,10 +24,12 @@ __all__ = [
     "VisionSource",
     "check_image_support",
     "draw_boxes",
+    "fit_for",
     "frames_text",
     "image_file",
     "image_record",
     "resized",
+    "rgb_image",
     "stamp",
     "to_message",
 ]
