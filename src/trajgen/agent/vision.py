@@ -108,7 +108,11 @@ def stamp(rgb: NDArray[np.uint8], text: str) -> NDArray[np.uint8]:
 
 def frames_text(frames: Sequence[ImagePart]) -> str:
     """The lines that say, in order, what each attached judge frame is."""
-    lines = [f"{len(frames)} camera images are attached, in this order:"]
+    lines = [
+        f"{len(frames)} camera images are attached, in this order (t: s since the attempt "
+        "began; in a top-down image +x is to the right and +y up, away from the robot; in a "
+        "front image, looking back at the robot, +x runs to the left and +z up):"
+    ]
     lines += [f"{k}. {f.label}" for k, f in enumerate(frames, 1)]
     return "\n".join(lines)
 
