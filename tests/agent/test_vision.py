@@ -14,11 +14,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 from fakes import FakeLLMServer
 from fakes.llm_server import ReceivedImage, RecordedRequest
 from fakes.reference_model import reference_replies
 from trajgen.agent import EpisodeConfig, EpisodeRecord, run_episode
+from trajgen.cli import app
 from trajgen.llm import (
     LLM,
     ImageLimit,
@@ -270,3 +272,21 @@ def test_anthropic_image_blocks_arrive_after_the_text(tmp_path: Path) -> None:
 def test_image_part_hash_is_of_the_png_bytes() -> None:
     part = ImagePart(b"\x89PNG-not-really", 1, 1, "x")
     assert part.sha256 == hashlib.sha256(b"\x89PNG-not-really").hexdigest()
+
+
+def test_trajgen_run_passes_the_image_options_to_the_episode(tmp_path: Path) -> None:
+    with FakeLLMServer(default=reference_replies, api_key=None, models=("stand-vl",)) as srv:
+        args = ["run", "--task", TASK.id, "--llm", "vllm:stand-vl", "--base-url",
+                srv.openai_base_url, "--record", str(tmp_path), "--no-video", "--json",
+                "--attempts", "1", "--vision", "every-detect", "--vision-size", "64",
+                "--vision-detail", "high", "--judge", "frames", "--judge-frames", "1"]  # fmt: skip
+        result = CliRunner().invoke(app, args)
+        judge = srv.chat_requests[-1].images()[0]
+    assert result.exit_code == 0, result.output
+    assert [(i.width, i.height, i.detail) for i in judge] == [(320, 240, "high")] * 2
+    (path,) = tmp_path.glob("*.json")
+    record = EpisodeRecord.model_validate_json(path.read_text())
+    assert record.config["vision"] == "every-detect" and record.config["judge_frames"] == 1
+    sizes = {(i.width, i.height) for m in record.attempts[0].messages for i in m.images}
+    assert sizes == {(64, 48)}
+    _check_files(record, tmp_path)
