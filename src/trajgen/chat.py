@@ -24,6 +24,7 @@ from rich.table import Table
 from trajgen.agent import ConsoleObserver, EpisodeConfig
 from trajgen.agent.nomodel import NoModelError
 from trajgen.agent.session import Session, estimate_tokens, load_session
+from trajgen.agent.vision import check_image_support
 from trajgen.commands import backend_line, choose_segmenter, resolve_llm
 from trajgen.llm import LLMError
 from trajgen.prompts import PromptError
@@ -195,13 +196,20 @@ def chat_command(
     detector: str,
     weights: Path | None,
     history: Path = HISTORY_FILE,
+    vision: str = "none",
+    judge: str = "tracks",
 ) -> int:
-    """Run the interactive session; returns the exit code."""
+    """Run the interactive session; returns the exit code. vision, judge: as for
+    `trajgen run` (trajgen.agent.config.VISION_MODES, JUDGE_MODES)."""
     console = Console(highlight=False)
     try:
         scene_task = _scene_task(task, scene)
-        config = EpisodeConfig(prompt_variant=variant, max_attempts=attempts, video=video)
+        config = EpisodeConfig(
+            prompt_variant=variant, max_attempts=attempts, video=video, vision=vision, judge=judge
+        )
         model = resolve_llm(llm, base_url=base_url, console=console)
+        if model is not None:
+            check_image_support(model, model, config)
     except (KeyError, PromptError, LLMError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         raise typer.BadParameter(str(message)) from None

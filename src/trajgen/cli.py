@@ -331,6 +331,8 @@ def chat(
         ),
     ] = False,
     video: Annotated[bool, typer.Option(help="Write an mp4 per command.")] = True,
+    vision: _Vision = "none",
+    judge: _Judge = "tracks",
     detector: _Detector = "sim",
     weights: _Weights = None,
     tasks_from: _TasksFrom = None,
@@ -342,7 +344,7 @@ def chat(
     code = chat_command(
         task=task, scene=scene, llm=llm, base_url=base_url, record_dir=record, trial=trial,
         seed=seed, variant=variant, attempts=attempts, fresh_context=fresh_context,
-        video=video, detector=detector, weights=weights,
+        video=video, detector=detector, weights=weights, vision=vision, judge=judge,
     )  # fmt: skip
     raise typer.Exit(code)
 

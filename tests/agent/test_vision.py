@@ -20,6 +20,7 @@ from fakes import FakeLLMServer
 from fakes.llm_server import ReceivedImage, RecordedRequest
 from fakes.reference_model import reference_replies
 from trajgen.agent import EpisodeConfig, EpisodeRecord, run_episode
+from trajgen.agent.session import Session
 from trajgen.cli import app
 from trajgen.llm import (
     LLM,
@@ -290,3 +291,21 @@ def test_trajgen_run_passes_the_image_options_to_the_episode(tmp_path: Path) -> 
     sizes = {(i.width, i.height) for m in record.attempts[0].messages for i in m.images}
     assert sizes == {(64, 48)}
     _check_files(record, tmp_path)
+
+
+def test_a_chat_session_keeps_earlier_images_in_its_context(tmp_path: Path) -> None:
+    config = EpisodeConfig(max_attempts=1, vision="start", **SMALL)  # type: ignore[arg-type]
+    with FakeLLMServer(default=reference_replies, models=(MODEL,)) as srv:
+        with Session(TASK, _llm(srv), config=config, out_dir=tmp_path) as session:
+            first = session.run(TASK.instruction)
+            n_first = len(srv.chat_requests)
+            second = session.run(TASK.instruction)
+        opening = srv.chat_requests[n_first]  # the second command's first request
+    earlier = [i.sha256 for i in first.attempts[0].messages[1].images]
+    own = second.attempts[0].messages
+    sent = [[_sha(i) for i in m] for m in opening.images()]
+    assert sent[1] == earlier  # the first command's image, from the context
+    assert sent[-1] == [i.sha256 for i in own[len(sent) - 1].images] and len(sent[-1]) == 1
+    assert sent[-1] != earlier  # a fresh render of the scene as the first command left it
+    for record in (first, second):
+        assert record.images is not None and (tmp_path / record.images).is_dir()

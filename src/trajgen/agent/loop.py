@@ -16,7 +16,7 @@ computed at the end of every attempt and never shown to the model.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Literal, Protocol, cast
 
@@ -276,6 +276,7 @@ def run_attempts(
     context: Sequence[MessageRecord] = (),
     should_stop: Callable[[], bool] | None = None,
     vision: VisionSource | None = None,
+    context_images: Mapping[str, ImagePart] | None = None,
 ) -> EpisodeOutcome:
     """Run attempts until the model judges success, attempts run out, or a budget ends it.
 
@@ -287,10 +288,12 @@ def run_attempts(
     system prompt. should_stop: polled before each model call and after each
     reply's code; True ends the episode as "stopped" (the user interrupted it).
     vision: renders the images config.vision and config.judge send (None: none are sent).
+    context_images: the images the context's messages name, by sha256.
     """
     stop = should_stop or (lambda: False)
     obs = observer or SilentObserver()
     budget = _Budget(config, sampling_seed, obs)
+    budget.images.update(context_images or {})
     attempts: list[AttemptRecord] = []
     summary: str | None = None
     end: EndReason = "model_judged_failure"

@@ -30,14 +30,21 @@ from pydantic import BaseModel, ConfigDict
 
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.environment import SimEnvironment
-from trajgen.agent.episode import REFERENCE_JUDGE_REPLY, provenance, reference_llm, robot_facts
+from trajgen.agent.episode import (
+    REFERENCE_JUDGE_REPLY,
+    provenance,
+    reference_llm,
+    robot_facts,
+    save_images,
+)
 from trajgen.agent.loop import LoopPrompts, run_attempts
 from trajgen.agent.methods import get_method
 from trajgen.agent.nomodel import NoModelError, no_model_help
 from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.record import EpisodeRecord, MessageRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
-from trajgen.llm import LLM, Message, ReferenceLLM
+from trajgen.agent.vision import check_image_support
+from trajgen.llm import LLM, ImagePart, Message, ReferenceLLM
 from trajgen.perception import Segmenter
 from trajgen.robots import Pose
 from trajgen.sim import SceneSpec, World
@@ -190,12 +197,7 @@ class Session:
         self.llm = llm
         self.trial, self.seed = trial, seed
         config = config or EpisodeConfig()
-        if config.images_to_model:
-            raise ValueError(
-                "a chat session sends no camera images (vision "
-                f"{config.vision!r}, judge {config.judge!r}); valid here: vision 'none' and "
-                "judge 'tracks' (images work in `trajgen run` and `trajgen bench`)"
-            )
+        self._images: dict[str, ImagePart] = {}
         if out_dir is None and config.video:
             config = config.model_copy(update={"video": False})
         self.config = config
@@ -321,6 +323,7 @@ class Session:
         if not text:
             raise ValueError("the instruction is empty: type what the robot should do")
         model, judge_model = self._model(text)
+        check_image_support(model, judge_model, self.config)
         t0 = time.perf_counter()
         task = self._command_task(text)
         self.env.task = task
@@ -353,11 +356,17 @@ class Session:
             sampling_seed=self.seed * 1_000_003 + self.trial + 7919 * index,
             context=context,
             should_stop=lambda: self._stop,
+            vision=self.env if self.config.images_to_model else None,
+            context_images=self._images,
         )
+        self._images.update(outcome.images or {})
         video = self.env.finish_video()
         self.last_video = video
         record = self._record(text, task, model, outcome, video, time.perf_counter() - t0)
         if self.out_dir is not None:
+            if outcome.images:
+                folder = save_images(self.out_dir, ident, outcome)
+                record = record.model_copy(update={"images": folder})
             record.save(self.out_dir / f"{ident}.json")
         last = outcome.attempts[-1]
         own = last.messages[len(context) or 1 :]
