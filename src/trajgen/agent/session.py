@@ -306,7 +306,7 @@ class Session:
         bench = next((t for t in TASKS.values() if t.instruction == instruction), None)
         if bench is None or bench.reference is None:
             raise NoModelError(no_model_help(instruction))
-        return reference_llm(bench, self._method), table_judge_llm(bench)
+        return reference_llm(bench, self._method), table_judge_llm(bench, self.config.judge)
 
     def run(self, instruction: str) -> EpisodeRecord:
         """Run one command from the state the last one left; returns its episode record.
