@@ -5,6 +5,7 @@ from __future__ import annotations
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from trajgen.prompts import PromptVariant, get_variant
+from trajgen.viz.overlays import OVERLAYS, parse_overlays
 
 __all__ = ["PERCEPTION_MODES", "EpisodeConfig"]
 
@@ -30,6 +31,8 @@ class EpisodeConfig(BaseModel):
     method: a key of trajgen.agent.methods.METHODS ("zero_shot" = the paper's).
     temperature: sampling temperature; max_reply_tokens: per reply.
     video: write an mp4 of the episode. video_fps: frames per second of it.
+    overlays: what the video (and a viewer) draws in the scene, names of
+    trajgen.viz.OVERLAYS (detected boxes, planned and executed path, gripper, caption).
     track_hz: Hz at which top-camera frames are kept for object tracking.
     perception: one of PERCEPTION_MODES.
     """
@@ -47,6 +50,7 @@ class EpisodeConfig(BaseModel):
     max_reply_tokens: int = Field(default=4096, ge=16)
     video: bool = True
     video_fps: float = Field(default=10.0, gt=0, le=60)
+    overlays: tuple[str, ...] = OVERLAYS
     track_hz: float = Field(default=5.0, gt=0, le=50)
     perception: str = "camera"
 
@@ -58,6 +62,11 @@ class EpisodeConfig(BaseModel):
                 f"unknown perception mode {mode!r}; valid: {', '.join(PERCEPTION_MODES)}"
             )
         return mode
+
+    @field_validator("overlays")
+    @classmethod
+    def _known_overlays(cls, names: tuple[str, ...]) -> tuple[str, ...]:
+        return parse_overlays(",".join(names) or "none")
 
     @field_validator("prompt_variant")
     @classmethod

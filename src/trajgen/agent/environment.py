@@ -13,6 +13,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from trajgen.agent.config import EpisodeConfig
@@ -34,8 +35,10 @@ from trajgen.perception.truth import true_box
 from trajgen.robots import SimPanda
 from trajgen.sandbox import BlockLimitError, Reply, current_budget
 from trajgen.sim import Frame, FrameStream, SceneSpec, VideoWriter, World
+from trajgen.sim.cameras import ROBOT_GROUP
 from trajgen.tasks import Task
 from trajgen.trajectory import GRIPPER_CLOSED, validate_trajectory
+from trajgen.viz.overlays import BoxMark, OverlayTimeline
 
 __all__ = ["DETECTION_SIZE", "MAX_BLOCK_SIM_S", "TRACKING_SIZE", "SimEnvironment"]
 
@@ -44,7 +47,10 @@ DETECTION_SIZE = (640, 480)
 TRACKING_SIZE = (320, 240)
 """px of the top-down frames kept for object tracks."""
 VIDEO_SIZE = (480, 360)
-"""px of the front-camera video."""
+"""px of the video's main view (the camera behind the robot); the top-down panel beside
+it is as large."""
+OVERLAY_SAMPLE_STEPS = 25
+"""Physics steps between samples of the gripper for the overlays (50 ms)."""
 MAX_BLOCK_SIM_S = 30.0
 """s of simulated time the API calls of one code block may run the world for (600 poses)."""
 
@@ -78,6 +84,8 @@ class SimEnvironment:
                 rgb=False, depth=True, segmentation=True,
             ),
         ]  # fmt: skip
+        self.overlays = OverlayTimeline(task.instruction, config.overlays)
+        self._marks: list[BoxMark] = []
         self._video: VideoWriter | None = None
         if video_path is not None:
             self.start_video(video_path)
@@ -91,6 +99,11 @@ class SimEnvironment:
         self._block: tuple[int, int] | None = None
         self._block_sim_t0 = 0.0
         self.world.add_step_callback(self._block_guard)
+        self._overlay_steps = 0
+        self._plan_block: tuple[int, int] | None = None
+        self._plan_counts = (0, 0)
+        if config.video and config.overlays:
+            self.world.add_step_callback(self._sample_overlays)
 
     # --- the model's API -----------------------------------------------------------
     def api(self) -> Mapping[str, Callable[..., Any]]:
@@ -154,6 +167,12 @@ class SimEnvironment:
                 for k in self._detections
             ):
                 self._detections.append(d)
+        self._marks.extend(
+            BoxMark(d.name, b.center, b.width, b.length, b.height, b.yaw_length)
+            for d, b in zip(result.detections, result.boxes, strict=True)
+            if b is not None and all(m.label != d.name for m in self._marks)
+        )
+        self.overlays.boxes(self.world.time, self._marks)
         return Reply(value=None, text=result.text)
 
     def measure(self, object_name: str, part: str | None = None) -> Box3D | None:
@@ -189,6 +208,7 @@ class SimEnvironment:
 
     def execute_trajectory(self, trajectory: object) -> None:
         self._refuse_after_completion("execute_trajectory")
+        self._show_plan(trajectory)
         if self.config.variant().with_gripper_value:
             self._execute_with_gripper_values(trajectory)
         else:
@@ -210,6 +230,31 @@ class SimEnvironment:
                 (self.robot.close_gripper if closed else self.robot.open_gripper)()
                 start = i
 
+    def _show_plan(self, trajectory: object) -> None:
+        """Hand the overlays the poses about to be followed (numbered by code block)."""
+        try:
+            poses = np.asarray(trajectory, dtype=np.float64)
+        except (TypeError, ValueError):
+            return
+        if poses.ndim != 2 or poses.shape[1] < 3 or not len(poses):
+            return
+        budget = current_budget()
+        key = (budget.owner, budget.block) if budget is not None else None
+        block, count = self._plan_counts
+        if key is None or key != self._plan_block:
+            block, count = block + 1, 0
+            self._plan_block = key
+        self._plan_counts = (block, count + 1)
+        self.overlays.plan(self.world.time, poses, block, count + 1)
+
+    def _sample_overlays(self, world: World) -> None:
+        self._overlay_steps += 1
+        if self._overlay_steps % OVERLAY_SAMPLE_STEPS == 1:
+            self.overlays.sample(
+                world.time, world.data.site_xpos[world.tcp_site], world.gripper_width(),
+                world.gripper_commanded_closed(),
+            )  # fmt: skip
+
     def open_gripper(self) -> None:
         self._refuse_after_completion("open_gripper")
         self.robot.open_gripper()
@@ -225,6 +270,9 @@ class SimEnvironment:
     def begin_attempt(self, index: int) -> None:
         if index:
             self.world.reset()
+            self.overlays.new_epoch()
+        self._marks = []
+        self._plan_block, self._plan_counts = None, (0, 0)
         self._start_frame = None
         self._start_boxes = {}
         self._detections = []
@@ -276,8 +324,28 @@ class SimEnvironment:
         if self.config.video:
             w, h = VIDEO_SIZE
             self._video = self.world.video_writer(
-                "front", path, fps=self.config.video_fps, width=w, height=h
-            )
+                "behind", path, fps=self.config.video_fps, width=w, height=h,
+                decorate=self.overlays.decorator(aspect=w / h, faded=self._robot_geoms()),
+                side="top", side_width=w, side_decorate=self.overlays.decorator(caption=False),
+            )  # fmt: skip
+
+    def _robot_geoms(self) -> frozenset[int]:
+        m = self.world.model
+        return frozenset(int(i) for i in np.flatnonzero(m.geom_group == ROBOT_GROUP))
+
+    def show_verdicts(self, lines: list[str], hold_s: float = 2.0) -> None:
+        """End the video on the verdicts: hold_s s of frames of the final scene with
+        lines in the caption."""
+        if self._video is None:
+            return
+        m, d = self.world.model, self.world.data
+        t_end = float(d.time)
+        self.overlays.verdicts(t_end + 0.5 / self._video.fps, lines)
+        hold = mujoco.MjData(m)
+        mujoco.mj_copyData(hold, m, d)
+        for k in range(1, max(1, round(hold_s * self._video.fps)) + 1):
+            hold.time = t_end + k / self._video.fps
+            self._video.capture(hold)
 
     def finish_video(self) -> Path | None:
         """Finish the mp4 of every attempt's front-camera frames (streamed to disk while the

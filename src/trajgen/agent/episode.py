@@ -15,7 +15,7 @@ from trajgen.agent.loop import run_attempts
 from trajgen.agent.methods import Method, get_method
 from trajgen.agent.nomodel import NoModelError, no_model_help
 from trajgen.agent.observer import EpisodeObserver
-from trajgen.agent.record import EpisodeRecord
+from trajgen.agent.record import AttemptRecord, EpisodeRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.llm import LLM, ControlLLM, Message, ReferenceLLM
 from trajgen.perception import Segmenter
@@ -129,6 +129,18 @@ def table_judge_llm(task: Task) -> ReferenceLLM:
     return ReferenceLLM(reply, policy_name=f"{task.id}/table-judge")
 
 
+def verdict_lines(attempt: AttemptRecord) -> list[str]:
+    """The caption at the end of an episode's video: the model's verdict and the ground
+    truth's, of its last attempt."""
+    said = {"completed": "completed", "failed": "failed", "unclear": "no verdict"}
+    j = attempt.judgement
+    model = "not asked" if j is None else said[j.verdict]
+    truth = attempt.ground_truth
+    gt = "no check" if truth is None else ("success" if truth.success else "failure")
+    reason = "" if truth is None else f" ({truth.reason[:60]})"
+    return [f"model's verdict: {model} · ground truth: {gt}{reason}"]
+
+
 def episode_id(task_id: str, trial: int, seed: int) -> str:
     return f"{task_id}-trial{trial}-seed{seed}"
 
@@ -188,6 +200,7 @@ def run_episode(
             observer=observer,
             sampling_seed=seed * 1_000_003 + trial,
         )
+        env.show_verdicts(verdict_lines(outcome.attempts[-1]))
         video = env.finish_video()
     finally:
         runner.close()

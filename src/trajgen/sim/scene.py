@@ -109,6 +109,11 @@ CAMERAS: dict[str, CameraSpec] = {
     "front": CameraSpec(
         "front", (0.55, 1.45, 0.75), (0.0, 0.35, 0.05), (0.0, 0.0, 1.0), 45.0, 640, 480, True
     ),
+    # behind and above the robot, looking along +y: x runs right and y away on screen, as
+    # in the model's frame (the front camera faces the robot and mirrors left and right)
+    "behind": CameraSpec(
+        "behind", (0.0, -0.3, 1.3), (0.0, 0.52, 0.0), (0.0, 0.0, 1.0), 52.0, 640, 480, True
+    ),
 }
 
 

@@ -37,7 +37,10 @@ _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 class VideoWriter:
     """Frames of one camera at fps (frames per simulated second), width x height px,
-    written to path (mp4, H.264) as they come. Call close() to finish the file."""
+    written to path (mp4, H.264) as they come. Call close() to finish the file.
+
+    side: a second camera drawn as a panel to the right, side_width x height px
+    (decorated by side_decorate); the frame is then width + side_width wide."""
 
     def __init__(
         self,
@@ -49,6 +52,9 @@ class VideoWriter:
         width: int,
         height: int,
         decorate: Decorate | None = None,
+        side: CameraSpec | None = None,
+        side_width: int = 0,
+        side_decorate: Decorate | None = None,
     ) -> None:
         if not fps > 0:
             raise ValueError(f"video fps must be > 0, got {fps}")
@@ -66,6 +72,11 @@ class VideoWriter:
         self._camera = camera
         self._size = (width, height)
         self._decorate = decorate
+        self._side = side
+        self._side_width = side_width if side is not None else 0
+        self._side_decorate = side_decorate
+        if side is not None and not 0 < side_width <= m.vis.global_.offwidth:
+            raise ValueError(f"side panel width must be in 1..{m.vis.global_.offwidth} px")
         self._queue: queue.Queue[tuple[float, NDArray[np.float64]] | None] = queue.Queue(
             QUEUE_STATES
         )
@@ -101,6 +112,7 @@ class VideoWriter:
     def _run(self) -> None:
         writer: Any = None
         renderer: mujoco.Renderer | None = None
+        side: mujoco.Renderer | None = None
         try:
             import imageio.v2 as imageio
 
@@ -111,6 +123,11 @@ class VideoWriter:
             opt = mujoco.MjvOption()
             opt.geomgroup[ROBOT_GROUP] = 1 if self._camera.show_robot else 0
             opt.geomgroup[HIDDEN_GROUP] = 0
+            side_opt = mujoco.MjvOption()
+            side_opt.geomgroup[HIDDEN_GROUP] = 0
+            if self._side is not None:
+                side_opt.geomgroup[ROBOT_GROUP] = 1 if self._side.show_robot else 0
+                side = mujoco.Renderer(m, height=height, width=self._side_width)
             while (item := self._queue.get()) is not None:
                 t, state = item
                 mujoco.mj_setState(m, d, state, _STATE)
@@ -119,6 +136,11 @@ class VideoWriter:
                 if self._decorate is not None:
                     self._decorate(renderer.scene, t)
                 image = renderer.render()
+                if side is not None and self._side is not None:
+                    side.update_scene(d, camera=self._side.name, scene_option=side_opt)
+                    if self._side_decorate is not None:
+                        self._side_decorate(side.scene, t)
+                    image = np.concatenate([image, side.render()], axis=1)
                 if writer is None:
                     writer = imageio.get_writer(
                         str(self.path), fps=self.fps, codec="libx264", quality=7,
@@ -135,3 +157,5 @@ class VideoWriter:
                 writer.close()
             if renderer is not None:
                 renderer.close()
+            if side is not None:
+                side.close()

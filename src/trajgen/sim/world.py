@@ -25,7 +25,7 @@ from trajgen.sim.mechanisms import Mechanism
 from trajgen.sim.recording import FrameStream, Recorder, Recording
 from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, TableSpec, build_scene
 from trajgen.sim.types import CameraInfo, Frame, SceneSpec
-from trajgen.sim.video import VideoWriter
+from trajgen.sim.video import Decorate, VideoWriter
 
 __all__ = ["CONTROL_TICK_STEPS", "ObjectPose", "StepCallback", "World"]
 
@@ -312,12 +312,26 @@ class World:
         return rec
 
     def video_writer(
-        self, camera: str, path: str | Path, *, fps: float, width: int, height: int
+        self,
+        camera: str,
+        path: str | Path,
+        *,
+        fps: float,
+        width: int,
+        height: int,
+        decorate: Decorate | None = None,
+        side: str | None = None,
+        side_width: int = 0,
+        side_decorate: Decorate | None = None,
     ) -> VideoWriter:
-        """A writer streaming camera's frames to path; pass it to start_recording."""
+        """A writer streaming camera's frames to path; pass it to start_recording.
+        decorate adds overlays; side: a second camera as a panel on the right (see
+        VideoWriter)."""
         return VideoWriter(
-            self.built, self._camera(camera), path, fps=fps, width=width, height=height
-        )
+            self.built, self._camera(camera), path, fps=fps, width=width, height=height,
+            decorate=decorate, side=None if side is None else self._camera(side),
+            side_width=side_width, side_decorate=side_decorate,
+        )  # fmt: skip
 
     def close(self) -> None:
         """Free rendering contexts."""

@@ -1,0 +1,382 @@
+"""What the model saw and planned, as geometry of the rendered scene.
+
+An OverlayTimeline collects, keyed by simulated time, what the episode did: the boxes
+detect_object printed, the poses of each executed trajectory, the gripper (sampled
+while the world steps) and, at the end, both verdicts. draw() turns the state at one
+time (an OverlayFrame) into MuJoCo user geoms of an mjvScene - wireframe boxes with
+labels, polylines, a marker, a caption strip - so the same picture appears in the video,
+the live viewer and stills. Simulated time restarts at a re-plan's reset; each attempt
+is one epoch of the timeline, and a follower moves to the next epoch when time goes
+back.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "OVERLAYS",
+    "BoxMark",
+    "OverlayFrame",
+    "OverlayTimeline",
+    "draw",
+    "fade",
+    "parse_overlays",
+    "step_colour",
+]
+
+OVERLAYS = ("boxes", "path", "gripper", "caption")
+"""The overlays that can be switched on and off, in drawing order."""
+
+MAX_PATH_POINTS = 300
+"""Executed-path points drawn at most (older samples are thinned evenly)."""
+_BOX_COLOURS = ((0.1, 0.9, 1.0), (1.0, 0.55, 0.1), (0.7, 1.0, 0.2), (1.0, 0.3, 0.7),
+                (0.6, 0.5, 1.0), (1.0, 1.0, 0.3))  # fmt: skip
+EXECUTED_RGBA = (1.0, 0.15, 0.85, 1.0)
+"""Colour of the executed gripper path (magenta)."""
+OPEN_RGBA = (0.1, 0.9, 0.2, 0.9)
+CLOSED_RGBA = (0.95, 0.1, 0.1, 0.9)
+_CAPTION_LINE = 0.075
+"""Caption line height as a fraction of the image height."""
+
+
+def parse_overlays(text: str) -> tuple[str, ...]:
+    """ "boxes,path" -> ("boxes", "path"); "all" -> every overlay; "none" or "" -> ()."""
+    words = [w.strip() for w in text.split(",") if w.strip()]
+    if words in ([], ["none"]):
+        return ()
+    if words == ["all"]:
+        return OVERLAYS
+    bad = [w for w in words if w not in OVERLAYS]
+    if bad:
+        raise ValueError(
+            f"unknown overlay {', '.join(bad)}; valid: a comma list of {', '.join(OVERLAYS)}, "
+            "or all, or none"
+        )
+    return tuple(o for o in OVERLAYS if o in words)
+
+
+def step_colour(fraction: float) -> tuple[float, float, float, float]:
+    """RGBA of a planned pose at fraction (0 = first pose, 1 = last): blue to yellow."""
+    f = min(1.0, max(0.0, fraction))
+    return (0.15 + 0.85 * f, 0.35 + 0.55 * f, 1.0 - 0.9 * f, 1.0)
+
+
+@dataclass(frozen=True)
+class BoxMark:
+    """A detected box as printed: label, centre (m), width <= length and height (m),
+    yaw_length (rad) the direction of the length side."""
+
+    label: str
+    center: tuple[float, float, float]
+    width: float
+    length: float
+    height: float
+    yaw_length: float
+
+
+@dataclass(frozen=True)
+class OverlayFrame:
+    """The overlays at one time. planned: (N, 3) m, the current trajectory's poses;
+    executed: (M, 3) m, the gripper's path this attempt; gripper: its position (m), or
+    None before the first sample; caption: lines of text."""
+
+    boxes: tuple[BoxMark, ...] = ()
+    planned: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
+    planned_done: int = 0
+    executed: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
+    gripper: tuple[float, float, float] | None = None
+    gripper_closed: bool = False
+    gripper_width: float = 0.0
+    caption: tuple[str, ...] = ()
+
+
+@dataclass
+class _Plan:
+    t: float
+    poses: NDArray[np.float64]
+    block: int
+    trajectory: int
+
+
+@dataclass
+class _Epoch:
+    boxes: list[tuple[float, tuple[BoxMark, ...]]] = field(default_factory=list)
+    plans: list[_Plan] = field(default_factory=list)
+    times: list[float] = field(default_factory=list)
+    points: list[tuple[float, float, float]] = field(default_factory=list)
+    widths: list[float] = field(default_factory=list)
+    closed: list[bool] = field(default_factory=list)
+    verdicts: tuple[float, tuple[str, ...]] | None = None
+
+
+def _last_at(times: Sequence[float], t: float) -> int:
+    """Index of the last time <= t, or -1."""
+    idx = -1
+    for i, when in enumerate(times):
+        if when <= t + 1e-9:
+            idx = i
+        else:
+            break
+    return idx
+
+
+class OverlayTimeline:
+    """The overlay events of one episode (thread-safe: the world writes, renderers read).
+
+    title: the caption's first line (the instruction). overlays: those drawn
+    (names of OVERLAYS).
+    """
+
+    def __init__(self, title: str, overlays: Sequence[str] = OVERLAYS) -> None:
+        self.title = title
+        self.overlays = tuple(overlays)
+        self._lock = threading.Lock()
+        self._epochs: list[_Epoch] = [_Epoch()]
+
+    @property
+    def epoch(self) -> int:
+        """Index of the attempt being recorded."""
+        return len(self._epochs) - 1
+
+    def new_epoch(self) -> None:
+        """A re-plan reset the world: simulated time starts again."""
+        with self._lock:
+            self._epochs.append(_Epoch())
+
+    def boxes(self, t: float, marks: Sequence[BoxMark]) -> None:
+        """At t (s) these are all the boxes detected so far this attempt."""
+        with self._lock:
+            self._epochs[-1].boxes.append((t, tuple(marks)))
+
+    def plan(self, t: float, poses: NDArray[np.float64], block: int, trajectory: int) -> None:
+        """At t (s) the robot starts following poses ((N, >=3) m) of code block `block`,
+        its `trajectory`-th executed trajectory (both counted from 1)."""
+        xyz = np.asarray(poses, dtype=np.float64)[:, :3].copy()
+        with self._lock:
+            self._epochs[-1].plans.append(_Plan(t, xyz, block, trajectory))
+
+    def sample(self, t: float, xyz: Sequence[float], width: float, closed: bool) -> None:
+        """The gripper at t (s): position (m), opening (m), commanded closed."""
+        with self._lock:
+            e = self._epochs[-1]
+            e.times.append(t)
+            e.points.append((float(xyz[0]), float(xyz[1]), float(xyz[2])))
+            e.widths.append(width)
+            e.closed.append(closed)
+
+    def verdicts(self, t: float, lines: Sequence[str]) -> None:
+        """From t (s) on, the caption shows these lines (the episode's verdicts)."""
+        with self._lock:
+            self._epochs[-1].verdicts = (t, tuple(lines))
+
+    def frame(self, epoch: int, t: float) -> OverlayFrame:
+        """The overlays at simulated time t (s) of attempt `epoch`."""
+        with self._lock:
+            e = self._epochs[min(epoch, len(self._epochs) - 1)]
+            ib = _last_at([b[0] for b in e.boxes], t)
+            ip = _last_at([p.t for p in e.plans], t)
+            n = int(np.searchsorted(np.asarray(e.times), t + 1e-9, side="right"))
+            points = np.asarray(e.points[:n], dtype=np.float64).reshape(-1, 3)
+            closed = e.closed[n - 1] if n else False
+            width = e.widths[n - 1] if n else 0.0
+            plan = e.plans[ip] if ip >= 0 else None
+            verdicts = e.verdicts if e.verdicts is not None and e.verdicts[0] <= t else None
+        boxes = e.boxes[ib][1] if ib >= 0 else ()
+        gripper = (
+            (float(points[-1, 0]), float(points[-1, 1]), float(points[-1, 2]))
+            if len(points)
+            else None
+        )
+        done = 0
+        caption = [self.title]
+        if plan is not None:
+            if len(points):
+                since = points[np.asarray(e.times[:n]) >= plan.t - 1e-9]
+                if len(since):
+                    d = np.linalg.norm(plan.poses[None, :, :] - since[-1][None, None, :], axis=2)
+                    done = int(np.argmin(d[0])) + 1
+            caption.append(
+                f"attempt {epoch + 1} · block {plan.block} · trajectory {plan.trajectory} · "
+                f"pose {done}/{len(plan.poses)}"
+            )
+        if verdicts is not None:
+            caption = [self.title, *verdicts[1]]
+        if len(points) > MAX_PATH_POINTS:
+            keep = np.linspace(0, len(points) - 1, MAX_PATH_POINTS).round().astype(int)
+            points = points[keep]
+        return OverlayFrame(
+            boxes=boxes,
+            planned=plan.poses if plan is not None else np.zeros((0, 3)),
+            planned_done=done,
+            executed=points,
+            gripper=gripper,
+            gripper_closed=closed,
+            gripper_width=width,
+            caption=tuple(caption),
+        )
+
+    def follower(self) -> Callable[[float], OverlayFrame]:
+        """frame(t) for a renderer that sees times in order from now on: it starts at the
+        current attempt and moves to the next one whenever time goes back."""
+        state = {"epoch": self.epoch, "last": -math.inf}
+
+        def at(t: float) -> OverlayFrame:
+            if t < state["last"] - 1e-9:
+                state["epoch"] += 1
+            state["last"] = t
+            return self.frame(int(state["epoch"]), t)
+
+        return at
+
+    def decorator(
+        self, *, caption: bool = True, aspect: float = 4 / 3,
+        faded: frozenset[int] = frozenset(), alpha: float = 0.35,
+    ) -> Callable[[mujoco.MjvScene, float], None]:  # fmt: skip
+        """A VideoWriter decorate hook drawing this timeline's overlays. caption: the
+        caption strip too (for the main view); aspect: the view's width / height;
+        faded: model geom ids drawn translucent (alpha), e.g. the robot's, so that it
+        does not hide the table."""
+        at = self.follower()
+        shown = self.overlays if caption else tuple(o for o in self.overlays if o != "caption")
+
+        def decorate(scene: mujoco.MjvScene, t: float) -> None:
+            if faded:
+                fade(scene, faded, alpha)
+            draw(scene, at(t), shown, aspect)
+
+        return decorate
+
+
+# --- drawing ---------------------------------------------------------------------------
+def _room(scene: mujoco.MjvScene, n: int) -> bool:
+    return bool(scene.ngeom + n <= scene.maxgeom)
+
+
+def _line(
+    scene: mujoco.MjvScene, a: NDArray[np.float64], b: NDArray[np.float64],
+    rgba: Sequence[float], width: float,
+) -> None:  # fmt: skip
+    g = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(
+        g, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
+        np.asarray(rgba, dtype=np.float32),
+    )  # fmt: skip
+    mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_LINE, width, a, b)
+    scene.ngeom += 1
+
+
+def _marker(
+    scene: mujoco.MjvScene, pos: Sequence[float], size: float, rgba: Sequence[float],
+    label: str = "", kind: int = mujoco.mjtGeom.mjGEOM_SPHERE,
+    mat: NDArray[np.float64] | None = None, sizes: Sequence[float] | None = None,
+) -> None:  # fmt: skip
+    g = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(
+        g, kind, np.asarray(sizes if sizes is not None else (size, size, size), dtype=np.float64),
+        np.asarray(pos, dtype=np.float64),
+        (np.eye(3) if mat is None else mat).ravel(), np.asarray(rgba, dtype=np.float32),
+    )  # fmt: skip
+    if label:
+        g.label = label[:98]
+    scene.ngeom += 1
+
+
+def _box(scene: mujoco.MjvScene, box: BoxMark, rgb: Sequence[float]) -> None:
+    if not _room(scene, 13):
+        return
+    c, s = math.cos(box.yaw_length), math.sin(box.yaw_length)
+    axis_l = np.array([c, s, 0.0]) * box.length / 2
+    axis_w = np.array([-s, c, 0.0]) * box.width / 2
+    up = np.array([0.0, 0.0, box.height / 2])
+    centre = np.asarray(box.center, dtype=np.float64)
+    corners = {
+        (i, j, k): centre + i * axis_l + j * axis_w + k * up
+        for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)
+    }  # fmt: skip
+    rgba = (*rgb, 1.0)
+    for (i, j, k), p in corners.items():
+        for q in ((-i, j, k), (i, -j, k), (i, j, -k)):
+            if q > (i, j, k):
+                _line(scene, p, corners[q], rgba, 3.0)
+    _marker(scene, corners[(1, 1, 1)], 0.004, rgba, box.label)
+
+
+def _caption(scene: mujoco.MjvScene, lines: Sequence[str], aspect: float) -> None:
+    """The lines at the top left of the view (aspect: its width / height), on a dark
+    strip just beyond the near plane."""
+    if not lines or not _room(scene, len(lines) + 1):
+        return
+    cam = scene.camera[0]
+    fwd = np.asarray(cam.forward, dtype=np.float64)
+    up = np.asarray(cam.up, dtype=np.float64)
+    right = np.cross(fwd, up)
+    near = float(cam.frustum_near)
+    d = near * 1.05
+    s = d / near
+    # a mono image is drawn from midway between the two eyes of the stereo pair
+    eye = (np.asarray(cam.pos, dtype=np.float64) + np.asarray(scene.camera[1].pos)) / 2
+    origin = eye + fwd * d
+    top = float(cam.frustum_top) * s
+    half_h = (float(cam.frustum_top) - float(cam.frustum_bottom)) * s
+    half_w = (float(cam.frustum_top) - float(cam.frustum_bottom)) / 2 * aspect
+    left = (float(cam.frustum_center) - half_w) * s
+    full_w = 2 * half_w * s
+    line_h = _CAPTION_LINE * half_h
+    strip_h = line_h * (len(lines) + 0.4)
+    mat = np.column_stack([right, up, -fwd])
+    centre = origin + up * (top - strip_h / 2) + right * (left + full_w / 2)
+    _marker(
+        scene, centre, 0.0, (0.0, 0.0, 0.0, 0.55), kind=mujoco.mjtGeom.mjGEOM_BOX, mat=mat,
+        sizes=(full_w / 2, strip_h / 2, 1e-6),
+    )  # fmt: skip
+    for i, text in enumerate(lines):
+        pos = origin + up * (top - line_h * (i + 0.85)) + right * (left + 0.012 * full_w)
+        _marker(scene, pos, 0.0, (0.0, 0.0, 0.0, 0.0), text)
+
+
+def fade(scene: mujoco.MjvScene, geom_ids: frozenset[int], alpha: float) -> None:
+    """Make the scene's geoms of these model geom ids translucent (alpha in [0, 1])."""
+    geom = int(mujoco.mjtObj.mjOBJ_GEOM)
+    for i in range(scene.ngeom):
+        g = scene.geoms[i]
+        if g.objtype == geom and g.objid in geom_ids:
+            g.rgba[3] = min(float(g.rgba[3]), alpha)
+
+
+def draw(
+    scene: mujoco.MjvScene, frame: OverlayFrame, overlays: Sequence[str] = OVERLAYS,
+    aspect: float = 4 / 3,
+) -> None:  # fmt: skip
+    """Add frame's overlays (names of OVERLAYS) to scene as user geoms; stops quietly
+    when the scene has no room left. aspect: the image's width / height (for the caption)."""
+    if "boxes" in overlays:
+        for i, box in enumerate(frame.boxes):
+            _box(scene, box, _BOX_COLOURS[i % len(_BOX_COLOURS)])
+    if "path" in overlays:
+        poses = frame.planned
+        n = len(poses)
+        for i in range(n - 1):
+            if not _room(scene, 1):
+                break
+            _line(scene, poses[i], poses[i + 1], step_colour(i / max(1, n - 2)), 4.0)
+        ex = frame.executed
+        for i in range(len(ex) - 1):
+            if not _room(scene, 1):
+                break
+            _line(scene, ex[i], ex[i + 1], EXECUTED_RGBA, 2.5)
+    if "gripper" in overlays and frame.gripper is not None and _room(scene, 1):
+        word = "closed" if frame.gripper_closed else f"open {100 * frame.gripper_width:.0f} cm"
+        _marker(
+            scene, frame.gripper, 0.012, CLOSED_RGBA if frame.gripper_closed else OPEN_RGBA,
+            f"gripper {word}",
+        )  # fmt: skip
+    if "caption" in overlays:
+        _caption(scene, frame.caption, aspect)
