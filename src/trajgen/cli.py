@@ -222,6 +222,13 @@ def run(
         str, typer.Option(help="How detect_object measures: camera or ground-truth.")
     ] = "camera",
     video: Annotated[bool, typer.Option(help="Write an mp4 of the episode.")] = True,
+    overlays: Annotated[
+        str,
+        typer.Option(
+            help="What the video draws in the scene: a comma list of boxes, path, gripper, "
+            "caption; or all, or none."
+        ),
+    ] = "all",
     json_out: Annotated[bool, typer.Option("--json", help="Print a one-line summary.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", help="Do not show the conversation.")] = False,
     timeout: _Timeout = None,
@@ -247,6 +254,7 @@ def run(
         video=video, json_out=json_out, quiet=quiet, perception=perception,
         calls=call_settings(timeout, max_concurrent, rpm, tpm), instruction=instruction,
         scene=scene, scene_from=scene_from, detector=detector, weights=weights,
+        overlays=overlays,
     )  # fmt: skip
     raise typer.Exit(code)
 
@@ -402,7 +410,13 @@ def bench(
         typer.Option(help="camera or ground-truth, without a preset (presets set their own)."),
     ] = None,
     seed: Annotated[int, typer.Option(help="Experiment seed: picks the scenes.")] = 0,
-    video: Annotated[bool, typer.Option("--video", help="Keep an mp4 per episode.")] = False,
+    video: Annotated[
+        str,
+        typer.Option(
+            "--video",
+            help="Which episodes keep an mp4: failures (recorded, dropped on success), all, none.",
+        ),
+    ] = "failures",
     retry_errors: Annotated[
         bool,
         typer.Option(

@@ -30,6 +30,7 @@ from trajgen.prompts import PromptError
 from trajgen.tasks import Task, get_task
 from trajgen.tasks.controls import near_miss
 from trajgen.tasks.scenes import SceneError
+from trajgen.viz.overlays import parse_overlays
 
 __all__ = [
     "EXIT_HARNESS_ERROR",
@@ -215,6 +216,7 @@ def run_command(
     scene_from: str | None = None,
     detector: str = "sim",
     weights: Path | None = None,
+    overlays: str = "all",
 ) -> int:
     """Run one episode as `trajgen run` does; returns the exit code (EXIT_*)."""
     console = Console(stderr=json_out, highlight=False)
@@ -226,8 +228,9 @@ def run_command(
                 f"unknown perception mode {perception!r}; valid: {', '.join(PERCEPTION_MODES)}"
             )
         config = EpisodeConfig(
-            prompt_variant=variant, max_attempts=attempts, video=video, perception=perception
-        )
+            prompt_variant=variant, max_attempts=attempts, video=video, perception=perception,
+            overlays=parse_overlays(overlays),
+        )  # fmt: skip
         model = resolve_llm(
             llm, base_url=base_url, cache_dir=cache_dir, cache_mode=cache_mode, console=console,
             calls=calls,

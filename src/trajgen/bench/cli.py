@@ -42,7 +42,7 @@ def make_experiment(
     variant: str,
     attempts: int,
     seed: int,
-    video: bool,
+    video: str,
     perception: str | None = None,
 ) -> Experiment:
     """The experiment the options describe (a preset, or tasks x trials x llms)."""
@@ -103,7 +103,7 @@ def bench_command(
     variant: str,
     attempts: int,
     seed: int,
-    video: bool,
+    video: str,
     retry_errors: bool,
     perception: str | None = None,
     cache: Path | None,

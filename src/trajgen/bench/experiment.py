@@ -94,11 +94,16 @@ class EpisodeSpec:
     task_id: str
     trial: int
     seed: int
-    video: bool = False
+    video: str = "none"
 
     @property
     def key(self) -> tuple[str, str, str, int, int]:
         return episode_key(self.experiment, self.variant.name, self.task_id, self.trial, self.seed)
+
+
+VIDEO_POLICIES = ("failures", "all", "none")
+"""Which episodes keep their video: failures = those not judged a success by the ground
+truth (every episode is recorded, a success's video is dropped), all, or none."""
 
 
 def episode_key(
@@ -126,7 +131,7 @@ class Experiment:
     missing_tasks: tuple[str, ...] = ()
     missing_methods: tuple[str, ...] = ()
     description: str = ""
-    video: bool = False
+    video: str = "none"
     notes: tuple[str, ...] = field(default_factory=tuple)
 
     def __post_init__(self) -> None:
@@ -135,6 +140,10 @@ class Experiment:
         names = [v.name for v in self.variants]
         if len(set(names)) != len(names):
             raise ValueError(f"two variants of {self.name!r} are the same: {names}")
+        if self.video not in VIDEO_POLICIES:
+            raise ValueError(
+                f"unknown video policy {self.video!r}; valid: {', '.join(VIDEO_POLICIES)}"
+            )
         if not self.name or "/" in self.name:
             raise ValueError(f"an experiment name is non-empty without '/'; got {self.name!r}")
 

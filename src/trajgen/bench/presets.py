@@ -242,7 +242,7 @@ def build_experiment(
     trials: int | None = None,
     seed: int = 0,
     name: str | None = None,
-    video: bool = False,
+    video: str = "none",
     tasks: Sequence[str] | None = None,
 ) -> Experiment:
     """The experiment of a preset with the given backends (default: the preset's).

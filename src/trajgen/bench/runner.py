@@ -135,7 +135,7 @@ def run_spec(spec: EpisodeSpec, settings: RunSettings | None = None) -> EpisodeR
     t0 = time.perf_counter()
     settings = settings or RunSettings()
     try:
-        config = spec.variant.config(video=spec.video)
+        config = spec.variant.config(video=spec.video != "none")
         llm = resolve_llm(
             spec.variant.llm, base_url=settings.base_url, cache_dir=settings.cache_dir,
             cache_mode=settings.cache_mode, calls=settings.calls,
@@ -144,14 +144,15 @@ def run_spec(spec: EpisodeSpec, settings: RunSettings | None = None) -> EpisodeR
         if settings.detector != "sim":
             segmenter = make_segmenter(settings.detector, settings.weights)
         with tempfile.TemporaryDirectory(prefix="trajgen-bench-") as tmp:
-            out = Path(tmp) if spec.video else None
+            out = Path(tmp) if spec.video != "none" else None
             record = run_episode(
                 spec.task_id, llm, trial=spec.trial, seed=spec.seed, config=config, out_dir=out,
                 control=control_of(spec.variant.llm),
                 segmenter=segmenter,
             )  # fmt: skip
             video = None
-            if out is not None and record.video is not None:
+            keep = spec.video == "all" or record.success_ground_truth is not True
+            if out is not None and record.video is not None and keep:
                 video = (out / record.video).read_bytes()
     except Exception as exc:  # stored as the episode's error class
         row = crashed_row(spec, exc, time.perf_counter() - t0)
