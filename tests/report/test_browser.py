@@ -44,6 +44,8 @@ class _Refs(HTMLParser):
         self.scripts = 0
         self.handlers: list[str] = []
         self.video_states: list[str | None] = []
+        self.img_states: list[str | None] = []
+        self.fits: str | None = None
 
     def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
         a = dict(attrs)
@@ -54,6 +56,10 @@ class _Refs(HTMLParser):
         self.handlers += [k for k, _ in attrs if k.startswith("on")]
         if tag == "video":
             self.video_states.append(a.get("data-state"))
+        if tag == "img":
+            self.img_states.append(a.get("data-state"))
+        if tag == "html":
+            self.fits = a.get("data-fits")
 
 
 def parse(html: str) -> _Refs:
@@ -82,7 +88,15 @@ def test_the_page_renders(report: Report, tmp_path: Path) -> None:
     assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 200  # text, tables and plots
     dom = chromium(tmp_path, "--dump-dom", report.index.as_uri())
     assert "Language-model results" in dom and "scripted reference policy" in dom
-    assert dom.count("<img") == len(report.plots)
+    # the plots and one thumbnail per episode in the gallery, each linked to its page
+    assert dom.count('class="card') == len(report.episode_pages)
+    thumbs = dom.count(' at the end" loading=')  # episodes with a video have a thumbnail
+    assert thumbs >= 1 and dom.count("<img") == len(report.plots) + thumbs
+    page = parse(chromium(tmp_path, "--virtual-time-budget=5000", "--window-size=1280,900",
+                          "--dump-dom", report.index.as_uri()))  # fmt: skip
+    assert page.img_states and set(page.img_states) == {"loaded"}
+    assert page.fits == "yes"  # nothing wider than the window
+    assert "scripted reference · main prompt · zero-shot" in dom
 
 
 def test_every_local_link_resolves(report: Report) -> None:
@@ -106,6 +120,12 @@ def test_the_video_loads_and_no_reply_runs_script(report: Report, tmp_path: Path
     ref_page = by_name["reference-demo-reference-pick_rightmost_can-t0-s0.html"]
     dom = parse(chromium(tmp_path, "--virtual-time-budget=10000", "--dump-dom", ref_page.as_uri()))
     assert dom.video_states == ["loaded"]  # set by the page's script on loadeddata
+    # start and end top views, the frame strip, the plan and the tracks: all loaded
+    assert len(dom.img_states) >= 4 + 2 and set(dom.img_states) == {"loaded"}
+    assert dom.fits == "yes"
+    shot = tmp_path / "episode.png"
+    chromium(tmp_path, f"--screenshot={shot}", "--window-size=1280,2200", ref_page.as_uri())
+    assert np.asarray(Image.open(shot).convert("RGB"), dtype=np.float32).std() > 20
     model_page = by_name["model-demo-main-pick_rightmost_can-t0-s0.html"]
     raw = chromium(tmp_path, "--virtual-time-budget=3000", "--dump-dom", model_page.as_uri())
     dom = parse(raw)

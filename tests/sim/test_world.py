@@ -132,7 +132,7 @@ def test_a_video_without_frames_leaves_no_file(world: World, tmp_path: Path) -> 
 
 
 def test_unknown_camera_names_the_valid_ones(world: World) -> None:
-    with pytest.raises(KeyError, match="cameras: \\['front', 'top'\\]"):
+    with pytest.raises(KeyError, match="cameras: \\['behind', 'front', 'top'\\]"):
         world.render("wrist")
     with pytest.raises(KeyError, match="cameras"):
         world.start_recording([FrameStream("side")])

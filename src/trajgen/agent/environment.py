@@ -39,6 +39,7 @@ from trajgen.sim.cameras import ROBOT_GROUP
 from trajgen.tasks import Task
 from trajgen.trajectory import GRIPPER_CLOSED, validate_trajectory
 from trajgen.viz.overlays import BoxMark, OverlayTimeline
+from trajgen.viz.viewer import LiveViewer
 
 __all__ = ["DETECTION_SIZE", "MAX_BLOCK_SIM_S", "TRACKING_SIZE", "SimEnvironment"]
 
@@ -332,6 +333,12 @@ class SimEnvironment:
     def _robot_geoms(self) -> frozenset[int]:
         m = self.world.model
         return frozenset(int(i) for i in np.flatnonzero(m.geom_group == ROBOT_GROUP))
+
+    def attach_viewer(self, viewer: LiveViewer) -> None:
+        """Let viewer follow the world from now on (with this episode's overlays)."""
+        if not (self.config.video and self.config.overlays):
+            self.world.add_step_callback(self._sample_overlays)
+        self.world.add_step_callback(lambda world: viewer.offer(world.data))
 
     def show_verdicts(self, lines: list[str], hold_s: float = 2.0) -> None:
         """End the video on the verdicts: hold_s s of frames of the final scene with

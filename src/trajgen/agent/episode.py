@@ -23,6 +23,7 @@ from trajgen.prompts import RobotFacts
 from trajgen.robots import SimPanda
 from trajgen.tasks import Task, episode_rng, get_task
 from trajgen.tasks.controls import control_policy
+from trajgen.viz.viewer import LiveViewer
 
 __all__ = [
     "REFERENCE_JUDGE_REPLY",
@@ -157,6 +158,7 @@ def run_episode(
     judge_llm: LLM | None = None,
     control: str | None = None,
     segmenter: Segmenter | None = None,
+    viewer_speed: float | None = None,
 ) -> EpisodeRecord:
     """Run one episode of task with llm (default: the task's scripted reference policy,
     or the control named by `control`: "null" or "near-miss").
@@ -167,6 +169,8 @@ def run_episode(
     success from the tracks (default: llm; for the scripted reference and the
     controls, the task's table-only judge). segmenter: what
     detect_object segments with (default: the simulated camera's segmentation).
+    viewer_speed: open MuJoCo's viewer following the episode at this multiple of real
+    time (None: no viewer; needs a display, else ViewerError).
     """
     t0 = time.perf_counter()
     task = get_task(task) if isinstance(task, str) else task
@@ -182,6 +186,10 @@ def run_episode(
     ident = episode_id(task.id, trial, seed)
     video_path = out_dir / f"{ident}.mp4" if out_dir is not None else None
     env = SimEnvironment(task, scene, config, segmenter=segmenter, video_path=video_path)
+    viewer = None
+    if viewer_speed is not None:
+        viewer = LiveViewer(env.world.model, env.overlays, speed=viewer_speed)
+        env.attach_viewer(viewer)
     t_built = time.perf_counter()
     runner = SandboxRunner(
         method.api(env, variant), trajectory_handler=env.api()["execute_trajectory"]
@@ -200,9 +208,15 @@ def run_episode(
             observer=observer,
             sampling_seed=seed * 1_000_003 + trial,
         )
-        env.show_verdicts(verdict_lines(outcome.attempts[-1]))
+        lines = verdict_lines(outcome.attempts[-1])
+        env.show_verdicts(lines)
+        if viewer is not None:
+            env.overlays.verdicts(env.world.time, lines)
+            viewer.offer(env.world.data, force=True)
         video = env.finish_video()
     finally:
+        if viewer is not None:
+            viewer.close(linger_s=2.0)
         runner.close()
         judge.close()
         env.close()

@@ -19,6 +19,7 @@ from markupsafe import Markup
 from trajgen.agent.record import EpisodeRecord, load_record
 from trajgen.bench.rows import EpisodeRow
 from trajgen.report.episode_page import REFERENCE_LABEL, episode_html
+from trajgen.report.pictures import episode_pictures
 from trajgen.report.plots import Plot, draw_plots
 from trajgen.report.render import table_csv, table_html, table_markdown
 from trajgen.report.source import load_rows
@@ -31,6 +32,7 @@ from trajgen.report.tables import (
     confusion_table,
     executable_table,
     failure_table,
+    group_label,
     groups,
     success_table,
     tokens_table,
@@ -102,10 +104,11 @@ def _place_video(row: EpisodeRow, base: Path, media: Path, stem: str) -> str | N
 
 def _episode_pages(
     rows: Sequence[EpisodeRow], base: Path, out: Path, population: str
-) -> tuple[list[Episode], list[Path]]:
+) -> tuple[list[Episode], list[Path], list[str | None]]:
     pages_dir = out / "episodes"
     pages_dir.mkdir(parents=True, exist_ok=True)
     episodes, paths, used = [], [], set()
+    thumbs: list[str | None] = []
     for row in rows:
         stem = _safe(
             f"{population}-{row.experiment}-{row.variant}-{row.task_id}-t{row.trial}-s{row.seed}"
@@ -115,12 +118,37 @@ def _episode_pages(
         used.add(stem)
         record, missing = _load(row, base)
         video = _place_video(row, base, out / "media", stem)
+        pictures = episode_pictures(
+            record, out / "media" / f"{stem}.mp4" if video else None, out / "media", stem
+        )
         path = pages_dir / f"{stem}.html"
         path.write_text(episode_html(row, record, video_href=video, index_href="../index.html",
-                                     missing=missing))  # fmt: skip
+                                     missing=missing, pictures=pictures))  # fmt: skip
         episodes.append(Episode(row, f"episodes/{stem}.html"))
+        thumbs.append(pictures.thumb)
         paths.append(path)
-    return episodes, paths
+    return episodes, paths, thumbs
+
+
+def _gallery(episodes: Sequence[Episode], thumbs: Sequence[str | None]) -> Markup:
+    """A grid of the episodes, each its end-of-episode top view (or its verdict alone)
+    linked to its page."""
+    cards = []
+    for e, thumb in zip(episodes, thumbs, strict=True):
+        r = e.row
+        truth = {True: "success", False: "failure", None: "no check"}[r.success_ground_truth]
+        cls = {True: "ok", False: "bad", None: ""}[r.success_ground_truth]
+        img = (
+            Markup('<img src="media/{}" alt="{} at the end" loading="lazy">').format(
+                thumb, r.task_id
+            )
+            if thumb
+            else Markup('<div class="nothumb">no video</div>')
+        )
+        cards.append(Markup(
+            '<a class="card {}" href="{}">{}<span>{} · trial {}<br>{} · {}</span></a>'
+        ).format(cls, e.page, img, r.task_id, r.trial, group_label(r), truth))  # fmt: skip
+    return Markup('<h3>Episodes</h3><div class="gallery">{}</div>').format(Markup("").join(cards))
 
 
 def _parts(episodes: Sequence[Episode], population: str, out: Path) -> list[_Part]:
@@ -181,7 +209,7 @@ def build_report(rows: Sequence[EpisodeRow], base_dir: Path, out: Path, title: s
                                                     strict=True):  # fmt: skip
         if not prows:
             continue
-        episodes, pages = _episode_pages(prows, base_dir, out, population)
+        episodes, pages, thumbs = _episode_pages(prows, base_dir, out, population)
         page_paths += pages
         parts = _parts(episodes, population, out)
         overview = _overview(episodes)
@@ -211,6 +239,7 @@ def build_report(rows: Sequence[EpisodeRow], base_dir: Path, out: Path, title: s
                     href, plot.title, plot.title, plot.caption))  # fmt: skip
             if figures:
                 body.append(Markup('<div class="plots">{}</div>').format(Markup("").join(figures)))
+        body.append(_gallery(episodes, thumbs))
         banner_html = Markup('<div class="banner">{}</div>').format(banner) if banner else ""
         html_sections.append(Markup('<section><h2 id="{}">{}</h2>{}{}</section>').format(
             population, heading, banner_html, Markup("").join(body)))  # fmt: skip

@@ -11,6 +11,8 @@ from markupsafe import Markup
 
 from trajgen.agent.record import AttemptRecord, BlockRecord, EpisodeRecord, TurnRecord
 from trajgen.bench.rows import EpisodeRow
+from trajgen.report.labels import readable_variant
+from trajgen.report.pictures import EpisodePictures
 from trajgen.report.style import head, script
 
 __all__ = ["REFERENCE_LABEL", "episode_html"]
@@ -141,6 +143,42 @@ def _attempt(a: AttemptRecord) -> Markup:
     )  # fmt: skip
 
 
+def _figure(name: str | None, caption: str) -> Markup:
+    if name is None:
+        return Markup("")
+    return Markup('<figure><img src="../media/{}" alt="{}"><figcaption>{}</figcaption>'
+                  "</figure>").format(name, caption, caption)  # fmt: skip
+
+
+def _pictures(p: EpisodePictures | None) -> Markup:
+    """The episode's pictures: top view at start and end, frame strip, plan, tracks."""
+    if p is None:
+        return Markup("")
+    scene = _join([
+        _figure(p.start, "top view at the start, with the boxes detect_object printed"),
+        _figure(p.end, "top view at the end: planned (blue to yellow) and executed (magenta) "
+                "path, gripper"),
+    ])  # fmt: skip
+    strip = _join(
+        Markup('<img src="../media/{}" alt="frame {}">').format(name, i + 1)
+        for i, name in enumerate(p.strip)
+    )
+    plots = _join([
+        _figure(p.plan, "planned poses of the last attempt: from above over the detected "
+                "boxes, and height over the poses"),
+        _figure(p.tracks, "tracked objects over time (last attempt)"),
+    ])  # fmt: skip
+    if not (scene or strip or plots):
+        return Markup("")
+    return Markup(
+        '<h2>Pictures</h2><div class="plots">{}</div>{}<div class="plots">{}</div>'
+    ).format(
+        scene,
+        Markup('<div class="strip">{}</div>').format(strip) if strip else "",
+        plots,
+    )
+
+
 def episode_html(
     row: EpisodeRow,
     record: EpisodeRecord | None,
@@ -148,9 +186,10 @@ def episode_html(
     video_href: str | None,
     index_href: str,
     missing: str | None = None,
+    pictures: EpisodePictures | None = None,
 ) -> str:
     """The page of one episode; record None shows the row only, with missing as the reason."""
-    title = f"{row.task_id} trial {row.trial} - {row.variant}"
+    title = f"{row.task_id} trial {row.trial} - {readable_variant(row.variant)}"
     ref = (
         Markup('<div class="banner">This episode was run by the {}; its verdict is scripted. '
                "Its rows are reported apart from every model's.</div>").format(REFERENCE_LABEL)
@@ -159,7 +198,8 @@ def episode_html(
     facts = _kv([
         ("instruction", record.instruction if record else None),
         ("task from", record.task_source if record else None),
-        ("experiment", row.experiment), ("variant", row.variant),
+        ("experiment", row.experiment), ("variant", readable_variant(row.variant)),
+        ("variant id", row.variant),
         ("model", REFERENCE_LABEL if row.scripted_reference else row.llm),
         ("method / prompt", f"{row.method} / {row.prompt_variant}"),
         ("re-planning", "on" if row.replanning else "off"),
@@ -194,6 +234,6 @@ def episode_html(
         '<!doctype html><html lang="en">{}<body><header><h1>{}</h1><p><a href="{}">\u2190 '
         "report</a></p></header><main>{}<h2>Verdicts</h2>{}{}<h2>Episode</h2>{}{}</main>{}"
         "</body></html>"
-    ).format(head(title), title, index_href, ref, _verdicts(row, record), video, facts, body,
-             script())  # fmt: skip
+    ).format(head(title), title, index_href, ref, _verdicts(row, record),
+             _pictures(pictures) + video, facts, body, script())  # fmt: skip
     return str(page)

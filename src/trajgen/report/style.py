@@ -59,6 +59,13 @@ pre.err{background:var(--bad)}
 .verdict.ok{background:var(--ok)}.verdict.bad{background:var(--bad)}
 video{max-width:640px;width:100%;background:#000;display:block}
 video[data-state=error]{outline:3px solid #c44e52}
+.strip{display:flex;gap:4px;overflow-x:auto;margin:8px 0}.strip img{height:120px;width:auto}
+.gallery{display:grid;grid-template-columns:repeat(auto-fill,minmax(250px,1fr));gap:10px}
+.card{display:block;border:1px solid var(--line);border-radius:6px;padding:4px;
+text-decoration:none;color:var(--fg);font-size:12px}
+.card.ok{border-color:#4f9a56}.card.bad{border-color:#c44e52}
+.card img{width:100%;height:auto;display:block}
+.nothumb{height:90px;display:flex;align-items:center;justify-content:center;background:var(--bg)}
 details{margin:6px 0}summary{cursor:pointer;color:var(--accent)}
 """
 
@@ -68,6 +75,11 @@ VIDEO_SCRIPT = (
     "if(v.readyState>=2){s('loaded');}"
     "v.addEventListener('loadeddata',function(){s('loaded');});"
     "v.addEventListener('error',function(){s('error');},true);});"
+    "window.addEventListener('load',function(){"
+    "document.querySelectorAll('img').forEach(function(i){"
+    "i.setAttribute('data-state',i.complete&&i.naturalWidth>0?'loaded':'error');});"
+    "var e=document.documentElement;"
+    "e.setAttribute('data-fits',e.scrollWidth<=e.clientWidth+1?'yes':'no');});"
 )
 _HASH = base64.b64encode(hashlib.sha256(VIDEO_SCRIPT.encode()).digest()).decode()
 _CSP = (

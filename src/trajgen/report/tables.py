@@ -10,6 +10,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from trajgen.bench.rows import FAILURE_CATEGORIES, EpisodeRow
+from trajgen.report.labels import readable_variant
 from trajgen.report.stats import rate
 
 __all__ = [
@@ -65,7 +66,8 @@ class Table:
 
 
 def group_label(row: EpisodeRow) -> str:
-    return row.variant
+    """The row's variant as people read it (see readable_variant)."""
+    return readable_variant(row.variant)
 
 
 def groups(episodes: Sequence[Episode]) -> list[str]:

@@ -1,0 +1,44 @@
+"""Variant names as people read them: "scripted reference · main prompt · zero-shot ·
+3 attempts · camera" for "reference:policy|main|zero_shot|replan3|camera"."""
+
+from __future__ import annotations
+
+import re
+
+__all__ = ["readable_variant"]
+
+
+def _llm(text: str) -> str:
+    provider, _, model = text.partition(":")
+    if provider == "reference":
+        return "scripted reference"
+    if provider == "control":
+        return f"{model or 'a'} control (scripted)"
+    return text
+
+
+def _attempts(text: str) -> str:
+    if text == "noreplan":
+        return "1 attempt"
+    m = re.fullmatch(r"replan(\d+)", text)
+    if m is None:
+        return text
+    n = int(m.group(1))
+    return f"{n} attempt{'s' if n != 1 else ''}"
+
+
+def readable_variant(name: str) -> str:
+    """The variant identity llm|prompt|method|replan|perception in words; any other
+    name comes back unchanged."""
+    parts = name.split("|")
+    if len(parts) != 5:
+        return name
+    llm, prompt, method, replan, perception = parts
+    words = [
+        _llm(llm),
+        f"{prompt.replace('_', ' ')} prompt",
+        "zero-shot" if method == "zero_shot" else method.replace("_", " "),
+        _attempts(replan),
+        "camera" if perception == "camera" else f"{perception} perception",
+    ]
+    return " · ".join(words)
