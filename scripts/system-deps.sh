@@ -2,8 +2,8 @@
 # Installs the system libraries trajgen needs (headless EGL rendering through
 # Mesa, ffmpeg is shipped by imageio-ffmpeg, libseccomp for the sandbox),
 # only where they are missing. Debian/Ubuntu; needs root or sudo.
-# Optional, for the test of the HTML report only: Chromium (headless). It is
-# installed when missing if it can be; when it cannot, the tests that need it skip.
+# Optional, for tests only: Chromium (headless; the HTML report), Xvfb and xwd (the live
+# viewer). They are installed when missing if they can be; when not, those tests skip.
 set -euo pipefail
 
 need=()
@@ -17,6 +17,9 @@ have_lib 'libseccomp.so.2' || need+=(libseccomp2)
 
 optional=()
 command -v chromium >/dev/null || command -v chromium-browser >/dev/null || optional+=(chromium)
+# the live viewer's test: a virtual display and a screenshot tool
+command -v Xvfb >/dev/null || optional+=(xvfb)
+command -v xwd >/dev/null || optional+=(x11-apps)
 
 if [ ${#need[@]} -eq 0 ] && [ ${#optional[@]} -eq 0 ]; then
   exit 0
@@ -28,7 +31,7 @@ if [ "$(id -u)" -ne 0 ]; then
   elif [ ${#need[@]} -gt 0 ]; then
     echo "trajgen: need root to install: ${need[*]} (apt-get install ${need[*]})" >&2; exit 1
   else
-    echo "trajgen: optional ${optional[*]} not installed (no root); the HTML report test will skip" >&2
+    echo "trajgen: optional ${optional[*]} not installed (no root); the tests that need them will skip" >&2
     exit 0
   fi
 fi

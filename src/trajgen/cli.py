@@ -229,6 +229,15 @@ def run(
             "caption; or all, or none."
         ),
     ] = "all",
+    viewer: Annotated[
+        bool,
+        typer.Option(
+            "--viewer", help="Open MuJoCo's viewer following the episode (needs a display)."
+        ),
+    ] = False,
+    viewer_speed: Annotated[
+        float, typer.Option(help="With --viewer: simulated time per wall time (1 = real time).")
+    ] = 1.0,
     json_out: Annotated[bool, typer.Option("--json", help="Print a one-line summary.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", help="Do not show the conversation.")] = False,
     timeout: _Timeout = None,
@@ -254,7 +263,7 @@ def run(
         video=video, json_out=json_out, quiet=quiet, perception=perception,
         calls=call_settings(timeout, max_concurrent, rpm, tpm), instruction=instruction,
         scene=scene, scene_from=scene_from, detector=detector, weights=weights,
-        overlays=overlays,
+        overlays=overlays, viewer_speed=viewer_speed if viewer else None,
     )  # fmt: skip
     raise typer.Exit(code)
 

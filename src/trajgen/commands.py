@@ -31,6 +31,7 @@ from trajgen.tasks import Task, get_task
 from trajgen.tasks.controls import near_miss
 from trajgen.tasks.scenes import SceneError
 from trajgen.viz.overlays import parse_overlays
+from trajgen.viz.viewer import display_problem
 
 __all__ = [
     "EXIT_HARNESS_ERROR",
@@ -217,6 +218,7 @@ def run_command(
     detector: str = "sim",
     weights: Path | None = None,
     overlays: str = "all",
+    viewer_speed: float | None = None,
 ) -> int:
     """Run one episode as `trajgen run` does; returns the exit code (EXIT_*)."""
     console = Console(stderr=json_out, highlight=False)
@@ -231,6 +233,12 @@ def run_command(
             prompt_variant=variant, max_attempts=attempts, video=video, perception=perception,
             overlays=parse_overlays(overlays),
         )  # fmt: skip
+        if viewer_speed is not None:
+            problem = display_problem()
+            if problem is not None:
+                raise ValueError(problem)
+            if not viewer_speed > 0:
+                raise ValueError(f"--viewer-speed must be > 0, got {viewer_speed}")
         model = resolve_llm(
             llm, base_url=base_url, cache_dir=cache_dir, cache_mode=cache_mode, console=console,
             calls=calls,
@@ -263,7 +271,7 @@ def run_command(
     try:
         record = run_episode(
             the_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
-            observer=observer, control=control, segmenter=segmenter,
+            observer=observer, control=control, segmenter=segmenter, viewer_speed=viewer_speed,
         )  # fmt: skip
     except SceneError as exc:
         raise typer.BadParameter(str(exc), param_hint="--scene") from None
