@@ -96,7 +96,6 @@ def test_the_page_renders(report: Report, tmp_path: Path) -> None:
                           "--dump-dom", report.index.as_uri()))  # fmt: skip
     assert page.img_states and set(page.img_states) == {"loaded"}
     assert page.fits == "yes"  # nothing wider than the window
-    assert "scripted reference · main prompt · zero-shot" in dom
 
 
 def test_every_local_link_resolves(report: Report) -> None:

@@ -45,7 +45,12 @@ def test_timeline_follows_attempts_and_progress() -> None:
     assert [b.label for b in early.boxes] == ["can 1"] and early.caption == ("pick the can",)
     mid = tl.frame(0, 2.0)
     assert mid.planned_done == 2
-    assert mid.caption[1] == "attempt 1 · block 2 · trajectory 1 · pose 2/3"
+    assert mid.caption[1] == "block 2 | trajectory 1 | pose 2/3"
+    assert tl.frame(1, 0.5).caption == ("pick the can (attempt 2)",)
+    tl.verdicts(3.0, ["model's verdict: completed \u00b7 " + "a long reason " * 6])
+    end = tl.frame(1, 3.0).caption
+    assert end[1].startswith("model's verdict: completed |")
+    assert len(end) > 2 and all(len(line) <= 48 and line.isascii() for line in end)
 
 
 def _render(world: World, frame: OverlayFrame, overlays: tuple[str, ...]) -> np.ndarray:

@@ -138,8 +138,8 @@ def verdict_lines(attempt: AttemptRecord) -> list[str]:
     model = "not asked" if j is None else said[j.verdict]
     truth = attempt.ground_truth
     gt = "no check" if truth is None else ("success" if truth.success else "failure")
-    reason = "" if truth is None else f" ({truth.reason[:60]})"
-    return [f"model's verdict: {model} · ground truth: {gt}{reason}"]
+    reason = "" if truth is None else f" ({truth.reason[:90]})"
+    return [f"model's verdict: {model}", f"ground truth: {gt}{reason}"]
 
 
 def episode_id(task_id: str, trial: int, seed: int) -> str:

@@ -13,6 +13,7 @@ back.
 from __future__ import annotations
 
 import math
+import textwrap
 import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -43,6 +44,8 @@ EXECUTED_RGBA = (1.0, 0.15, 0.85, 1.0)
 """Colour of the executed gripper path (magenta)."""
 OPEN_RGBA = (0.1, 0.9, 0.2, 0.9)
 CLOSED_RGBA = (0.95, 0.1, 0.1, 0.9)
+CAPTION_CHARS = 48
+"""Characters per caption line (fits a 480 px wide view)."""
 _CAPTION_LINE = 0.075
 """Caption line height as a fraction of the image height."""
 
@@ -61,6 +64,13 @@ def parse_overlays(text: str) -> tuple[str, ...]:
             "or all, or none"
         )
     return tuple(o for o in OVERLAYS if o in words)
+
+
+def caption_lines(text: str, width: int = CAPTION_CHARS) -> list[str]:
+    """text as caption lines: ASCII only (MuJoCo's font has no other characters), wrapped
+    at width characters."""
+    ascii_text = text.replace("\u00b7", "|").encode("ascii", "replace").decode()
+    return textwrap.wrap(ascii_text, width) or [""]
 
 
 def step_colour(fraction: float) -> tuple[float, float, float, float]:
@@ -196,7 +206,8 @@ class OverlayTimeline:
             else None
         )
         done = 0
-        caption = [self.title]
+        title = self.title if epoch == 0 else f"{self.title} (attempt {epoch + 1})"
+        caption = [title]
         if plan is not None:
             if len(points):
                 since = points[np.asarray(e.times[:n]) >= plan.t - 1e-9]
@@ -204,11 +215,10 @@ class OverlayTimeline:
                     d = np.linalg.norm(plan.poses[None, :, :] - since[-1][None, None, :], axis=2)
                     done = int(np.argmin(d[0])) + 1
             caption.append(
-                f"attempt {epoch + 1} · block {plan.block} · trajectory {plan.trajectory} · "
-                f"pose {done}/{len(plan.poses)}"
+                f"block {plan.block} | trajectory {plan.trajectory} | pose {done}/{len(plan.poses)}"
             )
         if verdicts is not None:
-            caption = [self.title, *verdicts[1]]
+            caption = [title, *verdicts[1]]
         if len(points) > MAX_PATH_POINTS:
             keep = np.linspace(0, len(points) - 1, MAX_PATH_POINTS).round().astype(int)
             points = points[keep]
@@ -220,7 +230,7 @@ class OverlayTimeline:
             gripper=gripper,
             gripper_closed=closed,
             gripper_width=width,
-            caption=tuple(caption),
+            caption=tuple(line for text in caption for line in caption_lines(text)),
         )
 
     def follower(self) -> Callable[[float], OverlayFrame]:
