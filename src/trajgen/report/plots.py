@@ -74,7 +74,10 @@ def _bars(ax: Axes, categories: Sequence[str], series: dict[str, list[Rate]]) ->
     for side in ("top", "right"):
         ax.spines[side].set_visible(False)
     if len(series) > 1:
-        ax.legend(fontsize=8, frameon=False, ncol=min(4, len(series)), loc="upper center")
+        # below the axes, one label per line when labels are long (readable variant names)
+        long = max(len(k) for k in series) > 24
+        ax.legend(fontsize=8, frameon=False, ncol=1 if long else min(4, len(series)),
+                  loc="upper center", bbox_to_anchor=(0.5, -0.12))  # fmt: skip
 
 
 def _figure(width: float = 8.0, height: float = 3.6, ncols: int = 1) -> tuple[Figure, list[Axes]]:
@@ -257,7 +260,7 @@ def draw_plots(
         if stamp:
             fig.subplots_adjust(bottom=max(fig.subplotpars.bottom, 0.22))
             fig.text(0.5, 0.01, stamp, ha="center", va="bottom", fontsize=8, color="#9a6700")
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=110, bbox_inches="tight")
         plt.close(fig)
         plots.append(Plot(name, title, path, caption))
     return plots
