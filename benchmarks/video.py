@@ -90,7 +90,7 @@ def main() -> None:
                 "video_plain": lambda: episode(args.task, True, ()),
                 "video_overlays": lambda: episode(args.task, True, None),
             },
-            baseline="video_off", min_rounds=3, max_rounds=10, time_cap_s=args.episode_cap,
+            baseline="video_off", min_rounds=4, max_rounds=10, time_cap_s=args.episode_cap,
             tolerance=0.05,
         )  # fmt: skip
         out["episodes"] = eps.summary()

@@ -86,19 +86,22 @@ def test_viewer_window_shows_scene_and_overlays(display: str) -> None:
     try:
         for _ in range(5):
             viewer.offer(world.data, force=True)
-        shot = None
-        for _ in range(60):  # the window appears once GLFW and the first sync are done
+        mag = np.array(EXECUTED_RGBA[:3]) * 255  # the executed path
+        cyan = np.array([0.1, 0.9, 1.0]) * 255  # the first box
+
+        def count(shot: np.ndarray, rgb: np.ndarray) -> int:
+            return int((np.abs(shot - rgb).max(axis=2) < 60).sum())
+
+        shot = np.zeros((1, 1, 3), dtype=int)
+        for _ in range(120):  # the window appears once GLFW and the first syncs are done
             time.sleep(0.5)
             shot = xwd_rgb(display).astype(int)
-            if shot.std() > 20:
+            if shot.std() > 20 and count(shot, mag) > 20 and count(shot, cyan) > 20:
                 break
-        assert shot is not None and viewer.broken is None
+            viewer.offer(world.data, force=True)  # sync again: a window may miss a frame
+        assert viewer.broken is None
         assert shot.std() > 20  # not blank
-        # the executed path's magenta and the first box's cyan are on screen
-        mag = np.array(EXECUTED_RGBA[:3]) * 255
-        assert (np.abs(shot - mag).max(axis=2) < 60).sum() > 20
-        cyan = np.array([0.1, 0.9, 1.0]) * 255
-        assert (np.abs(shot - cyan).max(axis=2) < 60).sum() > 20
+        assert count(shot, mag) > 20 and count(shot, cyan) > 20
     finally:
         viewer.close()
         world.close()
