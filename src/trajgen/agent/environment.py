@@ -35,7 +35,6 @@ from trajgen.perception.truth import true_box
 from trajgen.robots import SimPanda
 from trajgen.sandbox import BlockLimitError, Reply, current_budget
 from trajgen.sim import Frame, FrameStream, SceneSpec, VideoWriter, World
-from trajgen.sim.cameras import ROBOT_GROUP
 from trajgen.tasks import Task
 from trajgen.trajectory import GRIPPER_CLOSED, validate_trajectory
 from trajgen.viz.overlays import BoxMark, OverlayTimeline
@@ -326,13 +325,9 @@ class SimEnvironment:
             w, h = VIDEO_SIZE
             self._video = self.world.video_writer(
                 "behind", path, fps=self.config.video_fps, width=w, height=h,
-                decorate=self.overlays.decorator(aspect=w / h, faded=self._robot_geoms()),
+                decorate=self.overlays.decorator(aspect=w / h),
                 side="top", side_width=w, side_decorate=self.overlays.decorator(caption=False),
             )  # fmt: skip
-
-    def _robot_geoms(self) -> frozenset[int]:
-        m = self.world.model
-        return frozenset(int(i) for i in np.flatnonzero(m.geom_group == ROBOT_GROUP))
 
     def attach_viewer(self, viewer: LiveViewer) -> None:
         """Let viewer follow the world from now on (with this episode's overlays)."""
