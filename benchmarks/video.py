@@ -51,8 +51,7 @@ def frame_variants(task_id: str) -> dict[str, object]:
                                   np.linspace(0.3, 0.1, 100)]), 1, 1)  # fmt: skip
     for k in range(300):
         tl.sample(0.001 * k, (0.2 * np.sin(k / 30), 0.4 + 0.001 * k, 0.2), 0.08, k > 150)
-    robot = frozenset(int(i) for i in np.flatnonzero(world.model.geom_group == 2))
-    main_dec = tl.decorator(aspect=SIZE[0] / SIZE[1], faded=robot)
+    main_dec = tl.decorator(aspect=SIZE[0] / SIZE[1])
     side_dec = tl.decorator(caption=False)
     main = mujoco.Renderer(world.model, height=SIZE[1], width=SIZE[0])
     side = mujoco.Renderer(world.model, height=SIZE[1], width=SIZE[0])
