@@ -30,6 +30,7 @@ from trajgen.llm import LLMError
 from trajgen.prompts import PromptError
 from trajgen.tasks import Task, get_task
 from trajgen.tasks.scenes import SceneError
+from trajgen.viz.viewer import display_problem
 
 __all__ = ["SLASH_COMMANDS", "chat_command", "report_session"]
 
@@ -198,6 +199,7 @@ def chat_command(
     history: Path = HISTORY_FILE,
     vision: str = "none",
     judge: str = "tracks",
+    viewer_speed: float | None = None,
 ) -> int:
     """Run the interactive session; returns the exit code. vision, judge: as for
     `trajgen run` (trajgen.agent.config.VISION_MODES, JUDGE_MODES)."""
@@ -210,6 +212,12 @@ def chat_command(
         model = resolve_llm(llm, base_url=base_url, console=console)
         if model is not None:
             check_image_support(model, model, config)
+        if viewer_speed is not None:
+            problem = display_problem()
+            if problem is not None:
+                raise ValueError(problem)
+            if not viewer_speed > 0:
+                raise ValueError(f"--viewer-speed must be > 0, got {viewer_speed}")
     except (KeyError, PromptError, LLMError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         raise typer.BadParameter(str(message)) from None
@@ -224,7 +232,7 @@ def chat_command(
         session = Session(
             scene_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
             observer=ConsoleObserver(console), fresh_context=fresh_context,
-            segmenter=segmenter,
+            segmenter=segmenter, viewer_speed=viewer_speed,
         )  # fmt: skip
     except SceneError as exc:
         raise typer.BadParameter(str(exc), param_hint="--scene") from None

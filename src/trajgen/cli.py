@@ -251,6 +251,22 @@ def run(
         int, typer.Option(help="Time steps shown to a frames judge.", min=1, max=32)
     ] = 6,
     video: Annotated[bool, typer.Option(help="Write an mp4 of the episode.")] = True,
+    overlays: Annotated[
+        str,
+        typer.Option(
+            help="What the video draws in the scene: a comma list of boxes, path, gripper, "
+            "caption; or all, or none."
+        ),
+    ] = "all",
+    viewer: Annotated[
+        bool,
+        typer.Option(
+            "--viewer", help="Open MuJoCo's viewer following the episode (needs a display)."
+        ),
+    ] = False,
+    viewer_speed: Annotated[
+        float, typer.Option(help="With --viewer: simulated time per wall time (1 = real time).")
+    ] = 1.0,
     json_out: Annotated[bool, typer.Option("--json", help="Print a one-line summary.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", help="Do not show the conversation.")] = False,
     timeout: _Timeout = None,
@@ -278,6 +294,7 @@ def run(
         scene=scene, scene_from=scene_from, detector=detector, weights=weights,
         images={"vision": vision, "vision_front": vision_front, "vision_size": vision_size,
                 "vision_detail": vision_detail, "judge": judge, "judge_frames": judge_frames},
+        overlays=overlays, viewer_speed=viewer_speed if viewer else None,
     )  # fmt: skip
     raise typer.Exit(code)
 
@@ -336,6 +353,15 @@ def chat(
     detector: _Detector = "sim",
     weights: _Weights = None,
     tasks_from: _TasksFrom = None,
+    viewer: Annotated[
+        bool,
+        typer.Option(
+            "--viewer", help="Open MuJoCo's viewer following the session (needs a display)."
+        ),
+    ] = False,
+    viewer_speed: Annotated[
+        float, typer.Option(help="With --viewer: simulated time per wall time (1 = real time).")
+    ] = 1.0,
 ) -> None:
     """Type commands for the robot, one after another, in one scene that is never reset."""
     from trajgen.chat import chat_command
@@ -345,6 +371,7 @@ def chat(
         task=task, scene=scene, llm=llm, base_url=base_url, record_dir=record, trial=trial,
         seed=seed, variant=variant, attempts=attempts, fresh_context=fresh_context,
         video=video, detector=detector, weights=weights, vision=vision, judge=judge,
+        viewer_speed=viewer_speed if viewer else None,
     )  # fmt: skip
     raise typer.Exit(code)
 
@@ -437,7 +464,13 @@ def bench(
     vision: _Vision = "none",
     judge: _Judge = "tracks",
     seed: Annotated[int, typer.Option(help="Experiment seed: picks the scenes.")] = 0,
-    video: Annotated[bool, typer.Option("--video", help="Keep an mp4 per episode.")] = False,
+    video: Annotated[
+        str,
+        typer.Option(
+            "--video",
+            help="Which episodes keep an mp4: failures (recorded, dropped on success), all, none.",
+        ),
+    ] = "failures",
     retry_errors: Annotated[
         bool,
         typer.Option(

@@ -15,7 +15,7 @@ from trajgen.agent.loop import EpisodeOutcome, run_attempts
 from trajgen.agent.methods import Method, get_method
 from trajgen.agent.nomodel import NoModelError, no_model_help
 from trajgen.agent.observer import EpisodeObserver
-from trajgen.agent.record import EpisodeRecord
+from trajgen.agent.record import AttemptRecord, EpisodeRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.agent.vision import check_image_support, image_file
 from trajgen.llm import LLM, ControlLLM, Message, ReferenceLLM
@@ -24,6 +24,7 @@ from trajgen.prompts import RobotFacts
 from trajgen.robots import SimPanda
 from trajgen.tasks import Task, episode_rng, get_task
 from trajgen.tasks.controls import control_policy
+from trajgen.viz.viewer import LiveViewer
 
 __all__ = [
     "FRAMES_JUDGE_REPLY",
@@ -141,6 +142,18 @@ def table_judge_llm(task: Task, judge_mode: str = "tracks") -> ReferenceLLM:
     return ReferenceLLM(reply, policy_name=f"{task.id}/table-judge")
 
 
+def verdict_lines(attempt: AttemptRecord) -> list[str]:
+    """The caption at the end of an episode's video: the model's verdict and the ground
+    truth's, of its last attempt."""
+    said = {"completed": "completed", "failed": "failed", "unclear": "no verdict"}
+    j = attempt.judgement
+    model = "not asked" if j is None else said[j.verdict]
+    truth = attempt.ground_truth
+    gt = "no check" if truth is None else ("success" if truth.success else "failure")
+    reason = "" if truth is None else f" ({truth.reason[:90]})"
+    return [f"model's verdict: {model}", f"ground truth: {gt}{reason}"]
+
+
 def episode_id(task_id: str, trial: int, seed: int) -> str:
     return f"{task_id}-trial{trial}-seed{seed}"
 
@@ -157,6 +170,7 @@ def run_episode(
     judge_llm: LLM | None = None,
     control: str | None = None,
     segmenter: Segmenter | None = None,
+    viewer_speed: float | None = None,
 ) -> EpisodeRecord:
     """Run one episode of task with llm (default: the task's scripted reference policy,
     or the control named by `control`: "null" or "near-miss").
@@ -167,6 +181,8 @@ def run_episode(
     success from the tracks (default: llm; for the scripted reference and the
     controls, the task's table-only judge). segmenter: what
     detect_object segments with (default: the simulated camera's segmentation).
+    viewer_speed: open MuJoCo's viewer following the episode at this multiple of real
+    time (None: no viewer; needs a display, else ViewerError).
     """
     t0 = time.perf_counter()
     task = get_task(task) if isinstance(task, str) else task
@@ -183,6 +199,10 @@ def run_episode(
     ident = episode_id(task.id, trial, seed)
     video_path = out_dir / f"{ident}.mp4" if out_dir is not None else None
     env = SimEnvironment(task, scene, config, segmenter=segmenter, video_path=video_path)
+    viewer = None
+    if viewer_speed is not None:
+        viewer = LiveViewer(env.world.model, env.overlays, speed=viewer_speed)
+        env.attach_viewer(viewer)
     t_built = time.perf_counter()
     runner = SandboxRunner(
         method.api(env, variant), trajectory_handler=env.api()["execute_trajectory"]
@@ -202,8 +222,15 @@ def run_episode(
             sampling_seed=seed * 1_000_003 + trial,
             vision=env if config.images_to_model else None,
         )
+        lines = verdict_lines(outcome.attempts[-1])
+        env.show_verdicts(lines)
+        if viewer is not None:
+            env.overlays.verdicts(env.world.time, lines)
+            viewer.offer(env.world.data, force=True)
         video = env.finish_video()
     finally:
+        if viewer is not None:
+            viewer.close(linger_s=2.0)
         runner.close()
         judge.close()
         env.close()

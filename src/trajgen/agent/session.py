@@ -48,6 +48,7 @@ from trajgen.perception import Segmenter
 from trajgen.robots import Pose
 from trajgen.sim import SceneSpec, World
 from trajgen.tasks import TASKS, Task, episode_rng
+from trajgen.viz.viewer import LiveViewer
 
 __all__ = [
     "CHARS_PER_TOKEN",
@@ -170,7 +171,8 @@ class Session:
 
     trial, seed: choose the scene as in `trajgen run`. out_dir: where each command's
     record and video go (None keeps nothing on disk). max_context_tokens: see the
-    module docstring.
+    module docstring. viewer_speed: open MuJoCo's viewer following the session at this
+    multiple of real time (None: no viewer; needs a display).
     """
 
     def __init__(
@@ -187,6 +189,7 @@ class Session:
         max_context_tokens: int = DEFAULT_CONTEXT_TOKENS,
         segmenter: Segmenter | None = None,
         scene_source: str | None = None,
+        viewer_speed: float | None = None,
     ) -> None:
         self.task = scene_task
         self.llm = llm
@@ -206,6 +209,10 @@ class Session:
         self._method = get_method(self.config.method)
         self._variant = self.config.variant()
         self.env = SimEnvironment(scene_task, self.scene, self.config, segmenter=segmenter)
+        self.viewer: LiveViewer | None = None
+        if viewer_speed is not None:
+            self.viewer = LiveViewer(self.env.world.model, self.env.overlays, speed=viewer_speed)
+            self.env.attach_viewer(self.viewer)
         self.runner = SandboxRunner(
             self._method.api(self.env, self._variant),
             trajectory_handler=self.env.api()["execute_trajectory"],
@@ -443,6 +450,8 @@ class Session:
         return self.record().save(path)
 
     def close(self) -> None:
+        if self.viewer is not None:
+            self.viewer.close()
         self.runner.close()
         self.judge.close()
         self.env.close()
