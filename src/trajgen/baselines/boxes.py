@@ -11,12 +11,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
-from numpy.typing import NDArray
 
 from trajgen.perception import Box3D
-from trajgen.perception.truth import geom_points, object_geoms
+from trajgen.perception.truth import geom_points, object_geoms, true_box
 from trajgen.sim import SceneObject, World
 
 __all__ = [
@@ -135,18 +133,10 @@ def as_object_box(box: Box3D) -> ObjectBox:
 
 
 def object_box(world: World, object_name: str, part: str | None = None) -> ObjectBox:
-    """The oriented box of an object (or its part) now: the smallest-area rectangle
-    around its colliding geoms seen from above (mesh vertices, or the corners of a
-    primitive geom's box), and their z extent. KeyError names the valid objects/parts."""
-    obj = world.built.object(object_name)
-    if part is not None and part not in obj.part_seg_ids:
-        raise KeyError(
-            f"object {object_name!r} has no part {part!r}; parts: {sorted(obj.part_seg_ids)}"
-        )
-    geoms = object_geoms(world, obj, part)
-    if not geoms:
-        raise ValueError(f"object {object_name!r} has no geometry to measure")
-    return _box_of(np.concatenate([geom_points(world, g) for g in geoms]))
+    """The oriented box of an object (or its part) now, from the simulator's geometry
+    (trajgen.perception.truth.true_box, the ground-truth perception's box). KeyError
+    names the valid objects/parts."""
+    return as_object_box(true_box(world, object_name, part))
 
 
 @dataclass(frozen=True)
@@ -193,25 +183,3 @@ def grasp_site(
         spans.append((float(along.max() - along.min()), yaw))
     span, yaw = spans[0] if spans[0][0] <= max_span or spans[1][0] > max_span else spans[1]
     return GraspSite(float(px), float(py), float(piece[:, 2].max()), yaw, span)
-
-
-def _box_of(pts: NDArray[np.float64]) -> ObjectBox:
-    rect = cv2.minAreaRect(pts[:, :2].astype(np.float32))
-    quad = cv2.boxPoints(rect).astype(np.float64)
-    e1, e2 = quad[1] - quad[0], quad[2] - quad[1]
-    l1, l2 = float(np.hypot(*e1)), float(np.hypot(*e2))
-    if l1 <= l2:
-        width, length, wdir = l1, l2, e1
-    else:
-        width, length, wdir = l2, l1, e2
-    yaw_width = fold_half_turn(math.atan2(float(wdir[1]), float(wdir[0])))
-    centre_xy = quad.mean(axis=0)
-    z_lo, z_hi = float(pts[:, 2].min()), float(pts[:, 2].max())
-    return ObjectBox(
-        center=(float(centre_xy[0]), float(centre_xy[1]), (z_lo + z_hi) / 2),
-        width=width,
-        length=length,
-        height=z_hi - z_lo,
-        yaw_width=yaw_width,
-        yaw_length=fold_half_turn(yaw_width + math.pi / 2),
-    )
