@@ -4,9 +4,26 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Literal, Protocol, runtime_checkable
 
-__all__ = ["ExecutionResult", "GripperSpec", "GripperState", "Pose", "Robot"]
+import numpy as np
+from numpy.typing import NDArray
+
+from trajgen.trajectory import WorkspaceLimits
+
+__all__ = [
+    "ExecutionResult",
+    "GripperSpec",
+    "GripperState",
+    "Pose",
+    "Robot",
+    "RobotInfo",
+    "RobotState",
+    "Runs",
+]
+
+Runs = Literal["simulation", "real"]
+"""Where a robot runs: in trajgen's MuJoCo world, or a physical arm over the network."""
 
 
 @dataclass(frozen=True)
@@ -73,17 +90,67 @@ class ExecutionResult:
     settled: bool
 
 
+@dataclass(frozen=True)
+class RobotInfo:
+    """What a robot is: name as --robot spells it, the arm and gripper models, where it runs."""
+
+    name: str
+    arm: str
+    gripper: str
+    runs: Runs
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """A robot's reading now: the controlled point, the gripper, the arm's joints (rad)."""
+
+    pose: Pose
+    gripper: GripperState
+    joints: tuple[float, ...]
+
+
 @runtime_checkable
 class Robot(Protocol):
-    """A robot that follows dense sequences of top-down poses."""
+    """A robot that follows dense sequences of top-down poses.
+
+    Everything the loop and the prompt need of a robot is here: the loop and the
+    prompt never reach past it (no world, no joints, no simulator).
+    """
+
+    @property
+    def info(self) -> RobotInfo:
+        """Which robot this is."""
+        ...
 
     @property
     def gripper(self) -> GripperSpec:
         """The gripper's dimensions."""
         ...
 
+    @property
+    def limits(self) -> WorkspaceLimits:
+        """The region poses are validated against and the prompt states (m, rad)."""
+        ...
+
+    @property
+    def start_pose(self) -> Pose:
+        """Where home() puts the controlled point (the pose the prompt states)."""
+        ...
+
+    def state(self) -> RobotState:
+        """The controlled point, gripper and joints now."""
+        ...
+
+    def check(self, poses: object) -> NDArray[np.float64]:
+        """Validate poses [x, y, z, yaw] and plan them, moving nothing.
+
+        Returns the validated (N, 4) array; raises TrajectoryError naming the first
+        pose that is malformed, outside limits or unreachable for this arm.
+        """
+        ...
+
     def execute(self, poses: Sequence[Sequence[float]]) -> ExecutionResult:
-        """Follow poses [x, y, z, yaw] in order; raise TrajectoryError before moving if invalid."""
+        """Follow poses [x, y, z, yaw] in order; check() first, so a bad pose moves nothing."""
         ...
 
     def open_gripper(self) -> GripperState:

@@ -17,7 +17,14 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from trajgen.robots.base import ExecutionResult, GripperSpec, GripperState, Pose
+from trajgen.robots.base import (
+    ExecutionResult,
+    GripperSpec,
+    GripperState,
+    Pose,
+    RobotInfo,
+    RobotState,
+)
 from trajgen.robots.ik import IKResult, IKSolver, top_down_quat
 from trajgen.sim.world import CONTROL_TICK_STEPS, World
 from trajgen.trajectory import TrajectoryError, WorkspaceLimits, validate_trajectory
@@ -153,9 +160,28 @@ class SimPanda:
 
     # --- Robot protocol --------------------------------------------------------
     @property
+    def info(self) -> RobotInfo:
+        """The simulated Panda with its own two-finger hand."""
+        return RobotInfo("panda", "Franka Emika Panda", "Franka Hand", "simulation")
+
+    @property
     def gripper(self) -> GripperSpec:
         """The gripper's dimensions."""
         return self._gripper
+
+    @property
+    def start_pose(self) -> Pose:
+        """Where home() puts the controlled point."""
+        return Pose(*self._rm.home_pose)
+
+    def state(self) -> RobotState:
+        """The controlled point, gripper and 7 arm joints (rad) now."""
+        q = self.world.data.qpos[self.world.arm_qpos_adr]
+        return RobotState(self.ee_pose(), self.gripper_state(), tuple(float(v) for v in q))
+
+    def check(self, poses: object) -> NDArray[np.float64]:
+        """Validate and solve IK for poses, moving nothing; the validated (N, 4) poses."""
+        return self.plan(poses)[0]
 
     def plan(self, poses: object) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Validate poses and solve IK for all of them, moving nothing.

@@ -1,0 +1,63 @@
+"""Every robot trajgen can drive, by the name --robot takes: what it is and where it runs.
+
+One entry per robot. The wiring layer builds the robot from its entry; `trajgen robots`
+prints the table. Simulated robots name the RobotModel their scene mounts; real ones
+name the extra to install and what must be running.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from trajgen.robots.base import Runs
+
+__all__ = ["ROBOTS", "RobotEntry", "UnknownRobotNameError", "robot_entry"]
+
+
+@dataclass(frozen=True)
+class RobotEntry:
+    """One robot of the catalogue.
+
+    name: the --robot value. arm, gripper: the models. max_opening: m between the
+    fingertip pads fully open. reach: m, the band of horizontal distances from the
+    base in which every yaw is reachable (WorkspaceLimits.reach_min/max). runs: in
+    simulation or real. needs: what must be installed or running to use it ("" for
+    nothing beyond trajgen).
+    """
+
+    name: str
+    arm: str
+    gripper: str
+    max_opening: float
+    reach: tuple[float, float]
+    runs: Runs
+    needs: str = ""
+
+
+ROBOTS: dict[str, RobotEntry] = {
+    "panda": RobotEntry(
+        name="panda",
+        arm="Franka Emika Panda (MuJoCo Menagerie)",
+        gripper="Franka Hand",
+        max_opening=0.08,
+        reach=(0.35, 0.70),
+        runs="simulation",
+    ),
+}
+
+
+class UnknownRobotNameError(KeyError):
+    """A --robot value not in ROBOTS; the message names the valid ones."""
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+def robot_entry(name: str) -> RobotEntry:
+    """The catalogue entry called name; raises UnknownRobotNameError naming the valid ones."""
+    try:
+        return ROBOTS[name]
+    except KeyError:
+        raise UnknownRobotNameError(
+            f"unknown robot {name!r}; valid robots: {', '.join(sorted(ROBOTS))}"
+        ) from None
