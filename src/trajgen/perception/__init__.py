@@ -1,5 +1,6 @@
 """Perception: camera model, 3-D boxes from masks and depth, segmenters,
-the detect_object printout, and object tracks for success detection."""
+the detect_object printout, and object tracks for success detection; camera
+frame sources and trackers for a real set-up."""
 
 from trajgen.perception.box import (
     Box3D,
@@ -26,7 +27,25 @@ from trajgen.perception.segment import (
     Segmenter,
     SimSegmenter,
 )
+from trajgen.perception.sources import (
+    Calibration,
+    EndOfStreamError,
+    FrameSource,
+    RealSenseSource,
+    RecordedSource,
+    RecordingError,
+    load_calibration,
+    write_recording,
+)
 from trajgen.perception.track_table import TableTrack, format_tracks, parse_track_table
+from trajgen.perception.trackers import (
+    ObjectTracks,
+    Observation,
+    ResegmentTracker,
+    Sam2VideoTracker,
+    Tracker,
+    TrackerSetupError,
+)
 from trajgen.perception.tracking import (
     GRIPPER,
     Track,
@@ -42,17 +61,29 @@ __all__ = [
     "PRINTOUT_FORMAT",
     "Box3D",
     "BoxFitParams",
+    "Calibration",
     "Camera",
     "Detection",
     "DetectionResult",
+    "EndOfStreamError",
+    "FrameSource",
     "MaskModel",
     "ModelSegmenter",
+    "ObjectTracks",
+    "Observation",
     "Query",
+    "RealSenseSource",
+    "RecordedSource",
+    "RecordingError",
+    "ResegmentTracker",
+    "Sam2VideoTracker",
     "SegmentationError",
     "Segmenter",
     "SimSegmenter",
     "TableTrack",
     "Track",
+    "Tracker",
+    "TrackerSetupError",
     "Tracks",
     "detect",
     "fit_box",
@@ -61,6 +92,7 @@ __all__ = [
     "format_detections",
     "format_tracks",
     "gripper_track",
+    "load_calibration",
     "look_at",
     "parse_query",
     "parse_track_table",
@@ -68,4 +100,5 @@ __all__ = [
     "side_yaw",
     "track",
     "track_from_trace",
+    "write_recording",
 ]
