@@ -17,6 +17,7 @@ from trajgen.perception import Detection, format_tracks, track_from_trace
 from trajgen.perception.sources import RecordedSource, write_recording
 from trajgen.perception.synthetic import Cuboid, Cylinder, render, top_down_camera
 from trajgen.perception.trackers import (
+    Carry,
     ObjectTracks,
     ResegmentTracker,
     Sam2VideoTracker,
@@ -77,7 +78,18 @@ def test_between_resegmentations_the_last_mask_is_held() -> None:
     # a held mask lags the moving box: its box covers the part still under the old mask
     assert box.position[3, 0] == pytest.approx(-0.12, abs=0.003)
     assert box.position[2, 0] < -0.12 and box.found.all()
-    assert res.method == "re-segmented every 3 frames"
+    assert res.method == "re-segmented every 3 frames, hold between"
+
+
+def test_a_shifted_mask_follows_a_steady_motion_between_resegmentations() -> None:
+    frames = _synthetic(n=10)
+    res = ResegmentTracker(DepthBlobSegmenter(), every=3, carry="shift").track(
+        frames, _start(frames)
+    )
+    box = res.to_tracks()["box"]
+    # frames 1-2 hold (no motion seen yet); from frame 4 on the 1 cm/frame motion is carried
+    np.testing.assert_allclose(box.position[4:, 0], -0.15 + 0.01 * np.arange(4, 10), atol=0.003)
+    assert [o.state for o in res.of("box")][4:6] == ["held", "held"]
 
 
 def test_masks_are_associated_by_overlap_not_by_order() -> None:
@@ -186,14 +198,16 @@ def _named(pushed: Pushed, frame: Frame) -> tuple[list[Detection], dict[str, str
     return out, names
 
 
-@pytest.mark.parametrize("every", [1, 3])
-def test_resegmenting_tracks_a_recorded_push_within_tolerance(pushed: Pushed, every: int) -> None:
+@pytest.mark.parametrize(("every", "carry"), [(1, "hold"), (3, "hold"), (3, "shift")])
+def test_resegmenting_tracks_a_recorded_push_within_tolerance(
+    pushed: Pushed, every: int, carry: Carry
+) -> None:
     """Seen frames: median error < 5 mm, max < 15 mm. A held frame lags by at most how far
     the object moved since it was last seen (+ 5 mm)."""
     frames = list(RecordedSource(pushed.directory))  # rgb, depth and calibration only
     dets, names = _named(pushed, frames[0])
     assert sorted(names.values()) == sorted(o.name for o in pushed.scene.objects)
-    res = ResegmentTracker(DepthBlobSegmenter(), every=every).track(frames, dets)
+    res = ResegmentTracker(DepthBlobSegmenter(), every=every, carry=carry).track(frames, dets)
     assert res.lost() == {n: () for n in names}
     truth = track_from_trace(pushed.trace, names)
     at = [int(np.argmin(np.abs(pushed.trace.time - t))) for t in res.times]
@@ -202,8 +216,10 @@ def test_resegmenting_tracks_a_recorded_push_within_tolerance(pushed: Pushed, ev
         seen = np.array([s == "seen" for s in states])
         assert seen.sum() == math.ceil(len(frames) / every)
         print(
-            f"every {every}: {name} seen median {np.median(err[seen]) * 1000:.1f} mm, max "
-            f"{err[seen].max() * 1000:.1f} mm; all frames max {err.max() * 1000:.1f} mm"
+            f"every {every}, {carry}: {name} seen median {np.median(err[seen]) * 1000:.1f} mm, max "
+            f"{err[seen].max() * 1000:.1f} mm; held median "
+            f"{np.median(err[~seen]) * 1000 if (~seen).any() else 0:.1f} mm, all frames max "
+            f"{err.max() * 1000:.1f} mm"
         )
         assert np.median(err[seen]) < MEDIAN_TOL and err[seen].max() < MAX_TOL, (name, err)
         true_xy = truth[name].position[at, :2]

@@ -14,8 +14,8 @@ as camera tracks from the simulator).
   again with any Segmenter and associates the new masks with the tracks by mask
   overlap (IoU; greedy, best pair first), then by the distance of box centres
   for a track lost earlier; between re-segmentations it holds each track's last
-  mask and measures the box under it in the new depth. An object with no match
-  is reported lost in that frame.
+  mask (or shifts it by its last observed motion) and measures the box under it
+  in the new depth. An object with no match is reported lost in that frame.
 - Sam2VideoTracker: an adapter for SAM 2's video predictor (the `sam2`
   package: init_state / add_new_mask / propagate_in_video), built from a local
   checkpoint only (Sam2VideoTracker.from_checkpoint); nothing is downloaded.
@@ -159,11 +159,44 @@ def _check_detections(detections: Sequence[Detection], frame: Frame) -> None:
             )
 
 
+Carry = Literal["hold", "shift"]
+"""How a track is carried between re-segmentations: hold its last mask where it was, or
+shift it by the mask's last observed motion (px per frame, constant velocity)."""
+
+
 @dataclass
 class _TrackState:
     mask: NDArray[np.bool_]
     centre: tuple[float, float] | None
+    pixel: tuple[float, float]
+    seen_at: int = 0
+    velocity: tuple[float, float] = (0.0, 0.0)
     lost: bool = False
+
+    def seen(self, mask: NDArray[np.bool_], centre: tuple[float, float] | None, at: int) -> None:
+        pixel = _centroid(mask)
+        if not self.lost:
+            gap = at - self.seen_at
+            self.velocity = ((pixel[0] - self.pixel[0]) / gap, (pixel[1] - self.pixel[1]) / gap)
+        self.mask, self.pixel, self.seen_at, self.lost = mask, pixel, at, False
+        self.centre = centre or self.centre
+
+    def predicted(self, at: int, carry: Carry) -> NDArray[np.bool_]:
+        """The mask expected at frame `at` (the last one when lost or held)."""
+        du, dv = (at - self.seen_at) * self.velocity[0], (at - self.seen_at) * self.velocity[1]
+        if carry == "hold" or self.lost or (abs(du) < 0.5 and abs(dv) < 0.5):
+            return self.mask
+        h, w = self.mask.shape
+        move = np.array([[1.0, 0.0, du], [0.0, 1.0, dv]])
+        out = cv2.warpAffine(self.mask.view(np.uint8), move, (w, h), flags=cv2.INTER_NEAREST)
+        shifted: NDArray[np.bool_] = out > 0
+        return shifted
+
+
+def _centroid(mask: NDArray[np.bool_]) -> tuple[float, float]:
+    """(column, row) px, the mean of a mask's pixels."""
+    rows, cols = np.nonzero(mask)
+    return (float(cols.mean()), float(rows.mean())) if rows.size else (0.0, 0.0)
 
 
 @dataclass
@@ -174,7 +207,8 @@ class ResegmentTracker:
     queries: what it is asked each time (default the generic query: every object); the
     answers are pooled. min_iou: the least mask overlap that continues a track.
     max_jump: m, how far a lost track's box centre may be from a new mask's box centre
-    to be taken up again. params: box fitting.
+    to be taken up again. carry: between re-segmentations, "hold" each track's last mask
+    or "shift" it by its last observed motion (see Carry). params: box fitting.
 
     Online use: start(first_frame, detections), then update(frame) per frame; track()
     runs both over a sequence.
@@ -185,6 +219,7 @@ class ResegmentTracker:
     queries: tuple[str, ...] = (GENERIC_QUERY,)
     min_iou: float = 0.2
     max_jump: float = 0.05
+    carry: Carry = "hold"
     params: BoxFitParams = DEFAULT_PARAMS
     _names: list[str] = field(default_factory=list, init=False, repr=False)
     _states: list[_TrackState] = field(default_factory=list, init=False, repr=False)
@@ -195,13 +230,15 @@ class ResegmentTracker:
             raise ValueError(f"every must be >= 1 frame; got {self.every}")
         if not self.queries:
             raise ValueError("give at least one query to re-segment with")
+        if self.carry not in ("hold", "shift"):
+            raise ValueError(f"carry must be 'hold' or 'shift'; got {self.carry!r}")
 
     @property
     def method(self) -> str:
         """How this tracker follows objects, in words."""
-        return "re-segmented every frame" if self.every == 1 else (
-            f"re-segmented every {self.every} frames"
-        )  # fmt: skip
+        if self.every == 1:
+            return "re-segmented every frame"
+        return f"re-segmented every {self.every} frames, {self.carry} between"
 
     def track(self, frames: Iterable[Frame], detections: Sequence[Detection]) -> ObjectTracks:
         """Follow `detections` through the frames (the first is the one they come from)."""
@@ -227,7 +264,7 @@ class ResegmentTracker:
         out = []
         for d in detections:
             box = self._box(d.mask, frame, camera)
-            self._states.append(_TrackState(d.mask.copy(), _xy(box)))
+            self._states.append(_TrackState(d.mask.copy(), _xy(box), _centroid(d.mask)))
             out.append(Observation(d.name, "seen", d.mask, box, 1.0))
         return tuple(out)
 
@@ -250,8 +287,7 @@ class ResegmentTracker:
             k, score = matches[i]
             mask = candidates[k]
             box = self._box(mask, frame, camera)
-            st.mask, st.lost = mask, False
-            st.centre = _xy(box) or st.centre
+            st.seen(mask, _xy(box), self._index)
             out.append(Observation(name, "seen", mask, box, score))
         return tuple(out)
 
@@ -263,7 +299,8 @@ class ResegmentTracker:
         st, name = self._states[i], self._names[i]
         if st.lost:
             return Observation(name, "lost", None, None, 0.0)
-        return Observation(name, "held", st.mask, self._box(st.mask, frame, camera), 0.0)
+        mask = st.predicted(self._index, self.carry)
+        return Observation(name, "held", mask, self._box(mask, frame, camera), 0.0)
 
     def _candidates(self, frame: Frame) -> list[NDArray[np.bool_]]:
         """The masks of every query's answer, each instance once."""
@@ -278,10 +315,11 @@ class ResegmentTracker:
         self, candidates: list[NDArray[np.bool_]], frame: Frame, camera: Camera
     ) -> dict[int, tuple[int, float]]:
         """track index -> (candidate index, IoU) for the tracks found again."""
+        expected = [st.predicted(self._index, self.carry) for st in self._states]
         pairs = sorted(
             (
-                (mask_iou(st.mask, c), i, k)
-                for i, st in enumerate(self._states)
+                (mask_iou(expected[i], c), i, k)
+                for i in range(len(self._states))
                 for k, c in enumerate(candidates)
             ),
             reverse=True,
