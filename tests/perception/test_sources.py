@@ -7,6 +7,7 @@ import json
 import math
 import sys
 from collections.abc import Callable, Iterator
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -123,23 +124,17 @@ def test_a_wrist_camera_recording_moves_with_the_gripper(tmp_path: Path) -> None
 
 def test_write_recording_refuses_what_it_cannot_store(tmp_path: Path) -> None:
     frames = _frames(2)
-    no_depth = [Frame(f.camera, f.rgb, None, None, {}, f.time) for f in frames]
+    no_depth = [replace(f, depth=None) for f in frames]
     with pytest.raises(RecordingError, match="frame 0 lacks rgb or depth"):
         write_recording(tmp_path / "a", no_depth)
-    moved = frames[1].camera.__class__(
-        **{**frames[1].camera.__dict__, "world_from_camera": _rot_z(0.2, (0.0, 0.5, 1.0))}
-    )
+    moved = replace(frames[1], camera=replace(frames[1].camera, world_from_camera=np.eye(4)))
     with pytest.raises(RecordingError, match="frame 1's camera moved"):
-        write_recording(tmp_path / "b", [frames[0], Frame(moved, *_rest(frames[1]))])
+        write_recording(tmp_path / "b", [frames[0], moved])
     with pytest.raises(RecordingError, match="times must increase"):
         write_recording(tmp_path / "c", [frames[1], frames[0]])
     write_recording(tmp_path / "d", frames)
     with pytest.raises(RecordingError, match="already holds a recording"):
         write_recording(tmp_path / "d", frames)
-
-
-def _rest(f: Frame) -> tuple:  # type: ignore[type-arg]
-    return (f.rgb, f.depth, f.segmentation, f.labels, f.time)
 
 
 def _edit_json(name: str, edit: Callable[[dict], None]) -> Callable[[Path], None]:  # type: ignore[type-arg]
@@ -179,6 +174,8 @@ BAD_RECORDINGS: list[tuple[str, Callable[[Path], None], str]] = [
     ("no K", _cam(lambda d: d.pop("K")), r"lacks K; it needs format, "),
     ("format", _cam(lambda d: d.update(version=9)), r"is not 'trajgen-rgbd' version 1"),
     ("K shape", _cam(lambda d: d.update(K=[[1, 0], [0, 1]])), r"K must be a 3x3 list"),
+    ("K last row", _cam(lambda d: d["K"][2].__setitem__(2, 2.0)),
+     r"K must be a 3x3 list of numbers \[\[fx, 0, cx\], \[0, fy, cy\], \[0, 0, 1\]\]"),
     ("width", _cam(lambda d: d.update(width=6.5)),
      r"width must be a positive integer \(px\); got 6.5"),
     ("scale", _cam(lambda d: d.update(depth_scale=0)),

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from trajgen.agent.episode import episode_rng
-from trajgen.perception import Detection, format_tracks, track_from_trace
+from trajgen.perception import Camera, Detection, format_tracks, track_from_trace
 from trajgen.perception.sources import RecordedSource, write_recording
 from trajgen.perception.synthetic import Cuboid, Cylinder, render, top_down_camera
 from trajgen.perception.trackers import (
@@ -187,8 +187,6 @@ def _named(pushed: Pushed, frame: Frame) -> tuple[list[Detection], dict[str, str
     out, names = [], {}
     for d in dets:
         v, u = np.nonzero(d.mask)
-        from trajgen.perception import Camera
-
         assert frame.depth is not None
         p = Camera.from_info(frame.camera).deproject_pixels(u, v, frame.depth[v, u])
         x, y = np.nanmean(p[:, 0]), np.nanmean(p[:, 1])

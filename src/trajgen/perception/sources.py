@@ -293,7 +293,12 @@ def _header(path: Path) -> _Header:
         K = np.asarray(data["K"], dtype=np.float64)
     except (TypeError, ValueError):
         K = np.empty(0)
-    if K.shape != (3, 3) or not np.all(np.isfinite(K)):
+    if (
+        K.shape != (3, 3)
+        or not np.all(np.isfinite(K))
+        or not np.allclose(K[2], [0.0, 0.0, 1.0])
+        or K[1, 0] != 0.0
+    ):
         raise RecordingError(
             f"{where}: K must be a 3x3 list of numbers [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] "
             f"(px); got {data['K']!r:.80}"
@@ -506,8 +511,12 @@ def write_recording(
     for i, f in enumerate(frames):
         assert f.rgb is not None and f.depth is not None
         color_name, depth_name = _image_names(i)
-        cv2.imwrite(str(out / color_name), np.ascontiguousarray(f.rgb[:, :, ::-1]))
-        cv2.imwrite(str(out / depth_name), encode_depth(f.depth, depth_scale))
+        for name, image in (
+            (color_name, np.ascontiguousarray(f.rgb[:, :, ::-1])),
+            (depth_name, encode_depth(f.depth, depth_scale)),
+        ):
+            if not cv2.imwrite(str(out / name), image):
+                raise RecordingError(f"could not write {out / name}")
     header = {
         "format": FORMAT,
         "version": FORMAT_VERSION,
