@@ -112,6 +112,29 @@ def test_masks_are_associated_by_overlap_not_by_order() -> None:
     np.testing.assert_allclose(tracks["right one"].position[:, 0], 0.06 - step, atol=0.003)
 
 
+def test_objects_seen_as_one_are_kept_apart() -> None:
+    """A box slides 1 cm per frame until it touches a second box and stops: from then on
+    a depth-only segmenter sees one blob. The slid box is held inside it and the other
+    box's mask leaves it out; without that (merge_cover above 1) the slid box is lost
+    and the other's box swells over both."""
+    xs = [-0.16 + 0.01 * i for i in range(8)] + [-0.09] * 3  # touches from frame 7 on
+    frames = [
+        render(INFO, [Cuboid(A, x, 0.5, 0.0, 0.08, 0.05, 0.04),
+                      Cuboid(B, 0.0, 0.5, 0.0, 0.10, 0.06, 0.05)], time=0.2 * i)
+        for i, x in enumerate(xs)
+    ]  # fmt: skip
+    kept = ResegmentTracker(DepthBlobSegmenter()).track(frames, _start(frames))
+    assert [o.state for o in kept.of("box")] == ["seen"] * 7 + ["held"] * 4
+    assert kept.lost() == {"box": (), "can": ()}
+    tracks = kept.to_tracks()
+    # held where it was last seen apart, one 1 cm step before it stopped: within 7 mm
+    np.testing.assert_allclose(tracks["box"].position[:, 0], xs, atol=0.007)
+    np.testing.assert_allclose(tracks["can"].position[:, 0], 0.0, atol=0.005)
+    merged = ResegmentTracker(DepthBlobSegmenter(), merge_cover=1.1).track(frames, _start(frames))
+    assert merged.lost()["box"] == (7, 8, 9, 10)
+    assert merged.to_tracks()["can"].position[-1, 0] < -0.03
+
+
 def test_tracker_bad_input_says_what_is_expected(tmp_path: Path) -> None:
     frames = _synthetic(n=2)
     with pytest.raises(ValueError, match="every must be >= 1 frame"):

@@ -12,10 +12,13 @@ as camera tracks from the simulator).
 
 - ResegmentTracker: needs no weights. Every `every` frames it segments the frame
   again with any Segmenter and associates the new masks with the tracks by mask
-  overlap (IoU; greedy, best pair first), then by the distance of box centres
-  for a track lost earlier; between re-segmentations it holds each track's last
-  mask (or shifts it by its last observed motion) and measures the box under it
-  in the new depth. An object with no match is reported lost in that frame.
+  overlap (IoU; greedy, best pair first: scipy, which has the Hungarian method,
+  is not a dependency), then by the distance of box centres for a track lost
+  earlier. A track whose expected mask lies inside a mask another track took
+  (two objects seen as one: an apple in a bowl) is held inside it, and the other
+  track's mask leaves it out. Between re-segmentations it holds each track's
+  last mask (or shifts it by its last observed motion) and measures the box
+  under it in the new depth. An object with no match is reported lost.
 - Sam2VideoTracker: an adapter for SAM 2's video predictor (the `sam2`
   package: init_state / add_new_mask / propagate_in_video), built from a local
   checkpoint only (Sam2VideoTracker.from_checkpoint); nothing is downloaded.
@@ -57,8 +60,9 @@ __all__ = [
 SAM2_HINT = "pip install sam2 (SAM 2 with torch)"
 
 State = Literal["seen", "held", "lost"]
-"""seen: found in this frame; held: carried from the last re-segmentation (the mask not
-observed again in this frame); lost: not found."""
+"""seen: found in this frame; held: carried from the last re-segmentation, or merged
+with another object's mask in this frame (its own mask not observed apart); lost: not
+found."""
 
 
 class TrackerSetupError(ValueError):
@@ -206,9 +210,13 @@ class ResegmentTracker:
     segmenter: any Segmenter that works on the frames (a learned one on a real camera).
     queries: what it is asked each time (default the generic query: every object); the
     answers are pooled. min_iou: the least mask overlap that continues a track.
-    max_jump: m, how far a lost track's box centre may be from a new mask's box centre
-    to be taken up again. carry: between re-segmentations, "hold" each track's last mask
-    or "shift" it by its last observed motion (see Carry). params: box fitting.
+    merge_cover: the fraction of a track's expected mask that must lie inside a mask
+    another track took for the two to count as seen as one (an apple in a bowl): the
+    track is then held inside that mask and the other's mask leaves it out.
+    max_jump: m per frame since a lost track was last seen: how far its box centre may
+    be from a free new mask's box centre for the track to be taken up again.
+    carry: between re-segmentations, "hold" each track's last mask or "shift" it by its
+    last observed motion (see Carry). params: box fitting.
 
     Online use: start(first_frame, detections), then update(frame) per frame; track()
     runs both over a sequence.
@@ -219,6 +227,7 @@ class ResegmentTracker:
     queries: tuple[str, ...] = (GENERIC_QUERY,)
     min_iou: float = 0.2
     max_jump: float = 0.05
+    merge_cover: float = 0.5
     carry: Carry = "hold"
     params: BoxFitParams = DEFAULT_PARAMS
     _names: list[str] = field(default_factory=list, init=False, repr=False)
@@ -277,18 +286,29 @@ class ResegmentTracker:
         if self._index % self.every:
             return tuple(self._held(i, frame, camera) for i in range(len(self._states)))
         candidates = self._candidates(frame)
-        matches = self._associate(candidates, frame, camera)
+        expected = [st.predicted(self._index, self.carry) for st in self._states]
+        matches = self._match_by_overlap(candidates, expected)
+        merged = self._merged(candidates, expected, matches)
+        taken = {k for k, _ in matches.values()}
+        matches.update(self._match_by_centre(candidates, frame, camera, {*matches, *merged}, taken))
         out = []
         for i, (name, st) in enumerate(zip(self._names, self._states, strict=True)):
-            if i not in matches:
+            if i in merged:
+                k, cover = merged[i]
+                mask = expected[i] & candidates[k]
+                st.mask, st.velocity = mask, (0.0, 0.0)
+                out.append(Observation(name, "held", mask, self._box(mask, frame, camera), cover))
+            elif i in matches:
+                k, score = matches[i]
+                mask = self._without(
+                    candidates[k], [expected[m] for m in merged if merged[m][0] == k]
+                )
+                box = self._box(mask, frame, camera)
+                st.seen(mask, _xy(box), self._index)
+                out.append(Observation(name, "seen", mask, box, score))
+            else:
                 st.lost = True
                 out.append(Observation(name, "lost", None, None, 0.0))
-                continue
-            k, score = matches[i]
-            mask = candidates[k]
-            box = self._box(mask, frame, camera)
-            st.seen(mask, _xy(box), self._index)
-            out.append(Observation(name, "seen", mask, box, score))
         return tuple(out)
 
     def _box(self, mask: NDArray[np.bool_], frame: Frame, camera: Camera) -> Box3D | None:
@@ -311,15 +331,14 @@ class ResegmentTracker:
                     found.append(d.mask)
         return found
 
-    def _associate(
-        self, candidates: list[NDArray[np.bool_]], frame: Frame, camera: Camera
+    def _match_by_overlap(
+        self, candidates: list[NDArray[np.bool_]], expected: list[NDArray[np.bool_]]
     ) -> dict[int, tuple[int, float]]:
-        """track index -> (candidate index, IoU) for the tracks found again."""
-        expected = [st.predicted(self._index, self.carry) for st in self._states]
+        """track -> (candidate, IoU): the best-overlapping pairs first, each used once."""
         pairs = sorted(
             (
-                (mask_iou(expected[i], c), i, k)
-                for i in range(len(self._states))
+                (mask_iou(e, c), i, k)
+                for i, e in enumerate(expected)
                 for k, c in enumerate(candidates)
             ),
             reverse=True,
@@ -330,20 +349,65 @@ class ResegmentTracker:
             if iou >= self.min_iou and i not in matches and k not in used:
                 matches[i] = (k, iou)
                 used.add(k)
+        return matches
+
+    def _merged(
+        self,
+        candidates: list[NDArray[np.bool_]],
+        expected: list[NDArray[np.bool_]],
+        matches: dict[int, tuple[int, float]],
+    ) -> dict[int, tuple[int, float]]:
+        """track -> (candidate, coverage) for tracks without a mask of their own whose
+        expected mask lies mostly (>= merge_cover) inside a mask another track took: two
+        objects seen as one (an apple in a bowl, an object carried over another)."""
+        taken = {k for k, _ in matches.values()}
+        out: dict[int, tuple[int, float]] = {}
+        for i, e in enumerate(expected):
+            area = int(np.count_nonzero(e))
+            if i in matches or self._states[i].lost or not area:
+                continue
+            covers = [(int(np.count_nonzero(e & candidates[k])) / area, k) for k in taken]
+            cover, k = max(covers, default=(0.0, -1))
+            if cover >= self.merge_cover:
+                out[i] = (k, cover)
+        return out
+
+    def _without(
+        self, mask: NDArray[np.bool_], others: list[NDArray[np.bool_]]
+    ) -> NDArray[np.bool_]:
+        """mask less the pixels of the objects merged into it (when enough is left)."""
+        if not others:
+            return mask
+        rest: NDArray[np.bool_] = mask & ~np.logical_or.reduce(others)
+        return rest if int(np.count_nonzero(rest)) >= self.params.min_pixels else mask
+
+    def _match_by_centre(
+        self,
+        candidates: list[NDArray[np.bool_]],
+        frame: Frame,
+        camera: Camera,
+        done: set[int],
+        taken: set[int],
+    ) -> dict[int, tuple[int, float]]:
+        """track -> (candidate, 0) for tracks not yet placed whose last box centre is within
+        max_jump per frame since it was seen of a free mask's box centre (a track lost
+        earlier, taken up again), nearest first."""
+        used = set(taken)
+        waiting = [i for i in range(len(self._states)) if i not in done]
         free = [k for k in range(len(candidates)) if k not in used]
-        waiting = [i for i in range(len(self._states)) if i not in matches]
         if not free or not waiting:
-            return matches
+            return {}
         centres = {k: _xy(self._box(candidates[k], frame, camera)) for k in free}
         near = sorted(
-            (math.dist(c, st.centre), i, k)
+            (math.dist(c, st.centre) / (self._index - st.seen_at), i, k)
             for i in waiting
             if (st := self._states[i]).centre is not None
             for k, c in centres.items()
             if c is not None
         )
-        for dist, i, k in near:
-            if dist <= self.max_jump and i not in matches and k not in used:
+        matches: dict[int, tuple[int, float]] = {}
+        for per_frame, i, k in near:
+            if per_frame <= self.max_jump and i not in matches and k not in used:
                 matches[i] = (k, 0.0)
                 used.add(k)
         return matches
