@@ -234,6 +234,10 @@ def test_realsense_without_the_extra_names_the_install(monkeypatch: pytest.Monke
 def test_a_calibration_needs_exactly_one_placement() -> None:
     with pytest.raises(RecordingError, match="exactly one of world_from_camera"):
         Calibration()
+    with pytest.raises(RecordingError, match="calibration: world_from_camera must be a 4x4"):
+        Calibration(world_from_camera=np.eye(3))
+    with pytest.raises(RecordingError, match="world_from_base goes only with gripper"):
+        Calibration(world_from_camera=np.eye(4), world_from_base=np.eye(4))
     wrist = Calibration(gripper_from_camera=np.eye(4))
     with pytest.raises(RecordingError, match="needs the robot's base_from_gripper"):
         wrist.camera(np.eye(3), 4, 4)

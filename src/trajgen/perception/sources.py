@@ -146,6 +146,22 @@ def intrinsics_matrix(fx: float, fy: float, cx: float, cy: float) -> NDArray[np.
 # --- calibration ----------------------------------------------------------------------
 
 
+def _transform(value: object, where: str, key: str) -> NDArray[np.float64]:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        arr = np.empty(0)
+    if arr.shape != (4, 4):
+        raise RecordingError(
+            f"{where}: {key} must be a 4x4 list of numbers (a homogeneous transform, m); "
+            f"got {value!r:.80}"
+        )
+    try:
+        return _as_transform(arr, key)
+    except ValueError as exc:
+        raise RecordingError(f"{where}: {exc}") from None
+
+
 @dataclass(frozen=True, eq=False)
 class Calibration:
     """Where the camera is, m: either fixed (world_from_camera) or on the gripper
@@ -162,6 +178,12 @@ class Calibration:
                 "a calibration gives exactly one of world_from_camera (a fixed camera) or "
                 "gripper_from_camera (a wrist camera, with base_from_gripper per frame)"
             )
+        if self.world_from_base is not None and self.gripper_from_camera is None:
+            raise RecordingError("world_from_base goes only with gripper_from_camera")
+        for key in ("world_from_camera", "gripper_from_camera", "world_from_base"):
+            value = getattr(self, key)
+            if value is not None:
+                object.__setattr__(self, key, _transform(value, "calibration", key))
 
     @property
     def on_gripper(self) -> bool:
@@ -202,22 +224,6 @@ class Calibration:
             if value is not None:
                 out[key] = np.asarray(value, dtype=np.float64).tolist()
         return out
-
-
-def _transform(value: object, where: str, key: str) -> NDArray[np.float64]:
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        arr = np.empty(0)
-    if arr.shape != (4, 4):
-        raise RecordingError(
-            f"{where}: {key} must be a 4x4 list of numbers (a homogeneous transform, m); "
-            f"got {value!r:.80}"
-        )
-    try:
-        return _as_transform(arr, key)
-    except ValueError as exc:
-        raise RecordingError(f"{where}: {exc}") from None
 
 
 def _calibration_of(data: Mapping[str, object], where: str) -> Calibration:
@@ -387,6 +393,8 @@ class RecordedSource:
         return len(self._entries)
 
     def __iter__(self) -> Iterator[Frame]:
+        """The frames not read yet, in order (a stream: read() and iteration share the
+        position; frame(i) reads any frame)."""
         return frames_of(self)
 
     def __enter__(self) -> RecordedSource:
