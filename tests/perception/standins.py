@@ -4,6 +4,7 @@ predictor (the third-party model's API shape)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -103,7 +104,9 @@ class FakeSam2Predictor:
         ids = sorted(self.added)
         return frame_idx, ids, FakeTensor(self._logits(0, ids))
 
-    def propagate_in_video(self, inference_state: dict[str, object]):  # type: ignore[no-untyped-def]
+    def propagate_in_video(
+        self, inference_state: dict[str, object]
+    ) -> Iterator[tuple[int, list[int], FakeTensor]]:
         ids = sorted(self.added)
         for i in range(len(self.masks)):
             yield i, ids, FakeTensor(self._logits(i, ids))

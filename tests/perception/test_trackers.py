@@ -269,7 +269,9 @@ def test_sam2_adapter_turns_predicted_masks_into_tracks(pushed: Pushed) -> None:
     fake = FakeSam2Predictor(masks)
     assert frames[0].segmentation is not None
     dets = [Detection(n, frames[0].segmentation == seg_of[n]) for n in ids]
-    res = Sam2VideoTracker(fake).track(frames, dets)
+    tracker = Sam2VideoTracker(fake)
+    assert isinstance(tracker, Tracker)
+    res = tracker.track(frames, dets)
     assert len(fake.frame_files) == len(frames) and sorted(fake.added) == sorted(ids.values())
     assert res.lost() == {"can": (3, 4), **{n: () for n in ids if n != "can"}}
     for i in (0, 7):
