@@ -10,7 +10,7 @@ and whether the object was seen; `ObjectTracks.to_tracks()` gives the Tracks the
 success check's table is built from (same rigid-height and yaw-unwrapping rules
 as camera tracks from the simulator).
 
-- ResegmentTracker: needs no weights. Every `every` frames it segments the frame
+- ResegmentTracker: needs no tracking model. Every `every` frames it segments the frame
   again with any Segmenter and associates the new masks with the tracks by mask
   overlap (IoU; greedy, best pair first: scipy, which has the Hungarian method,
   is not a dependency), then by the distance of box centres for a track lost
@@ -205,7 +205,7 @@ def _centroid(mask: NDArray[np.bool_]) -> tuple[float, float]:
 
 @dataclass
 class ResegmentTracker:
-    """Tracks by segmenting again every `every` frames (no weights needed).
+    """Tracks by segmenting again every `every` frames (no tracking model: it reuses a segmenter).
 
     segmenter: any Segmenter that works on the frames (a learned one on a real camera).
     queries: what it is asked each time (default the generic query: every object); the
