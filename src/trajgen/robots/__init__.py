@@ -1,4 +1,5 @@
-"""Robots that follow dense top-down pose sequences: the Robot protocol and the simulated Panda."""
+"""Robots that follow dense top-down pose sequences: the Robot protocol, the simulated Panda
+and a real Franka through franky-control (franky itself is imported only when one is built)."""
 
 import os
 
@@ -11,6 +12,12 @@ from trajgen.robots.base import (
     GripperState,
     Pose,
     Robot,
+)
+from trajgen.robots.franky import (
+    FrankyRobot,
+    FrankySetupError,
+    RobotMotionError,
+    connect_franky,
 )
 from trajgen.robots.ik import IKResult, IKSolver, top_down_quat
 from trajgen.robots.panda import (
@@ -32,13 +39,17 @@ __all__ = [
     "PANDA_LIMITS",
     "SETTLE_TIMEOUT",
     "ExecutionResult",
+    "FrankyRobot",
+    "FrankySetupError",
     "GripperSpec",
     "GripperState",
     "IKResult",
     "IKSolver",
     "Pose",
     "Robot",
+    "RobotMotionError",
     "SimPanda",
+    "connect_franky",
     "top_down_quat",
     "wrap_angle",
 ]

@@ -43,6 +43,18 @@ ROBOTS: dict[str, RobotEntry] = {
         reach=(0.35, 0.70),
         runs="simulation",
     ),
+    "franky": RobotEntry(
+        name="franky",
+        arm="Franka Panda or FR3 (franky-control, tested with franky-sim)",
+        gripper="Franka Hand",
+        max_opening=0.08,
+        reach=(0.30, 0.70),
+        runs="real",
+        needs=(
+            "pip install 'trajgen[franky]' and a robot at --robot-host: the arm's FCI, "
+            "or `franky-sim -s mujoco`"
+        ),
+    ),
 }
 
 
