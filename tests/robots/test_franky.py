@@ -37,6 +37,7 @@ AUTHKEY = b"trajgen-franky-sim"
 CUBE = (0.0, 0.5)  # trajgen's x, y (m) of the cube's centre; 4 cm cube on the floor
 TCP_IN_HAND = 0.1029  # m, the controlled point below the hand body (the Panda's)
 START_WAIT = 60.0  # s, bound on the server's start under a loaded machine
+slow = pytest.mark.slow  # the tests that move the simulated arm (over 30 s together)
 
 
 @dataclass
@@ -142,6 +143,7 @@ def _pose_error(actual: np.ndarray, wanted: list[float]) -> tuple[float, float]:
     return d, abs(math.degrees(dyaw))
 
 
+@slow
 def test_the_adapter_is_a_robot_of_the_catalogue(robot: FrankyRobot) -> None:
     assert isinstance(robot, Robot)
     entry = robot_entry("franky")
@@ -150,6 +152,7 @@ def test_the_adapter_is_a_robot_of_the_catalogue(robot: FrankyRobot) -> None:
     assert robot.gripper.max_opening == pytest.approx(entry.max_opening)
 
 
+@slow
 def test_home_reaches_the_start_joints_and_pose(robot: FrankyRobot, server: SimServer) -> None:
     robot.home()
     q = np.array(robot.state().joints)
@@ -160,25 +163,33 @@ def test_home_reaches_the_start_joints_and_pose(robot: FrankyRobot, server: SimS
         assert d < 0.002 and dyaw < 1.0, (seen, start)
 
 
+@slow
 def test_dense_poses_are_reached_within_2mm_1deg(robot: FrankyRobot, server: SimServer) -> None:
     robot.home()
     here = robot.ee_pose().to_list()
-    goal = [0.08, 0.42, 0.30, 0.6]
-    poses = _line(here, goal, step=0.005)
+    # yaw 2.8 is the same grasp as 2.8 - pi: the hand turns 0.34 rad, not 2.8
+    goal = [0.08, 0.42, 0.30, 2.8]
+    turned = [*here[:3], 2.8]
+    poses = [turned, *_line(turned, goal, step=0.005)]
     result = robot.execute(poses)
     assert result.n_poses == len(poses) > 20
     assert result.settled
+    hand_yaw = server.true_pose()[3]  # the end effector's own yaw: 2.8 - pi
+    assert abs(math.remainder(hand_yaw - (2.8 - math.pi), 2 * math.pi)) < math.radians(1.0)
     for seen in (np.array(robot.ee_pose().to_list()), server.true_pose()):
         d, dyaw = _pose_error(seen, goal)
         assert d < 0.002 and dyaw < 1.0, (seen, goal)
-    # past +-pi: the yaw is unwrapped, the gripper turns the short way (0.6 -> 2.9 -> -3.0)
-    turn = [*_line(goal, [0.08, 0.42, 0.30, 2.9]), [0.08, 0.42, 0.30, -3.0]]
+    # across +-pi the yaw is unwrapped: 2.8 -> 3.1 -> -3.1 turns 0.38 rad, not 5.9
+    turn = [[0.08, 0.42, 0.30, 3.1], [0.08, 0.42, 0.30, -3.1]]
+    q7 = robot.state().joints[6]
     assert robot.execute(turn).settled
-    d, dyaw = _pose_error(server.true_pose(), [0.08, 0.42, 0.30, -3.0])
+    assert abs(robot.state().joints[6] - q7) < 0.5
+    d, dyaw = _pose_error(server.true_pose(), turn[-1])
     assert d < 0.002 and dyaw < 1.0
-    assert abs(robot.ee_pose().yaw - (-3.0)) < math.radians(1.0)
+    assert abs(robot.ee_pose().yaw - (-3.1)) < math.radians(1.0)  # in the commanded sense
 
 
+@slow
 @pytest.mark.parametrize(
     ("poses", "says"),
     [
@@ -202,6 +213,7 @@ def test_bad_input_is_refused_before_motion(
     assert float(np.linalg.norm(server.true_pose()[:3] - before[:3])) < 5e-4
 
 
+@slow
 def test_a_planner_error_is_recovered_and_the_next_motion_works(
     robot: FrankyRobot, server: SimServer
 ) -> None:
@@ -220,6 +232,7 @@ def test_a_planner_error_is_recovered_and_the_next_motion_works(
     assert d < 0.002 and dyaw < 1.0
 
 
+@slow
 def test_a_cube_is_grasped_and_lifted(robot: FrankyRobot, server: SimServer) -> None:
     robot.home()
     cube0 = server.cube()
@@ -239,6 +252,7 @@ def test_a_cube_is_grasped_and_lifted(robot: FrankyRobot, server: SimServer) -> 
     robot.open_gripper()
 
 
+@slow
 def test_a_busy_robot_is_a_bounded_one_line_error(robot: FrankyRobot, server: SimServer) -> None:
     """The module's client holds the robot: a second one is refused in bounded time."""
     t0 = time.monotonic()
