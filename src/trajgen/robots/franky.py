@@ -84,7 +84,8 @@ GRASP_FORCE = 40.0
 GRIPPER_SPEED = 0.05
 """m/s, finger speed of open and close (the Franka Hand's limit in franky-sim)."""
 SETTLE_TIMEOUT = 1.5
-"""s, the longest a finished motion waits for the arm to come to rest."""
+"""s of robot time, the longest a finished motion waits for the arm to come to rest."""
+_SETTLE_WALL_BOUND = 30.0  # s of wall time, whatever the robot's clock says
 _HOLDING_WIDTH = 0.005  # m, as the simulated Panda
 _WRIST_LIMIT = 2.8973  # rad, the Panda's joint 7 (the FR3's is wider)
 _WRIST_MARGIN = 0.1  # rad, the wrist estimate's allowance
@@ -406,7 +407,7 @@ class FrankyRobot:
         arr, yaws, offset = self._plan(poses)
         fr = self._fr
         motion = fr.CartesianWaypointMotion(self._waypoints(arr, yaws), ee_frame=self._ee_tcp)
-        t0 = time.monotonic()
+        t0 = self._robot_time()
         self._move(motion, "following the trajectory")
         self._yaw_offset = offset
         target = np.array(to_base(*(float(v) for v in arr[-1, :3])))
@@ -420,7 +421,7 @@ class FrankyRobot:
         settled = self._settle(error, 1e-3)
         final = self.ee_pose()
         err = float(np.linalg.norm(np.array(final.to_list()[:3]) - arr[-1, :3]))
-        return ExecutionResult(len(arr), time.monotonic() - t0, final, err, settled)
+        return ExecutionResult(len(arr), self._robot_time() - t0, final, err, settled)
 
     def _move(self, motion: Any, doing: str) -> None:
         robot = self.franky_robot
@@ -436,16 +437,25 @@ class FrankyRobot:
                 f"[{p.x:.3f}, {p.y:.3f}, {p.z:.3f}, {p.yaw:.3f}]"
             ) from None
 
-    def _settle(self, error: Any, tol: float) -> bool:
-        """Wait (at most SETTLE_TIMEOUT) until every value of error() is within tol and still.
+    def _robot_time(self) -> float:
+        """s on the robot's clock (franky-sim's runs slower than the wall's when loaded)."""
+        return float(self.franky_robot.state.time.to_sec())
 
-        Still: changed by less than tol / 10 over the last 20 ms (the reported joint
-        velocities are not used: franky-sim reports joint 7 moving at rest).
+    def _settle(self, error: Any, tol: float) -> bool:
+        """Wait (at most SETTLE_TIMEOUT of robot time) until every value of error() is
+        within tol and still: changed by less than tol / 10 over 20 ms of robot time (the
+        reported joint velocities are not used: franky-sim reports joint 7 moving at rest).
         """
-        t_end = time.monotonic() + SETTLE_TIMEOUT
+        t_end = self._robot_time() + SETTLE_TIMEOUT
+        wall_end = time.monotonic() + _SETTLE_WALL_BOUND
         prev = np.asarray(error(), dtype=np.float64)
-        while time.monotonic() < t_end:
-            time.sleep(0.02)
+        t_prev = self._robot_time()
+        while t_prev < t_end:
+            while self._robot_time() < t_prev + 0.02:
+                if time.monotonic() > wall_end:  # the robot's clock stopped
+                    return False
+                time.sleep(0.002)
+            t_prev = self._robot_time()
             now = np.asarray(error(), dtype=np.float64)
             if float(np.abs(now - prev).max()) < tol / 10 and float(np.abs(now).max()) < tol:
                 return True
