@@ -18,6 +18,7 @@ franky is imported only when a robot is built: trajgen.robots imports without it
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import ipaddress
 import math
@@ -255,7 +256,8 @@ class FrankyRobot:
     def close(self) -> None:
         """Let go of the robot (it takes one client at a time). Idempotent."""
         if self._robot is not None:
-            self._robot.stop()
+            with contextlib.suppress(self._fr.Exception, RuntimeError):  # a lost connection
+                self._robot.stop()
         self._robot = None
         self._hand = None
 
