@@ -14,7 +14,9 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
+import weakref
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from types import TracebackType
@@ -43,7 +45,13 @@ from trajgen.sandbox.types import (
     SandboxLimits,
 )
 
-__all__ = ["DEFAULT_SANDBOX_LIMITS", "Sandbox"]
+__all__ = [
+    "DEFAULT_SANDBOX_LIMITS",
+    "Sandbox",
+    "clean_stale_dirs",
+    "discard_spare",
+    "worker_environment",
+]
 
 DEFAULT_SANDBOX_LIMITS = SandboxLimits()
 
@@ -116,15 +124,22 @@ def _search_path() -> list[str]:
 
 
 class _Worker:
-    """One running worker process and its pipes."""
+    """One running worker process and its pipes.
 
-    def __init__(self, api_names: list[str], limits: SandboxLimits) -> None:
+    The process starts at once and imports its modules; it applies its settings
+    (the API's names, the limits) and its confinement only when configure() sends
+    them, so it can be started before the Sandbox that will use it (see _spare).
+    """
+
+    def __init__(self) -> None:
         to_child_r, self.to_child = os.pipe()
         self.from_child, from_child_w = os.pipe()
         # an empty directory for the worker to start in, removed as soon as it runs there
         self.tmpdir = tempfile.mkdtemp(prefix=_TMP_PREFIX)
         self.stderr = tempfile.TemporaryFile()  # noqa: SIM115 (closed in kill)
         self.started = time.perf_counter()
+        self.owner_pid = os.getpid()
+        self.owner_thread = threading.get_ident()
         try:
             self.proc = subprocess.Popen(
                 [
@@ -152,9 +167,13 @@ class _Worker:
             shutil.rmtree(self.tmpdir, ignore_errors=True)
         os.set_blocking(self.to_child, False)
         os.set_blocking(self.from_child, False)
-        self.reader = FrameReader(self.from_child, limits.max_message_bytes)
+        self.reader: FrameReader | None = None
         self.confinement: Confinement | None = None
         self.ready_s: float | None = None
+
+    def configure(self, api_names: list[str], limits: SandboxLimits) -> None:
+        """Send the settings; the worker confines itself and then reports ready."""
+        self.reader = FrameReader(self.from_child, limits.max_message_bytes)
         settings = {
             "api": api_names,
             "max_call_items": limits.max_call_items,
@@ -170,6 +189,7 @@ class _Worker:
     def wait_ready(self, limits: SandboxLimits) -> Confinement:
         if self.confinement is not None:
             return self.confinement
+        assert self.reader is not None, "configure() first"
         try:
             message = self.reader.read(time.monotonic() + limits.startup_timeout_s)
         except (WorkerGoneError, ProtocolError) as exc:
@@ -227,6 +247,64 @@ class _Worker:
 
 
 _CLOCK_TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+
+
+class _SpareSlot:
+    """This thread's pre-started worker (at most one); killed with the slot, i.e. when
+    the thread ends or the interpreter exits."""
+
+    def __init__(self) -> None:
+        self.held: list[_Worker] = []
+        weakref.finalize(self, _kill_all, self.held)
+
+
+def _kill_all(workers: list[_Worker]) -> None:
+    while workers:
+        workers.pop().kill()
+
+
+_spares = threading.local()
+
+
+def _slot() -> _SpareSlot:
+    slot: _SpareSlot | None = getattr(_spares, "slot", None)
+    if slot is None:
+        slot = _spares.slot = _SpareSlot()
+    return slot
+
+
+def _take_spare() -> _Worker | None:
+    """The worker this thread pre-started, if it is still starting or waiting.
+
+    A spare serves only the process and thread that started it: the parent-death
+    signal follows the thread that spawned the worker, and a forked child does not
+    own its parent's workers. Each spare is used once, by one Sandbox.
+    """
+    held = _slot().held
+    while held:
+        worker = held.pop()
+        if (
+            worker.owner_pid == os.getpid()
+            and worker.owner_thread == threading.get_ident()
+            and worker.proc.poll() is None
+        ):
+            return worker
+        if worker.owner_pid == os.getpid():
+            worker.kill()
+    return None
+
+
+def _keep_spare() -> None:
+    """Start the next worker now, so that the next Sandbox of this thread finds it
+    imported and waiting for its settings."""
+    held = _slot().held
+    if not held:
+        held.append(_Worker())
+
+
+def discard_spare() -> None:
+    """Kill this thread's pre-started worker, if any (the next Sandbox starts cold)."""
+    _kill_all(_slot().held)
 
 
 def _confinement(info: object) -> Confinement:
@@ -335,7 +413,9 @@ class Sandbox:
     model's terms (no self, no host class). While a handler runs,
     budget.current_budget() gives its block's deadline.
 
-    Use as a context manager; the worker starts at once in the background.
+    Use as a context manager; start() launches the worker in the background (or takes
+    the one this thread pre-started), and then, unless prestart is False, pre-starts
+    the next one for the thread's next Sandbox or restart.
     """
 
     def __init__(
@@ -344,6 +424,7 @@ class Sandbox:
         limits: SandboxLimits = DEFAULT_SANDBOX_LIMITS,
         *,
         capture_handler_print: bool = True,
+        prestart: bool = True,
     ) -> None:
         for name, handler in api.items():
             if (
@@ -364,6 +445,7 @@ class Sandbox:
         self._signatures = {name: _signature(h) for name, h in api.items()}
         self._limits = limits
         self._capture = capture_handler_print
+        self._prestart = prestart
         self._worker: _Worker | None = None
         self._blocks = 0
         self._closed = False
@@ -378,7 +460,15 @@ class Sandbox:
         if self._worker is None:
             if self.restarts == 0:
                 clean_stale_dirs()
-            self._worker = _Worker(list(self._api), self._limits)
+            worker = _take_spare() or _Worker()
+            try:
+                worker.configure(list(self._api), self._limits)
+            except BaseException:
+                worker.kill()
+                raise
+            self._worker = worker
+            if self._prestart:
+                _keep_spare()
         if wait:
             self._ready()
 
@@ -472,13 +562,15 @@ class Sandbox:
                 state.meta(),
             )  # fmt: skip
 
+        reader = worker.reader
+        assert reader is not None, "a ready worker has its reader"
         try:
             worker.send({"op": "run", "block": block, "code": code}, time.monotonic() + 5.0)
             cpu0 = worker.cpu_s()
             while True:
                 now = time.monotonic()
                 until = state.stop_at()
-                message = worker.reader.read(min(until, now + _CPU_POLL_S))
+                message = reader.read(min(until, now + _CPU_POLL_S))
                 if message is None:
                     cpu = worker.cpu_s()
                     if cpu is not None and cpu0 is not None and cpu - cpu0 > limits.cpu_s:

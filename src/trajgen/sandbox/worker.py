@@ -73,12 +73,14 @@ def make_proxy(call: Callable[[str, tuple[Any, ...], dict[str, Any]], Any], name
 
 
 class _Worker:
-    def __init__(self, rfd: int, wfd: int, settings: dict[str, Any]) -> None:
+    def __init__(
+        self, rfd: int, wfd: int, settings: dict[str, Any], modules: dict[str, Any]
+    ) -> None:
         self.rfd = rfd
         self.wfd = wfd
         self.max_items = int(settings["max_call_items"])
         self.output = BoundedOutput(int(settings["max_output_chars"]))
-        self.modules = build_modules()
+        self.modules = modules
         api = {name: make_proxy(self._call, name) for name in settings["api"]}
         self.namespace = make_namespace(self.modules, api)
         self._error_classes: dict[tuple[str, str], type[Exception]] = {}
@@ -164,14 +166,22 @@ def _format_error(exc: BaseException) -> str:
 
 
 def main(rfd: int, wfd: int, parent_pid: int | None = None) -> None:
-    """Worker entry point: settings arrive as the first frame.
+    """Worker entry point: import the allowed modules, then wait for the settings
+    (the first frame), then confine.
 
+    The imports do not depend on the settings, so a worker can be started before
+    the parent knows what it will run (a pre-started spare); until its settings
+    arrive it runs no code of anyone's and exits when the parent's pipe closes.
     parent_pid: the pid that started this worker; the worker dies with it
     (PR_SET_PDEATHSIG) and exits at once if it is already gone.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    settings = read_frame_blocking(rfd)
-    worker = _Worker(rfd, wfd, settings)
+    modules = build_modules()
+    try:
+        settings = read_frame_blocking(rfd)
+    except WorkerGoneError:
+        os._exit(_PARENT_GONE_EXIT)
+    worker = _Worker(rfd, wfd, settings, modules)
     notes: list[str] = []
     try:
         seccomp_lib = confine.load_seccomp_library()

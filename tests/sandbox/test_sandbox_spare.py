@@ -1,0 +1,130 @@
+"""The pre-started worker: a Sandbox takes the one its thread started earlier, once,
+with a fresh namespace and the same confinement as a worker started cold."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+from trajgen.sandbox import Sandbox, SandboxLimits, discard_spare
+from trajgen.sandbox.sandbox import _slot
+
+FAST_LIMITS = SandboxLimits(timeout_s=1.0, cpu_s=3, memory_bytes=768 << 20)
+
+
+def _spare_pids() -> list[int]:
+    return [w.proc.pid for w in _slot().held]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    stat = Path(f"/proc/{pid}/stat")
+    return stat.exists() and stat.read_text().rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def _wait_gone(pid: int, timeout_s: float = 5.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while _alive(pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return not _alive(pid)
+
+
+def test_the_next_sandbox_takes_the_spare_with_a_fresh_namespace() -> None:
+    with Sandbox({}, FAST_LIMITS) as first:
+        assert first.run("secret = 41").error is None
+        spares = _spare_pids()
+        assert len(spares) == 1 and spares[0] != first.worker_pid
+        cold = first.confinement
+    with Sandbox({}, FAST_LIMITS) as second:
+        second.start(wait=True)
+        assert second.worker_pid == spares[0]
+        assert second.confinement == cold
+        result = second.run("print(secret)")
+        assert result.error is not None and "NameError" in result.error
+        assert _spare_pids() not in ([], spares)  # the next spare is a new process
+    discard_spare()
+
+
+def test_a_spare_is_used_once_even_after_a_restart() -> None:
+    seen: set[int] = set()
+    with Sandbox({}, FAST_LIMITS) as sb:
+        for _ in range(3):
+            sb.start(wait=True)
+            pid = sb.worker_pid
+            assert pid is not None and pid not in seen
+            seen.add(pid)
+            assert sb.run("x = 1").error is None
+            sb.restart()
+            assert _wait_gone(pid)
+    discard_spare()
+
+
+def test_a_spare_of_another_thread_is_not_taken_and_dies_with_its_thread() -> None:
+    theirs: list[int] = []
+
+    def other() -> None:
+        with Sandbox({}, FAST_LIMITS) as sb:
+            sb.start(wait=True)
+        theirs.extend(_spare_pids())
+
+    thread = threading.Thread(target=other)
+    thread.start()
+    thread.join()
+    assert len(theirs) == 1
+    discard_spare()
+    with Sandbox({}, FAST_LIMITS) as mine:
+        mine.start(wait=True)
+        assert mine.worker_pid != theirs[0]
+    discard_spare()
+    assert _wait_gone(theirs[0]), "the spare outlived the thread that started it"
+
+
+def test_prestart_off_leaves_no_spare() -> None:
+    discard_spare()
+    with Sandbox({}, FAST_LIMITS, prestart=False) as sb:
+        sb.start(wait=True)
+        assert _spare_pids() == []
+
+
+_PARENT = textwrap.dedent(
+    """
+    import json, sys, time
+    sys.path.insert(0, sys.argv[1])
+    from trajgen.sandbox import Sandbox
+    from trajgen.sandbox.sandbox import _slot
+    sb = Sandbox({})
+    sb.start(wait=True)
+    spare = _slot().held[0].proc.pid
+    print(json.dumps({"worker": sb.worker_pid, "spare": spare}), flush=True)
+    time.sleep(600)
+    """
+)
+
+
+def test_a_spare_dies_with_a_killed_parent() -> None:
+    src = str(Path(__file__).resolve().parents[2] / "src")
+    parent = subprocess.Popen(
+        [sys.executable, "-c", _PARENT, src], stdout=subprocess.PIPE, text=True,
+        start_new_session=True,
+    )  # fmt: skip
+    try:
+        assert parent.stdout is not None
+        pids = json.loads(parent.stdout.readline())
+        assert _alive(pids["spare"]) and _alive(pids["worker"])
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(timeout=10)
+        assert _wait_gone(pids["worker"]), "the worker outlived its parent"
+        assert _wait_gone(pids["spare"], 15.0), "the spare outlived its parent"
+    finally:
+        parent.kill()
+        parent.wait()
