@@ -58,32 +58,119 @@ def _egl_hint() -> str:
     )
 
 
+class _Context:
+    """One GL context and MuJoCo render context of a model, for images of any size.
+
+    MuJoCo renders into its own offscreen buffer of the model's offwidth x offheight
+    and reads back the lower-left width x height corner, so one context serves every
+    size with the pixels a context made for that size gives. The pixel conversions are
+    those of mujoco.Renderer (vertical flip, depth from the reversed-Z buffer in
+    float64, segment ids to (object id, object type)).
+    """
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self.model = model
+        self.gl = mujoco.GLContext(model.vis.global_.offwidth, model.vis.global_.offheight)
+        self.gl.make_current()
+        self.mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self.mjr)
+        self.mjr.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+        self.scene = mujoco.MjvScene(model=model, maxgeom=10000)
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+
+    def update(self, data: mujoco.MjData, camera_id: int, option: mujoco.MjvOption) -> None:
+        self.camera.fixedcamid = camera_id
+        mujoco.mjv_updateScene(
+            self.model, data, option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL.value,
+            self.scene,
+        )  # fmt: skip
+
+    def rgb(self, width: int, height: int) -> NDArray[np.uint8]:
+        rect = mujoco.MjrRect(0, 0, width, height)
+        self.gl.make_current()
+        mujoco.mjr_render(rect, self.scene, self.mjr)
+        out = np.empty((height, width, 3), dtype=np.uint8)
+        mujoco.mjr_readPixels(out, None, rect, self.mjr)
+        return np.flipud(out).copy()
+
+    def ids_and_depth(
+        self, width: int, height: int, want_ids: bool, want_depth: bool
+    ) -> tuple[NDArray[np.int32] | None, NDArray[np.float32] | None]:
+        """One render with segment colours: (H, W, 2) (object id, type) and (H, W) m."""
+        rect = mujoco.MjrRect(0, 0, width, height)
+        flags = self.scene.flags.copy()
+        self.scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
+        self.scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+        try:
+            self.gl.make_current()
+            mujoco.mjr_render(rect, self.scene, self.mjr)
+            colours = np.empty((height, width, 3), dtype=np.uint8) if want_ids else None
+            zbuf = np.empty((height, width), dtype=np.float32) if want_depth else None
+            mujoco.mjr_readPixels(colours, zbuf, rect, self.mjr)
+        finally:
+            np.copyto(self.scene.flags, flags)
+        ids = None if colours is None else np.flipud(self._ids(colours)).copy()
+        depth = None if zbuf is None else np.flipud(self._metres(zbuf)).copy()
+        return ids, depth
+
+    def _metres(self, zbuf: NDArray[np.float32]) -> NDArray[np.float32]:
+        extent = self.model.stat.extent
+        znear = np.float32(self.model.vis.map.znear * extent)
+        zfar = np.float32(self.model.vis.map.zfar * extent)
+        z64 = zbuf.astype(np.float64)
+        if self.scene.camera[0].orthographic:
+            z64 = zfar - z64 * (zfar - znear)
+        else:
+            c = -(zfar + znear) / (zfar - znear)
+            d = -(np.float32(2) * zfar * znear) / (zfar - znear)
+            c = np.float32(-0.5) * c - np.float32(0.5)
+            d = np.float32(-0.5) * d
+            z64 = d / (z64 + c)
+        return z64.astype(np.float32)
+
+    def _ids(self, colours: NDArray[np.uint8]) -> NDArray[np.int32]:
+        c = colours.astype(np.uint32)
+        segimage = c[:, :, 0] + c[:, :, 1] * (2**8) + c[:, :, 2] * (2**16)
+        n = self.scene.ngeom
+        lut = np.full((n + 1, 2), -1, dtype=np.int32)
+        geoms = [g for g in self.scene.geoms[:n] if g.segid != -1]
+        segids = np.array([g.segid + 1 for g in geoms], np.int32)
+        lut[segids, 0] = np.array([g.objid for g in geoms], np.int32)
+        lut[segids, 1] = np.array([g.objtype for g in geoms], np.int32)
+        out: NDArray[np.int32] = lut[segimage]
+        return out
+
+    def close(self) -> None:
+        with self.gl.as_current():
+            self.mjr.free()
+        self.gl.free()
+
+
 class Renderers:
-    """Offscreen renderers of one built scene, one per image size (created on first use)."""
+    """Offscreen rendering of one built scene: one GL context (made on first use) for
+    every image size; depth and segmentation come from one render."""
 
     def __init__(self, built: BuiltScene) -> None:
         self._built = built
-        self._by_size: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._context: _Context | None = None
         # lookup from MuJoCo segmentation (objid, objtype) to our seg ids; index 0 = none
         self._geom_lut = np.concatenate([[0], built.geom_seg]).astype(np.int32)
 
-    def _renderer(self, width: int, height: int) -> mujoco.Renderer:
-        key = (width, height)
-        r = self._by_size.get(key)
-        if r is None:
-            m = self._built.model
-            if width > m.vis.global_.offwidth or height > m.vis.global_.offheight:
-                raise ValueError(
-                    f"image size {width}x{height} exceeds the offscreen buffer "
-                    f"{m.vis.global_.offwidth}x{m.vis.global_.offheight}"
-                )
+    def _ctx(self, width: int, height: int) -> _Context:
+        m = self._built.model
+        if width > m.vis.global_.offwidth or height > m.vis.global_.offheight:
+            raise ValueError(
+                f"image size {width}x{height} exceeds the offscreen buffer "
+                f"{m.vis.global_.offwidth}x{m.vis.global_.offheight}"
+            )
+        if self._context is None:
             try:
-                r = mujoco.Renderer(m, height=height, width=width)
+                self._context = _Context(m)
             except Exception as exc:  # mujoco raises plain Exceptions for GL failures
                 gl = os.environ.get("MUJOCO_GL", "<unset>")
                 raise RenderError(f"{_egl_hint()} (MUJOCO_GL={gl}: {exc})") from exc
-            self._by_size[key] = r
-        return r
+        return self._context
 
     def render(
         self,
@@ -97,40 +184,31 @@ class Renderers:
         segmentation: bool = True,
         show_robot: bool | None = None,
     ) -> Frame:
-        """Render the requested images of data's state through cam.
+        """Render the requested images of data's state through cam (RGB is one render,
+        depth and segmentation together another).
 
         show_robot: None = the camera's default (CameraSpec.show_robot).
         """
-        r = self._renderer(width, height)
+        ctx = self._ctx(width, height)
         opt = mujoco.MjvOption()
         robot = cam.show_robot if show_robot is None else show_robot
         opt.geomgroup[ROBOT_GROUP] = 1 if robot else 0
         opt.geomgroup[HIDDEN_GROUP] = 0
-        r.update_scene(data, camera=cam.name, scene_option=opt)
-        img: NDArray[np.uint8] | None = None
+        cid = self._built.model.camera(cam.name).id
+        ctx.update(data, cid, opt)
+        img = ctx.rgb(width, height) if rgb else None
         dep: NDArray[np.float32] | None = None
         seg: NDArray[np.int32] | None = None
-        if rgb:
-            img = np.array(r.render(), dtype=np.uint8)
-        if depth:
-            r.enable_depth_rendering()
-            try:
-                raw = np.array(r.render(), dtype=np.float32)
-            finally:
-                r.disable_depth_rendering()
-            m = self._built.model
-            far = m.vis.map.zfar * m.stat.extent
-            raw[raw >= far * 0.999] = np.nan
-            dep = raw
-        if segmentation:
-            r.enable_segmentation_rendering()
-            try:
-                ids = r.render()
-            finally:
-                r.disable_segmentation_rendering()
-            objid = ids[..., 0]
-            is_geom = ids[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
-            seg = np.where(is_geom, self._geom_lut[objid + 1], 0).astype(np.int32)
+        if depth or segmentation:
+            ids, dep = ctx.ids_and_depth(width, height, segmentation, depth)
+            if dep is not None:
+                m = self._built.model
+                far = m.vis.map.zfar * m.stat.extent
+                dep[dep >= far * 0.999] = np.nan
+            if ids is not None:
+                objid = ids[..., 0]
+                is_geom = ids[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
+                seg = np.where(is_geom, self._geom_lut[objid + 1], 0).astype(np.int32)
         info = camera_info(self._built.model, data, cam, width, height)
         return Frame(
             camera=info,
@@ -142,7 +220,7 @@ class Renderers:
         )
 
     def close(self) -> None:
-        """Free the GL contexts."""
-        for r in self._by_size.values():
-            r.close()
-        self._by_size.clear()
+        """Free the GL context."""
+        if self._context is not None:
+            self._context.close()
+            self._context = None

@@ -1,0 +1,78 @@
+"""The scene's one GL context gives the pixels of one mujoco.Renderer per image size,
+and depth and segmentation from one render equal those of two.
+
+The reference is the way frames were rendered before: a mujoco.Renderer made for the
+image's size, three renders (RGB, depth, segmentation). Both run on the same state of
+real task scenes, at the detection and tracking sizes, with and without the robot.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from trajgen.robots import SimPanda
+from trajgen.sim import World
+from trajgen.sim.cameras import ROBOT_GROUP
+from trajgen.sim.demo import line
+from trajgen.sim.scene import HIDDEN_GROUP
+from trajgen.tasks import episode_rng, get_task
+
+
+def _reference(world: World, camera: str, width: int, height: int, robot: bool) -> dict:
+    m = world.model
+    r = mujoco.Renderer(m, height=height, width=width)
+    try:
+        opt = mujoco.MjvOption()
+        opt.geomgroup[ROBOT_GROUP] = 1 if robot else 0
+        opt.geomgroup[HIDDEN_GROUP] = 0
+        r.update_scene(world.data, camera=camera, scene_option=opt)
+        rgb = np.array(r.render(), dtype=np.uint8)
+        r.enable_depth_rendering()
+        depth = np.array(r.render(), dtype=np.float32)
+        r.disable_depth_rendering()
+        far = m.vis.map.zfar * m.stat.extent
+        depth[depth >= far * 0.999] = np.nan
+        r.enable_segmentation_rendering()
+        ids = r.render()
+        r.disable_segmentation_rendering()
+    finally:
+        r.close()
+    lut = np.concatenate([[0], world.built.geom_seg]).astype(np.int32)
+    is_geom = ids[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
+    seg = np.where(is_geom, lut[ids[..., 0] + 1], 0).astype(np.int32)
+    return {"rgb": rgb, "depth": depth, "segmentation": seg}
+
+
+@pytest.mark.parametrize("task_id", ["pick_rightmost_can", "place_apple_in_bowl"])
+def test_frames_equal_the_per_size_renderers(task_id: str) -> None:
+    task = get_task(task_id)
+    world = World(task.build_scene(episode_rng(task_id, 0, 0)))
+    robot = SimPanda(world)
+    start = robot.ee_pose().to_list()
+    robot.execute(line(start, [0.05, 0.45, 0.12, 0.4], 20))  # the arm over the table
+    try:
+        for camera, width, height, show in [
+            ("top", 320, 240, None),
+            ("top", 640, 480, None),
+            ("top", 320, 240, True),
+            ("front", 320, 240, None),
+        ]:
+            frame = world.render(camera, width=width, height=height, show_robot=show)
+            spec = world.cameras[camera]
+            ref = _reference(
+                world, camera, width, height, spec.show_robot if show is None else show
+            )
+            assert frame.rgb is not None and frame.depth is not None
+            assert frame.segmentation is not None
+            np.testing.assert_array_equal(frame.rgb, ref["rgb"])
+            np.testing.assert_array_equal(frame.depth, ref["depth"])  # NaN where NaN
+            np.testing.assert_array_equal(frame.segmentation, ref["segmentation"])
+            assert len(np.unique(frame.segmentation)) > 2  # objects are in view
+            only = world.render(camera, width=width, height=height, rgb=False, depth=False,
+                                show_robot=show)  # fmt: skip
+            assert only.rgb is None and only.depth is None
+            np.testing.assert_array_equal(only.segmentation, ref["segmentation"])
+    finally:
+        world.close()
