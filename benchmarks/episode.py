@@ -3,9 +3,11 @@ episode, with video off and on, interleaved.
 
 Phases (s of the main thread, from cProfile; nested calls are not counted twice):
 physics (mj_step), trace (the ground-truth recorder), rendering (camera images for
-detection and tracking), perception (boxes, printouts, tracks), video (handing states to
-the video thread, and waiting for it at the end), record (writing the JSON), build
-(scene and world), sandbox (the rest: worker processes, the protocol, the loop).
+detection and tracking), perception (boxes, printouts, tracks), planning (the robot's
+IK over the poses), video (handing states to the video thread, and waiting for it at
+the end), record (writing the JSON), build (scene and world), sandbox (starting worker
+processes, waiting for them and for their frames), other (the rest: the controller
+between steps, the loop, prompts, the protocol's bookkeeping).
 harness_over_physics = (wall - physics - model latency) / physics.
 
 python benchmarks/episode.py [--json] [--task pick_rightmost_can] [--rounds 3]
@@ -33,9 +35,16 @@ PHASES: dict[str, tuple[tuple[str, str], ...]] = {
     "trace": (("recording.py", "sample"), ("recording.py", "recording")),
     "rendering": (("world.py", "render"),),
     "perception": (("detect.py", "detect"), ("tracking.py", "track")),
+    "planning": (("panda.py", "plan"),),
     "video": (("video.py", "capture"), ("video.py", "close")),
     "record": (("record.py", "save"),),
     "build": (("environment.py", "__init__"),),
+    "sandbox": (
+        ("sandbox.py", "__init__"),
+        ("sandbox.py", "configure"),
+        ("sandbox.py", "kill"),
+        ("protocol.py", "read"),
+    ),
 }
 
 
@@ -71,7 +80,7 @@ def one(task: str, video: bool) -> dict[str, float]:
         raise RuntimeError(f"the reference episode of {task} failed: {record.end_reason}")
     phases = _phase_times(pstats.Stats(prof))
     phases["model"] = record.timings["llm_s"]
-    phases["sandbox"] = max(0.0, wall - sum(phases.values()))
+    phases["other"] = max(0.0, wall - sum(phases.values()))
     phases["wall"] = wall
     phases["sim_s"] = record.timings["sim_s"]
     phases["harness_over_physics"] = (wall - phases["physics"] - phases["model"]) / phases[

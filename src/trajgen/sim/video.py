@@ -11,6 +11,7 @@ stepping waits for the renderer rather than grow beyond that.
 
 from __future__ import annotations
 
+import copy
 import queue
 import threading
 from collections.abc import Callable
@@ -40,7 +41,9 @@ class VideoWriter:
     written to path (mp4, H.264) as they come. Call close() to finish the file.
 
     side: a second camera drawn as a panel to the right, side_width x height px
-    (decorated by side_decorate); the frame is then width + side_width wide."""
+    (decorated by side_decorate); the frame is then width + side_width wide.
+    samples: multisampling of the video's renderer (0: none; the scene's cameras use 4,
+    which on a software renderer doubles the cost of a frame with the robot in it)."""
 
     def __init__(
         self,
@@ -55,6 +58,7 @@ class VideoWriter:
         side: CameraSpec | None = None,
         side_width: int = 0,
         side_decorate: Decorate | None = None,
+        samples: int = 0,
     ) -> None:
         if not fps > 0:
             raise ValueError(f"video fps must be > 0, got {fps}")
@@ -75,6 +79,9 @@ class VideoWriter:
         self._side = side
         self._side_width = side_width if side is not None else 0
         self._side_decorate = side_decorate
+        if not 0 <= samples <= 16:
+            raise ValueError(f"video samples must be in 0..16, got {samples}")
+        self._samples = samples
         if side is not None and not 0 < side_width <= m.vis.global_.offwidth:
             raise ValueError(f"side panel width must be in 1..{m.vis.global_.offwidth} px")
         self._queue: queue.Queue[tuple[float, NDArray[np.float64]] | None] = queue.Queue(
@@ -116,7 +123,8 @@ class VideoWriter:
         try:
             import imageio.v2 as imageio
 
-            m = self._model
+            m = copy.copy(self._model)  # its own render settings
+            m.vis.quality.offsamples = self._samples
             d = mujoco.MjData(m)
             width, height = self._size
             renderer = mujoco.Renderer(m, height=height, width=width)
