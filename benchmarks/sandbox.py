@@ -2,7 +2,9 @@
 
 Measures, with real confined workers (seccomp + Landlock where available):
 - start: Sandbox() to the worker being ready (fresh interpreter, numpy and the
-  allowed modules imported, confinement applied), over fresh sandboxes;
+  allowed modules imported, confinement applied), over fresh sandboxes started cold;
+- start_prestarted: the same when the thread's pre-started worker had 1 s to start
+  (as when an episode ran before: only the settings and the confinement remain);
 - restart: a block that times out, until the replacement worker is ready;
 - typical block: define a helper, build 100 poses, one execute_trajectory
   call that validates them in the parent (the issue's target, < 20 ms);
@@ -20,7 +22,7 @@ import statistics
 import time
 from collections.abc import Callable
 
-from trajgen.sandbox import Sandbox, SandboxLimits, check_code
+from trajgen.sandbox import Sandbox, SandboxLimits, check_code, discard_spare
 from trajgen.trajectory import validate_trajectory
 
 TYPICAL = """
@@ -69,11 +71,21 @@ def _time(fn: Callable[[], object], repeat: int) -> list[float]:
 
 def measure(repeats: int) -> dict[str, object]:
     starts = []
+    discard_spare()
     for _ in range(max(5, repeats // 20)):
+        t0 = time.perf_counter()
+        sb = Sandbox(API, prestart=False)
+        sb.start(wait=True)
+        starts.append(time.perf_counter() - t0)
+        sb.close()
+    warm = []
+    Sandbox(API).close()  # leaves this thread a pre-started worker
+    for _ in range(max(5, repeats // 20)):
+        time.sleep(1.0)  # an episode running
         t0 = time.perf_counter()
         sb = Sandbox(API)
         sb.start(wait=True)
-        starts.append(time.perf_counter() - t0)
+        warm.append(time.perf_counter() - t0)
         sb.close()
 
     restarts = []
@@ -104,6 +116,7 @@ def measure(repeats: int) -> dict[str, object]:
         "confinement": {"seccomp": conf.seccomp, "landlock_abi": conf.landlock_abi},
         "repeats": repeats,
         "start": _stats_ms(starts),
+        "start_prestarted": _stats_ms(warm),
         "restart_after_timeout": _stats_ms(restarts),
         "typical_block_100_poses": _stats_ms(typical),
         "block_500_poses_numpy": _stats_ms(long),
@@ -125,6 +138,7 @@ def main() -> None:
     print(f"confinement: {results['confinement']}")
     for key in (
         "start",
+        "start_prestarted",
         "restart_after_timeout",
         "typical_block_100_poses",
         "block_500_poses_numpy",
