@@ -20,8 +20,9 @@ import statistics
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from trajgen.agent import EpisodeConfig, run_episode
+from trajgen.agent import EpisodeConfig
 from trajgen.llm import ScriptedLLM
+from trajgen.wiring import run_episode
 
 BLOCKS = {
     "print": "def f(v):\n    return 2 * v\nprint(f(21))",

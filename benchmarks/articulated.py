@@ -17,8 +17,8 @@ import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from trajgen.agent import run_episode
 from trajgen.agent.config import EpisodeConfig
+from trajgen.wiring import run_episode
 
 MODULES = (
     "open_bottle_cap",

@@ -22,10 +22,11 @@ import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from trajgen.agent import EpisodeConfig, SimEnvironment, run_episode
+from trajgen.agent import EpisodeConfig
 from trajgen.baselines import TASK_EXAMPLES, CapPrimitives
 from trajgen.llm import ScriptedLLM
 from trajgen.tasks import TASKS, episode_rng, get_task
+from trajgen.wiring import run_episode, sim_environment
 
 JUDGE = "```python\ntask_completed()\n```"
 
@@ -60,7 +61,7 @@ def example_success(seeds: int) -> dict[str, object]:
 
 def primitive_cost() -> dict[str, float]:
     task = get_task("place_apple_in_bowl")
-    env = SimEnvironment(
+    env = sim_environment(
         task,
         task.build_scene(episode_rng(task.id, 0, 0)),
         EpisodeConfig(video=False, perception="ground-truth"),

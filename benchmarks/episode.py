@@ -26,7 +26,8 @@ from measure import machine  # first: pins thread pools before numpy loads
 
 # isort: split
 
-from trajgen.agent import EpisodeConfig, SilentObserver, run_episode
+from trajgen.agent import EpisodeConfig, SilentObserver
+from trajgen.wiring import run_episode
 
 PHASES: dict[str, tuple[tuple[str, str], ...]] = {
     "physics": (("~", "<built-in method mujoco._functions.mj_step>"),),

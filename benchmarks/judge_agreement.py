@@ -23,8 +23,9 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
-from trajgen.agent import EpisodeConfig, SilentObserver, run_episode
+from trajgen.agent import EpisodeConfig, SilentObserver
 from trajgen.tasks import TASKS
+from trajgen.wiring import run_episode
 
 POLICIES = ("reference", "near-miss")
 CONFIG = EpisodeConfig(video=False, max_attempts=1)

@@ -78,13 +78,13 @@ def _with_cap(cap_s: float, fn: Callable[[], Any]) -> tuple[Any, bool]:
 
 def run_block(name: str, code: str, cap_s: float, video: bool) -> dict[str, Any]:
     from trajgen.agent import EpisodeConfig
-    from trajgen.agent.environment import SimEnvironment
     from trajgen.sandbox import Sandbox
     from trajgen.tasks import episode_rng, get_task
+    from trajgen.wiring import sim_environment
 
     task = get_task(TASK)
     config = EpisodeConfig(video=video)
-    env = SimEnvironment(task, task.build_scene(episode_rng(TASK, 0)), config)
+    env = sim_environment(task, task.build_scene(episode_rng(TASK, 0)), config)
     env.begin_attempt(0)
     sb = Sandbox(env.api())
     try:
@@ -115,8 +115,9 @@ def run_block(name: str, code: str, cap_s: float, video: bool) -> dict[str, Any]
 
 
 def run_episode_wall(cap_s: float) -> dict[str, Any]:
-    from trajgen.agent import EpisodeConfig, run_episode
+    from trajgen.agent import EpisodeConfig
     from trajgen.llm import ScriptedLLM
+    from trajgen.wiring import run_episode
 
     block = (
         "```python\nimport math\nposes = [[0.1 * math.sin(i / 40), 0.35, 0.4, 0.0] "

@@ -25,11 +25,12 @@ from dataclasses import asdict, dataclass
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
-from trajgen.agent import EpisodeConfig, SilentObserver, run_episode
+from trajgen.agent import EpisodeConfig, SilentObserver
 from trajgen.llm import ScriptedLLM
 from trajgen.robots import SimPanda
 from trajgen.sim import World
 from trajgen.tasks import TASKS, episode_rng, get_task
+from trajgen.wiring import run_episode
 
 NULL_REPLY = "```python\ntask_completed()\n```"
 

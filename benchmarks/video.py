@@ -24,10 +24,11 @@ from measure import compare, machine  # first: pins thread pools before numpy lo
 import mujoco
 import numpy as np
 
-from trajgen.agent import EpisodeConfig, SilentObserver, run_episode
+from trajgen.agent import EpisodeConfig, SilentObserver
 from trajgen.sim import World
 from trajgen.tasks import episode_rng, get_task
 from trajgen.viz import BoxMark, OverlayTimeline
+from trajgen.wiring import run_episode
 
 SIZE = (480, 360)
 

@@ -16,8 +16,8 @@ from measure import compare, machine  # first: pins thread pools before numpy lo
 
 import numpy as np
 
-from trajgen.agent.environment import DETECTION_SIZE
 from trajgen.agent.vision import draw_boxes, resized
+from trajgen.environments.sim import DETECTION_SIZE
 from trajgen.llm import ImageLimit, encode_png, fit_image
 from trajgen.sim import World
 from trajgen.tasks import episode_rng, get_task

@@ -25,13 +25,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from trajgen.agent import EpisodeConfig, EpisodeRecord, episode_id, run_episode
-from trajgen.agent import session as _session
+from trajgen.agent import EpisodeConfig, EpisodeRecord
 from trajgen.agent.nomodel import NoModelError, no_model_help
 from trajgen.llm import LLM, choose_default_llm, make_llm, parse_spec
 from trajgen.perception.detectors import make_segmenter
 from trajgen.tasks import TASKS, Task, get_task, load_external_tasks
 from trajgen.tasks.catalogue import CheckInfo, KindSummary, check_infos, kind_summaries
+from trajgen.tasks.freeform import freeform_task, scene_task
+from trajgen.wiring import episode_id, run_episode
+from trajgen.wiring import session as _session
 
 __all__ = ["Episode", "Session", "all_tasks", "checks", "kinds", "run"]
 
@@ -80,7 +82,12 @@ class Episode:
     def summary(self) -> str:
         """One line: instruction, verdicts, how it ended."""
         words = {True: "success", False: "failure", None: "none"}
-        who = "scripted reference" if self.record.scripted_reference else self.record.llm
+        stand_in = {
+            "reference": "scripted reference",
+            "control": "control",
+            "scripted": "scripted replies",
+        }
+        who = stand_in.get(self.record.backend, self.record.llm)
         return (
             f"{self.instruction!r} by {who}: ground truth {words[self.success]}, verdict "
             f"{words[self.verdict]}, ended {self.record.end_reason}, "
@@ -121,8 +128,6 @@ def _model(llm: str | LLM | None, base_url: str | None) -> LLM | None:
 def _task(
     task: str | Task | None, instruction: str | None, scene: str | None, scene_from: str | None
 ) -> Task:
-    from trajgen.tasks.freeform import freeform_task
-
     if instruction is None:
         if task is None:
             raise ValueError("give task=... or instruction=... with scene= or scene_from=")
@@ -150,13 +155,16 @@ def run(
     out_dir: Path | None = DEFAULT_OUT,
     detector: str = "sim",
     weights: Path | None = None,
+    robot: str = "panda",
+    robot_host: str | None = None,
 ) -> Episode:
     """Run one episode: a task (its id or a Task), or instruction on scene (a scene
     text, see `trajgen kinds`) or on scene_from (a task id whose scene to use).
 
     trial, seed: pick the scene. variant: prompt variant. attempts: incl. re-plans.
     out_dir: where the record (<id>.json) and video go (None keeps nothing on disk).
-    detector, weights: the segmenter (trajgen.perception.detectors). Raises
+    detector, weights: the segmenter (trajgen.perception.detectors). robot, robot_host:
+    the catalogue robot (`trajgen robots`) and a real one's controller. Raises
     NoModelError when no model is given and the scripted reference cannot answer.
     """
     the_task = _task(task, instruction, scene, scene_from)
@@ -164,12 +172,15 @@ def run(
     if model is None and the_task.reference is None:
         raise NoModelError(no_model_help(the_task.instruction))
     config = EpisodeConfig(
-        prompt_variant=variant, max_attempts=attempts, video=video and out_dir is not None
+        prompt_variant=variant,
+        max_attempts=attempts,
+        video=video and out_dir is not None,
+        robot=robot,
     )
     segmenter = None if detector == "sim" else make_segmenter(detector, weights)
     record = run_episode(
         the_task, model, trial=trial, seed=seed, config=config, out_dir=out_dir,
-        segmenter=segmenter,
+        segmenter=segmenter, robot_host=robot_host,
     )  # fmt: skip
     if out_dir is None:
         return Episode(record)
@@ -219,16 +230,17 @@ class Session:
         fresh_context: bool = False,
         detector: str = "sim",
         weights: Path | None = None,
+        robot: str = "panda",
     ) -> None:
-        from trajgen.tasks.freeform import scene_task
-
         if (task is None) == (scene is None):
             raise ValueError("give exactly one of task= (its scene) or scene= (a scene text)")
         if isinstance(task, Task):
             the_task = task
         else:
             the_task = scene_task(str(scene)) if task is None else get_task(task)
-        config = EpisodeConfig(prompt_variant=variant, max_attempts=attempts, video=video)
+        config = EpisodeConfig(
+            prompt_variant=variant, max_attempts=attempts, video=video, robot=robot
+        )
         self._out = out_dir
         self._inner = _session.Session(
             the_task, _model(llm, base_url), trial=trial, seed=seed, config=config,

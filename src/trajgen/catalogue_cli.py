@@ -1,4 +1,4 @@
-"""What `trajgen kinds` and `trajgen checks` print."""
+"""What `trajgen kinds`, `trajgen checks` and `trajgen robots` print."""
 
 from __future__ import annotations
 
@@ -9,9 +9,11 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from trajgen.robots.catalog import ROBOTS
 from trajgen.tasks.catalogue import PALETTE, check_infos, kind_summaries
+from trajgen.wiring import BUILDERS
 
-__all__ = ["checks_command", "kinds_command"]
+__all__ = ["checks_command", "kinds_command", "robots_command"]
 
 
 def kinds_command(*, json_out: bool) -> None:
@@ -55,3 +57,26 @@ def checks_command(*, json_out: bool) -> None:
     )
     for c in rows:
         console.print(f"\n[bold]{c.signature}[/bold]\n  {c.criterion}")
+
+
+def robots_command(*, json_out: bool) -> None:
+    """Every catalogue robot: arm, gripper, opening, reach, where it runs, what it needs,
+    and whether this installation can build it."""
+    entries = sorted(ROBOTS.values(), key=lambda e: e.name)
+    if json_out:
+        for e in entries:
+            row = dataclasses.asdict(e) | {"buildable": e.name in BUILDERS}
+            typer.echo(json.dumps(row))
+        return
+    table = Table(title=f"{len(entries)} robots (--robot NAME; m)")
+    for column in ("name", "arm", "gripper", "opening", "reach", "runs", "needs"):
+        table.add_column(column, no_wrap=column in ("name", "opening", "reach"))
+    for e in entries:
+        needs = e.needs or "-"
+        if e.name not in BUILDERS:
+            needs += " (not buildable in this installation)"
+        table.add_row(
+            e.name, e.arm, e.gripper, f"{e.max_opening:.3f}",
+            f"{e.reach[0]:.2f}-{e.reach[1]:.2f}", e.runs, needs,
+        )  # fmt: skip
+    Console(highlight=False).print(table)

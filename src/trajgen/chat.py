@@ -23,14 +23,15 @@ from rich.table import Table
 
 from trajgen.agent import ConsoleObserver, EpisodeConfig
 from trajgen.agent.nomodel import NoModelError
-from trajgen.agent.session import Session, estimate_tokens, load_session
 from trajgen.agent.vision import check_image_support
-from trajgen.commands import backend_line, choose_segmenter, resolve_llm
+from trajgen.commands import backend_line, choose_robot, choose_segmenter, resolve_llm
 from trajgen.llm import LLMError
 from trajgen.prompts import PromptError
 from trajgen.tasks import Task, get_task
 from trajgen.tasks.scenes import SceneError
 from trajgen.viz.viewer import display_problem
+from trajgen.wiring import RobotSetupError
+from trajgen.wiring.session import Session, estimate_tokens, load_session
 
 __all__ = ["SLASH_COMMANDS", "chat_command", "report_session"]
 
@@ -121,7 +122,7 @@ def _result_line(session: Session) -> str:
     truth = {True: "success", False: "failure", None: "none (no success check)"}[
         rec.success_ground_truth
     ]
-    who = "the scripted reference's verdict" if rec.scripted_reference else "the model's verdict"
+    who = "the scripted reference's verdict" if rec.backend != "model" else "the model's verdict"
     return (
         f"{who}: {judged}; ground truth: {truth}; ended: {rec.end_reason.replace('_', ' ')}; "
         f"{len(rec.attempts)} attempt(s), {rec.turns} turns, {rec.tokens.total} tokens"
@@ -200,15 +201,20 @@ def chat_command(
     vision: str = "none",
     judge: str = "tracks",
     viewer_speed: float | None = None,
+    robot: str = "panda",
+    robot_host: str | None = None,
 ) -> int:
     """Run the interactive session; returns the exit code. vision, judge: as for
-    `trajgen run` (trajgen.agent.config.VISION_MODES, JUDGE_MODES)."""
+    `trajgen run` (trajgen.agent.config.VISION_MODES, JUDGE_MODES). robot, robot_host:
+    the catalogue robot (`trajgen robots`) and a real one's controller."""
     console = Console(highlight=False)
+    choose_robot(robot, robot_host)
     try:
         scene_task = _scene_task(task, scene)
         config = EpisodeConfig(
-            prompt_variant=variant, max_attempts=attempts, video=video, vision=vision, judge=judge
-        )
+            prompt_variant=variant, max_attempts=attempts, video=video, vision=vision,
+            judge=judge, robot=robot,
+        )  # fmt: skip
         model = resolve_llm(llm, base_url=base_url, console=console)
         if model is not None:
             check_image_support(model, model, config)
@@ -232,10 +238,12 @@ def chat_command(
         session = Session(
             scene_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
             observer=ConsoleObserver(console), fresh_context=fresh_context,
-            segmenter=segmenter, viewer_speed=viewer_speed,
+            segmenter=segmenter, viewer_speed=viewer_speed, robot_host=robot_host,
         )  # fmt: skip
     except SceneError as exc:
         raise typer.BadParameter(str(exc), param_hint="--scene") from None
+    except RobotSetupError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--robot") from None
     save_history = _readline(history)
     names = ", ".join(o.name for o in session.scene.objects)
     console.print(f"scene: {names}. Type a command for the robot, or /help.")

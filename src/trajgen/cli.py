@@ -71,6 +71,11 @@ _TasksFrom = Annotated[
         "--tasks-from", help="A Python file defining TASK or TASKS (repeatable).", metavar="PATH"
     ),
 ]
+_Robot = Annotated[str, typer.Option("--robot", help="The robot, by name (see `trajgen robots`).")]
+_RobotHost = Annotated[
+    str | None,
+    typer.Option("--robot-host", help="Address of a real robot's controller (with --robot)."),
+]
 _Detector = Annotated[
     str,
     typer.Option(help="What detect_object segments with: sim, langsam, owlv2 or gdino-sam."),
@@ -276,6 +281,8 @@ def run(
     detector: _Detector = "sim",
     weights: _Weights = None,
     tasks_from: _TasksFrom = None,
+    robot: _Robot = "panda",
+    robot_host: _RobotHost = None,
 ) -> None:
     """Run one episode: the model (or the scripted reference) acts; both verdicts at the end.
 
@@ -294,7 +301,8 @@ def run(
         scene=scene, scene_from=scene_from, detector=detector, weights=weights,
         images={"vision": vision, "vision_front": vision_front, "vision_size": vision_size,
                 "vision_detail": vision_detail, "judge": judge, "judge_frames": judge_frames},
-        overlays=overlays, viewer_speed=viewer_speed if viewer else None,
+        overlays=overlays, viewer_speed=viewer_speed if viewer else None, robot=robot,
+        robot_host=robot_host,
     )  # fmt: skip
     raise typer.Exit(code)
 
@@ -362,6 +370,8 @@ def chat(
     viewer_speed: Annotated[
         float, typer.Option(help="With --viewer: simulated time per wall time (1 = real time).")
     ] = 1.0,
+    robot: _Robot = "panda",
+    robot_host: _RobotHost = None,
 ) -> None:
     """Type commands for the robot, one after another, in one scene that is never reset."""
     from trajgen.chat import chat_command
@@ -371,9 +381,19 @@ def chat(
         task=task, scene=scene, llm=llm, base_url=base_url, record_dir=record, trial=trial,
         seed=seed, variant=variant, attempts=attempts, fresh_context=fresh_context,
         video=video, detector=detector, weights=weights, vision=vision, judge=judge,
-        viewer_speed=viewer_speed if viewer else None,
+        viewer_speed=viewer_speed if viewer else None, robot=robot, robot_host=robot_host,
     )  # fmt: skip
     raise typer.Exit(code)
+
+
+@app.command()
+def robots(
+    json_out: Annotated[bool, typer.Option("--json", help="One JSON line per robot.")] = False,
+) -> None:
+    """List the robots --robot takes: arm, gripper, opening, reach, where it runs, needs."""
+    from trajgen.catalogue_cli import robots_command
+
+    robots_command(json_out=json_out)
 
 
 @app.command()
@@ -385,7 +405,7 @@ def prompt(
     ] = False,
 ) -> None:
     """Print exactly what the model receives first: the system and first user message."""
-    from trajgen.agent.preview import first_messages
+    from trajgen.wiring import first_messages
 
     try:
         shown = first_messages(variant, task, explain=explain)
@@ -494,6 +514,8 @@ def bench(
     detector: _Detector = "sim",
     weights: _Weights = None,
     tasks_from: _TasksFrom = None,
+    robot: _Robot = "panda",
+    robot_host: _RobotHost = None,
 ) -> None:
     """Run an experiment (tasks x trials x variants) into a results database; resumable.
 
@@ -512,7 +534,7 @@ def bench(
         vision=vision, judge=judge, retry_errors=retry_errors, cache=cache,
         cache_mode=cache_mode, base_url=base_url, list_presets=list_presets, json_out=json_out,
         calls=call_settings(timeout, max_concurrent, rpm, tpm),
-        detector=detector, weights=weights,
+        detector=detector, weights=weights, robot=robot, robot_host=robot_host,
     )  # fmt: skip
     raise typer.Exit(code)
 

@@ -4,7 +4,6 @@ of `trajgen run` and `trajgen bench`."""
 from __future__ import annotations
 
 import json
-import logging
 import traceback
 from collections.abc import Mapping
 from pathlib import Path
@@ -12,29 +11,32 @@ from typing import Any
 
 import typer
 from rich.console import Console
-from rich.logging import RichHandler
 
-from trajgen.agent import ConsoleObserver, EpisodeConfig, EpisodeRecord, episode_id, run_episode
+from trajgen.agent import ConsoleObserver, EpisodeConfig, EpisodeRecord
 from trajgen.agent.config import JUDGE_MODES, PERCEPTION_MODES, VISION_MODES
 from trajgen.agent.nomodel import no_model_help
 from trajgen.agent.vision import check_image_support
-from trajgen.llm import (
-    LLM,
-    CallSettings,
-    LLMError,
-    ResponseCache,
-    choose_default_llm,
-    make_llm,
-    parse_spec,
-)
+from trajgen.exitcodes import EXIT_HARNESS_ERROR, EXIT_MODEL_FAILED, EXIT_RAN, EXIT_USAGE
+from trajgen.llm import CallSettings, LLMError
 from trajgen.perception import Segmenter
 from trajgen.perception.detectors import DetectorSetupError, make_segmenter
 from trajgen.prompts import PromptError
 from trajgen.tasks import Task, get_task
 from trajgen.tasks.controls import near_miss
+from trajgen.tasks.freeform import freeform_task
 from trajgen.tasks.scenes import SceneError
 from trajgen.viz.overlays import parse_overlays
 from trajgen.viz.viewer import display_problem
+from trajgen.wiring import (
+    RobotSetupError,
+    backend_line,
+    check_robot,
+    control_of,
+    episode_id,
+    resolve_llm,
+    run_episode,
+    show_retries,
+)
 
 __all__ = [
     "EXIT_HARNESS_ERROR",
@@ -43,6 +45,7 @@ __all__ = [
     "EXIT_USAGE",
     "backend_line",
     "call_settings",
+    "choose_robot",
     "choose_segmenter",
     "control_of",
     "resolve_llm",
@@ -51,16 +54,6 @@ __all__ = [
     "show_retries",
     "summary_line",
 ]
-
-EXIT_RAN = 0
-"""The episode (every episode of a sweep) ran to an end, whatever the result."""
-EXIT_USAGE = 2
-"""Bad usage: an unknown option value, task, backend or preset; a missing API key."""
-EXIT_MODEL_FAILED = 3
-"""The model could not be reached or refused (after retries): the episode ended as
-llm_error, its record written (in a sweep: at least one llm_error row)."""
-EXIT_HARNESS_ERROR = 4
-"""trajgen itself failed while running the episode (in a sweep: a crashed row)."""
 
 
 def call_settings(
@@ -79,32 +72,11 @@ def call_settings(
         raise typer.BadParameter(str(exc)) from None
 
 
-def show_retries(console: Console) -> None:
-    """Print the backends' retry warnings ("HTTP 500 ...; retry 1 of 4 in 1.0 s") on console."""
-    logger = logging.getLogger("trajgen.llm")
-    for old in [h for h in logger.handlers if isinstance(h, RichHandler)]:
-        logger.removeHandler(old)  # an earlier command's console (tests run several)
-    handler = RichHandler(console=console, show_time=False, show_path=False)
-    handler.setLevel(logging.WARNING)
-    logger.addHandler(handler)
-    logger.propagate = False
-
-
-def control_of(spec: str | None) -> str | None:
-    """The control a backend spec names ("null", "near-miss"), else None."""
-    if spec is None:
-        return None
-    parsed = parse_spec(spec)
-    return parsed.model if parsed.provider == "control" else None
-
-
 def resolve_task(
     task: str | None, instruction: str | None, scene: str | None, scene_from: str | None
 ) -> Task:
     """The task the options name: a registered one (--task), or a free-form instruction on
     a scene text (--scene) or a task's scene (--scene-from). BadParameter when unclear."""
-    from trajgen.tasks.freeform import freeform_task
-
     if instruction is None:
         if scene is not None or scene_from is not None:
             raise typer.BadParameter("--scene and --scene-from go with --instruction")
@@ -126,6 +98,16 @@ def resolve_task(
     return freeform_task(instruction, where)
 
 
+def choose_robot(robot: str, host: str | None) -> str:
+    """--robot, checked before anything runs: BadParameter naming the valid robots, what
+    to install, or that a real robot needs --robot-host."""
+    try:
+        check_robot(robot, host)
+    except RobotSetupError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--robot") from None
+    return robot
+
+
 def choose_segmenter(detector: str, weights: Path | None) -> Segmenter | None:
     """The segmenter of --detector (None = the default simulated one); BadParameter naming
     what to install or where weights go."""
@@ -137,43 +119,6 @@ def choose_segmenter(detector: str, weights: Path | None) -> Segmenter | None:
         raise typer.BadParameter(str(exc), param_hint="--detector") from None
 
 
-def backend_line(model: LLM | None) -> str:
-    """Which backend, model and endpoint an episode talks to, in one line."""
-    if model is None:
-        return "backend: scripted reference policy (not a language model; no endpoint)"
-    url = getattr(model, "base_url", None) or getattr(
-        getattr(model, "inner", None), "base_url", None
-    )
-    where = f", endpoint: {url}" if url else ""
-    return f"backend: {model.provider}, model: {model.model}{where}"
-
-
-def resolve_llm(
-    spec: str | None,
-    *,
-    base_url: str | None = None,
-    cache_dir: Path | None = None,
-    cache_mode: str = "record",
-    console: Console | None = None,
-    calls: CallSettings | None = None,
-) -> LLM | None:
-    """The backend for spec (None = chosen from the environment, saying why).
-
-    calls: timeout and rate limits (see trajgen.llm.CallSettings). Returns None for the
-    task's scripted reference policy and for a control (which the episode builds per
-    task: see control_of).
-    """
-    if spec is None:
-        choice = choose_default_llm()
-        if console is not None:
-            console.print(f"[yellow]model:[/yellow] {choice.spec} ({choice.reason})")
-        spec = choice.spec
-    if parse_spec(spec).provider in ("reference", "control"):
-        return None
-    cache = ResponseCache(cache_dir, cache_mode) if cache_dir is not None else None  # type: ignore[arg-type]
-    return make_llm(spec, cache=cache, base_url=base_url, calls=calls)
-
-
 def summary_line(record: EpisodeRecord, path: Path | None) -> dict[str, object]:
     """The one-line JSON summary of an episode."""
     return {
@@ -181,9 +126,11 @@ def summary_line(record: EpisodeRecord, path: Path | None) -> dict[str, object]:
         "task_source": record.task_source,
         "instruction": record.instruction,
         "llm": record.llm,
+        "backend": record.backend,
+        "robot": record.config.robot,
         "scripted_reference": record.scripted_reference,
         "control": record.llm.removeprefix("control:").split("/")[0]
-        if record.llm.startswith("control:")
+        if record.backend == "control"
         else None,
         "success_ground_truth": record.success_ground_truth,
         "success_model": record.success_model,
@@ -223,6 +170,8 @@ def run_command(
     images: Mapping[str, Any] | None = None,
     overlays: str = "all",
     viewer_speed: float | None = None,
+    robot: str = "panda",
+    robot_host: str | None = None,
 ) -> int:
     """Run one episode as `trajgen run` does; returns the exit code (EXIT_*).
     images: EpisodeConfig's image settings (vision, judge, ...) by field name."""
@@ -230,6 +179,7 @@ def run_command(
     show_retries(console)
     try:
         the_task = resolve_task(task, instruction, scene, scene_from)
+        choose_robot(robot, robot_host)
         if perception not in PERCEPTION_MODES:
             raise ValueError(
                 f"unknown perception mode {perception!r}; valid: {', '.join(PERCEPTION_MODES)}"
@@ -241,7 +191,7 @@ def run_command(
         config = EpisodeConfig(
             prompt_variant=variant, max_attempts=attempts, video=video, perception=perception,
             **dict(images or {}),
-            overlays=parse_overlays(overlays),
+            overlays=parse_overlays(overlays), robot=robot,
         )  # fmt: skip
         if viewer_speed is not None:
             problem = display_problem()
@@ -284,9 +234,12 @@ def run_command(
         record = run_episode(
             the_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
             observer=observer, control=control, segmenter=segmenter, viewer_speed=viewer_speed,
+            robot_host=robot_host,
         )  # fmt: skip
     except SceneError as exc:
         raise typer.BadParameter(str(exc), param_hint="--scene") from None
+    except RobotSetupError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--robot") from None
     except Exception as exc:  # a harness bug: say so in one line, keep the traceback
         console.print(
             f"[red]trajgen run: harness error, the episode could not run: "
@@ -316,7 +269,7 @@ def run_command(
     console.rule("result")
     console.print(f"task: {the_task.instruction}  ({the_task.id}, trial {trial}, seed {seed})")
     console.print(f"ground truth: {gt}" + (f" ({truth.reason})" if truth else ""))
-    if record.scripted_reference:
+    if record.backend != "model":
         console.print(
             f"verdict of the task's table-only scripted judge: {judged}; "
             f"episode ended: {record.end_reason}"

@@ -9,17 +9,18 @@ from collections.abc import Iterator
 import pytest
 
 from trajgen.agent import EpisodeConfig
-from trajgen.agent.environment import SimEnvironment
 from trajgen.agent.runner import SandboxRunner
+from trajgen.environments.sim import SimEnvironment
 from trajgen.sandbox import Sandbox, SandboxLimits
 from trajgen.tasks import episode_rng, get_task
+from trajgen.wiring import sim_environment
 
 TASK = "pick_rightmost_can"
 
 
 def environment(**kwargs: float) -> SimEnvironment:
     task = get_task(TASK)
-    env = SimEnvironment(
+    env = sim_environment(
         task, task.build_scene(episode_rng(TASK, 0)), EpisodeConfig(video=False), **kwargs
     )
     env.begin_attempt(0)

@@ -11,8 +11,9 @@ from contextlib import AbstractContextManager, contextmanager
 
 import pytest
 
-from trajgen.agent import EpisodeConfig, EpisodeRecord, SilentObserver, run_episode
+from trajgen.agent import EpisodeConfig, EpisodeRecord, SilentObserver
 from trajgen.llm import Message, ScriptedLLM
+from trajgen.wiring import run_episode
 
 TASK = "pick_rightmost_can"
 FAST = EpisodeConfig(video=False, max_attempts=1, max_turns=6)

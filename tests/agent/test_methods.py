@@ -2,9 +2,10 @@
 
 import pytest
 
-from trajgen.agent import EpisodeConfig, reference_llm, run_episode
-from trajgen.agent.methods import METHODS, get_method
+from trajgen.agent import EpisodeConfig
 from trajgen.tasks import get_task
+from trajgen.wiring import reference_llm, run_episode
+from trajgen.wiring.methods import METHODS, get_method
 
 
 def test_every_registered_method_is_found_and_an_unknown_one_names_them() -> None:

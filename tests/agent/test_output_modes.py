@@ -12,12 +12,14 @@ from collections.abc import Iterator
 
 import pytest
 
-from trajgen.agent import EpisodeConfig, SimEnvironment, robot_facts, run_episode
+from trajgen.agent import EpisodeConfig
 from trajgen.agent.loop import CODE_NOT_RUN, run_attempts
-from trajgen.agent.methods import get_method
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
+from trajgen.environments import SimEnvironment
 from trajgen.llm import ScriptedLLM
 from trajgen.tasks import episode_rng, get_task
+from trajgen.wiring import robot_facts, run_episode, sim_environment
+from trajgen.wiring.methods import get_method
 
 TASK = "pick_rightmost_can"
 COMPLETED = "Done.\n```python\ntask_completed()\n```"
@@ -39,7 +41,7 @@ def line(start: list[float], end: list[float], n: int, extra: list[float] | None
 def numbers_env() -> Iterator[SimEnvironment]:
     task = get_task(TASK)
     config = EpisodeConfig(prompt_variant="output_numbers", video=False, max_attempts=1)
-    env = SimEnvironment(task, task.build_scene(episode_rng(TASK, 0, 0)), config)
+    env = sim_environment(task, task.build_scene(episode_rng(TASK, 0, 0)), config)
     yield env
     env.close()
 
@@ -135,7 +137,7 @@ def test_binary_gripper_mode_closes_on_zero_and_has_no_gripper_functions() -> No
 def test_binary_gripper_values_switch_the_gripper_at_the_right_pose() -> None:
     task = get_task(TASK)
     config = EpisodeConfig(prompt_variant="gripper_binary", video=False)
-    env = SimEnvironment(task, task.build_scene(episode_rng(TASK, 0, 0)), config)
+    env = sim_environment(task, task.build_scene(episode_rng(TASK, 0, 0)), config)
     try:
         env.begin_attempt(0)
         down = ast.literal_eval(line(START, BOTTOM, 10, [1.0]))

@@ -8,21 +8,23 @@ import dataclasses
 import pytest
 from typer.testing import CliRunner
 
-from trajgen.agent import EpisodeConfig, SilentObserver, run_episode
+from trajgen.agent import EpisodeConfig, SilentObserver
 from trajgen.agent.config import PERCEPTION_MODES
-from trajgen.agent.environment import SimEnvironment
 from trajgen.baselines.primitives import CapPrimitives
 from trajgen.bench import Variant
 from trajgen.cli import app
+from trajgen.environments.sim import SimEnvironment
 from trajgen.llm import ScriptedLLM
+from trajgen.robots.catalog import ROBOTS
 from trajgen.tasks import episode_rng, get_task
 from trajgen.tasks.reference import parse_detections
+from trajgen.wiring import run_episode, sim_environment
 
 
 def _env(task_id: str, perception: str) -> SimEnvironment:
     task = get_task(task_id)
     scene = task.build_scene(episode_rng(task.id, 0, 0))
-    return SimEnvironment(task, scene, EpisodeConfig(video=False, perception=perception))
+    return sim_environment(task, scene, EpisodeConfig(video=False, perception=perception))
 
 
 def _printout(task_id: str, perception: str, query: str) -> str:
@@ -82,11 +84,18 @@ ALTERNATIVES: dict[str, object] = {
     "attempts": 1,
     "vision": "every-detect",
     "judge": "frames",
+    "robot": "second_arm",
 }
-"""For each field of a bench Variant, another value than the default."""
+"""For each field of a bench Variant, another value than the default ("second_arm": a
+catalogue entry the test adds, a copy of the Panda's under another name)."""
 
 
-def test_every_variant_field_but_the_label_changes_the_episode_config_or_model() -> None:
+def test_every_variant_field_but_the_label_changes_the_episode_config_or_model(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setitem(
+        ROBOTS, "second_arm", dataclasses.replace(ROBOTS["panda"], name="second_arm")
+    )
     fields = {f.name for f in dataclasses.fields(Variant)} - {"label"}
     assert fields == set(ALTERNATIVES), "a new Variant field needs an entry here"
     base = Variant()

@@ -8,9 +8,10 @@ from pathlib import Path
 import pytest
 
 from fakes import FakeLLMServer, RecordedRequest
-from trajgen.agent import EpisodeConfig, run_episode
+from trajgen.agent import EpisodeConfig
 from trajgen.llm import Message, ResponseCache, make_llm
 from trajgen.tasks import get_task
+from trajgen.wiring import run_episode
 
 TASK = get_task("place_apple_in_bowl")
 CONFIG = EpisodeConfig(video=False, max_attempts=1)

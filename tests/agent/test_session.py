@@ -6,10 +6,10 @@ import pytest
 
 from trajgen.agent import EpisodeConfig
 from trajgen.agent.nomodel import NoModelError
-from trajgen.agent.session import Session, estimate_tokens
 from trajgen.llm import make_llm
 from trajgen.tasks import get_task
 from trajgen.tasks.freeform import scene_task
+from trajgen.wiring.session import Session, estimate_tokens
 
 DETECT = "I look first.\n```python\ndetect_object('apple')\n```"
 LIFT = (

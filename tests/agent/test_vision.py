@@ -19,8 +19,7 @@ from typer.testing import CliRunner
 from fakes import FakeLLMServer
 from fakes.llm_server import ReceivedImage, RecordedRequest
 from fakes.reference_model import reference_replies
-from trajgen.agent import EpisodeConfig, EpisodeRecord, run_episode
-from trajgen.agent.session import Session
+from trajgen.agent import EpisodeConfig, EpisodeRecord
 from trajgen.cli import app
 from trajgen.llm import (
     LLM,
@@ -35,6 +34,8 @@ from trajgen.llm import (
 )
 from trajgen.llm.images import encode_png
 from trajgen.tasks import get_task
+from trajgen.wiring import run_episode
+from trajgen.wiring.session import Session
 
 TASK = get_task("pick_rightmost_can")
 SMALL = {"vision_size": 64, "judge_size": 48, "judge_frames": 2, "video": False}

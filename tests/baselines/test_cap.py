@@ -13,8 +13,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from trajgen.agent import EpisodeConfig, SimEnvironment, robot_facts, run_episode
-from trajgen.agent.methods import METHODS, get_method
+from trajgen.agent import EpisodeConfig
 from trajgen.agent.record import EpisodeRecord
 from trajgen.baselines import (
     BASE_EXAMPLES,
@@ -28,10 +27,13 @@ from trajgen.baselines import (
     scene_names,
     task_examples,
 )
+from trajgen.environments import SimEnvironment
 from trajgen.llm import ScriptedLLM
 from trajgen.prompts import MAIN, OUTPUT_NUMBERS, get_variant
 from trajgen.sandbox import check_code
 from trajgen.tasks import TASKS, episode_rng, get_task
+from trajgen.wiring import robot_facts, run_episode, sim_environment
+from trajgen.wiring.methods import METHODS, get_method
 
 FAST = EpisodeConfig(
     video=False, max_attempts=1, max_turns=4, method="cap", perception="ground-truth"
@@ -130,7 +132,7 @@ def test_every_example_is_code_the_sandbox_accepts_and_uses_only_the_api() -> No
 def apple_env() -> Iterator[SimEnvironment]:
     """One place_apple_in_bowl world for the tests that move nothing."""
     task = get_task("place_apple_in_bowl")
-    env = SimEnvironment(task, task.build_scene(episode_rng(task.id, 0, 0)),
+    env = sim_environment(task, task.build_scene(episode_rng(task.id, 0, 0)),
                          EpisodeConfig(video=False, perception="ground-truth"))  # fmt: skip
     env.begin_attempt(0)
     yield env
@@ -171,7 +173,7 @@ def test_api_stubs_and_handlers_have_the_same_names_and_parameters(
 def test_names_are_unique_and_boxes_match_the_scene() -> None:
     task = get_task("pick_rightmost_can")
     scene = task.build_scene(episode_rng(task.id, 0, 0))
-    env = SimEnvironment(task, scene, EpisodeConfig(video=False, perception="ground-truth"))
+    env = sim_environment(task, scene, EpisodeConfig(video=False, perception="ground-truth"))
     try:
         names = scene_names(env.world)
         assert len({n.name for n in names}) == len(names) == len(scene.objects)

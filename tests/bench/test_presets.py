@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from trajgen.agent.methods import METHODS
 from trajgen.bench import BENCH_PRESETS, build_experiment, get_preset, select_tasks
 from trajgen.bench.presets import ALL_TASKS, resolve_instructions
 from trajgen.prompts import ABLATIONS
 from trajgen.tasks import TASKS, tasks_with_tag
+from trajgen.wiring.methods import METHODS
 
 
 @pytest.mark.parametrize("name", list(BENCH_PRESETS))

@@ -8,9 +8,9 @@ import sys
 from pathlib import Path
 
 from trajgen.agent import EpisodeConfig
-from trajgen.agent.session import Session, load_session
 from trajgen.llm import make_llm
 from trajgen.tasks.freeform import scene_task
+from trajgen.wiring.session import Session, load_session
 
 DETECT = "I look first.\n```python\ndetect_object('bowl')\n```"
 DONE = "```python\ntask_completed()\n```"

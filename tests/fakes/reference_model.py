@@ -7,9 +7,9 @@ harness checks, never a model's results."""
 from __future__ import annotations
 
 from fakes.llm_server import RecordedRequest, text_of
-from trajgen.agent import REFERENCE_JUDGE_REPLY
 from trajgen.llm import Message
 from trajgen.tasks import TASKS
+from trajgen.wiring import REFERENCE_JUDGE_REPLY
 
 __all__ = ["reference_replies"]
 

@@ -103,7 +103,7 @@ def test_missing_anthropic_package_is_a_clear_error(monkeypatch: pytest.MonkeyPa
 
 def test_scripted_replies_in_order_then_exhausted() -> None:
     llm = make_llm("scripted", replies=["one", lambda msgs: f"saw {len(msgs)} messages"])
-    assert not llm.is_llm
+    assert llm.kind == "scripted"
     assert llm.complete([Message("user", "a")], params=P).text == "one"
     out = llm.complete(
         [Message("user", "a"), Message("assistant", "one"), Message("user", "b")], params=P
@@ -118,7 +118,7 @@ def test_reference_policy_is_labelled_not_an_llm() -> None:
         return "```python\ndetect_object('can')\n```"
 
     llm = make_llm("reference:lift_can", policy=policy)
-    assert "not an LLM" in llm.name and "lift_can" in llm.name and not llm.is_llm
+    assert "not an LLM" in llm.name and "lift_can" in llm.name and llm.kind == "reference"
     out = llm.complete([Message("user", "Task: lift the can")], params=P)
     assert out.text.startswith("```python") and out.usage.total_tokens == 0
     assert out.provider == "reference"

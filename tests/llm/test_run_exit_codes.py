@@ -9,9 +9,10 @@ from pathlib import Path
 from typer.testing import CliRunner
 
 from fakes import FakeFault, FakeLLMServer
-from trajgen.agent import EpisodeConfig, load_record, run_episode
+from trajgen.agent import EpisodeConfig, load_record
 from trajgen.cli import app
 from trajgen.llm import RetryPolicy, make_llm
+from trajgen.wiring import run_episode
 
 TASK = "pick_rightmost_can"
 

@@ -6,9 +6,10 @@ import re
 
 from typer.testing import CliRunner
 
-from trajgen.agent import EpisodeConfig, run_episode
+from trajgen.agent import EpisodeConfig
 from trajgen.cli import app
 from trajgen.llm import ScriptedLLM
+from trajgen.wiring import run_episode
 
 TASK = "place_apple_in_bowl"
 

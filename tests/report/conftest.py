@@ -9,10 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from trajgen.agent import EpisodeConfig, EpisodeRecord, run_episode
+from trajgen.agent import EpisodeConfig, EpisodeRecord
 from trajgen.bench import EpisodeRow, ResultStore
 from trajgen.llm import Completion, GenerationParams, Message, Usage
 from trajgen.tasks import get_task
+from trajgen.wiring import run_episode
 
 TASK = "pick_rightmost_can"
 HOSTILE = (
@@ -29,7 +30,7 @@ class EchoModel:
     provider = "fake"
     model = "echo-1"
     name = "fake:echo-1"
-    is_llm = True
+    kind = "model"  # stands in for a chat model: its rows are model rows
 
     def __init__(self, task_id: str) -> None:
         self._policy = get_task(task_id).reference

@@ -11,7 +11,6 @@ import mujoco
 import numpy as np
 import pytest
 
-from trajgen.agent import run_episode
 from trajgen.agent.config import EpisodeConfig
 from trajgen.robots import SimPanda, top_down_quat
 from trajgen.sim import ObjectSpec, SceneSpec, World
@@ -20,6 +19,7 @@ from trajgen.sim.fixture_mechanisms import CHARGER_RELEASE_N
 from trajgen.sim.kinds_fixtures import CAP_UNLOCK_RAD, CHARGER_OFFSET_X
 from trajgen.tasks.registry import TASKS
 from trajgen.tasks.seeding import episode_rng
+from trajgen.wiring import run_episode
 
 MODULES = (
     "open_bottle_cap",

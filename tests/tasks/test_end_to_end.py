@@ -7,11 +7,12 @@ from __future__ import annotations
 
 import pytest
 
-from trajgen.agent import EpisodeConfig, EpisodeRecord, SilentObserver, run_episode
+from trajgen.agent import EpisodeConfig, EpisodeRecord, SilentObserver
 from trajgen.llm import LLM, ScriptedLLM
 from trajgen.tasks import TASKS
 from trajgen.tasks.controls import CONTROL_LABEL
 from trajgen.tasks.controls import NEAR_MISSES as CONTROL_NEAR_MISSES
+from trajgen.wiring import run_episode
 
 TRIALS = (0, pytest.param(1, marks=pytest.mark.slow))
 NULL_REPLY = "```python\ntask_completed()\n```"

@@ -9,12 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from trajgen.agent import EpisodeConfig, run_episode
+from trajgen.agent import EpisodeConfig
 from trajgen.sim import ObjectSpec, SceneSpec, World
 from trajgen.tasks import get_task
 from trajgen.tasks.geometry import axis_tilt
 from trajgen.tasks.motion import fits
 from trajgen.tasks.motion.draw_star_with_pen import star_corners
+from trajgen.wiring import run_episode
 
 MODULES = {
     "wipe_plate": "wipe_plate_with_sponge",

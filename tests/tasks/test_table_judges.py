@@ -7,11 +7,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from trajgen.agent import TABLE_JUDGE_LABEL, EpisodeConfig, SilentObserver, run_episode
+from trajgen.agent import EpisodeConfig, SilentObserver
 from trajgen.perception import Tracks, format_tracks
 from trajgen.perception.tracking import Track
 from trajgen.prompts import render_success_check
 from trajgen.tasks import TASKS
+from trajgen.wiring import TABLE_JUDGE_LABEL, run_episode
 
 CONFIG = EpisodeConfig(video=False, max_attempts=1)
 FAST = ("shake_mustard_bottle", "pick_rightmost_can", "lower_lamp_brightness")

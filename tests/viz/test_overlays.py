@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from trajgen.agent.config import EpisodeConfig
-from trajgen.agent.episode import run_episode
 from trajgen.sim import World
 from trajgen.tasks import episode_rng, get_task
 from trajgen.viz import OVERLAYS, BoxMark, OverlayFrame, OverlayTimeline, draw, parse_overlays
+from trajgen.wiring.episode import run_episode
 
 
 def test_parse_overlays_names_valid_choices() -> None:

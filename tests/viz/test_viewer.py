@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 
 from trajgen.agent.config import EpisodeConfig
-from trajgen.agent.episode import run_episode
-from trajgen.agent.session import Session
 from trajgen.sim import World
 from trajgen.tasks import episode_rng, get_task
 from trajgen.viz import BoxMark, OverlayTimeline
 from trajgen.viz.overlays import EXECUTED_RGBA
 from trajgen.viz.viewer import LiveViewer, ViewerError
+from trajgen.wiring.episode import run_episode
+from trajgen.wiring.session import Session
 
 XVFB = shutil.which("Xvfb")
 XWD = shutil.which("xwd")

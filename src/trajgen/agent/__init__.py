@@ -1,43 +1,28 @@
-"""The episode loop (the paper's Algorithm 1): model replies -> sandboxed code -> robot ->
-tracked objects -> the model's verdict -> summary, reset and re-plan; one record per episode."""
+"""The episode loop (the paper's Algorithm 1) over protocols only: model replies ->
+code run apart from the main process -> the environment's API -> tracked objects -> the
+model's verdict -> summary, reset and re-plan; one record per episode. What it runs on
+(world, robot, sandbox, backend, method) is assembled by trajgen.wiring."""
 
 from trajgen.agent.config import EpisodeConfig
-from trajgen.agent.environment import SimEnvironment
-from trajgen.agent.episode import (
-    REFERENCE_JUDGE_REPLY,
-    TABLE_JUDGE_LABEL,
-    control_llm,
-    episode_id,
-    provenance,
-    reference_llm,
-    robot_facts,
-    run_episode,
-    table_judge_llm,
-)
-from trajgen.agent.loop import EpisodeOutcome, run_attempts
+from trajgen.agent.loop import EpisodeOutcome, LoopPrompts, run_attempts
 from trajgen.agent.observer import ConsoleObserver, EpisodeObserver, SilentObserver
-from trajgen.agent.record import EpisodeRecord, load_record
+from trajgen.agent.protocols import CodeRunner, Environment
+from trajgen.agent.record import EpisodeRecord, RecordError, load_record
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 
 __all__ = [
-    "REFERENCE_JUDGE_REPLY",
-    "TABLE_JUDGE_LABEL",
+    "CodeRunner",
     "ConsoleObserver",
+    "Environment",
     "EpisodeConfig",
     "EpisodeObserver",
     "EpisodeOutcome",
     "EpisodeRecord",
+    "LoopPrompts",
+    "RecordError",
     "SandboxJudge",
     "SandboxRunner",
     "SilentObserver",
-    "SimEnvironment",
-    "control_llm",
-    "episode_id",
     "load_record",
-    "provenance",
-    "reference_llm",
-    "robot_facts",
     "run_attempts",
-    "run_episode",
-    "table_judge_llm",
 ]

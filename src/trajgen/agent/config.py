@@ -6,6 +6,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from trajgen.llm.images import DETAILS
 from trajgen.prompts import VISION, PromptVariant, get_variant
+from trajgen.robots.catalog import robot_entry
 from trajgen.viz.overlays import OVERLAYS, parse_overlays
 
 __all__ = ["JUDGE_MODES", "PERCEPTION_MODES", "VISION_MODES", "EpisodeConfig"]
@@ -40,7 +41,9 @@ class EpisodeConfig(BaseModel):
     "main" = the full prompt). The variant also sets the output mode (code, or
     poses as numbers between <trajectory> tags) and the gripper mode (functions,
     or a fifth pose value).
-    method: a key of trajgen.agent.methods.METHODS ("zero_shot" = the paper's).
+    method: a key of trajgen.wiring.METHODS ("zero_shot" = the paper's; checked when the
+    episode is assembled, where the methods are registered).
+    robot: the --robot name of trajgen.robots.catalog.ROBOTS the episode runs on.
     temperature: sampling temperature; max_reply_tokens: per reply.
     video: write an mp4 of the episode. video_fps: frames per second of it.
     overlays: what the video (and a viewer) draws in the scene, names of
@@ -64,6 +67,7 @@ class EpisodeConfig(BaseModel):
     max_wall_s: float = Field(default=900.0, gt=0)
     prompt_variant: str = "main"
     method: str = "zero_shot"
+    robot: str = "panda"
     temperature: float = Field(default=0.0, ge=0.0, le=2.0)
     max_reply_tokens: int = Field(default=4096, ge=16)
     video: bool = True
@@ -120,12 +124,13 @@ class EpisodeConfig(BaseModel):
         get_variant(name)
         return name
 
-    @field_validator("method")
+    @field_validator("robot")
     @classmethod
-    def _known_method(cls, name: str) -> str:
-        from trajgen.agent.methods import get_method
-
-        get_method(name)
+    def _known_robot(cls, name: str) -> str:
+        try:
+            robot_entry(name)
+        except KeyError as exc:
+            raise ValueError(str(exc)) from None
         return name
 
     def variant(self) -> PromptVariant:

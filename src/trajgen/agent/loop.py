@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal, Protocol, cast
 
 from trajgen.agent.config import EpisodeConfig
@@ -261,6 +261,178 @@ _VERDICT_END: dict[str, EndReason] = {
 }
 
 
+@dataclass(frozen=True)
+class _Setting:
+    """What stays fixed over an episode's attempts."""
+
+    instruction: str
+    llm: LLM
+    judge_llm: LLM
+    env: Environment
+    runner: CodeRunner
+    prompts: LoopPrompts
+    judge: Judge
+    config: EpisodeConfig
+    obs: EpisodeObserver
+    budget: _Budget
+    stop: Callable[[], bool]
+    vision: VisionSource | None
+    context: Sequence[MessageRecord]
+
+
+@dataclass
+class _Attempt:
+    """One attempt as it runs: its conversation, turns, error count, verdict and end."""
+
+    index: int
+    messages: list[MessageRecord]
+    turns: list[TurnRecord] = field(default_factory=list)
+    failures: int = 0
+    judgement: ModelJudgement | None = None
+    end: EndReason | None = None
+
+
+def _begin(s: _Setting, index: int, summary: str | None) -> _Attempt:
+    """Reset the world for attempt index and open its conversation: the system prompt (or
+    the session's context), then the instruction (with the last attempt's summary)."""
+    s.env.begin_attempt(index)
+    if index:
+        s.runner.restart()
+    s.obs.attempt_started(index, s.instruction, summary)
+    head = list(s.context) or [MessageRecord(role="system", content=s.prompts.system())]
+    start: list[ImageRecord] = []
+    config = s.config
+    if config.vision == "start" and s.vision is not None:
+        shots = s.vision.start_images(config.vision_size, config.vision_front, _detail(config))
+        start = s.budget.attach(s.llm, shots)
+    first = MessageRecord(
+        role="user", content=s.prompts.instruction(s.instruction, summary), images=start
+    )
+    return _Attempt(index=index, messages=[*head, first])
+
+
+def _turn_record(
+    attempt: _Attempt, reply: str, answer: _Answer, blocks: list[BlockRecord], feedback: str | None
+) -> TurnRecord:
+    return TurnRecord(
+        index=len(attempt.turns), reply=reply, tokens=answer.tokens,
+        llm_latency_s=answer.latency_s, from_cache=answer.cached, blocks=blocks,
+        feedback=feedback, llm_retries=answer.retries,
+    )  # fmt: skip
+
+
+def _count_failures(attempt: _Attempt, blocks: list[BlockRecord]) -> str | None:
+    """The reply's first error (None: it ran cleanly); consecutive failing replies are
+    counted, a reply that ran cleanly resets the count (one that ran nothing keeps it)."""
+    error = next((b.error for b in blocks if b.error is not None), None)
+    if error is not None:
+        attempt.failures += 1
+    elif blocks:
+        attempt.failures = 0
+    return error
+
+
+def _feedback(s: _Setting, attempt: _Attempt, blocks: list[BlockRecord]) -> str | None:
+    """What goes back to the model after a reply ran: nothing when it called
+    task_completed() (the success-detection call follows and may end the attempt), a
+    reminder when it ran nothing, else its printed output and first error. Ends the
+    attempt when the corrections run out or the user stops it."""
+    error = _count_failures(attempt, blocks)
+    feedback: str | None
+    if s.env.take_completed():
+        feedback = None
+        attempt.judgement = _judge(
+            s.judge_llm, s.prompts, s.judge, s.instruction, s.env.tracks(), s.config,
+            s.budget, s.vision,
+        )  # fmt: skip
+        s.obs.judgement(attempt.judgement)
+        attempt.end = _VERDICT_END[attempt.judgement.verdict]
+        if attempt.end == "model_no_verdict":
+            s.obs.warning(NO_VERDICT_WARNING)
+    elif not blocks:
+        feedback = s.prompts.no_code()
+        s.obs.warning(f"no code in the reply, nothing ran. Sent to the model:\n{feedback}")
+    else:
+        output = "".join(b.output for b in blocks)
+        feedback = s.prompts.feedback(output, error, s.config.max_corrections - attempt.failures)
+    if attempt.failures > s.config.max_corrections and attempt.end is None:
+        attempt.end, feedback = "non_executable", None
+    if s.stop() and attempt.end is None:
+        attempt.end, feedback = "stopped", None
+    return feedback
+
+
+def _step(s: _Setting, attempt: _Attempt) -> None:
+    """One turn: ask the model, run its reply's parts, judge or answer with feedback.
+    Sets attempt.end when the turn ends the attempt."""
+    attempt.end = "stopped" if s.stop() else s.budget.exhausted(len(attempt.turns))
+    if attempt.end is not None:
+        return
+    try:
+        answer = _ask(s.llm, attempt.messages, s.config, s.budget, "the model")
+    except LLMError as exc:
+        s.obs.warning(f"the model call failed: {exc}")
+        attempt.end = "llm_error"
+        return
+    reply = answer.text
+    s.budget.turns += 1
+    attempt.messages.append(MessageRecord(role="assistant", content=reply))
+    s.obs.reply(reply, len(attempt.turns))
+    if s.stop():
+        attempt.turns.append(_turn_record(attempt, reply, answer, [], None))
+        attempt.end = "stopped"
+        return
+    blocks = _run_parts(reply, s.runner, s.config, s.env, s.obs, s.budget)
+    seen = s.vision.take_detection_images() if s.vision is not None else []
+    feedback = _feedback(s, attempt, blocks)
+    attempt.turns.append(_turn_record(attempt, reply, answer, blocks, feedback))
+    if feedback is not None:
+        refs = s.budget.attach(s.llm, seen) if seen else []
+        attempt.messages.append(MessageRecord(role="user", content=feedback, images=refs))
+
+
+def _ground_truth(s: _Setting) -> GroundTruth | None:
+    """The task's own check of the attempt (never shown to the model)."""
+    verdict = s.env.judge()
+    if verdict is None:
+        s.obs.note("no success check for this instruction: the model's verdict only")
+    else:
+        s.obs.ground_truth(verdict)
+    return verdict
+
+
+def _summary(s: _Setting, attempt: _Attempt, tracks: str | None) -> str | None:
+    """The model's summary of a failed attempt, for the re-plan; None when there is no
+    re-plan (the attempt did not fail by the model's verdict, attempts or budget ran out,
+    or the summary call failed, which ends the episode as llm_error)."""
+    replan = attempt.end == "model_judged_failure" and attempt.index + 1 < s.config.max_attempts
+    if not replan or s.budget.exhausted(0) is not None:
+        return None
+    ask = [*attempt.messages, MessageRecord(role="user", content=s.prompts.summary_request(tracks))]
+    try:
+        return _ask(s.llm, ask, s.config, s.budget, "the model's summary").text
+    except LLMError as exc:
+        s.obs.warning(f"the model call failed: {exc}")
+        attempt.end = "llm_error"
+        return None
+
+
+def _attempt_record(
+    s: _Setting,
+    attempt: _Attempt,
+    end: EndReason,
+    verdict: GroundTruth | None,
+    tracks: str | None,
+    summary: str | None,
+) -> AttemptRecord:
+    return AttemptRecord(
+        index=attempt.index, messages=attempt.messages, turns=attempt.turns,
+        detected=s.env.detected(), tracks=tracks, judgement=attempt.judgement,
+        ground_truth=verdict, summary=summary, end_reason=end, sim_time_s=s.env.sim_time(),
+        detections=s.env.detections(),
+    )  # fmt: skip
+
+
 def run_attempts(
     *,
     instruction: str,
@@ -290,139 +462,30 @@ def run_attempts(
     vision: renders the images config.vision and config.judge send (None: none are sent).
     context_images: the images the context's messages name, by sha256.
     """
-    stop = should_stop or (lambda: False)
     obs = observer or SilentObserver()
     budget = _Budget(config, sampling_seed, obs)
     budget.images.update(context_images or {})
+    s = _Setting(
+        instruction=instruction, llm=llm, judge_llm=judge_llm or llm, env=env, runner=runner,
+        prompts=prompts, judge=judge, config=config, obs=obs, budget=budget,
+        stop=should_stop or (lambda: False), vision=vision, context=context,
+    )  # fmt: skip
     attempts: list[AttemptRecord] = []
     summary: str | None = None
-    end: EndReason = "model_judged_failure"
     for index in range(config.max_attempts):
-        env.begin_attempt(index)
-        if index:
-            runner.restart()
-        obs.attempt_started(index, instruction, summary)
-        head = list(context) or [MessageRecord(role="system", content=prompts.system())]
-        start: list[ImageRecord] = []
-        if config.vision == "start" and vision is not None:
-            start = budget.attach(
-                llm, vision.start_images(config.vision_size, config.vision_front, _detail(config))
-            )
-        messages = [
-            *head,
-            MessageRecord(
-                role="user", content=prompts.instruction(instruction, summary), images=start
-            ),
-        ]
-        turns: list[TurnRecord] = []
-        failures = 0
-        judgement: ModelJudgement | None = None
-        attempt_end: EndReason | None = None
-        while attempt_end is None:
-            attempt_end = "stopped" if stop() else budget.exhausted(len(turns))
-            if attempt_end is not None:
-                break
-            try:
-                answer = _ask(llm, messages, config, budget, "the model")
-            except LLMError as exc:
-                obs.warning(f"the model call failed: {exc}")
-                attempt_end = "llm_error"
-                break
-            reply = answer.text
-            budget.turns += 1
-            messages.append(MessageRecord(role="assistant", content=reply))
-            obs.reply(reply, len(turns))
-            if stop():
-                turns.append(
-                    TurnRecord(
-                        index=len(turns), reply=reply, tokens=answer.tokens,
-                        llm_latency_s=answer.latency_s, from_cache=answer.cached, blocks=[],
-                        feedback=None, llm_retries=answer.retries,
-                    )
-                )  # fmt: skip
-                attempt_end = "stopped"
-                break
-            blocks = _run_parts(reply, runner, config, env, obs, budget)
-            error = next((b.error for b in blocks if b.error is not None), None)
-            if error is not None:
-                failures += 1
-            elif blocks:
-                failures = 0
-            output = "".join(b.output for b in blocks)
-            seen = vision.take_detection_images() if vision is not None else []
-            feedback: str | None
-            if env.take_completed():
-                feedback = None
-                judgement = _judge(
-                    judge_llm or llm, prompts, judge, instruction, env.tracks(), config, budget,
-                    vision,
-                )  # fmt: skip
-                obs.judgement(judgement)
-                attempt_end = _VERDICT_END[judgement.verdict]
-                if attempt_end == "model_no_verdict":
-                    obs.warning(NO_VERDICT_WARNING)
-            elif not blocks:
-                feedback = prompts.no_code()
-                obs.warning(f"no code in the reply, nothing ran. Sent to the model:\n{feedback}")
-            else:
-                feedback = prompts.feedback(output, error, config.max_corrections - failures)
-            if failures > config.max_corrections and attempt_end is None:
-                attempt_end = "non_executable"
-                feedback = None
-            if stop() and attempt_end is None:
-                attempt_end, feedback = "stopped", None
-            turns.append(
-                TurnRecord(
-                    index=len(turns),
-                    reply=reply,
-                    tokens=answer.tokens,
-                    llm_latency_s=answer.latency_s,
-                    from_cache=answer.cached,
-                    blocks=blocks,
-                    feedback=feedback,
-                    llm_retries=answer.retries,
-                )
-            )
-            if feedback is not None:
-                refs = budget.attach(llm, seen) if seen else []
-                messages.append(MessageRecord(role="user", content=feedback, images=refs))
-        verdict: GroundTruth | None = env.judge()
-        if verdict is None:
-            obs.note("no success check for this instruction: the model's verdict only")
-        else:
-            obs.ground_truth(verdict)
+        attempt = _begin(s, index, summary)
+        while attempt.end is None:
+            _step(s, attempt)
+        verdict = _ground_truth(s)
         tracks = env.tracks() if env.detected() else None
-        replan = attempt_end == "model_judged_failure" and index + 1 < config.max_attempts
-        if replan and budget.exhausted(0) is None:
-            request = prompts.summary_request(tracks)
-            ask = [*messages, MessageRecord(role="user", content=request)]
-            try:
-                summary = _ask(llm, ask, config, budget, "the model's summary").text
-            except LLMError as exc:
-                obs.warning(f"the model call failed: {exc}")
-                attempt_end, replan = "llm_error", False
-        else:
-            replan = False
-        attempts.append(
-            AttemptRecord(
-                index=index,
-                messages=messages,
-                turns=turns,
-                detected=env.detected(),
-                tracks=tracks,
-                judgement=judgement,
-                ground_truth=verdict,
-                summary=summary if replan else None,
-                end_reason=attempt_end,
-                sim_time_s=env.sim_time(),
-            )
-        )
-        end = attempt_end
-        if not replan:
+        summary = _summary(s, attempt, tracks)
+        assert attempt.end is not None  # the turn loop ran until an end was set
+        attempts.append(_attempt_record(s, attempt, attempt.end, verdict, tracks, summary))
+        if summary is None:
             break
     return EpisodeOutcome(
         attempts=attempts,
-        end_reason=end,
+        end_reason=attempts[-1].end_reason,
         tokens=budget.tokens,
         turns=budget.turns,
         llm_s=budget.llm_s,

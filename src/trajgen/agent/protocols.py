@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import Any, Protocol
 
-from trajgen.agent.record import BlockRecord, GroundTruth
+from trajgen.agent.record import BlockRecord, DetectedBox, GroundTruth
 
 __all__ = ["CodeRunner", "Environment"]
 
@@ -36,6 +36,10 @@ class Environment(Protocol):
 
     def detected(self) -> list[str]:
         """The queries detect_object was called with in this attempt, in order."""
+        ...
+
+    def detections(self) -> list[DetectedBox]:
+        """Every box detect_object found in this attempt, typed, in call order."""
         ...
 
     def tracks(self) -> str:

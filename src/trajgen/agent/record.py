@@ -9,24 +9,32 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from trajgen.agent.config import EpisodeConfig
+from trajgen.llm import BackendKind
 
 __all__ = [
     "SCHEMA_VERSION",
     "AttemptRecord",
     "BlockRecord",
     "CallRecord",
+    "DetectedBox",
     "EpisodeRecord",
     "GroundTruth",
     "ImageRecord",
     "MessageRecord",
     "ModelJudgement",
+    "RecordError",
     "TokenCount",
     "TurnRecord",
     "load_record",
 ]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+"""2: config typed (EpisodeConfig), backend kind, detected boxes, error types, per-call
+durations and truncation flags. Records of version 1 still load (the new fields are
+empty or derived)."""
 
 EndReason = Literal[
     "model_judged_success",
@@ -92,18 +100,27 @@ class MessageRecord(_Frozen):
 
 
 class CallRecord(_Frozen):
-    """One API call made by model code: its arguments (plain data) and what came back."""
+    """One API call made by model code: its arguments (plain data) and what came back.
+
+    error: "Type: message" when the handler raised; error_type: that Type. duration_s: s
+    in the handler (None in records of version 1)."""
 
     name: str
     args: list[Any] = Field(default_factory=list)
     kwargs: dict[str, Any] = Field(default_factory=dict)
     result: Any = None
     error: str | None = None
+    error_type: str | None = None
+    duration_s: float | None = None
 
 
 class BlockRecord(_Frozen):
     """One executed part of a reply: a python block, a <trajectory> block, or an action
-    tag of the numbers output mode (code: the tag as the model wrote it)."""
+    tag of the numbers output mode (code: the tag as the model wrote it).
+
+    error_type: the exception's class name when the part failed ("SandboxViolation",
+    "TimeoutError", "TrajectoryError", ...). truncated: output was cut at the sandbox's
+    output limit."""
 
     kind: Literal["code", "trajectory", "action"]
     code: str
@@ -112,6 +129,8 @@ class BlockRecord(_Frozen):
     calls: list[CallRecord]
     duration_s: float
     worker_restarted: bool = False
+    error_type: str | None = None
+    truncated: bool = False
 
 
 class TurnRecord(_Frozen):
@@ -156,8 +175,29 @@ class GroundTruth(_Frozen):
     measured: dict[str, float]
 
 
+class DetectedBox(_Frozen):
+    """One object detect_object found, as its printout states it (typed, not text).
+
+    query: what detect_object was asked. name: the name printed for it. center: [x, y, z]
+    m of the box's centre. width, length, height: m (width the shorter horizontal side).
+    yaw_width, yaw_length: rad, the direction of each side (anticlockwise about +z).
+    None sizes: the camera saw too little of it to measure a box.
+    """
+
+    query: str
+    name: str
+    center: tuple[float, float, float] | None = None
+    width: float | None = None
+    length: float | None = None
+    height: float | None = None
+    yaw_width: float | None = None
+    yaw_length: float | None = None
+
+
 class AttemptRecord(_Frozen):
-    """One attempt: from the prompt (plus the previous attempt's summary) to its end."""
+    """One attempt: from the prompt (plus the previous attempt's summary) to its end.
+
+    detections: every box detect_object found in the attempt, typed, in call order."""
 
     index: int
     messages: list[MessageRecord]
@@ -169,6 +209,7 @@ class AttemptRecord(_Frozen):
     summary: str | None
     end_reason: EndReason
     sim_time_s: float
+    detections: list[DetectedBox] = Field(default_factory=list)
 
 
 class EpisodeRecord(_Frozen):
@@ -179,7 +220,9 @@ class EpisodeRecord(_Frozen):
     task_source: where the task came from ("trajgen", a module or a file of the user's,
     or the free-form instruction's scene). images: the folder beside the record (a name
     relative to it) holding the PNG files of every ImageRecord, or None when no image
-    was sent."""
+    was sent. backend: what answered (trajgen.llm.BackendKind); scripted_reference: it
+    was not a language model (backend != "model"), so its results never count as one's.
+    config: the episode's settings."""
 
     schema_version: int = SCHEMA_VERSION
     task_id: str
@@ -188,8 +231,9 @@ class EpisodeRecord(_Frozen):
     trial: int
     seed: int
     llm: str
+    backend: BackendKind
     scripted_reference: bool
-    config: dict[str, Any]
+    config: EpisodeConfig
     attempts: list[AttemptRecord]
     success_ground_truth: bool | None
     success_model: bool | None
@@ -203,6 +247,21 @@ class EpisodeRecord(_Frozen):
     git_dirty: bool | None
     llm_retries: int = 0
     images: str | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_version_1(cls, data: Any) -> Any:
+        """A version-1 record names no backend kind: it is read from the llm name."""
+        if isinstance(data, dict) and "backend" not in data:
+            provider = str(data.get("llm", "")).partition(":")[0]
+            kind = provider if provider in ("reference", "control", "scripted") else "model"
+            data = {**data, "backend": kind}
+        return data
+
+    @property
+    def counts_as_model(self) -> bool:
+        """Whether this episode is a language model's result (not a stand-in's)."""
+        return self.backend == "model"
 
     def save(self, path: Path) -> Path:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -227,9 +286,25 @@ class EpisodeRecord(_Frozen):
                 turn.pop("llm_retries")
                 for block in turn["blocks"]:
                     block.pop("duration_s")
+                    for call in block["calls"]:
+                        call.pop("duration_s")
         return data
 
 
+class RecordError(ValueError):
+    """A file that is not an episode record this version can read; the message says why."""
+
+
 def load_record(path: Path) -> EpisodeRecord:
-    """Read an episode record written by EpisodeRecord.save."""
-    return EpisodeRecord.model_validate_json(path.read_text())
+    """Read an episode record written by EpisodeRecord.save (this schema version or an
+    earlier one); RecordError naming the file and the first field that does not fit."""
+    try:
+        return EpisodeRecord.model_validate_json(path.read_text())
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(str(p) for p in first["loc"]) or "(top level)"
+        raise RecordError(
+            f"{path} is not an episode record this version of trajgen can read: {where}: "
+            f"{first['msg']} ({exc.error_count()} problem(s); schema version "
+            f"{SCHEMA_VERSION} and 1 are read)"
+        ) from None

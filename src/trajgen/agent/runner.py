@@ -22,10 +22,19 @@ from trajgen.sandbox import CallRecord as SandboxCall
 __all__ = ["SandboxJudge", "SandboxRunner"]
 
 
+def error_type(error: str | None) -> str | None:
+    """The exception class of a "Type: message" error text (its last line), or None."""
+    if not error:
+        return None
+    last = error.strip().splitlines()[-1]
+    head, sep, _ = last.partition(":")
+    return head.strip() if sep and head.strip().isidentifier() else None
+
+
 def _call_record(call: SandboxCall) -> CallRecord:
     return CallRecord(
         name=call.name, args=list(call.args), kwargs=dict(call.kwargs), result=call.result,
-        error=call.error,
+        error=call.error, error_type=error_type(call.error), duration_s=call.duration_s,
     )  # fmt: skip
 
 
@@ -34,7 +43,8 @@ def block_record(result: BlockResult, code: str) -> BlockRecord:
     return BlockRecord(
         kind="code", code=code, output=result.output, error=result.error,
         calls=[_call_record(c) for c in result.calls], duration_s=result.duration_s,
-        worker_restarted=result.restarted,
+        worker_restarted=result.restarted, error_type=result.error_type,
+        truncated=result.truncated,
     )  # fmt: skip
 
 
@@ -71,6 +81,7 @@ class SandboxRunner:
     def run_trajectory(self, poses: list[list[float]]) -> BlockRecord:
         t0 = time.perf_counter()
         error: str | None = None
+        kind: str | None = None
         try:
             if self._execute is None:
                 raise ValueError("this episode has no execute_trajectory to follow the poses")
@@ -78,14 +89,16 @@ class SandboxRunner:
                 self._execute(poses)
         except (ValueError, BlockLimitError) as exc:
             error = f"{type(exc).__name__}: {exc}\n"
+            kind = type(exc).__name__
+        duration = time.perf_counter() - t0
         text = "\n".join(str(p) for p in poses)
         call = CallRecord(
             name="execute_trajectory", args=[poses], result=None,
-            error=None if error is None else error.strip(),
+            error=None if error is None else error.strip(), error_type=kind, duration_s=duration,
         )  # fmt: skip
         return BlockRecord(
             kind="trajectory", code=text, output="", error=error, calls=[call],
-            duration_s=time.perf_counter() - t0,
+            duration_s=duration, error_type=kind,
         )  # fmt: skip
 
     def run_action(self, name: str, args: list[str], tag: str) -> BlockRecord:
@@ -93,6 +106,7 @@ class SandboxRunner:
         output = ""
         error: str | None = None
         result: Any = None
+        kind: str | None = None
         handler = self._api.get(name)
         try:
             if handler is None:
@@ -103,17 +117,19 @@ class SandboxRunner:
                 result = handler(*args)
         except Exception as exc:  # a handler's error is for the model, as in the sandbox
             error = f"{type(exc).__name__}: {exc}\n"
+            kind = type(exc).__name__
+        duration = time.perf_counter() - t0
         if isinstance(result, Reply):
             output, result = result.text, result.value
         if output and not output.endswith("\n"):
             output += "\n"
         call = CallRecord(
             name=name, args=list(args), result=None if result is None else repr(result)[:200],
-            error=None if error is None else error.strip(),
+            error=None if error is None else error.strip(), error_type=kind, duration_s=duration,
         )  # fmt: skip
         return BlockRecord(
             kind="action", code=tag, output=output, error=error, calls=[call],
-            duration_s=time.perf_counter() - t0,
+            duration_s=duration, error_type=kind,
         )  # fmt: skip
 
     def restart(self) -> None:

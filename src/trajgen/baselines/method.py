@@ -10,16 +10,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from trajgen.baselines.examples import BASE_EXAMPLES, TASK_EXAMPLES, Example, task_examples
 from trajgen.baselines.primitives import CapPrimitives
 from trajgen.baselines.prompt import CapPrompts
+from trajgen.environments import ToolEnvironment
 from trajgen.prompts import PromptVariant, RobotFacts
 from trajgen.tasks import REFERENCE_LABEL, MessageLike, ReferencePolicy, Task
-
-if TYPE_CHECKING:  # the agent package imports this one through its methods registry
-    from trajgen.agent.environment import SimEnvironment
 
 __all__ = ["CAP_METHODS", "CodeAsPolicies"]
 
@@ -47,7 +45,7 @@ class CodeAsPolicies:
         _check_variant(variant, self.name)
         return CapPrompts(facts, self.examples)
 
-    def api(self, env: SimEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
+    def api(self, env: ToolEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
         _check_variant(variant, self.name)
         return CapPrimitives(env).api()
 
@@ -90,4 +88,4 @@ CAP_METHODS: dict[str, CodeAsPolicies] = {
         CodeAsPolicies("cap_20", 20),
     )
 }
-"""The baseline's methods by name, for trajgen.agent.methods.METHODS."""
+"""The baseline's methods by name, for trajgen.wiring.methods.METHODS."""

@@ -1,9 +1,9 @@
-"""The baseline's motion primitives, run in the host on a SimEnvironment.
+"""The baseline's motion primitives, run in the host on a ToolEnvironment.
 
 Every motion is a dense straight-line trajectory handed to env.robot.execute, so the
 same safety layer (workspace, step size, reachability) checks it as any model-written
 trajectory. Object positions and sizes are measured now, as the episode's perception
-mode measures (SimEnvironment.measure: the top camera, or the simulator's geometry as
+mode measures (ToolEnvironment.measure: the top camera, or the simulator's geometry as
 in the paper's comparison); the success check is never read.
 
 Success detection reuses the loop's object tracks: on the first call of an attempt
@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,9 +28,7 @@ from trajgen.baselines.boxes import (
     grasp_site,
     scene_names,
 )
-
-if TYPE_CHECKING:  # the agent package imports this one through its methods registry
-    from trajgen.agent.environment import SimEnvironment
+from trajgen.environments import ToolEnvironment
 
 __all__ = [
     "APPROACH_M",
@@ -89,7 +87,7 @@ class CapPrimitives:
     would be valid (the sandbox shows it to the model).
     """
 
-    def __init__(self, env: SimEnvironment) -> None:
+    def __init__(self, env: ToolEnvironment) -> None:
         self.env = env
         self.world = env.world
         self.robot = env.robot

@@ -12,14 +12,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
+from trajgen.agent.record import MessageRecord
 from trajgen.baselines.cap_api import CAP_API
 from trajgen.baselines.examples import Example
 from trajgen.prompts import SUCCESS_API, RobotFacts, fill, render_api
-
-if TYPE_CHECKING:  # the agent package imports this one through its methods registry
-    from trajgen.agent.record import MessageRecord
 
 __all__ = ["CapPrompts", "render_cap_prompt"]
 
@@ -126,7 +123,6 @@ class CapPrompts:
         return NO_CODE
 
     def detection(self, instruction: str, tracks: str) -> list[MessageRecord]:
-        from trajgen.agent.record import MessageRecord  # at call time: see the import note
 
         text = fill(
             DETECTION,

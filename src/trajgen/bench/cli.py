@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import typer
@@ -16,12 +17,13 @@ from trajgen.bench.presets import BENCH_PRESETS, build_experiment, select_tasks
 from trajgen.bench.progress import RichProgress, print_summary
 from trajgen.bench.runner import RunSettings
 from trajgen.bench.sweep import run_experiment
-from trajgen.commands import EXIT_HARNESS_ERROR, EXIT_MODEL_FAILED, EXIT_RAN, show_retries
+from trajgen.exitcodes import EXIT_HARNESS_ERROR, EXIT_MODEL_FAILED, EXIT_RAN
 from trajgen.llm import CONTROLS, CallSettings, LLMConfigError, LLMError, parse_spec
 from trajgen.llm.images import model_image_support
 from trajgen.perception.detectors import DetectorSetupError, make_segmenter
 from trajgen.prompts import PromptError, get_variant
 from trajgen.tasks import TASKS
+from trajgen.wiring import RobotSetupError, check_robot, show_retries
 
 __all__ = ["bench_command", "make_experiment"]
 
@@ -47,8 +49,10 @@ def make_experiment(
     perception: str | None = None,
     vision: str = "none",
     judge: str = "tracks",
+    robot: str = "panda",
 ) -> Experiment:
-    """The experiment the options describe (a preset, or tasks x trials x llms)."""
+    """The experiment the options describe (a preset, or tasks x trials x llms), every
+    variant on robot (a catalogue name)."""
     specs = _split(llms)
     if preset is not None:
         if (vision, judge) != ("none", "tracks"):
@@ -62,10 +66,13 @@ def make_experiment(
                 "without a preset"
             )
         subset = None if tasks == "all" else select_tasks(tasks)
-        return build_experiment(
+        built = build_experiment(
             preset, llms=specs, trials=trials, seed=seed, name=experiment, video=video,
             tasks=subset,
         )  # fmt: skip
+        if robot == "panda":
+            return built
+        return replace(built, variants=tuple(replace(v, robot=robot) for v in built.variants))
     get_variant(variant)
     variants = tuple(
         Variant(
@@ -76,6 +83,7 @@ def make_experiment(
             perception=perception or "camera",
             vision=vision,
             judge=judge,
+            robot=robot,
         )
         for s in specs or ["reference"]
     )
@@ -140,6 +148,8 @@ def bench_command(
     calls: CallSettings | None = None,
     detector: str = "sim",
     weights: Path | None = None,
+    robot: str = "panda",
+    robot_host: str | None = None,
 ) -> int:
     """Run `trajgen bench`; the exit code: 0 = every episode ran (whatever the success
     rate), 3 = some ended as llm_error, 4 = some crashed, 130 = interrupted."""
@@ -155,10 +165,14 @@ def bench_command(
     if per_worker < 1:
         raise typer.BadParameter(f"--per-worker must be >= 1; got {per_worker}")
     try:
+        check_robot(robot, robot_host)
+    except RobotSetupError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--robot") from None
+    try:
         exp = make_experiment(
             tasks=tasks, trials=trials, llms=llms, preset=preset, experiment=experiment,
             variant=variant, attempts=attempts, seed=seed, video=video, perception=perception,
-            vision=vision, judge=judge,
+            vision=vision, judge=judge, robot=robot,
         )  # fmt: skip
         check_variant_images(exp.variants)
     except (KeyError, PromptError, LLMError, ValueError) as exc:
@@ -188,7 +202,7 @@ def bench_command(
             raise typer.BadParameter(str(exc), param_hint="--detector") from None
     settings = RunSettings(
         cache_dir=cache, cache_mode=cache_mode, base_url=base_url, detector=detector,
-        weights=weights, calls=calls or CallSettings(),
+        weights=weights, calls=calls or CallSettings(), robot_host=robot_host,
     )  # fmt: skip
     try:
         summary = run_experiment(

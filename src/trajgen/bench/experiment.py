@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from trajgen.agent import EpisodeConfig
 from trajgen.agent.config import JUDGE_MODES, PERCEPTION_MODES, VISION_MODES
 from trajgen.llm import parse_spec
+from trajgen.robots.catalog import robot_entry
 
 __all__ = [
     "PERCEPTION_MODES",
@@ -29,12 +30,13 @@ class Variant:
 
     llm: a backend spec ("reference", "openai:gpt-4o", "ollama:llama3.1", ...).
     prompt_variant: a key of trajgen.prompts.VARIANTS (it sets the output and gripper
-    modes too). method: a key of trajgen.agent.methods.METHODS. replanning: more than
+    modes too). method: a key of trajgen.wiring.METHODS. replanning: more than
     one attempt (max_attempts = attempts) or exactly one. perception: one of
     trajgen.agent.config.PERCEPTION_MODES (how detect_object, and the baseline's object
     queries, measure objects). vision, judge: one of trajgen.agent.config.VISION_MODES /
-    JUDGE_MODES (images for planning; what the success judge sees). label: a short name
-    for tables; the variant's identity is `name`.
+    JUDGE_MODES (images for planning; what the success judge sees). robot: the catalogue
+    robot (trajgen.robots.catalog.ROBOTS) the episodes run on. label: a short name for
+    tables; the variant's identity is `name`.
     """
 
     llm: str = "reference"
@@ -46,9 +48,11 @@ class Variant:
     label: str = ""
     vision: str = "none"
     judge: str = "tracks"
+    robot: str = "panda"
 
     def __post_init__(self) -> None:
         parse_spec(self.llm)
+        robot_entry(self.robot)
         if self.perception not in PERCEPTION_MODES:
             raise ValueError(
                 f"unknown perception mode {self.perception!r}; valid: {', '.join(PERCEPTION_MODES)}"
@@ -74,7 +78,8 @@ class Variant:
         name = f"{llm}|{self.prompt_variant}|{self.method}|{replan}|{self.perception}"
         # the paper's settings add nothing, so names (and stored rows) from before stay valid
         name += "" if self.vision == "none" else f"|vision={self.vision}"
-        return name + ("" if self.judge == "tracks" else f"|judge={self.judge}")
+        name += "" if self.judge == "tracks" else f"|judge={self.judge}"
+        return name + ("" if self.robot == "panda" else f"|robot={self.robot}")
 
     @property
     def slug(self) -> str:
@@ -84,7 +89,8 @@ class Variant:
         return f"{readable}-{digest}"
 
     def config(self, *, video: bool) -> EpisodeConfig:
-        """The EpisodeConfig of this variant (validates prompt variant and method)."""
+        """The EpisodeConfig of this variant (validates prompt variant and robot; the
+        method is checked where episodes are assembled, trajgen.wiring.get_method)."""
         return EpisodeConfig(
             prompt_variant=self.prompt_variant,
             method=self.method,
@@ -93,6 +99,7 @@ class Variant:
             perception=self.perception,
             vision=self.vision,
             judge=self.judge,
+            robot=self.robot,
         )
 
 

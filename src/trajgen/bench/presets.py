@@ -12,11 +12,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from trajgen.agent.config import JUDGE_MODES, VISION_MODES
-from trajgen.agent.methods import METHODS
 from trajgen.bench.experiment import Experiment, Variant, unique
 from trajgen.prompts import ABLATIONS, GRIPPER_BINARY, OUTPUT_NUMBERS
 from trajgen.tasks import TASKS, get_task, tasks_with_tag
 from trajgen.tasks.paper import ABLATION_TASKS, ALL_TASKS, OUTPUT_TASKS, UNSEEN_TASKS
+from trajgen.wiring import METHODS
 
 __all__ = [
     "ALL_TASKS",

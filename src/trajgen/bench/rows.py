@@ -44,7 +44,8 @@ class EpisodeRow:
     added after the first version, with a default, so older rows still load.
     llm_retries: HTTP retries over the episode's model calls (added later, default 0).
     vision, judge: the episode's image settings (trajgen.agent.config.VISION_MODES,
-    JUDGE_MODES; added later, defaults the paper's).
+    JUDGE_MODES; added later, defaults the paper's). robot: the catalogue robot it ran on
+    (trajgen.robots.catalog; added later, default "panda").
     """
 
     experiment: str
@@ -78,3 +79,4 @@ class EpisodeRow:
     llm_retries: int = 0
     vision: str = "none"
     judge: str = "tracks"
+    robot: str = "panda"

@@ -20,14 +20,22 @@ import traceback
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from trajgen.agent import EpisodeRecord, episode_id, provenance, run_episode
+from trajgen.agent import EpisodeRecord
 from trajgen.bench.costs import estimate_cost
 from trajgen.bench.experiment import EpisodeSpec
 from trajgen.bench.failures import classify_failure
 from trajgen.bench.rows import EpisodeRow
-from trajgen.llm import CallSettings, parse_spec
+from trajgen.llm import CallSettings
 from trajgen.perception.detectors import make_segmenter
 from trajgen.tasks import TASKS, episode_rng
+from trajgen.wiring import (
+    control_of,
+    episode_id,
+    provenance,
+    resolve_llm,
+    run_episode,
+    spec_kind,
+)
 
 __all__ = [
     "EpisodeResult",
@@ -47,7 +55,8 @@ class RunSettings:
     all its workers share the limits.
 
     detector, weights: the segmenter by name and its local weights directory
-    (trajgen.perception.detectors; "sim" = the simulated camera's segmentation)."""
+    (trajgen.perception.detectors; "sim" = the simulated camera's segmentation).
+    robot_host: the controller of a real robot a variant names (None for simulated ones)."""
 
     cache_dir: Path | None = None
     cache_mode: str = "record"
@@ -55,6 +64,7 @@ class RunSettings:
     calls: CallSettings = field(default_factory=CallSettings)
     detector: str = "sim"
     weights: Path | None = None
+    robot_host: str | None = None
 
 
 @dataclass(frozen=True)
@@ -107,12 +117,8 @@ def row_from_record(spec: EpisodeSpec, record: EpisodeRecord) -> EpisodeRow:
         llm_retries=record.llm_retries,
         vision=spec.variant.vision,
         judge=spec.variant.judge,
+        robot=record.config.robot,
     )
-
-
-def not_a_model(spec: str) -> bool:
-    """Whether a backend spec is a stand-in (the scripted reference or a control)."""
-    return parse_spec(spec).provider in ("reference", "control")
 
 
 def crashed_row(spec: EpisodeSpec, exc: BaseException, wall_s: float) -> EpisodeRow:
@@ -120,21 +126,19 @@ def crashed_row(spec: EpisodeSpec, exc: BaseException, wall_s: float) -> Episode
     v = spec.variant
     return EpisodeRow(
         experiment=spec.experiment, variant=v.name, task_id=spec.task_id, trial=spec.trial,
-        seed=spec.seed, llm=v.llm, scripted_reference=not_a_model(v.llm),
+        seed=spec.seed, llm=v.llm, scripted_reference=spec_kind(v.llm) != "model",
         method=v.method, prompt_variant=v.prompt_variant, replanning=v.replanning,
         success_ground_truth=None, success_model=None, executable=False,
         failure_category="unclassifiable", end_reason="error", attempts=0, turns=0,
         prompt_tokens=0, cached_tokens=0, completion_tokens=0, cost_usd=None, wall_s=wall_s,
         error_class=type(exc).__name__, git_commit=prov.commit, git_dirty=prov.dirty,
         record_path=None, video_path=None, perception=v.perception, vision=v.vision,
-        judge=v.judge,
+        judge=v.judge, robot=v.robot,
     )  # fmt: skip
 
 
 def run_spec(spec: EpisodeSpec, settings: RunSettings | None = None) -> EpisodeResult:
     """Run one episode; never raises for a failing episode (see the crash policy above)."""
-    from trajgen.commands import control_of, resolve_llm
-
     t0 = time.perf_counter()
     settings = settings or RunSettings()
     try:
@@ -151,7 +155,7 @@ def run_spec(spec: EpisodeSpec, settings: RunSettings | None = None) -> EpisodeR
             record = run_episode(
                 spec.task_id, llm, trial=spec.trial, seed=spec.seed, config=config, out_dir=out,
                 control=control_of(spec.variant.llm),
-                segmenter=segmenter,
+                segmenter=segmenter, robot_host=settings.robot_host,
             )  # fmt: skip
             video = None
             keep = spec.video == "all" or record.success_ground_truth is not True

@@ -55,6 +55,7 @@ _TYPES = {
     "llm_retries": "INTEGER NOT NULL DEFAULT 0",
     "vision": "TEXT NOT NULL DEFAULT 'none'",
     "judge": "TEXT NOT NULL DEFAULT 'tracks'",
+    "robot": "TEXT NOT NULL DEFAULT 'panda'",
 }
 _KEY = ("experiment", "variant", "task_id", "trial", "seed")
 

@@ -36,9 +36,20 @@ from trajgen.llm.openai_backend import OpenAICompatLLM
 from trajgen.llm.presets import PRESETS, Preset
 from trajgen.llm.retry import RetryPolicy
 from trajgen.llm.scripted import ControlLLM, ReferenceLLM, ReplyFn, ScriptedLLM
-from trajgen.llm.types import LLM, ROLES, Completion, GenerationParams, Message, Role, Usage
+from trajgen.llm.types import (
+    BACKEND_KINDS,
+    LLM,
+    ROLES,
+    BackendKind,
+    Completion,
+    GenerationParams,
+    Message,
+    Role,
+    Usage,
+)
 
 __all__ = [
+    "BACKEND_KINDS",
     "CACHE_MODES",
     "CONTROLS",
     "DETAILS",
@@ -46,6 +57,7 @@ __all__ = [
     "PRESETS",
     "ROLES",
     "AnthropicLLM",
+    "BackendKind",
     "BackendSpec",
     "CacheEntry",
     "CacheMissError",

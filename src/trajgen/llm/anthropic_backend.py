@@ -21,7 +21,14 @@ from trajgen.llm.images import ANTHROPIC_LIMIT, ImagePart, ImageSupport, model_i
 from trajgen.llm.limits import SharedLimiter
 from trajgen.llm.retry import RetryPolicy
 from trajgen.llm.scripted import estimate_tokens
-from trajgen.llm.types import Completion, GenerationParams, Message, ProviderModel, Usage
+from trajgen.llm.types import (
+    BackendKind,
+    Completion,
+    GenerationParams,
+    Message,
+    ProviderModel,
+    Usage,
+)
 
 __all__ = ["AnthropicLLM", "load_anthropic"]
 
@@ -42,7 +49,7 @@ class AnthropicLLM(ProviderModel):
     """A Claude model behind /v1/messages. Arguments as for OpenAICompatLLM. A message's
     images go as base64 image blocks after its text block."""
 
-    is_llm = True
+    kind: BackendKind = "model"
 
     def __init__(
         self,

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from trajgen.llm.cache import CacheEntry, ResponseCache, first_words, request_key
 from trajgen.llm.errors import CacheMissError, LLMConfigError
 from trajgen.llm.images import ImageSupport, image_support
-from trajgen.llm.types import LLM, Completion, GenerationParams, Message, ProviderModel
+from trajgen.llm.types import LLM, BackendKind, Completion, GenerationParams, Message, ProviderModel
 
 __all__ = ["CachedLLM", "ReplayLLM"]
 
@@ -41,8 +41,8 @@ class CachedLLM:
         return self.inner.model
 
     @property
-    def is_llm(self) -> bool:
-        return self.inner.is_llm
+    def kind(self) -> BackendKind:
+        return self.inner.kind
 
     @property
     def image_support(self) -> ImageSupport:
@@ -79,7 +79,7 @@ class ReplayLLM(ProviderModel):
     """Answers only from recorded replies of (provider, model); opens no connection.
     Images count only through their hashes in the request key, so any recording replays."""
 
-    is_llm = True
+    kind: BackendKind = "model"
     image_support = ImageSupport("yes")
 
     def __init__(self, provider: str, model: str, cache: ResponseCache) -> None:

@@ -18,7 +18,14 @@ from trajgen.llm.images import OPENAI_LIMIT, ImagePart, ImageSupport, model_imag
 from trajgen.llm.limits import SharedLimiter
 from trajgen.llm.retry import RetryPolicy
 from trajgen.llm.scripted import estimate_tokens
-from trajgen.llm.types import Completion, GenerationParams, Message, ProviderModel, Usage
+from trajgen.llm.types import (
+    BackendKind,
+    Completion,
+    GenerationParams,
+    Message,
+    ProviderModel,
+    Usage,
+)
 
 __all__ = ["OpenAICompatLLM"]
 
@@ -38,7 +45,7 @@ class OpenAICompatLLM(ProviderModel):
     model takes them.
     """
 
-    is_llm = True
+    kind: BackendKind = "model"
 
     def __init__(
         self,

@@ -7,7 +7,7 @@ from collections.abc import Callable, Iterable, Sequence
 
 from trajgen.llm.errors import ScriptExhaustedError
 from trajgen.llm.images import ImageSupport
-from trajgen.llm.types import Completion, GenerationParams, Message, Usage
+from trajgen.llm.types import BackendKind, Completion, GenerationParams, Message, Usage
 
 __all__ = ["ControlLLM", "ReferenceLLM", "ReplyFn", "ScriptedLLM", "estimate_tokens"]
 
@@ -29,7 +29,7 @@ class ScriptedLLM:
     """
 
     provider = "scripted"
-    is_llm = False
+    kind: BackendKind = "scripted"
     image_support = ImageSupport(
         "no", reason="scripted replies stand in for a text model and read no images"
     )
@@ -86,7 +86,7 @@ class ReferenceLLM:
     """
 
     provider = "reference"
-    is_llm = False
+    kind: BackendKind = "reference"
     image_support = ImageSupport("ignored")
 
     def __init__(self, policy: ReplyFn, *, policy_name: str = "policy") -> None:
@@ -123,6 +123,7 @@ class ControlLLM(ReferenceLLM):
     to show that a verdict carries information. It is not an LLM and never counts as one."""
 
     provider = "control"
+    kind: BackendKind = "control"
 
     @property
     def name(self) -> str:

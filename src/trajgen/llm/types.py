@@ -9,8 +9,10 @@ from typing import Literal, Protocol, runtime_checkable
 from trajgen.llm.images import ImagePart
 
 __all__ = [
+    "BACKEND_KINDS",
     "LLM",
     "ROLES",
+    "BackendKind",
     "Completion",
     "GenerationParams",
     "Message",
@@ -18,6 +20,13 @@ __all__ = [
     "Role",
     "Usage",
 ]
+
+BackendKind = Literal["model", "reference", "control", "scripted"]
+"""What answers behind the LLM interface. model: a language model (live, cached or
+replayed). reference: a task's scripted reference policy. control: a policy scripted to
+fail (null, near-miss). scripted: replies given in advance (a harness check). Only
+"model" results count as a model's; the other three are labelled as what they are."""
+BACKEND_KINDS: tuple[BackendKind, ...] = ("model", "reference", "control", "scripted")
 
 Role = Literal["system", "user", "assistant"]
 ROLES: tuple[Role, ...] = ("system", "user", "assistant")
@@ -152,9 +161,8 @@ class LLM(Protocol):
     """A chat model (or a stand-in for one): messages in, a Completion out.
 
     name: "<provider>:<model>", e.g. "openai:gpt-4o". provider, model: the parts of the
-    name that identify recorded replies in the cache. is_llm: False for the scripted
-    stand-ins (scripted replies, the reference policy), so results never mix them with
-    model rows.
+    name that identify recorded replies in the cache. kind: what answers (BackendKind);
+    records, rows and reports read it from here, so stand-ins never mix with model rows.
     """
 
     @property
@@ -167,6 +175,6 @@ class LLM(Protocol):
     def model(self) -> str: ...
 
     @property
-    def is_llm(self) -> bool: ...
+    def kind(self) -> BackendKind: ...
 
     def complete(self, messages: Sequence[Message], *, params: GenerationParams) -> Completion: ...

@@ -149,7 +149,7 @@ class Robot(Protocol):
         """
         ...
 
-    def execute(self, poses: Sequence[Sequence[float]]) -> ExecutionResult:
+    def execute(self, poses: Sequence[Sequence[float]] | NDArray[np.float64]) -> ExecutionResult:
         """Follow poses [x, y, z, yaw] in order; check() first, so a bad pose moves nothing."""
         ...
 

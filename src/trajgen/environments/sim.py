@@ -1,5 +1,8 @@
 """A task's simulated world as the model reaches it: the API handlers and what they record.
 
+The world and the robot are built by the caller (trajgen.wiring, from the robot
+catalogue) and handed in; the robot is reached only through the Robot protocol.
+
 The model sees exactly what it would see on a real robot: printed detections
 from the top-down camera image taken at the start of each attempt (the paper's
 wrist camera at the start pose), errors from the safety layer, and tracked
@@ -10,13 +13,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, Protocol, cast, runtime_checkable
 
 import mujoco
 import numpy as np
 
 from trajgen.agent.config import EpisodeConfig
-from trajgen.agent.record import GroundTruth
+from trajgen.agent.record import DetectedBox, GroundTruth
 from trajgen.agent.vision import draw_boxes, resized, rgb_image, stamp
 from trajgen.llm import Detail, ImagePart
 from trajgen.perception import (
@@ -33,7 +36,7 @@ from trajgen.perception import (
     track,
 )
 from trajgen.perception.truth import true_box
-from trajgen.robots import SimPanda
+from trajgen.robots import Robot
 from trajgen.sandbox import BlockLimitError, Reply, check_budget, current_budget
 from trajgen.sim import Frame, FrameStream, SceneSpec, VideoWriter, World
 from trajgen.tasks import Task
@@ -41,7 +44,7 @@ from trajgen.trajectory import GRIPPER_CLOSED, validate_trajectory
 from trajgen.viz.overlays import BoxMark, OverlayTimeline
 from trajgen.viz.viewer import LiveViewer
 
-__all__ = ["DETECTION_SIZE", "MAX_BLOCK_SIM_S", "TRACKING_SIZE", "SimEnvironment"]
+__all__ = ["DETECTION_SIZE", "MAX_BLOCK_SIM_S", "TRACKING_SIZE", "HoldingRobot", "SimEnvironment"]
 
 DETECTION_SIZE = (640, 480)
 """px of the top-down image detect_object segments."""
@@ -58,9 +61,30 @@ MAX_BLOCK_SIM_S = 30.0
 """s of simulated time the API calls of one code block may run the world for (600 poses)."""
 
 
+@runtime_checkable
+class HoldingRobot(Protocol):
+    """A simulated robot that can stop where it is (its controller keeps the current
+    joint angles as its target): what a session's stop and reset use."""
+
+    def hold(self) -> None: ...
+
+
+def _detected_box(query: str, detection: Detection, box: Box3D | None) -> DetectedBox:
+    """The record's entry for one detection (as printed; None sizes: not measured)."""
+    if box is None:
+        return DetectedBox(query=query, name=detection.name)
+    x, y, z = box.center
+    return DetectedBox(
+        query=query, name=detection.name, center=(float(x), float(y), float(z)),
+        width=box.width, length=box.length, height=box.height, yaw_width=box.yaw_width,
+        yaw_length=box.yaw_length,
+    )  # fmt: skip
+
+
 class SimEnvironment:
     """One episode's world: scene, robot, cameras, the model's API, ground truth.
 
+    world: built from scene with the robot's model mounted; robot: the Robot driving it.
     Built once per episode; begin_attempt resets it for a re-plan. video_path: where the
     front-camera mp4 is streamed when config.video is on (None: no video).
     """
@@ -69,6 +93,8 @@ class SimEnvironment:
         self,
         task: Task,
         scene: SceneSpec,
+        world: World,
+        robot: Robot,
         config: EpisodeConfig,
         *,
         segmenter: Segmenter | None = None,
@@ -78,8 +104,8 @@ class SimEnvironment:
         self.task = task
         self.scene = scene
         self.config = config
-        self.world = World(scene)
-        self.robot = SimPanda(self.world)
+        self.world = world
+        self.robot = robot
         self.segmenter = segmenter or SimSegmenter()
         frames = config.judge != "tracks"
         self._streams = [
@@ -105,6 +131,7 @@ class SimEnvironment:
         self._start_boxes: dict[tuple[str, str | None], Box3D] = {}
         self._detections: list[Detection] = []
         self._queries: list[str] = []
+        self._found: list[DetectedBox] = []
         self._completed = False
         self._attempt_t0 = 0.0
         self.max_block_sim_s = max_block_sim_s
@@ -167,6 +194,10 @@ class SimEnvironment:
         measure = self._true_box if self.config.perception == "ground-truth" else None
         result = detect(self._start_frame, object_name, self.segmenter, measure=measure)
         self._queries.append(object_name)
+        self._found.extend(
+            _detected_box(object_name, d, b)
+            for d, b in zip(result.detections, result.boxes, strict=True)
+        )
         if self.config.vision == "every-detect" and self._start_frame.rgb is not None:
             drawn = draw_boxes(self._start_frame.rgb, [(d.name, d.mask) for d in result.detections])
             label = f"top camera, the frame detect_object({object_name!r}) was measured in"
@@ -227,7 +258,7 @@ class SimEnvironment:
 
     def _execute_with_gripper_values(self, trajectory: object) -> None:
         arr = validate_trajectory(trajectory, self.robot.limits, with_gripper=True)
-        self.robot.plan(arr[:, :4])
+        self.robot.check(arr[:, :4])
         start = 0
         closed = self.robot.gripper_state().closed
         wanted = arr[:, 4] == GRIPPER_CLOSED
@@ -327,6 +358,7 @@ class SimEnvironment:
         self._start_boxes = {}
         self._detections = []
         self._queries = []
+        self._found = []
         self._seen = []
         self._completed = False
         self._attempt_t0 = self.world.time
@@ -342,6 +374,9 @@ class SimEnvironment:
 
     def detected(self) -> list[str]:
         return list(self._queries)
+
+    def detections(self) -> list[DetectedBox]:
+        return list(self._found)
 
     def tracks(self) -> str:
         """The track table of the attempt: every detected object over the recorded top
@@ -407,6 +442,11 @@ class SimEnvironment:
             return None
         video, self._video = self._video, None
         return video.close()
+
+    def hold(self) -> None:
+        """Stop the robot where it is, when it can (HoldingRobot); else nothing."""
+        if isinstance(self.robot, HoldingRobot):
+            self.robot.hold()
 
     def close(self) -> None:
         if self._video is not None:

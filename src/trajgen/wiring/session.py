@@ -28,27 +28,25 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict
 
 from trajgen.agent.config import EpisodeConfig
-from trajgen.agent.environment import SimEnvironment
-from trajgen.agent.episode import (
-    provenance,
-    reference_llm,
-    robot_facts,
-    save_images,
-    table_judge_llm,
-)
-from trajgen.agent.loop import LoopPrompts, run_attempts
-from trajgen.agent.methods import get_method
+from trajgen.agent.loop import EpisodeOutcome, LoopPrompts, run_attempts
 from trajgen.agent.nomodel import NoModelError, no_model_help
 from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.record import EpisodeRecord, MessageRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.agent.vision import check_image_support
+from trajgen.environments import SimEnvironment
 from trajgen.llm import LLM, ImagePart
 from trajgen.perception import Segmenter
 from trajgen.robots import Pose
 from trajgen.sim import SceneSpec, World
 from trajgen.tasks import TASKS, Task, episode_rng
+from trajgen.tasks.freeform import freeform_task
 from trajgen.viz.viewer import LiveViewer
+from trajgen.wiring.backends import reference_llm, table_judge_llm
+from trajgen.wiring.episode import episode_record, save_images
+from trajgen.wiring.methods import get_method
+from trajgen.wiring.provenance import provenance
+from trajgen.wiring.robots import RobotSetupError, build_sim_robot, check_robot, robot_facts
 
 __all__ = [
     "CHARS_PER_TOKEN",
@@ -190,6 +188,7 @@ class Session:
         segmenter: Segmenter | None = None,
         scene_source: str | None = None,
         viewer_speed: float | None = None,
+        robot_host: str | None = None,
     ) -> None:
         self.task = scene_task
         self.llm = llm
@@ -208,7 +207,15 @@ class Session:
         self.scene: SceneSpec = scene_task.build_scene(episode_rng(scene_task.id, trial, seed))
         self._method = get_method(self.config.method)
         self._variant = self.config.variant()
-        self.env = SimEnvironment(scene_task, self.scene, self.config, segmenter=segmenter)
+        if check_robot(self.config.robot, robot_host).runs != "simulation":
+            raise RobotSetupError(
+                f"robot {self.config.robot!r} is a real robot: a chat session resets and "
+                "stops a simulated world, so it runs on simulated robots only"
+            )
+        world, robot = build_sim_robot(self.config.robot, self.scene)
+        self.env = SimEnvironment(
+            scene_task, self.scene, world, robot, self.config, segmenter=segmenter
+        )
         self.viewer: LiveViewer | None = None
         if viewer_speed is not None:
             self.viewer = LiveViewer(self.env.world.model, self.env.overlays, speed=viewer_speed)
@@ -237,7 +244,7 @@ class Session:
     def _stop_check(self, world: World) -> None:
         if self._stop:
             self._stopped_motion = True
-            self.env.robot.hold()
+            self.env.hold()
             raise MotionStoppedError("the user stopped the motion; the arm holds where it is")
 
     @property
@@ -290,7 +297,7 @@ class Session:
     def reset(self) -> None:
         """Put the scene back as it was first built and forget the conversation."""
         self.env.world.reset()
-        self.env.robot.hold()
+        self.env.hold()
         self.env.world.mark_initial_state()
         self.runner.restart()
         self._history = []
@@ -303,8 +310,6 @@ class Session:
         else none (the model's verdict only)."""
         if instruction == self.task.instruction:
             return self.task
-        from trajgen.tasks.freeform import freeform_task
-
         return freeform_task(instruction, self.task)
 
     def _model(self, instruction: str) -> tuple[LLM, LLM]:
@@ -393,39 +398,12 @@ class Session:
         text: str,
         task: Task,
         model: LLM,
-        outcome: Any,
+        outcome: EpisodeOutcome,
         video: Path | None,
         wall: float,
     ) -> EpisodeRecord:
-        last = outcome.attempts[-1]
-        judged = last.judgement
-        prov = provenance()
-        return EpisodeRecord(
-            task_id=task.id,
-            task_source=task.source,
-            instruction=text,
-            trial=self.trial,
-            seed=self.seed,
-            llm=f"{model.provider}:{model.model}",
-            scripted_reference=not model.is_llm,
-            config=self.config.model_dump(),
-            attempts=outcome.attempts,
-            success_ground_truth=None if last.ground_truth is None else last.ground_truth.success,
-            success_model=None
-            if judged is None or judged.verdict == "unclear"
-            else judged.verdict == "completed",
-            end_reason=outcome.end_reason,
-            turns=outcome.turns,
-            tokens=outcome.tokens,
-            wall_s=wall,
-            timings={
-                "llm_s": outcome.llm_s,
-                "sim_s": sum(a.sim_time_s for a in outcome.attempts),
-                "wall_s": wall,
-            },
-            video=None if video is None else video.name,
-            git_commit=prov.commit,
-            git_dirty=prov.dirty,
+        return episode_record(
+            task, text, self.trial, self.seed, model, self.config, outcome, video, wall
         )
 
     # --- the whole session --------------------------------------------------------------

@@ -5,12 +5,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from trajgen.agent.episode import robot_facts
 from trajgen.agent.prompting import VariantPrompts
 from trajgen.prompts import explain_prompt, get_variant
-from trajgen.robots import SimPanda
-from trajgen.sim import SceneSpec, World
+from trajgen.sim import SceneSpec
 from trajgen.tasks import episode_rng, get_task
+from trajgen.wiring.robots import build_sim_robot, robot_facts
 
 __all__ = ["PLACEHOLDER_INSTRUCTION", "FirstMessages", "first_messages"]
 
@@ -28,17 +27,22 @@ class FirstMessages:
 
 
 def first_messages(
-    variant: str = "main", task: str | None = None, *, explain: bool = False
+    variant: str = "main",
+    task: str | None = None,
+    *,
+    explain: bool = False,
+    robot: str = "panda",
 ) -> FirstMessages:
     """The first two messages of an episode with prompt variant (a get_variant name) on
-    task (its trial-0 scene; None: no objects and a placeholder instruction).
-    PromptError / KeyError name the valid variants / tasks."""
+    task (its trial-0 scene; None: no objects and a placeholder instruction), for the
+    simulated catalogue robot `robot`. PromptError / KeyError name the valid variants /
+    tasks; RobotSetupError the valid robots."""
     chosen = get_variant(variant)
     the_task = get_task(task) if task is not None else None
     scene = the_task.build_scene(episode_rng(the_task.id, 0, 0)) if the_task else SceneSpec(())
-    world = World(scene)
+    world, arm = build_sim_robot(robot, scene)
     try:
-        facts = robot_facts(SimPanda(world))
+        facts = robot_facts(arm)
     finally:
         world.close()
     prompts = VariantPrompts(chosen, facts)

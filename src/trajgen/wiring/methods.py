@@ -13,10 +13,10 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from trajgen.agent.environment import SimEnvironment
 from trajgen.agent.loop import LoopPrompts
 from trajgen.agent.prompting import VariantPrompts
 from trajgen.baselines.method import CAP_METHODS
+from trajgen.environments import ToolEnvironment
 from trajgen.prompts import PromptVariant, RobotFacts, api_functions, function_signature
 from trajgen.tasks import ReferencePolicy, Task
 
@@ -33,7 +33,7 @@ class Method(Protocol):
         """The loop's texts (system prompt, feedback, success detection, summary)."""
         ...
 
-    def api(self, env: SimEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
+    def api(self, env: ToolEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
         """The functions the model's code may call, by name (handlers run in the host)."""
         ...
 
@@ -67,7 +67,7 @@ class ZeroShot:
     def prompts(self, variant: PromptVariant, facts: RobotFacts) -> LoopPrompts:
         return VariantPrompts(variant, facts)
 
-    def api(self, env: SimEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
+    def api(self, env: ToolEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
         handlers = env.api()
         return {
             fn.__name__: _as_documented(fn, handlers[fn.__name__])

@@ -1,0 +1,80 @@
+"""The assembly of an episode above the loop, the tasks and the baselines: robots built
+from the catalogue, the environment, the sandbox, the backend (model or stand-in) and
+the method; one episode, a session of commands, the first messages, provenance. The
+CLI, the Python API, bench and chat all assemble episodes here."""
+
+from trajgen.wiring.backends import (
+    FRAMES_JUDGE_REPLY,
+    REFERENCE_JUDGE_REPLY,
+    TABLE_JUDGE_LABEL,
+    backend_line,
+    control_llm,
+    control_of,
+    reference_llm,
+    resolve_llm,
+    show_retries,
+    spec_kind,
+    table_judge_llm,
+)
+from trajgen.wiring.episode import (
+    episode_id,
+    episode_record,
+    run_episode,
+    save_images,
+    sim_environment,
+    verdict_lines,
+)
+from trajgen.wiring.methods import METHODS, Method, ZeroShot, get_method
+from trajgen.wiring.preview import PLACEHOLDER_INSTRUCTION, FirstMessages, first_messages
+from trajgen.wiring.provenance import Provenance, provenance
+from trajgen.wiring.robots import (
+    BUILDERS,
+    RealBuilder,
+    RobotSetupError,
+    SimBuilder,
+    build_real_robot,
+    build_sim_robot,
+    check_robot,
+    robot_facts,
+)
+from trajgen.wiring.session import Session, SessionRecord, load_session
+
+__all__ = [
+    "BUILDERS",
+    "FRAMES_JUDGE_REPLY",
+    "METHODS",
+    "PLACEHOLDER_INSTRUCTION",
+    "REFERENCE_JUDGE_REPLY",
+    "TABLE_JUDGE_LABEL",
+    "FirstMessages",
+    "Method",
+    "Provenance",
+    "RealBuilder",
+    "RobotSetupError",
+    "Session",
+    "SessionRecord",
+    "SimBuilder",
+    "ZeroShot",
+    "backend_line",
+    "build_real_robot",
+    "build_sim_robot",
+    "check_robot",
+    "control_llm",
+    "control_of",
+    "episode_id",
+    "episode_record",
+    "first_messages",
+    "get_method",
+    "load_session",
+    "provenance",
+    "reference_llm",
+    "resolve_llm",
+    "robot_facts",
+    "run_episode",
+    "save_images",
+    "show_retries",
+    "sim_environment",
+    "spec_kind",
+    "table_judge_llm",
+    "verdict_lines",
+]

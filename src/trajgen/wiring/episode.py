@@ -1,0 +1,229 @@
+"""One episode end to end: scene -> world and robot -> conversation -> verdicts -> record
+and video. The assembly of an episode: robot from the catalogue, environment, sandbox,
+backend and method; the loop itself (trajgen.agent) sees only their protocols."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from trajgen.agent.config import EpisodeConfig
+from trajgen.agent.loop import EpisodeOutcome, run_attempts
+from trajgen.agent.observer import EpisodeObserver
+from trajgen.agent.record import AttemptRecord, EpisodeRecord
+from trajgen.agent.runner import SandboxJudge, SandboxRunner
+from trajgen.agent.vision import check_image_support, image_file
+from trajgen.environments import MAX_BLOCK_SIM_S, SimEnvironment
+from trajgen.llm import LLM
+from trajgen.perception import Segmenter
+from trajgen.robots.catalog import ROBOTS
+from trajgen.sim import SceneSpec
+from trajgen.tasks import Task, episode_rng, get_task
+from trajgen.viz.viewer import LiveViewer
+from trajgen.wiring.backends import control_llm, reference_llm, table_judge_llm
+from trajgen.wiring.methods import get_method
+from trajgen.wiring.provenance import provenance
+from trajgen.wiring.robots import RobotSetupError, build_sim_robot, check_robot, robot_facts
+
+__all__ = [
+    "episode_id",
+    "episode_record",
+    "run_episode",
+    "save_images",
+    "sim_environment",
+    "verdict_lines",
+]
+
+
+def verdict_lines(attempt: AttemptRecord) -> list[str]:
+    """The caption at the end of an episode's video: the model's verdict and the ground
+    truth's, of its last attempt."""
+    said = {"completed": "completed", "failed": "failed", "unclear": "no verdict"}
+    j = attempt.judgement
+    model = "not asked" if j is None else said[j.verdict]
+    truth = attempt.ground_truth
+    gt = "no check" if truth is None else ("success" if truth.success else "failure")
+    reason = "" if truth is None else f" ({truth.reason[:90]})"
+    return [f"model's verdict: {model}", f"ground truth: {gt}{reason}"]
+
+
+def sim_environment(
+    task: Task,
+    scene: SceneSpec,
+    config: EpisodeConfig,
+    *,
+    segmenter: Segmenter | None = None,
+    video_path: Path | None = None,
+    max_block_sim_s: float = MAX_BLOCK_SIM_S,
+) -> SimEnvironment:
+    """task's simulated environment on scene: the world with config.robot mounted and the
+    catalogue's Robot driving it (RobotSetupError for a robot that cannot be simulated)."""
+    world, robot = build_sim_robot(config.robot, scene)
+    return SimEnvironment(
+        task, scene, world, robot, config, segmenter=segmenter, video_path=video_path,
+        max_block_sim_s=max_block_sim_s,
+    )  # fmt: skip
+
+
+def episode_id(task_id: str, trial: int, seed: int) -> str:
+    return f"{task_id}-trial{trial}-seed{seed}"
+
+
+def run_episode(
+    task: Task | str,
+    llm: LLM | None = None,
+    *,
+    trial: int = 0,
+    seed: int = 0,
+    config: EpisodeConfig | None = None,
+    out_dir: Path | None = None,
+    observer: EpisodeObserver | None = None,
+    judge_llm: LLM | None = None,
+    control: str | None = None,
+    segmenter: Segmenter | None = None,
+    viewer_speed: float | None = None,
+    robot_host: str | None = None,
+) -> EpisodeRecord:
+    """Run one episode of task with llm (default: the task's scripted reference policy,
+    or the control named by `control`: "null" or "near-miss").
+
+    trial, seed: choose the scene (every variant of an experiment sees the same
+    scene for the same pair). config.robot: the catalogue robot it runs on (robot_host:
+    the controller of a real one). out_dir: where the record (<id>.json) and the
+    video (<id>.mp4) go; None keeps nothing on disk. judge_llm: who judges
+    success from the tracks (default: llm; for the scripted reference and the
+    controls, the task's table-only judge). segmenter: what
+    detect_object segments with (default: the simulated camera's segmentation).
+    viewer_speed: open MuJoCo's viewer following the episode at this multiple of real
+    time (None: no viewer; needs a display, else ViewerError).
+    """
+    t0 = time.perf_counter()
+    task = get_task(task) if isinstance(task, str) else task
+    config = config or EpisodeConfig()
+    method = get_method(config.method)
+    entry = check_robot(config.robot, robot_host)
+    if entry.runs != "simulation":
+        raise RobotSetupError(
+            f"robot {entry.name!r} is a real robot: an episode on it needs a camera frame "
+            "source for detection and tracking, which `trajgen run` does not assemble yet; "
+            "simulated robots: "
+            + ", ".join(sorted(n for n, e in ROBOTS.items() if e.runs == "simulation"))
+        )
+    if llm is not None and control is not None:
+        raise ValueError(f"give a model or a control, not both (control {control!r})")
+    model = llm or (control_llm(task, control) if control else reference_llm(task, method))
+    scripted_judge = model.kind in ("reference", "control")
+    judge_model = judge_llm or (table_judge_llm(task, config.judge) if scripted_judge else model)
+    check_image_support(model, judge_model, config)
+    variant = config.variant()
+    scene = task.build_scene(episode_rng(task.id, trial, seed))
+    ident = episode_id(task.id, trial, seed)
+    video_path = out_dir / f"{ident}.mp4" if out_dir is not None else None
+    env = sim_environment(task, scene, config, segmenter=segmenter, video_path=video_path)
+    viewer = None
+    if viewer_speed is not None:
+        viewer = LiveViewer(env.world.model, env.overlays, speed=viewer_speed)
+        env.attach_viewer(viewer)
+    t_built = time.perf_counter()
+    runner = SandboxRunner(
+        method.api(env, variant), trajectory_handler=env.api()["execute_trajectory"]
+    )
+    judge = SandboxJudge()
+    try:
+        outcome = run_attempts(
+            instruction=task.instruction,
+            llm=model,
+            judge_llm=judge_model,
+            env=env,
+            runner=runner,
+            prompts=method.prompts(variant, robot_facts(env.robot)),
+            judge=judge,
+            config=config,
+            observer=observer,
+            sampling_seed=seed * 1_000_003 + trial,
+            vision=env if config.images_to_model else None,
+        )
+        lines = verdict_lines(outcome.attempts[-1])
+        env.show_verdicts(lines)
+        if viewer is not None:
+            env.overlays.verdicts(env.world.time, lines)
+            viewer.offer(env.world.data, force=True)
+        video = env.finish_video()
+    finally:
+        if viewer is not None:
+            viewer.close(linger_s=2.0)
+        runner.close()
+        judge.close()
+        env.close()
+    wall = time.perf_counter() - t0
+    record = episode_record(
+        task, task.instruction, trial, seed, model, config, outcome, video, wall,
+        build_s=t_built - t0,
+    )  # fmt: skip
+    if out_dir is not None:
+        if outcome.images:
+            record = record.model_copy(update={"images": save_images(out_dir, ident, outcome)})
+        record.save(out_dir / f"{ident}.json")
+    return record
+
+
+def episode_record(
+    task: Task,
+    instruction: str,
+    trial: int,
+    seed: int,
+    model: LLM,
+    config: EpisodeConfig,
+    outcome: EpisodeOutcome,
+    video: Path | None,
+    wall_s: float,
+    *,
+    build_s: float | None = None,
+) -> EpisodeRecord:
+    """The record of a finished episode (or a session's command): what ran, who answered
+    (model.kind), the verdicts and totals. build_s: s spent building the world, if any."""
+    last = outcome.attempts[-1]
+    judged = last.judgement
+    prov = provenance()
+    timings = {} if build_s is None else {"build_s": build_s}
+    timings |= {
+        "llm_s": outcome.llm_s,
+        "sim_s": sum(a.sim_time_s for a in outcome.attempts),
+        "wall_s": wall_s,
+    }
+    return EpisodeRecord(
+        task_id=task.id,
+        task_source=task.source,
+        instruction=instruction,
+        trial=trial,
+        seed=seed,
+        llm=f"{model.provider}:{model.model}",
+        backend=model.kind,
+        scripted_reference=model.kind != "model",
+        config=config,
+        attempts=outcome.attempts,
+        success_ground_truth=None if last.ground_truth is None else last.ground_truth.success,
+        success_model=None if judged is None or judged.verdict == "unclear"
+        else judged.verdict == "completed",
+        end_reason=outcome.end_reason,
+        turns=outcome.turns,
+        tokens=outcome.tokens,
+        wall_s=wall_s,
+        timings=timings,
+        video=None if video is None else video.name,
+        git_commit=prov.commit,
+        git_dirty=prov.dirty,
+        llm_retries=outcome.llm_retries,
+    )  # fmt: skip
+
+
+def save_images(out_dir: Path, ident: str, outcome: EpisodeOutcome) -> str:
+    """Write every image the episode sent as <out_dir>/<ident>.images/<file>; the folder's
+    name (relative to out_dir, as the record keeps it)."""
+    folder = f"{ident}.images"
+    (out_dir / folder).mkdir(parents=True, exist_ok=True)
+    for image in (outcome.images or {}).values():
+        path = out_dir / folder / image_file(image)
+        if not path.exists():
+            path.write_bytes(image.png)
+    return folder
