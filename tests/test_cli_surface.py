@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import subprocess
@@ -11,9 +12,10 @@ from pathlib import Path
 import pytest
 
 from trajgen import __version__
+from trajgen.robots.catalog import ROBOTS
 from trajgen.tasks import TASKS
 
-COMMANDS = ["run", "bench", "report", "tasks", "kinds", "checks", "chat", "demo"]
+COMMANDS = ["run", "bench", "report", "tasks", "kinds", "checks", "robots", "chat", "demo"]
 
 
 def trajgen(*args: str, columns: int = 80) -> subprocess.CompletedProcess[str]:
@@ -67,6 +69,9 @@ def test_tasks_at_80_columns_breaks_no_word() -> None:
          "only solves the benchmark tasks"),
         (["--task", "pick_up_bowl", "--detector", "owlv2"], "needs --weights DIR"),
         (["--task", "pick_up_bowl", "--detector", "yolo"], "valid: sim, langsam, owlv2, gdino-sam"),
+        (["--task", "pick_up_bowl", "--robot", "nao"], "unknown robot 'nao'; valid robots: "),
+        (["--task", "pick_up_bowl", "--robot-host", "h"], "runs in simulation and takes no "
+                                                         "--robot-host"),
     ],
 )  # fmt: skip
 def test_bad_run_input_is_a_short_error(args: list[str], expected: str) -> None:
@@ -74,6 +79,24 @@ def test_bad_run_input_is_a_short_error(args: list[str], expected: str) -> None:
     assert out.returncode == 2
     assert expected in " ".join(out.stderr.split())
     assert "Traceback" not in out.stderr and "validation error" not in out.stderr
+
+
+@pytest.mark.parametrize("command", [["chat", "--task", "pick_up_bowl"], ["bench"]])
+def test_an_unknown_robot_is_refused_by_chat_and_bench_too(command: list[str]) -> None:
+    out = trajgen(*command, "--robot", "nao", columns=200)
+    assert out.returncode == 2
+    assert "unknown robot 'nao'; valid robots: panda" in " ".join(out.stderr.split())
+
+
+def test_robots_lists_every_catalogue_entry() -> None:
+    out = trajgen("robots", "--json")
+    assert out.returncode == 0, out.stderr
+    rows = [json.loads(line) for line in out.stdout.splitlines()]
+    assert {r["name"] for r in rows} == set(ROBOTS)
+    panda = next(r for r in rows if r["name"] == "panda")
+    assert panda["runs"] == "simulation" and panda["max_opening"] == 0.08 and panda["buildable"]
+    table = trajgen("robots", columns=200).stdout
+    assert all(name in table for name in ROBOTS) and "0.35-0.70" in table
 
 
 def test_detector_weights_directory_is_checked(tmp_path: Path) -> None:

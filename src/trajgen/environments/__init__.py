@@ -1,7 +1,10 @@
-"""Worlds the episode loop acts in: a task's simulated world (SimEnvironment), and the
-protocol a method's API handlers reach it through (ToolEnvironment)."""
+"""Worlds the episode loop acts in: a task's simulated world (SimEnvironment), a real
+robot with a camera (RealEnvironment over a FrameSource), and the protocol a method's
+API handlers reach a simulated one through (ToolEnvironment)."""
 
+from trajgen.environments.detections import detected_box
 from trajgen.environments.protocols import ToolEnvironment
+from trajgen.environments.real import FrameSource, RealEnvironment
 from trajgen.environments.sim import (
     DETECTION_SIZE,
     MAX_BLOCK_SIM_S,
@@ -14,7 +17,10 @@ __all__ = [
     "DETECTION_SIZE",
     "MAX_BLOCK_SIM_S",
     "TRACKING_SIZE",
+    "FrameSource",
     "HoldingRobot",
+    "RealEnvironment",
     "SimEnvironment",
     "ToolEnvironment",
+    "detected_box",
 ]

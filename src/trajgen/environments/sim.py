@@ -21,6 +21,7 @@ import numpy as np
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.record import DetectedBox, GroundTruth
 from trajgen.agent.vision import draw_boxes, resized, rgb_image, stamp
+from trajgen.environments.detections import detected_box
 from trajgen.llm import Detail, ImagePart
 from trajgen.perception import (
     Box3D,
@@ -67,18 +68,6 @@ class HoldingRobot(Protocol):
     joint angles as its target): what a session's stop and reset use."""
 
     def hold(self) -> None: ...
-
-
-def _detected_box(query: str, detection: Detection, box: Box3D | None) -> DetectedBox:
-    """The record's entry for one detection (as printed; None sizes: not measured)."""
-    if box is None:
-        return DetectedBox(query=query, name=detection.name)
-    x, y, z = box.center
-    return DetectedBox(
-        query=query, name=detection.name, center=(float(x), float(y), float(z)),
-        width=box.width, length=box.length, height=box.height, yaw_width=box.yaw_width,
-        yaw_length=box.yaw_length,
-    )  # fmt: skip
 
 
 class SimEnvironment:
@@ -195,7 +184,7 @@ class SimEnvironment:
         result = detect(self._start_frame, object_name, self.segmenter, measure=measure)
         self._queries.append(object_name)
         self._found.extend(
-            _detected_box(object_name, d, b)
+            detected_box(object_name, d.name, b)
             for d, b in zip(result.detections, result.boxes, strict=True)
         )
         if self.config.vision == "every-detect" and self._start_frame.rgb is not None:

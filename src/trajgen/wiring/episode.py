@@ -13,22 +13,28 @@ from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.record import AttemptRecord, EpisodeRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.agent.vision import check_image_support, image_file
-from trajgen.environments import MAX_BLOCK_SIM_S, SimEnvironment
+from trajgen.environments import MAX_BLOCK_SIM_S, FrameSource, RealEnvironment, SimEnvironment
 from trajgen.llm import LLM
 from trajgen.perception import Segmenter
-from trajgen.robots.catalog import ROBOTS
 from trajgen.sim import SceneSpec
 from trajgen.tasks import Task, episode_rng, get_task
 from trajgen.viz.viewer import LiveViewer
 from trajgen.wiring.backends import control_llm, reference_llm, table_judge_llm
-from trajgen.wiring.methods import get_method
+from trajgen.wiring.methods import documented_api, get_method
 from trajgen.wiring.provenance import provenance
-from trajgen.wiring.robots import RobotSetupError, build_sim_robot, check_robot, robot_facts
+from trajgen.wiring.robots import (
+    RobotSetupError,
+    build_real_robot,
+    build_sim_robot,
+    check_robot,
+    robot_facts,
+)
 
 __all__ = [
     "episode_id",
     "episode_record",
     "run_episode",
+    "run_real_episode",
     "save_images",
     "sim_environment",
     "verdict_lines",
@@ -83,6 +89,7 @@ def run_episode(
     segmenter: Segmenter | None = None,
     viewer_speed: float | None = None,
     robot_host: str | None = None,
+    camera: FrameSource | None = None,
 ) -> EpisodeRecord:
     """Run one episode of task with llm (default: the task's scripted reference policy,
     or the control named by `control`: "null" or "near-miss").
@@ -95,20 +102,20 @@ def run_episode(
     controls, the task's table-only judge). segmenter: what
     detect_object segments with (default: the simulated camera's segmentation).
     viewer_speed: open MuJoCo's viewer following the episode at this multiple of real
-    time (None: no viewer; needs a display, else ViewerError).
+    time (None: no viewer; needs a display, else ViewerError). camera: the frames of a
+    real robot's camera (runs_real_episode; required for a real robot).
     """
     t0 = time.perf_counter()
     task = get_task(task) if isinstance(task, str) else task
     config = config or EpisodeConfig()
     method = get_method(config.method)
     entry = check_robot(config.robot, robot_host)
-    if entry.runs != "simulation":
-        raise RobotSetupError(
-            f"robot {entry.name!r} is a real robot: an episode on it needs a camera frame "
-            "source for detection and tracking, which `trajgen run` does not assemble yet; "
-            "simulated robots: "
-            + ", ".join(sorted(n for n, e in ROBOTS.items() if e.runs == "simulation"))
-        )
+    if entry.runs == "real":
+        assert robot_host is not None  # check_robot refuses a real robot without a host
+        return run_real_episode(
+            task, llm, robot_host=robot_host, camera=camera, config=config,
+            segmenter=segmenter, out_dir=out_dir, observer=observer, judge_llm=judge_llm,
+        )  # fmt: skip
     if llm is not None and control is not None:
         raise ValueError(f"give a model or a control, not both (control {control!r})")
     model = llm or (control_llm(task, control) if control else reference_llm(task, method))
@@ -215,6 +222,70 @@ def episode_record(
         git_dirty=prov.dirty,
         llm_retries=outcome.llm_retries,
     )  # fmt: skip
+
+
+def run_real_episode(
+    task: Task,
+    llm: LLM | None,
+    *,
+    robot_host: str,
+    camera: FrameSource | None,
+    config: EpisodeConfig,
+    segmenter: Segmenter | None,
+    out_dir: Path | None = None,
+    observer: EpisodeObserver | None = None,
+    judge_llm: LLM | None = None,
+) -> EpisodeRecord:
+    """One episode of task's instruction on the real robot config.robot at robot_host,
+    seeing through camera with segmenter (a model segmenter: a real frame has no
+    simulator labels). The scene is the one in front of the robot (the task's scene is
+    not built); the zero-shot method only; no ground truth (the model's verdict only), no
+    video. RobotSetupError names what is missing."""
+    t0 = time.perf_counter()
+    missing = [
+        what
+        for what, given in (
+            ("a model (the scripted reference needs a simulated scene)", llm),
+            ("a camera (a FrameSource of RGB-D frames)", camera),
+            ("a segmenter (--detector; a real camera has no simulator labels)", segmenter),
+        )
+        if given is None
+    ]
+    if config.method != "zero_shot":
+        missing.append(f"the zero_shot method (method {config.method!r} needs the simulator)")
+    if missing:
+        raise RobotSetupError(
+            f"robot {config.robot!r} is a real robot: an episode on it needs " + "; ".join(missing)
+        )
+    assert llm is not None and camera is not None and segmenter is not None
+    check_image_support(llm, judge_llm or llm, config)
+    if config.images_to_model:
+        raise RobotSetupError(
+            f"robot {config.robot!r}: images for the model (--vision, --judge frames) are "
+            "sent in simulation only; use --vision none and --judge tracks"
+        )
+    robot = build_real_robot(config.robot, robot_host)
+    env = RealEnvironment(robot, camera, segmenter, config)
+    variant = config.variant()
+    instruction = task.instruction
+    runner = SandboxRunner(documented_api(env.api(), variant))
+    judge = SandboxJudge()
+    try:
+        outcome = run_attempts(
+            instruction=instruction, llm=llm, judge_llm=judge_llm or llm, env=env,
+            runner=runner, prompts=get_method("zero_shot").prompts(variant, robot_facts(robot)),
+            judge=judge, config=config, observer=observer,
+        )  # fmt: skip
+    finally:
+        runner.close()
+        judge.close()
+        env.close()
+    record = episode_record(
+        task, instruction, 0, 0, llm, config, outcome, None, time.perf_counter() - t0
+    )
+    if out_dir is not None:
+        record.save(out_dir / f"{episode_id(task.id, 0, 0)}.json")
+    return record
 
 
 def save_images(out_dir: Path, ident: str, outcome: EpisodeOutcome) -> str:

@@ -20,7 +20,7 @@ from trajgen.environments import ToolEnvironment
 from trajgen.prompts import PromptVariant, RobotFacts, api_functions, function_signature
 from trajgen.tasks import ReferencePolicy, Task
 
-__all__ = ["METHODS", "Method", "ZeroShot", "get_method"]
+__all__ = ["METHODS", "Method", "ZeroShot", "documented_api", "get_method"]
 
 
 class Method(Protocol):
@@ -58,6 +58,18 @@ def _as_documented(stub: Callable[..., None], handler: Callable[..., Any]) -> Ca
     return call
 
 
+def documented_api(
+    handlers: Mapping[str, Callable[..., Any]], variant: PromptVariant
+) -> Mapping[str, Callable[..., Any]]:
+    """An environment's handlers as the zero-shot prompt documents them (the functions
+    variant offers, each taking the arguments its stub names)."""
+    return {
+        fn.__name__: _as_documented(fn, handlers[fn.__name__])
+        for fn in api_functions(variant)
+        if fn.__name__ in handlers
+    }
+
+
 @dataclass(frozen=True)
 class ZeroShot:
     """The paper's method: the task-agnostic prompt and its five functions."""
@@ -68,12 +80,7 @@ class ZeroShot:
         return VariantPrompts(variant, facts)
 
     def api(self, env: ToolEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
-        handlers = env.api()
-        return {
-            fn.__name__: _as_documented(fn, handlers[fn.__name__])
-            for fn in api_functions(variant)
-            if fn.__name__ in handlers
-        }
+        return documented_api(env.api(), variant)
 
     def reference(self, task: Task) -> ReferencePolicy | None:
         return task.reference
