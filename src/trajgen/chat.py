@@ -28,6 +28,7 @@ from trajgen.commands import backend_line, choose_robot, choose_segmenter, resol
 from trajgen.llm import LLMError
 from trajgen.prompts import PromptError
 from trajgen.tasks import Task, get_task
+from trajgen.tasks.freeform import scene_task
 from trajgen.tasks.scenes import SceneError
 from trajgen.viz.viewer import display_problem
 from trajgen.wiring import RobotSetupError
@@ -161,8 +162,6 @@ def _slash(line: str, session: Session, console: Console, record_dir: Path) -> b
 
 
 def _scene_task(task: str | None, scene: str | None) -> Task:
-    from trajgen.tasks.freeform import scene_task
-
     if (task is None) == (scene is None):
         raise typer.BadParameter(
             'give exactly one of --task ID (its scene) or --scene "red apple, bowl, blue can"'

@@ -288,7 +288,7 @@ def test_trajgen_run_passes_the_image_options_to_the_episode(tmp_path: Path) -> 
     assert [(i.width, i.height, i.detail) for i in judge] == [(320, 240, "high")] * 2
     (path,) = tmp_path.glob("*.json")
     record = EpisodeRecord.model_validate_json(path.read_text())
-    assert record.config["vision"] == "every-detect" and record.config["judge_frames"] == 1
+    assert record.config.vision == "every-detect" and record.config.judge_frames == 1
     sizes = {(i.width, i.height) for m in record.attempts[0].messages for i in m.images}
     assert sizes == {(64, 48)}
     _check_files(record, tmp_path)

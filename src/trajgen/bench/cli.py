@@ -18,12 +18,12 @@ from trajgen.bench.progress import RichProgress, print_summary
 from trajgen.bench.runner import RunSettings
 from trajgen.bench.sweep import run_experiment
 from trajgen.exitcodes import EXIT_HARNESS_ERROR, EXIT_MODEL_FAILED, EXIT_RAN
-from trajgen.llm import CONTROLS, CallSettings, LLMConfigError, LLMError, parse_spec
+from trajgen.llm import CallSettings, LLMConfigError, LLMError, parse_spec
 from trajgen.llm.images import model_image_support
 from trajgen.perception.detectors import DetectorSetupError, make_segmenter
 from trajgen.prompts import PromptError, get_variant
 from trajgen.tasks import TASKS
-from trajgen.wiring import RobotSetupError, check_robot, show_retries
+from trajgen.wiring import RobotSetupError, check_robot, show_retries, spec_kind
 
 __all__ = ["bench_command", "make_experiment"]
 
@@ -103,9 +103,9 @@ def check_variant_images(variants: Sequence[Variant]) -> None:
     for v in variants:
         if (v.vision, v.judge) == ("none", "tracks"):
             continue
-        spec = parse_spec(v.llm)
-        if spec.provider in ("reference", "control"):
+        if spec_kind(v.llm) != "model":
             continue
+        spec = parse_spec(v.llm)
         support = model_image_support(spec.provider, spec.model)
         if support.accepts == "no":
             raise LLMConfigError(f"variant {v.name} sends camera images, but {support.reason}")
@@ -185,12 +185,13 @@ def bench_command(
             "run them with `trajgen run` or `trajgen chat` (the model's verdict only)",
             param_hint="--tasks",
         )
-    if any(v.llm.startswith("reference") for v in exp.variants):
+    kinds = {spec_kind(v.llm) for v in exp.variants}
+    if "reference" in kinds:
         console.print(
             "[yellow]the scripted reference policy is not a language model; its rows are "
             "marked and never count as a model's[/yellow]"
         )
-    if any(v.llm in CONTROLS for v in exp.variants):
+    if "control" in kinds:
         console.print(
             "[yellow]the controls (null, near-miss) are scripted to fail, not language "
             "models; their rows are marked and never count as a model's[/yellow]"
