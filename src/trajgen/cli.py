@@ -403,14 +403,18 @@ def prompt(
     explain: Annotated[
         bool, typer.Option(help="Mark each line with its paper IDs or as an addition.")
     ] = False,
+    robot: _Robot = "panda",
 ) -> None:
     """Print exactly what the model receives first: the system and first user message."""
-    from trajgen.wiring import first_messages
+    from trajgen.wiring import RobotSetupError, first_messages
 
     try:
-        shown = first_messages(variant, task, explain=explain)
+        shown = first_messages(variant, task, explain=explain, robot=robot)
     except KeyError as exc:  # PromptError or an unknown task, each naming the valid ones
         typer.echo(f"trajgen prompt: {exc.args[0]}", err=True)
+        raise typer.Exit(2) from None
+    except RobotSetupError as exc:
+        typer.echo(f"trajgen prompt: {exc}", err=True)
         raise typer.Exit(2) from None
     typer.echo(f"=== system ===\n{shown.system}\n=== user ===\n{shown.user}")
 
