@@ -118,7 +118,7 @@ def test_the_perception_field_changes_what_the_model_reads() -> None:
             observer=SilentObserver(),
         )  # fmt: skip
         outputs.append(rec.attempts[0].turns[0].blocks[0].output)
-        assert rec.config["perception"] == mode
+        assert rec.config.perception == mode
     assert outputs[0] != outputs[1]
     assert all("bottle cap: position" in o for o in outputs)
 
