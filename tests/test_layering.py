@@ -33,8 +33,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 rows below its own (lower index), never one in its own row or above."""
 
 ALLOWED_UP: dict[tuple[str, str], str] = {
-    ("sim", "robots"): "sim/demo.py drives a SimPanda in the world demo (it belongs above "
-    "robots; the module is outside this layering's owners' files for now)",
+    ("sim", "robots"): "sim/demo.py drives a SimPanda in the world demo; the demo belongs "
+    "above robots and is to move there",
 }
 """Known imports against the layering, each with its reason; an entry no longer needed
 fails the test, so the list only shrinks."""
