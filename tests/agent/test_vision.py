@@ -19,8 +19,7 @@ from typer.testing import CliRunner
 from fakes import FakeLLMServer
 from fakes.llm_server import ReceivedImage, RecordedRequest
 from fakes.reference_model import reference_replies
-from trajgen.agent import EpisodeConfig, EpisodeRecord, run_episode
-from trajgen.agent.session import Session
+from trajgen.agent import EpisodeConfig, EpisodeRecord
 from trajgen.cli import app
 from trajgen.llm import (
     LLM,
@@ -35,6 +34,8 @@ from trajgen.llm import (
 )
 from trajgen.llm.images import encode_png
 from trajgen.tasks import get_task
+from trajgen.wiring import run_episode
+from trajgen.wiring.session import Session
 
 TASK = get_task("pick_rightmost_can")
 SMALL = {"vision_size": 64, "judge_size": 48, "judge_frames": 2, "video": False}
@@ -287,7 +288,7 @@ def test_trajgen_run_passes_the_image_options_to_the_episode(tmp_path: Path) -> 
     assert [(i.width, i.height, i.detail) for i in judge] == [(320, 240, "high")] * 2
     (path,) = tmp_path.glob("*.json")
     record = EpisodeRecord.model_validate_json(path.read_text())
-    assert record.config["vision"] == "every-detect" and record.config["judge_frames"] == 1
+    assert record.config.vision == "every-detect" and record.config.judge_frames == 1
     sizes = {(i.width, i.height) for m in record.attempts[0].messages for i in m.images}
     assert sizes == {(64, 48)}
     _check_files(record, tmp_path)

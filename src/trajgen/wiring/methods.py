@@ -13,14 +13,14 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from trajgen.agent.environment import SimEnvironment
 from trajgen.agent.loop import LoopPrompts
 from trajgen.agent.prompting import VariantPrompts
 from trajgen.baselines.method import CAP_METHODS
+from trajgen.environments import ToolEnvironment
 from trajgen.prompts import PromptVariant, RobotFacts, api_functions, function_signature
 from trajgen.tasks import ReferencePolicy, Task
 
-__all__ = ["METHODS", "Method", "ZeroShot", "get_method"]
+__all__ = ["METHODS", "Method", "ZeroShot", "documented_api", "get_method"]
 
 
 class Method(Protocol):
@@ -33,7 +33,7 @@ class Method(Protocol):
         """The loop's texts (system prompt, feedback, success detection, summary)."""
         ...
 
-    def api(self, env: SimEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
+    def api(self, env: ToolEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
         """The functions the model's code may call, by name (handlers run in the host)."""
         ...
 
@@ -58,6 +58,18 @@ def _as_documented(stub: Callable[..., None], handler: Callable[..., Any]) -> Ca
     return call
 
 
+def documented_api(
+    handlers: Mapping[str, Callable[..., Any]], variant: PromptVariant
+) -> Mapping[str, Callable[..., Any]]:
+    """An environment's handlers as the zero-shot prompt documents them (the functions
+    variant offers, each taking the arguments its stub names)."""
+    return {
+        fn.__name__: _as_documented(fn, handlers[fn.__name__])
+        for fn in api_functions(variant)
+        if fn.__name__ in handlers
+    }
+
+
 @dataclass(frozen=True)
 class ZeroShot:
     """The paper's method: the task-agnostic prompt and its five functions."""
@@ -67,13 +79,8 @@ class ZeroShot:
     def prompts(self, variant: PromptVariant, facts: RobotFacts) -> LoopPrompts:
         return VariantPrompts(variant, facts)
 
-    def api(self, env: SimEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
-        handlers = env.api()
-        return {
-            fn.__name__: _as_documented(fn, handlers[fn.__name__])
-            for fn in api_functions(variant)
-            if fn.__name__ in handlers
-        }
+    def api(self, env: ToolEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
+        return documented_api(env.api(), variant)
 
     def reference(self, task: Task) -> ReferencePolicy | None:
         return task.reference
