@@ -12,11 +12,12 @@ export PYOPENGL_PLATFORM ?= egl
 
 .PHONY: demo test test-fast lint bench clean venv
 
-$(STAMP): requirements.lock pyproject.toml scripts/system-deps.sh
+$(STAMP): requirements.lock requirements-nodeps.lock pyproject.toml scripts/system-deps.sh
 	./scripts/system-deps.sh
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q pip==26.3
 	$(BIN)/pip install -q -r requirements.lock
+	$(BIN)/pip install -q --no-deps -r requirements-nodeps.lock
 	$(BIN)/pip install -q --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 

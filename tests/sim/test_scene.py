@@ -100,8 +100,8 @@ def test_labels_give_each_object_and_part_its_own_id(all_kinds_world: World) -> 
 def test_unknown_kind_and_robot_name_the_valid_ones() -> None:
     with pytest.raises(UnknownObjectError, match=r"valid kinds: .*'bowl'.*'can'"):
         build_scene(SceneSpec((ObjectSpec("x", "teapot", 0.0, 0.5),)))
-    with pytest.raises(UnknownRobotError, match="valid robots: \\['panda'\\]"):
-        build_scene(SceneSpec(()), robot="sawyer")
+    with pytest.raises(UnknownRobotError, match="valid robots: \\['panda', 'sawyer'\\]"):
+        build_scene(SceneSpec(()), robot="ur5e")
 
 
 def test_bad_scenes_are_refused() -> None:

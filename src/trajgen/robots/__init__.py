@@ -1,4 +1,5 @@
-"""Robots that follow dense top-down pose sequences: the Robot protocol and the simulated Panda."""
+"""Robots that follow dense top-down pose sequences: the Robot protocol and the simulated arms
+(the Panda and the Sawyer with a Robotiq 2F-85)."""
 
 import os
 
@@ -13,16 +14,16 @@ from trajgen.robots.base import (
     Robot,
 )
 from trajgen.robots.ik import IKResult, IKSolver, top_down_quat
-from trajgen.robots.panda import (
+from trajgen.robots.panda import SimPanda
+from trajgen.robots.sim_arm import (
     CONTROL_PERIOD,
     GRIPPER_RAMP,
     MAX_JOINT_JUMP,
     MAX_JOINT_SPEED,
-    PANDA_LIMITS,
     SETTLE_TIMEOUT,
-    SimPanda,
-    wrap_angle,
+    SimArm,
 )
+from trajgen.robots.sim_facts import PANDA_LIMITS, SAWYER_LIMITS, SIM_ARMS
 
 __all__ = [
     "CONTROL_PERIOD",
@@ -30,7 +31,9 @@ __all__ = [
     "MAX_JOINT_JUMP",
     "MAX_JOINT_SPEED",
     "PANDA_LIMITS",
+    "SAWYER_LIMITS",
     "SETTLE_TIMEOUT",
+    "SIM_ARMS",
     "ExecutionResult",
     "GripperSpec",
     "GripperState",
@@ -38,7 +41,7 @@ __all__ = [
     "IKSolver",
     "Pose",
     "Robot",
+    "SimArm",
     "SimPanda",
     "top_down_quat",
-    "wrap_angle",
 ]

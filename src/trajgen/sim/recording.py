@@ -13,6 +13,7 @@ import numpy as np
 
 from trajgen.sim.contacts import ContactFlags
 from trajgen.sim.gather import Gather
+from trajgen.sim.robot_models import pad_gap
 from trajgen.sim.types import Frame, Trace
 
 if TYPE_CHECKING:
@@ -85,6 +86,11 @@ class Recorder:
                 ("tcp_pos", "site_xpos", one + world.tcp_site),
                 ("tcp_mat", "site_xmat", one + world.tcp_site),
                 ("fingers", "qpos", np.asarray(world.finger_qpos_adr, dtype=np.int64)),
+                *(
+                    [("pads", "geom_xpos", np.asarray(world.pad_geom_ids, dtype=np.int64))]
+                    if len(world.pad_geom_ids)
+                    else []
+                ),
                 ("ctrl", "ctrl", one + world.gripper_act),
                 ("geom_pos", "geom_xpos", self._probe.geom_ids),
                 ("geom_mat", "geom_xmat", self._probe.geom_ids),
@@ -164,14 +170,21 @@ class Recorder:
         yaw = np.arctan2(mat[:, 3], mat[:, 0])
         rm = w.built.robot
         fingers = column("fingers", (len(w.finger_qpos_adr),))
+        if len(w.pad_geom_ids):
+            pads = column("pads", (len(w.pad_geom_ids), 3))
+            width = np.array([pad_gap(p, m, rm.pad_inset) for p, m in zip(pads, mat, strict=True)])
+        else:
+            width = fingers.sum(axis=1) + rm.width_offset
         trace = Trace(
             object_names=names,
             time=np.asarray(self._time, dtype=np.float64),
             pos=column("pos", (n, 3)),
             quat=column("quat", (n, 4)),
             tcp=np.concatenate([column("tcp_pos", (3,)), yaw[:, None]], axis=1),
-            gripper_width=fingers.sum(axis=1) + rm.width_offset,
-            gripper_closed=column("ctrl", ()) < (rm.gripper_ctrl_open + rm.gripper_ctrl_closed) / 2,
+            gripper_width=width,
+            gripper_closed=np.array(
+                [rm.closed_command(float(c)) for c in column("ctrl", ())], dtype=np.bool_
+            ),
             touching_table=flags("table", (n,), np.bool_),
             touching_robot=flags("robot", (n,), np.bool_),
             touching=flags("pair", (n, n), np.bool_),

@@ -248,11 +248,14 @@ def _base_spec(robot: RobotModel, table: TableSpec) -> mujoco.MjSpec:
         friction=[0.8, 0.005, 0.0001],
         group=1,
     )
+    # the mount block reaches from the floor's height (0.6 m below the table top) up to
+    # the robot's base
+    mount_top = robot.base_z
     wb.add_geom(
         name="robot_mount",
         type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=[0.16, (table.y_min + 0.25) / 2, 0.3],
-        pos=[0.0, (table.y_min - 0.25) / 2, -0.3],
+        size=[0.16, (table.y_min + 0.25) / 2, (mount_top + 0.6) / 2],
+        pos=[0.0, (table.y_min - 0.25) / 2, (mount_top - 0.6) / 2],
         rgba=[0.22, 0.22, 0.24, 1.0],
         group=1,
     )
@@ -467,7 +470,7 @@ def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE
                 height=kind.height * o.scale,
             )
         )
-    root = model.body(robot_model.prefix + "link0").id
+    root = model.body(robot_model.prefix + robot_model.base_body).id
     robot_geoms = tuple(
         int(g)
         for g in range(model.ngeom)

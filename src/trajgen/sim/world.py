@@ -23,6 +23,7 @@ from trajgen.sim.contacts import ContactProbe
 from trajgen.sim.fixture_mechanisms import MECHANISMS
 from trajgen.sim.mechanisms import Mechanism
 from trajgen.sim.recording import FrameStream, Recorder, Recording
+from trajgen.sim.robot_models import pad_gap
 from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, TableSpec, build_scene
 from trajgen.sim.types import CameraInfo, Frame, SceneSpec
 from trajgen.sim.video import Decorate, VideoWriter
@@ -75,6 +76,10 @@ class World:
         self.finger_qpos_adr = np.array(
             [m.jnt_qposadr[m.joint(rm.prefix + j).id] for j in rm.finger_joints], dtype=np.int64
         )
+        self.pad_geom_ids = np.array(
+            [m.geom(rm.prefix + g).id for g in rm.pad_geoms], dtype=np.int64
+        )
+        """The two pad geoms the gripper width is measured between (empty: from finger joints)."""
         self.gripper_act = int(m.actuator(rm.prefix + rm.gripper_actuator).id)
         self.tcp_site = int(m.site(rm.prefix + rm.tcp_site).id)
         self._callbacks: list[StepCallback] = []
@@ -111,7 +116,8 @@ class World:
         mujoco.mj_resetData(m, d)
         d.qpos[self.arm_qpos_adr] = rm.home_qpos
         d.ctrl[self.arm_act] = rm.home_qpos
-        d.qpos[self.finger_qpos_adr] = (rm.max_opening - rm.width_offset) / 2
+        for joint, value in rm.open_qpos:
+            d.qpos[m.jnt_qposadr[m.joint(rm.prefix + joint).id]] = value
         d.ctrl[self.gripper_act] = rm.gripper_ctrl_open
         mujoco.mj_forward(m, d)
 
@@ -181,13 +187,14 @@ class World:
 
     def gripper_width(self) -> float:
         """m between the fingertip pads."""
-        return float(self.data.qpos[self.finger_qpos_adr].sum() + self.built.robot.width_offset)
+        d, rm = self.data, self.built.robot
+        if self.pad_geom_ids.size:
+            return pad_gap(d.geom_xpos[self.pad_geom_ids], d.site_xmat[self.tcp_site], rm.pad_inset)
+        return float(d.qpos[self.finger_qpos_adr].sum() + rm.width_offset)
 
     def gripper_commanded_closed(self) -> bool:
         """Whether the finger actuator is commanded towards closed."""
-        rm = self.built.robot
-        mid = (rm.gripper_ctrl_open + rm.gripper_ctrl_closed) / 2
-        return bool(self.data.ctrl[self.gripper_act] < mid)
+        return self.built.robot.closed_command(float(self.data.ctrl[self.gripper_act]))
 
     def state_sample(self) -> dict[str, NDArray[np.generic]]:
         """One row of ground truth (the fields of Trace at the current time)."""

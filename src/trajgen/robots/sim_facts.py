@@ -1,0 +1,53 @@
+"""What each simulated arm states about itself: its name, models and workspace.
+
+One entry per RobotModel the scene builder mounts (trajgen.sim.robot_models). The
+workspace's reach band is where every pose of the table's box is reachable at every
+yaw, as benchmarks/reach.py measures it with that arm's IK and restart seeds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from trajgen.robots.base import RobotInfo
+from trajgen.trajectory import WorkspaceLimits
+
+__all__ = ["PANDA_LIMITS", "SAWYER_LIMITS", "SIM_ARMS", "SimArmFacts", "sim_arm_facts"]
+
+PANDA_LIMITS = WorkspaceLimits(z_max=0.5, reach_min=0.35, reach_max=0.70)
+"""The simulated Panda's workspace: the table's box up to z_max, and the band of distances
+from the base in which every pose of the box is reachable at every yaw (benchmarks/reach.py
+--robot panda)."""
+
+SAWYER_LIMITS = WorkspaceLimits(z_max=0.5, reach_min=0.35, reach_max=0.70)
+"""The simulated Sawyer's workspace, measured the same way (benchmarks/reach.py --robot
+sawyer)."""
+
+
+@dataclass(frozen=True)
+class SimArmFacts:
+    """A simulated arm's description: info (name, arm, gripper, runs) and limits.
+    wrist_turn_deg: deg, about how far the gripper turns in one go (the last joint's range,
+    less the margin the IK keeps), for the error that asks for a regrasp."""
+
+    info: RobotInfo
+    limits: WorkspaceLimits
+    wrist_turn_deg: float
+
+
+SIM_ARMS: dict[str, SimArmFacts] = {
+    "panda": SimArmFacts(
+        RobotInfo("panda", "Franka Emika Panda", "Franka Hand", "simulation"), PANDA_LIMITS, 330.0
+    ),
+    "sawyer": SimArmFacts(
+        RobotInfo("sawyer", "Rethink Sawyer", "Robotiq 2F-85", "simulation"), SAWYER_LIMITS, 540.0
+    ),
+}
+
+
+def sim_arm_facts(name: str) -> SimArmFacts:
+    """The facts of the simulated arm called name; KeyError names the valid ones."""
+    try:
+        return SIM_ARMS[name]
+    except KeyError:
+        raise KeyError(f"no simulated arm {name!r}; simulated arms: {sorted(SIM_ARMS)}") from None
