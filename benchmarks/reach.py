@@ -1,4 +1,4 @@
-"""Where the simulated Panda reaches with the gripper pointing down, at every yaw.
+"""Where a simulated arm reaches with the gripper pointing down, at every yaw.
 
 Samples, at each height z, each horizontal distance r from the base's axis and each
 bearing (the direction from the base, from the table's left to its right), whether
@@ -7,9 +7,9 @@ from the robot's own restart seeds, puts the controlled point within the robot's
 reach tolerance (1 mm, 0.01 rad) at that yaw or at yaw + pi (the same two-finger
 grasp). Prints per height the band of distances reached at every bearing and yaw,
 and the band that holds over a whole height range: the robot states that band as its
-workspace (trajgen.robots.panda.PANDA_LIMITS).
+workspace (trajgen.robots.sim_facts: PANDA_LIMITS, SAWYER_LIMITS).
 
-Usage: python benchmarks/reach.py [--yaws N] [--json]
+Usage: python benchmarks/reach.py [--robot panda|sawyer] [--yaws N] [--json]
 """
 
 from __future__ import annotations
@@ -24,13 +24,13 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
 
-from trajgen.robots import SimPanda
+from trajgen.robots import SIM_ARMS, SimArm
 from trajgen.robots.ik import top_down_quat
-from trajgen.robots.panda import IK_POS_TOL, IK_ROT_TOL
+from trajgen.robots.sim_arm import IK_POS_TOL, IK_ROT_TOL
 from trajgen.sim import SceneSpec, World
 
 
-def reachable(robot: SimPanda, pos: np.ndarray, yaw: float) -> bool:
+def reachable(robot: SimArm, pos: np.ndarray, yaw: float) -> bool:
     """Whether the IK reaches pos (m) at yaw (or yaw + pi) from any restart seed."""
     for y in (yaw, yaw + math.pi):
         quat = top_down_quat(y)
@@ -59,14 +59,16 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--yaws", type=int, default=8, help="yaws sampled over [-pi, pi)")
     ap.add_argument("--r-step", type=float, default=0.025, help="m between distances")
+    ap.add_argument("--r-max", type=float, default=0.90, help="m, the furthest distance tried")
     ap.add_argument("--z-step", type=float, default=0.1, help="m between heights")
     ap.add_argument("--z-min", type=float, default=0.0)
     ap.add_argument("--z-max", type=float, default=0.7)
     ap.add_argument("--bearings", type=int, default=9, help="directions from -80 to 80 deg")
+    ap.add_argument("--robot", default="panda", choices=sorted(SIM_ARMS))
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
-    robot = SimPanda(World(SceneSpec(())))
-    rs = np.round(np.arange(0.10, 0.90 + 1e-9, args.r_step), 4)
+    robot = SimArm(World(SceneSpec(()), robot=args.robot))
+    rs = np.round(np.arange(0.10, args.r_max + 1e-9, args.r_step), 4)
     zs = np.round(np.arange(args.z_min, args.z_max + 1e-9, args.z_step), 4)
     bearings = np.radians(np.linspace(-80.0, 80.0, args.bearings))
     yaws = [-math.pi + 2 * math.pi * k / args.yaws for k in range(args.yaws)]
@@ -82,6 +84,7 @@ def main() -> None:
     elapsed = time.perf_counter() - t0
     per_z = {float(z): band(ok[k], rs) for k, z in enumerate(zs)}
     result: dict[str, object] = {
+        "robot": args.robot,
         "yaws": args.yaws,
         "bearings_deg": [-80.0, 80.0, args.bearings],
         "r_step_m": args.r_step,

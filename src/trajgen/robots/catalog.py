@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from trajgen.robots.base import Runs
+from trajgen.robots.sim_facts import SAWYER_LIMITS
 
 __all__ = ["ROBOTS", "RobotEntry", "UnknownRobotNameError", "robot_entry"]
 
@@ -42,6 +43,15 @@ ROBOTS: dict[str, RobotEntry] = {
         max_opening=0.08,
         reach=(0.35, 0.70),
         runs="simulation",
+    ),
+    "sawyer": RobotEntry(
+        name="sawyer",
+        arm="Rethink Sawyer (robosuite's model)",
+        gripper="Robotiq 2F-85 (MuJoCo Menagerie)",
+        max_opening=0.085,
+        reach=(SAWYER_LIMITS.reach_min, SAWYER_LIMITS.reach_max),
+        runs="simulation",
+        needs="robosuite==1.5.2 installed with --no-deps (its model files only)",
     ),
 }
 

@@ -7,7 +7,8 @@ yaw, as benchmarks/reach.py measures it with that arm's IK and restart seeds.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 from trajgen.robots.base import RobotInfo
 from trajgen.trajectory import WorkspaceLimits
@@ -28,11 +29,14 @@ sawyer)."""
 class SimArmFacts:
     """A simulated arm's description: info (name, arm, gripper, runs) and limits.
     wrist_turn_deg: deg, about how far the gripper turns in one go (the last joint's range,
-    less the margin the IK keeps), for the error that asks for a regrasp."""
+    less the margin the IK keeps), for the error that asks for a regrasp.
+    unsupported_tasks: task id -> why its scripted reference does not succeed on this arm
+    (benchmarks/arm_references.py measures the others at >= 90%)."""
 
     info: RobotInfo
     limits: WorkspaceLimits
     wrist_turn_deg: float
+    unsupported_tasks: Mapping[str, str] = field(default_factory=dict)
 
 
 SIM_ARMS: dict[str, SimArmFacts] = {
