@@ -6,7 +6,8 @@ Prints (from the compiled model, in the gripper base's frame, z out of the palm)
 - the controlled point's distance out, the palm (the inner links' furthest point when
   open), so finger_length, and tip_below_tcp (fingertips when closed);
 - a 0.35 kg can grasped 3 cm below its top and lifted 10 cm: how far it rose and how far
-  it slipped over 1 s held still, with the gripper servo as built and with the stock
+  it slipped over 1 s held still, then how far it slipped in the hand during a 2 Hz,
+  5 cm shake along x for 2 s, with the gripper servo as built and with the stock
   Menagerie servo (kp 100, 5 N on the tendon) set on the compiled model.
 
 Usage: python benchmarks/arm_model.py [--json]
@@ -97,10 +98,19 @@ def lift(stock: bool) -> dict[str, float]:
     z1 = float(world.object_pose("can").pos[2])
     world.step_for(1.0)
     z2 = float(world.object_pose("can").pos[2])
+    x, y, z, yaw = arm.ee_pose().to_list()
+    in_hand = world.object_pose("can").pos - world.tcp_pose()[:3]
+    shake = [
+        [x + 0.05 * math.sin(2 * math.pi * 2.0 * 0.05 * (i + 1)), y, z, yaw] for i in range(40)
+    ]
+    arm.execute(shake)
+    moved = world.object_pose("can").pos - world.tcp_pose()[:3] - in_hand
     return {
         "grip_width_m": round(grip.width, 4),
         "lifted_m": round(z1 - z0, 4),
         "slip_1s_m": round(z1 - z2, 4),
+        "slip_in_shake_m": round(float(np.linalg.norm(moved)), 4),
+        "held_after_shake": bool(world.object_pose("can").pos[2] > z0 + 0.05),
     }
 
 

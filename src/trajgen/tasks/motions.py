@@ -31,11 +31,15 @@ _PUSH_GAP_M = 0.05  # m between the object's side and the fingers' centre when l
 _CONTACT_AFTER_M = 0.04  # the start gap less the closed fingers' 1 cm half-thickness
 _WRIST_ABOVE_TIPS_M = 0.17  # m from the fingertips up to the bottom of the arm's wrist
 MAX_OPENING_M = 0.08
-"""m, widest object the reference grasps across (the Panda opens 0.083 m)."""
+"""m, widest object the reference grasps across: a little less than every simulated
+gripper opens (the Panda's hand 0.08 m, the Robotiq 2F-85 0.085 m); the zero-shot prompt
+does not state the opening, so the reference cannot read it from there."""
 LIFT_BY_M = 0.15
 """m, how far the reference raises a grasped object: the paper asks for 10 cm, and a
 grasp may slip a centimetre or two while lifting."""
-_WRIST_BIAS_RAD = 0.5  # the Panda's wrist turns further anticlockwise than clockwise
+# the Panda's wrist turns further anticlockwise than clockwise; the Sawyer's turns
+# 270 deg either way, so the bias costs it nothing
+_WRIST_BIAS_RAD = 0.5
 
 
 def easy_yaw(yaw: float, x: float, y: float) -> float:
