@@ -8,7 +8,9 @@ Prints (from the compiled model, in the gripper base's frame, z out of the palm)
 - a 0.35 kg can grasped 3 cm below its top and lifted 10 cm: how far it rose and how far
   it slipped over 1 s held still, then how far it slipped in the hand during a 2 Hz,
   5 cm shake along x for 2 s, with the gripper servo as built and with the stock
-  Menagerie servo (kp 100, 5 N on the tendon) set on the compiled model.
+  Menagerie servo (kp 100, 5 N on the tendon) set on the compiled model;
+- how closely the arm's servos track: the largest distance of the controlled point from
+  the commanded poses while following a 15 cm circle of 101 poses (5 s).
 
 Usage: python benchmarks/arm_model.py [--json]
 """
@@ -114,6 +116,23 @@ def lift(stock: bool) -> dict[str, float]:
     }
 
 
+def tracking() -> dict[str, float]:
+    # (an object in the scene: recording an empty scene fails in the contact probe)
+    world = World(SceneSpec((ObjectSpec("can", "can", 0.4, 0.8),)), robot="sawyer")
+    arm = SimArm(world)
+    poses = [
+        [0.15 * math.sin(a), 0.5 + 0.15 * math.cos(a), 0.25, 0.0]
+        for a in np.linspace(0, 2 * math.pi, 101)
+    ]
+    arm.execute(line(arm.ee_pose().to_list(), poses[0], 20))
+    world.start_recording()
+    arm.execute(poses)
+    tcp = world.stop_recording().trace.tcp[:, :3]
+    path = np.array(poses)[:, :3]
+    dist = np.min(np.linalg.norm(tcp[:, None] - path[None], axis=2), axis=1)
+    return {"circle_max_off_m": round(float(dist.max()), 4)}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", action="store_true")
@@ -140,6 +159,7 @@ def main() -> None:
         "closing": curve,
         "can_lift_as_built": lift(stock=False),
         "can_lift_stock_servo": lift(stock=True),
+        "tracking": tracking(),
         "seconds": round(time.perf_counter() - t0, 1),
     }
     if args.json:
