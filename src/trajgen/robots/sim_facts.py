@@ -20,9 +20,10 @@ PANDA_LIMITS = WorkspaceLimits(z_max=0.5, reach_min=0.35, reach_max=0.70)
 from the base in which every pose of the box is reachable at every yaw (benchmarks/reach.py
 --robot panda)."""
 
-SAWYER_LIMITS = WorkspaceLimits(z_max=0.5, reach_min=0.35, reach_max=0.70)
+SAWYER_LIMITS = WorkspaceLimits(z_max=0.5, reach_min=0.10, reach_max=0.825)
 """The simulated Sawyer's workspace, measured the same way (benchmarks/reach.py --robot
-sawyer)."""
+sawyer --z-max 0.5 --r-max 1.1: every bearing and yaw reached from 0.10 m, the nearest
+distance tried, to 0.825 m over z in [0, 0.5]; at z <= 0.3 to 0.85 m)."""
 
 
 @dataclass(frozen=True)
