@@ -45,7 +45,23 @@ SIM_ARMS: dict[str, SimArmFacts] = {
         RobotInfo("panda", "Franka Emika Panda", "Franka Hand", "simulation"), PANDA_LIMITS, 330.0
     ),
     "sawyer": SimArmFacts(
-        RobotInfo("sawyer", "Rethink Sawyer", "Robotiq 2F-85", "simulation"), SAWYER_LIMITS, 540.0
+        RobotInfo("sawyer", "Rethink Sawyer", "Robotiq 2F-85", "simulation"),
+        SAWYER_LIMITS,
+        540.0,
+        unsupported_tasks={
+            "push_left_bottle_to_orange": (
+                "the reference's push, aimed for the Panda's hand (the bottle stops a few cm "
+                "short of the orange), drives the bottle on into the orange with the 2F-85, "
+                "whose 7.5 cm thick housing pushes the 21 cm bottle higher up and further: "
+                "gaps of 0-3 mm at the end, and on seed 3 the orange rolls away (0.31 m)"
+            ),
+            "move_right_fruit_to_bottle": (
+                "a tall pear set down upright beside the bottle starts to tilt while the "
+                "2F-85 opens (its fingertips draw back towards the palm as they open) and "
+                "falls and rolls as the hand rises: 0.077 and 0.053 m from the bottle on "
+                "seeds 2 and 3 (the Panda's reference also fails seed 2, 0.071 m)"
+            ),
+        },
     ),
 }
 
