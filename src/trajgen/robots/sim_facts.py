@@ -53,7 +53,8 @@ SIM_ARMS: dict[str, SimArmFacts] = {
                 "the reference's push, aimed for the Panda's hand (the bottle stops a few cm "
                 "short of the orange), drives the bottle on into the orange with the 2F-85, "
                 "whose 7.5 cm thick housing pushes the 21 cm bottle higher up and further: "
-                "gaps of 0-3 mm at the end, and on seed 3 the orange rolls away (0.31 m)"
+                "gaps of 0-17 mm at the end (the Panda's 36 mm on seed 3), and on seed 3 "
+                "the bottle bumps the orange, which rolls away (0.31 m)"
             ),
             "move_right_fruit_to_bottle": (
                 "a tall pear set down upright beside the bottle starts to tilt while the "
