@@ -1,6 +1,5 @@
 """The simulated Sawyer with a Robotiq 2F-85: model, tcp convention, IK, grasp, facts, refusal."""
 
-import functools
 import math
 
 import mujoco
@@ -155,8 +154,14 @@ def test_execute_refuses_an_unreachable_pose_before_moving(fresh: SimArm) -> Non
 @pytest.mark.parametrize("task", ["place_apple_in_bowl", "push_can_right"])
 def test_task_references_succeed_on_the_sawyer(task: str, monkeypatch: pytest.MonkeyPatch) -> None:
     # the episode's environment builds its World for the Sawyer (its arm class takes the
-    # facts, and so the prompt's start pose and gripper, from the World's robot)
-    monkeypatch.setattr(environment, "World", functools.partial(World, robot="sawyer"))
+    # facts, and so the prompt's, from the World's robot)
+    worlds: list[World] = []
+
+    def sawyer_world(scene: SceneSpec, **kw: object) -> World:
+        worlds.append(World(scene, robot="sawyer", **kw))  # type: ignore[arg-type]
+        return worlds[-1]
+
+    monkeypatch.setattr(environment, "World", sawyer_world)
     rec = run_episode(
         task,
         seed=1,
@@ -164,6 +169,5 @@ def test_task_references_succeed_on_the_sawyer(task: str, monkeypatch: pytest.Mo
         observer=SilentObserver(),
     )
     assert rec.scripted_reference
-    system = rec.attempts[0].messages[0].content
-    assert f"are {SAWYER.finger_length:.3f} m long" in system  # the 2F-85's fingers
+    assert [w.built.robot.name for w in worlds] == ["sawyer"]
     assert rec.success_ground_truth, rec.attempts[-1].ground_truth
