@@ -59,9 +59,8 @@ MAX_JOINT_JUMP = 0.5
 """rad, the largest change of any arm joint between the IK solutions of consecutive
 poses; a larger one means the arm would swing into another configuration between them."""
 MAX_JOINT_SPEED = 2.0
-"""rad/s, the fastest any arm joint is driven (the Panda's limits are 2.1-2.6 rad/s, the
-Sawyer's 1.7-3.5): a pose whose joint change needs longer than CONTROL_PERIOD at this
-speed gets longer."""
+"""rad/s, the fastest any arm joint is driven (the Panda's limits are 2.1-2.6 rad/s): a
+pose whose joint change needs longer than CONTROL_PERIOD at this speed gets longer."""
 _N_SEEDS = 24  # IK restarts where the warm start fails or jumps
 
 
