@@ -1,5 +1,6 @@
-"""Robots that follow dense top-down pose sequences: the Robot protocol, the simulated Panda
-and a real Franka through franky-control (franky itself is imported only when one is built)."""
+"""Robots that follow dense top-down pose sequences: the Robot protocol, the simulated arms
+(the Panda and the Sawyer with a Robotiq 2F-85) and a real Franka through franky-control
+(franky itself is imported only when one is built)."""
 
 import os
 
@@ -20,16 +21,16 @@ from trajgen.robots.franky import (
     connect_franky,
 )
 from trajgen.robots.ik import IKResult, IKSolver, top_down_quat
-from trajgen.robots.panda import (
+from trajgen.robots.panda import SimPanda
+from trajgen.robots.sim_arm import (
     CONTROL_PERIOD,
     GRIPPER_RAMP,
     MAX_JOINT_JUMP,
     MAX_JOINT_SPEED,
-    PANDA_LIMITS,
     SETTLE_TIMEOUT,
-    SimPanda,
-    wrap_angle,
+    SimArm,
 )
+from trajgen.robots.sim_facts import PANDA_LIMITS, SAWYER_LIMITS, SIM_ARMS
 
 __all__ = [
     "CONTROL_PERIOD",
@@ -37,7 +38,9 @@ __all__ = [
     "MAX_JOINT_JUMP",
     "MAX_JOINT_SPEED",
     "PANDA_LIMITS",
+    "SAWYER_LIMITS",
     "SETTLE_TIMEOUT",
+    "SIM_ARMS",
     "ExecutionResult",
     "FrankyRobot",
     "FrankySetupError",
@@ -48,8 +51,8 @@ __all__ = [
     "Pose",
     "Robot",
     "RobotMotionError",
+    "SimArm",
     "SimPanda",
     "connect_franky",
     "top_down_quat",
-    "wrap_angle",
 ]

@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from trajgen.prompts import RobotFacts
-from trajgen.robots import Robot, SimPanda
+from trajgen.robots import Robot, SimArm, SimPanda
 from trajgen.robots.catalog import ROBOTS, RobotEntry, robot_entry
 from trajgen.sim import SceneSpec, World
 
@@ -57,6 +57,7 @@ class RealBuilder:
 
 BUILDERS: dict[str, SimBuilder | RealBuilder] = {
     "panda": SimBuilder(model="panda", make=SimPanda),
+    "sawyer": SimBuilder(model="sawyer", make=SimArm),
 }
 """How each catalogue entry is built, by its name."""
 
