@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from trajgen.agent.episode import episode_rng
 from trajgen.perception import Camera, Detection, format_tracks, track_from_trace
 from trajgen.perception.sources import RecordedSource, write_recording
 from trajgen.perception.synthetic import Cuboid, Cylinder, render, top_down_camera
@@ -28,7 +27,7 @@ from trajgen.robots import SimPanda
 from trajgen.sim import FrameStream, World
 from trajgen.sim.demo import line
 from trajgen.sim.types import Frame, SceneSpec, Trace
-from trajgen.tasks import get_task
+from trajgen.tasks import episode_rng, get_task
 
 from .scenes import label
 from .standins import DepthBlobSegmenter, FakeSam2Predictor

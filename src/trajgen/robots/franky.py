@@ -11,7 +11,7 @@ robot, z up, the table top at z = 0); franky's base frame faces +x. A point (x, 
 trajgen is (y, -x, z) in franky's frame, and trajgen's yaw (the fingers close along
 (cos yaw, sin yaw) at yaw 0: along x) equals the yaw of franky's end-effector x axis,
 because the Franka Hand closes along its end-effector y axis. The controlled point is the
-simulated Panda's: between the fingertip pads, PANDA.tcp_in_hand (m) below the flange.
+simulated Panda's: between the fingertip pads, PANDA_TCP_IN_HAND (m) below the flange.
 
 franky is imported only when a robot is built: trajgen.robots imports without it.
 """
@@ -40,7 +40,7 @@ from trajgen.robots.base import (
     RobotInfo,
     RobotState,
 )
-from trajgen.sim.robot_models import PANDA
+from trajgen.sim.robot_models import PANDA, PANDA_TCP_IN_HAND
 from trajgen.trajectory import TrajectoryError, WorkspaceLimits, validate_trajectory
 
 __all__ = [
@@ -90,7 +90,7 @@ _SETTLE_WALL_BOUND = 30.0  # s of wall time, whatever the robot's clock says
 _HOLDING_WIDTH = 0.005  # m, as the simulated Panda
 _WRIST_LIMIT = 2.8973  # rad, the Panda's joint 7 (the FR3's is wider)
 _WRIST_MARGIN = 0.1  # rad, the wrist estimate's allowance
-_TCP_IN_FLANGE = PANDA.tcp_in_hand  # m
+_TCP_IN_FLANGE = PANDA_TCP_IN_HAND  # m
 _HAND_YAW = -math.pi / 4  # rad, the Franka Hand on the flange
 
 

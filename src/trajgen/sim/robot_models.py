@@ -31,6 +31,7 @@ from trajgen.sim.assets import panda_xml, robotiq_2f85_xml, sawyer_xml
 
 __all__ = [
     "PANDA",
+    "PANDA_TCP_IN_HAND",
     "ROBOT_MODELS",
     "SAWYER",
     "RobotModel",
@@ -116,7 +117,8 @@ class RobotModel:
         return (ctrl - mid) * (self.gripper_ctrl_closed - self.gripper_ctrl_open) > 0
 
 
-_PANDA_TCP_IN_HAND = 0.1029  # m, the controlled point below the Panda hand's origin
+PANDA_TCP_IN_HAND = 0.1029
+"""m, the controlled point (between the pads) below the Franka Hand's origin."""
 
 PANDA = RobotModel(
     name="panda",
@@ -224,7 +226,7 @@ def _panda_spec() -> mujoco.MjSpec:
     c = math.cos(math.pi / 4)
     hand.add_site(
         name=PANDA.tcp_site,
-        pos=[0.0, 0.0, _PANDA_TCP_IN_HAND],
+        pos=[0.0, 0.0, PANDA_TCP_IN_HAND],
         quat=[c, 0.0, 0.0, c],
         size=[0.004, 0.0, 0.0],
         group=5,
