@@ -39,7 +39,13 @@ class IKResult:
 
 
 class IKSolver:
-    """DLS IK of one site over a set of joints (by qpos/dof address)."""
+    """DLS IK of one site over a set of joints (by qpos/dof address).
+
+    Each iteration runs the forward kinematics and the site's Jacobian on the
+    private MjData, and solves the damped 6x6 system by one Cholesky
+    factorisation that serves both the step and the posture pull's nullspace
+    projection; the buffers are allocated once, here.
+    """
 
     def __init__(
         self,
@@ -69,11 +75,24 @@ class IKSolver:
         self.max_iter = max_iter
         self.posture = posture
         self.posture_gain = posture_gain
+        n = len(self.dadr)
         self._jac = np.zeros((6, model.nv))
+        # the arm's columns of the Jacobian: a view where the dofs are consecutive
+        first = int(self.dadr[0]) if n else 0
+        self._cols: slice | NDArray[np.int64] = (
+            slice(first, first + n)
+            if n and np.array_equal(self.dadr, np.arange(first, first + n))
+            else self.dadr
+        )
         self._qerr = np.zeros(4)
         self._qcur = np.zeros(4)
         self._qneg = np.zeros(4)
-        self._rv = np.zeros(3)
+        self._err = np.zeros(6)
+        self._jfree = np.zeros((6, n))
+        self._chol = np.zeros((6, 6))
+        self._x = np.zeros(6)
+        self._rhs = np.zeros(6)
+        self._damp = damping**2 * np.eye(6)
 
     def site_pose(self, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Forward kinematics: the site's position (3,) m and w-x-y-z quaternion at q."""
@@ -89,27 +108,41 @@ class IKSolver:
     ) -> IKResult:
         """Joints that put the site at pos (m) with orientation quat (w-x-y-z), from q0."""
         m, d = self.model, self.data
-        q = np.clip(np.asarray(q0, dtype=np.float64).copy(), self.lower, self.upper)
-        jac = self._jac
+        site, qadr = self.site, self.qadr
+        pos = np.asarray(pos, dtype=np.float64)
+        quat = np.asarray(quat, dtype=np.float64)
+        q = np.clip(np.asarray(q0, dtype=np.float64), self.lower, self.upper)
+        jac, err = self._jac, self._err
+        jacp, jacr = jac[:3], jac[3:]
+        err_p, err_r = err[:3], err[3:]
+        site_xpos, site_xmat = d.site_xpos[site], d.site_xmat[site]
+        qcur, qneg, qerr = self._qcur, self._qneg, self._qerr
+        pos_tol, rot_tol = self.pos_tol, self.rot_tol
         pe = re = math.inf
         it = 0
         for it in range(1, self.max_iter + 1):
-            d.qpos[self.qadr] = q
+            d.qpos[qadr] = q
             mujoco.mj_kinematics(m, d)
             mujoco.mj_comPos(m, d)
-            err_p = pos - d.site_xpos[self.site]
-            mujoco.mju_mat2Quat(self._qcur, d.site_xmat[self.site])
-            mujoco.mju_negQuat(self._qneg, self._qcur)
-            mujoco.mju_mulQuat(self._qerr, quat, self._qneg)
-            mujoco.mju_quat2Vel(self._rv, self._qerr, 1.0)
-            pe = float(np.linalg.norm(err_p))
-            re = float(np.linalg.norm(self._rv))
-            if pe < self.pos_tol and re < self.rot_tol:
+            np.subtract(pos, site_xpos, out=err_p)
+            mujoco.mju_mat2Quat(qcur, site_xmat)
+            mujoco.mju_negQuat(qneg, qcur)
+            mujoco.mju_mulQuat(qerr, quat, qneg)
+            mujoco.mju_quat2Vel(err_r, qerr, 1.0)
+            # as np.linalg.norm computes them (sqrt of the dot product), bit for bit
+            pe = math.sqrt(err_p.dot(err_p))
+            re = math.sqrt(err_r.dot(err_r))
+            if pe < pos_tol and re < rot_tol:
                 return IKResult(q, pe, re, it - 1, True)
-            mujoco.mj_jacSite(m, d, jac[:3], jac[3:], self.site)
-            dq = self._clamped_step(jac[:, self.dadr], np.concatenate([err_p, self._rv]), q)
-            q = np.clip(q + dq, self.lower, self.upper)
-        return IKResult(q, pe, re, it, pe < self.pos_tol and re < self.rot_tol)
+            mujoco.mj_jacSite(m, d, jacp, jacr, site)
+            dq = self._clamped_step(jac[:, self._cols], err, q)
+            q_next = np.clip(q + dq, self.lower, self.upper)
+            if np.array_equal(q_next, q):
+                # a fixed point (the step pushes only into joint limits): every further
+                # iteration would repeat this one, so this is where the last one ends
+                return IKResult(q_next, pe, re, self.max_iter, False)
+            q = q_next
+        return IKResult(q, pe, re, it, pe < pos_tol and re < rot_tol)
 
     def solve_restarts(
         self,
@@ -137,23 +170,37 @@ class IKSolver:
         # A joint the step would push past its limit is frozen and the step re-solved
         # with the others: plain clipping stalls (the error keeps pushing into the
         # limit) where the remaining joints could still reach the target.
-        n = len(q)
-        eye6 = np.eye(6)
-        lam2 = self.damping**2
-        free = np.ones(n, dtype=bool)
-        dq = np.zeros(n)
-        for _ in range(n):
-            j = j_full * free
-            jjt = j @ j.T + lam2 * eye6
-            dq = j.T @ np.linalg.solve(jjt, err)
-            if self.posture is not None:
-                # nullspace pull towards the preferred posture (keeps the elbow up)
-                pinv = j.T @ np.linalg.solve(jjt, eye6)
-                pull = (np.eye(n) - pinv @ j) @ (self.posture_gain * (self.posture - q))
-                dq += pull * free
+        # J: the free joints' columns, A = J J^T + damping^2 I, p: the posture pull on
+        # the free joints. The step J^T A^-1 err plus p projected on J's nullspace,
+        # p - J^T A^-1 J p, is J^T A^-1 (err - J p) + p: one factorisation, one solve.
+        damp = self._damp
+        chol, x, rhs = self._chol, self._x, self._rhs
+        upper, lower = self.upper, self.lower
+        pull = None if self.posture is None else self.posture_gain * (self.posture - q)
+        free: NDArray[np.bool_] | None = None  # None: every joint free
+        j = j_full
+        dq = np.zeros(len(q))
+        for _ in range(len(q)):
+            np.matmul(j, j.T, out=chol)
+            chol += damp
+            mujoco.mju_cholFactor(chol, 0.0)
+            if pull is None:
+                mujoco.mju_cholSolve(x, chol, err)
+                dq = j.T @ x
+            else:
+                np.subtract(err, j @ pull, out=rhs)
+                mujoco.mju_cholSolve(x, chol, rhs)
+                dq = j.T @ x
+                dq += pull
             nxt = q + dq
-            over = free & (((nxt > self.upper) & (dq > 0)) | ((nxt < self.lower) & (dq < 0)))
-            if not over.any():
+            # q is within its limits, so only a step towards a limit can pass it
+            over = (nxt > upper) | (nxt < lower)
+            if free is not None:
+                over &= free
+            if not np.count_nonzero(over):
                 break
-            free &= ~over
+            free = ~over if free is None else free & ~over
+            j = np.multiply(j_full, free, out=self._jfree)
+            if pull is not None:
+                pull = pull * free
         return dq

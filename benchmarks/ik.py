@@ -1,0 +1,191 @@
+"""IK cost per pose (not a test): the robot's IK on the calls of a reference episode,
+against the baseline solver (the one factorised twice per step, below), interleaved.
+
+Records every IKSolver.solve call (target, orientation, start) of the scripted
+reference episode of each task (warm starts and the restarts from the robot's seeds
+where they fail), then replays them on the same scene with both solvers: first
+checks that they agree (the largest joint difference, converged and iteration
+mismatches), then times whole replays in interleaved rounds (benchmarks/measure.py).
+Per pose: a replay's time over the poses the episode planned.
+
+python benchmarks/ik.py [--json] [--task pick_rightmost_can --task move_can_to_bottom]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from measure import compare, machine  # first: pins thread pools before numpy loads
+
+# isort: split
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from trajgen.agent import EpisodeConfig, SilentObserver, run_episode
+from trajgen.robots import IKResult, IKSolver
+from trajgen.robots.panda import SimPanda
+from trajgen.sim import World
+from trajgen.tasks import episode_rng, get_task
+
+Call = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+
+
+class BaselineIKSolver(IKSolver):
+    """The solver before the one-factorisation step (a copy kept as the baseline):
+    two np.linalg.solve per inner step, the explicit pseudo-inverse, no fixed-point exit."""
+
+    def solve(
+        self, pos: NDArray[np.float64], quat: NDArray[np.float64], q0: NDArray[np.float64]
+    ) -> IKResult:
+        m, d = self.model, self.data
+        q = np.clip(np.asarray(q0, dtype=np.float64).copy(), self.lower, self.upper)
+        jac = np.zeros((6, m.nv))
+        qcur, qneg, qerr, rv = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(3)
+        pe = re = math.inf
+        it = 0
+        for it in range(1, self.max_iter + 1):
+            d.qpos[self.qadr] = q
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            err_p = pos - d.site_xpos[self.site]
+            mujoco.mju_mat2Quat(qcur, d.site_xmat[self.site])
+            mujoco.mju_negQuat(qneg, qcur)
+            mujoco.mju_mulQuat(qerr, quat, qneg)
+            mujoco.mju_quat2Vel(rv, qerr, 1.0)
+            pe = float(np.linalg.norm(err_p))
+            re = float(np.linalg.norm(rv))
+            if pe < self.pos_tol and re < self.rot_tol:
+                return IKResult(q, pe, re, it - 1, True)
+            mujoco.mj_jacSite(m, d, jac[:3], jac[3:], self.site)
+            dq = self._baseline_step(jac[:, self.dadr], np.concatenate([err_p, rv]), q)
+            q = np.clip(q + dq, self.lower, self.upper)
+        return IKResult(q, pe, re, it, pe < self.pos_tol and re < self.rot_tol)
+
+    def _baseline_step(
+        self, j_full: NDArray[np.float64], err: NDArray[np.float64], q: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        n = len(q)
+        eye6 = np.eye(6)
+        lam2 = self.damping**2
+        free = np.ones(n, dtype=bool)
+        dq = np.zeros(n)
+        for _ in range(n):
+            j = j_full * free
+            jjt = j @ j.T + lam2 * eye6
+            dq = j.T @ np.linalg.solve(jjt, err)
+            if self.posture is not None:
+                pinv = j.T @ np.linalg.solve(jjt, eye6)
+                pull = (np.eye(n) - pinv @ j) @ (self.posture_gain * (self.posture - q))
+                dq += pull * free
+            nxt = q + dq
+            over = free & (((nxt > self.upper) & (dq > 0)) | ((nxt < self.lower) & (dq < 0)))
+            if not over.any():
+                break
+            free &= ~over
+        return dq
+
+
+def record_calls(task: str) -> tuple[list[Call], int]:
+    """The IK calls of the task's reference episode (trial 0, seed 0) and the poses planned."""
+    calls: list[Call] = []
+    poses = [0]
+    solve, plan = IKSolver.solve, SimPanda.plan
+
+    def recording_solve(self: IKSolver, pos: Any, quat: Any, q0: Any) -> IKResult:
+        calls.append((np.array(pos, float), np.array(quat, float), np.array(q0, float)))
+        return solve(self, pos, quat, q0)
+
+    def counting_plan(self: SimPanda, p: object) -> Any:
+        out = plan(self, p)
+        poses[0] += len(out[0])
+        return out
+
+    IKSolver.solve = recording_solve  # type: ignore[method-assign]
+    SimPanda.plan = counting_plan  # type: ignore[method-assign]
+    try:
+        with tempfile.TemporaryDirectory(prefix="trajgen-ik-") as tmp:
+            rec = run_episode(
+                task,
+                config=EpisodeConfig(video=False, max_attempts=1),
+                out_dir=Path(tmp),
+                observer=SilentObserver(),
+            )
+    finally:
+        IKSolver.solve = solve  # type: ignore[method-assign]
+        SimPanda.plan = plan  # type: ignore[method-assign]
+    if not rec.success_ground_truth:
+        raise RuntimeError(f"the reference episode of {task} failed: {rec.end_reason}")
+    return calls, poses[0]
+
+
+def one_task(task: str) -> dict[str, object]:
+    calls, poses = record_calls(task)
+    world = World(get_task(task).build_scene(episode_rng(task, 0, 0)))
+    args = (world.model, world.tcp_site, world.arm_qpos_adr, world.arm_dof_adr)
+    kw: dict[str, Any] = {
+        "pos_tol": 1e-4,
+        "rot_tol": 1e-3,
+        "posture": np.array(world.built.robot.home_qpos),
+    }
+    base, new = BaselineIKSolver(*args, **kw), IKSolver(*args, **kw)
+    worst_conv = worst_other = 0.0
+    mismatches = converged = 0
+    for c in calls:
+        a, b = base.solve(*c), new.solve(*c)
+        diff = float(np.abs(a.q - b.q).max())
+        mismatches += a.converged != b.converged or a.iterations != b.iterations
+        if a.converged:
+            converged += 1
+            worst_conv = max(worst_conv, diff)
+        else:
+            worst_other = max(worst_other, diff)
+    cmp = compare(
+        {
+            "baseline": lambda: [base.solve(*c) for c in calls],
+            "current": lambda: [new.solve(*c) for c in calls],
+        },
+        baseline="baseline",
+        per_call={"baseline": poses, "current": poses},
+        min_rounds=7,
+        time_cap_s=90.0,
+    )
+    ratio = cmp.ratios["current"]
+    return {
+        "solve_calls": len(calls),
+        "converged_calls": converged,
+        "poses_planned": poses,
+        "max_joint_diff_converged_rad": worst_conv,
+        "max_joint_diff_not_converged_rad": worst_other,
+        "converged_or_iterations_mismatches": mismatches,
+        "ms_per_pose_baseline_median": round(cmp.timings["baseline"].median_s * 1e3, 3),
+        "ms_per_pose_current_median": round(cmp.timings["current"].median_s * 1e3, 3),
+        "speedup_median": round(ratio.median, 3),
+        "speedup_iqr": [round(ratio.p25, 3), round(ratio.p75, 3)],
+        "rounds": cmp.rounds,
+        "settled": cmp.settled,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--task", action="append", help="default: pick_rightmost_can")
+    args = ap.parse_args()
+    tasks = args.task or ["pick_rightmost_can"]
+    out: dict[str, object] = {**machine(), **{t: one_task(t) for t in tasks}}
+    if args.json:
+        print(json.dumps(out))
+        return
+    for k, v in out.items():
+        print(f"{k:14s} {v}")
+
+
+if __name__ == "__main__":
+    main()
