@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from trajgen.robots import IKSolver, top_down_quat
+from trajgen.robots import IKResult, IKSolver, top_down_quat
 from trajgen.sim import SceneSpec, World
 
 
@@ -83,3 +83,188 @@ def test_yaw_convention_fingers_along_x_at_yaw_zero(ik: IKSolver, world: World) 
         # the controlled point is midway between the fingertip pads
         mid = (d.xpos[left] + d.xpos[right]) / 2
         assert np.linalg.norm(mid[:2] - d.site_xpos[world.tcp_site][:2]) < 1e-4
+
+
+class ReferenceIKSolver(IKSolver):
+    """Reference: the solver as it was before its step was reworked (two np.linalg.solve
+    per inner step, the explicit pseudo-inverse, no fixed-point exit), copied verbatim."""
+
+    def solve(self, pos: np.ndarray, quat: np.ndarray, q0: np.ndarray) -> IKResult:
+        m, d = self.model, self.data
+        q = np.clip(np.asarray(q0, dtype=np.float64).copy(), self.lower, self.upper)
+        jac = np.zeros((6, m.nv))
+        qcur, qneg, qerr, rv = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(3)
+        pe = re = math.inf
+        it = 0
+        for it in range(1, self.max_iter + 1):
+            d.qpos[self.qadr] = q
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            err_p = pos - d.site_xpos[self.site]
+            mujoco.mju_mat2Quat(qcur, d.site_xmat[self.site])
+            mujoco.mju_negQuat(qneg, qcur)
+            mujoco.mju_mulQuat(qerr, quat, qneg)
+            mujoco.mju_quat2Vel(rv, qerr, 1.0)
+            pe = float(np.linalg.norm(err_p))
+            re = float(np.linalg.norm(rv))
+            if pe < self.pos_tol and re < self.rot_tol:
+                return IKResult(q, pe, re, it - 1, True)
+            mujoco.mj_jacSite(m, d, jac[:3], jac[3:], self.site)
+            dq = self._reference_step(jac[:, self.dadr], np.concatenate([err_p, rv]), q)
+            q = np.clip(q + dq, self.lower, self.upper)
+        return IKResult(q, pe, re, it, pe < self.pos_tol and re < self.rot_tol)
+
+    def _reference_step(self, j_full: np.ndarray, err: np.ndarray, q: np.ndarray) -> np.ndarray:
+        n = len(q)
+        eye6 = np.eye(6)
+        lam2 = self.damping**2
+        free = np.ones(n, dtype=bool)
+        dq = np.zeros(n)
+        for _ in range(n):
+            j = j_full * free
+            jjt = j @ j.T + lam2 * eye6
+            dq = j.T @ np.linalg.solve(jjt, err)
+            if self.posture is not None:
+                pinv = j.T @ np.linalg.solve(jjt, eye6)
+                pull = (np.eye(n) - pinv @ j) @ (self.posture_gain * (self.posture - q))
+                dq += pull * free
+            nxt = q + dq
+            over = free & (((nxt > self.upper) & (dq > 0)) | ((nxt < self.lower) & (dq < 0)))
+            if not over.any():
+                break
+            free &= ~over
+        return dq
+
+
+def solvers(world: World) -> tuple[IKSolver, IKSolver]:
+    args = (world.model, world.tcp_site, world.arm_qpos_adr, world.arm_dof_adr)
+    posture = np.array(world.built.robot.home_qpos)
+    return (
+        ReferenceIKSolver(*args, posture=posture),
+        IKSolver(*args, posture=posture),
+    )
+
+
+def restart_seeds(ik: IKSolver, home: np.ndarray) -> np.ndarray:
+    # the simulated Panda's restart seeds: home and 24 uniform draws from generator 0
+    rng = np.random.default_rng(0)
+    return np.vstack([home, rng.uniform(ik.lower, ik.upper, (24, 7))])
+
+
+def fixed_cases(world: World) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """(target, quat, start): random top-down targets from home and from the restart seeds,
+    some of them out of reach, and a warm-started circle."""
+    home = np.array(world.built.robot.home_qpos)
+    ref, _ = solvers(world)
+    seeds = restart_seeds(ref, home)
+    rng = np.random.default_rng(11)
+    cases = []
+    for k in range(12):
+        target = rng.uniform([-0.8, -0.2, 0.0], [0.8, 0.9, 0.6])  # some beyond reach
+        quat = top_down_quat(rng.uniform(-math.pi, math.pi))
+        cases += [(target, quat, s) for s in seeds[k % 3 :: 3]]
+    q = home
+    for t in np.linspace(0, 1, 40):
+        a = 2 * math.pi * t
+        target = np.array([0.3 * math.cos(a), 0.5 + 0.15 * math.sin(a), 0.1])
+        cases.append((target, top_down_quat(a / 2), q))
+        q = ref.solve(target, top_down_quat(a / 2), q).q
+    return cases
+
+
+def test_matches_the_reference_solver(world: World) -> None:
+    ref, new = solvers(world)
+    converged = stuck = 0
+    worst_other = 0.0
+    for target, quat, q0 in fixed_cases(world):
+        a, b = ref.solve(target, quat, q0), new.solve(target, quat, q0)
+        assert (b.converged, b.iterations) == (a.converged, a.iterations), (target, q0)
+        diff = float(np.abs(a.q - b.q).max())
+        if a.converged:
+            converged += 1
+            assert diff < 1e-9, (target, q0, diff)
+            assert abs(a.pos_err - b.pos_err) < 1e-9 and abs(a.rot_err - b.rot_err) < 1e-9
+        else:
+            # far from any solution, where the damped step is ill-conditioned, rounding
+            # differences grow over 60 iterations; these results are discarded by callers
+            worst_other = max(worst_other, diff)
+            stuck += bool(np.all(a.q == b.q))
+    # the set exercises both outcomes, and the fixed-point exit returns identical joints
+    assert converged >= 40 and stuck >= 5, (converged, stuck)
+    assert worst_other < 1e-6
+
+
+def noise_bound(
+    ref: IKSolver, target: np.ndarray, quat: np.ndarray, starts: np.ndarray, a: IKResult
+) -> float:
+    """1e-9 rad or, where the reference's own result moves more under a rounding-sized
+    change (its start moved by 1e-13 rad: ill-conditioned steps on the way), 10x that."""
+    for q0 in starts:
+        if np.array_equal(ref.solve(target, quat, q0).q, a.q):
+            moved = float(np.abs(ref.solve(target, quat, q0 + 1e-13).q - a.q).max())
+            return max(1e-9, 10 * moved)
+    raise AssertionError("the reference's choice comes from none of the starts")
+
+
+def test_restarts_choose_the_same_solution(world: World) -> None:
+    ref, new = solvers(world)
+    home = np.array(world.built.robot.home_qpos)
+    seeds = restart_seeds(new, home)
+    rng = np.random.default_rng(5)
+    found = 0
+    for _ in range(8):
+        target = rng.uniform([-0.6, 0.0, 0.0], [0.6, 0.8, 0.5])
+        quat = top_down_quat(rng.uniform(-math.pi, math.pi))
+        q_prev = seeds[int(rng.integers(len(seeds)))]
+        a = ref.solve_restarts(target, quat, q_prev, seeds)
+        b = new.solve_restarts(target, quat, q_prev, seeds)
+        assert (a is None) == (b is None), target
+        if a is not None and b is not None:
+            found += 1
+            assert a.iterations == b.iterations
+            starts = np.vstack([q_prev, seeds])
+            assert np.abs(a.q - b.q).max() < noise_bound(ref, target, quat, starts, a)
+    assert found >= 3
+
+
+def test_fixed_point_exit_reports_every_iteration(ik: IKSolver, world: World) -> None:
+    # far beyond reach from a joint-limit seed: the step only pushes into the limits
+    seeds = restart_seeds(ik, np.array(world.built.robot.home_qpos))
+    ref, _ = solvers(world)
+    target, quat = np.array([0.0, 1.6, 0.3]), top_down_quat(0.0)
+    exits = 0
+    for q0 in seeds:
+        a, b = ref.solve(target, quat, q0), ik.solve(target, quat, q0)
+        assert not b.converged and b.iterations == ik.max_iter
+        assert np.array_equal(a.q, b.q) or np.abs(a.q - b.q).max() < 1e-6
+        exits += bool(np.array_equal(a.q, b.q))
+    assert exits >= 1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task_id", ["pick_rightmost_can", "move_can_to_bottom"])
+def test_reference_episode_verdict_unchanged(task_id: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    from trajgen.agent import EpisodeConfig, SilentObserver, run_episode
+    from trajgen.robots import panda
+
+    def verdict() -> tuple[bool, str, dict[str, float]]:
+        rec = run_episode(
+            task_id,
+            trial=0,
+            seed=0,
+            config=EpisodeConfig(video=False, max_attempts=1),
+            observer=SilentObserver(),
+        )
+        gt = rec.attempts[-1].ground_truth
+        assert gt is not None, rec.end_reason
+        return gt.success, gt.reason, gt.measured
+
+    now = verdict()
+    monkeypatch.setattr(panda, "IKSolver", ReferenceIKSolver)
+    before = verdict()
+    assert now[0] and before[0]
+    assert now[1] == before[1]
+    assert now[2].keys() == before[2].keys()
+    # joints equal to rounding noise; contacts can carry that on to a fraction of a mm
+    for k, v in now[2].items():
+        assert v == pytest.approx(before[2][k], abs=2e-3), k
