@@ -6,9 +6,13 @@ reference episode of each task (warm starts and the restarts from the robot's se
 where they fail), then replays them on the same scene with both solvers: first
 checks that they agree (the largest joint difference, converged and iteration
 mismatches), then times whole replays in interleaved rounds (benchmarks/measure.py).
-Per pose: a replay's time over the poses the episode planned.
+Per pose: a replay's time over the poses the episode planned. With --episodes N: also
+N rounds of the first task's reference episode profiled (benchmarks/episode.py, video
+off) with the robot on the baseline solver and on the current one, alternating, in
+this process: planning s and harness / physics of each (medians).
 
 python benchmarks/ik.py [--json] [--task pick_rightmost_can --task move_can_to_bottom]
+    [--episodes 3]
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import statistics
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -24,12 +29,16 @@ from measure import compare, machine  # first: pins thread pools before numpy lo
 
 # isort: split
 
+from episode import one  # benchmarks/episode.py: the profiled reference episode
+
+# isort: split
+
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.agent import EpisodeConfig, SilentObserver, run_episode
-from trajgen.robots import IKResult, IKSolver
+from trajgen.robots import IKResult, IKSolver, panda
 from trajgen.robots.panda import SimPanda
 from trajgen.sim import World
 from trajgen.tasks import episode_rng, get_task
@@ -173,13 +182,38 @@ def one_task(task: str) -> dict[str, object]:
     }
 
 
+def episodes(task: str, rounds: int) -> dict[str, object]:
+    """Profiled reference episodes on either solver, alternating (the first is warm-up)."""
+    runs: dict[str, list[dict[str, float]]] = {"baseline": [], "current": []}
+
+    def run(which: str) -> dict[str, float]:
+        panda.IKSolver = BaselineIKSolver if which == "baseline" else IKSolver  # type: ignore[misc]
+        try:
+            return one(task, False)
+        finally:
+            panda.IKSolver = IKSolver  # type: ignore[misc]
+
+    run("current")
+    for r in range(rounds):
+        for which in ("baseline", "current") if r % 2 == 0 else ("current", "baseline"):
+            runs[which].append(run(which))
+    keys = ("planning", "physics", "wall", "harness_over_physics")
+    return {
+        which: {k: round(statistics.median(x[k] for x in rs), 3) for k in keys}
+        for which, rs in runs.items()
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--task", action="append", help="default: pick_rightmost_can")
+    ap.add_argument("--episodes", type=int, default=0, help="profiled episode rounds")
     args = ap.parse_args()
     tasks = args.task or ["pick_rightmost_can"]
     out: dict[str, object] = {**machine(), **{t: one_task(t) for t in tasks}}
+    if args.episodes:
+        out["episodes"] = {"task": tasks[0], **episodes(tasks[0], args.episodes)}
     if args.json:
         print(json.dumps(out))
         return
