@@ -16,6 +16,8 @@ from numpy.typing import NDArray
 
 __all__ = ["IKResult", "IKSolver", "top_down_quat"]
 
+_EYE6 = np.eye(6)
+
 
 def top_down_quat(yaw: float) -> NDArray[np.float64]:
     """w-x-y-z orientation of the tcp frame pointing down with its x axis at yaw (rad).
@@ -44,7 +46,9 @@ class IKSolver:
     Each iteration runs the forward kinematics and the site's Jacobian on the
     private MjData, and solves the damped 6x6 system by one Cholesky
     factorisation that serves both the step and the posture pull's nullspace
-    projection; the buffers are allocated once, here.
+    projection; the buffers are allocated once, here. A solve whose step stops
+    moving the joints at all (it pushes only into their limits) ends there, with
+    the result its remaining iterations would have repeated.
     """
 
     def __init__(
@@ -92,7 +96,7 @@ class IKSolver:
         self._chol = np.zeros((6, 6))
         self._x = np.zeros(6)
         self._rhs = np.zeros(6)
-        self._damp = damping**2 * np.eye(6)
+        self._damp = np.zeros((6, 6))
 
     def site_pose(self, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Forward kinematics: the site's position (3,) m and w-x-y-z quaternion at q."""
@@ -118,6 +122,7 @@ class IKSolver:
         site_xpos, site_xmat = d.site_xpos[site], d.site_xmat[site]
         qcur, qneg, qerr = self._qcur, self._qneg, self._qerr
         pos_tol, rot_tol = self.pos_tol, self.rot_tol
+        np.multiply(self.damping**2, _EYE6, out=self._damp)
         pe = re = math.inf
         it = 0
         for it in range(1, self.max_iter + 1):
