@@ -22,7 +22,8 @@ from measure import compare, machine  # first: pins thread pools before numpy lo
 import cv2
 import numpy as np
 
-from trajgen.perception import Box3D, BoxFitParams, Camera, detect, fit_box, fold_yaw, side_yaw
+from trajgen.angles import fold
+from trajgen.perception import Box3D, BoxFitParams, Camera, detect, fit_box, side_yaw
 from trajgen.perception.synthetic import Cuboid, render, top_down_camera
 from trajgen.sim.types import SegmentLabel
 
@@ -94,9 +95,7 @@ def loop_fit_box(
         length=length + pad,
         height=top - params.table_z,
         yaw_width=yaw_w,
-        yaw_length=fold_yaw(yaw_w + math.pi / 2),
-        top_z=top,
-        bottom_z=params.table_z,
+        yaw_length=fold(yaw_w + math.pi / 2),
         n_points=len(points),
         fill=hull_area / (l1 * l2),
     )

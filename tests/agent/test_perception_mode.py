@@ -15,8 +15,8 @@ from trajgen.baselines.primitives import CapPrimitives
 from trajgen.bench import Variant
 from trajgen.cli import app
 from trajgen.llm import ScriptedLLM
+from trajgen.perception import parse_printout
 from trajgen.tasks import episode_rng, get_task
-from trajgen.tasks.reference import parse_detections
 
 
 def _env(task_id: str, perception: str) -> SimEnvironment:
@@ -37,8 +37,8 @@ def _printout(task_id: str, perception: str, query: str) -> str:
 def test_ground_truth_prints_the_true_geometry_in_the_camera_format() -> None:
     camera = _printout("open_bottle_cap", "camera", "bottle cap")
     truth = _printout("open_bottle_cap", "ground-truth", "bottle cap")
-    [cam_det] = parse_detections(camera)[0].detections
-    [true_det] = parse_detections(truth)[0].detections
+    [cam_det] = parse_printout(camera)[0].detections
+    [true_det] = parse_printout(truth)[0].detections
     assert cam_det.name == true_det.name == "bottle cap"
     # the cap is 2.4 cm tall on a neck the top camera cannot see
     assert true_det.height == pytest.approx(0.024, abs=0.001)

@@ -179,7 +179,7 @@ def test_names_are_unique_and_boxes_match_the_scene() -> None:
             box = object_box(env.world, n.object_name)
             assert math.hypot(box.center[0] - spec.x, box.center[1] - spec.y) < 2e-3
             assert box.width == pytest.approx(0.066, abs=2e-3)
-            assert box.top == pytest.approx(0.12, abs=2e-3)
+            assert box.top_z == pytest.approx(0.12, abs=2e-3)
     finally:
         env.close()
 

@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from trajgen.perception import BoxFitParams, Camera, fit_box, fold_yaw, points_to_box, side_yaw
+from trajgen.perception import BoxFitParams, Camera, fit_box, points_to_box, side_yaw
 from trajgen.perception.synthetic import Cuboid, Cylinder, render, top_down_camera
 
 from .scenes import label, yaw_error
@@ -11,12 +11,11 @@ from .scenes import label, yaw_error
 BOX = label(1, "box_1", "box")
 
 
-def test_fold_yaw_range_and_side_yaw_convention() -> None:
+def test_side_yaw_convention() -> None:
     for a in np.linspace(-10, 10, 401):
-        f = fold_yaw(float(a))
+        f = side_yaw(math.cos(a), math.sin(a))
         assert -math.pi / 2 <= f < math.pi / 2
         assert yaw_error(f, float(a), math.pi) < 1e-9
-    assert fold_yaw(math.pi / 2) == -math.pi / 2
     # At yaw 0 the fingers close along x; a side along y is grasped across at yaw -pi/2.
     assert side_yaw(1.0, 0.0) == 0.0
     assert side_yaw(-1.0, 0.0) == 0.0

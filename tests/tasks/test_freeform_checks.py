@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import pytest
 
+from trajgen.perception import Box3D, Detection
 from trajgen.sim import ObjectSpec, SceneSpec, World
 from trajgen.tasks.judge import on_top_of
 from trajgen.tasks.motions import MAX_OPENING_M, pick_up
-from trajgen.tasks.reference import START_POSE, Detection, Script
+from trajgen.tasks.reference import START_POSE, Script
 
 
 def _settled_trace(apple_on_plate: bool) -> tuple[SceneSpec, object]:
@@ -34,7 +35,7 @@ def test_on_top_of_follows_the_physics(on_plate: bool) -> None:
 
 
 def test_pick_up_refuses_an_object_wider_than_the_opening() -> None:
-    banana = Detection("banana", 0.1, 0.5, 0.023, 0.082, 0.19, 0.046, 0.3, 1.87)
+    banana = Detection("banana", box=Box3D((0.1, 0.5, 0.023), 0.082, 0.19, 0.046, 0.3, 1.87))
     assert banana.width > MAX_OPENING_M
     with pytest.raises(ValueError, match=r"0.082 m wide, more than the 0.08 m .* pass yaw="):
         pick_up(Script(START_POSE), banana, what="the banana")

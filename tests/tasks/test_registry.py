@@ -9,13 +9,12 @@ import sys
 import pytest
 
 from trajgen.llm.types import Message
+from trajgen.perception import format_box, parse_printout
 from trajgen.perception.box import Box3D
-from trajgen.perception.detect import format_box
 from trajgen.sim.scene import TABLE
 from trajgen.tasks import REFERENCE_LABEL, TASKS, episode_rng, get_task
 from trajgen.tasks.kinds import CONTAINERS, footprint_radius
 from trajgen.tasks.layout import reachable
-from trajgen.tasks.reference import parse_detections
 
 SEEDS = range(5)
 
@@ -84,7 +83,7 @@ def test_episode_rng_is_stable_across_processes() -> None:
 def _printout(query: str, boxes: list[tuple[str, float, float]]) -> str:
     lines = [f'detect_object("{query}"): {len(boxes)} found, left to right (m, rad)']
     for name, x, y in boxes:
-        box = Box3D((x, y, 0.061), 0.066, 0.067, 0.122, 0.1, 0.1 - math.pi / 2, 0.122, 0.0, 400)
+        box = Box3D((x, y, 0.061), 0.066, 0.067, 0.122, 0.1, 0.1 - math.pi / 2, n_points=400)
         lines.append(format_box(name, box))
     return "\n".join(lines)
 
@@ -96,7 +95,7 @@ def test_reference_reads_the_printout_and_picks_the_rightmost_can() -> None:
     assert first.startswith(REFERENCE_LABEL)
     assert 'detect_object("can")' in first and "def linear(" in first
     out = _printout("can", [("can 1", -0.2, 0.4), ("can 2", 0.05, 0.5), ("can 3", 0.21, 0.45)])
-    assert [d.x for d in parse_detections(out)[0].detections] == [-0.2, 0.05, 0.21]
+    assert [d.x for d in parse_printout(out)[0].detections] == [-0.2, 0.05, 0.21]
     second = task.reference([*convo, Message("assistant", first), Message("user", out)])
     assert "[0.210, 0.450," in second and "close_gripper()" in second
     assert "def linear(" not in second  # defined in the first reply already

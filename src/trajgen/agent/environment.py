@@ -168,7 +168,10 @@ class SimEnvironment:
         result = detect(self._start_frame, object_name, self.segmenter, measure=measure)
         self._queries.append(object_name)
         if self.config.vision == "every-detect" and self._start_frame.rgb is not None:
-            drawn = draw_boxes(self._start_frame.rgb, [(d.name, d.mask) for d in result.detections])
+            drawn = draw_boxes(
+                self._start_frame.rgb,
+                [(d.name, d.mask) for d in result.detections if d.mask is not None],
+            )
             label = f"top camera, the frame detect_object({object_name!r}) was measured in"
             self._seen.append(rgb_image(drawn, self.config.vision_size, label, self._detail()))
         for d in result.detections:

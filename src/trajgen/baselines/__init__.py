@@ -4,7 +4,6 @@ the same loop, sandbox and success checks as the zero-shot method."""
 
 from trajgen.baselines.boxes import (
     GraspSite,
-    ObjectBox,
     SceneName,
     grasp_site,
     object_box,
@@ -35,7 +34,6 @@ __all__ = [
     "CodeAsPolicies",
     "Example",
     "GraspSite",
-    "ObjectBox",
     "SceneName",
     "grasp_site",
     "object_box",

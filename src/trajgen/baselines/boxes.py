@@ -19,52 +19,27 @@ from trajgen.sim import SceneObject, World
 
 __all__ = [
     "GraspSite",
-    "ObjectBox",
     "SceneName",
-    "as_object_box",
-    "fold_half_turn",
+    "box_dict",
     "grasp_site",
     "object_box",
     "scene_names",
 ]
 
 
-@dataclass(frozen=True)
-class ObjectBox:
-    """An oriented 3-D box around an object (or one of its parts), world frame.
-
-    center: (x, y, z) m. width <= length: m, the horizontal sides; height: m.
-    yaw_width: rad in (-pi/2, pi/2], the direction along which the width is measured
-    (the yaw to command to close the fingers across the width); yaw_length is
-    yaw_width + pi/2 folded into the same range. bottom, top: m, lowest and highest z.
-    """
-
-    center: tuple[float, float, float]
-    width: float
-    length: float
-    height: float
-    yaw_width: float
-    yaw_length: float
-
-    @property
-    def top(self) -> float:
-        return self.center[2] + self.height / 2
-
-    @property
-    def bottom(self) -> float:
-        return self.center[2] - self.height / 2
-
-    def as_dict(self) -> dict[str, object]:
-        """Plain data, rounded to 0.1 mm / 1 mrad, as the model's code receives it."""
-        return {
-            "center": [round(v, 4) for v in self.center],
-            "width": round(self.width, 4),
-            "length": round(self.length, 4),
-            "height": round(self.height, 4),
-            "yaw_width": round(self.yaw_width, 3),
-            "yaw_length": round(self.yaw_length, 3),
-            "top": round(self.top, 4),
-        }
+def box_dict(box: Box3D) -> dict[str, object]:
+    """A box as plain data, rounded to 0.1 mm / 1 mrad, as the model's code receives it
+    from get_obj_box: center [x, y, z], width, length, height, top (m); yaw_width,
+    yaw_length (rad in [-pi/2, pi/2))."""
+    return {
+        "center": [round(v, 4) for v in box.center],
+        "width": round(box.width, 4),
+        "length": round(box.length, 4),
+        "height": round(box.height, 4),
+        "yaw_width": round(box.yaw_width, 3),
+        "yaw_length": round(box.yaw_length, 3),
+        "top": round(box.top_z, 4),
+    }
 
 
 @dataclass(frozen=True)
@@ -81,12 +56,6 @@ class SceneName:
     object_name: str
     part: str | None
     query: str
-
-
-def fold_half_turn(angle: float) -> float:
-    """angle (rad) folded into (-pi/2, pi/2] (a side's direction has period pi)."""
-    a = math.remainder(angle, math.pi)
-    return math.pi / 2 if a <= -math.pi / 2 + 1e-12 else a
 
 
 def scene_names(world: World) -> list[SceneName]:
@@ -120,23 +89,11 @@ def scene_names(world: World) -> list[SceneName]:
     return out
 
 
-def as_object_box(box: Box3D) -> ObjectBox:
-    """A perception box (camera or ground truth) as the baseline's ObjectBox."""
-    return ObjectBox(
-        center=box.center,
-        width=box.width,
-        length=box.length,
-        height=box.height,
-        yaw_width=fold_half_turn(box.yaw_width),
-        yaw_length=fold_half_turn(box.yaw_length),
-    )
-
-
-def object_box(world: World, object_name: str, part: str | None = None) -> ObjectBox:
+def object_box(world: World, object_name: str, part: str | None = None) -> Box3D:
     """The oriented box of an object (or its part) now, from the simulator's geometry
     (trajgen.perception.truth.true_box, the ground-truth perception's box). KeyError
     names the valid objects/parts."""
-    return as_object_box(true_box(world, object_name, part))
+    return true_box(world, object_name, part)
 
 
 @dataclass(frozen=True)

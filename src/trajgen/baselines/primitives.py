@@ -20,14 +20,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from trajgen.angles import fold, wrap
 from trajgen.baselines.boxes import (
     GraspSite,
-    ObjectBox,
     SceneName,
-    as_object_box,
+    box_dict,
     grasp_site,
     scene_names,
 )
+from trajgen.perception import Box3D
 
 if TYPE_CHECKING:  # the agent package imports this one through its methods registry
     from trajgen.agent.environment import SimEnvironment
@@ -56,28 +57,24 @@ _DEFAULT_HOLD_OFFSET_M = 0.03  # grasp height above an unknown held object's bot
 _RELEASE_CLEARANCE_M = 0.01
 
 
-def _wrap(a: float) -> float:
-    return math.remainder(a, 2 * math.pi)
-
-
 def comfortable_yaw(yaw: float, x: float, y: float) -> float:
-    """rad in [-pi, pi]: yaw or yaw + pi (the same top-down grasp), whichever lies
+    """rad in [-pi, pi): yaw or yaw + pi (the same top-down grasp), whichever lies
     nearer the wrist's middle when the arm reaches towards (x, y)."""
     centre = math.atan2(y, x) - math.pi / 2 + _WRIST_BIAS_RAD
-    return _wrap(centre + math.remainder(yaw - centre, math.pi))
+    return wrap(centre + fold(yaw - centre))
 
 
 def _segment(start: Sequence[float], end: Sequence[float], spacing: float) -> NDArray[np.float64]:
     """Poses from start (excluded) to end (included), one every `spacing` m and at most
     YAW_STEP_RAD of turn apart; yaw turns the short way round."""
     p0, p1 = np.asarray(start[:3], float), np.asarray(end[:3], float)
-    dyaw = _wrap(float(end[3]) - float(start[3]))
+    dyaw = wrap(float(end[3]) - float(start[3]))
     n = max(
         2, math.ceil(float(np.linalg.norm(p1 - p0)) / spacing), math.ceil(abs(dyaw) / YAW_STEP_RAD)
     )
     t = np.arange(1, n + 1, dtype=np.float64)[:, None] / n
     xyz = p0 + t * (p1 - p0)
-    yaw = np.array([_wrap(float(start[3]) + float(s) * dyaw) for s in t[:, 0]])
+    yaw = np.array([wrap(float(start[3]) + float(s) * dyaw) for s in t[:, 0]])
     out: NDArray[np.float64] = np.column_stack([xyz, yaw])
     return out
 
@@ -163,14 +160,14 @@ class CapPrimitives:
             out.append(float(v))
         return out
 
-    def _box(self, n: SceneName) -> ObjectBox:
+    def _box(self, n: SceneName) -> Box3D:
         """The named object's box, measured as the episode's perception mode measures."""
         box = self.env.measure(n.object_name, n.part)
         if box is None:
             raise ValueError(f"{n.name!r} cannot be measured: the camera sees too little of it")
-        return as_object_box(box)
+        return box
 
-    def _site(self, n: SceneName, whole: ObjectBox, max_open: float) -> GraspSite:
+    def _site(self, n: SceneName, whole: Box3D, max_open: float) -> GraspSite:
         """Where pick closes: the simulator's geometry with ground-truth perception, else
         the middle of the measured box, across its narrow side (or its long one when only
         that fits the opening)."""
@@ -179,7 +176,7 @@ class CapPrimitives:
         x, y, _ = whole.center
         narrow = whole.width <= max_open or whole.length > max_open
         yaw, span = (whole.yaw_width, whole.width) if narrow else (whole.yaw_length, whole.length)
-        return GraspSite(x, y, whole.top, yaw, span)
+        return GraspSite(x, y, whole.top_z, yaw, span)
 
     def _pose_now(self) -> list[float]:
         return self.robot.ee_pose().to_list()
@@ -209,7 +206,7 @@ class CapPrimitives:
     def get_obj_box(self, name: object) -> dict[str, object]:
         self._begin_call()
         n = self._lookup(name, "get_obj_box")
-        return self._box(n).as_dict()
+        return box_dict(self._box(n))
 
     def get_ee_pose(self) -> list[float]:
         self._begin_call()
@@ -261,8 +258,8 @@ class CapPrimitives:
                 )
             x, y, side = site.x, site.y, site.yaw
             z = max(0.012, site.top - min(0.03, site.top / 2))
-            approach = whole.top + APPROACH_M
-            bottom = whole.bottom
+            approach = whole.top_z + APPROACH_M
+            bottom = whole.bottom_z
             centre = whole.center
         else:
             x, y, z = self._point(target, "pick", (3,))
@@ -294,7 +291,7 @@ class CapPrimitives:
             n = self._lookup(target, "place")
             box = self._box(n)
             x, y, _ = box.center
-            release = box.top + offset + _RELEASE_CLEARANCE_M
+            release = box.top_z + offset + _RELEASE_CLEARANCE_M
         else:
             p = self._point(target, "place", (2, 3))
             x, y = p[0], p[1]

@@ -35,13 +35,13 @@ first three read the LAST attempt, the one the ground truth judged:
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 from trajgen.agent.record import AttemptRecord, CallRecord, EpisodeRecord
+from trajgen.angles import fold
+from trajgen.perception import Detection, parse_printout
 from trajgen.sim.types import SceneSpec
-from trajgen.tasks.reference import Detection, parse_detections
 from trajgen.trajectory import GRIPPER_CLOSED
 
 __all__ = [
@@ -58,8 +58,6 @@ YAW_TOLERANCE_RAD = 0.35
 _ROUND_M = 0.01
 """Sides within 1 cm of each other: the box has no usable yaw (a can, a ball)."""
 
-_HEADER = re.compile(r'^detect_object\("(?P<query>.*)"\): (?P<rest>.*)$', re.MULTILINE)
-
 
 @dataclass(frozen=True)
 class Classification:
@@ -70,7 +68,7 @@ class Classification:
 
 
 PrintedBox = Detection
-"""A box as detect_object printed it (the printout's one parser lives with the reference)."""
+"""A box as detect_object printed it (read back by trajgen.perception.parse_printout)."""
 
 
 def _outputs(attempt: AttemptRecord) -> list[str]:
@@ -83,26 +81,20 @@ def _calls(attempt: AttemptRecord) -> list[CallRecord]:
 
 def printed_boxes(text: str) -> list[PrintedBox]:
     """Every box line of detect_object printouts in text."""
-    return [d for section in parse_detections(text) for d in section.detections]
+    return [d for section in parse_printout(text) for d in section.measured]
 
 
 def _failed_queries(attempt: AttemptRecord) -> list[str]:
     last: dict[str, bool] = {}
     for text in _outputs(attempt):
-        for m in _HEADER.finditer(text):
-            rest = m.group("rest")
-            found = not rest.startswith("nothing matches")
-            if found:
-                block = text[m.end() :].split("detect_object(", 1)[0]
-                found = "seen but not measurable" not in block or bool(printed_boxes(block))
-            last[m.group("query")] = found
+        for section in parse_printout(text):
+            last[section.query] = bool(section.measured)
     return [q for q, ok in last.items() if not ok]
 
 
 def _angle_gap(a: float, b: float) -> float:
     """|a - b| modulo pi (a gripper turned by pi closes the same way)."""
-    d = (a - b) % math.pi
-    return min(d, math.pi - d)
+    return abs(fold(a - b))
 
 
 def _close_pose(calls: Sequence[CallRecord]) -> list[float] | None:

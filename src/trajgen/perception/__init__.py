@@ -1,25 +1,26 @@
 """Perception: camera model, 3-D boxes from masks and depth, segmenters,
-the detect_object printout, and object tracks for success detection."""
+the detect_object printout (written and parsed back into Detection / Box3D),
+and object tracks for success detection."""
 
 from trajgen.perception.box import (
     Box3D,
     BoxFitParams,
     fit_box,
-    fold_yaw,
     points_to_box,
     side_yaw,
 )
 from trajgen.perception.camera import Camera, look_at
-from trajgen.perception.detect import (
+from trajgen.perception.detect import detect
+from trajgen.perception.labels import Query, parse_query
+from trajgen.perception.models import MaskModel, ModelSegmenter
+from trajgen.perception.printout import (
     GENERIC_QUERY,
     PRINTOUT_FORMAT,
     DetectionResult,
-    detect,
     format_box,
     format_detections,
+    parse_printout,
 )
-from trajgen.perception.labels import Query, parse_query
-from trajgen.perception.models import MaskModel, ModelSegmenter
 from trajgen.perception.segment import (
     Detection,
     SegmentationError,
@@ -56,12 +57,12 @@ __all__ = [
     "Tracks",
     "detect",
     "fit_box",
-    "fold_yaw",
     "format_box",
     "format_detections",
     "format_tracks",
     "gripper_track",
     "look_at",
+    "parse_printout",
     "parse_query",
     "parse_track_table",
     "points_to_box",

@@ -17,16 +17,10 @@ import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from trajgen.angles import fold
 from trajgen.perception.camera import Camera
 
-__all__ = ["Box3D", "BoxFitParams", "fit_box", "fold_yaw", "points_to_box", "side_yaw"]
-
-
-def fold_yaw(angle: float) -> float:
-    """An angle folded into [-pi/2, pi/2): a side and its reverse are the same
-    side, and a parallel gripper closing along yaw or yaw + pi is the same grasp."""
-    folded = (angle + math.pi / 2) % math.pi - math.pi / 2
-    return -math.pi / 2 if folded >= math.pi / 2 else folded
+__all__ = ["Box3D", "BoxFitParams", "fit_box", "points_to_box", "side_yaw"]
 
 
 def side_yaw(dx: float, dy: float) -> float:
@@ -35,22 +29,24 @@ def side_yaw(dx: float, dy: float) -> float:
     this direction."""
     if dx == 0.0 and dy == 0.0:
         raise ValueError("a side direction must be non-zero")
-    return fold_yaw(math.atan2(dy, dx))
+    return fold(math.atan2(dy, dx))
 
 
 @dataclass(frozen=True)
 class Box3D:
-    """An object's box, upright, its footprint a rectangle on the table plane.
+    """An object's box, upright, its footprint a rectangle on the table plane: the
+    one box type of perception, the tasks' scripted references and the baselines.
 
     center: (x, y, z) m, the box centre in the world (z halfway between the
     bottom and the top). width: m, the shorter horizontal side; length: m, the
     longer one (width <= length always). height: m, top_z - bottom_z.
     yaw_width / yaw_length: rad in [-pi/2, pi/2), the direction angle of the
     width side / length side, anticlockwise about +z from world +x: command
-    yaw_width to close the fingers across the width. top_z, bottom_z: m.
-    n_points: the depth points the box was fitted to. fill: area of the points'
-    convex hull over the rectangle's area (about 1 for a box, pi/4 for a disc);
-    `round` tells a footprint whose yaw means nothing.
+    yaw_width to close the fingers across the width.
+    n_points: the points the box was fitted to (0 for a box read back from the
+    printout). fill: area of the points' convex hull over the rectangle's area
+    (about 1 for a box, pi/4 for a disc), None when unknown (the printout does not
+    carry it); `round` tells a footprint whose yaw means nothing.
     """
 
     center: tuple[float, float, float]
@@ -59,16 +55,24 @@ class Box3D:
     height: float
     yaw_width: float
     yaw_length: float
-    top_z: float
-    bottom_z: float
-    n_points: int
-    fill: float = 1.0
+    n_points: int = 0
+    fill: float | None = None
+
+    @property
+    def top_z(self) -> float:
+        """m, the box's top."""
+        return self.center[2] + self.height / 2
+
+    @property
+    def bottom_z(self) -> float:
+        """m, the box's bottom (the surface it stands on)."""
+        return self.center[2] - self.height / 2
 
     @property
     def round(self) -> bool:
         """A near-circular footprint (a can, a ball): every yaw grasps it alike
-        and its yaw cannot be tracked."""
-        return self.fill < 0.86 and self.width > 0.9 * self.length
+        and its yaw cannot be tracked. False when the fill is unknown."""
+        return self.fill is not None and self.fill < 0.86 and self.width > 0.9 * self.length
 
     def corners(self) -> NDArray[np.float64]:
         """(4, 2) footprint corners (x, y) m, anticlockwise."""
@@ -184,9 +188,7 @@ def _box_of_finite(
         length=length + pad,
         height=top - bottom,
         yaw_width=yaw_w,
-        yaw_length=fold_yaw(yaw_w + math.pi / 2),
-        top_z=top,
-        bottom_z=bottom,
+        yaw_length=fold(yaw_w + math.pi / 2),
         n_points=int(p.shape[0]),
         fill=hull_area / (l1 * l2) if l1 * l2 > 0 else 1.0,
     )

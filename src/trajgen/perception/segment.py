@@ -17,6 +17,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
+from trajgen.perception.box import Box3D
 from trajgen.perception.camera import Camera
 from trajgen.perception.labels import (
     Query,
@@ -43,22 +44,85 @@ class SegmentationError(ValueError):
 
 @dataclass(frozen=True, eq=False)
 class Detection:
-    """One instance found for a query.
+    """One instance found for a query: the one detection type of perception, the
+    detect_object printout (written and read back), the tasks' scripted references
+    and the bench.
 
     name: how it is printed to the model ("can 2", "bowl rim"), unique within
-    one query's result. mask: (H, W) bool. score: confidence in [0, 1] (1 for
-    the simulator's ids). object_name: the scene object it belongs to when
-    known ("can_2"), else "". part: the part name, or None for a whole object.
-    seg_ids: the simulator ids the mask is made of (empty for learned models);
-    tracking follows them across frames.
+    one query's result. mask: (H, W) bool, None when not known (read back from
+    the printout). score: confidence in [0, 1] (1 for the simulator's ids).
+    object_name: the scene object it belongs to when known ("can_2"), else "".
+    part: the part name, or None for a whole object. seg_ids: the simulator ids
+    the mask is made of (empty for learned models); tracking follows them across
+    frames. box: its measured box, None until measured or when it cannot be
+    measured. x, y, z, width, ... read the box (ValueError naming the instance
+    when there is none).
     """
 
     name: str
-    mask: NDArray[np.bool_]
+    mask: NDArray[np.bool_] | None = None
     score: float = 1.0
     object_name: str = ""
     part: str | None = None
     seg_ids: tuple[int, ...] = field(default=())
+    box: Box3D | None = None
+
+    @property
+    def measured(self) -> Box3D:
+        """The box; ValueError when the instance was seen but not measured."""
+        if self.box is None:
+            raise ValueError(f"{self.name!r} was seen but not measured: it has no box")
+        return self.box
+
+    @property
+    def x(self) -> float:
+        """m, the box centre's x."""
+        return self.measured.center[0]
+
+    @property
+    def y(self) -> float:
+        """m, the box centre's y."""
+        return self.measured.center[1]
+
+    @property
+    def z(self) -> float:
+        """m, the box centre's z (halfway between its bottom and its top)."""
+        return self.measured.center[2]
+
+    @property
+    def width(self) -> float:
+        """m, the shorter horizontal side."""
+        return self.measured.width
+
+    @property
+    def length(self) -> float:
+        """m, the longer horizontal side."""
+        return self.measured.length
+
+    @property
+    def height(self) -> float:
+        """m, from the surface it stands on to its top."""
+        return self.measured.height
+
+    @property
+    def yaw_width(self) -> float:
+        """rad in [-pi/2, pi/2): the yaw that closes the fingers across the width."""
+        return self.measured.yaw_width
+
+    @property
+    def yaw_length(self) -> float:
+        """rad in [-pi/2, pi/2): the yaw that closes the fingers along the length."""
+        return self.measured.yaw_length
+
+    @property
+    def top(self) -> float:
+        """m, the height of its top."""
+        return self.measured.top_z
+
+    @property
+    def bottom(self) -> float:
+        """m, the height of the surface it stands on (0 = the table)."""
+        return self.measured.bottom_z
 
 
 @runtime_checkable

@@ -16,7 +16,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from trajgen.perception.box import Box3D, fold_yaw, side_yaw
+from trajgen.angles import fold
+from trajgen.perception.box import Box3D, side_yaw
 from trajgen.sim import SceneObject, World
 
 __all__ = ["geom_points", "object_geoms", "points_box", "true_box"]
@@ -73,9 +74,7 @@ def points_box(pts: NDArray[np.float64]) -> Box3D:
         length=length,
         height=hi - lo,
         yaw_width=yaw_w,
-        yaw_length=fold_yaw(yaw_w + math.pi / 2),
-        top_z=hi,
-        bottom_z=lo,
+        yaw_length=fold(yaw_w + math.pi / 2),
         n_points=int(pts.shape[0]),
         fill=float(cv2.contourArea(hull)) / area if area > 0 else 1.0,
     )

@@ -22,8 +22,8 @@ from matplotlib.patches import Polygon
 from numpy.typing import NDArray
 
 from trajgen.agent.record import AttemptRecord, EpisodeRecord
+from trajgen.perception import parse_printout
 from trajgen.perception.track_table import parse_track_table
-from trajgen.tasks.reference import parse_detections
 
 __all__ = ["STRIP_FRAMES", "EpisodePictures", "episode_pictures"]
 
@@ -112,8 +112,8 @@ def _plan_plot(record: EpisodeRecord, path: Path) -> str | None:
         1, 2, figsize=(9.5, 3.8), gridspec_kw={"width_ratios": [1, 1.3]}
     )
     cmap = plt.get_cmap("viridis")
-    for section in parse_detections(_outputs(attempt)):
-        for d in section.detections:
+    for section in parse_printout(_outputs(attempt)):
+        for d in section.measured:
             c, s = np.cos(d.yaw_length), np.sin(d.yaw_length)
             ax_l = np.array([c, s]) * d.length / 2
             ax_w = np.array([-s, c]) * d.width / 2

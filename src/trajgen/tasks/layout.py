@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from trajgen.angles import wrap
 from trajgen.sim.types import ObjectSpec, SceneSpec
 from trajgen.tasks.kinds import footprint_radius
 
@@ -101,7 +102,7 @@ def place(
                 kind=item.kind,
                 x=round(x, 4),
                 y=round(y, 4),
-                yaw=round(math.remainder(yaw, 2 * math.pi), 4),
+                yaw=round(wrap(yaw), 4),
                 colour=item.colour,
                 scale=item.scale,
                 fixed=item.fixed,

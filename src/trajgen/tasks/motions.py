@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import math
 
-from trajgen.tasks.reference import Detection, Script, angle_between
+from trajgen.angles import fold, wrap
+from trajgen.perception import Detection
+from trajgen.tasks.reference import Script, angle_between
 
 __all__ = [
     "APPROACH_M",
@@ -43,7 +45,7 @@ def easy_yaw(yaw: float, x: float, y: float) -> float:
     comfortably at (x, y): the arm turns towards the point (atan2(y, x) - pi/2 from
     facing +y) and the wrist has more room anticlockwise, so prefer yaws near that."""
     centre = math.atan2(y, x) - math.pi / 2 + _WRIST_BIAS_RAD
-    out = centre + math.remainder(yaw - centre, math.pi)
+    out = centre + fold(yaw - centre)
     if out > math.pi:
         out -= math.pi
     elif out < -math.pi:
@@ -69,7 +71,7 @@ def beside_yaw(x: float, y: float, other_x: float, other_y: float) -> float:
     """rad: a yaw for setting something down at (x, y) next to an object at (other_x,
     other_y): the fingers side by side facing it (the hand's thin side towards it) and
     the wrist, which sits towards yaw - pi/2, on the far side."""
-    return math.remainder(math.atan2(other_y - y, other_x - x) - math.pi / 2, 2 * math.pi)
+    return wrap(math.atan2(other_y - y, other_x - x) - math.pi / 2)
 
 
 def pick_up(
@@ -156,9 +158,9 @@ def push(
     s.grip(True, "a closed gripper pushes as one block")
     s.move(f"move above the start of the push, behind {what}", sx, sy, det.top + APPROACH_M, yaw)
     if height + _WRIST_ABOVE_TIPS_M < det.top + 0.01:
-        trailing = math.remainder(heading - math.pi / 2, 2 * math.pi)
+        trailing = wrap(heading - math.pi / 2)
         if angle_between(trailing, yaw) > math.pi / 2:
-            yaw = yaw + math.remainder(trailing - yaw, 2 * math.pi)
+            yaw = yaw + wrap(trailing - yaw)
             s.move(
                 "turn the hand so the wrist trails behind the push",
                 sx, sy, det.top - _WRIST_ABOVE_TIPS_M + 0.06, yaw, spacing=0.004,

@@ -15,24 +15,22 @@ calls first. Every reply starts with REFERENCE_LABEL.
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
+from trajgen.angles import wrap
+from trajgen.perception import Detection, DetectionResult, parse_printout
 from trajgen.tasks.base import MessageLike, ReferencePolicy
 
 __all__ = [
     "HELPERS",
     "REFERENCE_LABEL",
     "START_POSE",
-    "Detection",
     "NeedDetection",
     "Pose",
-    "Printout",
     "Script",
     "Seen",
-    "parse_detections",
     "scripted_policy",
 ]
 
@@ -55,71 +53,12 @@ def points_for(start, end, spacing=0.006):
     return max(10, math.ceil(math.dist(start[:3], end[:3]) / spacing))
 '''
 
-_HEADER = re.compile(r'detect_object\("(?P<query>[^"]*)"\): (?P<rest>[^\n]*)')
 _NUM = r"(-?\d+(?:\.\d+)?)"
-_LINE = re.compile(
-    rf"^(?P<name>[^:\n]+): position \[{_NUM}, {_NUM}, {_NUM}\], width {_NUM}, length {_NUM}, "
-    rf"height {_NUM}, yaw_width {_NUM}, yaw_length {_NUM}\s*$",
-    re.MULTILINE,
-)
 _START = re.compile(
     rf"start[^\[\n]*\[\s*{_NUM}\s*,\s*{_NUM}\s*,\s*{_NUM}\s*(?:,\s*{_NUM}\s*\]|\]"
     rf"\s*with yaw\s*{_NUM})",
     re.IGNORECASE,
 )
-
-
-@dataclass(frozen=True)
-class Detection:
-    """One printed instance: name ("can 2"), position [x, y, z] (z halfway between its
-    bottom and its top), width <= length, height (bottom to top), yaw_width / yaw_length
-    (rad): m and rad as printed."""
-
-    name: str
-    x: float
-    y: float
-    z: float
-    width: float
-    length: float
-    height: float
-    yaw_width: float
-    yaw_length: float
-
-    @property
-    def top(self) -> float:
-        """m, the height of the object's top."""
-        return self.z + self.height / 2
-
-    @property
-    def bottom(self) -> float:
-        """m, the height of the surface it stands on (0 = the table)."""
-        return self.z - self.height / 2
-
-
-@dataclass(frozen=True)
-class Printout:
-    """One detect_object section: the query and its instances (none when nothing
-    matched)."""
-
-    query: str
-    detections: tuple[Detection, ...]
-
-
-def parse_detections(text: str) -> list[Printout]:
-    """Every detect_object section printed in `text`, in order."""
-    heads = list(_HEADER.finditer(text))
-    out: list[Printout] = []
-    for k, h in enumerate(heads):
-        body = text[h.end() : heads[k + 1].start() if k + 1 < len(heads) else len(text)]
-        if "nothing matches" in h.group("rest"):
-            out.append(Printout(h.group("query"), ()))
-            continue
-        dets = tuple(
-            Detection(m.group("name").strip(), *(float(m.group(i)) for i in range(2, 10)))
-            for m in _LINE.finditer(body)
-        )
-        out.append(Printout(h.group("query"), dets))
-    return out
 
 
 class NeedDetection(Exception):  # noqa: N818 (a request, not an error)
@@ -134,10 +73,11 @@ class NeedDetection(Exception):  # noqa: N818 (a request, not an error)
 class Seen:
     """The detections printed so far in this attempt, by query."""
 
-    printouts: dict[str, Printout] = field(default_factory=dict)
+    printouts: dict[str, DetectionResult] = field(default_factory=dict)
 
     def get(self, query: str) -> tuple[Detection, ...]:
-        """The instances printed for `query`; NeedDetection if it was not asked yet."""
+        """The instances printed with a box for `query`; NeedDetection if it was not
+        asked yet."""
         return self.need(query)[0]
 
     def need(self, *queries: str) -> list[tuple[Detection, ...]]:
@@ -145,7 +85,7 @@ class Seen:
         missing = [q for q in queries if q not in self.printouts]
         if missing:
             raise NeedDetection(missing)
-        return [self.printouts[q].detections for q in queries]
+        return [self.printouts[q].measured for q in queries]
 
 
 Pose = tuple[float, float, float, float]
@@ -273,7 +213,7 @@ def scripted_policy(instruction: str, plan: Callable[[Seen, Pose], Script]) -> R
         seen = Seen()
         for m in attempt:
             if m.role == "user":
-                for p in parse_detections(m.content):
+                for p in parse_printout(m.content):
                     seen.printouts[p.query] = p
         helpers_defined = any("def linear(" in r for r in replies)
         try:
@@ -300,4 +240,4 @@ def scripted_policy(instruction: str, plan: Callable[[Seen, Pose], Script]) -> R
 
 def angle_between(a: float, b: float) -> float:
     """rad in [0, pi]: the difference of two angles."""
-    return abs(math.remainder(a - b, 2 * math.pi))
+    return abs(wrap(a - b))

@@ -12,9 +12,11 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from trajgen.angles import wrap
+from trajgen.perception import Detection
 from trajgen.sim.types import ObjectSpec, Trace
 from trajgen.tasks.motions import easy_yaw
-from trajgen.tasks.reference import Detection, Pose, Script
+from trajgen.tasks.reference import Pose, Script
 
 __all__ = [
     "attached",
@@ -22,13 +24,7 @@ __all__ = [
     "in_frame",
     "pull_straight_up",
     "twist",
-    "wrap",
 ]
-
-
-def wrap(a: float) -> float:
-    """rad wrapped to [-pi, pi]."""
-    return math.remainder(a, 2 * math.pi)
 
 
 def fixture(

@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 
+from trajgen.angles import fold, wrap
 from trajgen.sim.kinds_fixtures import RACK_BAR_HALF_LENGTH, RACK_BAR_RADIUS
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import table_checks as tc
-from trajgen.tasks.articulated.common import fixture, in_frame, wrap
+from trajgen.tasks.articulated.common import fixture, in_frame
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
 from trajgen.tasks.layout import Item, Region, place
@@ -111,7 +112,7 @@ def plan(seen: Seen, start: Pose) -> Script:
     if nx * rack.x + ny * rack.y < 0:
         nx, ny = -nx, -ny
     # along the bar, turning the wrist the least from the grasp
-    yaw = wrap(s.pose[3] + math.remainder(bar - s.pose[3], math.pi))
+    yaw = wrap(s.pose[3] + fold(bar - s.pose[3]))
     # carried this high, with its edge BEYOND m past the bar, half the towel's length reaches
     # from the bar's top to the hand
     carry = rack.top + math.sqrt(max(0.0, (towel.length / 2) ** 2 - BEYOND**2))

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
+from trajgen.perception import Detection
 from trajgen.sim.kinds_fixtures import TOASTER_SLOT, TOASTER_TOP
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import checks
@@ -101,9 +103,8 @@ def beside(seen: Seen, start: Pose) -> Script:
     seen.get("bread")
     off = slot.yaw_width
     shifted = (slot.x + 0.06 * math.cos(off), slot.y + 0.06 * math.sin(off))
-    fake = type(slot)(slot.name, *shifted, slot.z, slot.width, slot.length, slot.height,
-                      slot.yaw_width, slot.yaw_length)  # fmt: skip
-    seen.printouts["toaster slot"] = type(seen.printouts["toaster slot"])("toaster slot", (fake,))
+    fake = Detection(slot.name, box=replace(slot.measured, center=(*shifted, slot.z)))
+    seen.printouts["toaster slot"] = replace(seen.printouts["toaster slot"], detections=(fake,))
     return plan(seen, start)
 
 

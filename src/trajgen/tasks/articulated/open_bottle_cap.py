@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 
+from trajgen.angles import wrap
 from trajgen.sim.kinds_fixtures import CAP_UNLOCK_RAD
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import table_checks as tc
-from trajgen.tasks.articulated.common import fixture, twist, wrap
+from trajgen.tasks.articulated.common import fixture, twist
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import null_if_empty
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy

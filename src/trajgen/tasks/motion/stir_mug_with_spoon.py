@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from trajgen.angles import wrap
 from trajgen.sim.kinds_tools import MUG_INNER_RADIUS_M, MUG_RIM_M
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import table_checks as tc
@@ -82,8 +83,7 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
         bottom[:, 2] < rim - BELOW_RIM_M
     )
     ang = np.arctan2(rel[:, 1], rel[:, 0])
-    steps = np.diff(ang)
-    steps = (steps + math.pi) % (2 * math.pi) - math.pi
+    steps = np.array([wrap(float(a)) for a in np.diff(ang)])
     both = inside[1:] & inside[:-1]
     stirred = float(abs(steps[both].sum()))
     mug_moved = float(np.linalg.norm(trace.pos[-1, j, :2] - trace.pos[0, j, :2]))

@@ -15,9 +15,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from trajgen.perception import Detection
 from trajgen.tasks.motion.fits import path_length, reversals, swept_angle
 from trajgen.tasks.motions import APPROACH_M, easy_yaw
-from trajgen.tasks.reference import Detection, Script
+from trajgen.tasks.reference import Script
 
 __all__ = [
     "CONTACT_FRACTION",

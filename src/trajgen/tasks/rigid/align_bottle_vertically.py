@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from trajgen.angles import fold
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import checks
 from trajgen.tasks import table_checks as tc
@@ -46,7 +47,7 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
     i = trace.index("bottle")
     tilt = checks.tilt_at_end(trace, i)
     heading = yaw_of_axis(trace.quat[-1, i])
-    off = abs(math.remainder(heading - math.pi / 2, math.pi))
+    off = abs(fold(heading - math.pi / 2))
     m = {"tilt_rad": tilt, "off_axis_rad": off, "tolerance_rad": TOLERANCE_RAD}
     if not checks.on_table_at_end(trace, i) or tilt < checks.SIDE_TILT_RAD:
         return Verdict(False, "the bottle is not lying on its side on the table at the end", m)
@@ -73,7 +74,7 @@ def plan(seen: Seen, start: Pose) -> Script:
     pick_up(s, bottle, lift_to=0.10, what="the bottle", hold=False)
     _, _, _, grasp_yaw = s.pose
     # fingers across the bottle at yaw 0 or pi put its long side along y; turn the least
-    yaw = grasp_yaw - math.remainder(grasp_yaw, math.pi)
+    yaw = grasp_yaw - fold(grasp_yaw)
     s.move("turn the bottle so its long side lies along y", bottle.x, bottle.y, 0.10, yaw, 0.004)
     s.move("put it back down", bottle.x, bottle.y, grasp_height(bottle) + 0.008, yaw, 0.004)
     s.grip(False, "release the bottle")
@@ -85,7 +86,7 @@ def _near_miss(seen: Seen, start: Pose) -> Script:
     s = Script(start).say("Near miss: turn the bottle to point 45 deg off the table's y-axis.")
     pick_up(s, bottle, lift_to=0.10, what="the bottle", hold=False)
     _, _, _, grasp_yaw = s.pose
-    base = grasp_yaw - math.remainder(grasp_yaw, math.pi)
+    base = grasp_yaw - fold(grasp_yaw)
     yaw = min((base + math.pi / 4, base - math.pi / 4), key=abs)  # within the wrist's range
     s.move("turn the bottle 45 deg off the y-axis", bottle.x, bottle.y, 0.10, yaw, 0.004)
     s.move("put it back down", bottle.x, bottle.y, grasp_height(bottle) + 0.008, yaw, 0.004)
@@ -100,7 +101,7 @@ def judge_table(message: str) -> bool:
     if bottle is None or bottle.round or len(bottle.orientations) == 0:
         return False
     lying = float(bottle.top[-1]) <= bottle.width + 0.01
-    off = abs(math.remainder(float(bottle.rotation[-1]), math.pi))
+    off = abs(fold(float(bottle.rotation[-1])))
     return lying and off <= TOLERANCE_RAD
 
 

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
+from trajgen.angles import wrap
+from trajgen.perception import Detection
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import checks
 from trajgen.tasks import table_checks as tc
@@ -13,7 +16,7 @@ from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import near
 from trajgen.tasks.layout import Item, Region, place
 from trajgen.tasks.motions import carry_to, easy_yaw, grasp_height, pick_up
-from trajgen.tasks.reference import Detection, Pose, Script, Seen, scripted_policy
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "move the banana near the pear"
 
@@ -53,19 +56,19 @@ def plan(seen: Seen, start: Pose) -> Script:
         gx, gy = banana.x + sign * along * ux, banana.y + sign * along * uy
         d = math.hypot(pear.x - gx, pear.y - gy)
         dx, dy = (pear.x - gx) / d, (pear.y - gy) / d
-        turn = math.remainder(math.atan2(dy, dx) - math.atan2(sign * uy, sign * ux), 2 * math.pi)
+        turn = wrap(math.atan2(dy, dx) - math.atan2(sign * uy, sign * ux))
         reach = pear.width / 2 + GAP_M + tip
         goal = (pear.x - dx * reach, pear.y - dy * reach)
         for grasp_yaw in (banana.yaw_width, banana.yaw_width + math.pi):
-            yaw = math.remainder(grasp_yaw, 2 * math.pi)
+            yaw = wrap(grasp_yaw)
             final = yaw + turn
             if abs(final) > math.pi:
                 continue
             strain = max(abs(yaw - easy_yaw(yaw, gx, gy)), abs(final - easy_yaw(final, *goal)))
             options.append((abs(turn) + strain, gx, gy, yaw, final, goal, turn))
     _, gx, gy, yaw, final, (tx, ty), turn = min(options)
-    grasp = Detection(banana.name, gx, gy, banana.z, banana.width, banana.length,
-                      banana.height, yaw, banana.yaw_length)  # fmt: skip
+    box = replace(banana.measured, center=(gx, gy, banana.z), yaw_width=yaw)
+    grasp = Detection(banana.name, box=box)
     s = Script(start).say(
         f"The banana's box is centred at ({banana.x:.3f}, {banana.y:.3f}), {banana.length:.3f} m "
         f"long, and the pear is at ({pear.x:.3f}, {pear.y:.3f}). A banana is curved, so the "

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from trajgen.perception import TableTrack
+from trajgen.perception import Detection, TableTrack
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import checks
 from trajgen.tasks import table_checks as tc
@@ -14,7 +14,7 @@ from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import near, null_if_empty
 from trajgen.tasks.layout import Item, Region, place
 from trajgen.tasks.motions import beside_yaw, carry_to, grasp_height, pick_up
-from trajgen.tasks.reference import Detection, Pose, Script, Seen, scripted_policy
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "move the lonely object to the others"
 KINDS = ("can", "apple", "orange", "ball", "pear")

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from trajgen.perception import Box3D, Detection
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import checks
 from trajgen.tasks import table_checks as tc
@@ -13,7 +14,7 @@ from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import moved_along
 from trajgen.tasks.layout import Item, Region, place
 from trajgen.tasks.motions import push
-from trajgen.tasks.reference import Detection, Pose, Script, Seen, scripted_policy
+from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "move the pan to the left"
 
@@ -46,7 +47,9 @@ def plan(seen: Seen, start: Pose) -> Script:
     # width in from the box's far end
     shift = (pan.length - pan.width) / 2
     cx, cy = pan.x + ux * shift, pan.y + uy * shift
-    body = Detection("pan body", cx, cy, pan.z, pan.width, pan.width, pan.height, 0.0, 0.0)
+    body = Detection(
+        "pan body", box=Box3D((cx, cy, pan.z), pan.width, pan.width, pan.height, 0.0, 0.0)
+    )
     s = Script(start).say(
         f"The pan's box ({pan.length:.3f} x {pan.width:.3f} m) includes its handle at "
         f"({handle.x:.3f}, {handle.y:.3f}), so the round body is centred at ({cx:.3f}, "
@@ -64,7 +67,9 @@ def _near_miss(seen: Seen, start: Pose) -> Script:
         ux, uy = -ux, -uy
     shift = (pan.length - pan.width) / 2
     cx, cy = pan.x + ux * shift, pan.y + uy * shift
-    body = Detection("pan body", cx, cy, pan.z, pan.width, pan.width, pan.height, 0.0, 0.0)
+    body = Detection(
+        "pan body", box=Box3D((cx, cy, pan.z), pan.width, pan.width, pan.height, 0.0, 0.0)
+    )
     s = Script(start).say("Near miss: push the pan only 4 cm to the left.")
     return push(s, body, math.pi, 0.04, 0.02, what="the pan")
 
