@@ -183,9 +183,6 @@ class ResultStore:
             )
         return [_to_row(r) for r in cur]
 
-    def experiments(self) -> list[str]:
-        return [r[0] for r in self.conn.execute("SELECT DISTINCT experiment FROM episodes")]
-
     def close(self) -> None:
         self.conn.close()
 

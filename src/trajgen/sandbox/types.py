@@ -151,8 +151,3 @@ class BlockResult:
     @property
     def ok(self) -> bool:
         return self.error is None
-
-    def feedback(self) -> str:
-        """Output then error, as one text for the model's next message."""
-        parts = [p for p in (self.output.rstrip("\n"), (self.error or "").rstrip("\n")) if p]
-        return "\n".join(parts)

@@ -7,7 +7,6 @@ inherited pipe file descriptors. Never imported by the parent's code path.
 
 from __future__ import annotations
 
-import json
 import linecache
 import os
 import signal
@@ -223,8 +222,3 @@ def main(rfd: int, wfd: int, parent_pid: int | None = None) -> None:
         reply["worker_s"] = time.perf_counter() - start
         worker.send(reply)
 
-
-def bootstrap() -> None:
-    """`python -c` entry: argv = [paths_json, rfd, wfd, parent_pid]."""
-    sys.path[:0] = json.loads(sys.argv[1])
-    main(int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]))

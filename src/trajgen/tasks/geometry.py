@@ -48,9 +48,6 @@ class Shape:
     def shifted(self, offset: Sequence[float]) -> Shape:
         return Shape(self.points + np.asarray(offset, dtype=np.float64))
 
-    def scaled(self, scale: float) -> Shape:
-        return Shape(self.points * scale)
-
     def world_points(
         self, pos: NDArray[np.float64], quat: NDArray[np.float64]
     ) -> NDArray[np.float64]:

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from trajgen.angles import wrap
 from trajgen.perception import Detection
-from trajgen.sim.types import ObjectSpec, Trace
+from trajgen.sim.types import ObjectSpec
 from trajgen.tasks.motions import easy_yaw
 from trajgen.tasks.reference import Pose, Script
 
@@ -104,7 +104,3 @@ def pull_straight_up(
     s.move(f"pull the {what} straight up", det.x, det.y, grip_z + by, yaw, 0.003)
     return s.hold(hold)
 
-
-def last_value(trace: Trace, name: str) -> float:
-    """The last sample of a scalar signal."""
-    return float(trace.signal(name)[-1])
