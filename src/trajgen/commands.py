@@ -23,6 +23,7 @@ from trajgen.llm import (
     CallSettings,
     LLMError,
     ResponseCache,
+    as_cache_mode,
     choose_default_llm,
     make_llm,
     parse_spec,
@@ -170,7 +171,7 @@ def resolve_llm(
         spec = choice.spec
     if parse_spec(spec).provider in ("reference", "control"):
         return None
-    cache = ResponseCache(cache_dir, cache_mode) if cache_dir is not None else None  # type: ignore[arg-type]
+    cache = ResponseCache(cache_dir, as_cache_mode(cache_mode)) if cache_dir is not None else None
     return make_llm(spec, cache=cache, base_url=base_url, calls=calls)
 
 

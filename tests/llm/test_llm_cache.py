@@ -15,6 +15,7 @@ from trajgen.llm import (
     Message,
     ResponseCache,
     ScriptedLLM,
+    as_cache_mode,
     make_llm,
     request_key,
 )
@@ -116,3 +117,11 @@ def test_bad_mode_and_replay_without_cache_are_config_errors(tmp_path: Path) -> 
         ResponseCache(tmp_path, "write")  # type: ignore[arg-type]
     with pytest.raises(LLMConfigError, match="needs a response cache"):
         make_llm("replay:openai:gpt-4o")
+
+
+def test_cache_mode_is_checked_at_the_boundary_naming_the_valid_modes(tmp_path: Path) -> None:
+    assert as_cache_mode("replay") == "replay"
+    with pytest.raises(LLMConfigError, match="mode 'replau'; valid modes: record, replay, off"):
+        as_cache_mode("replau")
+    with pytest.raises(LLMConfigError, match="valid modes: record, replay, off"):
+        ResponseCache(tmp_path, "playback")  # type: ignore[arg-type]

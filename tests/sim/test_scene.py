@@ -15,6 +15,7 @@ from trajgen.sim import (
     World,
     build_scene,
 )
+from trajgen.sim.shapes import GeomShape, JointSpec
 
 # kinds modelled standing in or on their fixture (a task places them there), and the towel,
 # whose mass lies in its cloth vertices rather than in its body
@@ -161,3 +162,12 @@ def test_yawed_objects_and_fixed_objects() -> None:
     assert w.model.body_jntnum[w.built.object("plate").body_id] == 0
     assert w.model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
     assert w.model.opt.impratio == 10.0
+
+
+def test_geom_forms_and_joint_kinds_name_the_valid_ones() -> None:
+    with pytest.raises(ValueError, match="geom shape 'cone'; valid shapes: box, cylinder"):
+        GeomShape("cone", (0.1, 0.1, 0.1))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="a mesh file is given for shape 'mesh' only"):
+        GeomShape("mesh", (1.0, 1.0, 1.0))
+    with pytest.raises(ValueError, match="joint kind 'ball'; valid kinds: hinge, slide"):
+        JointSpec("ball")  # type: ignore[arg-type]

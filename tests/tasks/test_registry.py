@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+from dataclasses import replace
 
 import pytest
 
@@ -12,7 +13,7 @@ from trajgen.llm.types import Message
 from trajgen.perception import format_box, parse_printout
 from trajgen.perception.box import Box3D
 from trajgen.sim.scene import TABLE
-from trajgen.tasks import REFERENCE_LABEL, TASKS, episode_rng, get_task
+from trajgen.tasks import REFERENCE_LABEL, TAGS, TASKS, episode_rng, get_task, tasks_with_tag
 from trajgen.tasks.kinds import CONTAINERS, footprint_radius
 from trajgen.tasks.layout import reachable
 
@@ -26,6 +27,17 @@ def test_ids_and_unknown_task() -> None:
         assert task.tags and task.criterion and task.instruction
     with pytest.raises(KeyError, match="valid tasks: pick_left_chip_bag"):
         get_task("pick_the_moon")
+
+
+def test_tags_are_a_closed_set_named_in_errors() -> None:
+    used = {tag for task in TASKS.values() for tag in task.tags}
+    assert used <= set(TAGS) and "push" in used
+    pushes = [t.id for t in TASKS.values() if "push" in t.tags]
+    assert [t.id for t in tasks_with_tag("push")] == pushes
+    with pytest.raises(KeyError, match="unknown tag 'shove'; valid tags: pick, place, push"):
+        tasks_with_tag("shove")
+    with pytest.raises(ValueError, match="unknown tags \\['shove'\\]; valid tags: pick"):
+        replace(get_task("push_can_right"), tags=("push", "shove"))  # type: ignore[arg-type]
 
 
 NESTED = {

@@ -2,7 +2,14 @@
 and the on-disk response cache that makes episodes replayable offline."""
 
 from trajgen.llm.anthropic_backend import AnthropicLLM
-from trajgen.llm.cache import CACHE_MODES, CacheEntry, CacheMode, ResponseCache, request_key
+from trajgen.llm.cache import (
+    CACHE_MODES,
+    CacheEntry,
+    CacheMode,
+    ResponseCache,
+    as_cache_mode,
+    request_key,
+)
 from trajgen.llm.caching import CachedLLM, ReplayLLM
 from trajgen.llm.errors import (
     CacheMissError,
@@ -79,6 +86,7 @@ __all__ = [
     "ScriptedLLM",
     "SharedLimiter",
     "Usage",
+    "as_cache_mode",
     "choose_default_llm",
     "encode_png",
     "fit_image",

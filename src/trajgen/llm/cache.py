@@ -18,15 +18,32 @@ import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Literal, get_args
 
 from trajgen.llm.errors import LLMConfigError
 from trajgen.llm.types import Completion, GenerationParams, Message, Usage
 
-__all__ = ["CACHE_MODES", "CacheEntry", "CacheMode", "ResponseCache", "request_key"]
+__all__ = [
+    "CACHE_MODES",
+    "CacheEntry",
+    "CacheMode",
+    "ResponseCache",
+    "as_cache_mode",
+    "request_key",
+]
 
 CacheMode = Literal["record", "replay", "off"]
-CACHE_MODES: tuple[CacheMode, ...] = ("record", "replay", "off")
+CACHE_MODES: tuple[CacheMode, ...] = get_args(CacheMode)
+
+
+def as_cache_mode(value: str) -> CacheMode:
+    """value as a CacheMode; LLMConfigError naming the valid modes otherwise."""
+    for mode in CACHE_MODES:
+        if value == mode:
+            return mode
+    raise LLMConfigError(f"unknown cache mode {value!r}; valid modes: {', '.join(CACHE_MODES)}")
+
+
 _FORMAT = 1
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
@@ -150,12 +167,8 @@ class ResponseCache:
     """
 
     def __init__(self, root: str | os.PathLike[str], mode: CacheMode = "record") -> None:
-        if mode not in CACHE_MODES:
-            raise LLMConfigError(
-                f"unknown cache mode {mode!r}; valid modes: {', '.join(CACHE_MODES)}"
-            )
         self.root = Path(root)
-        self.mode: CacheMode = mode
+        self.mode: CacheMode = as_cache_mode(mode)
         self.hits = 0
         self.misses = 0
         self.writes = 0

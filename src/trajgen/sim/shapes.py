@@ -10,10 +10,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 __all__ = [
     "COLOURS",
+    "GEOM_FORMS",
+    "JOINT_KINDS",
+    "GeomForm",
     "GeomShape",
+    "JointKind",
     "JointSpec",
     "LinkSpec",
     "ObjectKind",
@@ -42,6 +47,15 @@ COLOURS: dict[str, tuple[float, float, float, float]] = {
 }
 
 
+GeomForm = Literal["box", "cylinder", "sphere", "capsule", "ellipsoid", "mesh"]
+"""A geom's form (MuJoCo's geom type)."""
+GEOM_FORMS: tuple[GeomForm, ...] = get_args(GeomForm)
+
+JointKind = Literal["hinge", "slide"]
+"""A link's joint: hinge (rad) or slide (m)."""
+JOINT_KINDS: tuple[JointKind, ...] = get_args(JointKind)
+
+
 def colour_rgba(word: str) -> tuple[float, float, float, float]:
     """RGBA of a colour word; raises KeyError naming the palette."""
     try:
@@ -64,7 +78,7 @@ class GeomShape:
     (not rendered; used where a visual mesh stands for them).
     """
 
-    shape: str
+    shape: GeomForm
     size: tuple[float, float, float]
     pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
     quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
@@ -73,6 +87,12 @@ class GeomShape:
     mesh: str = ""
     collide: bool = True
     visual: bool = True
+
+    def __post_init__(self) -> None:
+        if self.shape not in GEOM_FORMS:
+            raise ValueError(f"geom shape {self.shape!r}; valid shapes: {', '.join(GEOM_FORMS)}")
+        if (self.shape == "mesh") != bool(self.mesh):
+            raise ValueError(f"a mesh file is given for shape 'mesh' only; got {self!r}")
 
 
 @dataclass(frozen=True)
@@ -85,7 +105,7 @@ class JointSpec:
     frictionloss: N or N m of dry friction. armature: kg or kg m^2 of added inertia.
     """
 
-    kind: str
+    kind: JointKind
     axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     range: tuple[float, float] | None = None
     stiffness: float = 0.0
@@ -95,8 +115,8 @@ class JointSpec:
     armature: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.kind not in ("hinge", "slide"):
-            raise ValueError(f"joint kind {self.kind!r}; valid kinds: hinge, slide")
+        if self.kind not in JOINT_KINDS:
+            raise ValueError(f"joint kind {self.kind!r}; valid kinds: {', '.join(JOINT_KINDS)}")
 
 
 @dataclass(frozen=True)

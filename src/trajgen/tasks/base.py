@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Literal, Protocol, get_args
 
 import numpy as np
 
 from trajgen.sim.types import SceneSpec, Trace
 
-__all__ = ["MessageLike", "ReferencePolicy", "TableJudge", "Task", "Verdict"]
+__all__ = ["TAGS", "MessageLike", "ReferencePolicy", "TableJudge", "Tag", "Task", "Verdict"]
 
 
 class MessageLike(Protocol):
@@ -22,6 +22,17 @@ class MessageLike(Protocol):
 
     @property
     def content(self) -> str: ...
+
+
+Tag = Literal[
+    "pick", "place", "push", "spatial-reasoning", "object-part", "articulated", "rotation",
+    "insertion", "deformable", "tool-use", "motion-shape", "obstacle-avoidance", "freeform",
+    "user",
+]  # fmt: skip
+"""A task's selection label: the skills of the paper's task list, "freeform" for an
+instruction typed by a user, "user" for a task defined outside the package."""
+
+TAGS: tuple[Tag, ...] = get_args(Tag)
 
 
 ReferencePolicy = Callable[[Sequence[MessageLike]], str]
@@ -56,8 +67,9 @@ class Task:
     """One benchmark task.
 
     id: snake_case key of the registry. instruction: the paper's words, given to
-    the model verbatim. tags: selection labels ("pick", "push", "place",
-    "spatial-reasoning", ...). criterion: the paper's success criterion, one line.
+    the model verbatim. tags: selection labels (Tag: "pick", "push",
+    "place", "spatial-reasoning", ...; TAGS lists them). criterion: the paper's
+    success criterion, one line.
     build_scene: the episode's generator -> the scene (positions and yaw drawn
     per trial). check: (recorded trace, the scene it ran on) -> Verdict, or None
     for a free-form instruction (no ground truth: the model's verdict only).
@@ -76,7 +88,7 @@ class Task:
 
     id: str
     instruction: str
-    tags: tuple[str, ...]
+    tags: tuple[Tag, ...]
     criterion: str
     build_scene: Callable[[np.random.Generator], SceneSpec]
     check: Callable[[Trace, SceneSpec], Verdict] | None
@@ -90,3 +102,8 @@ class Task:
             raise ValueError(f"a task id is snake_case; got {self.id!r}")
         if "\n" in self.criterion:
             raise ValueError(f"a criterion is one line; got {self.criterion!r}")
+        unknown = [t for t in self.tags if t not in TAGS]
+        if unknown:
+            raise ValueError(
+                f"task {self.id!r}: unknown tags {unknown}; valid tags: {', '.join(TAGS)}"
+            )

@@ -12,12 +12,12 @@ import hashlib
 import numpy as np
 
 from trajgen.sim.types import SceneSpec
-from trajgen.tasks.base import Task
+from trajgen.tasks.base import Tag, Task
 from trajgen.tasks.scenes import build_text_scene, parse_scene
 
 __all__ = ["FREEFORM_TAG", "freeform_task", "scene_task"]
 
-FREEFORM_TAG = "freeform"
+FREEFORM_TAG: Tag = "freeform"
 """The tag of every free-form task."""
 
 

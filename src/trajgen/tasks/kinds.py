@@ -106,9 +106,9 @@ def _primitive(g: GeomShape) -> Primitive:
         size = (a, b, 0.0)
     else:
         size = (a, b, c)
-    if g.shape not in ("box", "cylinder", "sphere", "capsule", "ellipsoid"):
-        raise ValueError(f"geom shape {g.shape!r} has no sampler")
-    return Primitive(g.shape, size, g.pos, g.quat)  # type: ignore[arg-type]
+    if g.shape == "mesh":
+        raise ValueError("a mesh geom has no primitive sampler")
+    return Primitive(g.shape, size, g.pos, g.quat)
 
 
 def _mesh_points(spec: ObjectKind, g: GeomShape) -> NDArray[np.float64]:

@@ -20,7 +20,7 @@ from trajgen.tasks.articulated import (
     take_out_tissue,
     unplug_charger,
 )
-from trajgen.tasks.base import Task
+from trajgen.tasks.base import TAGS, Task
 from trajgen.tasks.motion import (
     draw_circle_closed,
     draw_star_with_pen,
@@ -151,5 +151,8 @@ def get_task(task_id: str) -> Task:
 
 
 def tasks_with_tag(tag: str) -> list[Task]:
-    """Every registered task carrying `tag`, in registry order."""
+    """Every registered task carrying `tag`, in registry order; KeyError naming the
+    valid tags for one that is not a Tag."""
+    if tag not in TAGS:
+        raise KeyError(f"unknown tag {tag!r}; valid tags: {', '.join(TAGS)}")
     return [t for t in TASKS.values() if tag in t.tags]
