@@ -16,8 +16,8 @@ from trajgen.agent.config import EpisodeConfig
 from trajgen.robots import SimPanda, top_down_quat
 from trajgen.sim import ObjectSpec, SceneSpec, World
 from trajgen.sim.cloth import vertex_body
-from trajgen.sim.fixture_mechanisms import CHARGER_RELEASE_N
-from trajgen.sim.kinds_fixtures import CAP_UNLOCK_RAD, CHARGER_OFFSET_X
+from trajgen.sim.fixture_mechanisms import CAP_UNLOCK_RAD, CHARGER_RELEASE_N
+from trajgen.sim.kinds_fixtures import CHARGER_OFFSET_X
 from trajgen.tasks.registry import TASKS
 from trajgen.tasks.seeding import episode_rng
 

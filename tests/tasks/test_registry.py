@@ -12,12 +12,14 @@ import pytest
 from trajgen.llm.types import Message
 from trajgen.perception import format_box, parse_printout
 from trajgen.perception.box import Box3D
+from trajgen.sim.objects import OBJECT_KINDS
 from trajgen.sim.scene import TABLE
 from trajgen.tasks import REFERENCE_LABEL, TAGS, TASKS, episode_rng, get_task, tasks_with_tag
-from trajgen.tasks.kinds import CONTAINERS, footprint_radius
+from trajgen.tasks.kinds import footprint_radius
 from trajgen.tasks.layout import reachable
 
 SEEDS = range(5)
+CONTAINERS = {k for k, spec in OBJECT_KINDS.items() if spec.container is not None}
 
 
 def test_ids_and_unknown_task() -> None:
@@ -66,7 +68,7 @@ def test_scene_reachable_non_overlapping_and_seeded(task_id: str) -> None:
             assert -math.pi <= o.yaw <= math.pi
         for i, a in enumerate(scene.objects):
             for b in scene.objects[i + 1 :]:
-                if {a.kind, b.kind} & set(CONTAINERS) and (a.x, a.y) == (b.x, b.y):
+                if {a.kind, b.kind} & CONTAINERS and (a.x, a.y) == (b.x, b.y):
                     continue  # deliberately inside a container
                 if frozenset((a.kind, b.kind)) in NESTED:
                     continue  # standing in or on its fixture, or beside a long one

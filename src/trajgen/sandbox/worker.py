@@ -221,4 +221,3 @@ def main(rfd: int, wfd: int, parent_pid: int | None = None) -> None:
         reply = worker.run(int(message["block"]), str(message["code"]))
         reply["worker_s"] = time.perf_counter() - start
         worker.send(reply)
-

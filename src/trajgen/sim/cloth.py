@@ -26,7 +26,6 @@ if TYPE_CHECKING:
     from trajgen.sim.world import World
 
 __all__ = [
-    "CLOTHS",
     "GRASP_RADIUS",
     "GRASP_WIDTH",
     "NOSLIP_ITERATIONS",
@@ -67,15 +66,6 @@ class ClothSpec:
     def size(self) -> tuple[float, float]:
         """m, the cloth's extent along x and y (between the outer vertex centres)."""
         return ((self.nx - 1) * self.spacing, (self.ny - 1) * self.spacing)
-
-
-CLOTHS: dict[str, ClothSpec] = {
-    # 18 x 27 cm, a vertex every 4.5 cm: 5 x 7 vertices (an odd count puts one at the
-    # middle of each edge, where it is picked up), 18 mm spheres whose 2.7 cm gaps do not
-    # let a 3 cm bar through
-    "towel": ClothSpec(nx=5, ny=7, spacing=0.045, radius=0.009, mass=0.06),
-}
-"""Kind -> its cloth."""
 
 
 def vertex_body(obj: str, k: int) -> str:
@@ -162,7 +152,9 @@ class ClothGrasp:
     def __init__(self, world: World, obj: SceneObject) -> None:
         m = world.model
         self.name = obj.name
-        cloth = CLOTHS[obj.kind.kind]
+        cloth = obj.kind.cloth
+        if cloth is None:
+            raise ValueError(f"object {obj.name!r} of kind {obj.kind.kind!r} is not a cloth")
         n = cloth.nx * cloth.ny
         self._bodies = np.array([m.body(vertex_body(obj.name, k)).id for k in range(n)])
         names = [grasp_equality(obj.name, k) for k in range(n)]

@@ -14,13 +14,13 @@ the cap has slid up), "<object>/held" (1 while the charger is held),
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from trajgen.sim.kinds_fixtures import CAP_UNLOCK_RAD
 from trajgen.sim.mechanisms import MechanismSpec
 from trajgen.sim.types import ObjectSpec
 
@@ -28,8 +28,18 @@ if TYPE_CHECKING:
     from trajgen.sim.scene import SceneObject
     from trajgen.sim.world import World
 
-__all__ = ["CAP_LIFT_M", "CHARGER_RELEASE_N", "MECHANISMS", "CapLock", "SocketGrip"]
+__all__ = [
+    "CAP_LIFT_M",
+    "CAP_LOCK",
+    "CAP_UNLOCK_RAD",
+    "CHARGER_RELEASE_N",
+    "SOCKET_GRIP",
+    "CapLock",
+    "SocketGrip",
+]
 
+CAP_UNLOCK_RAD = math.radians(450.0)
+"""rad of anticlockwise turning after which the cap comes off the thread."""
 CAP_LIFT_M = 0.10
 """m, how far the released cap can slide up off the neck (beyond it, it is off)."""
 CHARGER_RELEASE_N = 15.0
@@ -143,8 +153,7 @@ class SocketGrip:
         }
 
 
-MECHANISMS: dict[str, MechanismSpec] = {
-    "capped_bottle": MechanismSpec(_build_cap, CapLock),
-    "charger": MechanismSpec(_build_socket_grip, SocketGrip),
-}
-"""Kind -> its mechanism."""
+CAP_LOCK = MechanismSpec(_build_cap, CapLock)
+"""The capped bottle's mechanism."""
+SOCKET_GRIP = MechanismSpec(_build_socket_grip, SocketGrip)
+"""The charger's mechanism."""

@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import math
 
+from trajgen.sim.cloth import ClothSpec
+from trajgen.sim.fixture_mechanisms import CAP_LOCK, SOCKET_GRIP
 from trajgen.sim.shapes import GeomShape, JointSpec, LinkSpec, ObjectKind
 
 __all__ = [
     "BOTTLE_NECK_TOP",
-    "CAP_UNLOCK_RAD",
     "CHARGER_BOTTOM",
     "CHARGER_OFFSET_X",
     "DIMMER_BASE_TOP",
@@ -36,8 +37,6 @@ __all__ = [
 
 BOTTLE_NECK_TOP = 0.18
 """m, where the cap sits on the bottle (the cap's bottom, closed)."""
-CAP_UNLOCK_RAD = math.radians(450.0)
-"""rad of anticlockwise turning after which the cap comes off the thread."""
 TOASTER_TOP = 0.18
 """m, the toaster's top face."""
 TOASTER_SLOT = (0.065, 0.015, 0.04)
@@ -93,6 +92,7 @@ _CAPPED_BOTTLE = ObjectKind(
             ),
         ),
     ),
+    mechanism=CAP_LOCK,
 )
 
 _SX, _SY, _FLOOR = TOASTER_SLOT
@@ -193,6 +193,7 @@ _CHARGER = ObjectKind(
     0.1,
     (GeomShape("box", (0.02, 0.02, 0.035), (0.0, 0.0, CHARGER_BOTTOM + 0.035)),),
     height=CHARGER_BOTTOM + 0.07,
+    mechanism=SOCKET_GRIP,
 )
 
 _LID = DISPENSER_LID_TOP
@@ -313,6 +314,10 @@ _TOWEL = ObjectKind(
     0.06,
     (GeomShape("box", (0.099, 0.144, 0.009), (0.0, 0.0, 0.009)),),
     height=0.018,
+    # 18 x 27 cm, a vertex every 4.5 cm: 5 x 7 vertices (an odd count puts one at the
+    # middle of each edge, where it is picked up), 18 mm spheres whose 2.7 cm gaps do not
+    # let a 3 cm bar through
+    cloth=ClothSpec(nx=5, ny=7, spacing=0.045, radius=0.009, mass=0.06),
 )
 
 FIXTURE_KINDS: tuple[ObjectKind, ...] = (

@@ -13,6 +13,7 @@ from trajgen.sim.kinds_fixtures import FIXTURE_KINDS
 from trajgen.sim.kinds_tools import TOOL_KINDS
 from trajgen.sim.shapes import (
     COLOURS,
+    Container,
     GeomShape,
     JointSpec,
     LinkSpec,
@@ -25,6 +26,7 @@ from trajgen.sim.shapes import (
 __all__ = [
     "COLOURS",
     "OBJECT_KINDS",
+    "Container",
     "GeomShape",
     "JointSpec",
     "LinkSpec",
@@ -159,6 +161,8 @@ _KINDS: tuple[ObjectKind, ...] = (
             *ring(0.0765, 0.045, 0.06, 0.006, 20, part="rim"),
         ),
         height=0.06,
+        # rim ring at radius 0.0765 m, 6 mm thick, top at 0.06 m
+        container=Container(inner_radius=0.0735, rim_height=0.06),
     ),
     ObjectKind(
         "cup",
@@ -171,6 +175,8 @@ _KINDS: tuple[ObjectKind, ...] = (
             *ring(0.034, 0.002, 0.095, 0.004, 16, flare=0.006),
         ),
         height=0.095,
+        # wall ring at radius 0.034 m flaring 6 mm outwards, 4 mm thick, top at 0.095 m
+        container=Container(inner_radius=0.035, rim_height=0.095),
     ),
     ObjectKind(
         "ball",

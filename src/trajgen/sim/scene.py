@@ -17,8 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.sim.assets import myosuite_object_dir
-from trajgen.sim.cloth import CLOTHS, add_cloth
-from trajgen.sim.fixture_mechanisms import MECHANISMS
+from trajgen.sim.cloth import add_cloth
 from trajgen.sim.objects import GeomShape, JointSpec, ObjectKind, colour_rgba, get_kind
 from trajgen.sim.robot_models import RobotModel, get_robot_model, mount_robot
 from trajgen.sim.types import ObjectSpec, SceneSpec, SegmentLabel
@@ -418,20 +417,19 @@ def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE
     spec = _base_spec(robot_model, table)
     added: list[tuple[mujoco.MjsBody, list[tuple[mujoco.MjsGeom, str | None, bool]]]] = []
     for o, k in zip(scene.objects, kinds, strict=True):
-        if k.kind in CLOTHS:
+        if k.cloth is not None:
             body, spheres = add_cloth(
                 spec,
                 o,
-                CLOTHS[k.kind],
+                k.cloth,
                 list(colour_rgba(o.colour or k.colour)),
                 hand=robot_model.prefix + robot_model.hand_body,
             )
             added.append((body, [(g, None, True) for g in spheres]))
         else:
             added.append(_add_object(spec, o, k))
-        mech = MECHANISMS.get(k.kind)
-        if mech is not None and mech.build is not None:
-            mech.build(spec, added[-1][0], o)
+        if k.mechanism is not None and k.mechanism.build is not None:
+            k.mechanism.build(spec, added[-1][0], o)
     model = spec.compile()
 
     labels: dict[int, SegmentLabel] = {}
@@ -452,7 +450,7 @@ def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE
             geom_seg[geom.id] = part_ids[gpart] if gpart is not None else seg_id
         bid = body.id
         # a cloth's centre vertex stands for it but is not a free joint to move it by
-        jnt = model.body_jntadr[bid] if kind.kind not in CLOTHS else -1
+        jnt = model.body_jntadr[bid] if kind.cloth is None else -1
         objects.append(
             SceneObject(
                 spec=o,

@@ -10,12 +10,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal, get_args
+from typing import TYPE_CHECKING, Literal, get_args
+
+if TYPE_CHECKING:
+    from trajgen.sim.cloth import ClothSpec
+    from trajgen.sim.mechanisms import MechanismSpec
 
 __all__ = [
     "COLOURS",
     "GEOM_FORMS",
     "JOINT_KINDS",
+    "Container",
     "GeomForm",
     "GeomShape",
     "JointKind",
@@ -147,7 +152,10 @@ class ObjectKind:
     geoms (labels, caps, stalks). mass: kg at scale 1. geoms: the shapes.
     height: m, the object's standing height at scale 1. mesh_dir: myosuite
     asset directory name for mesh geoms, or "" (mesh files are used as they lie:
-    the banana's long axis along x, flat side down).
+    the banana's long axis along x, flat side down). links: moving parts.
+    mechanism: the physics it carries (a lock, a grip), None for none. cloth: the
+    flex grid it is made of (a towel), None for a rigid kind. container: its
+    inside (a bowl, a cup), None when it is not an open container.
     """
 
     kind: str
@@ -160,6 +168,9 @@ class ObjectKind:
     accent: tuple[float, float, float, float] = (0.9, 0.9, 0.9, 1.0)
     mesh_dir: str = ""
     links: tuple[LinkSpec, ...] = ()
+    mechanism: MechanismSpec | None = None
+    cloth: ClothSpec | None = None
+    container: Container | None = None
 
     @property
     def parts(self) -> tuple[str, ...]:
@@ -169,6 +180,16 @@ class ObjectKind:
             if g.part is not None and g.part not in seen:
                 seen.append(g.part)
         return tuple(seen)
+
+
+@dataclass(frozen=True)
+class Container:
+    """An open container's inside, in its authoring frame (origin at the footprint
+    centre on the table), at scale 1. inner_radius: m, inside the wall at the rim.
+    rim_height: m, the top of the wall above the table."""
+
+    inner_radius: float
+    rim_height: float
 
 
 class UnknownObjectError(KeyError):

@@ -18,9 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.sim.cameras import Renderers, camera_info
-from trajgen.sim.cloth import CLOTHS, ClothGrasp
+from trajgen.sim.cloth import ClothGrasp
 from trajgen.sim.contacts import ContactProbe
-from trajgen.sim.fixture_mechanisms import MECHANISMS
 from trajgen.sim.mechanisms import Mechanism
 from trajgen.sim.recording import FrameStream, Recorder, Recording
 from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, TableSpec, build_scene
@@ -95,11 +94,11 @@ class World:
         self._set_initial_state()
         self.mechanisms: tuple[Mechanism, ...] = tuple(
             [
-                MECHANISMS[o.kind.kind].attach(self, o)
+                o.kind.mechanism.attach(self, o)
                 for o in self.built.objects
-                if o.kind.kind in MECHANISMS
+                if o.kind.mechanism is not None
             ]
-            + [ClothGrasp(self, o) for o in self.built.objects if o.kind.kind in CLOTHS]
+            + [ClothGrasp(self, o) for o in self.built.objects if o.kind.cloth is not None]
         )
         self.has_signals = bool(self._links or self.mechanisms)
         """Whether signals() reports anything (links or mechanisms)."""

@@ -14,11 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from trajgen.sim.cloth import CLOTHS
-from trajgen.sim.fixture_mechanisms import MECHANISMS
-from trajgen.sim.objects import COLOURS, OBJECT_KINDS
+from trajgen.sim.objects import COLOURS, OBJECT_KINDS, ObjectKind
 from trajgen.tasks import checks, judge
-from trajgen.tasks.kinds import CONTAINERS, kind_info
+from trajgen.tasks.kinds import kind_info
 from trajgen.tasks.scenes import FIXTURES, INSIDE_FIXTURES
 
 __all__ = ["CHECKS", "CheckInfo", "KindSummary", "check_infos", "kind_summaries"]
@@ -47,11 +45,10 @@ class KindSummary:
     container: bool
 
 
-def _mechanism_note(kind: str) -> str:
-    mech = MECHANISMS.get(kind)
-    if mech is None:
+def _mechanism_note(spec: ObjectKind) -> str:
+    if spec.mechanism is None:
         return ""
-    doc = inspect.getdoc(mech.attach) or ""
+    doc = inspect.getdoc(spec.mechanism.attach) or ""
     return doc.split("\n\n")[0].replace("\n", " ")
 
 
@@ -62,9 +59,9 @@ def kind_summaries() -> list[KindSummary]:
         pts = kind_info(key).shape.points
         extent = np.ptp(pts[:, :2], axis=0)
         moves = [f"{link.name} ({link.joint.kind})" for link in spec.links if link.joint]
-        if key in MECHANISMS:
-            moves.append(_mechanism_note(key) or "a mechanism")
-        if key in CLOTHS:
+        if spec.mechanism is not None:
+            moves.append(_mechanism_note(spec) or "a mechanism")
+        if spec.cloth is not None:
             moves.append("cloth (deformable)")
         placement = (
             "fixed"
@@ -84,7 +81,7 @@ def kind_summaries() -> list[KindSummary]:
                 parts=spec.parts,
                 moves=tuple(moves),
                 placement=placement,
-                container=key in CONTAINERS,
+                container=spec.container is not None,
             )
         )
     return out

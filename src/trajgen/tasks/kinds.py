@@ -1,45 +1,25 @@
 """What the tasks need to know about each object kind, derived from the object library.
 
 A kind's solid (for surface gaps) is sampled from its collision geoms in
-trajgen.sim.objects (mesh geoms from their vertex files), shifted to the body
-frame the simulator uses (origin above the footprint centre at half the
-kind's standing height). The
-container measures (inside radius at the rim, rim height) are the geometry of
-the library's bowl and cup walls.
+trajgen.sim.objects (mesh geoms: their vertices as the simulator loads them,
+trajgen.sim.meshes), shifted to the body frame the simulator uses (origin above
+the footprint centre at half the kind's standing height). A container's inside
+(inside radius at the rim, rim height) is the library entry's container, scaled.
 """
 
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
 from numpy.typing import NDArray
 
-from trajgen.sim.assets import myosuite_object_dir
-from trajgen.sim.objects import GeomShape, ObjectKind, get_kind
-from trajgen.tasks.geometry import Primitive, Shape, quat_to_matrix
+from trajgen.sim.meshes import mesh_points
+from trajgen.sim.objects import Container, GeomShape, ObjectKind, get_kind
+from trajgen.tasks.geometry import Primitive, Shape
 
-__all__ = ["CONTAINERS", "Container", "KindInfo", "footprint_radius", "kind_info"]
-
-
-@dataclass(frozen=True)
-class Container:
-    """An open container's inside, in its authoring frame (origin at the footprint
-    centre on the table). inner_radius: m, inside the wall at the rim.
-    rim_height: m, the top of the wall above the table."""
-
-    inner_radius: float
-    rim_height: float
-
-
-CONTAINERS: dict[str, Container] = {
-    # bowl: rim ring at radius 0.0765 m, 6 mm thick, top at 0.06 m
-    "bowl": Container(inner_radius=0.0735, rim_height=0.06),
-    # cup: wall ring at radius 0.034 m flaring 6 mm outwards, 4 mm thick, top at 0.095 m
-    "cup": Container(inner_radius=0.035, rim_height=0.095),
-}
+__all__ = ["KindInfo", "footprint_radius", "kind_info"]
 
 
 @dataclass(frozen=True)
@@ -79,7 +59,7 @@ def _kind_info(kind: str, scale: float) -> KindInfo:
     pts = _authoring_points(spec) * scale
     centre = np.array([0.0, 0.0, spec.height * scale / 2])
     radius = float(np.hypot(pts[:, 0], pts[:, 1]).max())
-    box = CONTAINERS.get(kind)
+    box = spec.container
     container = None if box is None else Container(box.inner_radius * scale, box.rim_height * scale)
     return KindInfo(kind, Shape(pts - centre), radius, float(centre[2]), container)
 
@@ -90,7 +70,7 @@ def _authoring_points(spec: ObjectKind) -> NDArray[np.float64]:
         if not g.collide:
             continue
         if g.shape == "mesh":
-            parts.append(_mesh_points(spec, g))
+            parts.append(mesh_points(spec, g))
         else:
             parts.append(_primitive(g).sample())
     if not parts:
@@ -109,20 +89,3 @@ def _primitive(g: GeomShape) -> Primitive:
     if g.shape == "mesh":
         raise ValueError("a mesh geom has no primitive sampler")
     return Primitive(g.shape, size, g.pos, g.quat)
-
-
-def _mesh_points(spec: ObjectKind, g: GeomShape) -> NDArray[np.float64]:
-    path = myosuite_object_dir(spec.mesh_dir) / f"{g.mesh}.stl"
-    verts = _read_stl(path.read_bytes()) * np.asarray(g.size)
-    rot = quat_to_matrix(np.asarray(g.quat))
-    return np.asarray(verts @ rot.T + np.asarray(g.pos))
-
-
-def _read_stl(data: bytes) -> NDArray[np.float64]:
-    """Unique vertices (V, 3) of a binary STL file."""
-    (n,) = struct.unpack_from("<I", data, 80)
-    if len(data) < 84 + 50 * n:
-        raise ValueError("not a binary STL file (too short for its triangle count)")
-    rec = np.dtype([("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
-    tris = np.frombuffer(data, dtype=rec, count=n, offset=84)
-    return np.unique(tris["v"].reshape(-1, 3).astype(np.float64), axis=0)

@@ -103,4 +103,3 @@ def pull_straight_up(
     s.grip(True, f"grip the {what}")
     s.move(f"pull the {what} straight up", det.x, det.y, grip_z + by, yaw, 0.003)
     return s.hold(hold)
-

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from trajgen.angles import wrap
-from trajgen.sim.kinds_fixtures import CAP_UNLOCK_RAD
+from trajgen.sim.fixture_mechanisms import CAP_UNLOCK_RAD
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import table_checks as tc
 from trajgen.tasks.articulated.common import fixture, twist
