@@ -88,7 +88,7 @@ def world() -> Iterator["world_mod.World"]:
         ObjectSpec("can_2", "can", 0.25, 0.30),
         ObjectSpec("sponge_2", "sponge", 0.30, 0.70),
     )
-    w = world_mod.World(SceneSpec(objects=objects))
+    w = world_mod.World(SceneSpec(objects=objects), robot=None)
     try:
         w.render("top", rgb=False)
     except Exception as exc:  # no EGL on this machine

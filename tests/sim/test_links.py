@@ -37,7 +37,7 @@ PLUNGER = ObjectKind(
 @pytest.fixture
 def world(monkeypatch: pytest.MonkeyPatch) -> World:
     monkeypatch.setitem(OBJECT_KINDS, PLUNGER.kind, PLUNGER)
-    w = World(SceneSpec((ObjectSpec("p", "test_plunger", 0.1, 0.5, fixed=True),)))
+    w = World(SceneSpec((ObjectSpec("p", "test_plunger", 0.1, 0.5, fixed=True),)), robot=None)
     return w
 
 

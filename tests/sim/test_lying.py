@@ -9,7 +9,9 @@ from trajgen.sim import ObjectSpec, SceneError, SceneSpec, World
 
 @pytest.mark.parametrize("yaw", [0.0, 0.7, math.pi / 2, -2.5])
 def test_a_lying_bottle_rests_on_its_side_pointing_along_yaw(yaw: float) -> None:
-    world = World(SceneSpec((ObjectSpec("b", "bottle", 0.1, 0.5, yaw=yaw, lying=True),)))
+    world = World(
+        SceneSpec((ObjectSpec("b", "bottle", 0.1, 0.5, yaw=yaw, lying=True),)), robot=None
+    )
     start = world.object_pose("b").pos.copy()
     world.step_for(0.5)
     pose = world.object_pose("b")
@@ -24,4 +26,4 @@ def test_a_lying_bottle_rests_on_its_side_pointing_along_yaw(yaw: float) -> None
 
 def test_a_mesh_kind_cannot_be_laid_down() -> None:
     with pytest.raises(SceneError, match="banana"):
-        World(SceneSpec((ObjectSpec("b", "banana", 0.1, 0.5, lying=True),)))
+        World(SceneSpec((ObjectSpec("b", "banana", 0.1, 0.5, lying=True),)), robot=None)

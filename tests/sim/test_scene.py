@@ -34,23 +34,22 @@ SCENES = [
 
 @pytest.fixture(scope="module", params=range(len(SCENES)), ids=lambda i: f"kinds{i}")
 def all_kinds_world(request: pytest.FixtureRequest) -> World:
-    return World(SceneSpec(SCENES[request.param]))
+    return World(SceneSpec(SCENES[request.param]), robot=None)
 
 
 def test_every_kind_rests_on_the_table(all_kinds_world: World) -> None:
     w = all_kinds_world
     w.reset()
     start = {n: w.object_pose(n).pos for n in w.object_names}
-    w.start_recording()
     w.step_for(0.5)
-    tr = w.stop_recording().trace
+    flags = w.contact_probe.now(w.data)
     for i, name in enumerate(w.object_names):
         if w.built.object(name).kind.kind in IN_FIXTURE:
             continue
         moved = np.linalg.norm(w.object_pose(name).pos - start[name])
         assert moved < 0.005, f"{name} moved {moved:.4f} m on its own"
-        assert abs(tr.lowest_z[-1, i]) < 0.002, f"{name} bottom at {tr.lowest_z[-1, i]:.4f} m"
-        assert tr.touching_table[-1, i], name
+        assert abs(flags.lowest_z[0, i]) < 0.002, f"{name} bottom at {flags.lowest_z[0, i]:.4f} m"
+        assert flags.table[0, i], name
 
 
 def test_objects_have_their_sizes_and_masses(all_kinds_world: World) -> None:
@@ -62,7 +61,7 @@ def test_objects_have_their_sizes_and_masses(all_kinds_world: World) -> None:
 
 
 def test_a_can_is_a_soda_can() -> None:
-    world = World(SceneSpec((ObjectSpec("can_1", "can", 0.0, 0.5),)))
+    world = World(SceneSpec((ObjectSpec("can_1", "can", 0.0, 0.5),)), robot=None)
     g = world.built.object("can_1").collision_geom_ids[0]
     assert world.model.geom_size[g][0] * 2 == pytest.approx(0.066, abs=1e-3)
     assert world.model.geom_size[g][1] * 2 == pytest.approx(0.12, abs=1e-3)
@@ -94,8 +93,27 @@ def test_labels_give_each_object_and_part_its_own_id(all_kinds_world: World) -> 
         assert lab.object_name == obj.name and lab.part is None
         assert lab.category == obj.kind.category and lab.colour
         assert set(built.geom_seg[list(obj.geom_ids)]) <= {obj.seg_id, *obj.part_seg_ids.values()}
-    robot_and_table = [*built.robot_geom_ids, built.table_geom_id]
-    assert not built.geom_seg[robot_and_table].any()
+    assert built.geom_seg[built.table_geom_id] == 0
+
+
+def test_the_robot_is_unlabelled_and_a_scene_can_leave_it_out() -> None:
+    spec = SceneSpec((ObjectSpec("can_1", "can", 0.0, 0.5),))
+    with_arm, without = build_scene(spec), build_scene(spec, robot=None)
+    assert (
+        len(with_arm.robot_geom_ids) > 10
+        and not with_arm.geom_seg[[*with_arm.robot_geom_ids]].any()
+    )
+    assert without.robot_geom_ids == () and without.model.nu == 0 and without.mounted is None
+    assert without.model.ngeom < with_arm.model.ngeom
+    assert without.labels == with_arm.labels
+    with pytest.raises(SceneError, match="built without a robot"):
+        _ = without.robot
+    world = World(spec, robot=None)
+    world.step_for(0.5)
+    assert world.object_pose("can_1").pos[2] == pytest.approx(0.06, abs=2e-3)
+    assert world.render("top", rgb=False, width=64, height=48).segmentation is not None
+    with pytest.raises(SceneError, match="without a robot"):
+        world.tcp_pose()
 
 
 def test_unknown_kind_and_robot_name_the_valid_ones() -> None:
@@ -118,7 +136,7 @@ def test_same_spec_builds_the_same_scene() -> None:
     spec = SceneSpec(
         (ObjectSpec("c", "can", 0.1, 0.5, yaw=0.3), ObjectSpec("b", "bowl", -0.2, 0.4))
     )
-    a, b = World(spec), World(spec)
+    a, b = World(spec, robot=None), World(spec, robot=None)
     assert np.array_equal(a.data.qpos, b.data.qpos)
     assert np.array_equal(a.model.geom_size, b.model.geom_size)
     a.step(200)
@@ -136,7 +154,8 @@ def test_containers_hold_what_should_fit() -> None:
                 ObjectSpec("cup", "cup", 0.15, 0.5),
                 ObjectSpec("ball", "ball", 0.3, 0.3),
             )
-        )
+        ),
+        robot=None,
     )
     w.set_object_pose("apple", [-0.15, 0.5, 0.12])
     w.set_object_pose("ball", [0.15, 0.5, 0.15])
@@ -153,7 +172,8 @@ def test_yawed_objects_and_fixed_objects() -> None:
                 ObjectSpec("bag", "chip_bag", 0.0, 0.5, yaw=math.pi / 2),
                 ObjectSpec("plate", "plate", 0.2, 0.5, fixed=True),
             )
-        )
+        ),
+        robot=None,
     )
     bag = w.built.object("bag")
     assert bag.qpos_adr >= 0 and w.built.object("plate").qpos_adr == -1

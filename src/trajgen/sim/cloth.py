@@ -161,8 +161,10 @@ class ClothGrasp:
         found = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, e) for e in names]
         # a cloth built without a hand (no robot) has nothing to grasp it
         self._eqs = np.array(found if min(found, default=-1) >= 0 else [], dtype=np.int64)
-        rm = world.built.robot
-        self._hand = int(m.body(rm.prefix + rm.hand_body).id) if self._eqs.size else -1
+        self._hand = -1
+        if self._eqs.size:
+            rm = world.built.robot
+            self._hand = int(m.body(rm.prefix + rm.hand_body).id)
         self._radius = GRASP_RADIUS * obj.spec.scale
         self._tried = False
 

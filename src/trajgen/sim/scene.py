@@ -153,12 +153,13 @@ class BuiltScene:
 
     geom_seg: (ngeom,) int32, segmentation id of each geom (0 = table, robot,
     anything not an object). labels: seg id -> SegmentLabel. robot_geom_ids:
-    colliding geoms of the robot. table_geom_id: the table top.
+    colliding geoms of the robot. table_geom_id: the table top. mounted: the
+    robot, None for a scene built without one (`robot` then raises SceneError).
     """
 
     model: mujoco.MjModel
     scene: SceneSpec
-    robot: RobotModel
+    mounted: RobotModel | None
     objects: tuple[SceneObject, ...]
     labels: dict[int, SegmentLabel]
     geom_seg: NDArray[np.int32]
@@ -166,6 +167,13 @@ class BuiltScene:
     table_geom_id: int
     table: TableSpec
     cameras: dict[str, CameraSpec]
+
+    @property
+    def robot(self) -> RobotModel:
+        """The mounted robot; SceneError for a scene built with robot=None."""
+        if self.mounted is None:
+            raise SceneError("this scene was built without a robot (build_scene(..., robot=None))")
+        return self.mounted
 
     def object(self, name: str) -> SceneObject:
         """The object called name; raises KeyError naming the scene's objects."""
@@ -210,7 +218,7 @@ def _volume(g: GeomShape, scale: float) -> float:
     return 0.0
 
 
-def _base_spec(robot: RobotModel, table: TableSpec) -> mujoco.MjSpec:
+def _base_spec(robot: RobotModel | None, table: TableSpec) -> mujoco.MjSpec:
     spec = mujoco.MjSpec()
     spec.modelname = "trajgen_tabletop"
     spec.option.timestep = PHYSICS_TIMESTEP
@@ -265,7 +273,8 @@ def _base_spec(robot: RobotModel, table: TableSpec) -> mujoco.MjSpec:
     )
     for cam in CAMERAS.values():
         wb.add_camera(name=cam.name, pos=list(cam.pos), quat=list(cam.mujoco_quat()), fovy=cam.fovy)
-    mount_robot(spec, robot)
+    if robot is not None:
+        mount_robot(spec, robot)
     return spec
 
 
@@ -391,13 +400,16 @@ def _add_object(
     return body, out
 
 
-def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE) -> BuiltScene:
+def build_scene(
+    scene: SceneSpec, robot: str | None = "panda", table: TableSpec = TABLE
+) -> BuiltScene:
     """Compile a scene: table, robot at the origin, cameras and scene.objects.
+    robot=None leaves the arm out (a unit test's scene: it compiles in milliseconds).
 
     Raises SceneError for duplicate names or objects off the table, and
     UnknownObjectError / UnknownRobotError naming the valid kinds / robots.
     """
-    robot_model = get_robot_model(robot)
+    robot_model = get_robot_model(robot) if robot is not None else None
     names = [o.name for o in scene.objects]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
@@ -423,7 +435,7 @@ def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE
                 o,
                 k.cloth,
                 list(colour_rgba(o.colour or k.colour)),
-                hand=robot_model.prefix + robot_model.hand_body,
+                hand=None if robot_model is None else robot_model.prefix + robot_model.hand_body,
             )
             added.append((body, [(g, None, True) for g in spheres]))
         else:
@@ -465,7 +477,7 @@ def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE
                 height=kind.height * o.scale,
             )
         )
-    root = model.body(robot_model.prefix + "link0").id
+    root = -1 if robot_model is None else model.body(robot_model.prefix + "link0").id
     robot_geoms = tuple(
         int(g)
         for g in range(model.ngeom)
@@ -475,7 +487,7 @@ def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE
     return BuiltScene(
         model=model,
         scene=scene,
-        robot=robot_model,
+        mounted=robot_model,
         objects=tuple(objects),
         labels=labels,
         geom_seg=geom_seg,

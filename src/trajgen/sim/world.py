@@ -22,7 +22,7 @@ from trajgen.sim.cloth import ClothGrasp
 from trajgen.sim.contacts import ContactProbe
 from trajgen.sim.mechanisms import Mechanism
 from trajgen.sim.recording import FrameStream, Recorder, Recording
-from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, TableSpec, build_scene
+from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, SceneError, TableSpec, build_scene
 from trajgen.sim.types import CameraInfo, Frame, SceneSpec
 from trajgen.sim.video import Decorate, VideoWriter
 
@@ -54,28 +54,29 @@ def _yaw_of(mat: NDArray[np.float64]) -> float:
 class World:
     """A built scene with its state. Build once; reset() restores the initial state."""
 
-    def __init__(self, scene: SceneSpec, *, robot: str = "panda", table: TableSpec = TABLE) -> None:
+    def __init__(
+        self, scene: SceneSpec, *, robot: str | None = "panda", table: TableSpec = TABLE
+    ) -> None:
+        """robot=None: a world without the arm (objects, physics, cameras, signals), for
+        tests that need no robot; its robot queries raise SceneError."""
         self.built: BuiltScene = build_scene(scene, robot=robot, table=table)
         self.model: mujoco.MjModel = self.built.model
         self.data: mujoco.MjData = mujoco.MjData(self.model)
         self.cameras = self.built.cameras
         self.table = self.built.table
         self.labels = self.built.labels
-        m, rm = self.model, self.built.robot
-        self.arm_qpos_adr = np.array(
-            [m.jnt_qposadr[m.joint(rm.prefix + j).id] for j in rm.arm_joints], dtype=np.int64
-        )
-        self.arm_dof_adr = np.array(
-            [m.jnt_dofadr[m.joint(rm.prefix + j).id] for j in rm.arm_joints], dtype=np.int64
-        )
-        self.arm_act = np.array(
-            [m.actuator(rm.prefix + a).id for a in rm.arm_actuators], dtype=np.int64
-        )
+        m, rm = self.model, self.built.mounted
+        arm = () if rm is None else tuple(rm.prefix + j for j in rm.arm_joints)
+        fingers = () if rm is None else tuple(rm.prefix + j for j in rm.finger_joints)
+        acts = () if rm is None else tuple(rm.prefix + a for a in rm.arm_actuators)
+        self.arm_qpos_adr = np.array([m.jnt_qposadr[m.joint(j).id] for j in arm], dtype=np.int64)
+        self.arm_dof_adr = np.array([m.jnt_dofadr[m.joint(j).id] for j in arm], dtype=np.int64)
+        self.arm_act = np.array([m.actuator(a).id for a in acts], dtype=np.int64)
         self.finger_qpos_adr = np.array(
-            [m.jnt_qposadr[m.joint(rm.prefix + j).id] for j in rm.finger_joints], dtype=np.int64
+            [m.jnt_qposadr[m.joint(j).id] for j in fingers], dtype=np.int64
         )
-        self.gripper_act = int(m.actuator(rm.prefix + rm.gripper_actuator).id)
-        self.tcp_site = int(m.site(rm.prefix + rm.tcp_site).id)
+        self.gripper_act = -1 if rm is None else int(m.actuator(rm.prefix + rm.gripper_actuator).id)
+        self.tcp_site = -1 if rm is None else int(m.site(rm.prefix + rm.tcp_site).id)
         self._callbacks: list[StepCallback] = []
         self._reset_callbacks: list[StepCallback] = []
         self._renderers: Renderers | None = None
@@ -106,8 +107,11 @@ class World:
 
     # --- state -----------------------------------------------------------------
     def _set_initial_state(self) -> None:
-        m, d, rm = self.model, self.data, self.built.robot
+        m, d, rm = self.model, self.data, self.built.mounted
         mujoco.mj_resetData(m, d)
+        if rm is None:
+            mujoco.mj_forward(m, d)
+            return
         d.qpos[self.arm_qpos_adr] = rm.home_qpos
         d.ctrl[self.arm_act] = rm.home_qpos
         d.qpos[self.finger_qpos_adr] = (rm.max_opening - rm.width_offset) / 2
@@ -174,6 +178,8 @@ class World:
 
     def tcp_pose(self) -> NDArray[np.float64]:
         """(4,) [x, y, z, yaw] of the controlled point (m, rad), yaw in [-pi, pi]."""
+        if self.tcp_site < 0:
+            raise SceneError("this world was built without a robot (robot=None): it has no tool")
         d = self.data
         mat = d.site_xmat[self.tcp_site].reshape(3, 3)
         return np.array([*d.site_xpos[self.tcp_site], _yaw_of(mat)])
