@@ -5,19 +5,21 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+from dataclasses import replace
 
 import pytest
 
 from trajgen.llm.types import Message
+from trajgen.perception import format_box, parse_printout
 from trajgen.perception.box import Box3D
-from trajgen.perception.detect import format_box
+from trajgen.sim.objects import OBJECT_KINDS
 from trajgen.sim.scene import TABLE
-from trajgen.tasks import REFERENCE_LABEL, TASKS, episode_rng, get_task
-from trajgen.tasks.kinds import CONTAINERS, footprint_radius
+from trajgen.tasks import REFERENCE_LABEL, TAGS, TASKS, episode_rng, get_task, tasks_with_tag
+from trajgen.tasks.kinds import footprint_radius
 from trajgen.tasks.layout import reachable
-from trajgen.tasks.reference import parse_detections
 
 SEEDS = range(5)
+CONTAINERS = {k for k, spec in OBJECT_KINDS.items() if spec.container is not None}
 
 
 def test_ids_and_unknown_task() -> None:
@@ -27,6 +29,17 @@ def test_ids_and_unknown_task() -> None:
         assert task.tags and task.criterion and task.instruction
     with pytest.raises(KeyError, match="valid tasks: pick_left_chip_bag"):
         get_task("pick_the_moon")
+
+
+def test_tags_are_a_closed_set_named_in_errors() -> None:
+    used = {tag for task in TASKS.values() for tag in task.tags}
+    assert used <= set(TAGS) and "push" in used
+    pushes = [t.id for t in TASKS.values() if "push" in t.tags]
+    assert [t.id for t in tasks_with_tag("push")] == pushes
+    with pytest.raises(KeyError, match="unknown tag 'shove'; valid tags: pick, place, push"):
+        tasks_with_tag("shove")
+    with pytest.raises(ValueError, match="unknown tags \\['shove'\\]; valid tags: pick"):
+        replace(get_task("push_can_right"), tags=("push", "shove"))  # type: ignore[arg-type]
 
 
 NESTED = {
@@ -55,7 +68,7 @@ def test_scene_reachable_non_overlapping_and_seeded(task_id: str) -> None:
             assert -math.pi <= o.yaw <= math.pi
         for i, a in enumerate(scene.objects):
             for b in scene.objects[i + 1 :]:
-                if {a.kind, b.kind} & set(CONTAINERS) and (a.x, a.y) == (b.x, b.y):
+                if {a.kind, b.kind} & CONTAINERS and (a.x, a.y) == (b.x, b.y):
                     continue  # deliberately inside a container
                 if frozenset((a.kind, b.kind)) in NESTED:
                     continue  # standing in or on its fixture, or beside a long one
@@ -84,7 +97,7 @@ def test_episode_rng_is_stable_across_processes() -> None:
 def _printout(query: str, boxes: list[tuple[str, float, float]]) -> str:
     lines = [f'detect_object("{query}"): {len(boxes)} found, left to right (m, rad)']
     for name, x, y in boxes:
-        box = Box3D((x, y, 0.061), 0.066, 0.067, 0.122, 0.1, 0.1 - math.pi / 2, 0.122, 0.0, 400)
+        box = Box3D((x, y, 0.061), 0.066, 0.067, 0.122, 0.1, 0.1 - math.pi / 2, n_points=400)
         lines.append(format_box(name, box))
     return "\n".join(lines)
 
@@ -96,7 +109,7 @@ def test_reference_reads_the_printout_and_picks_the_rightmost_can() -> None:
     assert first.startswith(REFERENCE_LABEL)
     assert 'detect_object("can")' in first and "def linear(" in first
     out = _printout("can", [("can 1", -0.2, 0.4), ("can 2", 0.05, 0.5), ("can 3", 0.21, 0.45)])
-    assert [d.x for d in parse_detections(out)[0].detections] == [-0.2, 0.05, 0.21]
+    assert [d.x for d in parse_printout(out)[0].detections] == [-0.2, 0.05, 0.21]
     second = task.reference([*convo, Message("assistant", first), Message("user", out)])
     assert "[0.210, 0.450," in second and "close_gripper()" in second
     assert "def linear(" not in second  # defined in the first reply already

@@ -188,7 +188,10 @@ class SimEnvironment:
             for d, b in zip(result.detections, result.boxes, strict=True)
         )
         if self.config.vision == "every-detect" and self._start_frame.rgb is not None:
-            drawn = draw_boxes(self._start_frame.rgb, [(d.name, d.mask) for d in result.detections])
+            drawn = draw_boxes(
+                self._start_frame.rgb,
+                [(d.name, d.mask) for d in result.detections if d.mask is not None],
+            )
             label = f"top camera, the frame detect_object({object_name!r}) was measured in"
             self._seen.append(rgb_image(drawn, self.config.vision_size, label, self._detail()))
         for d in result.detections:

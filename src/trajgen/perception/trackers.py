@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 
 from trajgen.perception.box import DEFAULT_PARAMS, Box3D, BoxFitParams, fit_box
 from trajgen.perception.camera import Camera
-from trajgen.perception.detect import GENERIC_QUERY
+from trajgen.perception.printout import GENERIC_QUERY
 from trajgen.perception.segment import Detection, Segmenter
 from trajgen.perception.tracking import Track, Tracks, _track_of
 from trajgen.sim.types import Frame
@@ -149,6 +149,19 @@ def _camera(frame: Frame) -> Camera:
     return Camera.from_info(frame.camera)
 
 
+def _masks_of(detections: Sequence[Detection]) -> list[NDArray[np.bool_]]:
+    """The detections' masks; a tracker starts from masks, so one without is refused."""
+    masks = []
+    for d in detections:
+        if d.mask is None:
+            raise ValueError(
+                f"detection {d.name!r} has no mask; a tracker starts from the masks a "
+                "segmenter found in the first frame"
+            )
+        masks.append(d.mask)
+    return masks
+
+
 def _check_detections(detections: Sequence[Detection], frame: Frame) -> None:
     if not detections:
         raise ValueError("nothing to track: give the detections found in the first frame")
@@ -156,10 +169,10 @@ def _check_detections(detections: Sequence[Detection], frame: Frame) -> None:
     if len(set(names)) != len(names):
         raise ValueError(f"tracked objects need distinct names; got {names}")
     shape = (frame.camera.height, frame.camera.width)
-    for d in detections:
-        if d.mask.shape != shape:
+    for d, mask in zip(detections, _masks_of(detections), strict=True):
+        if mask.shape != shape:
             raise ValueError(
-                f"detection {d.name!r} has a {d.mask.shape} mask; the first frame is {shape}"
+                f"detection {d.name!r} has a {mask.shape} mask; the first frame is {shape}"
             )
 
 
@@ -271,10 +284,10 @@ class ResegmentTracker:
         self._states = []
         self._index = 0
         out = []
-        for d in detections:
-            box = self._box(d.mask, frame, camera)
-            self._states.append(_TrackState(d.mask.copy(), _xy(box), _centroid(d.mask)))
-            out.append(Observation(d.name, "seen", d.mask, box, 1.0))
+        for d, mask in zip(detections, _masks_of(detections), strict=True):
+            box = self._box(mask, frame, camera)
+            self._states.append(_TrackState(mask.copy(), _xy(box), _centroid(mask)))
+            out.append(Observation(d.name, "seen", mask, box, 1.0))
         return tuple(out)
 
     def update(self, frame: Frame) -> tuple[Observation, ...]:
@@ -327,7 +340,7 @@ class ResegmentTracker:
         found: list[NDArray[np.bool_]] = []
         for q in self.queries:
             for d in self.segmenter.segment(frame, q):
-                if all(mask_iou(d.mask, m) <= 0.7 for m in found):
+                if d.mask is not None and all(mask_iou(d.mask, m) <= 0.7 for m in found):
                     found.append(d.mask)
         return found
 

@@ -17,8 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.sim.assets import myosuite_object_dir
-from trajgen.sim.cloth import CLOTHS, add_cloth
-from trajgen.sim.fixture_mechanisms import MECHANISMS
+from trajgen.sim.cloth import add_cloth
 from trajgen.sim.objects import GeomShape, JointSpec, ObjectKind, colour_rgba, get_kind
 from trajgen.sim.robot_models import RobotModel, get_robot_model, mount_robot
 from trajgen.sim.types import ObjectSpec, SceneSpec, SegmentLabel
@@ -154,12 +153,13 @@ class BuiltScene:
 
     geom_seg: (ngeom,) int32, segmentation id of each geom (0 = table, robot,
     anything not an object). labels: seg id -> SegmentLabel. robot_geom_ids:
-    colliding geoms of the robot. table_geom_id: the table top.
+    colliding geoms of the robot. table_geom_id: the table top. mounted: the
+    robot, None for a scene built without one (`robot` then raises SceneError).
     """
 
     model: mujoco.MjModel
     scene: SceneSpec
-    robot: RobotModel
+    mounted: RobotModel | None
     objects: tuple[SceneObject, ...]
     labels: dict[int, SegmentLabel]
     geom_seg: NDArray[np.int32]
@@ -167,6 +167,13 @@ class BuiltScene:
     table_geom_id: int
     table: TableSpec
     cameras: dict[str, CameraSpec]
+
+    @property
+    def robot(self) -> RobotModel:
+        """The mounted robot; SceneError for a scene built with robot=None."""
+        if self.mounted is None:
+            raise SceneError("this scene was built without a robot (build_scene(..., robot=None))")
+        return self.mounted
 
     def object(self, name: str) -> SceneObject:
         """The object called name; raises KeyError naming the scene's objects."""
@@ -211,7 +218,7 @@ def _volume(g: GeomShape, scale: float) -> float:
     return 0.0
 
 
-def _base_spec(robot: RobotModel, table: TableSpec) -> mujoco.MjSpec:
+def _base_spec(robot: RobotModel | None, table: TableSpec) -> mujoco.MjSpec:
     spec = mujoco.MjSpec()
     spec.modelname = "trajgen_tabletop"
     spec.option.timestep = PHYSICS_TIMESTEP
@@ -250,7 +257,7 @@ def _base_spec(robot: RobotModel, table: TableSpec) -> mujoco.MjSpec:
     )
     # the mount block reaches from the floor's height (0.6 m below the table top) up to
     # the robot's base
-    mount_top = robot.base_z
+    mount_top = 0.0 if robot is None else robot.base_z
     wb.add_geom(
         name="robot_mount",
         type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -269,7 +276,8 @@ def _base_spec(robot: RobotModel, table: TableSpec) -> mujoco.MjSpec:
     )
     for cam in CAMERAS.values():
         wb.add_camera(name=cam.name, pos=list(cam.pos), quat=list(cam.mujoco_quat()), fovy=cam.fovy)
-    mount_robot(spec, robot)
+    if robot is not None:
+        mount_robot(spec, robot)
     return spec
 
 
@@ -395,13 +403,16 @@ def _add_object(
     return body, out
 
 
-def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE) -> BuiltScene:
+def build_scene(
+    scene: SceneSpec, robot: str | None = "panda", table: TableSpec = TABLE
+) -> BuiltScene:
     """Compile a scene: table, robot at the origin, cameras and scene.objects.
+    robot=None leaves the arm out (a unit test's scene: it compiles in milliseconds).
 
     Raises SceneError for duplicate names or objects off the table, and
     UnknownObjectError / UnknownRobotError naming the valid kinds / robots.
     """
-    robot_model = get_robot_model(robot)
+    robot_model = get_robot_model(robot) if robot is not None else None
     names = [o.name for o in scene.objects]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
@@ -421,20 +432,19 @@ def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE
     spec = _base_spec(robot_model, table)
     added: list[tuple[mujoco.MjsBody, list[tuple[mujoco.MjsGeom, str | None, bool]]]] = []
     for o, k in zip(scene.objects, kinds, strict=True):
-        if k.kind in CLOTHS:
+        if k.cloth is not None:
             body, spheres = add_cloth(
                 spec,
                 o,
-                CLOTHS[k.kind],
+                k.cloth,
                 list(colour_rgba(o.colour or k.colour)),
-                hand=robot_model.prefix + robot_model.hand_body,
+                hand=None if robot_model is None else robot_model.prefix + robot_model.hand_body,
             )
             added.append((body, [(g, None, True) for g in spheres]))
         else:
             added.append(_add_object(spec, o, k))
-        mech = MECHANISMS.get(k.kind)
-        if mech is not None and mech.build is not None:
-            mech.build(spec, added[-1][0], o)
+        if k.mechanism is not None and k.mechanism.build is not None:
+            k.mechanism.build(spec, added[-1][0], o)
     model = spec.compile()
 
     labels: dict[int, SegmentLabel] = {}
@@ -455,7 +465,7 @@ def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE
             geom_seg[geom.id] = part_ids[gpart] if gpart is not None else seg_id
         bid = body.id
         # a cloth's centre vertex stands for it but is not a free joint to move it by
-        jnt = model.body_jntadr[bid] if kind.kind not in CLOTHS else -1
+        jnt = model.body_jntadr[bid] if kind.cloth is None else -1
         objects.append(
             SceneObject(
                 spec=o,
@@ -470,7 +480,7 @@ def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE
                 height=kind.height * o.scale,
             )
         )
-    root = model.body(robot_model.prefix + robot_model.base_body).id
+    root = -1 if robot_model is None else model.body(robot_model.prefix + robot_model.base_body).id
     robot_geoms = tuple(
         int(g)
         for g in range(model.ngeom)
@@ -480,7 +490,7 @@ def build_scene(scene: SceneSpec, robot: str = "panda", table: TableSpec = TABLE
     return BuiltScene(
         model=model,
         scene=scene,
-        robot=robot_model,
+        mounted=robot_model,
         objects=tuple(objects),
         labels=labels,
         geom_seg=geom_seg,

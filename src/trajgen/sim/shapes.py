@@ -10,10 +10,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal, get_args
+
+if TYPE_CHECKING:
+    from trajgen.sim.cloth import ClothSpec
+    from trajgen.sim.mechanisms import MechanismSpec
 
 __all__ = [
     "COLOURS",
+    "GEOM_FORMS",
+    "JOINT_KINDS",
+    "Container",
+    "GeomForm",
     "GeomShape",
+    "JointKind",
     "JointSpec",
     "LinkSpec",
     "ObjectKind",
@@ -42,6 +52,15 @@ COLOURS: dict[str, tuple[float, float, float, float]] = {
 }
 
 
+GeomForm = Literal["box", "cylinder", "sphere", "capsule", "ellipsoid", "mesh"]
+"""A geom's form (MuJoCo's geom type)."""
+GEOM_FORMS: tuple[GeomForm, ...] = get_args(GeomForm)
+
+JointKind = Literal["hinge", "slide"]
+"""A link's joint: hinge (rad) or slide (m)."""
+JOINT_KINDS: tuple[JointKind, ...] = get_args(JointKind)
+
+
 def colour_rgba(word: str) -> tuple[float, float, float, float]:
     """RGBA of a colour word; raises KeyError naming the palette."""
     try:
@@ -64,7 +83,7 @@ class GeomShape:
     (not rendered; used where a visual mesh stands for them).
     """
 
-    shape: str
+    shape: GeomForm
     size: tuple[float, float, float]
     pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
     quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
@@ -73,6 +92,12 @@ class GeomShape:
     mesh: str = ""
     collide: bool = True
     visual: bool = True
+
+    def __post_init__(self) -> None:
+        if self.shape not in GEOM_FORMS:
+            raise ValueError(f"geom shape {self.shape!r}; valid shapes: {', '.join(GEOM_FORMS)}")
+        if (self.shape == "mesh") != bool(self.mesh):
+            raise ValueError(f"a mesh file is given for shape 'mesh' only; got {self!r}")
 
 
 @dataclass(frozen=True)
@@ -85,7 +110,7 @@ class JointSpec:
     frictionloss: N or N m of dry friction. armature: kg or kg m^2 of added inertia.
     """
 
-    kind: str
+    kind: JointKind
     axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     range: tuple[float, float] | None = None
     stiffness: float = 0.0
@@ -95,8 +120,8 @@ class JointSpec:
     armature: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.kind not in ("hinge", "slide"):
-            raise ValueError(f"joint kind {self.kind!r}; valid kinds: hinge, slide")
+        if self.kind not in JOINT_KINDS:
+            raise ValueError(f"joint kind {self.kind!r}; valid kinds: {', '.join(JOINT_KINDS)}")
 
 
 @dataclass(frozen=True)
@@ -127,7 +152,10 @@ class ObjectKind:
     geoms (labels, caps, stalks). mass: kg at scale 1. geoms: the shapes.
     height: m, the object's standing height at scale 1. mesh_dir: myosuite
     asset directory name for mesh geoms, or "" (mesh files are used as they lie:
-    the banana's long axis along x, flat side down).
+    the banana's long axis along x, flat side down). links: moving parts.
+    mechanism: the physics it carries (a lock, a grip), None for none. cloth: the
+    flex grid it is made of (a towel), None for a rigid kind. container: its
+    inside (a bowl, a cup), None when it is not an open container.
     """
 
     kind: str
@@ -140,6 +168,9 @@ class ObjectKind:
     accent: tuple[float, float, float, float] = (0.9, 0.9, 0.9, 1.0)
     mesh_dir: str = ""
     links: tuple[LinkSpec, ...] = ()
+    mechanism: MechanismSpec | None = None
+    cloth: ClothSpec | None = None
+    container: Container | None = None
 
     @property
     def parts(self) -> tuple[str, ...]:
@@ -149,6 +180,16 @@ class ObjectKind:
             if g.part is not None and g.part not in seen:
                 seen.append(g.part)
         return tuple(seen)
+
+
+@dataclass(frozen=True)
+class Container:
+    """An open container's inside, in its authoring frame (origin at the footprint
+    centre on the table), at scale 1. inner_radius: m, inside the wall at the rim.
+    rim_height: m, the top of the wall above the table."""
+
+    inner_radius: float
+    rim_height: float
 
 
 class UnknownObjectError(KeyError):

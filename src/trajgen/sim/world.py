@@ -18,13 +18,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.sim.cameras import Renderers, camera_info
-from trajgen.sim.cloth import CLOTHS, ClothGrasp
+from trajgen.sim.cloth import ClothGrasp
 from trajgen.sim.contacts import ContactProbe
-from trajgen.sim.fixture_mechanisms import MECHANISMS
 from trajgen.sim.mechanisms import Mechanism
 from trajgen.sim.recording import FrameStream, Recorder, Recording
 from trajgen.sim.robot_models import pad_gap
-from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, TableSpec, build_scene
+from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, SceneError, TableSpec, build_scene
 from trajgen.sim.types import CameraInfo, Frame, SceneSpec
 from trajgen.sim.video import Decorate, VideoWriter
 
@@ -56,32 +55,35 @@ def _yaw_of(mat: NDArray[np.float64]) -> float:
 class World:
     """A built scene with its state. Build once; reset() restores the initial state."""
 
-    def __init__(self, scene: SceneSpec, *, robot: str = "panda", table: TableSpec = TABLE) -> None:
+    def __init__(
+        self, scene: SceneSpec, *, robot: str | None = "panda", table: TableSpec = TABLE
+    ) -> None:
+        """robot=None: a world without the arm (objects, physics, cameras, signals), for
+        tests that need no robot; its robot queries raise SceneError."""
         self.built: BuiltScene = build_scene(scene, robot=robot, table=table)
         self.model: mujoco.MjModel = self.built.model
         self.data: mujoco.MjData = mujoco.MjData(self.model)
         self.cameras = self.built.cameras
         self.table = self.built.table
         self.labels = self.built.labels
-        m, rm = self.model, self.built.robot
-        self.arm_qpos_adr = np.array(
-            [m.jnt_qposadr[m.joint(rm.prefix + j).id] for j in rm.arm_joints], dtype=np.int64
-        )
-        self.arm_dof_adr = np.array(
-            [m.jnt_dofadr[m.joint(rm.prefix + j).id] for j in rm.arm_joints], dtype=np.int64
-        )
-        self.arm_act = np.array(
-            [m.actuator(rm.prefix + a).id for a in rm.arm_actuators], dtype=np.int64
-        )
+        m, rm = self.model, self.built.mounted
+        arm = () if rm is None else tuple(rm.prefix + j for j in rm.arm_joints)
+        fingers = () if rm is None else tuple(rm.prefix + j for j in rm.finger_joints)
+        acts = () if rm is None else tuple(rm.prefix + a for a in rm.arm_actuators)
+        self.arm_qpos_adr = np.array([m.jnt_qposadr[m.joint(j).id] for j in arm], dtype=np.int64)
+        self.arm_dof_adr = np.array([m.jnt_dofadr[m.joint(j).id] for j in arm], dtype=np.int64)
+        self.arm_act = np.array([m.actuator(a).id for a in acts], dtype=np.int64)
         self.finger_qpos_adr = np.array(
-            [m.jnt_qposadr[m.joint(rm.prefix + j).id] for j in rm.finger_joints], dtype=np.int64
+            [m.jnt_qposadr[m.joint(j).id] for j in fingers], dtype=np.int64
         )
-        self.pad_geom_ids = np.array(
-            [m.geom(rm.prefix + g).id for g in rm.pad_geoms], dtype=np.int64
+        self.pad_geom_ids = (
+            np.zeros(0, dtype=np.int64)
+            if rm is None
+            else np.array([m.geom(rm.prefix + g).id for g in rm.pad_geoms], dtype=np.int64)
         )
         """The two pad geoms the gripper width is measured between (empty: from finger joints)."""
-        self.gripper_act = int(m.actuator(rm.prefix + rm.gripper_actuator).id)
-        self.tcp_site = int(m.site(rm.prefix + rm.tcp_site).id)
+        self.gripper_act = -1 if rm is None else int(m.actuator(rm.prefix + rm.gripper_actuator).id)
+        self.tcp_site = -1 if rm is None else int(m.site(rm.prefix + rm.tcp_site).id)
         self._callbacks: list[StepCallback] = []
         self._reset_callbacks: list[StepCallback] = []
         self._renderers: Renderers | None = None
@@ -100,11 +102,11 @@ class World:
         self._set_initial_state()
         self.mechanisms: tuple[Mechanism, ...] = tuple(
             [
-                MECHANISMS[o.kind.kind].attach(self, o)
+                o.kind.mechanism.attach(self, o)
                 for o in self.built.objects
-                if o.kind.kind in MECHANISMS
+                if o.kind.mechanism is not None
             ]
-            + [ClothGrasp(self, o) for o in self.built.objects if o.kind.kind in CLOTHS]
+            + [ClothGrasp(self, o) for o in self.built.objects if o.kind.cloth is not None]
         )
         self.has_signals = bool(self._links or self.mechanisms)
         """Whether signals() reports anything (links or mechanisms)."""
@@ -112,8 +114,11 @@ class World:
 
     # --- state -----------------------------------------------------------------
     def _set_initial_state(self) -> None:
-        m, d, rm = self.model, self.data, self.built.robot
+        m, d, rm = self.model, self.data, self.built.mounted
         mujoco.mj_resetData(m, d)
+        if rm is None:
+            mujoco.mj_forward(m, d)
+            return
         d.qpos[self.arm_qpos_adr] = rm.home_qpos
         d.ctrl[self.arm_act] = rm.home_qpos
         for joint, value in rm.open_qpos:
@@ -181,6 +186,8 @@ class World:
 
     def tcp_pose(self) -> NDArray[np.float64]:
         """(4,) [x, y, z, yaw] of the controlled point (m, rad), yaw in [-pi, pi]."""
+        if self.tcp_site < 0:
+            raise SceneError("this world was built without a robot (robot=None): it has no tool")
         d = self.data
         mat = d.site_xmat[self.tcp_site].reshape(3, 3)
         return np.array([*d.site_xpos[self.tcp_site], _yaw_of(mat)])

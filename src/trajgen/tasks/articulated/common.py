@@ -12,9 +12,11 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from trajgen.sim.types import ObjectSpec, Trace
+from trajgen.angles import wrap
+from trajgen.perception import Detection
+from trajgen.sim.types import ObjectSpec
 from trajgen.tasks.motions import easy_yaw
-from trajgen.tasks.reference import Detection, Pose, Script
+from trajgen.tasks.reference import Pose, Script
 
 __all__ = [
     "attached",
@@ -22,13 +24,7 @@ __all__ = [
     "in_frame",
     "pull_straight_up",
     "twist",
-    "wrap",
 ]
-
-
-def wrap(a: float) -> float:
-    """rad wrapped to [-pi, pi]."""
-    return math.remainder(a, 2 * math.pi)
 
 
 def fixture(
@@ -107,8 +103,3 @@ def pull_straight_up(
     s.grip(True, f"grip the {what}")
     s.move(f"pull the {what} straight up", det.x, det.y, grip_z + by, yaw, 0.003)
     return s.hold(hold)
-
-
-def last_value(trace: Trace, name: str) -> float:
-    """The last sample of a scalar signal."""
-    return float(trace.signal(name)[-1])
