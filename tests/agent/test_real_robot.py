@@ -38,10 +38,13 @@ class ReplayedCamera:
         self._frame = frame
         self.taken = 0
 
-    def frame(self) -> Frame:
+    def read(self) -> Frame:
         self.taken += 1
         f = self._frame
         return Frame(f.camera, f.rgb, f.depth, f.segmentation, f.labels, time=0.5 * self.taken)
+
+    def close(self) -> None:
+        pass
 
 
 @pytest.fixture(scope="module")

@@ -53,7 +53,9 @@ class SandboxRunner:
 
     Number trajectories and action tags (the paper's numbers output mode) contain no
     code: they are parsed in the host and handed straight to execute_trajectory or the
-    tag's function, whose checks treat them like any other call.
+    tag's function, whose checks treat them like any other call. A trajectory's
+    ValueError (e.g. TrajectoryError) or BlockLimitError is the model's feedback, as are
+    the robot's motion errors named in motion_errors (e.g. a real arm that stopped short).
     """
 
     def __init__(
@@ -62,8 +64,10 @@ class SandboxRunner:
         *,
         trajectory_handler: Callable[[list[list[float]]], Any] | None = None,
         limits: SandboxLimits | None = None,
+        motion_errors: tuple[type[Exception], ...] = (),
     ) -> None:
         self._api = dict(api)
+        self._feedback: tuple[type[Exception], ...] = (ValueError, BlockLimitError, *motion_errors)
         self._execute = trajectory_handler or api.get("execute_trajectory")
         self.sandbox = Sandbox(api) if limits is None else Sandbox(api, limits)
         self.sandbox.start()
@@ -87,7 +91,7 @@ class SandboxRunner:
                 raise ValueError("this episode has no execute_trajectory to follow the poses")
             with budget_scope(self._budget()):  # held to a code block's limits
                 self._execute(poses)
-        except (ValueError, BlockLimitError) as exc:
+        except self._feedback as exc:
             error = f"{type(exc).__name__}: {exc}\n"
             kind = type(exc).__name__
         duration = time.perf_counter() - t0

@@ -1,10 +1,11 @@
 """Worlds the episode loop acts in: a task's simulated world (SimEnvironment), a real
-robot with a camera (RealEnvironment over a FrameSource), and the protocol a method's
+robot with a camera (RealEnvironment over a trajgen.perception FrameSource; HoldLastFrame
+keeps a recording's last frame), and the protocol a method's
 API handlers reach a simulated one through (ToolEnvironment)."""
 
 from trajgen.environments.detections import detected_box
 from trajgen.environments.protocols import ToolEnvironment
-from trajgen.environments.real import FrameSource, RealEnvironment
+from trajgen.environments.real import HoldLastFrame, RealEnvironment, TrackerFactory
 from trajgen.environments.sim import (
     DETECTION_SIZE,
     MAX_BLOCK_SIM_S,
@@ -17,10 +18,11 @@ __all__ = [
     "DETECTION_SIZE",
     "MAX_BLOCK_SIM_S",
     "TRACKING_SIZE",
-    "FrameSource",
+    "HoldLastFrame",
     "HoldingRobot",
     "RealEnvironment",
     "SimEnvironment",
     "ToolEnvironment",
+    "TrackerFactory",
     "detected_box",
 ]

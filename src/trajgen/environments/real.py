@@ -1,32 +1,35 @@
 """A task's world as the model reaches it when the robot is real: the same API as in
-simulation over a Robot (through its protocol) and a camera (a source of frames), with
-no simulator behind either.
+simulation over a Robot (through its protocol) and a camera (a
+trajgen.perception.sources.FrameSource), with no simulator behind either.
 
-detect_object segments the camera's frame taken at the start of each attempt; a frame
-is kept after every motion and gripper action, and the track table re-detects each
-detected object in those frames (matched by the name its detection printed). There is
-no ground truth: the model's verdict is the only one. The world cannot be reset: a
-re-plan sends the robot home and continues from the scene as it is.
+detect_object segments the camera's frame read at the start of each attempt; a frame
+is read after every motion and gripper action, and the objects detect_object found are
+followed through those frames by a Tracker (default: a ResegmentTracker over the
+episode's segmenter, asked the attempt's queries). Its tracks are the success check's
+table. There is no ground truth: the model's verdict is the only one. The world cannot
+be reset: a re-plan sends the robot home and continues from the scene as it is.
+
+A recorded source ends; HoldLastFrame makes it a camera that always has a frame "now".
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from typing import Any, Protocol
-
-import numpy as np
-from numpy.typing import NDArray
+from dataclasses import replace
+from typing import Any
 
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.record import DetectedBox, GroundTruth
 from trajgen.environments.detections import detected_box
 from trajgen.perception import (
-    Box3D,
+    Detection,
     DetectionResult,
+    EndOfStreamError,
+    FrameSource,
+    ResegmentTracker,
     Segmenter,
-    Track,
-    Tracks,
+    Tracker,
     detect,
     format_tracks,
 )
@@ -35,23 +38,68 @@ from trajgen.sandbox import Reply
 from trajgen.sim.types import Frame
 from trajgen.trajectory import GRIPPER_CLOSED, validate_trajectory
 
-__all__ = ["FrameSource", "RealEnvironment"]
+__all__ = [
+    "HELD_FRAME_STEP",
+    "HoldLastFrame",
+    "RealEnvironment",
+    "TrackerFactory",
+    "resegment_tracker",
+]
+
+TrackerFactory = Callable[[Segmenter, tuple[str, ...]], Tracker]
+"""Builds the attempt's tracker from the episode's segmenter and the attempt's queries."""
+
+HELD_FRAME_STEP = 1e-3
+"""s, the least a held frame's time advances past the previous read's."""
 
 
-class FrameSource(Protocol):
-    """A camera: frames with RGB, depth (float32 m, NaN = invalid), the camera's
-    intrinsics and pose in the world frame (Frame.camera), and the time they were taken."""
+def resegment_tracker(segmenter: Segmenter, queries: tuple[str, ...]) -> Tracker:
+    """The default tracker: re-segments every frame with segmenter, asked the queries
+    detect_object was asked (a learned model answers only what it is asked)."""
+    return ResegmentTracker(segmenter, queries=queries)
 
-    def frame(self) -> Frame:
-        """The camera's frame now."""
-        ...
+
+class HoldLastFrame:
+    """A FrameSource over a recording (or any source that ends) that never ends: each
+    read() advances to the recording's next frame, with its recorded time; once the
+    recording is used up every read() repeats its last frame, stamped with the time of
+    the read (the last recorded time + s elapsed on the monotonic clock since the end,
+    at least HELD_FRAME_STEP after the previous read), so the scene stands still as
+    last recorded and frame times keep increasing. close() closes the source."""
+
+    def __init__(self, source: FrameSource) -> None:
+        self.source = source
+        self._last: Frame | None = None
+        self._ended_at: float | None = None
+        self._time = float("-inf")
+
+    def read(self) -> Frame:
+        if self._ended_at is None:
+            try:
+                frame = self.source.read()
+            except EndOfStreamError:
+                if self._last is None:
+                    raise
+                self._ended_at = time.monotonic()
+            else:
+                self._last, self._time = frame, frame.time
+                return frame
+        assert self._last is not None
+        now = self._last.time + (time.monotonic() - self._ended_at)
+        self._time = max(now, self._time + HELD_FRAME_STEP)
+        return replace(self._last, time=self._time)
+
+    def close(self) -> None:
+        self.source.close()
 
 
 class RealEnvironment:
     """An Environment over a real robot and a camera.
 
-    instruction: the command (for the record only). segmenter: what detect_object
-    segments with (a model segmenter: a real camera has no simulator labels).
+    segmenter: what detect_object segments with (a model segmenter: a real camera has
+    no simulator labels). tracker: builds the attempt's Tracker from the segmenter and
+    the attempt's queries (default: resegment_tracker). The robot and camera belong to
+    the caller, who closes them.
     """
 
     def __init__(
@@ -60,15 +108,19 @@ class RealEnvironment:
         camera: FrameSource,
         segmenter: Segmenter,
         config: EpisodeConfig,
+        *,
+        tracker: TrackerFactory = resegment_tracker,
     ) -> None:
         self.robot = robot
         self.camera = camera
         self.segmenter = segmenter
         self.config = config
+        self.tracker = tracker
         self._start: Frame | None = None
         self._kept: list[Frame] = []
         self._queries: list[str] = []
         self._found: list[DetectedBox] = []
+        self._detections: list[Detection] = []
         self._completed = False
         self._t0 = time.monotonic()
 
@@ -102,10 +154,12 @@ class RealEnvironment:
                 f'detect_object("red apple"); got {object_name!r}'
             )
         if self._start is None:
-            self._start = self.camera.frame()
+            self._start = self.camera.read()
             self._kept.append(self._start)
         result = self._detect(self._start, object_name)
         self._queries.append(object_name)
+        names = {d.name for d in self._detections}
+        self._detections.extend(d for d in result.detections if d.name not in names)
         self._found.extend(
             detected_box(object_name, d.name, b)
             for d, b in zip(result.detections, result.boxes, strict=True)
@@ -148,7 +202,7 @@ class RealEnvironment:
     def _keep(self) -> None:
         """Keep the camera's frame after an action, for the track table."""
         if self._queries:
-            self._kept.append(self.camera.frame())
+            self._kept.append(self.camera.read())
 
     # --- what the loop asks --------------------------------------------------------
     def begin_attempt(self, index: int) -> None:
@@ -158,6 +212,7 @@ class RealEnvironment:
         self._kept = []
         self._queries = []
         self._found = []
+        self._detections = []
         self._completed = False
         self._t0 = time.monotonic()
 
@@ -176,20 +231,12 @@ class RealEnvironment:
         return list(self._found)
 
     def tracks(self) -> str:
-        """Each detected object over the kept frames, re-detected in every frame under
-        the query that found it and matched by its printed name."""
-        names = list(dict.fromkeys((d.query, d.name) for d in self._found))
-        if not names or not self._kept:
+        """The track table of each object detect_object found, followed by the tracker
+        through the frames read in this attempt (the first is the one detected in)."""
+        if not self._detections or not self._kept:
             return "No object was detected in this attempt, so there are no tracks."
-        per_frame = [
-            {q: self._detect(f, q) for q in dict.fromkeys(q for q, _ in names)} for f in self._kept
-        ]
-        times = np.array([f.time for f in self._kept], dtype=np.float64) - self._kept[0].time
-        found = tuple(
-            _track(name, times, [_box_named(r[query], name) for r in per_frame])
-            for query, name in names
-        )
-        return format_tracks(Tracks(tracks=found, source="camera"))
+        tracker = self.tracker(self.segmenter, tuple(dict.fromkeys(self._queries)))
+        return format_tracks(tracker.track(self._kept, self._detections).to_tracks())
 
     def judge(self) -> GroundTruth | None:
         return None
@@ -200,26 +247,3 @@ class RealEnvironment:
 
     def close(self) -> None:
         """Nothing to release here; the robot's and camera's owners close them."""
-
-
-def _box_named(result: DetectionResult, name: str) -> Box3D | None:
-    for d, b in zip(result.detections, result.boxes, strict=True):
-        if d.name == name:
-            return b
-    return None
-
-
-def _track(name: str, times: NDArray[np.float64], boxes: list[Box3D | None]) -> Track:
-    """name's track from its box in each frame (None: not found there); sizes from the
-    first frame it was found in."""
-    nan = float("nan")
-    first = next((b for b in boxes if b is not None), None)
-    return Track(
-        name=name, object_name=name, time=times,
-        position=np.array([b.center if b else (nan, nan, nan) for b in boxes], dtype=np.float64),
-        top_z=np.array([b.top_z if b else nan for b in boxes], dtype=np.float64),
-        yaw=np.array([b.yaw_width if b else nan for b in boxes], dtype=np.float64),
-        found=np.array([b is not None for b in boxes], dtype=np.bool_),
-        width=first.width if first else nan, length=first.length if first else nan,
-        height=first.height if first else nan, round=bool(first.round) if first else False,
-    )  # fmt: skip

@@ -5,6 +5,7 @@ backend and method; the loop itself (trajgen.agent) sees only their protocols.""
 from __future__ import annotations
 
 import time
+from contextlib import ExitStack
 from pathlib import Path
 
 from trajgen.agent.config import EpisodeConfig
@@ -13,9 +14,9 @@ from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.record import AttemptRecord, EpisodeRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.agent.vision import check_image_support, image_file
-from trajgen.environments import MAX_BLOCK_SIM_S, FrameSource, RealEnvironment, SimEnvironment
+from trajgen.environments import MAX_BLOCK_SIM_S, RealEnvironment, SimEnvironment
 from trajgen.llm import LLM
-from trajgen.perception import Segmenter
+from trajgen.perception import FrameSource, Segmenter
 from trajgen.sim import SceneSpec
 from trajgen.tasks import Task, episode_rng, get_task
 from trajgen.viz.viewer import LiveViewer
@@ -27,6 +28,8 @@ from trajgen.wiring.robots import (
     build_real_robot,
     build_sim_robot,
     check_robot,
+    close_robot,
+    real_builder,
     robot_facts,
 )
 
@@ -103,7 +106,8 @@ def run_episode(
     detect_object segments with (default: the simulated camera's segmentation).
     viewer_speed: open MuJoCo's viewer following the episode at this multiple of real
     time (None: no viewer; needs a display, else ViewerError). camera: the frames of a
-    real robot's camera (runs_real_episode; required for a real robot).
+    real robot's camera (run_real_episode; required for a real robot, with a segmenter
+    that works on camera images; the caller closes it).
     """
     t0 = time.perf_counter()
     task = get_task(task) if isinstance(task, str) else task
@@ -240,14 +244,18 @@ def run_real_episode(
     seeing through camera with segmenter (a model segmenter: a real frame has no
     simulator labels). The scene is the one in front of the robot (the task's scene is
     not built); the zero-shot method only; no ground truth (the model's verdict only), no
-    video. RobotSetupError names what is missing."""
+    video. The robot is connected, sent home, and closed when the episode ends (also on
+    an error); the camera is the caller's. RobotSetupError names what is missing."""
     t0 = time.perf_counter()
     missing = [
         what
         for what, given in (
             ("a model (the scripted reference needs a simulated scene)", llm),
-            ("a camera (a FrameSource of RGB-D frames)", camera),
-            ("a segmenter (--detector; a real camera has no simulator labels)", segmenter),
+            ("a camera (--camera recorded:DIR|realsense:CALIB)", camera),
+            (
+                "a segmenter for camera images (--detector; a real camera has no simulator labels)",
+                segmenter,
+            ),
         )
         if given is None
     ]
@@ -264,22 +272,24 @@ def run_real_episode(
             f"robot {config.robot!r}: images for the model (--vision, --judge frames) are "
             "sent in simulation only; use --vision none and --judge tracks"
         )
+    motion_errors = real_builder(config.robot, robot_host).motion_errors
     robot = build_real_robot(config.robot, robot_host)
-    env = RealEnvironment(robot, camera, segmenter, config)
     variant = config.variant()
     instruction = task.instruction
-    runner = SandboxRunner(documented_api(env.api(), variant))
-    judge = SandboxJudge()
-    try:
+    with ExitStack() as owned:  # closed in reverse, the robot last, also on an error
+        owned.callback(close_robot, robot)
+        robot.home()
+        env = RealEnvironment(robot, camera, segmenter, config)
+        owned.callback(env.close)
+        runner = SandboxRunner(documented_api(env.api(), variant), motion_errors=motion_errors)
+        owned.callback(runner.close)
+        judge = SandboxJudge()
+        owned.callback(judge.close)
         outcome = run_attempts(
             instruction=instruction, llm=llm, judge_llm=judge_llm or llm, env=env,
             runner=runner, prompts=get_method("zero_shot").prompts(variant, robot_facts(robot)),
             judge=judge, config=config, observer=observer,
         )  # fmt: skip
-    finally:
-        runner.close()
-        judge.close()
-        env.close()
     record = episode_record(
         task, instruction, 0, 0, llm, config, outcome, None, time.perf_counter() - t0
     )

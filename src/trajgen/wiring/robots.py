@@ -10,9 +10,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 from trajgen.prompts import RobotFacts
-from trajgen.robots import Robot, SimPanda
+from trajgen.robots import FrankySetupError, Robot, RobotMotionError, SimPanda, connect_franky
 from trajgen.robots.catalog import ROBOTS, RobotEntry, robot_entry
 from trajgen.sim import SceneSpec, World
 
@@ -26,6 +27,8 @@ __all__ = [
     "build_real_robot",
     "build_sim_robot",
     "check_robot",
+    "close_robot",
+    "real_builder",
     "robot_facts",
 ]
 
@@ -50,13 +53,24 @@ class SimBuilder:
 
 @dataclass(frozen=True)
 class RealBuilder:
-    """A physical robot: make connects to the one at a host (name or address)."""
+    """A physical robot: make connects to the one at a host (name or address).
+
+    setup_errors: what make raises when the robot cannot be used (not installed, nothing
+    at the host); build_real_robot reports them as RobotSetupError, one line.
+    motion_errors: what its motions raise when the arm stopped short (it recovered): the
+    model's feedback, as a TrajectoryError is. The caller sends the robot home before an
+    episode and closes it after (a robot takes one client at a time)."""
 
     make: Callable[[str], Robot]
+    setup_errors: tuple[type[Exception], ...] = ()
+    motion_errors: tuple[type[Exception], ...] = ()
 
 
 BUILDERS: dict[str, SimBuilder | RealBuilder] = {
     "panda": SimBuilder(model="panda", make=SimPanda),
+    "franky": RealBuilder(
+        make=connect_franky, setup_errors=(FrankySetupError,), motion_errors=(RobotMotionError,)
+    ),
 }
 """How each catalogue entry is built, by its name."""
 
@@ -108,13 +122,33 @@ def build_sim_robot(name: str, scene: SceneSpec) -> tuple[World, Robot]:
         raise
 
 
-def build_real_robot(name: str, host: str) -> Robot:
-    """The real robot `name` connected at host; RobotSetupError when it cannot be."""
-    entry = check_robot(name, host)
-    builder = _builder(entry)
+def real_builder(name: str, host: str) -> RealBuilder:
+    """The builder of the real robot `name` at host; RobotSetupError when there is none."""
+    builder = _builder(check_robot(name, host))
     if not isinstance(builder, RealBuilder):
         raise RobotSetupError(f"robot {name!r} runs in simulation, not on hardware")
-    return builder.make(host)
+    return builder
+
+
+def build_real_robot(name: str, host: str) -> Robot:
+    """The real robot `name` connected at host (not moved yet); RobotSetupError (one
+    line) when it cannot be. The caller closes it (close_robot)."""
+    builder = real_builder(name, host)
+    try:
+        return builder.make(host)
+    except builder.setup_errors as exc:
+        raise RobotSetupError(str(exc).splitlines()[0]) from None
+
+
+@runtime_checkable
+class _Closable(Protocol):
+    def close(self) -> None: ...
+
+
+def close_robot(robot: Robot) -> None:
+    """Let go of a real robot's connection, when it has one to let go of."""
+    if isinstance(robot, _Closable):
+        robot.close()
 
 
 def robot_facts(robot: Robot) -> RobotFacts:
