@@ -72,6 +72,14 @@ def test_tasks_at_80_columns_breaks_no_word() -> None:
         (["--task", "pick_up_bowl", "--robot", "nao"], "unknown robot 'nao'; valid robots: "),
         (["--task", "pick_up_bowl", "--robot-host", "h"], "runs in simulation and takes no "
                                                          "--robot-host"),
+        (["--task", "pick_up_bowl", "--robot", "franky", "--robot-host", "h"],
+         "is a real robot: give its camera, --camera recorded:DIR|realsense:CALIB"),
+        (["--task", "pick_up_bowl", "--robot", "franky", "--robot-host", "h", "--camera",
+          "recorded:d"], "no simulator segmentation: give --detector one of langsam, owlv2, "
+                         "gdino-sam"),
+        (["--task", "pick_up_bowl", "--robot", "franky", "--robot-host", "h", "--camera",
+          "webcam:0", "--detector", "owlv2"], "'webcam:0' is not one of recorded:DIR|realsense"),
+        (["--task", "pick_up_bowl", "--camera", "recorded:d"], "--camera goes with a real robot"),
     ],
 )  # fmt: skip
 def test_bad_run_input_is_a_short_error(args: list[str], expected: str) -> None:
@@ -85,7 +93,8 @@ def test_bad_run_input_is_a_short_error(args: list[str], expected: str) -> None:
 def test_an_unknown_robot_is_refused_by_chat_and_bench_too(command: list[str]) -> None:
     out = trajgen(*command, "--robot", "nao", columns=200)
     assert out.returncode == 2
-    assert "unknown robot 'nao'; valid robots: panda" in " ".join(out.stderr.split())
+    valid = ", ".join(sorted(ROBOTS))
+    assert f"unknown robot 'nao'; valid robots: {valid}" in " ".join(out.stderr.split())
 
 
 def test_robots_lists_every_catalogue_entry() -> None:

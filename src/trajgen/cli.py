@@ -76,6 +76,15 @@ _RobotHost = Annotated[
     str | None,
     typer.Option("--robot-host", help="Address of a real robot's controller (with --robot)."),
 ]
+_Camera = Annotated[
+    str | None,
+    typer.Option(
+        "--camera",
+        help="A real robot's camera: recorded:DIR (a recorded RGB-D sequence, its last frame "
+        "held) or realsense:CALIB (a RealSense placed by a calibration JSON).",
+        metavar="recorded:DIR|realsense:CALIB",
+    ),
+]
 _Detector = Annotated[
     str,
     typer.Option(help="What detect_object segments with: sim, langsam, owlv2 or gdino-sam."),
@@ -283,6 +292,7 @@ def run(
     tasks_from: _TasksFrom = None,
     robot: _Robot = "panda",
     robot_host: _RobotHost = None,
+    camera: _Camera = None,
 ) -> None:
     """Run one episode: the model (or the scripted reference) acts; both verdicts at the end.
 
@@ -302,7 +312,7 @@ def run(
         images={"vision": vision, "vision_front": vision_front, "vision_size": vision_size,
                 "vision_detail": vision_detail, "judge": judge, "judge_frames": judge_frames},
         overlays=overlays, viewer_speed=viewer_speed if viewer else None, robot=robot,
-        robot_host=robot_host,
+        robot_host=robot_host, camera=camera,
     )  # fmt: skip
     raise typer.Exit(code)
 

@@ -19,7 +19,7 @@ from trajgen.agent.vision import check_image_support
 from trajgen.exitcodes import EXIT_HARNESS_ERROR, EXIT_MODEL_FAILED, EXIT_RAN, EXIT_USAGE
 from trajgen.llm import CallSettings, LLMError
 from trajgen.perception import Segmenter
-from trajgen.perception.detectors import DetectorSetupError, make_segmenter
+from trajgen.perception.detectors import DETECTORS, DetectorSetupError, make_segmenter
 from trajgen.prompts import PromptError
 from trajgen.tasks import Task, get_task
 from trajgen.tasks.controls import near_miss
@@ -28,11 +28,15 @@ from trajgen.tasks.scenes import SceneError
 from trajgen.viz.overlays import parse_overlays
 from trajgen.viz.viewer import display_problem
 from trajgen.wiring import (
+    CAMERA_FORMS,
+    CameraSetupError,
     RobotSetupError,
     backend_line,
     check_robot,
     control_of,
     episode_id,
+    open_camera,
+    parse_camera,
     resolve_llm,
     run_episode,
     show_retries,
@@ -45,6 +49,7 @@ __all__ = [
     "EXIT_USAGE",
     "backend_line",
     "call_settings",
+    "check_camera",
     "choose_robot",
     "choose_segmenter",
     "control_of",
@@ -106,6 +111,35 @@ def choose_robot(robot: str, host: str | None) -> str:
     except RobotSetupError as exc:
         raise typer.BadParameter(str(exc), param_hint="--robot") from None
     return robot
+
+
+def check_camera(robot: str, host: str | None, camera: str | None, detector: str) -> None:
+    """--camera and --detector against the robot: a real robot needs a camera and a
+    segmenter that works on camera images (not sim); a simulated one takes no --camera.
+    BadParameter (one line) naming the valid forms."""
+    if check_robot(robot, host).runs == "simulation":
+        if camera is not None:
+            raise typer.BadParameter(
+                f"robot {robot!r} runs in simulation, where the scene's own cameras are used; "
+                "--camera goes with a real robot (--robot franky --robot-host HOST)",
+                param_hint="--camera",
+            )
+        return
+    if camera is None:
+        raise typer.BadParameter(
+            f"robot {robot!r} is a real robot: give its camera, --camera {CAMERA_FORMS}",
+            param_hint="--camera",
+        )
+    try:
+        parse_camera(camera)
+    except CameraSetupError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--camera") from None
+    if detector == "sim":
+        raise typer.BadParameter(
+            f"a real camera has no simulator segmentation: give --detector one of "
+            f"{', '.join(d for d in DETECTORS if d != 'sim')} (with --weights DIR)",
+            param_hint="--detector",
+        )
 
 
 def choose_segmenter(detector: str, weights: Path | None) -> Segmenter | None:
@@ -172,14 +206,17 @@ def run_command(
     viewer_speed: float | None = None,
     robot: str = "panda",
     robot_host: str | None = None,
+    camera: str | None = None,
 ) -> int:
     """Run one episode as `trajgen run` does; returns the exit code (EXIT_*).
-    images: EpisodeConfig's image settings (vision, judge, ...) by field name."""
+    images: EpisodeConfig's image settings (vision, judge, ...) by field name.
+    camera: a real robot's --camera (trajgen.wiring.CAMERA_FORMS)."""
     console = Console(stderr=json_out, highlight=False)
     show_retries(console)
     try:
         the_task = resolve_task(task, instruction, scene, scene_from)
         choose_robot(robot, robot_host)
+        check_camera(robot, robot_host, camera, detector)
         if perception not in PERCEPTION_MODES:
             raise ValueError(
                 f"unknown perception mode {perception!r}; valid: {', '.join(PERCEPTION_MODES)}"
@@ -231,10 +268,14 @@ def run_command(
     observer = None if quiet or json_out else ConsoleObserver(console)
     ident = episode_id(the_task.id, trial, seed)
     try:
+        source = None if camera is None else open_camera(camera)
+    except CameraSetupError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--camera") from None
+    try:
         record = run_episode(
             the_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
             observer=observer, control=control, segmenter=segmenter, viewer_speed=viewer_speed,
-            robot_host=robot_host,
+            robot_host=robot_host, camera=source,
         )  # fmt: skip
     except SceneError as exc:
         raise typer.BadParameter(str(exc), param_hint="--scene") from None
@@ -253,6 +294,9 @@ def run_command(
         except OSError:
             console.print(traceback.format_exc(), markup=False)
         return EXIT_HARNESS_ERROR
+    finally:
+        if source is not None:
+            source.close()
     path = record_dir / f"{ident}.json"
     code = EXIT_MODEL_FAILED if record.end_reason == "llm_error" else EXIT_RAN
     if json_out:

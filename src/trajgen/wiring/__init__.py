@@ -1,7 +1,8 @@
 """The assembly of an episode above the loop, the tasks and the baselines: robots built
 from the catalogue, the environment, the sandbox, the backend (model or stand-in) and
-the method; one episode, a session of commands, the first messages, provenance. The
-CLI, the Python API, bench and chat all assemble episodes here."""
+the method; one episode, a session of commands, the first messages, provenance; a real
+robot's camera by its --camera text. The CLI, the Python API, bench and chat all
+assemble episodes here."""
 
 from trajgen.wiring.backends import (
     FRAMES_JUDGE_REPLY,
@@ -16,6 +17,7 @@ from trajgen.wiring.backends import (
     spec_kind,
     table_judge_llm,
 )
+from trajgen.wiring.cameras import CAMERA_FORMS, CameraSetupError, open_camera, parse_camera
 from trajgen.wiring.episode import (
     episode_id,
     episode_record,
@@ -41,11 +43,13 @@ from trajgen.wiring.session import Session, SessionRecord, load_session
 
 __all__ = [
     "BUILDERS",
+    "CAMERA_FORMS",
     "FRAMES_JUDGE_REPLY",
     "METHODS",
     "PLACEHOLDER_INSTRUCTION",
     "REFERENCE_JUDGE_REPLY",
     "TABLE_JUDGE_LABEL",
+    "CameraSetupError",
     "FirstMessages",
     "Method",
     "Provenance",
@@ -66,6 +70,8 @@ __all__ = [
     "first_messages",
     "get_method",
     "load_session",
+    "open_camera",
+    "parse_camera",
     "provenance",
     "reference_llm",
     "resolve_llm",
