@@ -24,7 +24,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("wiring",),
     ("bench",),
     ("report",),
-    ("commands", "api", "catalogue_cli", "cli_help"),
+    ("commands", "api", "catalogue_cli", "cli_help", "demo"),
     ("chat",),
     ("cli",),
     ("trajgen",),
@@ -32,10 +32,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 """Packages (and top-level modules) from the bottom up: each may import only packages in
 rows below its own (lower index), never one in its own row or above."""
 
-ALLOWED_UP: dict[tuple[str, str], str] = {
-    ("sim", "robots"): "sim/demo.py drives a SimPanda in the world demo; the demo belongs "
-    "above robots and is to move there",
-}
+ALLOWED_UP: dict[tuple[str, str], str] = {}
 """Known imports against the layering, each with its reason; an entry no longer needed
 fails the test, so the list only shrinks."""
 
@@ -136,4 +133,4 @@ def test_no_two_packages_import_each_other() -> None:
 def test_the_check_sees_imports_inside_functions_and_type_checking_blocks() -> None:
     edges = _imports()
     assert ("cli", "report") in edges  # cli imports report only inside a command
-    assert any("demo.py" in f for f in edges[("sim", "robots")])  # a function-level import
+    assert edges[("cli", "demo")] == ["cli.py"]  # inside the demo command

@@ -131,7 +131,7 @@ def demo(
     """A simulated Panda grasps a can among two distractors, lifts it 10 cm and holds it 1 s."""
     import json
 
-    from trajgen.sim.demo import run_demo
+    from trajgen.demo import run_demo
 
     result = run_demo(out)
     if json_out:

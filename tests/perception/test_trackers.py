@@ -11,8 +11,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from trajgen.agent.episode import episode_rng
+
+from trajgen.demo import line
 from trajgen.perception import Camera, Detection, format_tracks, track_from_trace
 from trajgen.perception.sources import RecordedSource, write_recording
 from trajgen.perception.synthetic import Cuboid, Cylinder, render, top_down_camera
@@ -26,7 +27,6 @@ from trajgen.perception.trackers import (
 )
 from trajgen.robots import SimPanda
 from trajgen.sim import FrameStream, World
-from trajgen.sim.demo import line
 from trajgen.sim.types import Frame, SceneSpec, Trace
 from trajgen.tasks import get_task
 

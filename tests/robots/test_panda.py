@@ -6,9 +6,9 @@ import pytest
 from typer.testing import CliRunner
 
 from trajgen.cli import app
+from trajgen.demo import line, run_demo
 from trajgen.robots import CONTROL_PERIOD, Robot, SimPanda
 from trajgen.sim import ObjectSpec, SceneSpec, World
-from trajgen.sim.demo import line, run_demo
 from trajgen.trajectory import TrajectoryError
 
 

@@ -12,10 +12,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from trajgen.demo import line
 from trajgen.robots import SimPanda
 from trajgen.sim import World
 from trajgen.sim.cameras import ROBOT_GROUP
-from trajgen.sim.demo import line
 from trajgen.sim.scene import HIDDEN_GROUP
 from trajgen.tasks import episode_rng, get_task
 

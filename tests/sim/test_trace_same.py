@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from scalar_probe import ScalarProbe
 
+from trajgen.demo import line
 from trajgen.robots import SimPanda
 from trajgen.sim import World
-from trajgen.sim.demo import line
 from trajgen.sim.world import CONTROL_TICK_STEPS
 from trajgen.tasks import episode_rng, get_task
 

@@ -1,4 +1,6 @@
-"""The world demo: the Panda grasps a can among two distractors, lifts it 10 cm, holds 1 s."""
+"""The world demo: the simulated Panda grasps a can among two distractors, lifts it 10 cm,
+holds 1 s (`trajgen demo`, `make demo`). It sits above trajgen.sim and trajgen.robots: a
+world with a robot driving it."""
 
 from __future__ import annotations
 
@@ -9,6 +11,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from trajgen.robots.panda import SimPanda
 from trajgen.sim.recording import FrameStream, write_video
 from trajgen.sim.types import ObjectSpec, SceneSpec
 from trajgen.sim.world import World
@@ -47,8 +50,6 @@ def line(start: NDArray[np.float64] | list[float], end: list[float], n: int) -> 
 
 def run_demo(out_dir: Path | None = Path("out"), fps: float = 20.0) -> DemoResult:
     """Run the demo; write out_dir/demo.mp4 unless out_dir is None."""
-    from trajgen.robots.panda import SimPanda
-
     t0 = time.perf_counter()
     world = World(DEMO_SCENE)
     robot = SimPanda(world)
