@@ -80,6 +80,8 @@ def test_tasks_at_80_columns_breaks_no_word() -> None:
         (["--task", "pick_up_bowl", "--robot", "franky", "--robot-host", "h", "--camera",
           "webcam:0", "--detector", "owlv2"], "'webcam:0' is not one of recorded:DIR|realsense"),
         (["--task", "pick_up_bowl", "--camera", "recorded:d"], "--camera goes with a real robot"),
+        (["--instruction", "pick up the can", "--robot", "franky", "--robot-host", "h"],
+         "is a real robot: give its camera"),
     ],
 )  # fmt: skip
 def test_bad_run_input_is_a_short_error(args: list[str], expected: str) -> None:

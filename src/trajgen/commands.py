@@ -3,12 +3,14 @@ of `trajgen run` and `trajgen bench`."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import traceback
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import typer
 from rich.console import Console
 
@@ -21,9 +23,11 @@ from trajgen.llm import CallSettings, LLMError
 from trajgen.perception import Segmenter
 from trajgen.perception.detectors import DETECTORS, DetectorSetupError, make_segmenter
 from trajgen.prompts import PromptError
+from trajgen.robots.catalog import ROBOTS
+from trajgen.sim import SceneSpec
 from trajgen.tasks import Task, get_task
 from trajgen.tasks.controls import near_miss
-from trajgen.tasks.freeform import freeform_task
+from trajgen.tasks.freeform import FREEFORM_TAG, freeform_task
 from trajgen.tasks.scenes import SceneError
 from trajgen.viz.overlays import parse_overlays
 from trajgen.viz.viewer import display_problem
@@ -53,6 +57,7 @@ __all__ = [
     "choose_robot",
     "choose_segmenter",
     "control_of",
+    "real_task",
     "resolve_llm",
     "resolve_task",
     "run_command",
@@ -77,11 +82,40 @@ def call_settings(
         raise typer.BadParameter(str(exc)) from None
 
 
+def real_task(instruction: str) -> Task:
+    """A free-form instruction for a real robot: the scene is the one in front of it (no
+    scene is built, no ground truth)."""
+    text = " ".join(instruction.split())
+    if not text:
+        raise ValueError('the instruction is empty: say what the robot should do, e.g. "pick '
+                         'up the apple"')  # fmt: skip
+
+    def no_scene(rng: np.random.Generator) -> SceneSpec:
+        raise RuntimeError("a real robot's scene is the one in front of it; none is built")
+
+    return Task(
+        id=f"real_{hashlib.sha256(text.encode()).hexdigest()[:8]}", instruction=text,
+        tags=(FREEFORM_TAG,), criterion="none: judged by the model only", build_scene=no_scene,
+        check=None, reference=None, source="free-form instruction on the scene in front of "
+        "a real robot",
+    )  # fmt: skip
+
+
 def resolve_task(
-    task: str | None, instruction: str | None, scene: str | None, scene_from: str | None
+    task: str | None,
+    instruction: str | None,
+    scene: str | None,
+    scene_from: str | None,
+    *,
+    real: bool = False,
 ) -> Task:
     """The task the options name: a registered one (--task), or a free-form instruction on
-    a scene text (--scene) or a task's scene (--scene-from). BadParameter when unclear."""
+    a scene text (--scene) or a task's scene (--scene-from); for a real robot (real) an
+    instruction alone (the scene in front of it). BadParameter when unclear."""
+    if real and instruction is not None and scene is None and scene_from is None:
+        if task is not None:
+            raise typer.BadParameter("--task and --instruction exclude each other")
+        return real_task(instruction)
     if instruction is None:
         if scene is not None or scene_from is not None:
             raise typer.BadParameter("--scene and --scene-from go with --instruction")
@@ -214,7 +248,9 @@ def run_command(
     console = Console(stderr=json_out, highlight=False)
     show_retries(console)
     try:
-        the_task = resolve_task(task, instruction, scene, scene_from)
+        entry = ROBOTS.get(robot)
+        real = entry is not None and entry.runs == "real"
+        the_task = resolve_task(task, instruction, scene, scene_from, real=real)
         choose_robot(robot, robot_host)
         check_camera(robot, robot_host, camera, detector)
         if perception not in PERCEPTION_MODES:
