@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from trajgen.agent.episode import episode_rng
 
 from trajgen.demo import line
 from trajgen.perception import Camera, Detection, format_tracks, track_from_trace
@@ -28,7 +27,7 @@ from trajgen.perception.trackers import (
 from trajgen.robots import SimPanda
 from trajgen.sim import FrameStream, World
 from trajgen.sim.types import Frame, SceneSpec, Trace
-from trajgen.tasks import get_task
+from trajgen.tasks import episode_rng, get_task
 
 from .scenes import label
 from .standins import DepthBlobSegmenter, FakeSam2Predictor
