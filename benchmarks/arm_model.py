@@ -28,9 +28,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco
 import numpy as np
 
+from trajgen.demo import line
 from trajgen.robots import SimArm
 from trajgen.sim import ObjectSpec, SceneSpec, World, get_robot_model
-from trajgen.sim.demo import line
 
 RM = get_robot_model("sawyer")
 _STOCK = {"gain": 0.8 * 100.0 / 255.0, "kp": 100.0, "kv": 10.0, "force": 5.0}

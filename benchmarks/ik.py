@@ -37,11 +37,12 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from trajgen.agent import EpisodeConfig, SilentObserver, run_episode
-from trajgen.robots import IKResult, IKSolver, panda
+from trajgen.agent import EpisodeConfig, SilentObserver
+from trajgen.robots import IKResult, IKSolver, sim_arm
 from trajgen.robots.panda import SimPanda
 from trajgen.sim import World
 from trajgen.tasks import episode_rng, get_task
+from trajgen.wiring import run_episode
 
 Call = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
@@ -187,11 +188,11 @@ def episodes(task: str, rounds: int) -> dict[str, object]:
     runs: dict[str, list[dict[str, float]]] = {"baseline": [], "current": []}
 
     def run(which: str) -> dict[str, float]:
-        panda.IKSolver = BaselineIKSolver if which == "baseline" else IKSolver  # type: ignore[misc]
+        sim_arm.IKSolver = BaselineIKSolver if which == "baseline" else IKSolver  # type: ignore[misc]
         try:
             return one(task, False)
         finally:
-            panda.IKSolver = IKSolver  # type: ignore[misc]
+            sim_arm.IKSolver = IKSolver  # type: ignore[misc]
 
     run("current")
     for r in range(rounds):

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from trajgen.demo import line
 from trajgen.perception import Camera, Detection, format_tracks, track_from_trace
 from trajgen.perception.sources import RecordedSource, write_recording
 from trajgen.perception.synthetic import Cuboid, Cylinder, render, top_down_camera
@@ -25,7 +26,6 @@ from trajgen.perception.trackers import (
 )
 from trajgen.robots import SimPanda
 from trajgen.sim import FrameStream, World
-from trajgen.sim.demo import line
 from trajgen.sim.types import Frame, SceneSpec, Trace
 from trajgen.tasks import episode_rng, get_task
 

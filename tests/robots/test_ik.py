@@ -244,8 +244,9 @@ def test_fixed_point_exit_reports_every_iteration(ik: IKSolver, world: World) ->
 @pytest.mark.slow
 @pytest.mark.parametrize("task_id", ["pick_rightmost_can", "move_can_to_bottom"])
 def test_reference_episode_verdict_unchanged(task_id: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    from trajgen.agent import EpisodeConfig, SilentObserver, run_episode
-    from trajgen.robots import panda
+    from trajgen.agent import EpisodeConfig, SilentObserver
+    from trajgen.robots import sim_arm
+    from trajgen.wiring import run_episode
 
     def verdict() -> tuple[bool, str, dict[str, float]]:
         rec = run_episode(
@@ -260,7 +261,7 @@ def test_reference_episode_verdict_unchanged(task_id: str, monkeypatch: pytest.M
         return gt.success, gt.reason, gt.measured
 
     now = verdict()
-    monkeypatch.setattr(panda, "IKSolver", ReferenceIKSolver)
+    monkeypatch.setattr(sim_arm, "IKSolver", ReferenceIKSolver)
     before = verdict()
     assert now[0] and before[0]
     assert now[1] == before[1]

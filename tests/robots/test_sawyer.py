@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from trajgen.agent import EpisodeConfig, SilentObserver
+from trajgen.demo import line
 from trajgen.robots import SAWYER_LIMITS, Robot, SimArm
 from trajgen.sim import ObjectSpec, SceneSpec, World, get_robot_model
-from trajgen.sim.demo import line
 from trajgen.trajectory import TrajectoryError, WorkspaceLimits
 from trajgen.wiring import run_episode
 
