@@ -8,12 +8,11 @@ import numpy as np
 import pytest
 
 from trajgen.perception import Box3D, SimSegmenter, detect, points_to_box
+from trajgen.sim.scene import HIDDEN_GROUP
 from trajgen.sim.types import ObjectSpec, SceneSpec
+from trajgen.sim.world import World
 
 from .scenes import yaw_error
-
-world_mod = pytest.importorskip("trajgen.sim.world")
-scene_mod = pytest.importorskip("trajgen.sim.scene")
 
 XY_TOL, TOP_TOL, SIZE_TOL, YAW_TOL_DEG = 0.003, 0.002, 0.005, 3.0
 
@@ -22,14 +21,14 @@ def _quat(yaw: float) -> tuple[float, float, float, float]:
     return (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
 
 
-def _surface_points(world: "world_mod.World", name: str) -> np.ndarray:
+def _surface_points(world: World, name: str) -> np.ndarray:
     """World points on the rendered geoms of one object (exact corners for
     boxes, dense rims for round shapes)."""
     m, d = world.model, world.data
     pts = []
     ring = np.linspace(0, 2 * math.pi, 720, endpoint=False)
     for g in world.built.object(name).geom_ids:
-        if m.geom_group[g] == scene_mod.HIDDEN_GROUP or m.geom_rgba[g][3] == 0:
+        if m.geom_group[g] == HIDDEN_GROUP or m.geom_rgba[g][3] == 0:
             continue
         size, kind = m.geom_size[g], mujoco.mjtGeom(int(m.geom_type[g]))
         if kind == mujoco.mjtGeom.mjGEOM_BOX:
@@ -58,7 +57,7 @@ def _surface_points(world: "world_mod.World", name: str) -> np.ndarray:
     return np.concatenate(pts)
 
 
-def _truth(world: "world_mod.World", name: str) -> Box3D:
+def _truth(world: World, name: str) -> Box3D:
     box = points_to_box(_surface_points(world, name))
     assert box is not None
     return box
@@ -80,7 +79,7 @@ def _check(measured: Box3D | None, true: Box3D, *, yaw: bool = True) -> None:
 
 
 @pytest.fixture(scope="module")
-def world() -> Iterator["world_mod.World"]:
+def world() -> Iterator[World]:
     objects = (
         ObjectSpec("sponge_1", "sponge", 0.15, 0.50),
         ObjectSpec("bag_1", "chip_bag", -0.15, 0.62),
@@ -88,16 +87,12 @@ def world() -> Iterator["world_mod.World"]:
         ObjectSpec("can_2", "can", 0.25, 0.30),
         ObjectSpec("sponge_2", "sponge", 0.30, 0.70),
     )
-    w = world_mod.World(SceneSpec(objects=objects))
-    try:
-        w.render("top", rgb=False)
-    except Exception as exc:  # no EGL on this machine
-        pytest.skip(f"rendering unavailable: {exc}")
+    w = World(SceneSpec(objects=objects))
     yield w
     w.close()
 
 
-def _box_of(world: "world_mod.World", query: str, name: str) -> Box3D | None:
+def _box_of(world: World, query: str, name: str) -> Box3D | None:
     frame = world.render("top", rgb=False)
     res = detect(frame, query)
     [box] = [b for d, b in zip(res.detections, res.boxes, strict=True) if d.object_name == name]
@@ -105,7 +100,7 @@ def _box_of(world: "world_mod.World", query: str, name: str) -> Box3D | None:
 
 
 @pytest.mark.parametrize("name", ["sponge_1", "bag_1"])
-def test_rectangular_objects_over_yaw_0_to_90(world: "world_mod.World", name: str) -> None:
+def test_rectangular_objects_over_yaw_0_to_90(world: World, name: str) -> None:
     start = world.object_pose(name).pos.copy()
     try:
         for deg in np.arange(0.0, 90.1, 5.0):
@@ -118,7 +113,7 @@ def test_rectangular_objects_over_yaw_0_to_90(world: "world_mod.World", name: st
         world.set_object_pose(name, start)
 
 
-def test_several_objects_at_once(world: "world_mod.World") -> None:
+def test_several_objects_at_once(world: World) -> None:
     frame = world.render("top", rgb=False)
     for query in ("sponges", "cans", "chip bag"):
         res = detect(frame, query)
@@ -128,7 +123,7 @@ def test_several_objects_at_once(world: "world_mod.World") -> None:
             _check(box, true, yaw=not true.round)
 
 
-def test_touching_objects_are_measured_separately(world: "world_mod.World") -> None:
+def test_touching_objects_are_measured_separately(world: World) -> None:
     a, b = world.object_pose("sponge_1").pos.copy(), world.object_pose("sponge_2").pos.copy()
     try:
         world.set_object_pose("sponge_1", (0.10, 0.50, a[2]), _quat(0.0))
@@ -140,7 +135,7 @@ def test_touching_objects_are_measured_separately(world: "world_mod.World") -> N
         world.set_object_pose("sponge_2", b)
 
 
-def test_partly_occluded_object(world: "world_mod.World") -> None:
+def test_partly_occluded_object(world: World) -> None:
     """A sponge partly hidden under the chip bag (lying across one end of it):
     the visible part still gives its side lengths' direction, and the result
     is reported, never silently dropped."""
