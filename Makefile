@@ -1,7 +1,7 @@
 # trajgen: two commands on a fresh machine.
 #   make demo   - a simulated Panda grasps and lifts a can, then one whole episode
 #                 (detect, code, trajectory, tracks, both verdicts, record, video)
-#   make test   - lint, type check and the test suite
+#   make test   - lint, type check and the test suite (make test-fast: without the slow tier)
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
@@ -33,11 +33,15 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check src tests benchmarks
 	$(BIN)/mypy
 
+# Two workers that take tests from each other's queue when idle (the suite's episodes differ
+# in length); -ra (pyproject's addopts) lists every skip with its reason.
+PYTEST := $(BIN)/pytest -n 2 -q --dist worksteal
+
 test: lint
-	$(BIN)/pytest -n 2 -q
+	$(PYTEST)
 
 test-fast: $(STAMP)
-	$(BIN)/pytest -n 2 -q -m "not slow"
+	$(PYTEST) -m "not slow"
 
 bench: $(STAMP)
 	for b in benchmarks/*.py; do $(BIN)/python $$b --json; done

@@ -74,3 +74,10 @@ def pytest_make_collect_report(
     report = yield
     _refuse_skips_of_required_pieces(report)
     return report
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Files with slow-tier tests first, each file's tests kept together and in order: the
+    long episodes start early and the short tests fill the workers' last minutes."""
+    slow_files = {item.path for item in items if item.get_closest_marker("slow")}
+    items.sort(key=lambda item: item.path not in slow_files)

@@ -57,7 +57,7 @@ def test_bench_json_reports_verdict_agreement(tmp_path: Path) -> None:
     out = CliRunner().invoke(
         app,
         ["bench", "--tasks", "pick_rightmost_can", "--trials", "1", "--llm",
-         "reference,near-miss", "--db", str(db), "--workers", "1", "--json"],
+         "reference,near-miss", "--db", str(db), "--workers", "1", "--json", "--video", "none"],
     )  # fmt: skip
     assert out.exit_code == 0, out.output
     summary = json.loads(out.stdout.strip().splitlines()[-1])

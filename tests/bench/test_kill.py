@@ -20,7 +20,7 @@ def _bench(db: Path, workers: int) -> list[str]:
     return [
         sys.executable, "-c", "from trajgen.cli import main; main()", "bench", "--tasks", TASKS,
         "--trials", "1", "--llm", "reference", "--db", str(db), "--workers", str(workers),
-        "--json",
+        "--json", "--video", "none",
     ]  # fmt: skip
 
 

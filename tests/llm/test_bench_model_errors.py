@@ -42,7 +42,7 @@ def test_bench_exits_3_on_llm_error_rows_and_retry_errors_runs_them_again(tmp_pa
     def bench(url: str) -> tuple[int, dict[str, object]]:
         args = ["bench", "--tasks", TASK, "--trials", "1", "--llm", "vllm:stand-in", "--attempts",
                 "1", "--workers", "1", "--db", str(db), "--base-url", url, "--json",
-                "--retry-errors"]  # fmt: skip
+                "--retry-errors", "--video", "none"]  # fmt: skip
         result = CliRunner().invoke(app, args)
         return result.exit_code, json.loads(result.stdout.strip().splitlines()[-1])
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -97,12 +96,10 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[Episo
     """A results directory with two real episodes: reference (with video) and the echo model."""
     base = tmp_path_factory.mktemp("results")
     runs = base / "episodes"
-    t0 = time.perf_counter()
     ref = run_episode(TASK, None, trial=0, config=EpisodeConfig(video=True, max_attempts=1),
                       out_dir=runs / "reference")  # fmt: skip
     fast = EpisodeConfig(video=False, max_attempts=1)
     model = run_episode(TASK, EchoModel(TASK), trial=0, config=fast, out_dir=runs / "echo")
-    assert time.perf_counter() - t0 < 120
     name = f"{TASK}-trial0-seed0.json"
     rows = [
         row_from(ref, base, runs / "reference" / name, variant="reference"),

@@ -88,7 +88,7 @@ def test_bench_and_report_run_a_task_file(tmp_path: Path) -> None:
     db = tmp_path / "bench.db"
     bench = subprocess.run(
         [*cli, "bench", "--tasks", "apple_on_plate", "--trials", "1", "--workers", "1",
-         "--tasks-from", str(USER_TASK), "--db", str(db), "--json"],
+         "--tasks-from", str(USER_TASK), "--db", str(db), "--json", "--video", "none"],
         capture_output=True, text=True, env=env, timeout=600, check=False,
     )  # fmt: skip
     assert bench.returncode == 0, bench.stderr[-2000:]
