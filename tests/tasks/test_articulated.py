@@ -1,9 +1,8 @@
 """The articulated, insertion and cloth tasks: mechanisms in the real world, checks on
-recorded traces, scenes seeded and registered; end-to-end controls behind the slow marker."""
+recorded traces, scenes seeded and registered; references on extra seeds in the slow tier."""
 
 from __future__ import annotations
 
-import dataclasses
 import importlib
 import math
 
@@ -211,47 +210,16 @@ def test_fingers_closed_in_the_air_do_not_pick_up_the_towel() -> None:
     assert w.signals()["towel/held"] == 0.0 and w.data.xpos[edge][2] < 0.03
 
 
-def _run(task, seed: int = 0):  # type: ignore[no-untyped-def]
-    return run_episode(task, llm=None, trial=0, seed=seed, config=EpisodeConfig(video=False))
-
-
+# The reference (seed 0), the null control and the near miss of every task run in
+# tests/tasks/test_end_to_end.py; here, the seeds a reference once failed on.
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("name", "seed"),
-    [(m, 0) for m in MODULES]
     # the towel's reference once dropped it on seeds 1 and 2; the lamp's clipped the shade on 5
-    + [("hang_towel_on_rack", 1), ("hang_towel_on_rack", 2), ("lower_lamp_brightness", 5)],
+    [("hang_towel_on_rack", 1), ("hang_towel_on_rack", 2), ("lower_lamp_brightness", 5)],
 )
-def test_reference_succeeds(name: str, seed: int) -> None:
-    rec = _run(_module(name).TASK, seed)
-    assert rec.success_ground_truth, rec.attempts[-1].ground_truth.reason
-
-
-def _null(messages: object) -> str:
-    return "Nothing to do.\n\n```python\ntask_completed()\n```"
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("name", MODULES)
-def test_null_policy_fails(name: str) -> None:
-    rec = _run(dataclasses.replace(_module(name).TASK, reference=_null))
-    assert not rec.success_ground_truth, rec.attempts[-1].ground_truth.reason
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize(
-    ("name", "why"),
-    [
-        ("open_bottle_cap", "turned only"),
-        ("insert_bread_into_toaster", "not"),
-        ("unplug_charger", "still in the socket"),
-        ("take_out_tissue", "still in the dispenser"),
-        ("lower_lamp_brightness", "clockwise"),
-        ("hang_towel_on_rack", "table"),
-    ],
-)
-def test_near_miss_fails_for_its_reason(name: str, why: str) -> None:
-    mod = _module(name)
-    rec = _run(dataclasses.replace(mod.TASK, reference=mod.NEAR_MISS))
+def test_reference_succeeds_on_the_seeds_it_once_failed(name: str, seed: int) -> None:
+    config = EpisodeConfig(video=False, max_attempts=1)
+    rec = run_episode(_module(name).TASK, llm=None, trial=0, seed=seed, config=config)
     gt = rec.attempts[-1].ground_truth
-    assert not rec.success_ground_truth and why in gt.reason, gt.reason
+    assert gt is not None and rec.success_ground_truth, gt

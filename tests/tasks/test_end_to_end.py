@@ -1,13 +1,22 @@
 """End-to-end controls over every registered task, through the real episode loop
-(scene, sandbox worker, robot, perception, ground-truth check): the scripted reference
-succeeds, a null policy that only calls task_completed() fails, and near-miss
-policies fail for the right reason on the same scene as the reference."""
+(scene, sandbox worker, robot, perception, ground-truth check, the task's table-only judge):
+the scripted reference succeeds, the null control (it only calls task_completed()) fails,
+and the task's near miss fails for its named reason on the same scene as the reference.
+Each episode runs once and is asserted every way: its ground truth, and the table judge's
+verdict, which reads only the success-check message and must agree with the ground truth.
+These rows are controls and scripted references, not a model's results."""
 
 from __future__ import annotations
 
 import pytest
 
-from trajgen.agent import EpisodeConfig, EpisodeRecord, SilentObserver, run_episode
+from trajgen.agent import (
+    TABLE_JUDGE_LABEL,
+    EpisodeConfig,
+    EpisodeRecord,
+    SilentObserver,
+    run_episode,
+)
 from trajgen.llm import LLM, ScriptedLLM
 from trajgen.tasks import TASKS
 from trajgen.tasks.controls import CONTROL_LABEL
@@ -15,11 +24,39 @@ from trajgen.tasks.controls import NEAR_MISSES as CONTROL_NEAR_MISSES
 
 TRIALS = (0, pytest.param(1, marks=pytest.mark.slow))
 NULL_REPLY = "```python\ntask_completed()\n```"
-CONFIG = EpisodeConfig(video=False)
+CONFIG = EpisodeConfig(video=False, max_attempts=1)
+
+NEAR_MISS_REASONS = {
+    "pick_rightmost_can": "lifted only",
+    "place_apple_in_bowl": "is not inside",
+    "push_can_right": "not pushed",
+    "wipe_plate_with_sponge": "never touched the plate",
+    "shake_mustard_bottle": "shaken 1 time",
+    "stir_mug_with_spoon": "went only",
+    "draw_star_with_pen": "not a five-pointed star",
+    "wipe_table_avoid_plate": "touched the plate",
+    "draw_circle_closed_gripper": "off the centre",
+    "open_bottle_cap": "turned only",
+    "insert_bread_into_toaster": "not",
+    "unplug_charger": "still in the socket",
+    "take_out_tissue": "still in the dispenser",
+    "lower_lamp_brightness": "clockwise",
+    "hang_towel_on_rack": "table",
+}
+"""The reason a task's near miss must fail for (tasks not listed: it must fail)."""
+REPLAYED = ("pick_rightmost_can", "place_apple_in_bowl", "push_can_right")
+"""Near misses whose first reply is replayed by a scripted model on the same scene."""
+FAST_NEAR_MISSES = (*REPLAYED, "shake_mustard_bottle", "lower_lamp_brightness")
+"""Near misses in the fast tier; the others run in the slow tier."""
+JUDGE_DISAGREES = {("move_banana_near_pear", 1)}
+"""(task, trial) whose reference episode the ground truth passes and the task's table judge
+fails: a disagreement not yet resolved, so only the ground truth is asserted there."""
 
 
-def episode(task_id: str, llm: LLM | None = None, trial: int = 0) -> EpisodeRecord:
-    return run_episode(task_id, llm, trial=trial, seed=0, config=CONFIG, observer=SilentObserver())
+def episode(task_id: str, llm: LLM | None = None, trial: int = 0, **kw: str) -> EpisodeRecord:
+    return run_episode(
+        task_id, llm, trial=trial, seed=0, config=CONFIG, observer=SilentObserver(), **kw
+    )
 
 
 def verdict(rec: EpisodeRecord) -> tuple[bool, str, dict[str, float]]:
@@ -36,6 +73,16 @@ def first_printout(rec: EpisodeRecord) -> str:
     return rec.attempts[0].turns[0].blocks[0].output
 
 
+def assert_table_judge_agrees(task_id: str, rec: EpisodeRecord) -> None:
+    """The task's table-only judge gave the verdict, from the message alone, and it is
+    the ground truth's."""
+    judged = rec.attempts[-1].judgement
+    assert judged is not None and judged.reply.startswith(TABLE_JUDGE_LABEL)
+    judge = TASKS[task_id].table_judge
+    assert judge is not None and judge(judged.prompt) is rec.success_ground_truth
+    assert rec.success_model is rec.success_ground_truth, rec.attempts[-1].ground_truth
+
+
 @pytest.mark.parametrize("trial", TRIALS)
 @pytest.mark.parametrize("task_id", list(TASKS))
 def test_reference_succeeds(task_id: str, trial: int) -> None:
@@ -44,43 +91,43 @@ def test_reference_succeeds(task_id: str, trial: int) -> None:
     assert rec.scripted_reference and rec.llm.startswith("reference")
     assert ok, f"{task_id} trial {trial}: {reason}; errors: {errors(rec)}"
     assert not errors(rec)
+    if (task_id, trial) not in JUDGE_DISAGREES:
+        assert_table_judge_agrees(task_id, rec)
 
 
 @pytest.mark.parametrize("task_id", list(TASKS))
-def test_null_policy_fails(task_id: str) -> None:
-    rec = episode(task_id, ScriptedLLM([NULL_REPLY] * 4, model="null"))
+def test_null_control_fails(task_id: str) -> None:
+    rec = episode(task_id, control="null")
     ok, reason, _ = verdict(rec)
-    assert not ok, f"{task_id}: the null policy passed: {reason}"
+    assert rec.llm.startswith("control:null") and rec.scripted_reference
+    assert not ok, f"{task_id}: the null control passed: {reason}"
     assert rec.success_ground_truth is False
+    assert_table_judge_agrees(task_id, rec)
 
 
-NEAR_MISSES = {
-    "pick_rightmost_can": "lifted only",
-    "place_apple_in_bowl": "is not inside",
-    "push_can_right": "not pushed",
-}
-
-
-@pytest.mark.parametrize("task_id", list(NEAR_MISSES))
-def test_near_miss_fails_for_the_right_reason(task_id: str) -> None:
-    expected = NEAR_MISSES[task_id]
-    rec = run_episode(
-        task_id, trial=0, seed=0, config=CONFIG, observer=SilentObserver(), control="near-miss"
-    )
+@pytest.mark.parametrize(
+    "task_id",
+    [t if t in FAST_NEAR_MISSES else pytest.param(t, marks=pytest.mark.slow) for t in TASKS],
+)
+def test_near_miss_fails_for_its_reason(task_id: str) -> None:
+    rec = episode(task_id, control="near-miss")
     ok, reason, measured = verdict(rec)
     assert rec.llm == f"control:near-miss/{task_id}" and rec.scripted_reference
     assert rec.attempts[0].turns[0].reply.startswith(CONTROL_LABEL)
     assert not errors(rec), errors(rec)
-    assert not ok and expected in reason, reason
+    assert not ok and NEAR_MISS_REASONS.get(task_id, "") in reason, reason
+    assert_table_judge_agrees(task_id, rec)
     if task_id == "pick_rightmost_can":
         assert 0.03 < measured["lift_m"] < 0.07, measured
     if task_id == "place_apple_in_bowl":
         assert measured["offset_m"] > measured["inner_radius_m"], measured
-    # same trial and seed -> the same scene: replaying the first reply prints the same boxes
-    replay = ScriptedLLM([rec.attempts[0].turns[0].reply] + [NULL_REPLY] * 4)
-    assert first_printout(rec) == first_printout(episode(task_id, replay))
+    if task_id in REPLAYED:
+        # same trial and seed -> the same scene: replaying the first reply prints the same boxes
+        replay = ScriptedLLM([rec.attempts[0].turns[0].reply] + [NULL_REPLY] * 4)
+        assert first_printout(rec) == first_printout(episode(task_id, replay))
 
 
 def test_every_task_has_a_near_miss_and_a_table_judge() -> None:
     assert set(CONTROL_NEAR_MISSES) == set(TASKS)
     assert all(t.table_judge is not None for t in TASKS.values())
+    assert set(NEAR_MISS_REASONS) <= set(TASKS)

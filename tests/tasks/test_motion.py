@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-import dataclasses
-import importlib
 import math
 
 import numpy as np
 import pytest
 
-from trajgen.agent import EpisodeConfig, run_episode
 from trajgen.sim import ObjectSpec, SceneSpec, World
 from trajgen.tasks import get_task
 from trajgen.tasks.geometry import axis_tilt
@@ -102,31 +99,5 @@ def test_registered_with_tags_in_the_papers_order() -> None:
     assert order == ids
 
 
-def _task(module: str):  # type: ignore[no-untyped-def]
-    return importlib.import_module(f"trajgen.tasks.motion.{module}")
-
-
-def _run(task, llm=None, trial: int = 0):  # type: ignore[no-untyped-def]
-    cfg = EpisodeConfig(video=False, max_attempts=1)
-    return run_episode(task, llm=llm, trial=trial, seed=0, config=cfg)
-
-
-# The reference and the null policy of every task run in tests/tasks/test_end_to_end.py.
-
-
-@pytest.mark.parametrize(
-    ("module", "why"),
-    [
-        ("wipe_plate", "never touched the plate"),
-        ("shake_mustard_bottle", "shaken 1 time"),
-        ("stir_mug_with_spoon", "went only"),
-        ("draw_star_with_pen", "not a five-pointed star"),
-        ("wipe_table_avoid_plate", "touched the plate"),
-        ("draw_circle_closed", "off the centre"),
-    ],
-)
-def test_near_miss_fails_for_its_reason(module: str, why: str) -> None:
-    mod = _task(module)
-    rec = _run(dataclasses.replace(mod.TASK, reference=mod.NEAR_MISS))
-    gt = rec.attempts[-1].ground_truth
-    assert not rec.success_ground_truth and why in gt.reason, gt.reason
+# The reference, the null control and the near miss (for its reason) of every task run in
+# tests/tasks/test_end_to_end.py.

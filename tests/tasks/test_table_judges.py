@@ -1,38 +1,15 @@
-"""Table-only judges: on real episodes of the scripted reference and of each task's
-near-miss and null controls, the judge reads only the success-check message and its verdict
-matches the ground truth; the information it needs is in the table."""
+"""Table-only judges on hand-made tracks: the information a judge needs is in the table.
+On real episodes (the scripted reference and each task's near-miss and null controls) every
+task's judge is checked against the ground truth in test_end_to_end.py."""
 
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
-from trajgen.agent import TABLE_JUDGE_LABEL, EpisodeConfig, SilentObserver, run_episode
 from trajgen.perception import Tracks, format_tracks
 from trajgen.perception.tracking import Track
 from trajgen.prompts import render_success_check
 from trajgen.tasks import TASKS
-
-CONFIG = EpisodeConfig(video=False, max_attempts=1)
-FAST = ("shake_mustard_bottle", "pick_rightmost_can", "lower_lamp_brightness")
-CASES = [
-    pytest.param(t, c, marks=() if t in FAST else pytest.mark.slow)
-    for t in TASKS
-    for c in ("reference", "near-miss", "null")
-]
-
-
-@pytest.mark.parametrize(("task_id", "policy"), CASES)
-def test_table_judge_agrees_with_the_ground_truth(task_id: str, policy: str) -> None:
-    control = None if policy == "reference" else policy
-    rec = run_episode(task_id, config=CONFIG, observer=SilentObserver(), control=control)
-    judged = rec.attempts[-1].judgement
-    assert judged is not None and judged.reply.startswith(TABLE_JUDGE_LABEL)
-    assert rec.success_ground_truth is (policy == "reference"), rec.attempts[-1].ground_truth
-    # the verdict comes from the message alone
-    judge = TASKS[task_id].table_judge
-    assert judge is not None and judge(judged.prompt) is rec.success_ground_truth
-    assert rec.success_model is rec.success_ground_truth
 
 
 def _track(name: str, t: np.ndarray, pos: np.ndarray, yaw: np.ndarray, **kw: object) -> Track:
