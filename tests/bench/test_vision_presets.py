@@ -50,7 +50,7 @@ def test_a_judging_sweep_through_the_stand_in_reports_agreement_per_judge(tmp_pa
     with FakeLLMServer(default=reference_replies, api_key=None, models=("stand-vl",)) as srv:
         args = ["bench", "--preset", "vision-judging", "--tasks", TASK, "--trials", "1",
                 "--llm", "vllm:stand-vl", "--base-url", srv.openai_base_url, "--workers", "1",
-                "--db", str(db), "--json", "--video", "none"]  # fmt: skip
+                "--db", str(db), "--video", "none", "--json"]  # fmt: skip
         result = CliRunner().invoke(app, args)
         judge_requests = [r for r in srv.chat_requests if len(r.messages) == 1]
         planning = [r for r in srv.chat_requests if len(r.messages) > 1]

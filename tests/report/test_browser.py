@@ -75,6 +75,8 @@ def report(recorded: tuple[Path, list[EpisodeRow]], tmp_path_factory: pytest.Tem
     more = synthetic(3, 5, task_id="place_apple_in_bowl") + synthetic(
         1, 5, task_id="place_apple_in_bowl", variant="numbers", prompt_variant="output_numbers"
     )
+    # a worker that runs this module's tests apart builds this fixture again: start afresh
+    (base / "browser.db").unlink(missing_ok=True)
     db = write_db(base / "browser.db", [*rows, *more])
     return write_report(db, tmp_path_factory.mktemp("site"))
 
