@@ -43,11 +43,6 @@ REPLAYED = ("pick_rightmost_can", "place_apple_in_bowl", "push_can_right")
 """Near misses whose first reply is replayed by a scripted model on the same scene."""
 FAST_NEAR_MISSES = (*REPLAYED, "shake_mustard_bottle", "lower_lamp_brightness")
 """Near misses in the fast tier; the others run in the slow tier."""
-JUDGE_DISAGREES = {("move_banana_near_pear", 1)}
-"""(task, trial) whose reference episode the ground truth passes and the task's table judge
-fails: a disagreement not yet resolved, so only the ground truth is asserted there."""
-
-
 def episode(task_id: str, llm: LLM | None = None, trial: int = 0, **kw: str) -> EpisodeRecord:
     return run_episode(
         task_id, llm, trial=trial, seed=0, config=CONFIG, observer=SilentObserver(), **kw
@@ -86,8 +81,7 @@ def test_reference_succeeds(task_id: str, trial: int) -> None:
     assert rec.scripted_reference and rec.llm.startswith("reference")
     assert ok, f"{task_id} trial {trial}: {reason}; errors: {errors(rec)}"
     assert not errors(rec)
-    if (task_id, trial) not in JUDGE_DISAGREES:
-        assert_table_judge_agrees(task_id, rec)
+    assert_table_judge_agrees(task_id, rec)
 
 
 @pytest.mark.parametrize("task_id", list(TASKS))

@@ -90,12 +90,14 @@ def _near_miss(seen: Seen, start: Pose) -> Script:
 
 def judge_table(message: str) -> bool:
     """Table-only judge: the banana ends within 5 cm (gap between footprints) of the pear,
-    back down on the table."""
+    set down: its bottom on the table, or resting on the pear (no higher than the pear's
+    top; a pear knocked over can end up under it)."""
     table = tc.read(message)
     banana, pear = tc.one(table, "banana"), tc.one(table, "pear")
     if banana is None or pear is None:
         return False
-    down = float(banana.top[-1]) - banana.height < 0.02
+    bottom = float(banana.top[-1]) - banana.height
+    down = bottom < 0.02 or bottom <= float(pear.top[-1]) + 0.02
     return down and tc.box_gap(banana, pear) <= checks.NEAR_M
 
 
