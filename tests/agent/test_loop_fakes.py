@@ -64,7 +64,7 @@ def test_a_reply_that_reaches_the_goal_is_judged_and_recorded(
     attempt = outcome.attempts[0]  # type: ignore[attr-defined]
     assert outcome.end_reason == "model_judged_success"  # type: ignore[attr-defined]
     assert attempt.ground_truth.success and attempt.detected == ["cube"]
-    assert [d.center for d in attempt.detections] == [GOAL]
+    assert [d.box.center for d in attempt.detections if d.box] == [GOAL]
     calls = attempt.turns[0].blocks[0].calls
     assert [c.name for c in calls] == ["detect_object", "execute_trajectory", "task_completed"]
     assert all(c.duration_s is not None and c.duration_s >= 0 for c in calls)

@@ -84,8 +84,8 @@ def test_a_real_robot_runs_the_loop_with_a_camera_and_no_ground_truth(
     assert record.success_model is True and record.video is None
     attempt = record.attempts[0]
     (can,) = attempt.detections
-    assert can.center is not None
-    assert np.hypot(can.center[0] - CAN[0], can.center[1] - CAN[1]) < 0.01
+    assert can.box is not None
+    assert np.hypot(can.box.center[0] - CAN[0], can.box.center[1] - CAN[1]) < 0.01
     assert attempt.tracks is not None and can.name in attempt.tracks
     assert camera.taken == 2  # the start frame, and one after the motion
 

@@ -20,6 +20,7 @@ from trajgen.agent.record import (
     TokenCount,
     TurnRecord,
 )
+from trajgen.perception import Box3D
 
 
 def _record(llm: str = "openai:gpt-4o", backend: str = "model") -> EpisodeRecord:
@@ -28,8 +29,8 @@ def _record(llm: str = "openai:gpt-4o", backend: str = "model") -> EpisodeRecord
                         calls=[call], duration_s=0.05, truncated=True)  # fmt: skip
     turn = TurnRecord(index=0, reply="r", tokens=TokenCount(prompt=3), llm_latency_s=0.1,
                       from_cache=False, blocks=[block], feedback="f")  # fmt: skip
-    box = DetectedBox(query="can", name="can", center=(0.1, 0.5, 0.06), width=0.066,
-                      length=0.066, height=0.12, yaw_width=0.0, yaw_length=1.57)  # fmt: skip
+    box = DetectedBox(query="can", name="can", box=Box3D(center=(0.1, 0.5, 0.06), width=0.066,
+                      length=0.066, height=0.12, yaw_width=0.0, yaw_length=1.57))  # fmt: skip
     attempt = AttemptRecord(
         index=0, messages=[], turns=[turn], detected=["can"], tracks=None, judgement=None,
         ground_truth=None, summary=None, end_reason="budget_turns", sim_time_s=1.0,
@@ -63,7 +64,8 @@ def test_a_record_round_trips_typed(tmp_path: Path) -> None:
     back = load_record(_record().save(tmp_path / "r.json"))
     assert back == _record()
     assert isinstance(back.config, EpisodeConfig) and back.config.max_attempts == 1
-    assert back.attempts[0].detections[0].center == (0.1, 0.5, 0.06)
+    found = back.attempts[0].detections[0].box
+    assert isinstance(found, Box3D) and found.center == (0.1, 0.5, 0.06)
     block = back.attempts[0].turns[0].blocks[0]
     assert block.truncated and block.calls[0].duration_s == 0.012
 

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.agent.record import DetectedBox, GroundTruth
+from trajgen.perception import Box3D
 from trajgen.robots import ExecutionResult, GripperSpec, GripperState, Pose
 from trajgen.robots.base import RobotInfo, RobotState
 from trajgen.sandbox import Reply
@@ -107,9 +108,9 @@ class FakeEnvironment:
             raise ValueError(f"no {name!r} in view; objects: {', '.join(self.boxes)}")
         self._queries.append(name)
         x, y, z = self.boxes[name]
-        self._found.append(DetectedBox(query=name, name=name, center=(x, y, z), width=0.04,
-                                       length=0.04, height=0.04, yaw_width=0.0,
-                                       yaw_length=1.5707963))  # fmt: skip
+        self._found.append(DetectedBox(query=name, name=name, box=Box3D(
+            center=(x, y, z), width=0.04, length=0.04, height=0.04, yaw_width=0.0,
+            yaw_length=-1.5707963)))  # fmt: skip
         return Reply(value=None, text=f"{name}: center [{x:.3f}, {y:.3f}, {z:.3f}]")
 
     def task_completed(self) -> None:

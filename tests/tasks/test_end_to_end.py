@@ -43,6 +43,8 @@ REPLAYED = ("pick_rightmost_can", "place_apple_in_bowl", "push_can_right")
 """Near misses whose first reply is replayed by a scripted model on the same scene."""
 FAST_NEAR_MISSES = (*REPLAYED, "shake_mustard_bottle", "lower_lamp_brightness")
 """Near misses in the fast tier; the others run in the slow tier."""
+
+
 def episode(task_id: str, llm: LLM | None = None, trial: int = 0, **kw: str) -> EpisodeRecord:
     return run_episode(
         task_id, llm, trial=trial, seed=0, config=CONFIG, observer=SilentObserver(), **kw

@@ -13,6 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from trajgen.agent.config import EpisodeConfig
 from trajgen.llm import BackendKind
+from trajgen.perception import Box3D
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -178,20 +179,14 @@ class GroundTruth(_Frozen):
 class DetectedBox(_Frozen):
     """One object detect_object found, as its printout states it (typed, not text).
 
-    query: what detect_object was asked. name: the name printed for it. center: [x, y, z]
-    m of the box's centre. width, length, height: m (width the shorter horizontal side).
-    yaw_width, yaw_length: rad, the direction of each side (anticlockwise about +z).
-    None sizes: the camera saw too little of it to measure a box.
+    query: what detect_object was asked. name: the name printed for it. box: perception's
+    Box3D of it (m, rad; see trajgen.perception.Box3D), None when the camera saw too
+    little of it to fit a box.
     """
 
     query: str
     name: str
-    center: tuple[float, float, float] | None = None
-    width: float | None = None
-    length: float | None = None
-    height: float | None = None
-    yaw_width: float | None = None
-    yaw_length: float | None = None
+    box: Box3D | None = None
 
 
 class AttemptRecord(_Frozen):
