@@ -99,6 +99,13 @@ def test_an_unknown_robot_is_refused_by_chat_and_bench_too(command: list[str]) -
     assert f"unknown robot 'nao'; valid robots: {valid}" in " ".join(out.stderr.split())
 
 
+def test_bench_refuses_a_real_robot_naming_the_simulated_ones() -> None:
+    out = trajgen("bench", "--robot", "franky", "--robot-host", "h", columns=200)
+    assert out.returncode == 2
+    said = " ".join(out.stderr.split())
+    assert "need a simulated robot (panda, sawyer)" in said and "trajgen run --robot franky" in said
+
+
 def test_robots_lists_every_catalogue_entry() -> None:
     out = trajgen("robots", "--json")
     assert out.returncode == 0, out.stderr

@@ -22,6 +22,7 @@ from trajgen.llm import CallSettings, LLMConfigError, LLMError, parse_spec
 from trajgen.llm.images import model_image_support
 from trajgen.perception.detectors import DetectorSetupError, make_segmenter
 from trajgen.prompts import PromptError, get_variant
+from trajgen.robots.catalog import ROBOTS
 from trajgen.tasks import TASKS
 from trajgen.wiring import RobotSetupError, check_robot, show_retries, spec_kind
 
@@ -165,9 +166,17 @@ def bench_command(
     if per_worker < 1:
         raise typer.BadParameter(f"--per-worker must be >= 1; got {per_worker}")
     try:
-        check_robot(robot, robot_host)
+        entry = check_robot(robot, robot_host)
     except RobotSetupError as exc:
         raise typer.BadParameter(str(exc), param_hint="--robot") from None
+    if entry.runs == "real":
+        simulated = sorted(n for n, e in ROBOTS.items() if e.runs == "simulation")
+        raise typer.BadParameter(
+            f"bench sweeps the paper's tasks with their ground-truth checks, which need a "
+            f"simulated robot ({', '.join(simulated)}); run a real robot with `trajgen run "
+            f"--robot {robot} --robot-host HOST --camera ...`",
+            param_hint="--robot",
+        )
     try:
         exp = make_experiment(
             tasks=tasks, trials=trials, llms=llms, preset=preset, experiment=experiment,
