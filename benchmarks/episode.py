@@ -36,7 +36,7 @@ PHASES: dict[str, tuple[tuple[str, str], ...]] = {
     "trace": (("recording.py", "sample"), ("recording.py", "recording")),
     "rendering": (("world.py", "render"),),
     "perception": (("detect.py", "detect"), ("tracking.py", "track")),
-    "planning": (("panda.py", "plan"),),
+    "planning": (("sim_arm.py", "plan"),),
     "video": (("video.py", "capture"), ("video.py", "close")),
     "record": (("record.py", "save"),),
     "build": (("environment.py", "__init__"),),
