@@ -39,7 +39,7 @@ PHASES: dict[str, tuple[tuple[str, str], ...]] = {
     "planning": (("sim_arm.py", "plan"),),
     "video": (("video.py", "capture"), ("video.py", "close")),
     "record": (("record.py", "save"),),
-    "build": (("environment.py", "__init__"),),
+    "build": (("world.py", "__init__"), ("environments/sim.py", "__init__")),
     "sandbox": (
         ("sandbox.py", "__init__"),
         ("sandbox.py", "configure"),
