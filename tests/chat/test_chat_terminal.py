@@ -24,14 +24,17 @@ PROMPT = r"trajgen> "
 DETECT = "I look at the table first.\n```python\ndetect_object('apple')\n```"
 DONE = "Done.\n```python\ntask_completed()\n```"
 LONG_MOTION = (
-    "LONG-MOTION-STARTS: a slow wave from side to side.\n```python\n"
+    "LONG-MOTION-STARTS: a slow wave from side to side, looking at the apple in between.\n"
+    "```python\n"
     "import numpy as np\n"
-    "poses = []\n"
-    "for i in range(4000):\n"
-    "    poses.append([0.1 * np.sin(i / 100), 0.35, 0.4, 0.0])\n"
-    "execute_trajectory(poses)\n"
+    "for k in range(60):\n"
+    "    execute_trajectory([[0.1 * np.sin((10 * k + i) / 100), 0.35, 0.4, 0.0]\n"
+    "                        for i in range(10)])\n"
+    "    detect_object('apple')\n"
     "task_completed()\n```"
 )
+"""A block that moves for many seconds of wall time however fast the physics runs: short
+motions (30 s of simulated time in all, the block's cap) between camera detections."""
 
 
 def _reply(req: RecordedRequest) -> str:
