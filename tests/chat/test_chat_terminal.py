@@ -118,6 +118,7 @@ def test_ctrl_c_stops_the_motion_and_returns_to_the_prompt(tmp_path: Path) -> No
         t.expect(PROMPT)
         t.send_line("/scene")
         t.expect("gripper at", timeout=30)
+        t.expect(PROMPT, timeout=30)
         t.send_interrupt()
         t.expect(r"Ctrl-C again", timeout=30)
         t.send_interrupt()
