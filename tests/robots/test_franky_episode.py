@@ -113,8 +113,8 @@ def test_an_episode_runs_on_franky_from_a_recorded_frame(
     attempt = record.attempts[0]
     # the detection: the can of the recorded frame, printed to the model
     (can,) = attempt.detections
-    assert can.center is not None
-    assert math.hypot(can.center[0] - CAN[0], can.center[1] - CAN[1]) < 0.01
+    assert can.box is not None
+    assert math.hypot(can.box.center[0] - CAN[0], can.box.center[1] - CAN[1]) < 0.01
     printout = attempt.turns[0].blocks[0].output
     assert "can" in printout and printout.strip() in str(seen["after detect"])
     # the arm reached the commanded poses, by the robot's state and the physics' own
