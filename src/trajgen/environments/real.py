@@ -21,6 +21,7 @@ from typing import Any
 
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.record import DetectedBox, GroundTruth
+from trajgen.environments.attempt import AttemptLog
 from trajgen.environments.detections import detected_box
 from trajgen.perception import (
     Detection,
@@ -93,7 +94,7 @@ class HoldLastFrame:
         self.source.close()
 
 
-class RealEnvironment:
+class RealEnvironment(AttemptLog):
     """An Environment over a real robot and a camera.
 
     segmenter: what detect_object segments with (a model segmenter: a real camera has
@@ -215,20 +216,6 @@ class RealEnvironment:
         self._detections = []
         self._completed = False
         self._t0 = time.monotonic()
-
-    @property
-    def completed_called(self) -> bool:
-        return self._completed
-
-    def take_completed(self) -> bool:
-        done, self._completed = self._completed, False
-        return done
-
-    def detected(self) -> list[str]:
-        return list(self._queries)
-
-    def detections(self) -> list[DetectedBox]:
-        return list(self._found)
 
     def tracks(self) -> str:
         """The track table of each object detect_object found, followed by the tracker

@@ -21,6 +21,7 @@ import numpy as np
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.record import DetectedBox, GroundTruth
 from trajgen.agent.vision import draw_boxes, resized, rgb_image, stamp
+from trajgen.environments.attempt import AttemptLog
 from trajgen.environments.detections import detected_box
 from trajgen.llm import Detail, ImagePart
 from trajgen.perception import (
@@ -70,7 +71,7 @@ class HoldingRobot(Protocol):
     def hold(self) -> None: ...
 
 
-class SimEnvironment:
+class SimEnvironment(AttemptLog):
     """One episode's world: scene, robot, cameras, the model's API, ground truth.
 
     world: built from scene with the robot's model mounted; robot: the Robot driving it.
@@ -355,20 +356,6 @@ class SimEnvironment:
         self._completed = False
         self._attempt_t0 = self.world.time
         self.world.start_recording(self._streams, self._video)
-
-    @property
-    def completed_called(self) -> bool:
-        return self._completed
-
-    def take_completed(self) -> bool:
-        done, self._completed = self._completed, False
-        return done
-
-    def detected(self) -> list[str]:
-        return list(self._queries)
-
-    def detections(self) -> list[DetectedBox]:
-        return list(self._found)
 
     def tracks(self) -> str:
         """The track table of the attempt: every detected object over the recorded top
