@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.agent.record import DetectedBox, GroundTruth
+from trajgen.environments.attempt import AttemptLog
 from trajgen.perception import Box3D
 from trajgen.robots import ExecutionResult, GripperSpec, GripperState, Pose
 from trajgen.robots.base import RobotInfo, RobotState
@@ -81,7 +82,7 @@ class PointRobot:
 
 
 @dataclass
-class FakeEnvironment:
+class FakeEnvironment(AttemptLog):
     """An Environment over a PointRobot: detect_object prints the boxes it is given; the
     ground truth is success when the robot's point ends within 1 cm of goal (x, y, z)."""
 
@@ -113,27 +114,10 @@ class FakeEnvironment:
             yaw_length=-1.5707963)))  # fmt: skip
         return Reply(value=None, text=f"{name}: center [{x:.3f}, {y:.3f}, {z:.3f}]")
 
-    def task_completed(self) -> None:
-        self._completed = True
-
     def begin_attempt(self, index: int) -> None:
         self.attempts_begun.append(index)
         self.robot.home()
         self._queries, self._found, self._completed = [], [], False
-
-    @property
-    def completed_called(self) -> bool:
-        return self._completed
-
-    def take_completed(self) -> bool:
-        done, self._completed = self._completed, False
-        return done
-
-    def detected(self) -> list[str]:
-        return list(self._queries)
-
-    def detections(self) -> list[DetectedBox]:
-        return list(self._found)
 
     def tracks(self) -> str:
         p = self.robot.ee_pose()

@@ -1,5 +1,6 @@
 """What every environment keeps of the current attempt for the loop: the queries
-detect_object was asked, the boxes it found, and whether task_completed() was called."""
+detect_object was asked, the boxes it found, and whether task_completed() was called
+(after which the other API calls are refused)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,17 @@ class AttemptLog:
     _queries: list[str]
     _found: list[DetectedBox]
     _completed: bool
+
+    def task_completed(self) -> None:
+        """The model's task_completed(): the attempt's code is done."""
+        self._completed = True
+
+    def _refuse_after_completion(self, name: str) -> None:
+        if self._completed:
+            raise RuntimeError(
+                f"{name}() was refused: task_completed() was already called, which ends the "
+                "attempt; put task_completed() last, after every motion"
+            )
 
     @property
     def completed_called(self) -> bool:

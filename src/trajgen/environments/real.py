@@ -137,13 +137,6 @@ class RealEnvironment(AttemptLog):
             handlers["close_gripper"] = self.close_gripper
         return handlers
 
-    def _refuse_after_completion(self, name: str) -> None:
-        if self._completed:
-            raise RuntimeError(
-                f"{name}() was refused: task_completed() was already called, which ends the "
-                "attempt; put task_completed() last, after every motion"
-            )
-
     def _detect(self, frame: Frame, query: str) -> DetectionResult:
         return detect(frame, query, self.segmenter)
 
@@ -196,9 +189,6 @@ class RealEnvironment(AttemptLog):
         self._refuse_after_completion("close_gripper")
         self.robot.close_gripper()
         self._keep()
-
-    def task_completed(self) -> None:
-        self._completed = True
 
     def _keep(self) -> None:
         """Keep the camera's frame after an action, for the track table."""

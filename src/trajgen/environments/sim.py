@@ -162,13 +162,6 @@ class SimEnvironment(AttemptLog):
             )
         check_budget("the robot's motion")
 
-    def _refuse_after_completion(self, name: str) -> None:
-        if self._completed:
-            raise RuntimeError(
-                f"{name}() was refused: task_completed() was already called, which ends the "
-                "attempt; put task_completed() last, after every motion"
-            )
-
     def detect_object(self, object_name: object) -> Reply:
         self._refuse_after_completion("detect_object")
         if not isinstance(object_name, str) or not object_name.strip():
@@ -297,9 +290,6 @@ class SimEnvironment(AttemptLog):
     def close_gripper(self) -> None:
         self._refuse_after_completion("close_gripper")
         self.robot.close_gripper()
-
-    def task_completed(self) -> None:
-        self._completed = True
 
     # --- images for the model (agent.vision.VisionSource) ----------------------------
     def _detail(self) -> Detail:
