@@ -31,6 +31,7 @@ import numpy as np
 from trajgen.demo import line
 from trajgen.robots import SimArm
 from trajgen.sim import ObjectSpec, SceneSpec, World, get_robot_model
+from trajgen.sim.meshes import extent_along_z
 
 RM = get_robot_model("sawyer")
 _STOCK = {"gain": 0.8 * 100.0 / 255.0, "kp": 100.0, "kv": 10.0, "force": 5.0}
@@ -38,24 +39,9 @@ _STOCK = {"gain": 0.8 * 100.0 / 255.0, "kp": 100.0, "kv": 10.0, "force": 5.0}
 
 def out_from_base(world: World, bodies: tuple[str, ...]) -> float:
     """m, the furthest the colliding geoms of bodies reach out from the gripper base."""
-    m, d = world.model, world.data
-    base = m.body(RM.prefix + "gripper/base").id
-    rot, origin = d.xmat[base].reshape(3, 3), d.xpos[base]
-    far = -math.inf
-    for g in range(m.ngeom):
-        name = m.body(m.geom_bodyid[g]).name.removeprefix(RM.prefix + "gripper/")
-        if name not in bodies or not (m.geom_contype[g] or m.geom_conaffinity[g]):
-            continue
-        if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
-            mesh = m.geom_dataid[g]
-            a, n = m.mesh_vertadr[mesh], m.mesh_vertnum[mesh]
-            verts = m.mesh_vert[a : a + n]
-        else:
-            s = m.geom_size[g]
-            verts = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * s
-        pts = verts @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
-        far = max(far, float(((pts - origin) @ rot)[:, 2].max()))
-    return far
+    prefix = RM.prefix + "gripper/"
+    names = frozenset(prefix + b for b in bodies)
+    return extent_along_z(world.model, world.data, prefix + "base", names)
 
 
 def closing_curve(world: World) -> list[dict[str, float]]:

@@ -2,7 +2,6 @@
 
 import math
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -10,6 +9,7 @@ from trajgen.agent import EpisodeConfig, SilentObserver
 from trajgen.demo import line
 from trajgen.robots import SAWYER_LIMITS, Robot, SimArm
 from trajgen.sim import ObjectSpec, SceneSpec, World, get_robot_model
+from trajgen.sim.meshes import extent_along_z
 from trajgen.trajectory import TrajectoryError, WorkspaceLimits
 from trajgen.wiring import run_episode
 
@@ -29,25 +29,10 @@ def fresh(arm: SimArm) -> SimArm:
 
 def _gripper_extent(world: World, bodies: tuple[str, ...]) -> float:
     """m, how far out from the gripper base (along its z axis) the colliding geoms of
-    bodies reach, from their mesh vertices / box corners now."""
-    m, d = world.model, world.data
-    base = m.body(SAWYER.prefix + "gripper/base").id
-    rot, origin = d.xmat[base].reshape(3, 3), d.xpos[base]
-    far = -math.inf
-    for g in range(m.ngeom):
-        name = m.body(m.geom_bodyid[g]).name.removeprefix(SAWYER.prefix + "gripper/")
-        if name not in bodies or not (m.geom_contype[g] or m.geom_conaffinity[g]):
-            continue
-        if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
-            mesh = m.geom_dataid[g]
-            a, n = m.mesh_vertadr[mesh], m.mesh_vertnum[mesh]
-            verts = m.mesh_vert[a : a + n]
-        else:
-            s = m.geom_size[g]
-            verts = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * s
-        world_pts = verts @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
-        far = max(far, float(((world_pts - origin) @ rot)[:, 2].max()))
-    return far
+    bodies reach now."""
+    prefix = SAWYER.prefix + "gripper/"
+    names = frozenset(prefix + b for b in bodies)
+    return extent_along_z(world.model, world.data, prefix + "base", names)
 
 
 def test_the_model_compiles_with_the_arm_and_gripper_in_the_scene(fresh: SimArm) -> None:

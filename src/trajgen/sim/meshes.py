@@ -7,6 +7,7 @@ model's mesh placed where the scene places that geom, so what the tasks measure
 
 from __future__ import annotations
 
+import math
 from functools import cache
 
 import mujoco
@@ -16,7 +17,34 @@ from numpy.typing import NDArray
 from trajgen.sim.assets import myosuite_object_dir
 from trajgen.sim.shapes import GeomShape, ObjectKind
 
-__all__ = ["mesh_points"]
+__all__ = ["extent_along_z", "mesh_points"]
+
+
+def extent_along_z(
+    model: mujoco.MjModel, data: mujoco.MjData, base: str, bodies: frozenset[str]
+) -> float:
+    """m, the furthest the colliding geoms of the named bodies reach along body base's z
+    axis from its origin, in the pose of data (mesh vertices, or box corners of
+    primitive geoms). Measures a gripper's facts (finger length, pad depth) from its
+    model."""
+    b = model.body(base).id
+    rot, origin = data.xmat[b].reshape(3, 3), data.xpos[b]
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    far = -math.inf
+    for g in range(model.ngeom):
+        if model.body(model.geom_bodyid[g]).name not in bodies:
+            continue
+        if not (model.geom_contype[g] or model.geom_conaffinity[g]):
+            continue
+        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+            mesh = model.geom_dataid[g]
+            a, n = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
+            verts = model.mesh_vert[a : a + n]
+        else:
+            verts = corners * model.geom_size[g]
+        pts = verts @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g]
+        far = max(far, float(((pts - origin) @ rot)[:, 2].max()))
+    return far
 
 
 def mesh_points(kind: ObjectKind, geom: GeomShape) -> NDArray[np.float64]:
