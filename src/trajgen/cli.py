@@ -72,6 +72,13 @@ _TasksFrom = Annotated[
     ),
 ]
 _Robot = Annotated[str, typer.Option("--robot", help="The robot, by name (see `trajgen robots`).")]
+_Viewer = Annotated[
+    bool,
+    typer.Option("--viewer", help="Open MuJoCo's viewer following the robot (needs a display)."),
+]
+_ViewerSpeed = Annotated[
+    float, typer.Option(help="With --viewer: simulated time per wall time (1 = real time).")
+]
 _RobotHost = Annotated[
     str | None,
     typer.Option("--robot-host", help="Address of a real robot's controller (with --robot)."),
@@ -272,15 +279,8 @@ def run(
             "caption; or all, or none."
         ),
     ] = "all",
-    viewer: Annotated[
-        bool,
-        typer.Option(
-            "--viewer", help="Open MuJoCo's viewer following the episode (needs a display)."
-        ),
-    ] = False,
-    viewer_speed: Annotated[
-        float, typer.Option(help="With --viewer: simulated time per wall time (1 = real time).")
-    ] = 1.0,
+    viewer: _Viewer = False,
+    viewer_speed: _ViewerSpeed = 1.0,
     json_out: Annotated[bool, typer.Option("--json", help="Print a one-line summary.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", help="Do not show the conversation.")] = False,
     timeout: _Timeout = None,
@@ -371,15 +371,8 @@ def chat(
     detector: _Detector = "sim",
     weights: _Weights = None,
     tasks_from: _TasksFrom = None,
-    viewer: Annotated[
-        bool,
-        typer.Option(
-            "--viewer", help="Open MuJoCo's viewer following the session (needs a display)."
-        ),
-    ] = False,
-    viewer_speed: Annotated[
-        float, typer.Option(help="With --viewer: simulated time per wall time (1 = real time).")
-    ] = 1.0,
+    viewer: _Viewer = False,
+    viewer_speed: _ViewerSpeed = 1.0,
     robot: _Robot = "panda",
     robot_host: _RobotHost = None,
 ) -> None:
