@@ -119,6 +119,7 @@ def test_ctrl_c_stops_the_motion_and_returns_to_the_prompt(tmp_path: Path) -> No
         t.send_line("/scene")
         t.expect("gripper at", timeout=30)
         t.expect(PROMPT, timeout=30)
+        time.sleep(0.5)  # the prompt is drawn a moment before readline waits for a key
         t.send_interrupt()
         t.expect(r"Ctrl-C again", timeout=30)
         t.send_interrupt()
