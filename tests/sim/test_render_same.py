@@ -1,5 +1,6 @@
-"""The scene's one GL context gives the pixels of one mujoco.Renderer per image size,
-and depth and segmentation from one render equal those of two.
+"""The scene's GL contexts give the pixels of one mujoco.Renderer per image size on the
+full model, and depth and segmentation from one render equal those of two; the context of
+the cameras that hide the robot, whose model has no robot meshes, draws the same images.
 
 The reference is the way frames were rendered before: a mujoco.Renderer made for the
 image's size, three renders (RGB, depth, segmentation). Both run on the same state of

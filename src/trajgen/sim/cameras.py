@@ -15,10 +15,11 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from trajgen.sim.lod import without_meshes
 from trajgen.sim.scene import HIDDEN_GROUP, BuiltScene, CameraSpec
 from trajgen.sim.types import CameraInfo, Frame
 
-__all__ = ["ROBOT_GROUP", "RenderError", "Renderers", "camera_info"]
+__all__ = ["ROBOT_GROUP", "RenderContext", "RenderError", "Renderers", "camera_info"]
 
 ROBOT_GROUP = 2
 _FLIP = np.diag([1.0, -1.0, -1.0])
@@ -58,8 +59,9 @@ def _egl_hint() -> str:
     )
 
 
-class _Context:
-    """One GL context and MuJoCo render context of a model, for images of any size.
+class RenderContext:
+    """One GL context and MuJoCo render context of a model, for images of any size
+    (model: the one whose meshes it uploads; the data it draws may be another copy's).
 
     MuJoCo renders into its own offscreen buffer of the model's offwidth x offheight
     and reads back the lower-left width x height corner, so one context serves every
@@ -148,29 +150,40 @@ class _Context:
 
 
 class Renderers:
-    """Offscreen rendering of one built scene: one GL context (made on first use) for
-    every image size; depth and segmentation come from one render."""
+    """Offscreen rendering of one built scene: a GL context per robot visibility (made on
+    first use) for every image size; depth and segmentation come from one render.
+
+    A camera that hides the robot renders with a context whose model has no robot
+    meshes (trajgen.sim.lod.without_meshes): it never draws them, so its images are
+    those of the full model, and it costs a fifth as much to make."""
 
     def __init__(self, built: BuiltScene) -> None:
         self._built = built
-        self._context: _Context | None = None
+        self._contexts: dict[bool, RenderContext] = {}
         # lookup from MuJoCo segmentation (objid, objtype) to our seg ids; index 0 = none
         self._geom_lut = np.concatenate([[0], built.geom_seg]).astype(np.int32)
 
-    def _ctx(self, width: int, height: int) -> _Context:
+    def _ctx(self, width: int, height: int, robot: bool) -> RenderContext:
         m = self._built.model
         if width > m.vis.global_.offwidth or height > m.vis.global_.offheight:
             raise ValueError(
                 f"image size {width}x{height} exceeds the offscreen buffer "
                 f"{m.vis.global_.offwidth}x{m.vis.global_.offheight}"
             )
-        if self._context is None:
+        if robot not in self._contexts:
+            never_drawn = (HIDDEN_GROUP,) if robot else (HIDDEN_GROUP, ROBOT_GROUP)
             try:
-                self._context = _Context(m)
+                self._contexts[robot] = RenderContext(without_meshes(m, never_drawn))
             except Exception as exc:  # mujoco raises plain Exceptions for GL failures
                 gl = os.environ.get("MUJOCO_GL", "<unset>")
                 raise RenderError(f"{_egl_hint()} (MUJOCO_GL={gl}: {exc})") from exc
-        return self._context
+        return self._contexts[robot]
+
+    def close(self) -> None:
+        """Free the GL contexts."""
+        for ctx in self._contexts.values():
+            ctx.close()
+        self._contexts.clear()
 
     def render(
         self,
@@ -189,9 +202,9 @@ class Renderers:
 
         show_robot: None = the camera's default (CameraSpec.show_robot).
         """
-        ctx = self._ctx(width, height)
-        opt = mujoco.MjvOption()
         robot = cam.show_robot if show_robot is None else show_robot
+        ctx = self._ctx(width, height, robot)
+        opt = mujoco.MjvOption()
         opt.geomgroup[ROBOT_GROUP] = 1 if robot else 0
         opt.geomgroup[HIDDEN_GROUP] = 0
         cid = self._built.model.camera(cam.name).id
@@ -218,9 +231,3 @@ class Renderers:
             labels=dict(self._built.labels),
             time=float(data.time),
         )
-
-    def close(self) -> None:
-        """Free the GL context."""
-        if self._context is not None:
-            self._context.close()
-            self._context = None
