@@ -114,8 +114,11 @@ def test_video_streams_to_disk_and_matches_rendered_frames(world: World, tmp_pat
     world.start_recording((), video)
     world.step_for(0.5)
     world.stop_recording()
+    with pytest.raises(ValueError, match="repeat must be >= 1"):
+        video.capture(world.data, repeat=0)
+    video.capture(world.data, repeat=4)  # a still: rendered once, four frames
     path = video.close()
-    assert path is not None and video.frames == len(rec.frames["front"]) + 6
+    assert path is not None and video.frames == len(rec.frames["front"]) + 6 + 4
     reader = imageio_ffmpeg.read_frames(str(path))
     meta = next(reader)
     images = [np.frombuffer(b, np.uint8).reshape(120, 160, 3) for b in reader]
@@ -124,6 +127,9 @@ def test_video_streams_to_disk_and_matches_rendered_frames(world: World, tmp_pat
     first = rec.frames["front"][0].rgb
     assert first is not None
     assert np.abs(images[0].astype(int) - first.astype(int)).mean() < 6  # H.264 loss only
+    still = [im.astype(int) for im in images[-4:]]
+    assert all(np.abs(im - still[0]).mean() < 1 for im in still)
+    assert np.abs(still[0] - images[-5].astype(int)).mean() < 6  # the state it held
 
 
 def test_a_video_without_frames_leaves_no_file(world: World, tmp_path: Path) -> None:

@@ -400,9 +400,8 @@ class SimEnvironment(AttemptLog):
         self.overlays.verdicts(t_end + 0.5 / self._video.fps, lines)
         hold = mujoco.MjData(m)
         mujoco.mj_copyData(hold, m, d)
-        for k in range(1, max(1, round(hold_s * self._video.fps)) + 1):
-            hold.time = t_end + k / self._video.fps
-            self._video.capture(hold)
+        hold.time = t_end + 1 / self._video.fps
+        self._video.capture(hold, repeat=max(1, round(hold_s * self._video.fps)))
 
     def finish_video(self) -> Path | None:
         """Finish the mp4 of every attempt's front-camera frames (streamed to disk while the

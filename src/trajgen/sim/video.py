@@ -11,7 +11,6 @@ stepping waits for the renderer rather than grow beyond that.
 
 from __future__ import annotations
 
-import copy
 import queue
 import threading
 from collections.abc import Callable
@@ -22,10 +21,15 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from trajgen.sim.cameras import ROBOT_GROUP
+from trajgen.sim.cameras import ROBOT_GROUP, RenderContext
+from trajgen.sim.lod import decimated
 from trajgen.sim.scene import HIDDEN_GROUP, BuiltScene, CameraSpec
 
-__all__ = ["QUEUE_STATES", "Decorate", "VideoWriter"]
+__all__ = ["MESH_DETAIL", "QUEUE_STATES", "Decorate", "VideoWriter"]
+
+MESH_DETAIL = 0.15
+"""Share of the robot's mesh triangles the video draws (trajgen.sim.lod.decimated):
+the arm looks the same at video size and a frame costs a third."""
 
 QUEUE_STATES = 256
 """States waiting to be rendered before the world waits for the renderer."""
@@ -43,7 +47,9 @@ class VideoWriter:
     side: a second camera drawn as a panel to the right, side_width x height px
     (decorated by side_decorate); the frame is then width + side_width wide.
     samples: multisampling of the video's renderer (0: none; the scene's cameras use 4,
-    which on a software renderer doubles the cost of a frame with the robot in it)."""
+    which on a software renderer doubles the cost of a frame with the robot in it).
+    mesh_detail: share (0..1] of the robot's mesh triangles drawn (1: its full meshes).
+    The video is for people: perception never sees these frames."""
 
     def __init__(
         self,
@@ -59,6 +65,7 @@ class VideoWriter:
         side_width: int = 0,
         side_decorate: Decorate | None = None,
         samples: int = 0,
+        mesh_detail: float = MESH_DETAIL,
     ) -> None:
         if not fps > 0:
             raise ValueError(f"video fps must be > 0, got {fps}")
@@ -82,9 +89,12 @@ class VideoWriter:
         if not 0 <= samples <= 16:
             raise ValueError(f"video samples must be in 0..16, got {samples}")
         self._samples = samples
+        if not 0.0 < mesh_detail <= 1.0:
+            raise ValueError(f"video mesh_detail must be in (0, 1], got {mesh_detail}")
+        self._mesh_detail = mesh_detail
         if side is not None and not 0 < side_width <= m.vis.global_.offwidth:
             raise ValueError(f"side panel width must be in 1..{m.vis.global_.offwidth} px")
-        self._queue: queue.Queue[tuple[float, NDArray[np.float64]] | None] = queue.Queue(
+        self._queue: queue.Queue[tuple[float, NDArray[np.float64], int] | None] = queue.Queue(
             QUEUE_STATES
         )
         self._error: BaseException | None = None
@@ -96,13 +106,16 @@ class VideoWriter:
         """s of simulated time between frames."""
         return 1.0 / self.fps
 
-    def capture(self, d: mujoco.MjData) -> None:
-        """Queue the current state as the next frame (waits if QUEUE_STATES are pending)."""
+    def capture(self, d: mujoco.MjData, repeat: int = 1) -> None:
+        """Queue the current state as the next frame (waits if QUEUE_STATES are pending).
+        repeat: frames showing it, a still (rendered once, overlays as at d.time)."""
         if self._error is not None:
             raise RuntimeError(f"the video renderer failed: {self._error}") from self._error
+        if repeat < 1:
+            raise ValueError(f"repeat must be >= 1 frame, got {repeat}")
         state = np.empty(mujoco.mj_stateSize(self._model, _STATE))
         mujoco.mj_getState(self._model, d, state, _STATE)
-        self._queue.put((float(d.time), state))
+        self._queue.put((float(d.time), state, repeat))
 
     def close(self) -> Path | None:
         """Render what is queued, finish the file; the path, or None when no frame came."""
@@ -118,44 +131,43 @@ class VideoWriter:
 
     def _run(self) -> None:
         writer: Any = None
-        renderer: mujoco.Renderer | None = None
-        side: mujoco.Renderer | None = None
+        ctx: RenderContext | None = None
         try:
             import imageio.v2 as imageio
 
-            m = copy.copy(self._model)  # its own render settings
+            m = decimated(self._model, (ROBOT_GROUP,), self._mesh_detail)  # its own copy
             m.vis.quality.offsamples = self._samples
             d = mujoco.MjData(m)
+            ctx = RenderContext(m)  # one GL context for both panels
             width, height = self._size
-            renderer = mujoco.Renderer(m, height=height, width=width)
-            opt = mujoco.MjvOption()
-            opt.geomgroup[ROBOT_GROUP] = 1 if self._camera.show_robot else 0
-            opt.geomgroup[HIDDEN_GROUP] = 0
-            side_opt = mujoco.MjvOption()
-            side_opt.geomgroup[HIDDEN_GROUP] = 0
+            views = [(self._camera, width, self._decorate)]
             if self._side is not None:
-                side_opt.geomgroup[ROBOT_GROUP] = 1 if self._side.show_robot else 0
-                side = mujoco.Renderer(m, height=height, width=self._side_width)
+                views.append((self._side, self._side_width, self._side_decorate))
+            options = []
+            for cam, _w, _dec in views:
+                opt = mujoco.MjvOption()
+                opt.geomgroup[ROBOT_GROUP] = 1 if cam.show_robot else 0
+                opt.geomgroup[HIDDEN_GROUP] = 0
+                options.append((m.camera(cam.name).id, opt))
             while (item := self._queue.get()) is not None:
-                t, state = item
+                t, state, repeat = item
                 mujoco.mj_setState(m, d, state, _STATE)
                 mujoco.mj_forward(m, d)
-                renderer.update_scene(d, camera=self._camera.name, scene_option=opt)
-                if self._decorate is not None:
-                    self._decorate(renderer.scene, t)
-                image = renderer.render()
-                if side is not None and self._side is not None:
-                    side.update_scene(d, camera=self._side.name, scene_option=side_opt)
-                    if self._side_decorate is not None:
-                        self._side_decorate(side.scene, t)
-                    image = np.concatenate([image, side.render()], axis=1)
+                panels = []
+                for (_cam, w, decorate), (cid, opt) in zip(views, options, strict=True):
+                    ctx.update(d, cid, opt)
+                    if decorate is not None:
+                        decorate(ctx.scene, t)
+                    panels.append(ctx.rgb(w, height))
+                image = panels[0] if len(panels) == 1 else np.concatenate(panels, axis=1)
                 if writer is None:
                     writer = imageio.get_writer(
                         str(self.path), fps=self.fps, codec="libx264", quality=7,
                         macro_block_size=8, ffmpeg_log_level="error",
                     )  # fmt: skip
-                writer.append_data(image)
-                self.frames += 1
+                for _ in range(repeat):
+                    writer.append_data(image)
+                self.frames += repeat
         except BaseException as exc:  # reported to the stepping thread by capture/close
             self._error = exc
             while self._queue.get() is not None:  # unblock a waiting capture
@@ -163,7 +175,5 @@ class VideoWriter:
         finally:
             if writer is not None:
                 writer.close()
-            if renderer is not None:
-                renderer.close()
-            if side is not None:
-                side.close()
+            if ctx is not None:
+                ctx.close()
