@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import imageio.v2 as imageio
@@ -13,6 +14,7 @@ from trajgen.agent.config import EpisodeConfig
 from trajgen.sim import World
 from trajgen.tasks import episode_rng, get_task
 from trajgen.viz import OVERLAYS, BoxMark, OverlayFrame, OverlayTimeline, draw, parse_overlays
+from trajgen.viz.overlays import simplified
 from trajgen.wiring.episode import run_episode
 
 
@@ -27,6 +29,33 @@ def test_parse_overlays_names_valid_choices() -> None:
 def test_config_rejects_unknown_overlay() -> None:
     with pytest.raises(ValueError, match="unknown overlay"):
         EpisodeConfig(overlays=("halo",))
+
+
+def _off_polyline(points: np.ndarray, keep: np.ndarray) -> float:
+    """Largest distance (m) of points from the polyline through points[keep]."""
+    worst = 0.0
+    for i, j in itertools.pairwise(keep):
+        a, b = points[i], points[j]
+        seg = points[i : j + 1]
+        t = np.clip((seg - a) @ (b - a) / max(float((b - a) @ (b - a)), 1e-18), 0, 1)
+        worst = max(worst, float(np.linalg.norm(seg - (a + t[:, None] * (b - a)), axis=1).max()))
+    return worst
+
+
+def test_paths_are_drawn_with_the_points_that_shape_them() -> None:
+    line = np.column_stack([np.linspace(0, 0.5, 501), np.zeros(501), np.zeros(501)])
+    np.testing.assert_array_equal(simplified(line, 0.001), [0, 500])  # straight: its ends
+    k = np.arange(300)
+    curve = np.column_stack([0.2 * np.sin(k / 30), 0.4 + 0.001 * k, np.full(300, 0.2)])
+    keep = simplified(curve, 0.001)
+    assert keep[0] == 0 and keep[-1] == 299 and np.all(np.diff(keep) > 0)
+    assert len(keep) < 60  # of 300
+    assert _off_polyline(curve, keep) < 0.003  # within a pixel of the video
+    corner = np.vstack([line[:101], np.column_stack([np.full(100, 0.1), line[1:101, 0],
+                                                     np.zeros(100)])])  # fmt: skip
+    keep = simplified(corner, 0.001)
+    assert len(keep) == 3 and _off_polyline(corner, keep) < 0.003  # the corner stays
+    assert list(simplified(line[:2], 0.001)) == [0, 1] and len(simplified(line[:0], 0.001)) == 0
 
 
 def test_timeline_follows_attempts_and_progress() -> None:

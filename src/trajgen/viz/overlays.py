@@ -12,6 +12,7 @@ back.
 
 from __future__ import annotations
 
+import itertools
 import math
 import textwrap
 import threading
@@ -30,6 +31,7 @@ __all__ = [
     "draw",
     "fade",
     "parse_overlays",
+    "simplified",
     "step_colour",
 ]
 
@@ -38,6 +40,11 @@ OVERLAYS = ("boxes", "path", "gripper", "caption")
 
 MAX_PATH_POINTS = 300
 """Executed-path points drawn at most (older samples are thinned evenly)."""
+PATH_TOLERANCE = 0.001
+"""m a drawn path may depart from the points it was sampled at (simplified()): a third of
+a pixel in the 480x360 video, while each segment drawn costs a draw call."""
+SIMPLIFY_PASSES = 12
+"""Passes of simplified() (each drops at most every other point)."""
 _BOX_COLOURS = ((0.1, 0.9, 1.0), (1.0, 0.55, 0.1), (0.7, 1.0, 0.2), (1.0, 0.3, 0.7),
                 (0.6, 0.5, 1.0), (1.0, 1.0, 0.3))  # fmt: skip
 EXECUTED_RGBA = (1.0, 0.15, 0.85, 1.0)
@@ -270,13 +277,17 @@ def _room(scene: mujoco.MjvScene, n: int) -> bool:
     return bool(scene.ngeom + n <= scene.maxgeom)
 
 
+_ORIGIN = np.zeros(3)
+_IDENTITY = np.eye(3).ravel()
+
+
 def _line(
     scene: mujoco.MjvScene, a: NDArray[np.float64], b: NDArray[np.float64],
-    rgba: Sequence[float], width: float,
+    rgba: Sequence[float] | NDArray[np.float32], width: float,
 ) -> None:  # fmt: skip
     g = scene.geoms[scene.ngeom]
     mujoco.mjv_initGeom(
-        g, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
+        g, mujoco.mjtGeom.mjGEOM_LINE, _ORIGIN, _ORIGIN, _IDENTITY,
         np.asarray(rgba, dtype=np.float32),
     )  # fmt: skip
     mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_LINE, width, a, b)
@@ -352,6 +363,32 @@ def _caption(scene: mujoco.MjvScene, lines: Sequence[str], aspect: float) -> Non
         _marker(scene, pos, 0.0, (0.0, 0.0, 0.0, 0.0), text)
 
 
+def simplified(points: NDArray[np.float64], tolerance: float) -> NDArray[np.intp]:
+    """Indices of the points of a polyline ((N, 3) m) kept when it is drawn: interior
+    points that lie within tolerance (m) of the chord between their neighbours are
+    dropped, every other one per pass (so no two neighbours go at once), over at most
+    SIMPLIFY_PASSES passes; the first and last points stay."""
+    idx = np.arange(len(points))
+    for k in range(SIMPLIFY_PASSES):
+        if len(idx) <= 2:
+            break
+        a, b, c = points[idx[:-2]], points[idx[1:-1]], points[idx[2:]]
+        chord = c - a
+        length = np.linalg.norm(chord, axis=1)
+        off = np.linalg.norm(np.cross(b - a, chord), axis=1) / np.maximum(length, 1e-12)
+        off = np.where(length > 1e-12, off, np.linalg.norm(b - a, axis=1))
+        drop = off < tolerance
+        drop[(k % 2) :: 2] = False
+        if not drop.any():
+            if k % 2:
+                break
+            continue
+        keep = np.ones(len(idx), dtype=bool)
+        keep[1:-1][drop] = False
+        idx = idx[keep]
+    return idx
+
+
 def fade(scene: mujoco.MjvScene, geom_ids: frozenset[int], alpha: float) -> None:
     """Make the scene's geoms of these model geom ids translucent (alpha in [0, 1])."""
     geom = int(mujoco.mjtObj.mjOBJ_GEOM)
@@ -373,15 +410,18 @@ def draw(
     if "path" in overlays:
         poses = frame.planned
         n = len(poses)
-        for i in range(n - 1):
+        keep = simplified(poses, PATH_TOLERANCE)
+        for i, j in itertools.pairwise(keep):
             if not _room(scene, 1):
                 break
-            _line(scene, poses[i], poses[i + 1], step_colour(i / max(1, n - 2)), 4.0)
+            _line(scene, poses[i], poses[j], step_colour(int(i) / max(1, n - 2)), 4.0)
         ex = frame.executed
-        for i in range(len(ex) - 1):
+        keep = simplified(ex, PATH_TOLERANCE)
+        executed_rgba = np.asarray(EXECUTED_RGBA, dtype=np.float32)
+        for i, j in itertools.pairwise(keep):
             if not _room(scene, 1):
                 break
-            _line(scene, ex[i], ex[i + 1], EXECUTED_RGBA, 2.5)
+            _line(scene, ex[i], ex[j], executed_rgba, 2.5)
     if "gripper" in overlays and frame.gripper is not None and _room(scene, 1):
         word = "closed" if frame.gripper_closed else f"open {100 * frame.gripper_width:.0f} cm"
         _marker(
