@@ -3,9 +3,10 @@
 episodes: the scripted reference episode of a task with video off, video on without
 overlays, and video on with every overlay, interleaved in rounds (measure.compare);
 ratios are baseline (video off) time / variant time, so 1 / ratio - 1 is the added cost.
-frame: one video frame of the episode's scene (two panels, 480x360 each) rendered with and
-without the overlays' user geoms (boxes, 100-pose plan, 300-point executed path, gripper,
-caption), interleaved.
+frame: one video frame of the episode's scene (two panels, 480x360 each) as the video
+thread renders it, on the robot's full meshes (baseline) and on the video's decimated ones,
+without and with the overlays' user geoms (boxes, 100-pose plan, 300-point executed path,
+gripper, caption), interleaved; ratios are baseline time / variant time.
 
 python benchmarks/video.py [--json] [--task pick_rightmost_can] [--episode-cap 600]
 """
@@ -26,6 +27,10 @@ import numpy as np
 
 from trajgen.agent import EpisodeConfig, SilentObserver
 from trajgen.sim import World
+from trajgen.sim.cameras import ROBOT_GROUP, RenderContext
+from trajgen.sim.lod import decimated
+from trajgen.sim.scene import HIDDEN_GROUP
+from trajgen.sim.video import MESH_DETAIL
 from trajgen.tasks import episode_rng, get_task
 from trajgen.viz import BoxMark, OverlayTimeline
 from trajgen.wiring import run_episode
@@ -43,6 +48,9 @@ def episode(task: str, video: bool, overlays: tuple[str, ...] | None) -> None:
 
 
 def frame_variants(task_id: str) -> dict[str, object]:
+    """One frame as the video thread renders it: both panels through one context with
+    samples=0; "full_meshes" on the model's own meshes (the baseline), "plain" on the
+    video's decimated robot meshes, "overlays" on those with every overlay."""
     task = get_task(task_id)
     world = World(task.build_scene(episode_rng(task.id, 0, 0)))
     tl = OverlayTimeline(task.instruction)
@@ -54,20 +62,31 @@ def frame_variants(task_id: str) -> dict[str, object]:
         tl.sample(0.001 * k, (0.2 * np.sin(k / 30), 0.4 + 0.001 * k, 0.2), 0.08, k > 150)
     main_dec = tl.decorator(aspect=SIZE[0] / SIZE[1])
     side_dec = tl.decorator(caption=False)
-    main = mujoco.Renderer(world.model, height=SIZE[1], width=SIZE[0])
-    side = mujoco.Renderer(world.model, height=SIZE[1], width=SIZE[0])
+    contexts = {}
+    for name, keep in (("full", 1.0), ("light", MESH_DETAIL)):
+        m = decimated(world.model, (ROBOT_GROUP,), keep)
+        m.vis.quality.offsamples = 0
+        contexts[name] = RenderContext(m)
+    views = []
+    for cam in ("behind", "top"):
+        opt = mujoco.MjvOption()
+        opt.geomgroup[ROBOT_GROUP] = 1 if world.cameras[cam].show_robot else 0
+        opt.geomgroup[HIDDEN_GROUP] = 0
+        views.append((world.model.camera(cam).id, opt))
 
-    def render(decorate: bool) -> None:
-        main.update_scene(world.data, camera="behind")
-        if decorate:
-            main_dec(main.scene, 0.5)
-        main.render()
-        side.update_scene(world.data, camera="top")
-        if decorate:
-            side_dec(side.scene, 0.5)
-        side.render()
+    def render(meshes: str, decorate: bool) -> None:
+        ctx = contexts[meshes]
+        for (cid, opt), dec in zip(views, (main_dec, side_dec), strict=True):
+            ctx.update(world.data, cid, opt)
+            if decorate:
+                dec(ctx.scene, 0.5)
+            ctx.rgb(*SIZE)
 
-    return {"plain": lambda: render(False), "overlays": lambda: render(True)}
+    return {
+        "full_meshes": lambda: render("full", False),
+        "plain": lambda: render("light", False),
+        "overlays": lambda: render("light", True),
+    }
 
 
 def main() -> None:
@@ -79,10 +98,12 @@ def main() -> None:
     args = ap.parse_args()
     out: dict[str, object] = {**machine(), "task": args.task}
     fv = frame_variants(args.task)
-    frame = compare(fv, baseline="plain", per_call={"plain": 1, "overlays": 1},  # type: ignore[arg-type]
-                    time_cap_s=60.0)  # fmt: skip
+    frame = compare(fv, baseline="full_meshes", time_cap_s=60.0)  # type: ignore[arg-type]
     out["frame"] = frame.summary()
-    out["overlay_cost_per_frame"] = round(1 / frame.ratios["overlays"].median - 1, 3)
+    out["light_meshes_speedup"] = round(frame.ratios["plain"].median, 3)
+    out["overlay_cost_per_frame"] = round(
+        frame.ratios["plain"].median / frame.ratios["overlays"].median - 1, 3
+    )
     if not args.skip_episodes:
         eps = compare(
             {
