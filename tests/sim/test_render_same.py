@@ -1,6 +1,7 @@
 """The scene's GL contexts give the pixels of one mujoco.Renderer per image size on the
-full model, and depth and segmentation from one render equal those of two; the context of
-the cameras that hide the robot, whose model has no robot meshes, draws the same images.
+full model, and depth and segmentation from one render equal those of two. Neither the
+context of the cameras that hide the robot (its model has no robot meshes) nor depth and
+segmentation rendered without multisampling change a pixel.
 
 The reference is the way frames were rendered before: a mujoco.Renderer made for the
 image's size, three renders (RGB, depth, segmentation). Both run on the same state of
@@ -46,7 +47,15 @@ def _reference(world: World, camera: str, width: int, height: int, robot: bool) 
     return {"rgb": rgb, "depth": depth, "segmentation": seg}
 
 
-@pytest.mark.parametrize("task_id", ["pick_rightmost_can", "place_apple_in_bowl"])
+@pytest.mark.parametrize(
+    "task_id",
+    [
+        "pick_rightmost_can",
+        "place_apple_in_bowl",
+        "insert_bread_into_toaster",
+        "hang_towel_on_rack",
+    ],
+)
 def test_frames_equal_the_per_size_renderers(task_id: str) -> None:
     task = get_task(task_id)
     world = World(task.build_scene(episode_rng(task_id, 0, 0)))
