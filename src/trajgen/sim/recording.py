@@ -199,7 +199,7 @@ class Recorder:
 
 def write_video(path: str | Path, frames: Sequence[Frame], fps: float) -> Path:
     """Write the RGB images of frames to an mp4 (H.264 through imageio-ffmpeg); returns path."""
-    import imageio.v2 as imageio
+    from trajgen.sim.video import mp4_writer
 
     images = [f.rgb for f in frames if f.rgb is not None]
     if not images:
@@ -207,9 +207,7 @@ def write_video(path: str | Path, frames: Sequence[Frame], fps: float) -> Path:
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     writer: Any
-    with imageio.get_writer(
-        str(out), fps=fps, codec="libx264", quality=7, macro_block_size=8, ffmpeg_log_level="error"
-    ) as writer:
+    with mp4_writer(out, fps) as writer:
         for img in images:
             writer.append_data(img)
     return out
