@@ -86,3 +86,25 @@ def test_frames_equal_the_per_size_renderers(task_id: str) -> None:
             np.testing.assert_array_equal(only.segmentation, ref["segmentation"])
     finally:
         world.close()
+
+
+def test_a_frame_rendered_later_shows_the_state_it_was_asked_at() -> None:
+    task = get_task("pick_rightmost_can")
+    world = World(task.build_scene(episode_rng(task.id, 0, 0)))
+    robot = SimPanda(world)
+    start = robot.ee_pose().to_list()
+    try:
+        robot.execute(line(start, [0.05, 0.45, 0.12, 0.4], 10))
+        now = world.render("front", width=320, height=240)
+        later = world.render_later("front", width=320, height=240)
+        robot.execute(line(robot.ee_pose().to_list(), [-0.1, 0.5, 0.2, 0.0], 10))  # moves on
+        moved = world.render("front", width=320, height=240)
+        frame = later.result()
+        assert frame.time == now.time < moved.time
+        for a, b, c in ((frame.rgb, now.rgb, moved.rgb), (frame.depth, now.depth, moved.depth)):
+            np.testing.assert_array_equal(a, b)
+            assert not np.array_equal(b, c)
+        np.testing.assert_array_equal(frame.segmentation, now.segmentation)
+        np.testing.assert_array_equal(frame.camera.world_from_camera, now.camera.world_from_camera)
+    finally:
+        world.close()

@@ -8,8 +8,10 @@ diag(1, -1, -1). Square pixels: fx = fy = (H / 2) / tan(fovy / 2); pixel
 
 from __future__ import annotations
 
+import copy
 import math
 import os
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import mujoco
 import numpy as np
@@ -132,14 +134,21 @@ class RenderContext:
         return z64.astype(np.float32)
 
     def _ids(self, colours: NDArray[np.uint8]) -> NDArray[np.int32]:
-        c = colours.astype(np.uint32)
-        segimage = c[:, :, 0] + c[:, :, 1] * (2**8) + c[:, :, 2] * (2**16)
+        c = colours.astype(np.int32)
+        segimage = c[:, :, 0] | (c[:, :, 1] << 8) | (c[:, :, 2] << 16)
         n = self.scene.ngeom
         lut = np.full((n + 1, 2), -1, dtype=np.int32)
-        geoms = [g for g in self.scene.geoms[:n] if g.segid != -1]
-        segids = np.array([g.segid + 1 for g in geoms], np.int32)
-        lut[segids, 0] = np.array([g.objid for g in geoms], np.int32)
-        lut[segids, 1] = np.array([g.objtype for g in geoms], np.int32)
+        present = np.flatnonzero(np.bincount(segimage.ravel(), minlength=n + 1)[1:]) + 1
+        geoms = self.scene.geoms
+        if all(s <= n and geoms[s - 1].segid == s - 1 for s in present):
+            # MuJoCo numbers segments by scene order: look up only the segments in view
+            for s in present:
+                g = geoms[s - 1]
+                lut[s] = (g.objid, g.objtype)
+        else:
+            for g in geoms[:n]:
+                if g.segid != -1:
+                    lut[g.segid + 1] = (g.objid, g.objtype)
         out: NDArray[np.int32] = lut[segimage]
         return out
 
@@ -150,8 +159,10 @@ class RenderContext:
 
 
 class Renderers:
-    """Offscreen rendering of one built scene: GL contexts made on first use, each for
-    every image size; depth and segmentation come from one render.
+    """Offscreen rendering of one built scene on a thread of its own, which owns the GL
+    contexts (made on first use, each for every image size); depth and segmentation come
+    from one render. render() waits for its frame; render_later() renders a snapshot of
+    the state while the caller goes on stepping.
 
     Contexts differ in two ways, neither of which changes a pixel. A camera that hides the
     robot renders with a model without the robot's meshes (trajgen.sim.lod.without_meshes):
@@ -162,23 +173,21 @@ class Renderers:
 
     def __init__(self, built: BuiltScene) -> None:
         self._built = built
+        self._models: dict[bool, mujoco.MjModel] = {}
         self._contexts: dict[tuple[bool, bool], RenderContext] = {}
+        self._thread: ThreadPoolExecutor | None = None
         # lookup from MuJoCo segmentation (objid, objtype) to our seg ids; index 0 = none
         self._geom_lut = np.concatenate([[0], built.geom_seg]).astype(np.int32)
 
-    def _ctx(self, width: int, height: int, robot: bool, rgb: bool) -> RenderContext:
+    def _ctx(self, robot: bool, rgb: bool) -> RenderContext:
         m = self._built.model
-        if width > m.vis.global_.offwidth or height > m.vis.global_.offheight:
-            raise ValueError(
-                f"image size {width}x{height} exceeds the offscreen buffer "
-                f"{m.vis.global_.offwidth}x{m.vis.global_.offheight}"
-            )
         key = (robot, rgb or m.vis.quality.offsamples == 0)
         if key not in self._contexts:
-            never_drawn = (HIDDEN_GROUP,) if robot else (HIDDEN_GROUP, ROBOT_GROUP)
-            model = without_meshes(m, never_drawn)
-            if not key[1]:
-                model.vis.quality.offsamples = 0
+            if robot not in self._models:
+                never_drawn = (HIDDEN_GROUP,) if robot else (HIDDEN_GROUP, ROBOT_GROUP)
+                self._models[robot] = without_meshes(m, never_drawn)
+            model = self._models[robot]
+            model.vis.quality.offsamples = m.vis.quality.offsamples if key[1] else 0
             try:
                 self._contexts[key] = RenderContext(model)
             except Exception as exc:  # mujoco raises plain Exceptions for GL failures
@@ -187,7 +196,14 @@ class Renderers:
         return self._contexts[key]
 
     def close(self) -> None:
-        """Free the GL contexts."""
+        """Free the GL contexts and stop the thread (frames asked for are rendered first)."""
+        if self._thread is None:
+            return
+        self._thread.submit(self._close_contexts).result()
+        self._thread.shutdown(wait=True)
+        self._thread = None
+
+    def _close_contexts(self) -> None:
         for ctx in self._contexts.values():
             ctx.close()
         self._contexts.clear()
@@ -205,24 +221,64 @@ class Renderers:
         show_robot: bool | None = None,
     ) -> Frame:
         """Render the requested images of data's state through cam (RGB is one render,
-        depth and segmentation together another).
+        depth and segmentation together another); waits for the frame.
 
         show_robot: None = the camera's default (CameraSpec.show_robot).
         """
+        return self._submit(data, cam, width, height, rgb, depth, segmentation, show_robot).result()
+
+    def render_later(
+        self,
+        data: mujoco.MjData,
+        cam: CameraSpec,
+        *,
+        width: int,
+        height: int,
+        rgb: bool = True,
+        depth: bool = True,
+        segmentation: bool = True,
+        show_robot: bool | None = None,
+    ) -> Future[Frame]:
+        """As render(), of a copy of data's state now; returns at once with the frame to come
+        (its result() raises what rendering raised)."""
+        return self._submit(
+            copy.copy(data), cam, width, height, rgb, depth, segmentation, show_robot
+        )
+
+    def _submit(
+        self, data: mujoco.MjData, cam: CameraSpec, width: int, height: int, rgb: bool,
+        depth: bool, segmentation: bool, show_robot: bool | None,
+    ) -> Future[Frame]:  # fmt: skip
+        m = self._built.model
+        if width > m.vis.global_.offwidth or height > m.vis.global_.offheight:
+            raise ValueError(
+                f"image size {width}x{height} exceeds the offscreen buffer "
+                f"{m.vis.global_.offwidth}x{m.vis.global_.offheight}"
+            )
+        if self._thread is None:
+            self._thread = ThreadPoolExecutor(1, thread_name_prefix="trajgen-render")
         robot = cam.show_robot if show_robot is None else show_robot
+        return self._thread.submit(
+            self._render, data, cam, width, height, rgb, depth, segmentation, robot
+        )
+
+    def _render(
+        self, data: mujoco.MjData, cam: CameraSpec, width: int, height: int, rgb: bool,
+        depth: bool, segmentation: bool, robot: bool,
+    ) -> Frame:  # fmt: skip
         opt = mujoco.MjvOption()
         opt.geomgroup[ROBOT_GROUP] = 1 if robot else 0
         opt.geomgroup[HIDDEN_GROUP] = 0
         cid = self._built.model.camera(cam.name).id
         img: NDArray[np.uint8] | None = None
         if rgb:
-            ctx = self._ctx(width, height, robot, rgb=True)
+            ctx = self._ctx(robot, rgb=True)
             ctx.update(data, cid, opt)
             img = ctx.rgb(width, height)
         dep: NDArray[np.float32] | None = None
         seg: NDArray[np.int32] | None = None
         if depth or segmentation:
-            ctx = self._ctx(width, height, robot, rgb=False)
+            ctx = self._ctx(robot, rgb=False)
             ctx.update(data, cid, opt)
             ids, dep = ctx.ids_and_depth(width, height, segmentation, depth)
             if dep is not None:

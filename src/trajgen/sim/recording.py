@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from concurrent.futures import Future
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -100,7 +101,7 @@ class Recorder:
         self._next_frame = [world.data.time for _ in streams]
         self._video = video
         self._next_video = world.data.time
-        self._frames: list[list[Frame]] = [[] for _ in streams]
+        self._frames: list[list[Future[Frame]]] = [[] for _ in streams]
         self._signals: dict[str, list[np.ndarray]] = {}
         self._time: list[float] = []
         self._raw: list[np.ndarray] = []
@@ -125,7 +126,7 @@ class Recorder:
         for i, stream in enumerate(self._streams):
             if t + 1e-9 >= self._next_frame[i]:
                 self._frames[i].append(
-                    w.render(
+                    w.render_later(
                         stream.camera,
                         width=stream.width,
                         height=stream.height,
@@ -193,7 +194,7 @@ class Recorder:
         )
         frames = {}
         for stream, fr in zip(self._streams, self._frames, strict=True):
-            frames[stream.camera] = tuple(fr)
+            frames[stream.camera] = tuple(f.result() for f in fr)
         return Recording(trace=trace, frames=frames)
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from concurrent.futures import Future
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -290,20 +291,37 @@ class World:
         segmentation: bool = True,
         show_robot: bool | None = None,
     ) -> Frame:
-        """Render the current state through a camera (three renders if all images are asked)."""
+        """Render the current state through a camera (RGB one render, depth and
+        segmentation together another); width, height: px (default: the camera's)."""
         cam = self._camera(camera)
+        return self._renderer().render(
+            self.data, cam, width=width or cam.width, height=height or cam.height, rgb=rgb,
+            depth=depth, segmentation=segmentation, show_robot=show_robot,
+        )  # fmt: skip
+
+    def render_later(
+        self,
+        camera: str,
+        *,
+        width: int | None = None,
+        height: int | None = None,
+        rgb: bool = True,
+        depth: bool = True,
+        segmentation: bool = True,
+        show_robot: bool | None = None,
+    ) -> Future[Frame]:
+        """As render(), of the state now, rendered on the render thread while the world
+        steps on; the frame comes with the future's result()."""
+        cam = self._camera(camera)
+        return self._renderer().render_later(
+            self.data, cam, width=width or cam.width, height=height or cam.height, rgb=rgb,
+            depth=depth, segmentation=segmentation, show_robot=show_robot,
+        )  # fmt: skip
+
+    def _renderer(self) -> Renderers:
         if self._renderers is None:
             self._renderers = Renderers(self.built)
-        return self._renderers.render(
-            self.data,
-            cam,
-            width=width or cam.width,
-            height=height or cam.height,
-            rgb=rgb,
-            depth=depth,
-            segmentation=segmentation,
-            show_robot=show_robot,
-        )
+        return self._renderers
 
     def start_recording(
         self, streams: Sequence[FrameStream] = (), video: VideoWriter | None = None
