@@ -8,7 +8,13 @@ IK over the poses), video (handing states to the video thread, and waiting for i
 the end), record (writing the JSON), build (scene and world), sandbox (starting worker
 processes, waiting for them and for their frames), other (the rest: the controller
 between steps, the loop, prompts, the protocol's bookkeeping).
-harness_over_physics = (wall - physics - model latency) / physics.
+harness_over_physics = (wall - physics_cpu - model latency) / physics_cpu, where
+physics_cpu is the main thread's CPU time in mj_step (a run profiled with a CPU-time
+clock, interleaved): the wall time of mj_step grows when the render and video threads
+take the other core, and that growth is the harness's cost, not the physics'.
+
+Walls and the video ratio come from runs without the profiler (interleaved), whose
+overhead would count as harness.
 
 python benchmarks/episode.py [--json] [--task pick_rightmost_can] [--rounds 3]
 """
@@ -68,9 +74,18 @@ def _phase_times(stats: pstats.Stats) -> dict[str, float]:
     return out
 
 
-def one(task: str, video: bool) -> dict[str, float]:
+def plain_wall(task: str, video: bool) -> float:
+    """s of wall time of the episode, not profiled."""
     config = EpisodeConfig(video=video, max_attempts=1)
-    prof = cProfile.Profile()
+    with tempfile.TemporaryDirectory(prefix="trajgen-ep-") as tmp:
+        t0 = time.perf_counter()
+        run_episode(task, config=config, out_dir=Path(tmp), observer=SilentObserver())
+        return time.perf_counter() - t0
+
+
+def one(task: str, video: bool, cpu_clock: bool = False) -> dict[str, float]:
+    config = EpisodeConfig(video=video, max_attempts=1)
+    prof = cProfile.Profile(time.thread_time) if cpu_clock else cProfile.Profile()
     with tempfile.TemporaryDirectory(prefix="trajgen-ep-") as tmp:
         t0 = time.perf_counter()
         prof.enable()
@@ -84,9 +99,6 @@ def one(task: str, video: bool) -> dict[str, float]:
     phases["other"] = max(0.0, wall - sum(phases.values()))
     phases["wall"] = wall
     phases["sim_s"] = record.timings["sim_s"]
-    phases["harness_over_physics"] = (wall - phases["physics"] - phases["model"]) / phases[
-        "physics"
-    ]
     return phases
 
 
@@ -98,14 +110,24 @@ def main() -> None:
     args = ap.parse_args()
     one(args.task, False)  # warm: meshes parsed, GL loaded, imports done
     runs: dict[bool, list[dict[str, float]]] = {False: [], True: []}
+    physics_cpu: list[float] = []
     for r in range(args.rounds):
         for video in (False, True) if r % 2 == 0 else (True, False):
             runs[video].append(one(args.task, video))
+            runs[video][-1]["wall_unprofiled"] = plain_wall(args.task, video)
+        physics_cpu.append(one(args.task, False, cpu_clock=True)["physics"])
+    cpu = statistics.median(physics_cpu)
     out: dict[str, object] = {**machine(), "task": args.task, "rounds": args.rounds}
+    out["physics_cpu_s"] = round(cpu, 3)
     for video, rs in runs.items():
+        for r in rs:
+            r["harness_over_physics"] = (r["wall_unprofiled"] - cpu - r["model"]) / cpu
         key = "video_on" if video else "video_off"
         out[key] = {k: round(statistics.median(r[k] for r in rs), 3) for k in rs[0]}
-    ratios = [on["wall"] / off["wall"] for on, off in zip(runs[True], runs[False], strict=True)]
+    ratios = [
+        on["wall_unprofiled"] / off["wall_unprofiled"]
+        for on, off in zip(runs[True], runs[False], strict=True)
+    ]
     out["video_wall_ratio_median"] = round(statistics.median(ratios), 3)
     out["video_wall_ratio_range"] = [round(min(ratios), 3), round(max(ratios), 3)]
     if args.json:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from trajgen.bench import Experiment, Variant
@@ -17,6 +19,7 @@ def _spec(llm: str, video: str) -> EpisodeSpec:
 def test_failures_policy_drops_a_success_and_keeps_a_failure() -> None:
     ok = run_spec(_spec("reference", "failures"))
     assert ok.row.success_ground_truth is True and ok.video is None
+    assert ok.record_json is not None and json.loads(ok.record_json)["video"] is None  # unrendered
     failed = run_spec(_spec("null", "failures"))
     assert failed.row.success_ground_truth is False
     assert failed.video is not None and failed.video[4:8] == b"ftyp"  # an mp4

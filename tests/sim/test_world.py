@@ -132,6 +132,32 @@ def test_video_streams_to_disk_and_matches_rendered_frames(world: World, tmp_pat
     assert np.abs(still[0] - images[-5].astype(int)).mean() < 6  # the state it held
 
 
+def test_a_deferred_video_renders_at_close_or_not_at_all(world: World, tmp_path: Path) -> None:
+    world.reset()
+    paths = {k: tmp_path / f"{k}.mp4" for k in ("live", "kept", "dropped")}
+    writers = {
+        k: world.video_writer("front", p, fps=10, width=160, height=120, deferred=k != "live")
+        for k, p in paths.items()
+    }
+    for _ in range(5):
+        world.step_for(0.1)
+        for w in writers.values():
+            w.capture(world.data)
+    assert not paths["kept"].exists() and not paths["dropped"].exists()  # nothing rendered yet
+    writers["dropped"].discard()
+    assert writers["dropped"].close() is None and not paths["dropped"].exists()
+    live, kept = writers["live"].close(), writers["kept"].close()
+    assert live is not None and kept is not None and writers["kept"].frames == 5
+
+    def images(p: Path) -> list[np.ndarray]:
+        reader = imageio_ffmpeg.read_frames(str(p))
+        next(reader)
+        return [np.frombuffer(b, np.uint8).reshape(120, 160, 3).astype(int) for b in reader]
+
+    for a, b in zip(images(live), images(kept), strict=True):
+        assert np.abs(a - b).mean() < 0.5  # the same frames, rendered later
+
+
 def test_a_video_without_frames_leaves_no_file(world: World, tmp_path: Path) -> None:
     video = world.video_writer("front", tmp_path / "none.mp4", fps=10, width=160, height=120)
     assert video.close() is None and not (tmp_path / "none.mp4").exists()

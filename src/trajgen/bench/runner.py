@@ -156,6 +156,7 @@ def run_spec(spec: EpisodeSpec, settings: RunSettings | None = None) -> EpisodeR
                 spec.task_id, llm, trial=spec.trial, seed=spec.seed, config=config, out_dir=out,
                 control=control_of(spec.variant.llm),
                 segmenter=segmenter, robot_host=settings.robot_host,
+                video_only_on_failure=spec.video == "failures",
             )  # fmt: skip
             video = None
             keep = spec.video == "all" or record.success_ground_truth is not True

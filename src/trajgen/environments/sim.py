@@ -76,7 +76,8 @@ class SimEnvironment(AttemptLog):
 
     world: built from scene with the robot's model mounted; robot: the Robot driving it.
     Built once per episode; begin_attempt resets it for a re-plan. video_path: where the
-    front-camera mp4 is streamed when config.video is on (None: no video).
+    front-camera mp4 is streamed when config.video is on (None: no video); defer_video:
+    its frames are rendered only when finish_video keeps it.
     """
 
     def __init__(
@@ -90,6 +91,7 @@ class SimEnvironment(AttemptLog):
         segmenter: Segmenter | None = None,
         max_block_sim_s: float = MAX_BLOCK_SIM_S,
         video_path: Path | None = None,
+        defer_video: bool = False,
     ) -> None:
         self.task = task
         self.scene = scene
@@ -115,6 +117,7 @@ class SimEnvironment(AttemptLog):
         self.overlays = OverlayTimeline(task.instruction, config.overlays)
         self._marks: list[BoxMark] = []
         self._video: VideoWriter | None = None
+        self._defer_video = defer_video
         if video_path is not None:
             self.start_video(video_path)
         self._start_frame: Frame | None = None
@@ -382,6 +385,7 @@ class SimEnvironment(AttemptLog):
                 "behind", path, fps=self.config.video_fps, width=w, height=h,
                 decorate=self.overlays.decorator(aspect=w / h),
                 side="top", side_width=w, side_decorate=self.overlays.decorator(caption=False),
+                deferred=self._defer_video,
             )  # fmt: skip
 
     def attach_viewer(self, viewer: LiveViewer) -> None:
@@ -403,12 +407,16 @@ class SimEnvironment(AttemptLog):
         hold.time = t_end + 1 / self._video.fps
         self._video.capture(hold, repeat=max(1, round(hold_s * self._video.fps)))
 
-    def finish_video(self) -> Path | None:
+    def finish_video(self, keep: bool = True) -> Path | None:
         """Finish the mp4 of every attempt's front-camera frames (streamed to disk while the
-        episode ran); its path, or None when video is off or no frame was recorded."""
+        episode ran, or rendered now when deferred); its path, or None when video is off,
+        no frame was recorded or keep is False (the video is dropped)."""
         if self._video is None:
             return None
         video, self._video = self._video, None
+        if not keep:
+            video.discard()
+            return None
         return video.close()
 
     def hold(self) -> None:

@@ -61,7 +61,10 @@ class VideoWriter:
     samples: multisampling of the video's renderer (0: none; the scene's cameras use 4,
     which on a software renderer doubles the cost of a frame with the robot in it).
     mesh_detail: share (0..1] of the robot's mesh triangles drawn (1: its full meshes).
-    The video is for people: perception never sees these frames."""
+    The video is for people: perception never sees these frames.
+    deferred: keep the states (a few kB each) and render nothing until close(); discard()
+    drops them unrendered (a video wanted only if the episode fails costs nothing when
+    it succeeds)."""
 
     def __init__(
         self,
@@ -78,6 +81,7 @@ class VideoWriter:
         side_decorate: Decorate | None = None,
         samples: int = 0,
         mesh_detail: float = MESH_DETAIL,
+        deferred: bool = False,
     ) -> None:
         if not fps > 0:
             raise ValueError(f"video fps must be > 0, got {fps}")
@@ -110,8 +114,10 @@ class VideoWriter:
             QUEUE_STATES
         )
         self._error: BaseException | None = None
+        self._held: list[tuple[float, NDArray[np.float64], int]] | None = [] if deferred else None
         self._thread = threading.Thread(target=self._run, name="trajgen-video", daemon=True)
-        self._thread.start()
+        if not deferred:
+            self._thread.start()
 
     @property
     def period(self) -> float:
@@ -127,10 +133,28 @@ class VideoWriter:
             raise ValueError(f"repeat must be >= 1 frame, got {repeat}")
         state = np.empty(mujoco.mj_stateSize(self._model, _STATE))
         mujoco.mj_getState(self._model, d, state, _STATE)
-        self._queue.put((float(d.time), state, repeat))
+        if self._held is not None:
+            self._held.append((float(d.time), state, repeat))
+        else:
+            self._queue.put((float(d.time), state, repeat))
+
+    def discard(self) -> None:
+        """Drop the video: nothing more is rendered and no file is left."""
+        self._held = []
+        if self._thread.is_alive():
+            self._queue.put(None)
+            self._thread.join()
+        self.frames = 0
+        self.path.unlink(missing_ok=True)
 
     def close(self) -> Path | None:
-        """Render what is queued, finish the file; the path, or None when no frame came."""
+        """Render what is queued (or held), finish the file; the path, or None when no
+        frame came."""
+        if self._held:
+            self._thread.start()
+            for item in self._held:
+                self._queue.put(item)
+            self._held = []
         if self._thread.is_alive():
             self._queue.put(None)
             self._thread.join()

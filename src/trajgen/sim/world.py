@@ -355,14 +355,15 @@ class World:
         side: str | None = None,
         side_width: int = 0,
         side_decorate: Decorate | None = None,
+        deferred: bool = False,
     ) -> VideoWriter:
         """A writer streaming camera's frames to path; pass it to start_recording.
-        decorate adds overlays; side: a second camera as a panel on the right (see
-        VideoWriter)."""
+        decorate adds overlays; side: a second camera as a panel on the right; deferred:
+        render only at close() (see VideoWriter)."""
         return VideoWriter(
             self.built, self._camera(camera), path, fps=fps, width=width, height=height,
             decorate=decorate, side=None if side is None else self._camera(side),
-            side_width=side_width, side_decorate=side_decorate,
+            side_width=side_width, side_decorate=side_decorate, deferred=deferred,
         )  # fmt: skip
 
     def close(self) -> None:

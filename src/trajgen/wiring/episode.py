@@ -63,6 +63,7 @@ def sim_environment(
     *,
     segmenter: Segmenter | None = None,
     video_path: Path | None = None,
+    defer_video: bool = False,
     max_block_sim_s: float = MAX_BLOCK_SIM_S,
 ) -> SimEnvironment:
     """task's simulated environment on scene: the world with config.robot mounted and the
@@ -70,7 +71,7 @@ def sim_environment(
     world, robot = build_sim_robot(config.robot, scene)
     return SimEnvironment(
         task, scene, world, robot, config, segmenter=segmenter, video_path=video_path,
-        max_block_sim_s=max_block_sim_s,
+        defer_video=defer_video, max_block_sim_s=max_block_sim_s,
     )  # fmt: skip
 
 
@@ -93,6 +94,7 @@ def run_episode(
     viewer_speed: float | None = None,
     robot_host: str | None = None,
     camera: FrameSource | None = None,
+    video_only_on_failure: bool = False,
 ) -> EpisodeRecord:
     """Run one episode of task with llm (default: the task's scripted reference policy,
     or the control named by `control`: "null" or "near-miss").
@@ -107,7 +109,9 @@ def run_episode(
     viewer_speed: open MuJoCo's viewer following the episode at this multiple of real
     time (None: no viewer; needs a display, else ViewerError). camera: the frames of a
     real robot's camera (run_real_episode; required for a real robot, with a segmenter
-    that works on camera images; the caller closes it).
+    that works on camera images; the caller closes it). video_only_on_failure: keep the
+    simulator's states for the video and render it only when the ground truth is not a
+    success (a successful episode then has no video and costs no rendering).
     """
     t0 = time.perf_counter()
     task = get_task(task) if isinstance(task, str) else task
@@ -130,7 +134,10 @@ def run_episode(
     scene = task.build_scene(episode_rng(task.id, trial, seed))
     ident = episode_id(task.id, trial, seed)
     video_path = out_dir / f"{ident}.mp4" if out_dir is not None else None
-    env = sim_environment(task, scene, config, segmenter=segmenter, video_path=video_path)
+    env = sim_environment(
+        task, scene, config, segmenter=segmenter, video_path=video_path,
+        defer_video=video_only_on_failure,
+    )  # fmt: skip
     viewer = None
     if viewer_speed is not None:
         viewer = LiveViewer(env.world.model, env.overlays, speed=viewer_speed)
@@ -159,7 +166,9 @@ def run_episode(
         if viewer is not None:
             env.overlays.verdicts(env.world.time, lines)
             viewer.offer(env.world.data, force=True)
-        video = env.finish_video()
+        truth = outcome.attempts[-1].ground_truth
+        succeeded = truth is not None and truth.success
+        video = env.finish_video(keep=not (video_only_on_failure and succeeded))
     finally:
         if viewer is not None:
             viewer.close(linger_s=2.0)
