@@ -14,7 +14,7 @@ from trajgen.agent.config import EpisodeConfig
 from trajgen.sim import World
 from trajgen.tasks import episode_rng, get_task
 from trajgen.viz import OVERLAYS, BoxMark, OverlayFrame, OverlayTimeline, draw, parse_overlays
-from trajgen.viz.overlays import simplified
+from trajgen.viz.overlays import Text, draw_texts, simplified
 from trajgen.wiring.episode import run_episode
 
 
@@ -108,6 +108,40 @@ def test_overlays_add_geoms_and_change_the_image() -> None:
         drawn = _render(world, frame, (name,))
         assert drawn.shape == plain.shape and np.abs(drawn.astype(int) - plain).sum() > 0, name
     world.close()
+
+
+def test_labels_and_caption_are_drawn_on_the_image_where_the_scene_puts_them() -> None:
+    task = get_task("pick_rightmost_can")
+    world = World(task.build_scene(episode_rng(task.id, 0, 0)))
+    try:
+        mark = BoxMark("can 1", (0.0, 0.46, 0.05), 0.1, 0.2, 0.1, 0.3)
+        frame = OverlayFrame(boxes=(mark,), gripper=(0.1, 0.4, 0.3), caption=("caption",))
+        r = mujoco.Renderer(world.model, height=240, width=320)
+        r.update_scene(world.data, camera="top")
+        texts: list[Text] = []
+        n0 = r.scene.ngeom
+        draw(r.scene, frame, OVERLAYS, texts=texts)
+        labelled = [r.scene.geoms[i].label for i in range(n0, r.scene.ngeom)]
+        assert not any(labelled)  # MuJoCo draws no text: it is handed over
+        assert [t.text for t in texts] == ["can 1", "gripper open 0 cm", "caption"]
+        image = np.asarray(r.render()).copy()
+        r.close()
+        before = image.copy()
+        info = world.camera_info("top", 320, 240)
+        draw_texts(image, info, texts)
+        changed = np.abs(image.astype(int) - before).sum(axis=2) > 0
+        # each label lies just above and right of the pixel its point projects to
+        corner = texts[0].pos
+        assert corner is not None
+        cam = (np.asarray(corner) - info.world_from_camera[:3, 3]) @ info.world_from_camera[:3, :3]
+        u = info.fx * cam[0] / cam[2] + info.cx
+        v = info.fy * cam[1] / cam[2] + info.cy
+        near = changed[max(0, round(v) - 16) : round(v), round(u) : round(u) + 40]
+        assert near.mean() > 0.3
+        assert changed[:10].all()  # the caption strip across the top
+        assert not changed[200:, :40].any()  # nothing far from every label
+    finally:
+        world.close()
 
 
 def test_episode_video_is_two_panels_and_shows_overlay_colours(tmp_path: Path) -> None:

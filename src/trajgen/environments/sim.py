@@ -381,10 +381,11 @@ class SimEnvironment(AttemptLog):
         self.finish_video()
         if self.config.video:
             w, h = VIDEO_SIZE
+            main, side = self.overlays.painter(aspect=w / h), self.overlays.painter(caption=False)
             self._video = self.world.video_writer(
                 "behind", path, fps=self.config.video_fps, width=w, height=h,
-                decorate=self.overlays.decorator(aspect=w / h),
-                side="top", side_width=w, side_decorate=self.overlays.decorator(caption=False),
+                decorate=main.decorate, annotate=main.annotate, side="top", side_width=w,
+                side_decorate=side.decorate, side_annotate=side.annotate,
                 deferred=self._defer_video,
             )  # fmt: skip
 

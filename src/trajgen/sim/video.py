@@ -21,11 +21,12 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from trajgen.sim.cameras import ROBOT_GROUP, RenderContext
+from trajgen.sim.cameras import ROBOT_GROUP, RenderContext, camera_info
 from trajgen.sim.lod import decimated
 from trajgen.sim.scene import HIDDEN_GROUP, BuiltScene, CameraSpec
+from trajgen.sim.types import CameraInfo
 
-__all__ = ["MESH_DETAIL", "QUEUE_STATES", "Decorate", "VideoWriter", "mp4_writer"]
+__all__ = ["MESH_DETAIL", "QUEUE_STATES", "Annotate", "Decorate", "VideoWriter", "mp4_writer"]
 
 MESH_DETAIL = 0.15
 """Share of the robot's mesh triangles the video draws (trajgen.sim.lod.decimated):
@@ -49,6 +50,9 @@ QUEUE_STATES = 256
 Decorate = Callable[[mujoco.MjvScene, float], None]
 """Adds user geoms to a frame's scene (scene, simulated time in s) before it is drawn."""
 
+Annotate = Callable[[NDArray[np.uint8], CameraInfo, float], None]
+"""Draws on a rendered panel in place (image (H, W, 3), its camera, simulated time in s)."""
+
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
@@ -57,7 +61,8 @@ class VideoWriter:
     written to path (mp4, H.264) as they come. Call close() to finish the file.
 
     side: a second camera drawn as a panel to the right, side_width x height px
-    (decorated by side_decorate); the frame is then width + side_width wide.
+    (decorated by side_decorate); the frame is then width + side_width wide. annotate,
+    side_annotate: draw on each rendered panel (text, after decorate's geoms).
     samples: multisampling of the video's renderer (0: none; the scene's cameras use 4,
     which on a software renderer doubles the cost of a frame with the robot in it).
     mesh_detail: share (0..1] of the robot's mesh triangles drawn (1: its full meshes).
@@ -79,6 +84,8 @@ class VideoWriter:
         side: CameraSpec | None = None,
         side_width: int = 0,
         side_decorate: Decorate | None = None,
+        annotate: Annotate | None = None,
+        side_annotate: Annotate | None = None,
         samples: int = 0,
         mesh_detail: float = MESH_DETAIL,
         deferred: bool = False,
@@ -102,6 +109,8 @@ class VideoWriter:
         self._side = side
         self._side_width = side_width if side is not None else 0
         self._side_decorate = side_decorate
+        self._annotate = annotate
+        self._side_annotate = side_annotate
         if not 0 <= samples <= 16:
             raise ValueError(f"video samples must be in 0..16, got {samples}")
         self._samples = samples
@@ -174,11 +183,13 @@ class VideoWriter:
             d = mujoco.MjData(m)
             ctx = RenderContext(m)  # one GL context for both panels
             width, height = self._size
-            views = [(self._camera, width, self._decorate)]
+            views = [(self._camera, width, self._decorate, self._annotate)]
             if self._side is not None:
-                views.append((self._side, self._side_width, self._side_decorate))
+                views.append(
+                    (self._side, self._side_width, self._side_decorate, self._side_annotate)
+                )
             options = []
-            for cam, _w, _dec in views:
+            for cam, _w, _dec, _ann in views:
                 opt = mujoco.MjvOption()
                 opt.geomgroup[ROBOT_GROUP] = 1 if cam.show_robot else 0
                 opt.geomgroup[HIDDEN_GROUP] = 0
@@ -188,11 +199,14 @@ class VideoWriter:
                 mujoco.mj_setState(m, d, state, _STATE)
                 mujoco.mj_forward(m, d)
                 panels = []
-                for (_cam, w, decorate), (cid, opt) in zip(views, options, strict=True):
+                for (cam, w, decorate, annotate), (cid, opt) in zip(views, options, strict=True):
                     ctx.update(d, cid, opt)
                     if decorate is not None:
                         decorate(ctx.scene, t)
-                    panels.append(ctx.rgb(w, height))
+                    panel = ctx.rgb(w, height)
+                    if annotate is not None:
+                        annotate(panel, camera_info(m, d, cam, w, height), t)
+                    panels.append(panel)
                 image = panels[0] if len(panels) == 1 else np.concatenate(panels, axis=1)
                 if writer is None:
                     writer = mp4_writer(self.path, self.fps)

@@ -26,7 +26,7 @@ from trajgen.sim.recording import FrameStream, Recorder, Recording
 from trajgen.sim.robot_models import pad_gap
 from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, SceneError, TableSpec, build_scene
 from trajgen.sim.types import CameraInfo, Frame, SceneSpec
-from trajgen.sim.video import Decorate, VideoWriter
+from trajgen.sim.video import Annotate, Decorate, VideoWriter
 
 __all__ = ["CONTROL_TICK_STEPS", "ObjectPose", "StepCallback", "World"]
 
@@ -355,15 +355,19 @@ class World:
         side: str | None = None,
         side_width: int = 0,
         side_decorate: Decorate | None = None,
+        annotate: Annotate | None = None,
+        side_annotate: Annotate | None = None,
         deferred: bool = False,
     ) -> VideoWriter:
         """A writer streaming camera's frames to path; pass it to start_recording.
-        decorate adds overlays; side: a second camera as a panel on the right; deferred:
-        render only at close() (see VideoWriter)."""
+        decorate adds overlays, annotate draws on the rendered panel; side: a second
+        camera as a panel on the right; deferred: render only at close() (see
+        VideoWriter)."""
         return VideoWriter(
             self.built, self._camera(camera), path, fps=fps, width=width, height=height,
             decorate=decorate, side=None if side is None else self._camera(side),
-            side_width=side_width, side_decorate=side_decorate, deferred=deferred,
+            side_width=side_width, side_decorate=side_decorate, annotate=annotate,
+            side_annotate=side_annotate, deferred=deferred,
         )  # fmt: skip
 
     def close(self) -> None:

@@ -19,16 +19,22 @@ import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
+import cv2
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
+
+from trajgen.sim.types import CameraInfo
 
 __all__ = [
     "OVERLAYS",
     "BoxMark",
     "OverlayFrame",
     "OverlayTimeline",
+    "Painter",
+    "Text",
     "draw",
+    "draw_texts",
     "fade",
     "parse_overlays",
     "simplified",
@@ -113,6 +119,15 @@ class OverlayFrame:
     gripper_closed: bool = False
     gripper_width: float = 0.0
     caption: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Text:
+    """A label to draw on the image: text at the pixel of pos (m, world), or a caption
+    line (pos None)."""
+
+    text: str
+    pos: tuple[float, float, float] | None = None
 
 
 @dataclass
@@ -271,6 +286,45 @@ class OverlayTimeline:
 
         return decorate
 
+    def painter(
+        self, *, caption: bool = True, aspect: float = 4 / 3,
+        faded: frozenset[int] = frozenset(), alpha: float = 0.35,
+    ) -> Painter:  # fmt: skip
+        """This timeline's overlays for one view of the video: geoms through decorate
+        (as decorator() draws them, without text) and their labels and caption drawn on
+        the rendered image through annotate (arguments as for decorator())."""
+        shown = self.overlays if caption else tuple(o for o in self.overlays if o != "caption")
+        return Painter(self.follower(), shown, aspect, faded, alpha)
+
+
+class Painter:
+    """Overlays of one view: decorate(scene, t) adds their geoms before the view is
+    rendered, annotate(image, camera, t) draws their text on the rendered image. Text
+    drawn with OpenCV costs a small part of MuJoCo's labels on a software renderer
+    (about 0.5 ms a label and 3.5 ms for a three-line caption, per frame)."""
+
+    def __init__(
+        self, at: Callable[[float], OverlayFrame], shown: tuple[str, ...], aspect: float,
+        faded: frozenset[int], alpha: float,
+    ) -> None:  # fmt: skip
+        self._at = at
+        self._shown = shown
+        self._aspect = aspect
+        self._faded = faded
+        self._alpha = alpha
+        self._texts: list[Text] = []
+
+    def decorate(self, scene: mujoco.MjvScene, t: float) -> None:
+        """Add the overlays' geoms at simulated time t (s) to scene."""
+        if self._faded:
+            fade(scene, self._faded, self._alpha)
+        self._texts = []
+        draw(scene, self._at(t), self._shown, self._aspect, self._texts)
+
+    def annotate(self, image: NDArray[np.uint8], camera: CameraInfo, t: float) -> None:
+        """Draw the text of the overlays last decorated (at t) on image, in place."""
+        draw_texts(image, camera, self._texts)
+
 
 # --- drawing ---------------------------------------------------------------------------
 def _room(scene: mujoco.MjvScene, n: int) -> bool:
@@ -310,7 +364,9 @@ def _marker(
     scene.ngeom += 1
 
 
-def _box(scene: mujoco.MjvScene, box: BoxMark, rgb: Sequence[float]) -> None:
+def _box(
+    scene: mujoco.MjvScene, box: BoxMark, rgb: Sequence[float], texts: list[Text] | None
+) -> None:
     if not _room(scene, 13):
         return
     c, s = math.cos(box.yaw_length), math.sin(box.yaw_length)
@@ -327,7 +383,10 @@ def _box(scene: mujoco.MjvScene, box: BoxMark, rgb: Sequence[float]) -> None:
         for q in ((-i, j, k), (i, -j, k), (i, j, -k)):
             if q > (i, j, k):
                 _line(scene, p, corners[q], rgba, 3.0)
-    _marker(scene, corners[(1, 1, 1)], 0.004, rgba, box.label)
+    top = corners[(1, 1, 1)]
+    _marker(scene, top, 0.004, rgba, box.label if texts is None else "")
+    if texts is not None:
+        texts.append(Text(box.label, (float(top[0]), float(top[1]), float(top[2]))))
 
 
 def _caption(scene: mujoco.MjvScene, lines: Sequence[str], aspect: float) -> None:
@@ -400,13 +459,15 @@ def fade(scene: mujoco.MjvScene, geom_ids: frozenset[int], alpha: float) -> None
 
 def draw(
     scene: mujoco.MjvScene, frame: OverlayFrame, overlays: Sequence[str] = OVERLAYS,
-    aspect: float = 4 / 3,
+    aspect: float = 4 / 3, texts: list[Text] | None = None,
 ) -> None:  # fmt: skip
     """Add frame's overlays (names of OVERLAYS) to scene as user geoms; stops quietly
-    when the scene has no room left. aspect: the image's width / height (for the caption)."""
+    when the scene has no room left. aspect: the image's width / height (for the caption).
+    texts: when given, the labels and the caption are appended to it for draw_texts
+    instead of being drawn by MuJoCo."""
     if "boxes" in overlays:
         for i, box in enumerate(frame.boxes):
-            _box(scene, box, _BOX_COLOURS[i % len(_BOX_COLOURS)])
+            _box(scene, box, _BOX_COLOURS[i % len(_BOX_COLOURS)], texts)
     if "path" in overlays:
         poses = frame.planned
         n = len(poses)
@@ -424,9 +485,55 @@ def draw(
             _line(scene, ex[i], ex[j], executed_rgba, 2.5)
     if "gripper" in overlays and frame.gripper is not None and _room(scene, 1):
         word = "closed" if frame.gripper_closed else f"open {100 * frame.gripper_width:.0f} cm"
+        label = f"gripper {word}"
         _marker(
             scene, frame.gripper, 0.012, CLOSED_RGBA if frame.gripper_closed else OPEN_RGBA,
-            f"gripper {word}",
+            label if texts is None else "",
         )  # fmt: skip
+        if texts is not None:
+            texts.append(Text(label, frame.gripper))
     if "caption" in overlays:
-        _caption(scene, frame.caption, aspect)
+        if texts is None:
+            _caption(scene, frame.caption, aspect)
+        else:
+            texts.extend(Text(line) for line in frame.caption)
+
+
+_FONT = cv2.FONT_HERSHEY_SIMPLEX
+_LABEL_SCALE = 0.4
+
+
+def draw_texts(image: NDArray[np.uint8], camera: CameraInfo, texts: Sequence[Text]) -> None:
+    """Draw texts on a rendered image (H, W, 3) in place: labels beside the pixel their
+    point projects to through camera, white on a dark outline; caption lines on a dark
+    strip across the top, as the 3D caption shows them."""
+    h, w = image.shape[:2]
+    caption = [t.text for t in texts if t.pos is None]
+    if caption:
+        line_h = _CAPTION_LINE * h
+        strip = min(h, round(line_h * (len(caption) + 0.4)))
+        image[:strip] = (image[:strip] * 0.45).astype(np.uint8)
+        scale = line_h / 40
+        for i, line in enumerate(caption):
+            org = (round(0.012 * w), round(line_h * (i + 0.85)))
+            cv2.putText(image, line, org, _FONT, scale, (255, 255, 255), 1, cv2.LINE_AA)
+    labels = [t for t in texts if t.pos is not None]
+    if not labels:
+        return
+    rot = camera.world_from_camera[:3, :3]
+    origin = camera.world_from_camera[:3, 3]
+    points = (np.asarray([t.pos for t in labels], dtype=np.float64) - origin) @ rot
+    for label, (x, y, z) in zip(labels, points, strict=True):
+        if z <= 1e-6:
+            continue
+        u, v = camera.fx * x / z + camera.cx, camera.fy * y / z + camera.cy
+        if not (-w < u < 2 * w and -h < v < 2 * h):
+            continue
+        (tw, th), base = cv2.getTextSize(label.text, _FONT, _LABEL_SCALE, 1)
+        x0, y1 = round(u) + 4, round(v) - 4
+        x0, y0 = max(0, x0), max(0, y1 - th - base)
+        x1, y1 = min(w, x0 + tw + 4), min(h, y1 + 2)
+        if x1 > x0 and y1 > y0:
+            image[y0:y1, x0:x1] = (image[y0:y1, x0:x1] * 0.4).astype(np.uint8)
+        org = (x0 + 2, y1 - base)
+        cv2.putText(image, label.text, org, _FONT, _LABEL_SCALE, (255, 255, 255), 1, cv2.LINE_AA)
