@@ -161,8 +161,8 @@ class RenderContext:
 class Renderers:
     """Offscreen rendering of one built scene on a thread of its own, which owns the GL
     contexts (made on first use, each for every image size); depth and segmentation come
-    from one render. render() waits for its frame; render_later() renders a snapshot of
-    the state while the caller goes on stepping.
+    from one render. submit() hands back the frame to come; with snapshot=True it renders
+    a copy of the state while the caller goes on stepping.
 
     Contexts differ in two ways, neither of which changes a pixel. A camera that hides the
     robot renders with a model without the robot's meshes (trajgen.sim.lod.without_meshes):
@@ -208,7 +208,7 @@ class Renderers:
             ctx.close()
         self._contexts.clear()
 
-    def render(
+    def submit(
         self,
         data: mujoco.MjData,
         cam: CameraSpec,
@@ -219,36 +219,15 @@ class Renderers:
         depth: bool = True,
         segmentation: bool = True,
         show_robot: bool | None = None,
-    ) -> Frame:
-        """Render the requested images of data's state through cam (RGB is one render,
-        depth and segmentation together another); waits for the frame.
+        snapshot: bool = False,
+    ) -> Future[Frame]:
+        """The requested images of data's state through cam (RGB is one render, depth and
+        segmentation together another), rendered on the render thread; its result() raises
+        what rendering raised. snapshot: render a copy of the state now, so the caller may
+        step on (else the caller waits for the frame before it changes data).
 
         show_robot: None = the camera's default (CameraSpec.show_robot).
         """
-        return self._submit(data, cam, width, height, rgb, depth, segmentation, show_robot).result()
-
-    def render_later(
-        self,
-        data: mujoco.MjData,
-        cam: CameraSpec,
-        *,
-        width: int,
-        height: int,
-        rgb: bool = True,
-        depth: bool = True,
-        segmentation: bool = True,
-        show_robot: bool | None = None,
-    ) -> Future[Frame]:
-        """As render(), of a copy of data's state now; returns at once with the frame to come
-        (its result() raises what rendering raised)."""
-        return self._submit(
-            copy.copy(data), cam, width, height, rgb, depth, segmentation, show_robot
-        )
-
-    def _submit(
-        self, data: mujoco.MjData, cam: CameraSpec, width: int, height: int, rgb: bool,
-        depth: bool, segmentation: bool, show_robot: bool | None,
-    ) -> Future[Frame]:  # fmt: skip
         m = self._built.model
         if width > m.vis.global_.offwidth or height > m.vis.global_.offheight:
             raise ValueError(
@@ -259,8 +238,9 @@ class Renderers:
             self._thread = ThreadPoolExecutor(1, thread_name_prefix="trajgen-render")
         robot = cam.show_robot if show_robot is None else show_robot
         return self._thread.submit(
-            self._render, data, cam, width, height, rgb, depth, segmentation, robot
-        )
+            self._render, copy.copy(data) if snapshot else data, cam, width, height, rgb,
+            depth, segmentation, robot,
+        )  # fmt: skip
 
     def _render(
         self, data: mujoco.MjData, cam: CameraSpec, width: int, height: int, rgb: bool,

@@ -294,10 +294,10 @@ class World:
         """Render the current state through a camera (RGB one render, depth and
         segmentation together another); width, height: px (default: the camera's)."""
         cam = self._camera(camera)
-        return self._renderer().render(
+        return self._renderer().submit(
             self.data, cam, width=width or cam.width, height=height or cam.height, rgb=rgb,
             depth=depth, segmentation=segmentation, show_robot=show_robot,
-        )  # fmt: skip
+        ).result()  # fmt: skip
 
     def render_later(
         self,
@@ -313,9 +313,9 @@ class World:
         """As render(), of the state now, rendered on the render thread while the world
         steps on; the frame comes with the future's result()."""
         cam = self._camera(camera)
-        return self._renderer().render_later(
+        return self._renderer().submit(
             self.data, cam, width=width or cam.width, height=height or cam.height, rgb=rgb,
-            depth=depth, segmentation=segmentation, show_robot=show_robot,
+            depth=depth, segmentation=segmentation, show_robot=show_robot, snapshot=True,
         )  # fmt: skip
 
     def _renderer(self) -> Renderers:
