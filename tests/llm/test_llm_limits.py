@@ -6,6 +6,7 @@ import itertools
 import json
 import os
 import signal
+import sqlite3
 import subprocess
 import sys
 import textwrap
@@ -83,6 +84,36 @@ def test_a_pause_holds_every_client_of_the_backend(tmp_path: Path) -> None:
     first.pause(2.5)
     with other.request():
         assert clock.now >= 1002.5
+
+
+def test_a_limiter_starts_while_another_process_commits_to_the_file(tmp_path: Path) -> None:
+    # the WAL switch reads the file, then waits for a writer; when the writer commits,
+    # SQLite fails the switch at once (a deadlock otherwise) instead of waiting: a sweep's
+    # workers starting while others record their requests
+    path = tmp_path / "l.sqlite"
+    writer = sqlite3.connect(path, isolation_level=None, timeout=10, check_same_thread=False)
+    writer.execute("CREATE TABLE t (x)")
+    writer.execute("BEGIN")
+    writer.execute("INSERT INTO t VALUES (1)")
+    made: list[SharedLimiter | BaseException] = []
+
+    def start() -> None:
+        try:
+            made.append(SharedLimiter(path, "k", RateLimits(max_concurrent=1)))
+        except BaseException as exc:
+            made.append(exc)
+
+    starter = threading.Thread(target=start)
+    starter.start()
+    time.sleep(0.3)  # the starter waits for the writer
+    writer.execute("COMMIT")
+    starter.join()
+    writer.close()
+    limiter = made[0]
+    assert isinstance(limiter, SharedLimiter), limiter
+    with limiter.request(0):
+        pass
+    assert sqlite3.connect(path).execute("PRAGMA journal_mode").fetchone()[0] == "wal"
 
 
 def test_concurrency_holds_across_threads(tmp_path: Path) -> None:

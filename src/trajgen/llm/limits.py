@@ -186,11 +186,33 @@ class SharedLimiter:
             self._uri = path.resolve().as_uri()
         with closing(self._connect()) as conn:
             if path is not None:
-                conn.execute("PRAGMA journal_mode=WAL")
+                self._set_wal(conn)
             conn.executescript(_SCHEMA)
 
     def __repr__(self) -> str:
         return f"SharedLimiter({self.key!r}, {self.limits.describe()}, path={self.path})"
+
+    def _set_wal(self, conn: sqlite3.Connection, wait_s: float = 60.0) -> None:
+        """Put the file in WAL mode (the file keeps it). The switch needs the database to
+        itself, and SQLite fails it at once instead of waiting while another connection
+        (a sweep's other workers starting) holds the file: try again until the file is in
+        WAL mode, for up to wait_s."""
+        deadline = self._clock() + wait_s
+        while True:
+            try:
+                conn.execute("PRAGMA journal_mode=WAL")
+                return
+            except sqlite3.OperationalError as exc:
+                if "locked" not in str(exc) and "busy" not in str(exc):
+                    raise
+                try:
+                    if conn.execute("PRAGMA journal_mode").fetchone()[0] == "wal":
+                        return
+                except sqlite3.OperationalError:
+                    pass
+                if self._clock() > deadline:
+                    raise
+                self._sleep(0.02)
 
     def _connect(self) -> sqlite3.Connection:
         conn = sqlite3.connect(self._uri, uri=True, timeout=60.0, isolation_level=None)
