@@ -90,10 +90,12 @@ def sweep(
             settings=RunSettings(base_url=srv.openai_base_url, cache_mode="off", calls=calls),
         )  # fmt: skip
         wall = time.perf_counter() - t0
+        crashes = [p.read_text() for p in sorted(Path(tmp).rglob("*.error.txt"))]
     done.set()
     watcher.join()
     if summary.errors:
-        raise RuntimeError(f"{summary.errors} episodes crashed in {tag}")
+        first = crashes[0] if crashes else "(no traceback written)"
+        raise RuntimeError(f"{summary.errors} episodes crashed in {tag}; the first:\n{first}")
     return {
         "episodes": summary.episodes,
         "wall_s": round(wall, 2),
