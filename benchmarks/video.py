@@ -5,8 +5,9 @@ overlays, and video on with every overlay, interleaved in rounds (measure.compar
 ratios are baseline (video off) time / variant time, so 1 / ratio - 1 is the added cost.
 frame: one video frame of the episode's scene (two panels, 480x360 each) as the video
 thread renders it, on the robot's full meshes (baseline) and on the video's decimated ones,
-without and with the overlays' user geoms (boxes, 100-pose plan, 300-point executed path,
-gripper, caption), interleaved; ratios are baseline time / variant time.
+without and with the overlays (user geoms: boxes, 100-pose plan, 300-point executed path,
+gripper; their labels and the caption drawn on the image), interleaved; ratios are
+baseline time / variant time.
 
 python benchmarks/video.py [--json] [--task pick_rightmost_can] [--episode-cap 600]
 """
@@ -60,8 +61,7 @@ def frame_variants(task_id: str) -> dict[str, object]:
                                   np.linspace(0.3, 0.1, 100)]), 1, 1)  # fmt: skip
     for k in range(300):
         tl.sample(0.001 * k, (0.2 * np.sin(k / 30), 0.4 + 0.001 * k, 0.2), 0.08, k > 150)
-    main_dec = tl.decorator(aspect=SIZE[0] / SIZE[1])
-    side_dec = tl.decorator(caption=False)
+    painters = (tl.painter(aspect=SIZE[0] / SIZE[1]), tl.painter(caption=False))
     contexts = {}
     for name, keep in (("full", 1.0), ("light", MESH_DETAIL)):
         m = decimated(world.model, (ROBOT_GROUP,), keep)
@@ -72,15 +72,17 @@ def frame_variants(task_id: str) -> dict[str, object]:
         opt = mujoco.MjvOption()
         opt.geomgroup[ROBOT_GROUP] = 1 if world.cameras[cam].show_robot else 0
         opt.geomgroup[HIDDEN_GROUP] = 0
-        views.append((world.model.camera(cam).id, opt))
+        views.append((cam, world.model.camera(cam).id, opt))
 
     def render(meshes: str, decorate: bool) -> None:
         ctx = contexts[meshes]
-        for (cid, opt), dec in zip(views, (main_dec, side_dec), strict=True):
+        for (cam, cid, opt), painter in zip(views, painters, strict=True):
             ctx.update(world.data, cid, opt)
             if decorate:
-                dec(ctx.scene, 0.5)
-            ctx.rgb(*SIZE)
+                painter.decorate(ctx.scene, 0.5)
+            image = ctx.rgb(*SIZE)
+            if decorate:
+                painter.annotate(image, world.camera_info(cam, *SIZE), 0.5)
 
     return {
         "full_meshes": lambda: render("full", False),
