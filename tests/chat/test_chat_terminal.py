@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from fakes.llm_server import FakeLLMServer, RecordedRequest
-from fakes.terminal import Terminal
+from fakes.terminal import Terminal, TerminalTimeoutError
 
 FIRST = "pick up the apple"
 SECOND = "put the apple in the bowl"
@@ -120,8 +120,16 @@ def test_ctrl_c_stops_the_motion_and_returns_to_the_prompt(tmp_path: Path) -> No
         t.expect("gripper at", timeout=30)
         t.expect(PROMPT, timeout=30)
         time.sleep(0.5)  # the prompt is drawn a moment before readline waits for a key
-        t.send_interrupt()
-        t.expect(r"Ctrl-C again", timeout=30)
+        for press in range(3):
+            # CPython's readline checks for signals only when select() is interrupted: a
+            # SIGINT that lands just before it waits until the next key, so a press lost
+            # that way is pressed again (both then make one KeyboardInterrupt)
+            t.send_interrupt()
+            try:
+                t.expect(r"Ctrl-C again", timeout=10)
+                break
+            except TerminalTimeoutError:
+                assert press < 2, "Ctrl-C at the idle prompt did nothing, three times"
         t.send_interrupt()
         assert t.wait() == 130
     record = _session_record(tmp_path)

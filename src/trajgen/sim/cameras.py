@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from trajgen.sim.lod import without_meshes
 from trajgen.sim.scene import HIDDEN_GROUP, BuiltScene, CameraSpec
+from trajgen.sim.threads import leave_signals_to_main
 from trajgen.sim.types import CameraInfo, Frame
 
 __all__ = ["ROBOT_GROUP", "RenderContext", "RenderError", "Renderers", "camera_info"]
@@ -235,7 +236,9 @@ class Renderers:
                 f"{m.vis.global_.offwidth}x{m.vis.global_.offheight}"
             )
         if self._thread is None:
-            self._thread = ThreadPoolExecutor(1, thread_name_prefix="trajgen-render")
+            self._thread = ThreadPoolExecutor(
+                1, thread_name_prefix="trajgen-render", initializer=leave_signals_to_main
+            )
         robot = cam.show_robot if show_robot is None else show_robot
         return self._thread.submit(
             self._render, copy.copy(data) if snapshot else data, cam, width, height, rgb,

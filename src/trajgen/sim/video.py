@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 from trajgen.sim.cameras import ROBOT_GROUP, RenderContext, camera_info
 from trajgen.sim.lod import decimated
 from trajgen.sim.scene import HIDDEN_GROUP, BuiltScene, CameraSpec
+from trajgen.sim.threads import leave_signals_to_main
 from trajgen.sim.types import CameraInfo
 
 __all__ = ["MESH_DETAIL", "QUEUE_STATES", "Annotate", "Decorate", "VideoWriter", "mp4_writer"]
@@ -177,6 +178,7 @@ class VideoWriter:
     def _run(self) -> None:
         writer: Any = None
         ctx: RenderContext | None = None
+        leave_signals_to_main()
         try:
             m = decimated(self._model, (ROBOT_GROUP,), self._mesh_detail)  # its own copy
             m.vis.quality.offsamples = self._samples
