@@ -68,6 +68,14 @@ def _readline(history: Path) -> Callable[[], None]:
     return save
 
 
+def _take_ctrl_c() -> None:
+    """At a terminal, Ctrl-C reaches the chat even when it was started with SIGINT ignored
+    or blocked (launchers and non-interactive shells pass that on to their children)."""
+    if sys.stdin.isatty():
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
 @contextlib.contextmanager
 def _interruptible(session: Session, console: Console) -> Iterator[None]:
     """While a command runs: the first Ctrl-C stops its motion, a second one exits."""
@@ -244,6 +252,7 @@ def chat_command(
     except RobotSetupError as exc:
         raise typer.BadParameter(str(exc), param_hint="--robot") from None
     save_history = _readline(history)
+    _take_ctrl_c()
     names = ", ".join(o.name for o in session.scene.objects)
     console.print(f"scene: {names}. Type a command for the robot, or /help.")
     code = 0

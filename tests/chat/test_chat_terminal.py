@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -103,6 +104,37 @@ def test_two_commands_in_a_row_the_second_continues_the_first(tmp_path: Path) ->
         assert c["record"]["success_model"] is True
 
 
+def _interrupt_at_the_prompt(t: Terminal) -> None:
+    """Ctrl-C at the idle prompt, which answers with a hint and stays."""
+    time.sleep(0.5)  # the prompt is drawn a moment before readline waits for a key
+    for press in range(3):
+        # CPython's readline checks for signals only when select() is interrupted: a
+        # SIGINT that lands just before it waits until the next key, so a press lost
+        # that way is pressed again (both then make one KeyboardInterrupt)
+        t.send_interrupt()
+        try:
+            t.expect(r"Ctrl-C again", timeout=10)
+            return
+        except TerminalTimeoutError:
+            assert press < 2, "Ctrl-C at the idle prompt did nothing, three times"
+
+
+def test_ctrl_c_works_at_the_prompt_when_started_with_sigint_ignored(tmp_path: Path) -> None:
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # what the chat inherits
+    try:
+        with (
+            FakeLLMServer(default=_reply) as srv,
+            _chat(srv.openai_base_url, srv.api_key or "", tmp_path) as t,
+        ):
+            signal.signal(signal.SIGINT, previous)  # the chat has started: only it inherits
+            t.expect(PROMPT, timeout=120)
+            _interrupt_at_the_prompt(t)
+            t.send_interrupt()
+            assert t.wait() == 130
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def test_ctrl_c_stops_the_motion_and_returns_to_the_prompt(tmp_path: Path) -> None:
     with (
         FakeLLMServer(default=_reply) as srv,
@@ -119,17 +151,7 @@ def test_ctrl_c_stops_the_motion_and_returns_to_the_prompt(tmp_path: Path) -> No
         t.send_line("/scene")
         t.expect("gripper at", timeout=30)
         t.expect(PROMPT, timeout=30)
-        time.sleep(0.5)  # the prompt is drawn a moment before readline waits for a key
-        for press in range(3):
-            # CPython's readline checks for signals only when select() is interrupted: a
-            # SIGINT that lands just before it waits until the next key, so a press lost
-            # that way is pressed again (both then make one KeyboardInterrupt)
-            t.send_interrupt()
-            try:
-                t.expect(r"Ctrl-C again", timeout=10)
-                break
-            except TerminalTimeoutError:
-                assert press < 2, "Ctrl-C at the idle prompt did nothing, three times"
+        _interrupt_at_the_prompt(t)
         t.send_interrupt()
         assert t.wait() == 130
     record = _session_record(tmp_path)
