@@ -119,6 +119,20 @@ def _interrupt_at_the_prompt(t: Terminal) -> None:
             assert press < 2, "Ctrl-C at the idle prompt did nothing, three times"
 
 
+def _interrupt_to_leave(t: Terminal) -> int:
+    """The second Ctrl-C at the prompt: the chat exits; its exit code."""
+    t.expect(PROMPT, timeout=30)
+    for press in range(3):
+        time.sleep(0.5)  # as above: a press before readline waits is pressed again
+        t.send_interrupt()
+        try:
+            t.expect("session record", timeout=20)  # the chat is leaving: saves, then exits
+            return t.wait()
+        except TerminalTimeoutError:
+            assert press < 2, "the second Ctrl-C did not end the chat, three times"
+    raise AssertionError("unreachable")
+
+
 def test_ctrl_c_works_at_the_prompt_when_started_with_sigint_ignored(tmp_path: Path) -> None:
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # what the chat inherits
     try:
@@ -129,8 +143,7 @@ def test_ctrl_c_works_at_the_prompt_when_started_with_sigint_ignored(tmp_path: P
             signal.signal(signal.SIGINT, previous)  # the chat has started: only it inherits
             t.expect(PROMPT, timeout=120)
             _interrupt_at_the_prompt(t)
-            t.send_interrupt()
-            assert t.wait() == 130
+            assert _interrupt_to_leave(t) == 130
     finally:
         signal.signal(signal.SIGINT, previous)
 
@@ -152,8 +165,7 @@ def test_ctrl_c_stops_the_motion_and_returns_to_the_prompt(tmp_path: Path) -> No
         t.expect("gripper at", timeout=30)
         t.expect(PROMPT, timeout=30)
         _interrupt_at_the_prompt(t)
-        t.send_interrupt()
-        assert t.wait() == 130
+        assert _interrupt_to_leave(t) == 130
     record = _session_record(tmp_path)
     [command] = record["commands"]
     episode = command["record"]
