@@ -2,11 +2,13 @@
 off the stepping thread.
 
 At each frame time the world hands the writer its physics state (a few kB); a
-background thread with its own MjData and renderer (its own GL context) sets that
-state, renders the camera, lets an optional decorate hook add user geoms to the scene
+background thread with its own MjData and renderer (its own GL context, a model copy
+whose robot meshes are decimated) sets that state, renders the camera, lets an optional
+decorate hook add user geoms to the scene and an annotate hook draw on the image
 (overlays), and pipes the image to ffmpeg (imageio-ffmpeg), which encodes in its own
 process. No frame is kept: memory holds at most QUEUE_STATES pending states, and
-stepping waits for the renderer rather than grow beyond that.
+stepping waits for the renderer rather than grow beyond that. A deferred writer keeps
+every state instead and renders them at close(), or never (discard()).
 """
 
 from __future__ import annotations
