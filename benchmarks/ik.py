@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import statistics
+import sys
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -33,10 +33,12 @@ from episode import one  # benchmarks/episode.py: the profiled reference episode
 
 # isort: split
 
-import mujoco
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
 import numpy as np
 from numpy.typing import NDArray
 
+from fakes.previous_ik import PreviousIKSolver  # the baseline the tests compare with
 from trajgen.agent import EpisodeConfig, SilentObserver
 from trajgen.robots import IKResult, IKSolver, sim_arm
 from trajgen.robots.panda import SimPanda
@@ -45,61 +47,6 @@ from trajgen.tasks import episode_rng, get_task
 from trajgen.wiring import run_episode
 
 Call = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
-
-
-class BaselineIKSolver(IKSolver):
-    """The solver before the one-factorisation step (a copy kept as the baseline):
-    two np.linalg.solve per inner step, the explicit pseudo-inverse, no fixed-point exit."""
-
-    def solve(
-        self, pos: NDArray[np.float64], quat: NDArray[np.float64], q0: NDArray[np.float64]
-    ) -> IKResult:
-        m, d = self.model, self.data
-        q = np.clip(np.asarray(q0, dtype=np.float64).copy(), self.lower, self.upper)
-        jac = np.zeros((6, m.nv))
-        qcur, qneg, qerr, rv = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(3)
-        pe = re = math.inf
-        it = 0
-        for it in range(1, self.max_iter + 1):
-            d.qpos[self.qadr] = q
-            mujoco.mj_kinematics(m, d)
-            mujoco.mj_comPos(m, d)
-            err_p = pos - d.site_xpos[self.site]
-            mujoco.mju_mat2Quat(qcur, d.site_xmat[self.site])
-            mujoco.mju_negQuat(qneg, qcur)
-            mujoco.mju_mulQuat(qerr, quat, qneg)
-            mujoco.mju_quat2Vel(rv, qerr, 1.0)
-            pe = float(np.linalg.norm(err_p))
-            re = float(np.linalg.norm(rv))
-            if pe < self.pos_tol and re < self.rot_tol:
-                return IKResult(q, pe, re, it - 1, True)
-            mujoco.mj_jacSite(m, d, jac[:3], jac[3:], self.site)
-            dq = self._baseline_step(jac[:, self.dadr], np.concatenate([err_p, rv]), q)
-            q = np.clip(q + dq, self.lower, self.upper)
-        return IKResult(q, pe, re, it, pe < self.pos_tol and re < self.rot_tol)
-
-    def _baseline_step(
-        self, j_full: NDArray[np.float64], err: NDArray[np.float64], q: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
-        n = len(q)
-        eye6 = np.eye(6)
-        lam2 = self.damping**2
-        free = np.ones(n, dtype=bool)
-        dq = np.zeros(n)
-        for _ in range(n):
-            j = j_full * free
-            jjt = j @ j.T + lam2 * eye6
-            dq = j.T @ np.linalg.solve(jjt, err)
-            if self.posture is not None:
-                pinv = j.T @ np.linalg.solve(jjt, eye6)
-                pull = (np.eye(n) - pinv @ j) @ (self.posture_gain * (self.posture - q))
-                dq += pull * free
-            nxt = q + dq
-            over = free & (((nxt > self.upper) & (dq > 0)) | ((nxt < self.lower) & (dq < 0)))
-            if not over.any():
-                break
-            free &= ~over
-        return dq
 
 
 def record_calls(task: str) -> tuple[list[Call], int]:
@@ -144,7 +91,7 @@ def one_task(task: str) -> dict[str, object]:
         "rot_tol": 1e-3,
         "posture": np.array(world.built.robot.home_qpos),
     }
-    base, new = BaselineIKSolver(*args, **kw), IKSolver(*args, **kw)
+    base, new = PreviousIKSolver(*args, **kw), IKSolver(*args, **kw)
     worst_conv = worst_other = 0.0
     mismatches = converged = 0
     for c in calls:
@@ -188,7 +135,7 @@ def episodes(task: str, rounds: int) -> dict[str, object]:
     runs: dict[str, list[dict[str, float]]] = {"baseline": [], "current": []}
 
     def run(which: str) -> dict[str, float]:
-        sim_arm.IKSolver = BaselineIKSolver if which == "baseline" else IKSolver  # type: ignore[misc]
+        sim_arm.IKSolver = PreviousIKSolver if which == "baseline" else IKSolver  # type: ignore[misc]
         try:
             return one(task, False)
         finally:

@@ -4,6 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from fakes.previous_ik import PreviousIKSolver
 from trajgen.robots import IKResult, IKSolver, top_down_quat
 from trajgen.sim import SceneSpec, World
 
@@ -85,62 +86,11 @@ def test_yaw_convention_fingers_along_x_at_yaw_zero(ik: IKSolver, world: World) 
         assert np.linalg.norm(mid[:2] - d.site_xpos[world.tcp_site][:2]) < 1e-4
 
 
-class ReferenceIKSolver(IKSolver):
-    """Reference: the solver as it was before its step was reworked (two np.linalg.solve
-    per inner step, the explicit pseudo-inverse, no fixed-point exit), copied verbatim."""
-
-    def solve(self, pos: np.ndarray, quat: np.ndarray, q0: np.ndarray) -> IKResult:
-        m, d = self.model, self.data
-        q = np.clip(np.asarray(q0, dtype=np.float64).copy(), self.lower, self.upper)
-        jac = np.zeros((6, m.nv))
-        qcur, qneg, qerr, rv = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(3)
-        pe = re = math.inf
-        it = 0
-        for it in range(1, self.max_iter + 1):
-            d.qpos[self.qadr] = q
-            mujoco.mj_kinematics(m, d)
-            mujoco.mj_comPos(m, d)
-            err_p = pos - d.site_xpos[self.site]
-            mujoco.mju_mat2Quat(qcur, d.site_xmat[self.site])
-            mujoco.mju_negQuat(qneg, qcur)
-            mujoco.mju_mulQuat(qerr, quat, qneg)
-            mujoco.mju_quat2Vel(rv, qerr, 1.0)
-            pe = float(np.linalg.norm(err_p))
-            re = float(np.linalg.norm(rv))
-            if pe < self.pos_tol and re < self.rot_tol:
-                return IKResult(q, pe, re, it - 1, True)
-            mujoco.mj_jacSite(m, d, jac[:3], jac[3:], self.site)
-            dq = self._reference_step(jac[:, self.dadr], np.concatenate([err_p, rv]), q)
-            q = np.clip(q + dq, self.lower, self.upper)
-        return IKResult(q, pe, re, it, pe < self.pos_tol and re < self.rot_tol)
-
-    def _reference_step(self, j_full: np.ndarray, err: np.ndarray, q: np.ndarray) -> np.ndarray:
-        n = len(q)
-        eye6 = np.eye(6)
-        lam2 = self.damping**2
-        free = np.ones(n, dtype=bool)
-        dq = np.zeros(n)
-        for _ in range(n):
-            j = j_full * free
-            jjt = j @ j.T + lam2 * eye6
-            dq = j.T @ np.linalg.solve(jjt, err)
-            if self.posture is not None:
-                pinv = j.T @ np.linalg.solve(jjt, eye6)
-                pull = (np.eye(n) - pinv @ j) @ (self.posture_gain * (self.posture - q))
-                dq += pull * free
-            nxt = q + dq
-            over = free & (((nxt > self.upper) & (dq > 0)) | ((nxt < self.lower) & (dq < 0)))
-            if not over.any():
-                break
-            free &= ~over
-        return dq
-
-
 def solvers(world: World) -> tuple[IKSolver, IKSolver]:
     args = (world.model, world.tcp_site, world.arm_qpos_adr, world.arm_dof_adr)
     posture = np.array(world.built.robot.home_qpos)
     return (
-        ReferenceIKSolver(*args, posture=posture),
+        PreviousIKSolver(*args, posture=posture),
         IKSolver(*args, posture=posture),
     )
 
@@ -261,7 +211,7 @@ def test_reference_episode_verdict_unchanged(task_id: str, monkeypatch: pytest.M
         return gt.success, gt.reason, gt.measured
 
     now = verdict()
-    monkeypatch.setattr(sim_arm, "IKSolver", ReferenceIKSolver)
+    monkeypatch.setattr(sim_arm, "IKSolver", PreviousIKSolver)
     before = verdict()
     assert now[0] and before[0]
     assert now[1] == before[1]
