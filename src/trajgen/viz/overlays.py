@@ -277,7 +277,7 @@ class OverlayTimeline:
         faded: model geom ids drawn translucent (alpha), e.g. the robot's, so that it
         does not hide the table."""
         at = self.follower()
-        shown = self.overlays if caption else tuple(o for o in self.overlays if o != "caption")
+        shown = self._shown(caption)
 
         def decorate(scene: mujoco.MjvScene, t: float) -> None:
             if faded:
@@ -286,6 +286,9 @@ class OverlayTimeline:
 
         return decorate
 
+    def _shown(self, caption: bool) -> tuple[str, ...]:
+        return self.overlays if caption else tuple(o for o in self.overlays if o != "caption")
+
     def painter(
         self, *, caption: bool = True, aspect: float = 4 / 3,
         faded: frozenset[int] = frozenset(), alpha: float = 0.35,
@@ -293,7 +296,7 @@ class OverlayTimeline:
         """This timeline's overlays for one view of the video: geoms through decorate
         (as decorator() draws them, without text) and their labels and caption drawn on
         the rendered image through annotate (arguments as for decorator())."""
-        shown = self.overlays if caption else tuple(o for o in self.overlays if o != "caption")
+        shown = self._shown(caption)
         return Painter(self.follower(), shown, aspect, faded, alpha)
 
 
