@@ -3,7 +3,7 @@ code run apart from the main process -> the environment's API -> tracked objects
 model's verdict -> summary, reset and re-plan; one record per episode. What it runs on
 (world, robot, sandbox, backend, method) is assembled by trajgen.wiring."""
 
-from trajgen.agent.config import EpisodeConfig
+from trajgen.agent.config import BETWEEN_ATTEMPTS, LOOP_MODES, TRACK_MODES, EpisodeConfig
 from trajgen.agent.loop import EpisodeOutcome, LoopPrompts, run_attempts
 from trajgen.agent.observer import ConsoleObserver, EpisodeObserver, SilentObserver
 from trajgen.agent.protocols import CodeRunner, Environment
@@ -11,6 +11,9 @@ from trajgen.agent.record import EpisodeRecord, RecordError, load_record
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 
 __all__ = [
+    "BETWEEN_ATTEMPTS",
+    "LOOP_MODES",
+    "TRACK_MODES",
     "CodeRunner",
     "ConsoleObserver",
     "Environment",

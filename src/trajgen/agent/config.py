@@ -9,7 +9,15 @@ from trajgen.prompts import VISION, PromptVariant, get_variant
 from trajgen.robots.catalog import robot_entry
 from trajgen.viz.overlays import OVERLAYS, parse_overlays
 
-__all__ = ["JUDGE_MODES", "PERCEPTION_MODES", "VISION_MODES", "EpisodeConfig"]
+__all__ = [
+    "BETWEEN_ATTEMPTS",
+    "JUDGE_MODES",
+    "LOOP_MODES",
+    "PERCEPTION_MODES",
+    "TRACK_MODES",
+    "VISION_MODES",
+    "EpisodeConfig",
+]
 
 PERCEPTION_MODES = ("camera", "ground-truth")
 """How detect_object measures what it prints. camera: the top camera's depth image,
@@ -27,6 +35,30 @@ JUDGE_MODES = ("tracks", "frames", "both")
 """What the success-detection message shows. tracks: the track table (the paper's).
 frames: judge_frames top-down and front images sampled over the attempt, time-stamped,
 instead of the table. both: the table and the frames."""
+
+
+LOOP_MODES = ("trajgen", "paper")
+"""How a reply's code runs and what the loop says back. paper: the authors' loop (a turn
+ends at the first block that raises or prints; no message their loop did not send; a
+cumulative summary and a new conversation for each re-plan). trajgen: every block of a
+reply runs, with this project's nudges and correction counter (a named addition)."""
+
+TRACK_MODES = ("paper", "dense")
+"""What the success-detection table holds. paper: each tracked object's position and
+orientation at every 20th frame rendered while the arm moves, as the authors' judge read.
+dense: this project's table (simplified paths, sizes, timestamps, the gripper; a named
+addition)."""
+
+BETWEEN_ATTEMPTS = ("arm-home", "scene-reset")
+"""What happens before a re-plan. arm-home: the arm returns home and the objects stay
+where the failed attempt left them (the authors' loop). scene-reset: the whole scene is
+built again from the episode's seed (a named addition)."""
+
+
+def _one_of(kind: str, value: str, valid: tuple[str, ...]) -> str:
+    if value not in valid:
+        raise ValueError(f"unknown {kind} {value!r}; valid: {', '.join(valid)}")
+    return value
 
 
 class EpisodeConfig(BaseModel):
@@ -56,6 +88,8 @@ class EpisodeConfig(BaseModel):
     with a note in the record). vision_detail: OpenAI's detail level (DETAILS).
     judge: one of JUDGE_MODES. judge_frames: time steps sampled for "frames"/"both"
     (each a top-down and a front image). judge_size: px of the longer side of those.
+    loop: one of LOOP_MODES. track: one of TRACK_MODES. between_attempts: one of
+    BETWEEN_ATTEMPTS.
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -82,6 +116,24 @@ class EpisodeConfig(BaseModel):
     judge: str = "tracks"
     judge_frames: int = Field(default=6, ge=1, le=32)
     judge_size: int = Field(default=320, ge=16, le=8192)
+    loop: str = "trajgen"
+    track: str = "dense"
+    between_attempts: str = "scene-reset"
+
+    @field_validator("loop")
+    @classmethod
+    def _known_loop(cls, mode: str) -> str:
+        return _one_of("loop mode", mode, LOOP_MODES)
+
+    @field_validator("track")
+    @classmethod
+    def _known_track(cls, mode: str) -> str:
+        return _one_of("track mode", mode, TRACK_MODES)
+
+    @field_validator("between_attempts")
+    @classmethod
+    def _known_between(cls, mode: str) -> str:
+        return _one_of("between-attempts mode", mode, BETWEEN_ATTEMPTS)
 
     @field_validator("vision")
     @classmethod
