@@ -9,7 +9,7 @@ from trajgen.robots import MAX_JOINT_JUMP, SimPanda
 from trajgen.robots.ik import top_down_quat
 from trajgen.robots.panda import IK_POS_TOL, IK_ROT_TOL, PANDA_LIMITS
 from trajgen.sim import SceneSpec, World
-from trajgen.trajectory import TrajectoryError, WorkspaceLimits
+from trajgen.trajectory import TrajectoryError
 
 
 @pytest.fixture(scope="module")
@@ -50,14 +50,20 @@ def test_a_path_that_needs_another_arm_configuration_is_refused_by_name(
     assert e.value.index is not None and e.value.index > 0
 
 
-def test_a_pose_reached_within_the_tolerance_is_not_called_a_wrist_limit() -> None:
-    # at the edge of the arm's reach the solver stops a fraction of a millimetre short
-    # of its own tolerance; the robot's (1 mm) accepts it instead of blaming the wrist
-    tall = SimPanda(World(SceneSpec(())), limits=WorkspaceLimits(z_max=0.75))
-    home = tall.ee_pose().to_list()
-    _, qs = tall.plan(line(home, [-0.129, 0.502, 0.700, 0.0], 40))
-    pos, _ = tall.ik.site_pose(qs[-1])
-    assert np.linalg.norm(pos - np.array([-0.129, 0.502, 0.700])) < IK_POS_TOL
+def test_a_pose_reached_within_the_robots_tolerance_is_not_called_a_wrist_limit() -> None:
+    # a solver held to a tolerance it can never meet (0 m) still ends well within the
+    # robot's (IK_POS_TOL): the robot accepts such a solution instead of blaming the wrist.
+    # (The case arises at the edge of reach, where the solver stops short of its own
+    # tolerance; where exactly depends on the CPU's floating point, so it is made here.)
+    strict = SimPanda(World(SceneSpec(())))
+    strict.ik.pos_tol = 0.0
+    home = strict.ee_pose().to_list()
+    target = [-0.129, 0.502, 0.45, 0.0]
+    alone = strict.ik.solve(np.array(target[:3]), top_down_quat(0.0), strict._q_to)
+    assert not alone.converged and alone.pos_err < IK_POS_TOL
+    _, qs = strict.plan(line(home, target, 40))
+    pos, _ = strict.ik.site_pose(qs[-1])
+    assert np.linalg.norm(pos - np.array(target[:3])) < IK_POS_TOL
 
 
 def _reaches(robot: SimPanda, pos: np.ndarray, yaw: float) -> bool:
