@@ -3,8 +3,10 @@
 One attempt: prompt = task-agnostic prompt + instruction (+ the previous
 attempt's summary). Each reply's parts (code blocks; in the numbers output mode
 <trajectory> blocks and action tags instead) run in order; printed output and errors
-go back as the next message; after an error the reply's remaining parts are
-skipped. task_completed() -> tracked boxes -> the model judges with
+go back as the next message; after an error (in the paper's loop mode also after a
+block that printed) the reply's remaining parts are skipped. What the loop says back,
+and when a turn ends, is the loop mode's (agent.modes: the authors' loop or this
+project's). task_completed() -> tracked boxes -> the model judges with
 task_completed() or task_failed() -> on failure a summary, a reset and a
 re-plan, up to the configured number of attempts. A verdict reply that calls
 neither (or both) ends the episode as "model_no_verdict", without re-planning.
@@ -21,6 +23,7 @@ from dataclasses import dataclass, field
 from typing import Literal, Protocol, cast
 
 from trajgen.agent.config import EpisodeConfig
+from trajgen.agent.modes import LoopMode, loop_mode
 from trajgen.agent.observer import EpisodeObserver, SilentObserver
 from trajgen.agent.protocols import CodeRunner, Environment
 from trajgen.agent.record import (
@@ -195,8 +198,10 @@ def _run_parts(
     env: Environment,
     obs: EpisodeObserver,
     budget: _Budget,
+    mode: LoopMode,
 ) -> list[BlockRecord]:
-    """Run a reply's parts in order; stop at the first error or at task completion.
+    """Run a reply's parts in order; stop where the loop mode ends the turn (at the first
+    error; in the paper's mode also at the first output) or at task completion.
     In numbers output the parts are <trajectory> blocks and action tags; a code block
     there is refused with an error (it counts as an output that could not be executed)."""
     variant = config.variant()
@@ -209,7 +214,7 @@ def _run_parts(
         block = _run_part(part, runner, numbers, width)
         blocks.append(block)
         obs.block(block)
-        if block.error is not None or env.completed_called:
+        if mode.ends_turn(block) or env.completed_called:
             break
     return blocks
 
@@ -278,6 +283,7 @@ class _Setting:
     stop: Callable[[], bool]
     vision: VisionSource | None
     context: Sequence[MessageRecord]
+    mode: LoopMode
 
 
 @dataclass
@@ -305,9 +311,8 @@ def _begin(s: _Setting, index: int, summary: str | None) -> _Attempt:
     if config.vision == "start" and s.vision is not None:
         shots = s.vision.start_images(config.vision_size, config.vision_front, _detail(config))
         start = s.budget.attach(s.llm, shots)
-    first = MessageRecord(
-        role="user", content=s.prompts.instruction(s.instruction, summary), images=start
-    )
+    text = s.mode.first_message(s.prompts, s.instruction, summary)
+    first = MessageRecord(role="user", content=text, images=start)
     return _Attempt(index=index, messages=[*head, first])
 
 
@@ -321,15 +326,13 @@ def _turn_record(
     )  # fmt: skip
 
 
-def _count_failures(attempt: _Attempt, blocks: list[BlockRecord]) -> str | None:
-    """The reply's first error (None: it ran cleanly); consecutive failing replies are
-    counted, a reply that ran cleanly resets the count (one that ran nothing keeps it)."""
-    error = next((b.error for b in blocks if b.error is not None), None)
-    if error is not None:
+def _count_failures(attempt: _Attempt, blocks: list[BlockRecord]) -> None:
+    """Consecutive failing replies are counted; a reply that ran cleanly resets the count
+    (one that ran nothing keeps it)."""
+    if any(b.error is not None for b in blocks):
         attempt.failures += 1
     elif blocks:
         attempt.failures = 0
-    return error
 
 
 def _feedback(s: _Setting, attempt: _Attempt, blocks: list[BlockRecord]) -> str | None:
@@ -337,7 +340,7 @@ def _feedback(s: _Setting, attempt: _Attempt, blocks: list[BlockRecord]) -> str 
     task_completed() (the success-detection call follows and may end the attempt), a
     reminder when it ran nothing, else its printed output and first error. Ends the
     attempt when the corrections run out or the user stops it."""
-    error = _count_failures(attempt, blocks)
+    _count_failures(attempt, blocks)
     feedback: str | None
     if s.env.take_completed():
         feedback = None
@@ -350,11 +353,12 @@ def _feedback(s: _Setting, attempt: _Attempt, blocks: list[BlockRecord]) -> str 
         if attempt.end == "model_no_verdict":
             s.obs.warning(NO_VERDICT_WARNING)
     elif not blocks:
-        feedback = s.prompts.no_code()
-        s.obs.warning(f"no code in the reply, nothing ran. Sent to the model:\n{feedback}")
+        feedback = s.mode.after_no_code(s.prompts)
+        shown = feedback or "(an empty message)"
+        s.obs.warning(f"no code in the reply, nothing ran. Sent to the model:\n{shown}")
     else:
-        output = "".join(b.output for b in blocks)
-        feedback = s.prompts.feedback(output, error, s.config.max_corrections - attempt.failures)
+        tries_left = s.config.max_corrections - attempt.failures
+        feedback = s.mode.after_blocks(s.prompts, blocks, tries_left)
     if attempt.failures > s.config.max_corrections and attempt.end is None:
         attempt.end, feedback = "non_executable", None
     if s.stop() and attempt.end is None:
@@ -382,7 +386,7 @@ def _step(s: _Setting, attempt: _Attempt) -> None:
         attempt.turns.append(_turn_record(attempt, reply, answer, [], None))
         attempt.end = "stopped"
         return
-    blocks = _run_parts(reply, s.runner, s.config, s.env, s.obs, s.budget)
+    blocks = _run_parts(reply, s.runner, s.config, s.env, s.obs, s.budget, s.mode)
     seen = s.vision.take_detection_images() if s.vision is not None else []
     feedback = _feedback(s, attempt, blocks)
     attempt.turns.append(_turn_record(attempt, reply, answer, blocks, feedback))
@@ -408,7 +412,8 @@ def _summary(s: _Setting, attempt: _Attempt, tracks: str | None) -> str | None:
     replan = attempt.end == "model_judged_failure" and attempt.index + 1 < s.config.max_attempts
     if not replan or s.budget.exhausted(0) is not None:
         return None
-    ask = [*attempt.messages, MessageRecord(role="user", content=s.prompts.summary_request(tracks))]
+    request = s.mode.summary_request(s.prompts, tracks)
+    ask = [*attempt.messages, MessageRecord(role="user", content=request)]
     try:
         return _ask(s.llm, ask, s.config, s.budget, "the model's summary").text
     except LLMError as exc:
@@ -469,6 +474,7 @@ def run_attempts(
         instruction=instruction, llm=llm, judge_llm=judge_llm or llm, env=env, runner=runner,
         prompts=prompts, judge=judge, config=config, obs=obs, budget=budget,
         stop=should_stop or (lambda: False), vision=vision, context=context,
+        mode=loop_mode(config),
     )  # fmt: skip
     attempts: list[AttemptRecord] = []
     summary: str | None = None

@@ -1,7 +1,11 @@
 """The prompts of the loop besides the main one: the task, code output, errors, the
 success check, the summary of a failed attempt and the re-plan.
 
-Each is a template with named placeholders; a missing value raises PromptError.
+Each is a template with named placeholders; a missing value raises PromptError. The
+PAPER_* templates are the messages of the authors' loop (EpisodeConfig.loop = "paper"),
+in this project's words: a failed block named by its number, printed output labelled
+as such, a cumulative summary and a re-plan message carrying it. The others are this
+project's loop ("trajgen").
 """
 
 from __future__ import annotations
@@ -13,6 +17,10 @@ from trajgen.prompts.render import fill
 __all__ = [
     "ERROR_TEMPLATE",
     "OUTPUT_TEMPLATE",
+    "PAPER_ERROR_TEMPLATE",
+    "PAPER_FAILURE_TEMPLATE",
+    "PAPER_OUTPUT_TEMPLATE",
+    "PAPER_SUMMARY_TEMPLATE",
     "REPLAN_TEMPLATE",
     "SUCCESS_PARTS",
     "SUCCESS_TEMPLATE",
@@ -21,6 +29,10 @@ __all__ = [
     "SuccessPart",
     "render_code_output",
     "render_error_feedback",
+    "render_paper_error",
+    "render_paper_failure",
+    "render_paper_output",
+    "render_paper_summary_request",
     "render_replan_message",
     "render_success_check",
     "render_summary_request",
@@ -110,6 +122,70 @@ REPLAN_TEMPLATE = (
     "previous attempt:\n$summary\n\n"
     "Plan again from the start, changing what the summary says went wrong."
 )
+
+
+PAPER_ERROR_TEMPLATE = (
+    "Code block $block of your last reply stopped with this error when it ran:\n$error\n"
+    "Write a changed code block that fixes this error."
+)
+PAPER_OUTPUT_TEMPLATE = "What the print statements printed:\n$output"
+PAPER_SUMMARY_TEMPLATE = (
+    "The task did not succeed; it will be planned again and retried. Please:\n"
+    "1. Summarise the trajectory the robot executed: its key waypoint poses of the end "
+    "effector (positions, orientations and gripper states), and what each one was for in "
+    "this task.\n"
+    "2. Summarise the latest positions, orientations and dimensions of each object that "
+    "matters for the task.\n"
+    "3. Where you were given summaries of earlier failed attempts, give the same details "
+    "of those attempts as well."
+)
+PAPER_FAILURE_TEMPLATE = (
+    "SUMMARY OF THE EARLIER FAILED ATTEMPTS:\n$summary\n\n"
+    "WHAT WENT WRONG:\nSay what was wrong with the plans for the trajectories, and which "
+    "specific changes would put it right. Then plan again and retry the task, starting "
+    "again from $first_step."
+)
+PAPER_FIRST_STEP = "INITIAL PLANNING 1"
+"""Where PAPER_FAILURE_TEMPLATE restarts the plan: the main prompt's first planning heading
+(PAPER_FIRST_STEP_PLAIN when the variant has no headings)."""
+PAPER_FIRST_STEP_PLAIN = "the first planning step"
+
+
+def render_paper_error(error: str, *, block: int) -> str:
+    """The authors' loop's message after a block raised; block: its number in the reply
+    (1 = the first); error: the traceback or message."""
+    if block < 1:
+        raise ValueError(f"block must be >= 1 (the first block of the reply), got {block}")
+    return fill(
+        PAPER_ERROR_TEMPLATE,
+        {"error": error.rstrip("\n"), "block": str(block)},
+        where="paper error message",
+    )
+
+
+def render_paper_output(output: str) -> str:
+    """The authors' loop's message after a block printed (output: non-empty)."""
+    if not output.strip():
+        raise ValueError("the paper's output message needs printed output; got none")
+    return fill(PAPER_OUTPUT_TEMPLATE, {"output": output.rstrip("\n")}, where="paper output")
+
+
+def render_paper_summary_request() -> str:
+    """Asked in the authors' loop after a failed verdict: cumulative over attempts."""
+    return fill(PAPER_SUMMARY_TEMPLATE, {}, where="paper summary request")
+
+
+def render_paper_failure(summary: str, *, headings: bool = True) -> str:
+    """The authors' re-plan message: the (cumulative) summary and the request to find what
+    went wrong and plan again; headings: the prompt variant has section headings."""
+    if not summary.strip():
+        raise ValueError("a re-plan needs the summary of the failed attempts; got an empty one")
+    first = PAPER_FIRST_STEP if headings else PAPER_FIRST_STEP_PLAIN
+    return fill(
+        PAPER_FAILURE_TEMPLATE,
+        {"summary": summary.strip(), "first_step": first},
+        where="paper failure message",
+    )
 
 
 def render_task_message(instruction: str) -> str:

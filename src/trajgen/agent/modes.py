@@ -1,0 +1,143 @@
+"""The loop modes (EpisodeConfig.loop): when a reply's turn ends and what the loop says back.
+
+paper: the authors' loop. A reply's blocks run in order and the turn ends at the first
+block that raises or prints; the error (with the block's number) or the printed output
+goes back, nothing else: a reply that ran without printing, or had no code, is answered
+with an empty message (theirs sent the empty prompt it had built). Output of
+PAPER_OUTPUT_LIMIT characters or more is neither sent nor ends the turn (theirs dropped
+it). After a failed verdict the model is asked for a summary that keeps the waypoint
+poses with their gripper states and the objects' dimensions, and that repeats the
+earlier attempts' summaries it was given (so it is cumulative); the re-plan opens a new
+conversation: the main prompt, then the task with the failure message carrying that
+summary. The track table is not shown with the summary request (their judge ran in a
+conversation of its own).
+
+trajgen: this project's loop (a named addition). Every block runs until one raises;
+output and errors come back with a reminder to go on and the corrections left; a reply
+without code gets a message saying nothing ran; the summary request shows the track
+table.
+
+Both keep the correction counter as a budget (EpisodeConfig.max_corrections) and end the
+turn when task_completed() is called.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
+
+from trajgen.agent.record import BlockRecord
+from trajgen.prompts import (
+    render_paper_error,
+    render_paper_failure,
+    render_paper_output,
+    render_paper_summary_request,
+)
+
+if TYPE_CHECKING:
+    from trajgen.agent.config import EpisodeConfig
+    from trajgen.agent.loop import LoopPrompts
+
+__all__ = ["PAPER_OUTPUT_LIMIT", "LoopMode", "PaperLoop", "TrajgenLoop", "loop_mode"]
+
+PAPER_OUTPUT_LIMIT = 2000
+"""Characters: printed output this long or longer is dropped by the authors' loop."""
+
+
+class LoopMode(Protocol):
+    """The parts of the loop that differ between the paper's loop and this project's."""
+
+    def ends_turn(self, block: BlockRecord) -> bool:
+        """Whether no further block of the reply runs after block."""
+        ...
+
+    def after_blocks(
+        self, prompts: LoopPrompts, blocks: Sequence[BlockRecord], tries_left: int
+    ) -> str:
+        """The message after a reply's blocks ran (task_completed() was not called)."""
+        ...
+
+    def after_no_code(self, prompts: LoopPrompts) -> str:
+        """The message after a reply in which nothing ran."""
+        ...
+
+    def first_message(self, prompts: LoopPrompts, instruction: str, summary: str | None) -> str:
+        """The first user message of an attempt (summary: of the failed attempts before)."""
+        ...
+
+    def summary_request(self, prompts: LoopPrompts, tracks: str | None) -> str:
+        """What asks for the summary of a failed attempt (tracks: its track table)."""
+        ...
+
+
+def _first_error(blocks: Sequence[BlockRecord]) -> tuple[int, str] | None:
+    """(1-based number, error) of the first block that raised, or None."""
+    return next(((i, b.error) for i, b in enumerate(blocks, 1) if b.error is not None), None)
+
+
+@dataclass(frozen=True)
+class TrajgenLoop:
+    """This project's loop; its texts come from the method's prompts."""
+
+    def ends_turn(self, block: BlockRecord) -> bool:
+        return block.error is not None
+
+    def after_blocks(
+        self, prompts: LoopPrompts, blocks: Sequence[BlockRecord], tries_left: int
+    ) -> str:
+        failed = _first_error(blocks)
+        output = "".join(b.output for b in blocks)
+        return prompts.feedback(output, None if failed is None else failed[1], tries_left)
+
+    def after_no_code(self, prompts: LoopPrompts) -> str:
+        return prompts.no_code()
+
+    def first_message(self, prompts: LoopPrompts, instruction: str, summary: str | None) -> str:
+        return prompts.instruction(instruction, summary)
+
+    def summary_request(self, prompts: LoopPrompts, tracks: str | None) -> str:
+        return prompts.summary_request(tracks)
+
+
+def _shown(output: str) -> bool:
+    return bool(output) and len(output) < PAPER_OUTPUT_LIMIT
+
+
+@dataclass(frozen=True)
+class PaperLoop:
+    """The authors' loop. headings: the prompt variant has section headings (the re-plan
+    message names the first planning step by its heading then)."""
+
+    headings: bool = True
+
+    def ends_turn(self, block: BlockRecord) -> bool:
+        return block.error is not None or _shown(block.output)
+
+    def after_blocks(
+        self, prompts: LoopPrompts, blocks: Sequence[BlockRecord], tries_left: int
+    ) -> str:
+        failed = _first_error(blocks)
+        if failed is not None:
+            return render_paper_error(failed[1], block=failed[0])
+        last = blocks[-1].output if blocks else ""
+        return render_paper_output(last) if _shown(last) else ""
+
+    def after_no_code(self, prompts: LoopPrompts) -> str:
+        return ""
+
+    def first_message(self, prompts: LoopPrompts, instruction: str, summary: str | None) -> str:
+        task = prompts.instruction(instruction, None)
+        if not summary:
+            return task
+        return f"{task}\n\n{render_paper_failure(summary, headings=self.headings)}"
+
+    def summary_request(self, prompts: LoopPrompts, tracks: str | None) -> str:
+        return render_paper_summary_request()
+
+
+def loop_mode(config: EpisodeConfig) -> LoopMode:
+    """The mode config.loop names (validated by EpisodeConfig against LOOP_MODES)."""
+    if config.loop == "paper":
+        return PaperLoop(headings=config.variant().headings)
+    return TrajgenLoop()
