@@ -75,9 +75,10 @@ class SimEnvironment(AttemptLog):
     """One episode's world: scene, robot, cameras, the model's API, ground truth.
 
     world: built from scene with the robot's model mounted; robot: the Robot driving it.
-    Built once per episode; begin_attempt resets it for a re-plan. video_path: where the
-    front-camera mp4 is streamed when config.video is on (None: no video); defer_video:
-    its frames are rendered only when finish_video keeps it.
+    Built once per episode; begin_attempt readies it for a re-plan (a full reset, or the
+    arm sent home with the objects left as they are: config.between_attempts).
+    video_path: where the front-camera mp4 is streamed when config.video is on (None: no
+    video); defer_video: its frames are rendered only when finish_video keeps it.
     """
 
     def __init__(
@@ -336,7 +337,7 @@ class SimEnvironment(AttemptLog):
     # --- what the loop asks --------------------------------------------------------
     def begin_attempt(self, index: int) -> None:
         if index:
-            self.world.reset()
+            self._between_attempts()
             self.overlays.new_epoch()
         self._marks = []
         self._plan_block, self._plan_counts = None, (0, 0)
@@ -349,6 +350,16 @@ class SimEnvironment(AttemptLog):
         self._completed = False
         self._attempt_t0 = self.world.time
         self.world.start_recording(self._streams, self._video)
+
+    def _between_attempts(self) -> None:
+        """Before a re-plan (config.between_attempts): arm-home opens the gripper and sends
+        the arm home, the objects staying where the failed attempt left them (the authors'
+        loop); scene-reset builds the world again as the episode began."""
+        if self.config.between_attempts == "arm-home":
+            self.robot.open_gripper()
+            self.robot.home()
+        else:
+            self.world.reset()
 
     def tracks(self) -> str:
         """The track table of the attempt: every detected object over the recorded top
