@@ -9,6 +9,7 @@ import pytest
 from trajgen.perception import (
     SimSegmenter,
     Tracks,
+    format_paper_tracks,
     format_tracks,
     gripper_track,
     parse_track_table,
@@ -134,3 +135,21 @@ def test_the_gripper_track_keeps_every_open_and_close() -> None:
     t = trace.time
     k = np.clip(np.searchsorted(table.t, t, side="right") - 1, 0, None)
     assert (table.fingers[k] > 0.5).tolist() == closed.tolist()
+
+
+def test_the_paper_table_holds_positions_and_orientations_only() -> None:
+    pos = _shake(2)
+    yaw = np.linspace(0.0, 0.5, len(pos))
+    tracks = track_from_trace(_trace(pos, yaw), {"bottle": "bottle_1"})
+    text = format_paper_tracks(tracks)
+    lines = text.splitlines()
+    assert lines[:2] == ["bottle: positions and orientations over the trajectory", "Positions:"]
+    assert len(lines) == 1 + 1 + len(pos) + 1 + 1  # every sample: no cap, no row choice
+    assert lines[2] == "[0.170, 0.500, 0.100]"
+    assert not any(w in text for w in ("width", "top", "t:", "gripper", " s "))
+    back = parse_track_table(text)["bottle"]
+    assert back.positions.shape == (len(pos), 5)
+    np.testing.assert_allclose(back.positions[:, 1:4], np.round(pos, 3), atol=1e-9)
+    np.testing.assert_allclose(back.rotation, np.round(yaw, 3), atol=1e-9)
+    np.testing.assert_array_equal(back.t, np.arange(len(pos)))  # rows numbered: no times
+    assert math.isnan(back.width) and np.isnan(back.top).all() and back.visible

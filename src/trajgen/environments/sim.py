@@ -11,7 +11,8 @@ boxes over the frames recorded while it acted. It never sees the simulator.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import Any, Protocol, cast, runtime_checkable
 
@@ -23,6 +24,7 @@ from trajgen.agent.record import DetectedBox, GroundTruth
 from trajgen.agent.vision import draw_boxes, resized, rgb_image, stamp
 from trajgen.environments.attempt import AttemptLog
 from trajgen.environments.detections import detected_box
+from trajgen.environments.motion_frames import MotionFrames
 from trajgen.llm import Detail, ImagePart
 from trajgen.perception import (
     Box3D,
@@ -33,12 +35,13 @@ from trajgen.perception import (
     Tracks,
     detect,
     fit_box,
+    format_paper_tracks,
     format_tracks,
     gripper_track,
     track,
 )
 from trajgen.perception.truth import true_box
-from trajgen.robots import Robot
+from trajgen.robots import CONTROL_PERIOD, Robot
 from trajgen.sandbox import BlockLimitError, Reply, check_budget, current_budget
 from trajgen.sim import Frame, FrameStream, SceneSpec, VideoWriter, World
 from trajgen.tasks import Task
@@ -52,6 +55,8 @@ DETECTION_SIZE = (640, 480)
 """px of the top-down image detect_object segments."""
 TRACKING_SIZE = (320, 240)
 """px of the top-down frames kept for object tracks."""
+NO_TRACKS = "No object was detected in this attempt, so there are no tracks."
+"""The track table of an attempt in which nothing was detected."""
 JUDGE_FRONT_HZ = 2.0
 """Hz at which front-camera frames are kept for a judge that sees frames."""
 VIDEO_SIZE = (480, 360)
@@ -101,12 +106,18 @@ class SimEnvironment(AttemptLog):
         self.robot = robot
         self.segmenter = segmenter or SimSegmenter()
         frames = config.judge != "tracks"
-        self._streams = [
-            FrameStream(
-                "top", fps=config.track_hz, width=TRACKING_SIZE[0], height=TRACKING_SIZE[1],
-                rgb=frames, depth=True, segmentation=True,
-            ),
-        ]  # fmt: skip
+        self._motion: MotionFrames | None = None
+        if config.track == "paper":
+            pose_s = float(getattr(robot, "control_period", CONTROL_PERIOD))
+            self._motion = MotionFrames(world, pose_s, TRACKING_SIZE)
+        self._streams: list[FrameStream] = []
+        if frames or self._motion is None:
+            self._streams.append(
+                FrameStream(
+                    "top", fps=config.track_hz, width=TRACKING_SIZE[0],
+                    height=TRACKING_SIZE[1], rgb=frames, depth=True, segmentation=True,
+                )
+            )  # fmt: skip
         if frames:
             self._streams.append(
                 FrameStream(
@@ -180,6 +191,8 @@ class SimEnvironment(AttemptLog):
                 self._start_boxes = self._all_true_boxes()
         measure = self._true_box if self.config.perception == "ground-truth" else None
         result = detect(self._start_frame, object_name, self.segmenter, measure=measure)
+        if self._motion is not None:
+            self._motion.start()
         self._queries.append(object_name)
         self._found.extend(
             detected_box(object_name, d.name, b)
@@ -244,7 +257,14 @@ class SimEnvironment(AttemptLog):
         if self.config.variant().with_gripper_value:
             self._execute_with_gripper_values(trajectory)
         else:
-            self.robot.execute(trajectory)  # type: ignore[arg-type]
+            with self._moving():
+                self.robot.execute(trajectory)  # type: ignore[arg-type]
+
+    @contextmanager
+    def _moving(self) -> Iterator[None]:
+        """The arm follows poses inside (the paper's track renders its frames then)."""
+        with self._motion.moving() if self._motion is not None else nullcontext():
+            yield
 
     def _execute_with_gripper_values(self, trajectory: object) -> None:
         arr = validate_trajectory(trajectory, self.robot.limits, with_gripper=True)
@@ -256,7 +276,8 @@ class SimEnvironment(AttemptLog):
             if i < len(arr) and bool(wanted[i]) == closed:
                 continue
             if i > start:
-                self.robot.execute(arr[start:i, :4])
+                with self._moving():
+                    self.robot.execute(arr[start:i, :4])
             if i < len(arr):
                 closed = bool(wanted[i])
                 (self.robot.close_gripper if closed else self.robot.open_gripper)()
@@ -349,6 +370,8 @@ class SimEnvironment(AttemptLog):
         self._seen = []
         self._completed = False
         self._attempt_t0 = self.world.time
+        if self._motion is not None:
+            self._motion.reset()
         self.world.start_recording(self._streams, self._video)
 
     def _between_attempts(self) -> None:
@@ -363,7 +386,11 @@ class SimEnvironment(AttemptLog):
 
     def tracks(self) -> str:
         """The track table of the attempt: every detected object over the recorded top
-        frames, and the gripper itself for a task whose criterion needs it."""
+        frames, and the gripper itself for a task whose criterion needs it (track
+        "dense"); or every detected object at the frames the paper's judge read, nothing
+        else (track "paper": trajgen.environments.motion_frames)."""
+        if self._motion is not None:
+            return self._paper_tracks(self._motion)
         recording = self.world.recording()
         frames = recording.frames["top"]
         found = track(frames, self._detections).tracks if self._detections else ()
@@ -371,8 +398,14 @@ class SimEnvironment(AttemptLog):
             times = np.array([f.time for f in frames], dtype=np.float64)
             found = (*found, gripper_track(recording.trace, times))
         if not found:
-            return "No object was detected in this attempt, so there are no tracks."
+            return NO_TRACKS
         return format_tracks(Tracks(tracks=tuple(found), source="camera"))
+
+    def _paper_tracks(self, motion: MotionFrames) -> str:
+        shown = motion.frames()
+        if not self._detections or not shown:
+            return NO_TRACKS
+        return format_paper_tracks(track(shown, self._detections))
 
     def judge(self) -> GroundTruth | None:
         if self.task.check is None:

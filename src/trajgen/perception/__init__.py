@@ -38,7 +38,12 @@ from trajgen.perception.sources import (
     load_calibration,
     write_recording,
 )
-from trajgen.perception.track_table import TableTrack, format_tracks, parse_track_table
+from trajgen.perception.track_table import (
+    TableTrack,
+    format_paper_tracks,
+    format_tracks,
+    parse_track_table,
+)
 from trajgen.perception.trackers import (
     ObjectTracks,
     Observation,
@@ -90,6 +95,7 @@ __all__ = [
     "fit_box",
     "format_box",
     "format_detections",
+    "format_paper_tracks",
     "format_tracks",
     "gripper_track",
     "load_calibration",

@@ -1,7 +1,15 @@
 """The track table the success check reads: written from Tracks, and parsed back.
 
-Per tracked object the table prints its size, then its positions, then its
-orientations (the paper's success-detection message), 3 decimals. Rows are
+Two formats, one per EpisodeConfig.track mode:
+
+paper (format_paper_tracks): what the authors' judge read. Per tracked object its
+positions [x, y, z] then its orientations, one value per frame it was seen in, 3
+decimals, nothing else: no sizes, no times, no top face, no gripper, no cap. Which
+frames (every 20th rendered while the arm moved) is the environment's choice
+(trajgen.environments.motion_frames).
+
+dense (format_tracks; a named addition): per tracked object the table prints its
+size, then its positions, then its orientations, 3 decimals. Rows are
 chosen adaptively instead of every n-th frame: of the frames recorded at the
 episode's tracking rate, a row is kept wherever the motion starts, stops or
 turns, so that joining the kept rows by straight lines reproduces every frame
@@ -19,8 +27,9 @@ characters, an orientation row 19), about 650 tokens at 4 characters per token
 rows than the budget keeps its largest turns and is marked as such in its
 header.
 
-`parse_track_table` reads the text back: the one parser of this format, used by
-the table-only judges of the tasks.
+`parse_track_table` reads either format back: the one parser of these tables, used by
+the table-only judges of the tasks. A paper table has no times: its rows' t is their
+number (0, 1, 2, ...; a row per 20 poses of motion), and size and top are NaN.
 """
 
 from __future__ import annotations
@@ -39,9 +48,11 @@ __all__ = [
     "GRIPPER_NOTE",
     "MAX_POSITION_ROWS",
     "MAX_YAW_ROWS",
+    "PAPER_HEADER",
     "POSITION_TOL_M",
     "YAW_TOL_RAD",
     "TableTrack",
+    "format_paper_tracks",
     "format_tracks",
     "parse_track_table",
     "select_rows",
@@ -227,6 +238,31 @@ def _object_lines(tr: Track, max_pos: int, max_yaw: int) -> list[str]:
     return lines
 
 
+PAPER_HEADER = "positions and orientations over the trajectory"
+"""What follows an object's name in the paper format's table ("can 2: " + PAPER_HEADER)."""
+
+
+def _row(values: NDArray[np.float64]) -> str:
+    return "[" + ", ".join(_f(float(v)) for v in values) + "]"
+
+
+def format_paper_tracks(tracks: Tracks) -> str:
+    """The paper's table: per object, its positions [x, y, z] (box centre, m) and then its
+    orientations (rad about z, unwrapped) at each sample it was seen in; a round
+    object's orientation is not observable and its list is empty."""
+    lines: list[str] = []
+    for tr in tracks.tracks:
+        seen = np.flatnonzero(tr.found)
+        yaws = [] if tr.round else [i for i in seen if math.isfinite(float(tr.yaw[i]))]
+        lines.append(f"{tr.name}: {PAPER_HEADER}")
+        lines.append("Positions:")
+        lines.extend(_row(tr.position[i]) for i in seen)
+        lines.append("Orientations:")
+        lines.append(_row(tr.yaw[yaws]))
+        lines.append("")
+    return "\n".join(lines).rstrip("\n")
+
+
 @dataclass(frozen=True)
 class TableTrack:
     """One object as the table shows it.
@@ -291,6 +327,8 @@ _HEAD = re.compile(
     rf"(?P<h>{_NUM}) \(m\)|size unknown|(?P<gripper>{re.escape(GRIPPER_NOTE)}))$"
 )
 _ROW = re.compile(r"^\s+(?P<t>-?\d+\.\d+)\s+(?P<rest>.*)$")
+_PAPER_HEAD = re.compile(rf"^(?P<name>\S.*?): {re.escape(PAPER_HEADER)}$")
+_LIST = re.compile(r"^\[(?P<values>[^\[\]]*)\]$")
 
 
 def _num(s: str) -> float:
@@ -308,6 +346,7 @@ class _Building:
     visible: bool = True
     fingers: list[float] = field(default_factory=list)
     gripper: bool = False
+    paper: bool = False
 
     def done(self) -> TableTrack:
         return TableTrack(
@@ -315,7 +354,8 @@ class _Building:
             positions=np.array(self.pos, dtype=np.float64).reshape(-1, 5),
             orientations=np.array(self.yaw, dtype=np.float64).reshape(-1, 2),
             hidden=np.array(self.hidden, dtype=np.float64), round=self.round,
-            visible=self.visible, fingers=np.array(self.fingers, dtype=np.float64),
+            visible=self.visible and (bool(self.pos) or not self.paper),
+            fingers=np.array(self.fingers, dtype=np.float64),
             gripper=self.gripper,
         )  # fmt: skip
 
@@ -326,6 +366,15 @@ def parse_track_table(text: str) -> dict[str, TableTrack]:
     cur: _Building | None = None
     section = ""
     for line in text.splitlines():
+        paper = _PAPER_HEAD.match(line)
+        if paper:
+            if cur is not None:
+                done.append(cur.done())
+            cur, section = _Building(paper.group("name"), (math.nan,) * 3, paper=True), ""
+            continue
+        if cur is not None and cur.paper:
+            section = _paper_line(cur, section, line.strip())
+            continue
         head = _HEAD.match(line)
         if head:
             if cur is not None:
@@ -353,6 +402,22 @@ def parse_track_table(text: str) -> dict[str, TableTrack]:
     if cur is not None:
         done.append(cur.done())
     return {t.name: t for t in done}
+
+
+def _paper_line(cur: _Building, section: str, line: str) -> str:
+    """Read one line of a paper-format object into cur; returns the section it is in."""
+    if line in ("Positions:", "Orientations:"):
+        return "pos" if line == "Positions:" else "yaw"
+    found = _LIST.match(line)
+    if found is None:
+        return section
+    values = [_num(v.strip()) for v in found.group("values").split(",") if v.strip()]
+    if section == "pos" and len(values) == 3:
+        cur.pos.append([float(len(cur.pos)), *values, math.nan])
+        cur.fingers.append(math.nan)
+    elif section == "yaw":
+        cur.yaw.extend([float(i), v] for i, v in enumerate(values, len(cur.yaw)))
+    return section
 
 
 def _add_row(cur: _Building, section: str, t: float, rest: list[str]) -> None:
