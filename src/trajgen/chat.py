@@ -13,7 +13,7 @@ from __future__ import annotations
 import contextlib
 import signal
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from types import FrameType
 
@@ -21,10 +21,17 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from trajgen.agent import ConsoleObserver, EpisodeConfig
+from trajgen.agent import ConsoleObserver
 from trajgen.agent.nomodel import NoModelError
 from trajgen.agent.vision import check_image_support
-from trajgen.commands import backend_line, choose_robot, choose_segmenter, resolve_llm
+from trajgen.commands import (
+    attempts_line,
+    backend_line,
+    choose_robot,
+    choose_segmenter,
+    episode_config,
+    resolve_llm,
+)
 from trajgen.llm import LLMError
 from trajgen.prompts import PromptError
 from trajgen.tasks import Task, get_task
@@ -210,17 +217,19 @@ def chat_command(
     viewer_speed: float | None = None,
     robot: str = "panda",
     robot_host: str | None = None,
+    modes: Mapping[str, str] | None = None,
 ) -> int:
     """Run the interactive session; returns the exit code. vision, judge: as for
     `trajgen run` (trajgen.agent.config.VISION_MODES, JUDGE_MODES). robot, robot_host:
-    the catalogue robot (`trajgen robots`) and a real one's controller."""
+    the catalogue robot (`trajgen robots`) and a real one's controller. modes: the loop,
+    track and between_attempts settings by field name."""
     console = Console(highlight=False)
     choose_robot(robot, robot_host)
     try:
         scene_task = _scene_task(task, scene)
-        config = EpisodeConfig(
+        config = episode_config(
             prompt_variant=variant, max_attempts=attempts, video=video, vision=vision,
-            judge=judge, robot=robot,
+            judge=judge, robot=robot, **dict(modes or {}),
         )  # fmt: skip
         model = resolve_llm(llm, base_url=base_url, console=console)
         if model is not None:
@@ -236,6 +245,7 @@ def chat_command(
         raise typer.BadParameter(str(message)) from None
     segmenter = choose_segmenter(detector, weights)
     console.print(f"[dim]{backend_line(model)}[/dim]")
+    console.print(f"[dim]{attempts_line(config)} per command[/dim]")
     if model is None:
         console.print(
             "[yellow]the scripted reference is not a language model: it answers the benchmark "

@@ -111,6 +111,16 @@ _Judge = Annotated[
         "(time-stamped top-down and front images instead) or both."
     ),
 ]
+_Loop = Annotated[
+    str, typer.Option(help="The loop: trajgen (this project's) or paper (the authors').")
+]
+_Track = Annotated[
+    str, typer.Option(help="The judge's table: dense (this project's) or paper (the authors').")
+]
+_Between = Annotated[
+    str,
+    typer.Option(help="Before a re-plan: scene-reset, or arm-home (objects stay; the authors')."),
+]
 _Weights = Annotated[
     Path | None,
     typer.Option(help="Local weights directory for --detector (never downloaded)."),
@@ -271,6 +281,9 @@ def run(
     judge_frames: Annotated[
         int, typer.Option(help="Time steps shown to a frames judge.", min=1, max=32)
     ] = 6,
+    loop: _Loop = "trajgen",
+    track: _Track = "dense",
+    between_attempts: _Between = "scene-reset",
     video: Annotated[bool, typer.Option(help="Write an mp4 of the episode.")] = True,
     overlays: Annotated[
         str,
@@ -311,6 +324,7 @@ def run(
         scene=scene, scene_from=scene_from, detector=detector, weights=weights,
         images={"vision": vision, "vision_front": vision_front, "vision_size": vision_size,
                 "vision_detail": vision_detail, "judge": judge, "judge_frames": judge_frames},
+        modes={"loop": loop, "track": track, "between_attempts": between_attempts},
         overlays=overlays, viewer_speed=viewer_speed if viewer else None, robot=robot,
         robot_host=robot_host, camera=camera,
     )  # fmt: skip
@@ -368,6 +382,9 @@ def chat(
     video: Annotated[bool, typer.Option(help="Write an mp4 per command.")] = True,
     vision: _Vision = "none",
     judge: _Judge = "tracks",
+    loop: _Loop = "trajgen",
+    track: _Track = "dense",
+    between_attempts: _Between = "scene-reset",
     detector: _Detector = "sim",
     weights: _Weights = None,
     tasks_from: _TasksFrom = None,
@@ -385,6 +402,7 @@ def chat(
         seed=seed, variant=variant, attempts=attempts, fresh_context=fresh_context,
         video=video, detector=detector, weights=weights, vision=vision, judge=judge,
         viewer_speed=viewer_speed if viewer else None, robot=robot, robot_host=robot_host,
+        modes={"loop": loop, "track": track, "between_attempts": between_attempts},
     )  # fmt: skip
     raise typer.Exit(code)
 

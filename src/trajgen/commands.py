@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 import typer
+from pydantic import ValidationError
 from rich.console import Console
 
 from trajgen.agent import ConsoleObserver, EpisodeConfig, EpisodeRecord
@@ -51,12 +52,14 @@ __all__ = [
     "EXIT_MODEL_FAILED",
     "EXIT_RAN",
     "EXIT_USAGE",
+    "attempts_line",
     "backend_line",
     "call_settings",
     "check_camera",
     "choose_robot",
     "choose_segmenter",
     "control_of",
+    "episode_config",
     "real_task",
     "resolve_llm",
     "resolve_task",
@@ -187,6 +190,27 @@ def choose_segmenter(detector: str, weights: Path | None) -> Segmenter | None:
         raise typer.BadParameter(str(exc), param_hint="--detector") from None
 
 
+def episode_config(**fields: Any) -> EpisodeConfig:
+    """EpisodeConfig(**fields); a value it refuses is a ValueError with its validator's
+    message (which names the valid values), without pydantic's framing."""
+    try:
+        return EpisodeConfig(**fields)
+    except ValidationError as exc:
+        said = [str(e["msg"]).removeprefix("Value error, ") for e in exc.errors()]
+        raise ValueError("; ".join(said)) from None
+
+
+def attempts_line(config: EpisodeConfig) -> str:
+    """What `run` and `chat` say at the start: the attempts allowed and the loop's modes."""
+    n = config.max_attempts
+    plural = "s" if n > 2 else ""
+    replan = f"re-planning on, up to {n - 1} re-plan{plural}" if n > 1 else "re-planning off"
+    return (
+        f"attempts: up to {n} ({replan}); loop {config.loop}, track {config.track}, "
+        f"between attempts {config.between_attempts}"
+    )
+
+
 def summary_line(record: EpisodeRecord, path: Path | None) -> dict[str, object]:
     """The one-line JSON summary of an episode."""
     return {
@@ -236,6 +260,7 @@ def run_command(
     detector: str = "sim",
     weights: Path | None = None,
     images: Mapping[str, Any] | None = None,
+    modes: Mapping[str, str] | None = None,
     overlays: str = "all",
     viewer_speed: float | None = None,
     robot: str = "panda",
@@ -243,8 +268,9 @@ def run_command(
     camera: str | None = None,
 ) -> int:
     """Run one episode as `trajgen run` does; returns the exit code (EXIT_*).
-    images: EpisodeConfig's image settings (vision, judge, ...) by field name.
-    camera: a real robot's --camera (trajgen.wiring.CAMERA_FORMS)."""
+    images: EpisodeConfig's image settings (vision, judge, ...) by field name. modes: its
+    loop, track and between_attempts by field name. camera: a real robot's --camera
+    (trajgen.wiring.CAMERA_FORMS)."""
     console = Console(stderr=json_out, highlight=False)
     show_retries(console)
     try:
@@ -261,9 +287,9 @@ def run_command(
             value = (images or {}).get(field, valid[0])
             if value not in valid:
                 raise ValueError(f"unknown {field} mode {value!r}; valid: {', '.join(valid)}")
-        config = EpisodeConfig(
+        config = episode_config(
             prompt_variant=variant, max_attempts=attempts, video=video, perception=perception,
-            **dict(images or {}),
+            **dict(images or {}), **dict(modes or {}),
             overlays=parse_overlays(overlays), robot=robot,
         )  # fmt: skip
         if viewer_speed is not None:
@@ -291,6 +317,7 @@ def run_command(
         console.print(f"[dim]backend: the {control} control (not a language model)[/dim]")
     else:
         console.print(f"[dim]{backend_line(model)}[/dim]")
+    console.print(f"[dim]{attempts_line(config)}[/dim]")
     if control is not None:
         console.print(
             f"[yellow]running the {control} control: a scripted policy made to fail, not a "
