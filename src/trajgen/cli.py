@@ -425,12 +425,14 @@ def prompt(
         bool, typer.Option(help="Mark each line with its paper IDs or as an addition.")
     ] = False,
     robot: _Robot = "panda",
+    loop: _Loop = "trajgen",
+    track: _Track = "dense",
 ) -> None:
     """Print exactly what the model receives first: the system and first user message."""
     from trajgen.wiring import RobotSetupError, first_messages
 
     try:
-        shown = first_messages(variant, task, explain=explain, robot=robot)
+        shown = first_messages(variant, task, explain=explain, robot=robot, loop=loop, track=track)
     except KeyError as exc:  # PromptError or an unknown task, each naming the valid ones
         typer.echo(f"trajgen prompt: {exc.args[0]}", err=True)
         raise typer.Exit(2) from None
@@ -438,6 +440,8 @@ def prompt(
         typer.echo(f"trajgen prompt: {exc}", err=True)
         raise typer.Exit(2) from None
     typer.echo(f"=== system ===\n{shown.system}\n=== user ===\n{shown.user}")
+    if shown.modes:
+        typer.echo(f"=== modes ===\n{shown.modes}")
 
 
 @app.command()

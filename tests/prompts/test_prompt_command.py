@@ -7,6 +7,7 @@ import re
 from typer.testing import CliRunner
 
 from trajgen.agent import EpisodeConfig
+from trajgen.agent.modes import explain_modes
 from trajgen.cli import app
 from trajgen.llm import ScriptedLLM
 from trajgen.wiring import run_episode
@@ -15,7 +16,9 @@ TASK = "place_apple_in_bowl"
 
 
 def _sections(output: str) -> tuple[str, str]:
-    found = re.fullmatch(r"=== system ===\n(.*)\n=== user ===\n(.*)\n", output, re.DOTALL)
+    found = re.fullmatch(
+        r"=== system ===\n(.*)\n=== user ===\n(.*?)\n(?:=== modes ===\n.*\n)?", output, re.DOTALL
+    )
     assert found is not None, output
     return found.group(1), found.group(2)
 
@@ -40,6 +43,19 @@ def test_explain_marks_ids_and_additions() -> None:
     assert system.startswith("[R1] ") and "[addition: grasp_yaw] " in system
     assert "[P6,P6n]" not in system and "[P6n] Name each" in system
     assert user == 'The task: "<the task\'s instruction>"'
+    assert out.output.endswith("=== modes ===\n" + explain_modes("trajgen", "dense") + "\n")
+
+
+def test_explain_names_the_loop_and_track_modes() -> None:
+    out = CliRunner().invoke(app, ["prompt", "--explain", "--loop", "paper", "--track", "paper"])
+    assert out.exit_code == 0, out.output
+    modes = out.output.split("=== modes ===\n")[1].splitlines()
+    assert modes[0].startswith("loop paper: the authors' loop")
+    assert modes[1].startswith("track paper: the authors' judge table")
+    plain = CliRunner().invoke(app, ["prompt", "--loop", "paper"])
+    assert "=== modes ===" not in plain.output
+    bad = CliRunner().invoke(app, ["prompt", "--track", "sparse"])
+    assert bad.exit_code == 2 and "unknown track mode 'sparse'; valid: paper, dense" in bad.output
 
 
 def test_bad_names_list_the_valid_ones() -> None:

@@ -39,7 +39,15 @@ if TYPE_CHECKING:
     from trajgen.agent.config import EpisodeConfig
     from trajgen.agent.loop import LoopPrompts
 
-__all__ = ["PAPER_OUTPUT_LIMIT", "LoopMode", "PaperLoop", "TrajgenLoop", "loop_mode"]
+__all__ = [
+    "MODE_NOTES",
+    "PAPER_OUTPUT_LIMIT",
+    "LoopMode",
+    "PaperLoop",
+    "TrajgenLoop",
+    "explain_modes",
+    "loop_mode",
+]
 
 PAPER_OUTPUT_LIMIT = 2000
 """Characters: printed output this long or longer is dropped by the authors' loop."""
@@ -141,3 +149,32 @@ def loop_mode(config: EpisodeConfig) -> LoopMode:
     if config.loop == "paper":
         return PaperLoop(headings=config.variant().headings)
     return TrajgenLoop()
+
+
+MODE_NOTES: dict[str, dict[str, str]] = {
+    "loop": {
+        "paper": "the authors' loop: a turn ends at the first block that raises or prints; "
+        "only the messages theirs sent; a cumulative summary, a new conversation per re-plan",
+        "trajgen": "addition: every block of a reply runs; reminders to go on, the corrections "
+        "left, a no-code message; the track table with the summary request",
+    },
+    "track": {
+        "paper": "the authors' judge table: each detected object's positions and orientations "
+        "at every 20th pose of the arm's motion, nothing else",
+        "dense": "addition: rows where motion starts, stops or turns, with times, sizes, the "
+        "top face and (where a task needs it) the gripper",
+    },
+}
+"""A line on each value of the loop and track modes (EpisodeConfig.loop, .track)."""
+
+
+def explain_modes(loop: str, track: str) -> str:
+    """What `trajgen prompt --explain` says of the loop and track modes; KeyError names
+    the valid values of an unknown one."""
+    lines = []
+    for kind, value in (("loop", loop), ("track", track)):
+        notes = MODE_NOTES[kind]
+        if value not in notes:
+            raise KeyError(f"unknown {kind} mode {value!r}; valid: {', '.join(notes)}")
+        lines.append(f"{kind} {value}: {notes[value]}")
+    return "\n".join(lines)

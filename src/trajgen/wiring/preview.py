@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from trajgen.agent.modes import explain_modes
 from trajgen.agent.prompting import VariantPrompts
 from trajgen.prompts import explain_prompt, get_variant
 from trajgen.sim import SceneSpec
@@ -20,10 +21,12 @@ PLACEHOLDER_INSTRUCTION = "<the task's instruction>"
 @dataclass(frozen=True)
 class FirstMessages:
     """system: the main prompt as sent (or, explained, with each line's spec IDs or
-    "addition"). user: the first user message."""
+    "addition"). user: the first user message. modes: explained, what the loop and track
+    modes do (else "")."""
 
     system: str
     user: str
+    modes: str = ""
 
 
 def first_messages(
@@ -32,11 +35,15 @@ def first_messages(
     *,
     explain: bool = False,
     robot: str = "panda",
+    loop: str = "trajgen",
+    track: str = "dense",
 ) -> FirstMessages:
     """The first two messages of an episode with prompt variant (a get_variant name) on
     task (its trial-0 scene; None: no objects and a placeholder instruction), for the
-    simulated catalogue robot `robot`. PromptError / KeyError name the valid variants /
-    tasks; RobotSetupError the valid robots."""
+    simulated catalogue robot `robot`; loop, track: the modes explain describes.
+    PromptError / KeyError name the valid variants / tasks / modes; RobotSetupError the
+    valid robots."""
+    modes = explain_modes(loop, track)  # checked even when not shown
     chosen = get_variant(variant)
     the_task = get_task(task) if task is not None else None
     scene = the_task.build_scene(episode_rng(the_task.id, 0, 0)) if the_task else SceneSpec(())
@@ -48,4 +55,6 @@ def first_messages(
     prompts = VariantPrompts(chosen, facts)
     system = explain_prompt(facts, chosen) if explain else prompts.system()
     instruction = the_task.instruction if the_task else PLACEHOLDER_INSTRUCTION
-    return FirstMessages(system=system, user=prompts.instruction(instruction, None))
+    return FirstMessages(
+        system=system, user=prompts.instruction(instruction, None), modes=modes if explain else ""
+    )
