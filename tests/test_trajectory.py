@@ -103,3 +103,20 @@ def test_limits_describe_themselves() -> None:
 
 def test_the_circle_task_point_is_reachable() -> None:
     validate_trajectory([[0.0, 0.3, 0.0, 0.0]])
+
+
+def test_a_refusal_states_only_what_was_told() -> None:
+    from trajgen.trajectory import Told
+
+    with pytest.raises(TrajectoryError) as caught:
+        validate_trajectory([[0.0, 0.4, 0.3, 0.0], [0.0, 0.4, 0.9, 0.0]])
+    full = caught.value
+    assert (
+        str(full) == "pose 1 has z = 0.900 m, outside the workspace: z must be in [0.000, 0.700] m"
+    )
+    told = full.as_told(Told(limits=False))
+    assert str(told) == "pose 1 has z = 0.900 m, outside the workspace" and told.index == 1
+    assert str(told.as_told(Told())) == str(full)  # the parts travel with it
+    with pytest.raises(TrajectoryError) as caught:
+        validate_trajectory([[0.0, 0.4, 0.3, 4.0]])
+    assert "yaw must be in [-3.142, 3.142] rad" in str(caught.value.as_told(Told(limits=False)))

@@ -6,7 +6,9 @@ The gripper variant of the prompt adds a fifth value, GRIPPER_OPEN (1) or
 GRIPPER_CLOSED (0), as the paper's binary gripper state.
 The checks here are the ones a real robot's safety layer makes; each violation
 raises TrajectoryError naming the pose index, the offending value and the limit,
-so the message can go straight back to the language model.
+so the message can go straight back to the language model. A refusal is kept in parts
+(Refusal), so that the message shown can state only what the model's prompt told it
+(Told: the limits, the chaining of steps): `TrajectoryError.as_told`.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ __all__ = [
     "DEFAULT_LIMITS",
     "GRIPPER_CLOSED",
     "GRIPPER_OPEN",
+    "Refusal",
+    "Told",
     "TrajectoryError",
     "WorkspaceLimits",
     "validate_trajectory",
@@ -33,12 +37,50 @@ GRIPPER_CLOSED = 0.0
 """The fifth pose value for a closed gripper."""
 
 
-class TrajectoryError(ValueError):
-    """A trajectory that must not be executed; the message is meant for the model."""
+@dataclass(frozen=True)
+class Told:
+    """What the model's prompt told it of the safety layer. limits: the workspace box, the
+    table height, the largest step and the like (the prompt's "workspace" addition).
+    chaining: that each trajectory starts where the one before it ended."""
 
-    def __init__(self, message: str, index: int | None = None) -> None:
-        super().__init__(message)
+    limits: bool = True
+    chaining: bool = True
+
+
+@dataclass(frozen=True)
+class Refusal:
+    """A refusal's message in parts. fact: what is wrong, in the pose's own values.
+    limit: the rule's numbers and the robot's facts behind it, shown where the limits
+    were told; vague: what stands in its place where they were not. hint: advice;
+    chained_hint: the advice instead where chaining was told (it names it)."""
+
+    fact: str
+    limit: str = ""
+    vague: str = ""
+    hint: str = ""
+    chained_hint: str = ""
+
+    def text(self, told: Told) -> str:
+        rule = self.limit if told.limits else self.vague
+        hint = self.chained_hint if told.chaining and self.chained_hint else self.hint
+        return f"{self.fact}{rule}{hint}"
+
+
+class TrajectoryError(ValueError):
+    """A trajectory that must not be executed; the message is meant for the model.
+
+    message: the text, or a Refusal whose full text (everything told) it is."""
+
+    def __init__(self, message: str | Refusal, index: int | None = None) -> None:
+        self.refusal = message if isinstance(message, Refusal) else Refusal(message)
+        super().__init__(self.refusal.text(Told()))
         self.index = index
+
+    def as_told(self, told: Told) -> TrajectoryError:
+        """The same refusal, stating only what told says the model was told."""
+        shown = TrajectoryError(self.refusal.text(told), self.index)
+        shown.refusal = self.refusal
+        return shown
 
 
 @dataclass(frozen=True)
@@ -159,8 +201,12 @@ def validate_trajectory(
         raise TrajectoryError("the trajectory is empty; give at least one pose")
     if n > limits.max_poses:
         raise TrajectoryError(
-            f"the trajectory has {n} poses; at most {limits.max_poses} are allowed per "
-            "execute_trajectory call (split it into several calls)"
+            Refusal(
+                f"the trajectory has {n} poses",
+                limit=f"; at most {limits.max_poses} are allowed per execute_trajectory call",
+                vague=", more than one execute_trajectory call may take",
+                hint=" (split it into several calls)",
+            )
         )
     bad = ~np.isfinite(arr)
     if bad.any():
@@ -183,11 +229,13 @@ def validate_trajectory(
         if out.size:
             i = int(out[0])
             where = "below the table" if name == "z" and col[i] < lo else "outside the workspace"
+            rule = f": {name} must be in [{lo:.3f}, {hi:.3f}] {unit}"
             raise TrajectoryError(
-                f"pose {i} has {name} = {col[i]:.3f} {unit}, {where}: {name} must be in "
-                f"[{lo:.3f}, {hi:.3f}] {unit}",
+                # the prompt gives the yaw range (-pi to pi) in every variant
+                Refusal(f"pose {i} has {name} = {col[i]:.3f} {unit}, {where}", rule,
+                        vague=rule if name == "yaw" else ""),
                 index=i,
-            )
+            )  # fmt: skip
     if with_gripper:
         g = arr[:, 4]
         out = np.flatnonzero((g != GRIPPER_OPEN) & (g != GRIPPER_CLOSED))
@@ -209,14 +257,23 @@ def validate_trajectory(
         if i < 0:
             here = ", ".join(f"{float(v):.3f}" for v in xyz[0])
             raise TrajectoryError(
-                f"pose 0 is {steps[k]:.3f} m from where the gripper is now, [{here}]; "
-                f"consecutive poses may be at most {limits.max_step:.3f} m apart (start the "
-                "trajectory at or near the gripper's position, or add intermediate poses)",
+                Refusal(
+                    f"pose 0 is {steps[k]:.3f} m from where the gripper is now, [{here}]",
+                    limit=f"; consecutive poses may be at most {limits.max_step:.3f} m apart",
+                    vague=", too far to move to in one step",
+                    hint=" (add intermediate poses)",
+                    chained_hint=" (start the trajectory at or near the gripper's position, or "
+                    "add intermediate poses)",
+                ),
                 index=0,
             )
         raise TrajectoryError(
-            f"pose {i + 1} is {steps[k]:.3f} m from pose {i}; consecutive poses may be at most "
-            f"{limits.max_step:.3f} m apart (add intermediate poses)",
+            Refusal(
+                f"pose {i + 1} is {steps[k]:.3f} m from pose {i}",
+                limit=f"; consecutive poses may be at most {limits.max_step:.3f} m apart",
+                vague=", too far apart to follow in one step",
+                hint=" (add intermediate poses)",
+            ),
             index=i + 1,
         )
     return arr.copy()

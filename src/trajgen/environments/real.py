@@ -23,6 +23,7 @@ from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.record import DetectedBox, GroundTruth
 from trajgen.environments.attempt import AttemptLog
 from trajgen.environments.detections import detected_box
+from trajgen.environments.refusals import as_told
 from trajgen.perception import (
     Detection,
     DetectionResult,
@@ -162,6 +163,11 @@ class RealEnvironment(AttemptLog):
 
     def execute_trajectory(self, trajectory: object) -> None:
         self._refuse_after_completion("execute_trajectory")
+        with as_told(self.config.variant()):
+            self._execute(trajectory)
+        self._keep()
+
+    def _execute(self, trajectory: object) -> None:
         if self.config.variant().with_gripper_value:
             arr = validate_trajectory(trajectory, self.robot.limits, with_gripper=True)
             self.robot.check(arr[:, :4])  # every pose checked before anything moves
@@ -178,7 +184,6 @@ class RealEnvironment(AttemptLog):
                     start = i
         else:
             self.robot.execute(self.robot.check(trajectory))
-        self._keep()
 
     def open_gripper(self) -> None:
         self._refuse_after_completion("open_gripper")

@@ -25,6 +25,7 @@ from trajgen.agent.vision import draw_boxes, resized, rgb_image, stamp
 from trajgen.environments.attempt import AttemptLog
 from trajgen.environments.detections import detected_box
 from trajgen.environments.motion_frames import MotionFrames
+from trajgen.environments.refusals import as_told
 from trajgen.llm import Detail, ImagePart
 from trajgen.perception import (
     Box3D,
@@ -254,11 +255,13 @@ class SimEnvironment(AttemptLog):
     def execute_trajectory(self, trajectory: object) -> None:
         self._refuse_after_completion("execute_trajectory")
         self._show_plan(trajectory)
-        if self.config.variant().with_gripper_value:
-            self._execute_with_gripper_values(trajectory)
-        else:
-            with self._moving():
-                self.robot.execute(trajectory)  # type: ignore[arg-type]
+        variant = self.config.variant()
+        with as_told(variant):
+            if variant.with_gripper_value:
+                self._execute_with_gripper_values(trajectory)
+            else:
+                with self._moving():
+                    self.robot.execute(trajectory)  # type: ignore[arg-type]
 
     @contextmanager
     def _moving(self) -> Iterator[None]:

@@ -41,7 +41,7 @@ from trajgen.robots.base import (
     RobotState,
 )
 from trajgen.sim.robot_models import PANDA, PANDA_TCP_IN_HAND
-from trajgen.trajectory import TrajectoryError, WorkspaceLimits, validate_trajectory
+from trajgen.trajectory import Refusal, TrajectoryError, WorkspaceLimits, validate_trajectory
 
 __all__ = [
     "CONNECT_TIMEOUT",
@@ -328,10 +328,13 @@ class FrankyRobot:
             i = int(far[0])
             x, y, z, yaw = (float(v) for v in arr[i])
             raise TrajectoryError(
-                f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] is {dist[i]:.3f} m from the "
-                f"base horizontally, outside the arm's reach: keep between "
-                f"{self.limits.reach_min:.3f} and {self.limits.reach_max:.3f} m (the base is "
-                f"at the origin). The workspace: {self.limits.describe()}",
+                Refusal(
+                    f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] is {dist[i]:.3f} m from "
+                    "the base horizontally, outside the arm's reach",
+                    limit=f": keep between {self.limits.reach_min:.3f} and "
+                    f"{self.limits.reach_max:.3f} m (the base is at the origin). The workspace: "
+                    f"{self.limits.describe()}",
+                ),
                 index=i,
             )
         # joint 7 ~ its value now + the change of direction from the base - the change of
@@ -357,9 +360,12 @@ class FrankyRobot:
             i = int(over[0])
             x, y, z, yaw = (float(v) for v in arr[i])
             raise TrajectoryError(
-                f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] needs the wrist to turn past "
-                "its joint limit: the gripper can turn only about 330 deg in one go; open, "
-                "turn back and regrasp",
+                Refusal(
+                    f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] needs the wrist to turn "
+                    "past its joint limit",
+                    limit=": the gripper can turn only about 330 deg in one go; open, turn back "
+                    "and regrasp",
+                ),
                 index=i,
             )
         return arr, yaws, offset

@@ -29,7 +29,7 @@ from trajgen.robots.base import (
 from trajgen.robots.ik import IKResult, IKSolver, top_down_quat
 from trajgen.robots.sim_facts import SimArmFacts, sim_arm_facts
 from trajgen.sim.world import CONTROL_TICK_STEPS, World
-from trajgen.trajectory import TrajectoryError, WorkspaceLimits, validate_trajectory
+from trajgen.trajectory import Refusal, TrajectoryError, WorkspaceLimits, validate_trajectory
 
 __all__ = [
     "CONTROL_PERIOD",
@@ -247,10 +247,13 @@ class SimArm:
     def _jump(self, i: int, pose: NDArray[np.float64], jump: float) -> TrajectoryError:
         x, y, z, yaw = (float(v) for v in pose)
         return TrajectoryError(
-            f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] is reachable only with the arm in "
-            f"another configuration than {f'at pose {i - 1}' if i else 'now'} (a joint would swing "
-            f"{math.degrees(jump):.0f} deg between them); reach it along another path, e.g. "
-            "from higher up or from further from the base",
+            Refusal(
+                f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] is reachable only with the arm "
+                f"in another configuration than {f'at pose {i - 1}' if i else 'now'}",
+                limit=f" (a joint would swing {math.degrees(jump):.0f} deg between them); reach "
+                "it along another path, e.g. from higher up or from further from the base",
+                vague="; reach it along another path",
+            ),
             index=i,
         )
 
@@ -262,9 +265,11 @@ class SimArm:
             # the position is reached; only the yaw is not
             return self._wrist_limit(i, pose, rot_err)
         return TrajectoryError(
-            f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] is out of the arm's reach with the "
-            f"gripper pointing down (closest {pos_err * 1000:.0f} mm away); the base is at the "
-            f"origin. The workspace: {self.limits.describe()}",
+            Refusal(
+                f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] is out of the arm's reach with "
+                f"the gripper pointing down (closest {pos_err * 1000:.0f} mm away)",
+                limit=f"; the base is at the origin. The workspace: {self.limits.describe()}",
+            ),
             index=i,
         )
 
@@ -274,10 +279,12 @@ class SimArm:
         x, y, z, yaw = (float(v) for v in pose)
         off = "" if rot_err is None else f" (yaw off by {math.degrees(rot_err):.0f} deg)"
         return TrajectoryError(
-            f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] needs the wrist to turn past "
-            f"its joint limit{off}: the gripper can turn only about "
-            f"{self.facts.wrist_turn_deg:.0f} deg in one go; "
-            "open, turn back and regrasp",
+            Refusal(
+                f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] needs the wrist to turn past "
+                f"its joint limit{off}",
+                limit=f": the gripper can turn only about {self.facts.wrist_turn_deg:.0f} deg "
+                "in one go; open, turn back and regrasp",
+            ),
             index=i,
         )
 
