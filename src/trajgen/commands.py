@@ -19,6 +19,7 @@ from trajgen.agent import ConsoleObserver, EpisodeConfig, EpisodeRecord
 from trajgen.agent.config import JUDGE_MODES, PERCEPTION_MODES, VISION_MODES
 from trajgen.agent.nomodel import no_model_help
 from trajgen.agent.vision import check_image_support
+from trajgen.environments.real import REAL_TRACK_ERROR
 from trajgen.exitcodes import EXIT_HARNESS_ERROR, EXIT_MODEL_FAILED, EXIT_RAN, EXIT_USAGE
 from trajgen.llm import CallSettings, LLMError
 from trajgen.perception import Segmenter
@@ -292,6 +293,8 @@ def run_command(
             **dict(images or {}), **dict(modes or {}),
             overlays=parse_overlays(overlays), robot=robot,
         )  # fmt: skip
+        if real and config.track != "dense":
+            raise ValueError(REAL_TRACK_ERROR)
         if viewer_speed is not None:
             problem = display_problem()
             if problem is not None:

@@ -80,3 +80,11 @@ def test_chat_says_its_attempts_per_command(
         "attempts: up to 3 (re-planning on, up to 2 re-plans); loop paper, track dense, between "
         "attempts scene-reset per command" in _said(capsys.readouterr().out)
     )
+
+
+def test_a_real_robot_refuses_the_paper_track() -> None:
+    args = ["run", "--task", "pick_up_bowl", "--robot", "franky", "--robot-host", "h",
+            "--camera", "recorded:d", "--detector", "owlv2", "--track", "paper"]  # fmt: skip
+    out = CliRunner().invoke(app, args)
+    assert out.exit_code == 2
+    assert "track 'paper' needs a frame at every pose the arm follows" in _said(out.output)

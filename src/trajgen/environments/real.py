@@ -42,6 +42,7 @@ from trajgen.trajectory import GRIPPER_CLOSED, validate_trajectory
 
 __all__ = [
     "HELD_FRAME_STEP",
+    "REAL_TRACK_ERROR",
     "HoldLastFrame",
     "RealEnvironment",
     "TrackerFactory",
@@ -51,6 +52,10 @@ __all__ = [
 TrackerFactory = Callable[[Segmenter, tuple[str, ...]], Tracker]
 """Builds the attempt's tracker from the episode's segmenter and the attempt's queries."""
 
+REAL_TRACK_ERROR = (
+    "track 'paper' needs a frame at every pose the arm follows, which only the simulator "
+    "renders; a real robot's judge reads track 'dense'"
+)
 HELD_FRAME_STEP = 1e-3
 """s, the least a held frame's time advances past the previous read's."""
 
@@ -101,7 +106,8 @@ class RealEnvironment(AttemptLog):
     segmenter: what detect_object segments with (a model segmenter: a real camera has
     no simulator labels). tracker: builds the attempt's Tracker from the segmenter and
     the attempt's queries (default: resegment_tracker). The robot and camera belong to
-    the caller, who closes them.
+    the caller, who closes them. config.track must be "dense" (REAL_TRACK_ERROR) and
+    config.between_attempts is always arm-home in effect (the robot goes home).
     """
 
     def __init__(
@@ -113,6 +119,8 @@ class RealEnvironment(AttemptLog):
         *,
         tracker: TrackerFactory = resegment_tracker,
     ) -> None:
+        if config.track != "dense":
+            raise ValueError(REAL_TRACK_ERROR)
         self.robot = robot
         self.camera = camera
         self.segmenter = segmenter

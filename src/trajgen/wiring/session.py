@@ -3,7 +3,8 @@
 A Session builds one world (a task's scene or a scene text) and runs each typed
 command as an episode of the same loop as `trajgen run` (detect, plan, execute,
 judge, re-plan), without resetting between commands. A re-plan resets the world
-to the state the command began in, not to the scene's first state.
+to the state the command began in, not to the scene's first state (with
+between_attempts "arm-home" it sends the arm home and leaves the objects as they are).
 
 By default the commands form one conversation, as in the paper's own program: a
 command goes to the model as the next user message after the previous command's
