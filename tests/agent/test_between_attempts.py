@@ -19,7 +19,7 @@ def _pushed(between: str) -> tuple[SimEnvironment, np.ndarray, np.ndarray]:
     """An environment whose first attempt moved the can 5 cm (it is placed there, as a
     push would leave it) and closed the gripper away from home; the can's position then."""
     task = get_task(TASK)
-    config = EpisodeConfig(video=False, between_attempts=between)
+    config = EpisodeConfig(video=False, loop="paper", between_attempts=between)
     env = sim_environment(task, task.build_scene(episode_rng(TASK, 0)), config)
     env.begin_attempt(0)
     name = env.world.object_names[0]

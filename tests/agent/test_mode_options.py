@@ -88,3 +88,12 @@ def test_a_real_robot_refuses_the_paper_track() -> None:
     out = CliRunner().invoke(app, args)
     assert out.exit_code == 2
     assert "track 'paper' needs a frame at every pose the arm follows" in _said(out.output)
+
+
+def test_the_trajgen_loop_takes_the_full_reset_only() -> None:
+    out = CliRunner().invoke(app, ["run", "--task", "push_can_right", "--between-attempts",
+                                   "arm-home"])  # fmt: skip
+    assert out.exit_code == 2
+    said = _said(out.output)
+    assert "loop 'trajgen' re-plans saying the scene was reset" in said
+    assert "with 'arm-home' use loop 'paper'" in said and "validation error" not in said

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from trajgen.llm.images import DETAILS
 from trajgen.prompts import VISION, PromptVariant, get_variant
@@ -89,7 +89,8 @@ class EpisodeConfig(BaseModel):
     judge: one of JUDGE_MODES. judge_frames: time steps sampled for "frames"/"both"
     (each a top-down and a front image). judge_size: px of the longer side of those.
     loop: one of LOOP_MODES. track: one of TRACK_MODES. between_attempts: one of
-    BETWEEN_ATTEMPTS.
+    BETWEEN_ATTEMPTS (the trajgen loop's re-plan messages say the scene was reset, so it
+    takes scene-reset only).
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -134,6 +135,16 @@ class EpisodeConfig(BaseModel):
     @classmethod
     def _known_between(cls, mode: str) -> str:
         return _one_of("between-attempts mode", mode, BETWEEN_ATTEMPTS)
+
+    @model_validator(mode="after")
+    def _loop_tells_the_truth(self) -> EpisodeConfig:
+        if self.loop == "trajgen" and self.between_attempts != "scene-reset":
+            raise ValueError(
+                f"loop 'trajgen' re-plans saying the scene was reset, so it takes "
+                f"between_attempts 'scene-reset' only (got {self.between_attempts!r}); "
+                "with 'arm-home' use loop 'paper'"
+            )
+        return self
 
     @field_validator("vision")
     @classmethod
