@@ -64,3 +64,30 @@ def test_summary_and_replan() -> None:
     assert "pick up the bowl" in text and "Grip the rim." in text and "reset" in text
     with pytest.raises(ValueError, match="summary"):
         render_replan_message("pick up the bowl", "  ")
+
+
+def test_the_paper_loops_messages() -> None:
+    from trajgen.prompts import (
+        render_paper_error,
+        render_paper_failure,
+        render_paper_output,
+        render_paper_summary_request,
+    )
+
+    err = render_paper_error("NameError: name 'x' is not defined ($x)\n", block=2)
+    assert err.startswith("Code block 2 of your last reply") and "($x)\nWrite" in err
+    assert "Corrections" not in err
+    assert render_paper_output("a\n") == "What the print statements printed:\na"
+    ask = render_paper_summary_request()
+    assert "gripper states" in ask and "dimensions" in ask and "earlier failed attempts" in ask
+    assert "reset" not in ask
+    plan = render_paper_failure("  it slipped  ")
+    assert plan.startswith("SUMMARY OF THE EARLIER FAILED ATTEMPTS:\nit slipped\n\n")
+    assert plan.endswith("starting again from INITIAL PLANNING 1.")
+    assert render_paper_failure("x", headings=False).endswith("from the first planning step.")
+    with pytest.raises(ValueError, match="block must be >= 1"):
+        render_paper_error("E", block=0)
+    with pytest.raises(ValueError, match="printed output"):
+        render_paper_output(" \n")
+    with pytest.raises(ValueError, match="summary"):
+        render_paper_failure(" ")
