@@ -7,8 +7,9 @@ go back as the next message; after an error (in the paper's loop mode also after
 block that printed) the reply's remaining parts are skipped. What the loop says back,
 and when a turn ends, is the loop mode's (agent.modes: the authors' loop or this
 project's). task_completed() -> tracked boxes -> the model judges with
-task_completed() or task_failed() -> on failure a summary, a reset and a
-re-plan, up to the configured number of attempts. A verdict reply that calls
+task_completed() or task_failed() -> on failure a summary, a reset (or the arm sent
+home: EpisodeConfig.between_attempts) and a re-plan, up to the configured number of
+attempts. A verdict reply that calls
 neither (or both) ends the episode as "model_no_verdict", without re-planning.
 Budgets end an episode with a recorded reason; a model call that fails for good
 (after its HTTP retries) ends it as "llm_error". The ground-truth check is
@@ -337,9 +338,9 @@ def _count_failures(attempt: _Attempt, blocks: list[BlockRecord]) -> None:
 
 def _feedback(s: _Setting, attempt: _Attempt, blocks: list[BlockRecord]) -> str | None:
     """What goes back to the model after a reply ran: nothing when it called
-    task_completed() (the success-detection call follows and may end the attempt), a
-    reminder when it ran nothing, else its printed output and first error. Ends the
-    attempt when the corrections run out or the user stops it."""
+    task_completed() (the success-detection call follows and may end the attempt), else
+    the loop mode's message for a reply that ran nothing or for what its blocks printed
+    and raised. Ends the attempt when the corrections run out or the user stops it."""
     _count_failures(attempt, blocks)
     feedback: str | None
     if s.env.take_completed():
