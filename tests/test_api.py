@@ -48,6 +48,16 @@ def test_a_benchmark_task_with_the_scripted_reference(tmp_path: Path) -> None:
     assert "ground truth success" in ep.summary()
 
 
+def test_the_loop_modes_are_keywords() -> None:
+    ep = trajgen.run(
+        "push_can_right", llm="reference", out_dir=None, attempts=1, loop="paper",
+        track="paper", between_attempts="arm-home",
+    )  # fmt: skip
+    config = ep.record.config
+    assert (config.loop, config.track, config.between_attempts) == ("paper", "paper", "arm-home")
+    assert ep.record.attempts[0].tracks.startswith("can: positions and orientations")
+
+
 def test_a_free_form_instruction_has_no_ground_truth(tmp_path: Path) -> None:
     with FakeLLMServer(default=_reply) as srv:
         llm = make_llm(

@@ -157,6 +157,9 @@ def run(
     weights: Path | None = None,
     robot: str = "panda",
     robot_host: str | None = None,
+    loop: str = "trajgen",
+    track: str = "dense",
+    between_attempts: str = "scene-reset",
 ) -> Episode:
     """Run one episode: a task (its id or a Task), or instruction on scene (a scene
     text, see `trajgen kinds`) or on scene_from (a task id whose scene to use).
@@ -164,8 +167,10 @@ def run(
     trial, seed: pick the scene. variant: prompt variant. attempts: incl. re-plans.
     out_dir: where the record (<id>.json) and video go (None keeps nothing on disk).
     detector, weights: the segmenter (trajgen.perception.detectors). robot, robot_host:
-    the catalogue robot (`trajgen robots`) and a real one's controller. Raises
-    NoModelError when no model is given and the scripted reference cannot answer.
+    the catalogue robot (`trajgen robots`) and a real one's controller. loop, track,
+    between_attempts: the loop modes (trajgen.agent.config: LOOP_MODES, TRACK_MODES,
+    BETWEEN_ATTEMPTS). Raises NoModelError when no model is given and the scripted
+    reference cannot answer.
     """
     the_task = _task(task, instruction, scene, scene_from)
     model = _model(llm, base_url)
@@ -176,6 +181,9 @@ def run(
         max_attempts=attempts,
         video=video and out_dir is not None,
         robot=robot,
+        loop=loop,
+        track=track,
+        between_attempts=between_attempts,
     )
     segmenter = None if detector == "sim" else make_segmenter(detector, weights)
     record = run_episode(
