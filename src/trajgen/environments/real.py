@@ -23,6 +23,7 @@ from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.record import DetectedBox, GroundTruth
 from trajgen.environments.attempt import AttemptLog
 from trajgen.environments.detections import detected_box
+from trajgen.environments.refusals import as_told
 from trajgen.perception import (
     Detection,
     DetectionResult,
@@ -41,6 +42,7 @@ from trajgen.trajectory import GRIPPER_CLOSED, validate_trajectory
 
 __all__ = [
     "HELD_FRAME_STEP",
+    "REAL_TRACK_ERROR",
     "HoldLastFrame",
     "RealEnvironment",
     "TrackerFactory",
@@ -50,6 +52,10 @@ __all__ = [
 TrackerFactory = Callable[[Segmenter, tuple[str, ...]], Tracker]
 """Builds the attempt's tracker from the episode's segmenter and the attempt's queries."""
 
+REAL_TRACK_ERROR = (
+    "track 'paper' needs a frame at every pose the arm follows, which only the simulator "
+    "renders; a real robot's judge reads track 'dense'"
+)
 HELD_FRAME_STEP = 1e-3
 """s, the least a held frame's time advances past the previous read's."""
 
@@ -100,7 +106,8 @@ class RealEnvironment(AttemptLog):
     segmenter: what detect_object segments with (a model segmenter: a real camera has
     no simulator labels). tracker: builds the attempt's Tracker from the segmenter and
     the attempt's queries (default: resegment_tracker). The robot and camera belong to
-    the caller, who closes them.
+    the caller, who closes them. config.track must be "dense" (REAL_TRACK_ERROR) and
+    config.between_attempts is always arm-home in effect (the robot goes home).
     """
 
     def __init__(
@@ -112,6 +119,8 @@ class RealEnvironment(AttemptLog):
         *,
         tracker: TrackerFactory = resegment_tracker,
     ) -> None:
+        if config.track != "dense":
+            raise ValueError(REAL_TRACK_ERROR)
         self.robot = robot
         self.camera = camera
         self.segmenter = segmenter
@@ -162,6 +171,11 @@ class RealEnvironment(AttemptLog):
 
     def execute_trajectory(self, trajectory: object) -> None:
         self._refuse_after_completion("execute_trajectory")
+        with as_told(self.config.variant()):
+            self._execute(trajectory)
+        self._keep()
+
+    def _execute(self, trajectory: object) -> None:
         if self.config.variant().with_gripper_value:
             arr = validate_trajectory(trajectory, self.robot.limits, with_gripper=True)
             self.robot.check(arr[:, :4])  # every pose checked before anything moves
@@ -178,7 +192,6 @@ class RealEnvironment(AttemptLog):
                     start = i
         else:
             self.robot.execute(self.robot.check(trajectory))
-        self._keep()
 
     def open_gripper(self) -> None:
         self._refuse_after_completion("open_gripper")

@@ -11,7 +11,8 @@ boxes over the frames recorded while it acted. It never sees the simulator.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import Any, Protocol, cast, runtime_checkable
 
@@ -23,6 +24,8 @@ from trajgen.agent.record import DetectedBox, GroundTruth
 from trajgen.agent.vision import draw_boxes, resized, rgb_image, stamp
 from trajgen.environments.attempt import AttemptLog
 from trajgen.environments.detections import detected_box
+from trajgen.environments.motion_frames import MotionFrames
+from trajgen.environments.refusals import as_told
 from trajgen.llm import Detail, ImagePart
 from trajgen.perception import (
     Box3D,
@@ -33,12 +36,13 @@ from trajgen.perception import (
     Tracks,
     detect,
     fit_box,
+    format_paper_tracks,
     format_tracks,
     gripper_track,
     track,
 )
 from trajgen.perception.truth import true_box
-from trajgen.robots import Robot
+from trajgen.robots import CONTROL_PERIOD, Robot
 from trajgen.sandbox import BlockLimitError, Reply, check_budget, current_budget
 from trajgen.sim import Frame, FrameStream, SceneSpec, VideoWriter, World
 from trajgen.tasks import Task
@@ -52,6 +56,8 @@ DETECTION_SIZE = (640, 480)
 """px of the top-down image detect_object segments."""
 TRACKING_SIZE = (320, 240)
 """px of the top-down frames kept for object tracks."""
+NO_TRACKS = "No object was detected in this attempt, so there are no tracks."
+"""The track table of an attempt in which nothing was detected."""
 JUDGE_FRONT_HZ = 2.0
 """Hz at which front-camera frames are kept for a judge that sees frames."""
 VIDEO_SIZE = (480, 360)
@@ -75,9 +81,10 @@ class SimEnvironment(AttemptLog):
     """One episode's world: scene, robot, cameras, the model's API, ground truth.
 
     world: built from scene with the robot's model mounted; robot: the Robot driving it.
-    Built once per episode; begin_attempt resets it for a re-plan. video_path: where the
-    front-camera mp4 is streamed when config.video is on (None: no video); defer_video:
-    its frames are rendered only when finish_video keeps it.
+    Built once per episode; begin_attempt readies it for a re-plan (a full reset, or the
+    arm sent home with the objects left as they are: config.between_attempts).
+    video_path: where the front-camera mp4 is streamed when config.video is on (None: no
+    video); defer_video: its frames are rendered only when finish_video keeps it.
     """
 
     def __init__(
@@ -100,12 +107,18 @@ class SimEnvironment(AttemptLog):
         self.robot = robot
         self.segmenter = segmenter or SimSegmenter()
         frames = config.judge != "tracks"
-        self._streams = [
-            FrameStream(
-                "top", fps=config.track_hz, width=TRACKING_SIZE[0], height=TRACKING_SIZE[1],
-                rgb=frames, depth=True, segmentation=True,
-            ),
-        ]  # fmt: skip
+        self._motion: MotionFrames | None = None
+        if config.track == "paper":
+            pose_s = float(getattr(robot, "control_period", CONTROL_PERIOD))
+            self._motion = MotionFrames(world, pose_s, TRACKING_SIZE)
+        self._streams: list[FrameStream] = []
+        if frames or self._motion is None:
+            self._streams.append(
+                FrameStream(
+                    "top", fps=config.track_hz, width=TRACKING_SIZE[0],
+                    height=TRACKING_SIZE[1], rgb=frames, depth=True, segmentation=True,
+                )
+            )  # fmt: skip
         if frames:
             self._streams.append(
                 FrameStream(
@@ -179,6 +192,8 @@ class SimEnvironment(AttemptLog):
                 self._start_boxes = self._all_true_boxes()
         measure = self._true_box if self.config.perception == "ground-truth" else None
         result = detect(self._start_frame, object_name, self.segmenter, measure=measure)
+        if self._motion is not None:
+            self._motion.start()
         self._queries.append(object_name)
         self._found.extend(
             detected_box(object_name, d.name, b)
@@ -240,10 +255,19 @@ class SimEnvironment(AttemptLog):
     def execute_trajectory(self, trajectory: object) -> None:
         self._refuse_after_completion("execute_trajectory")
         self._show_plan(trajectory)
-        if self.config.variant().with_gripper_value:
-            self._execute_with_gripper_values(trajectory)
-        else:
-            self.robot.execute(trajectory)  # type: ignore[arg-type]
+        variant = self.config.variant()
+        with as_told(variant):
+            if variant.with_gripper_value:
+                self._execute_with_gripper_values(trajectory)
+            else:
+                with self._moving():
+                    self.robot.execute(trajectory)  # type: ignore[arg-type]
+
+    @contextmanager
+    def _moving(self) -> Iterator[None]:
+        """The arm follows poses inside (the paper's track renders its frames then)."""
+        with self._motion.moving() if self._motion is not None else nullcontext():
+            yield
 
     def _execute_with_gripper_values(self, trajectory: object) -> None:
         arr = validate_trajectory(trajectory, self.robot.limits, with_gripper=True)
@@ -255,7 +279,8 @@ class SimEnvironment(AttemptLog):
             if i < len(arr) and bool(wanted[i]) == closed:
                 continue
             if i > start:
-                self.robot.execute(arr[start:i, :4])
+                with self._moving():
+                    self.robot.execute(arr[start:i, :4])
             if i < len(arr):
                 closed = bool(wanted[i])
                 (self.robot.close_gripper if closed else self.robot.open_gripper)()
@@ -336,7 +361,7 @@ class SimEnvironment(AttemptLog):
     # --- what the loop asks --------------------------------------------------------
     def begin_attempt(self, index: int) -> None:
         if index:
-            self.world.reset()
+            self._between_attempts()
             self.overlays.new_epoch()
         self._marks = []
         self._plan_block, self._plan_counts = None, (0, 0)
@@ -348,11 +373,27 @@ class SimEnvironment(AttemptLog):
         self._seen = []
         self._completed = False
         self._attempt_t0 = self.world.time
+        if self._motion is not None:
+            self._motion.reset()
         self.world.start_recording(self._streams, self._video)
+
+    def _between_attempts(self) -> None:
+        """Before a re-plan (config.between_attempts): arm-home opens the gripper and sends
+        the arm home, the objects staying where the failed attempt left them (the authors'
+        loop); scene-reset builds the world again as the episode began."""
+        if self.config.between_attempts == "arm-home":
+            self.robot.open_gripper()
+            self.robot.home()
+        else:
+            self.world.reset()
 
     def tracks(self) -> str:
         """The track table of the attempt: every detected object over the recorded top
-        frames, and the gripper itself for a task whose criterion needs it."""
+        frames, and the gripper itself for a task whose criterion needs it (track
+        "dense"); or every detected object at the frames the paper's judge read, nothing
+        else (track "paper": trajgen.environments.motion_frames)."""
+        if self._motion is not None:
+            return self._paper_tracks(self._motion)
         recording = self.world.recording()
         frames = recording.frames["top"]
         found = track(frames, self._detections).tracks if self._detections else ()
@@ -360,8 +401,14 @@ class SimEnvironment(AttemptLog):
             times = np.array([f.time for f in frames], dtype=np.float64)
             found = (*found, gripper_track(recording.trace, times))
         if not found:
-            return "No object was detected in this attempt, so there are no tracks."
+            return NO_TRACKS
         return format_tracks(Tracks(tracks=tuple(found), source="camera"))
+
+    def _paper_tracks(self, motion: MotionFrames) -> str:
+        shown = motion.frames()
+        if not self._detections or not shown:
+            return NO_TRACKS
+        return format_paper_tracks(track(shown, self._detections))
 
     def judge(self) -> GroundTruth | None:
         if self.task.check is None:
