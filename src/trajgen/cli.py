@@ -482,12 +482,34 @@ def bench(
     ] = None,
     variant: Annotated[str, typer.Option(help="Prompt variant without a preset.")] = "main",
     attempts: Annotated[
-        int, typer.Option(help="Attempts incl. re-plans (1 = off).", min=1, max=20)
-    ] = 3,
+        int | None,
+        typer.Option(
+            help="Attempts incl. re-plans (1 = first try, the default; a preset's own "
+            "unless given).",
+            max=20,
+        ),
+    ] = None,
     perception: Annotated[
         str | None,
         typer.Option(help="camera or ground-truth, without a preset (presets set their own)."),
     ] = None,
+    loop: Annotated[
+        str | None,
+        typer.Option(help="paper or trajgen, without a preset (presets: paper)."),
+    ] = None,
+    track: Annotated[
+        str | None, typer.Option(help="paper or dense, without a preset (presets: paper).")
+    ] = None,
+    between_attempts: Annotated[
+        str | None,
+        typer.Option(help="arm-home or scene-reset, without a preset (presets: arm-home)."),
+    ] = None,
+    dry_run: Annotated[
+        bool,
+        typer.Option(
+            "--dry-run", help="Print the variants and estimates, run nothing (with --json: JSON)."
+        ),
+    ] = False,
     vision: _Vision = "none",
     judge: _Judge = "tracks",
     seed: Annotated[int, typer.Option(help="Experiment seed: picks the scenes.")] = 0,
@@ -521,7 +543,14 @@ def bench(
     detector: _Detector = "sim",
     weights: _Weights = None,
     tasks_from: _TasksFrom = None,
-    robot: _Robot = "panda",
+    robot: Annotated[
+        str | None,
+        typer.Option(
+            "--robot",
+            help="The robot, by name (see `trajgen robots`); presets: the Sawyer where "
+            "installed, else panda; without a preset: panda.",
+        ),
+    ] = None,
     robot_host: _RobotHost = None,
 ) -> None:
     """Run an experiment (tasks x trials x variants) into a results database; resumable.
@@ -542,6 +571,7 @@ def bench(
         cache_mode=cache_mode, base_url=base_url, list_presets=list_presets, json_out=json_out,
         calls=call_settings(timeout, max_concurrent, rpm, tpm),
         detector=detector, weights=weights, robot=robot, robot_host=robot_host,
+        loop=loop, track=track, between_attempts=between_attempts, dry_run=dry_run,
     )  # fmt: skip
     raise typer.Exit(code)
 

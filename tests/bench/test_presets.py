@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import importlib.util
+
 import pytest
 
 from trajgen.bench import BENCH_PRESETS, build_experiment, get_preset, select_tasks
-from trajgen.bench.presets import ALL_TASKS, resolve_instructions
+from trajgen.bench.presets import ALL_TASKS, PAPER_FIGURES, paper_robot, resolve_instructions
 from trajgen.prompts import ABLATIONS
 from trajgen.tasks import TASKS, tasks_with_tag
 from trajgen.wiring.methods import METHODS
@@ -79,3 +81,92 @@ def test_select_tasks() -> None:
         select_tasks("no_such_task")
     with pytest.raises(KeyError, match="tags:"):
         select_tasks("tag:no-such-tag")
+
+
+# --- the paper's protocol: first try, its loop and table, its arm ---------------------------
+
+
+@pytest.mark.parametrize("name", list(BENCH_PRESETS))
+def test_every_preset_runs_the_paper_protocol_first_try(name: str) -> None:
+    exp = build_experiment(name, llms=["ollama:llama3.1"])
+    for v in exp.variants:
+        assert (v.loop, v.track, v.between_attempts) == ("paper", "paper", "arm-home")
+        assert v.robot == paper_robot()
+        on = v.label == "replanning on"
+        assert v.max_attempts == (3 if on else 1), (name, v.name)
+    assert any(v.label == "replanning on" for v in exp.variants) == (
+        name in ("replanning", "paper")
+    )
+
+
+def test_attempts_override_a_first_try_preset_and_the_notes_say_so() -> None:
+    exp = build_experiment("full", attempts=3)
+    assert {v.max_attempts for v in exp.variants} == {3}
+    assert any("--attempts 3" in n and "first-try" in n for n in exp.notes)
+    assert build_experiment("full", attempts=1).notes == ()
+    on, off = build_experiment("replanning", attempts=5).variants
+    assert (on.max_attempts, off.max_attempts) == (5, 1)
+
+
+@pytest.mark.parametrize(
+    ("preset", "attempts", "why"),
+    [
+        ("replanning", 1, "both arms the same: give 2 or more"),
+        ("cap-seen", 3, "without success detection or re-planning; --attempts can only be 1"),
+        ("cap-unseen", 2, "can only be 1"),
+        ("paper", 1, "sets each figure's attempts"),
+        ("full", 0, "1 or more"),
+    ],
+)
+def test_contradicting_attempts_are_refused_saying_why(
+    preset: str, attempts: int, why: str
+) -> None:
+    with pytest.raises(ValueError, match=why):
+        build_experiment(preset, attempts=attempts)
+
+
+def test_presets_run_on_the_sawyer_where_its_model_is_installed_else_the_panda(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    installed = importlib.util.find_spec("robosuite") is not None
+    assert paper_robot() == ("sawyer" if installed else "panda")
+    real = importlib.util.find_spec
+
+    def without_robosuite(name: str, *args: object) -> object:
+        return None if name == "robosuite" else real(name, *args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(importlib.util, "find_spec", without_robosuite)
+    assert paper_robot() == "panda"
+    assert {v.robot for v in build_experiment("full").variants} == {"panda"}
+    assert {v.robot for v in build_experiment("full", robot="sawyer").variants} == {"sawyer"}
+
+
+def test_the_paper_preset_runs_each_shared_episode_once() -> None:
+    paper = build_experiment("paper", llms=["openai:gpt-4o", "ollama:llama3.1"])
+    episodes = paper.episodes()
+    keys = [(e.variant.name, e.task_id, e.trial) for e in episodes]
+    assert len(set(keys)) == len(keys)
+    wanted: set[tuple[str, str, int]] = set()
+    read = 0
+    for figure in PAPER_FIGURES:
+        llms = (
+            ["openai:gpt-4o", "ollama:llama3.1"]
+            if figure == "llm-comparison"
+            else ["openai:gpt-4o"]
+        )
+        exp = build_experiment(figure, llms=llms)
+        own = {(e.variant.name, e.task_id, e.trial) for e in exp.episodes()}
+        read += len(own)
+        wanted |= own
+        (fig,) = [f for f in paper.figures if f.name == figure]
+        assert set(fig.variants) == {v.name for v in exp.variants}
+        assert fig.task_ids == exp.task_ids
+    assert set(keys) == wanted
+    assert len(keys) < read
+    # the main prompt's first tries serve the task, ablation, output, gripper and LLM
+    # figures and are the re-planning figure's "off" arm
+    full_main = build_experiment("full", llms=["openai:gpt-4o"]).variants[0].name
+    assert [f.name for f in paper.figures if full_main in f.variants] == [
+        "full", "prompt-ablations", "output-modes", "gripper-modes", "llm-comparison",
+        "replanning",
+    ]  # fmt: skip

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 from fakes import FakeLLMServer
 from fakes.reference_model import reference_replies
-from trajgen.bench import ResultStore
+from trajgen.bench import ResultStore, Variant
 from trajgen.bench.presets import build_experiment
 from trajgen.cli import app
 from trajgen.report import Episode, confusion_table, verdict_matrix
@@ -35,9 +35,10 @@ def test_vision_presets_compare_the_settings_on_the_same_scenes() -> None:
         assert [v.config(video=False).vision for v in exp.variants] == [
             v.vision for v in exp.variants
         ]
-    # the paper's settings keep a variant's name (and its stored rows) as before
-    assert planning.variants[0].name == "reference:policy|main|zero_shot|replan3|camera"
-    assert planning.variants[2].name.endswith("|vision=every-detect")
+    # the settings rows stored before they existed ran with add nothing to a name
+    assert Variant().name == "reference:policy|main|zero_shot|replan3|camera"
+    assert planning.variants[0].name.startswith("reference:policy|main|zero_shot|noreplan|camera")
+    assert "|vision=every-detect" in planning.variants[2].name
 
 
 def test_presets_are_listed() -> None:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
-from dataclasses import replace
 from pathlib import Path
 
 import typer
@@ -13,10 +12,11 @@ from rich.table import Table
 
 from trajgen.bench.executors import EXECUTORS
 from trajgen.bench.experiment import Experiment, Variant
+from trajgen.bench.plan import show_plan
 from trajgen.bench.presets import BENCH_PRESETS, build_experiment, select_tasks
 from trajgen.bench.progress import RichProgress, print_summary
 from trajgen.bench.runner import RunSettings
-from trajgen.bench.sweep import run_experiment
+from trajgen.bench.sweep import default_workers, run_experiment
 from trajgen.exitcodes import EXIT_HARNESS_ERROR, EXIT_MODEL_FAILED, EXIT_RAN
 from trajgen.llm import CallSettings, LLMConfigError, LLMError, parse_spec
 from trajgen.llm.images import model_image_support
@@ -44,17 +44,26 @@ def make_experiment(
     preset: str | None,
     experiment: str | None,
     variant: str,
-    attempts: int,
+    attempts: int | None,
     seed: int,
     video: str,
     perception: str | None = None,
     vision: str = "none",
     judge: str = "tracks",
-    robot: str = "panda",
+    robot: str | None = None,
+    loop: str | None = None,
+    track: str | None = None,
+    between_attempts: str | None = None,
 ) -> Experiment:
-    """The experiment the options describe (a preset, or tasks x trials x llms), every
-    variant on robot (a catalogue name)."""
+    """The experiment the options describe: a preset (its protocol, attempts and robot
+    unless --attempts / --robot override them), or tasks x trials x llms (attempts
+    default 1, robot panda, this project's loop unless --loop etc. say otherwise).
+    ValueError / KeyError say what contradicts what and name the valid values."""
     specs = _split(llms)
+    if attempts is not None and attempts < 1:
+        raise ValueError(
+            f"--attempts must be 1 or more (1 = first try, no re-planning); got {attempts}"
+        )
     if preset is not None:
         if (vision, judge) != ("none", "tracks"):
             raise ValueError(
@@ -66,25 +75,33 @@ def make_experiment(
                 f"preset {preset!r} sets its own perception; --perception is for runs "
                 "without a preset"
             )
+        modes = (("--loop", loop), ("--track", track), ("--between-attempts", between_attempts))
+        given = [name for name, value in modes if value is not None]
+        if given:
+            raise ValueError(
+                f"preset {preset!r} runs the paper's protocol (loop paper, track paper, "
+                f"between attempts arm-home); {', '.join(given)} are for runs without a preset"
+            )
         subset = None if tasks == "all" else select_tasks(tasks)
-        built = build_experiment(
+        return build_experiment(
             preset, llms=specs, trials=trials, seed=seed, name=experiment, video=video,
-            tasks=subset,
+            tasks=subset, attempts=attempts, robot=robot,
         )  # fmt: skip
-        if robot == "panda":
-            return built
-        return replace(built, variants=tuple(replace(v, robot=robot) for v in built.variants))
     get_variant(variant)
+    n = 1 if attempts is None else attempts
     variants = tuple(
         Variant(
             llm=s,
             prompt_variant=variant,
-            replanning=attempts > 1,
-            attempts=attempts,
+            replanning=n > 1,
+            attempts=n,
             perception=perception or "camera",
             vision=vision,
             judge=judge,
-            robot=robot,
+            robot=robot or "panda",
+            loop=loop or "trajgen",
+            track=track or "dense",
+            between_attempts=between_attempts or "scene-reset",
         )
         for s in specs or ["reference"]
     )
@@ -118,6 +135,7 @@ def _presets_table() -> Table:
         table.add_column(column)
     for p in BENCH_PRESETS.values():
         table.add_row(p.name, p.description, str(len(p.tasks)), p.paper)
+    table.caption = "every preset: first try (re-planning off) except replanning; see --dry-run"
     return table
 
 
@@ -134,7 +152,7 @@ def bench_command(
     ray_address: str | None,
     experiment: str | None,
     variant: str,
-    attempts: int,
+    attempts: int | None,
     seed: int,
     video: str,
     retry_errors: bool,
@@ -149,11 +167,16 @@ def bench_command(
     calls: CallSettings | None = None,
     detector: str = "sim",
     weights: Path | None = None,
-    robot: str = "panda",
+    robot: str | None = None,
     robot_host: str | None = None,
+    loop: str | None = None,
+    track: str | None = None,
+    between_attempts: str | None = None,
+    dry_run: bool = False,
 ) -> int:
     """Run `trajgen bench`; the exit code: 0 = every episode ran (whatever the success
-    rate), 3 = some ended as llm_error, 4 = some crashed, 130 = interrupted."""
+    rate), 3 = some ended as llm_error, 4 = some crashed, 130 = interrupted. dry_run:
+    print the experiment's variants and estimates (trajgen.bench.plan) and run nothing."""
     console = Console(stderr=json_out, highlight=False)
     show_retries(console)
     if list_presets:
@@ -165,28 +188,34 @@ def bench_command(
         raise typer.BadParameter(f"--workers must be >= 1; got {workers}")
     if per_worker < 1:
         raise typer.BadParameter(f"--per-worker must be >= 1; got {per_worker}")
-    try:
-        entry = check_robot(robot, robot_host)
-    except RobotSetupError as exc:
-        raise typer.BadParameter(str(exc), param_hint="--robot") from None
-    if entry.runs == "real":
-        simulated = sorted(n for n, e in ROBOTS.items() if e.runs == "simulation")
-        raise typer.BadParameter(
-            f"bench sweeps the paper's tasks with their ground-truth checks, which need a "
-            f"simulated robot ({', '.join(simulated)}); run a real robot with `trajgen run "
-            f"--robot {robot} --robot-host HOST --camera ...`",
-            param_hint="--robot",
-        )
+    if robot is not None or robot_host is not None:
+        try:
+            entry = check_robot(robot or "panda", robot_host)
+        except RobotSetupError as exc:
+            raise typer.BadParameter(str(exc), param_hint="--robot") from None
+        if entry.runs == "real":
+            simulated = sorted(n for n, e in ROBOTS.items() if e.runs == "simulation")
+            raise typer.BadParameter(
+                f"bench sweeps the paper's tasks with their ground-truth checks, which need a "
+                f"simulated robot ({', '.join(simulated)}); run a real robot with `trajgen run "
+                f"--robot {robot} --robot-host HOST --camera ...`",
+                param_hint="--robot",
+            )
     try:
         exp = make_experiment(
             tasks=tasks, trials=trials, llms=llms, preset=preset, experiment=experiment,
             variant=variant, attempts=attempts, seed=seed, video=video, perception=perception,
-            vision=vision, judge=judge, robot=robot,
+            vision=vision, judge=judge, robot=robot, loop=loop, track=track,
+            between_attempts=between_attempts,
         )  # fmt: skip
         check_variant_images(exp.variants)
     except (KeyError, PromptError, LLMError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         raise typer.BadParameter(str(message)) from None
+    if dry_run:
+        concurrency = (workers or default_workers()) * per_worker
+        show_plan(exp, concurrency=concurrency, json_out=json_out)
+        return 0
     unchecked = [t for t in exp.task_ids if t in TASKS and TASKS[t].check is None]
     if unchecked:
         raise typer.BadParameter(

@@ -5,23 +5,44 @@ from __future__ import annotations
 import hashlib
 import re
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from trajgen.agent import EpisodeConfig
-from trajgen.agent.config import JUDGE_MODES, PERCEPTION_MODES, VISION_MODES
+from trajgen.agent.config import (
+    BETWEEN_ATTEMPTS,
+    JUDGE_MODES,
+    LOOP_MODES,
+    PERCEPTION_MODES,
+    TRACK_MODES,
+    VISION_MODES,
+)
 from trajgen.llm import parse_spec
 from trajgen.robots.catalog import robot_entry
 
 __all__ = [
+    "DEFAULT_ATTEMPTS",
+    "PAPER_PROTOCOL",
     "PERCEPTION_MODES",
     "EpisodeSpec",
     "Experiment",
+    "Figure",
     "Variant",
     "episode_key",
+    "paper_protocol",
 ]
 
 DEFAULT_ATTEMPTS = 3
 """Attempts per episode with re-planning on (the first plus two re-plans)."""
+
+PAPER_PROTOCOL: dict[str, str] = {
+    "loop": "paper",
+    "track": "paper",
+    "between_attempts": "arm-home",
+}
+"""The Variant fields of the paper's protocol (the authors' loop, their judge's table,
+the arm sent home between attempts); every preset sets them (paper_protocol). A
+Variant's own defaults are this project's loop, dense table and scene reset, which every
+row stored before these fields existed ran with."""
 
 
 @dataclass(frozen=True)
@@ -49,10 +70,20 @@ class Variant:
     vision: str = "none"
     judge: str = "tracks"
     robot: str = "panda"
+    loop: str = "trajgen"
+    track: str = "dense"
+    between_attempts: str = "scene-reset"
 
     def __post_init__(self) -> None:
         parse_spec(self.llm)
         robot_entry(self.robot)
+        for kind, value, valid in (
+            ("loop mode", self.loop, LOOP_MODES),
+            ("track mode", self.track, TRACK_MODES),
+            ("between-attempts mode", self.between_attempts, BETWEEN_ATTEMPTS),
+        ):
+            if value not in valid:
+                raise ValueError(f"unknown {kind} {value!r}; valid: {', '.join(valid)}")
         if self.perception not in PERCEPTION_MODES:
             raise ValueError(
                 f"unknown perception mode {self.perception!r}; valid: {', '.join(PERCEPTION_MODES)}"
@@ -79,7 +110,13 @@ class Variant:
         # the paper's settings add nothing, so names (and stored rows) from before stay valid
         name += "" if self.vision == "none" else f"|vision={self.vision}"
         name += "" if self.judge == "tracks" else f"|judge={self.judge}"
-        return name + ("" if self.robot == "panda" else f"|robot={self.robot}")
+        name += "" if self.robot == "panda" else f"|robot={self.robot}"
+        name += "" if self.loop == "trajgen" else f"|loop={self.loop}"
+        name += "" if self.track == "dense" else f"|track={self.track}"
+        # with one attempt nothing happens between attempts: the same episode either way
+        if self.max_attempts > 1 and self.between_attempts != "scene-reset":
+            name += f"|between={self.between_attempts}"
+        return name
 
     @property
     def slug(self) -> str:
@@ -100,7 +137,32 @@ class Variant:
             vision=self.vision,
             judge=self.judge,
             robot=self.robot,
+            loop=self.loop,
+            track=self.track,
+            between_attempts=self.between_attempts,
         )
+
+
+def paper_protocol(variant: Variant) -> Variant:
+    """variant with the paper's loop, track and between-attempts modes (PAPER_PROTOCOL)."""
+    return replace(
+        variant,
+        loop=PAPER_PROTOCOL["loop"],
+        track=PAPER_PROTOCOL["track"],
+        between_attempts=PAPER_PROTOCOL["between_attempts"],
+    )
+
+
+@dataclass(frozen=True)
+class Figure:
+    """One of the paper's figures inside a combined experiment (preset "paper"): its
+    preset's name, the variants (by name) and tasks it reads. Episodes whose settings two
+    figures share are stored once and read by both."""
+
+    name: str
+    variants: tuple[str, ...]
+    task_ids: tuple[str, ...]
+    paper: str = ""
 
 
 @dataclass(frozen=True)
@@ -143,6 +205,10 @@ class Experiment:
     for that are not implemented (shown, never dropped silently). missing_methods:
     methods named by variants that are not registered; those variants are not run.
     seed: the experiment seed (scenes are episode_rng(task, trial, seed)).
+    tasks_of: (variant name, its task ids) for variants that run only some of task_ids
+    (a combined experiment's figures use different tasks); a variant not listed runs
+    them all. figures: the paper's figures the experiment holds (preset "paper").
+    notes: what a reader of its results must know (e.g. attempts set by --attempts).
     """
 
     name: str
@@ -155,6 +221,8 @@ class Experiment:
     description: str = ""
     video: str = "none"
     notes: tuple[str, ...] = field(default_factory=tuple)
+    tasks_of: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    figures: tuple[Figure, ...] = ()
 
     def __post_init__(self) -> None:
         if self.trials < 1:
@@ -168,6 +236,14 @@ class Experiment:
             )
         if not self.name or "/" in self.name:
             raise ValueError(f"an experiment name is non-empty without '/'; got {self.name!r}")
+        unknown = [v for v, _ in self.tasks_of if v not in names]
+        if unknown:
+            raise ValueError(f"tasks_of names variants {unknown} not in {self.name!r}")
+
+    def tasks_for(self, variant: Variant) -> tuple[str, ...]:
+        """The task ids variant runs (all task_ids unless tasks_of narrows them)."""
+        narrowed = dict(self.tasks_of).get(variant.name)
+        return self.task_ids if narrowed is None else narrowed
 
     @property
     def runnable_variants(self) -> tuple[Variant, ...]:
@@ -180,6 +256,7 @@ class Experiment:
             for trial in range(self.trials)
             for task_id in self.task_ids
             for v in self.runnable_variants
+            if task_id in self.tasks_for(v)
         ]
 
 
