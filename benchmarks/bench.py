@@ -43,7 +43,7 @@ def sweep(exp: Experiment, workers: int, root: Path) -> dict[str, float]:
     return {
         "workers": workers,
         "episodes": summary.episodes,
-        "success_rate": summary.success_rate or 0.0,
+        "success_rate": summary.scripted_success_rate or summary.success_rate or 0.0,
         "wall_s": round(wall, 2),
         "episodes_per_min": round(summary.episodes / wall * 60, 2),
         "episode_s_mean": round(inside / len(rows), 3),

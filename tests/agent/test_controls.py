@@ -67,5 +67,7 @@ def test_bench_json_reports_verdict_agreement(tmp_path: Path) -> None:
         ).fetchall()
     assert len(rows) == 2 and all(r[2] == 1 for r in rows)
     both = [r for r in rows if r[0] is not None and r[1] is not None]
-    assert summary["verdict_agreement"] == round(sum(r[0] == r[1] for r in both) / len(both), 4)
-    assert "success_rate" in summary
+    agreement = round(sum(r[0] == r[1] for r in both) / len(both), 4)
+    # scripted rows only: their agreement is the table-only judge's, never a model's
+    assert summary["scripted_verdict_agreement"] == agreement
+    assert summary["verdict_agreement"] is None and summary["success_rate"] is None

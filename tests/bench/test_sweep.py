@@ -36,11 +36,13 @@ def test_sweep_stores_rows_and_records_then_skips_them(tmp_path: Path) -> None:
         assert store.rows("smoke") == rows
 
 
-def test_a_crashing_episode_is_stored_as_failed_with_its_error_class(tmp_path: Path) -> None:
+def test_a_crashing_episode_is_stored_with_its_error_class_as_not_run(tmp_path: Path) -> None:
     db = tmp_path / "bench.db"
     exp = Experiment("crash", ("no_such_task",), 1, (Variant(),))
     summary = run_experiment(exp, db, workers=1)
-    assert (summary.episodes, summary.failed, summary.errors) == (1, 1, 1)
+    # it crashed before the model answered: not run, so no failure of the model
+    assert (summary.episodes, summary.failed, summary.errors, summary.not_run) == (1, 0, 1, 1)
+    assert summary.scripted_success_rate is None
     (row,) = ResultStore(db).rows("crash")
     assert row.error_class == "KeyError" and row.success_ground_truth is None
     assert row.failure_category == "unclassifiable" and row.record_path is None

@@ -13,7 +13,7 @@ from trajgen.bench.experiment import Experiment
 from trajgen.bench.rows import EpisodeRow
 from trajgen.bench.sweep import BenchSummary
 
-__all__ = ["RichProgress", "summary_table"]
+__all__ = ["RichProgress", "headline", "print_summary", "summary_table"]
 
 
 def _eta(seconds: float | None) -> str:
@@ -110,16 +110,40 @@ def _pct(rate: float | None) -> str:
     return "-" if rate is None else f"{rate * 100:.0f}%"
 
 
+def headline(summary: BenchSummary) -> list[str]:
+    """The sweep's totals, one line per population (language model, scripted): no line
+    pools them, and episodes that never reached the model count in neither rate."""
+    lines = []
+    if summary.model_episodes:
+        first = f" (first try {_pct(summary.first_try_rate)})" if summary.success_by_attempt else ""
+        lines.append(
+            f"language model: success {_pct(summary.success_rate)}{first} over "
+            f"{summary.model_episodes} episodes, verdict agreement "
+            f"{_pct(summary.verdict_agreement)}"
+        )
+    if summary.scripted_episodes:
+        lines.append(
+            f"scripted reference and controls (not a model): success "
+            f"{_pct(summary.scripted_success_rate)} over {summary.scripted_episodes} "
+            f"episodes, table-only judge agreement {_pct(summary.scripted_verdict_agreement)}"
+        )
+    if summary.not_run:
+        lines.append(
+            f"not run: {summary.not_run} episode(s) ended before the model answered once "
+            "(in no rate)"
+        )
+    return lines
+
+
 def summary_table(summary: BenchSummary) -> Table:
-    """Success rate per task (rows) and variant (columns), with totals."""
+    """Success rate per task (rows) and variant (columns), with per-variant totals; the
+    title counts episodes only (the rates of each population are in headline())."""
     table = Table(
-        title=f"{summary.experiment}: {summary.episodes}/{summary.expected} episodes, "
-        f"success {_pct(summary.success_rate)}, verdict agreement "
-        f"{_pct(summary.verdict_agreement)}",
+        title=f"{summary.experiment}: {summary.episodes}/{summary.expected} episodes",
         caption=(
             f"ran {summary.ran}, skipped {summary.skipped}, failed {summary.failed}, "
-            f"crashed {summary.errors}, model unreachable {summary.llm_errors}; "
-            f"{summary.wall_s:.0f} s on {summary.workers} "
+            f"crashed {summary.errors}, model unreachable {summary.llm_errors}, "
+            f"not run {summary.not_run}; {summary.wall_s:.0f} s on {summary.workers} "
             f"{summary.executor} worker(s)" + (" — interrupted" if summary.interrupted else "")
         ),
     )
@@ -127,7 +151,9 @@ def summary_table(summary: BenchSummary) -> Table:
     for i in range(len(summary.variants)):
         table.add_column(f"v{i + 1}", justify="right")
     for t in summary.tasks:
-        table.add_row(t, *(_pct(summary.per_task_variant[f"{t}|{v}"]) for v in summary.variants))
+        keys = (f"{t}|{v}" for v in summary.variants)
+        rates = summary.per_task_variant
+        table.add_row(t, *(_pct(rates[k]) if k in rates else "" for k in keys))
     table.add_section()
     table.add_row("all", *(_pct(summary.per_variant[v]) for v in summary.variants))
     for text in summary.missing_tasks:
@@ -136,12 +162,24 @@ def summary_table(summary: BenchSummary) -> Table:
 
 
 def print_summary(console: Console, summary: BenchSummary) -> None:
-    """The summary table, the variant legend and the failure breakdown."""
+    """The summary table, the totals per population, the variant legend, success by
+    attempt, the figures' rates and the failure breakdown."""
     console.print(summary_table(summary))
+    for line in headline(summary):
+        console.print(line)
     for i, v in enumerate(summary.variants):
         console.print(f"  v{i + 1} = {v}")
+        by = summary.success_by_attempt.get(v)
+        if by:
+            parts = ", ".join(f"{k} {_pct(r)}" for k, r in enumerate(by, 1))
+            console.print(f"       success within k attempts: {parts} (1 = first try)")
+    for figure, rates in summary.per_figure.items():
+        shown = ", ".join(f"v{summary.variants.index(v) + 1} {_pct(r)}" for v, r in rates.items())
+        console.print(f"figure {figure}: {shown}")
     if summary.failure_categories:
         parts = ", ".join(f"{k} {n}" for k, n in summary.failure_categories.items())
-        console.print(f"failures: {parts}")
+        console.print(f"failures: {parts} (by {summary.failure_categories_by})")
+    for note in summary.notes:
+        console.print(f"[yellow]note: {note}[/yellow]")
     for name in summary.missing_methods:
         console.print(f"[bold red]missing method:[/bold red] {name} (its variants did not run)")

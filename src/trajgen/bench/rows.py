@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["FAILURE_CATEGORIES", "EpisodeRow"]
+__all__ = ["FAILURE_CATEGORIES", "EpisodeRow", "allowed_attempts", "not_run", "success_within"]
 
 FAILURE_CATEGORIES = (
     "gripper_pose",
@@ -16,7 +16,8 @@ FAILURE_CATEGORIES = (
     "budget_exhausted",
     "unclassifiable",
 )
-"""The paper's five failure modes plus two of ours; see trajgen.bench.failures for the rules."""
+"""The paper's five failure modes plus ours, assigned by trajgen.bench.failures's rules
+(the paper's were assigned by people watching the episodes: the shares are not comparable)."""
 
 
 @dataclass(frozen=True)
@@ -45,7 +46,12 @@ class EpisodeRow:
     llm_retries: HTTP retries over the episode's model calls (added later, default 0).
     vision, judge: the episode's image settings (trajgen.agent.config.VISION_MODES,
     JUDGE_MODES; added later, defaults the paper's). robot: the catalogue robot it ran on
-    (trajgen.robots.catalog; added later, default "panda").
+    (trajgen.robots.catalog; added later, default "panda"). attempt_truths: the ground
+    truth of each attempt in order, one character each ("T" success, "F" failure, "-" no
+    check); max_attempts: the attempts the variant allowed; loop, track, between_attempts:
+    the episode's modes (trajgen.agent.config). These five were added later: older rows
+    load with "" and 0 (not stored) and the modes they ran with (trajgen, dense,
+    scene-reset).
     """
 
     experiment: str
@@ -80,3 +86,37 @@ class EpisodeRow:
     vision: str = "none"
     judge: str = "tracks"
     robot: str = "panda"
+    attempt_truths: str = ""
+    max_attempts: int = 0
+    loop: str = "trajgen"
+    track: str = "dense"
+    between_attempts: str = "scene-reset"
+
+
+def not_run(row: EpisodeRow) -> bool:
+    """The episode ended before the model answered once (its backend unreachable, or the
+    harness crashed first): not run, rather than a failure of the model."""
+    return row.turns == 0 and (row.end_reason == "llm_error" or row.error_class is not None)
+
+
+def allowed_attempts(row: EpisodeRow) -> int:
+    """The attempts the row's variant allowed (for rows stored before max_attempts, what
+    its name says: replanN, or 1)."""
+    if row.max_attempts:
+        return row.max_attempts
+    for part in row.variant.split("|"):
+        if part.startswith("replan") and part[6:].isdigit():
+            return int(part[6:])
+    return 1
+
+
+def success_within(row: EpisodeRow, k: int) -> bool | None:
+    """Whether the episode succeeded had it been allowed only k attempts: the ground truth
+    of attempt min(k, attempts used); k = 1 is the first-try result. None where it is not
+    known (no check, or an older row that re-planned and kept only its last verdict)."""
+    truths = row.attempt_truths
+    if not truths:
+        if row.attempts <= 1 or k >= row.attempts:
+            return row.success_ground_truth
+        return None
+    return {"T": True, "F": False}.get(truths[min(k, len(truths)) - 1])

@@ -6,7 +6,8 @@ same code serves local processes and Ray nodes without a shared filesystem).
 
 Crash policy: an exception raised while running the episode (a harness bug, a backend
 that cannot be built, ...) becomes a row with error_class set, success None and
-failure category "unclassifiable"; it counts as a failed episode and is skipped on
+failure category "unclassifiable"; it counts as a failed episode, or as not run when
+it crashed before the model's first reply (bench.rows.not_run), and is skipped on
 rerun like any finished one (the same inputs raise again). `--retry-errors` deletes
 such rows so they run again. A worker process that dies (killed, out of memory)
 leaves no row: the episode is retried (see trajgen.bench.executors).
@@ -118,6 +119,14 @@ def row_from_record(spec: EpisodeSpec, record: EpisodeRecord) -> EpisodeRow:
         vision=spec.variant.vision,
         judge=spec.variant.judge,
         robot=record.config.robot,
+        attempt_truths="".join(
+            "-" if a.ground_truth is None else "T" if a.ground_truth.success else "F"
+            for a in record.attempts
+        ),
+        max_attempts=record.config.max_attempts,
+        loop=record.config.loop,
+        track=record.config.track,
+        between_attempts=record.config.between_attempts,
     )
 
 
@@ -133,7 +142,8 @@ def crashed_row(spec: EpisodeSpec, exc: BaseException, wall_s: float) -> Episode
         prompt_tokens=0, cached_tokens=0, completion_tokens=0, cost_usd=None, wall_s=wall_s,
         error_class=type(exc).__name__, git_commit=prov.commit, git_dirty=prov.dirty,
         record_path=None, video_path=None, perception=v.perception, vision=v.vision,
-        judge=v.judge, robot=v.robot,
+        judge=v.judge, robot=v.robot, max_attempts=v.max_attempts, loop=v.loop, track=v.track,
+        between_attempts=v.between_attempts,
     )  # fmt: skip
 
 

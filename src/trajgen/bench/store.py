@@ -10,17 +10,21 @@ its row is inserted, and the row goes in one transaction with
 runs again on the next invocation, its files are overwritten) or a complete row
 whose files exist. The unique key (experiment, variant, task_id, trial, seed)
 makes a second insert of the same episode a no-op, so nothing is counted twice.
+Table `experiments` keeps, per experiment, what its reader must know (set_meta: notes
+such as attempts set by --attempts, the figures of preset paper) as JSON.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import sqlite3
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from trajgen.bench.rows import EpisodeRow
 
@@ -56,6 +60,11 @@ _TYPES = {
     "vision": "TEXT NOT NULL DEFAULT 'none'",
     "judge": "TEXT NOT NULL DEFAULT 'tracks'",
     "robot": "TEXT NOT NULL DEFAULT 'panda'",
+    "attempt_truths": "TEXT NOT NULL DEFAULT ''",
+    "max_attempts": "INTEGER NOT NULL DEFAULT 0",
+    "loop": "TEXT NOT NULL DEFAULT 'trajgen'",
+    "track": "TEXT NOT NULL DEFAULT 'dense'",
+    "between_attempts": "TEXT NOT NULL DEFAULT 'scene-reset'",
 }
 _KEY = ("experiment", "variant", "task_id", "trial", "seed")
 
@@ -72,6 +81,10 @@ CREATE TABLE IF NOT EXISTS episodes (
     UNIQUE ({", ".join(_KEY)})
 );
 CREATE INDEX IF NOT EXISTS episodes_by_experiment ON episodes (experiment, variant, task_id);
+CREATE TABLE IF NOT EXISTS experiments (
+    name TEXT PRIMARY KEY,
+    meta TEXT NOT NULL
+);
 """
 
 
@@ -183,6 +196,21 @@ class ResultStore:
                 "SELECT * FROM episodes WHERE experiment = ? ORDER BY id", (experiment,)
             )
         return [_to_row(r) for r in cur]
+
+    def set_meta(self, experiment: str, meta: Mapping[str, Any]) -> None:
+        """Store what a reader of the experiment's results must know (its notes, the
+        figures of a combined experiment), replacing what was stored before."""
+        with self._transaction():
+            self.conn.execute(
+                "INSERT INTO experiments (name, meta) VALUES (?, ?) "
+                "ON CONFLICT (name) DO UPDATE SET meta = excluded.meta",
+                (experiment, json.dumps(dict(meta), sort_keys=True)),
+            )
+
+    def meta(self) -> dict[str, dict[str, Any]]:
+        """Each experiment's stored meta, by name ({} for experiments stored without)."""
+        cur = self.conn.execute("SELECT name, meta FROM experiments")
+        return {r["name"]: json.loads(r["meta"]) for r in cur}
 
     def close(self) -> None:
         self.conn.close()

@@ -12,7 +12,7 @@ from typing import Any, Protocol
 
 from trajgen.bench.executors import Event, Finished, execute
 from trajgen.bench.experiment import EpisodeSpec, Experiment
-from trajgen.bench.rows import EpisodeRow
+from trajgen.bench.rows import EpisodeRow, not_run, success_within
 from trajgen.bench.runner import RunSettings, finish_paths
 from trajgen.bench.store import ResultStore, write_atomic
 
@@ -20,6 +20,7 @@ __all__ = [
     "BenchSummary",
     "SweepObserver",
     "default_workers",
+    "experiment_meta",
     "limits_file",
     "run_experiment",
     "summarize",
@@ -51,23 +52,41 @@ class SweepObserver(Protocol):
     def end(self) -> None: ...
 
 
+FAILURE_RULES = (
+    "rules over the record (trajgen.bench.failures); the paper's categories were assigned "
+    "by people, so their shares (e.g. 48.3% gripper pose, 25.9% task planning) are not "
+    "comparable"
+)
+"""How failure categories are assigned here, said wherever they are shown."""
+
+
 @dataclass(frozen=True)
 class BenchSummary:
     """What a sweep's selection holds in the database after the run.
 
-    episodes: stored rows of the selection (tasks x trials x runnable variants);
-    expected: how many the selection has; ran / skipped: this invocation's.
-    failed: stored episodes whose ground truth is not success (crashes included);
-    errors: crashed episodes. llm_errors: episodes whose model call failed for good
-    (end reason llm_error; they count as failed, and --retry-errors runs them again).
-    success_rate: successes / episodes (None if none).
-    verdict_agreement: of the episodes with both verdicts, the share where the
-    judge's verdict (the model's, or the table-only judge for the scripted reference
-    and the controls) equals the ground truth (None if none has both).
-    per_task, per_variant: success rates; per_task_variant: "task|variant" -> rate.
-    executable_rate: episodes whose output always ran. llm_retries: HTTP retries of the
-    selection's model calls. tokens: totals; cost_usd:
-    summed over rows with a price (None when none has one). wall_s: this run.
+    Language-model rows and scripted rows (the reference policy, the controls) are two
+    populations: no rate pools them. Episodes that never reached the model (not_run:
+    its backend unreachable, or a crash before its first reply) count in no rate.
+
+    episodes: stored rows of the selection; expected: how many the selection has; ran /
+    skipped: this invocation's. failed: run episodes whose ground truth is not success
+    (both populations). errors: crashed episodes. llm_errors: episodes whose model call
+    failed for good (end reason llm_error; --retry-errors runs them again). not_run: of
+    those two, the ones that ended before the model answered once.
+    success_rate: model rows' successes / their run episodes (None if none);
+    scripted_success_rate: the same over the scripted rows. first_try_rate: the model
+    rows' success on their first attempt (bench.rows.success_within(row, 1)).
+    verdict_agreement: of the model rows with both verdicts, the share where the model's
+    verdict equals the ground truth; scripted_verdict_agreement: the same for the
+    scripted rows (their verdict is the table-only judge's).
+    per_task, per_variant: success rates (a variant is one population; a task's rate is
+    over model rows, or over scripted rows when it has no model row);
+    per_task_variant: "task|variant" -> rate. success_by_attempt: per variant allowing
+    more than one attempt, the success rate had it been allowed 1, 2, ... attempts (the
+    first entry is first-try). per_figure: for a combined experiment, figure -> variant ->
+    rate. executable_rate: run episodes whose output always ran. llm_retries: HTTP
+    retries of the selection's model calls. tokens: totals; cost_usd: summed over rows
+    with a price (None when none has one). wall_s: this run. notes: the experiment's.
     """
 
     experiment: str
@@ -99,15 +118,30 @@ class BenchSummary:
     executor: str
     interrupted: bool = False
     notes: list[str] = field(default_factory=list)
+    not_run: int = 0
+    model_episodes: int = 0
+    scripted_episodes: int = 0
+    scripted_success_rate: float | None = None
+    scripted_verdict_agreement: float | None = None
+    first_try_rate: float | None = None
+    success_by_attempt: dict[str, list[float | None]] = field(default_factory=dict)
+    per_figure: dict[str, dict[str, float | None]] = field(default_factory=dict)
+    failure_categories_by: str = FAILURE_RULES
 
     def as_json(self) -> dict[str, Any]:
         return asdict(self)
 
 
 def _rate(rows: list[EpisodeRow]) -> float | None:
-    if not rows:
+    ran = [r for r in rows if not not_run(r)]
+    if not ran:
         return None
-    return round(sum(bool(r.success_ground_truth) for r in rows) / len(rows), 4)
+    return round(sum(bool(r.success_ground_truth) for r in ran) / len(ran), 4)
+
+
+def _within(rows: list[EpisodeRow], k: int) -> float | None:
+    known = [w for r in rows if not not_run(r) if (w := success_within(r, k)) is not None]
+    return round(sum(known) / len(known), 4) if known else None
 
 
 def _agreement(rows: list[EpisodeRow]) -> float | None:
@@ -134,17 +168,22 @@ def summarize(
     """The summary of an experiment's selection from its stored rows."""
     wanted = {s.key for s in experiment.episodes()}
     chosen = [r for r in rows if (r.experiment, r.variant, r.task_id, r.trial, r.seed) in wanted]
+    model = [r for r in chosen if not r.scripted_reference]
+    scripted = [r for r in chosen if r.scripted_reference]
     by_task: dict[str, list[EpisodeRow]] = defaultdict(list)
     by_variant: dict[str, list[EpisodeRow]] = defaultdict(list)
     by_both: dict[str, list[EpisodeRow]] = defaultdict(list)
     categories: dict[str, int] = defaultdict(int)
     for r in chosen:
-        by_task[r.task_id].append(r)
+        if not r.scripted_reference or not any(m.task_id == r.task_id for m in model):
+            by_task[r.task_id].append(r)
         by_variant[r.variant].append(r)
         by_both[f"{r.task_id}|{r.variant}"].append(r)
-        if r.failure_category is not None:
+        if r.failure_category is not None and not not_run(r):
             categories[r.failure_category] += 1
     variants = [v.name for v in experiment.runnable_variants]
+    allowed = {v.name: v.max_attempts for v in experiment.runnable_variants}
+    run = [r for r in chosen if not not_run(r)]
     costs = [r.cost_usd for r in chosen if r.cost_usd is not None]
     return BenchSummary(
         experiment=experiment.name,
@@ -156,19 +195,19 @@ def summarize(
         episodes=len(chosen),
         ran=ran,
         skipped=skipped,
-        failed=sum(not r.success_ground_truth for r in chosen),
+        failed=sum(not r.success_ground_truth for r in run),
         errors=sum(r.error_class is not None for r in chosen),
         llm_errors=sum(r.end_reason == "llm_error" for r in chosen),
         llm_retries=sum(r.llm_retries for r in chosen),
-        success_rate=_rate(chosen),
-        verdict_agreement=_agreement(chosen),
-        executable_rate=round(sum(r.executable for r in chosen) / len(chosen), 4)
-        if chosen
-        else None,
+        success_rate=_rate(model),
+        verdict_agreement=_agreement(model),
+        executable_rate=round(sum(r.executable for r in run) / len(run), 4) if run else None,
         per_task={t: _rate(by_task[t]) for t in experiment.task_ids},
         per_variant={v: _rate(by_variant[v]) for v in variants},
         per_task_variant={
-            f"{t}|{v}": _rate(by_both[f"{t}|{v}"]) for t in experiment.task_ids for v in variants
+            f"{t}|{v}": _rate(by_both[f"{t}|{v}"])
+            for v in variants
+            for t in experiment.tasks_for(next(x for x in experiment.variants if x.name == v))
         },
         failure_categories=dict(sorted(categories.items())),
         missing_tasks=list(experiment.missing_tasks),
@@ -184,7 +223,35 @@ def summarize(
         executor=executor,
         interrupted=interrupted,
         notes=list(experiment.notes),
+        not_run=sum(not_run(r) for r in chosen),
+        model_episodes=len(model),
+        scripted_episodes=len(scripted),
+        scripted_success_rate=_rate(scripted),
+        scripted_verdict_agreement=_agreement(scripted),
+        first_try_rate=_within(model, 1),
+        success_by_attempt={
+            v: [_within(by_variant[v], k) for k in range(1, allowed[v] + 1)]
+            for v in variants
+            if allowed[v] > 1
+        },
+        per_figure={
+            f.name: {
+                v: _rate([r for r in by_variant[v] if r.task_id in f.task_ids])
+                for v in f.variants
+                if v in allowed
+            }
+            for f in experiment.figures
+        },
     )
+
+
+def experiment_meta(experiment: Experiment) -> dict[str, Any]:
+    """What the results database keeps about an experiment beside its rows."""
+    return {
+        "description": experiment.description,
+        "notes": list(experiment.notes),
+        "figures": [asdict(f) for f in experiment.figures],
+    }
 
 
 def run_experiment(
@@ -214,6 +281,7 @@ def run_experiment(
     if settings.calls.limits_file is None:
         settings = replace(settings, calls=replace(settings.calls, limits_file=limits_file(db)))
     with ResultStore(db) as store:
+        store.set_meta(experiment.name, experiment_meta(experiment))
         if retry_errors:
             store.delete_errors(experiment.name)
         done = store.finished(experiment.name)

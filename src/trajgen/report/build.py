@@ -9,10 +9,11 @@ from __future__ import annotations
 import os
 import re
 import shutil
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any
 
 from markupsafe import Markup
 
@@ -22,13 +23,13 @@ from trajgen.report.episode_page import REFERENCE_LABEL, episode_html
 from trajgen.report.pictures import episode_pictures
 from trajgen.report.plots import Plot, draw_plots
 from trajgen.report.render import table_csv, table_html, table_markdown
-from trajgen.report.source import load_rows
-from trajgen.report.stats import rate
+from trajgen.report.source import load_meta, load_rows
 from trajgen.report.style import head, script
 from trajgen.report.tables import (
     Cell,
     Episode,
     Table,
+    attempts_table,
     confusion_table,
     executable_table,
     failure_table,
@@ -156,8 +157,10 @@ def _parts(episodes: Sequence[Episode], population: str, out: Path) -> list[_Par
     for experiment in dict.fromkeys(e.row.experiment for e in episodes):
         eps = [e for e in episodes if e.row.experiment == experiment]
         stem = _safe(f"{population}-{experiment}")
+        by_attempt = attempts_table(eps, f"{stem}-attempts")
         tables = (
             success_table(eps, f"{stem}-success"),
+            *((by_attempt,) if by_attempt is not None else ()),
             executable_table(eps, f"{stem}-executable"),
             verdict_matrix(eps, f"{stem}-verdicts"),
             confusion_table(eps, f"{stem}-confusion"),
@@ -172,17 +175,33 @@ def _parts(episodes: Sequence[Episode], population: str, out: Path) -> list[_Par
     return parts
 
 
+def _modes(eps: Sequence[Episode], field: str) -> str:
+    return ", ".join(sorted({str(getattr(e.row, field)) for e in eps}))
+
+
 def _overview(episodes: Sequence[Episode]) -> Table:
+    """Per experiment: its size and the modes it ran with (the provenance of its numbers:
+    loop, success-detection table, perception, robot)."""
     rows = []
     for experiment in dict.fromkeys(e.row.experiment for e in episodes):
         eps = [e for e in episodes if e.row.experiment == experiment]
-        ok = rate(sum(e.row.success_ground_truth is True for e in eps), len(eps))
         rows.append(tuple(Cell(x) for x in (
             experiment, str(len(eps)), str(len({e.row.task_id for e in eps})),
-            ", ".join(groups(eps)), ok.text(),
+            str(len(groups(eps))), _modes(eps, "loop"), _modes(eps, "track"),
+            _modes(eps, "perception"), _modes(eps, "robot"),
         )))  # fmt: skip
-    columns = ("experiment", "episodes", "tasks", "variants", "success (all variants pooled)")
-    return Table("overview", "Experiments", columns, tuple(rows))
+    columns = ("experiment", "episodes", "tasks", "variants", "loop", "track", "perception",
+               "robot")  # fmt: skip
+    return Table(
+        "overview",
+        "Experiments",
+        columns,
+        tuple(rows),
+        "loop: paper = the authors' loop, trajgen = this project's; track: the success "
+        "judge's table, paper = the authors' (every 20th frame), dense = this project's; "
+        "perception: camera = detect_object over the simulated camera, ground-truth = the "
+        "simulator's geometry. Success rates are in each experiment's tables, per variant.",
+    )
 
 
 _POPULATIONS = (
@@ -198,8 +217,28 @@ _POPULATIONS = (
 )  # fmt: skip
 
 
-def build_report(rows: Sequence[EpisodeRow], base_dir: Path, out: Path, title: str) -> Report:
-    """Write the report of rows to out; record and video paths are relative to base_dir."""
+def _notes(meta: Mapping[str, Any]) -> list[str]:
+    """What a reader must know about an experiment: its notes and its figures."""
+    notes = [str(n) for n in meta.get("notes", [])]
+    for f in meta.get("figures", []):
+        notes.append(
+            f"figure {f['name']}: {len(f['variants'])} variant(s) on {len(f['task_ids'])} "
+            f"task(s); the paper: {f.get('paper') or '-'}"
+        )
+    return notes
+
+
+def build_report(
+    rows: Sequence[EpisodeRow],
+    base_dir: Path,
+    out: Path,
+    title: str,
+    meta: Mapping[str, Mapping[str, Any]] | None = None,
+) -> Report:
+    """Write the report of rows to out; record and video paths are relative to base_dir.
+    meta: per experiment, what the results database keeps beside its rows (notes, the
+    figures of a combined experiment)."""
+    meta = meta or {}
     out.mkdir(parents=True, exist_ok=True)
     (out / "tables").mkdir(exist_ok=True)
     model_rows, ref_rows = split_populations(rows)
@@ -223,6 +262,9 @@ def build_report(rows: Sequence[EpisodeRow], base_dir: Path, out: Path, title: s
             )
             md.append(f"\n### Experiment {part.experiment}\n")
             body.append(Markup('<h3 id="{}">Experiment {}</h3>').format(anchor, part.experiment))
+            for note in _notes(meta.get(part.experiment, {})):
+                md.append(f"- {note}\n")
+                body.append(Markup('<p class="note">{}</p>').format(note))
             for table in part.tables:
                 csv_path = out / "tables" / f"{table.name}.csv"
                 csv_path.write_text(table_csv(table))
@@ -266,4 +308,4 @@ def build_report(rows: Sequence[EpisodeRow], base_dir: Path, out: Path, title: s
 def write_report(db: Path, out: Path | None = None) -> Report:
     """The report of the results database db, in out (default: <db's directory>/report)."""
     rows = load_rows(db)
-    return build_report(rows, db.parent, out or db.parent / "report", db.name)
+    return build_report(rows, db.parent, out or db.parent / "report", db.name, load_meta(db))

@@ -9,7 +9,13 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from trajgen.bench.rows import FAILURE_CATEGORIES, EpisodeRow
+from trajgen.bench.rows import (
+    FAILURE_CATEGORIES,
+    EpisodeRow,
+    allowed_attempts,
+    not_run,
+    success_within,
+)
 from trajgen.report.labels import readable_variant
 from trajgen.report.stats import rate
 
@@ -18,6 +24,7 @@ __all__ = [
     "Episode",
     "Link",
     "Table",
+    "attempts_table",
     "confusion_counts",
     "confusion_table",
     "executable_table",
@@ -114,6 +121,40 @@ def success_table(episodes: Sequence[Episode], name: str = "success") -> Table:
         name, "Success rate per task (ground truth)", ("task", *cols), tuple(rows),
         "k/n successes, [95% Wilson interval] in %; each trial links to its episode "
         "(\u2713 success, \u2717 failure, ! crashed).",
+    )  # fmt: skip
+
+
+def _succeeded_within(k: int) -> Callable[[EpisodeRow], bool]:
+    def ok(row: EpisodeRow) -> bool:
+        return success_within(row, k) is True
+
+    return ok
+
+
+def attempts_table(episodes: Sequence[Episode], name: str = "attempts") -> Table | None:
+    """Per variant allowing more than one attempt: success had it been allowed 1, 2, ...
+    attempts (the ground truth of attempt min(k, used)), first try first; None when no
+    variant re-plans. Episodes that never reached the model, or whose attempt k has no
+    ground truth (older rows keep only the last), are left out of that column."""
+    keyed = [(g, [e for e in episodes if group_label(e.row) == g]) for g in groups(episodes)]
+    keyed = [(g, eps) for g, eps in keyed if max(allowed_attempts(e.row) for e in eps) > 1]
+    if not keyed:
+        return None
+    most = max(allowed_attempts(e.row) for _, eps in keyed for e in eps)
+    rows = []
+    for g, eps in keyed:
+        cells = [Cell(g)]
+        for k in range(1, most + 1):
+            known = [e for e in eps if not not_run(e.row) and success_within(e.row, k) is not None]
+            cells.append(_rate_cell(known, _succeeded_within(k)))
+        rows.append(tuple(cells))
+    return Table(
+        name, "Success within k attempts (k = 1: first try)",
+        ("variant", *(f"within {k}" if k > 1 else "first try" for k in range(1, most + 1))),
+        tuple(rows),
+        "The ground truth of attempt k, or of the last attempt when the episode ended earlier: "
+        "what the variant would score allowed only k attempts. The paper's figures other than "
+        "re-planning are first-try results.",
     )  # fmt: skip
 
 
@@ -238,8 +279,11 @@ def failure_table(episodes: Sequence[Episode], name: str = "failures") -> Table:
     totals += [Cell(str(sum(group_label(e.row) == g for e in failed))) for g in cols]
     rows.append(tuple(totals))
     return Table(
-        name, "Failure categories", ("category", *cols), tuple(rows),
-        "Share of each variant's failed episodes (categories assigned by trajgen.bench's rules).",
+        name, "Failure categories (rule-based)", ("category", *cols), tuple(rows),
+        "Share of each variant's failed episodes. Categories are assigned here by rules over "
+        "the record (trajgen.bench.failures); the paper's were assigned by people watching "
+        "the robot, so these shares are not comparable with the paper's 48.3% gripper pose "
+        "and 25.9% task planning.",
     )  # fmt: skip
 
 
