@@ -27,12 +27,16 @@ from trajgen.baselines import (
     scene_names,
     task_examples,
 )
+from trajgen.baselines.example import SECTIONS
 from trajgen.environments import SimEnvironment
 from trajgen.llm import ScriptedLLM
-from trajgen.prompts import MAIN, OUTPUT_NUMBERS, get_variant
+from trajgen.prompts import MAIN, OUTPUT_NUMBERS, RobotFacts, get_variant
 from trajgen.sandbox import check_code
+from trajgen.sandbox.policy import SAFE_BUILTIN_NAMES
 from trajgen.tasks import TASKS, episode_rng, get_task
-from trajgen.wiring import robot_facts, run_episode, sim_environment
+from trajgen.wiring import first_messages, robot_facts, run_episode, sim_environment
+from trajgen.wiring.backends import NO_DETECTION_LABEL
+from trajgen.wiring.episode import verdict_lines
 from trajgen.wiring.methods import METHODS, get_method
 
 FAST = EpisodeConfig(
@@ -62,7 +66,11 @@ def test_the_three_variants_are_registered_with_0_10_and_20_extra_examples() -> 
     counts = {name: len(get_method(name).examples) - len(BASE_EXAMPLES)  # type: ignore[attr-defined]
               for name in CAP_METHODS}  # fmt: skip
     assert counts == {"cap": 0, "cap_10": 10, "cap_20": 20}
-    assert 10 <= len(BASE_EXAMPLES) <= 20
+    # Code as Policies' prompts hold several dozen examples (the paper counts 77 with
+    # its task examples): ours cover the same ground in about the same number
+    assert len(BASE_EXAMPLES) >= 60
+    per_section = {s: sum(e.section == s for e in BASE_EXAMPLES) for s in SECTIONS}
+    assert per_section.pop("tasks") == 0 and min(per_section.values()) >= 8, per_section
 
 
 def test_an_unsupported_example_count_or_output_mode_is_refused() -> None:
@@ -116,7 +124,7 @@ def test_base_examples_are_generic_not_benchmark_tasks() -> None:
 
 def test_every_example_is_code_the_sandbox_accepts_and_uses_only_the_api() -> None:
     api = {fn.__name__ for fn in CAP_API}
-    builtins = {"print", "min", "max", "len", "sorted", "zip", "range", "enumerate", "abs", "round"}
+    builtins = set(SAFE_BUILTIN_NAMES)
     for example in (*BASE_EXAMPLES, *TASK_EXAMPLES):
         tree = ast.parse(example.code)
         assert check_code(example.code).allowed, example.query
@@ -145,7 +153,7 @@ def test_the_prompt_renders_preamble_api_and_examples(apple_env: SimEnvironment)
     full = CAP_METHODS["cap_20"].prompts(MAIN, facts).system()
     for fn in CAP_API:
         assert f"{fn.__name__}(" in base
-    assert f"{facts.max_opening_m:.3f} m wide" in base
+    assert f"shorter than {facts.max_opening_m:.3f} m" in base
     assert "# put the blue block on the red bowl\npick('blue block')" in base
     assert "# place the apple in the bowl" not in base
     assert "# place the apple in the bowl\npick('apple')" in full
@@ -186,20 +194,56 @@ def test_names_are_unique_and_boxes_match_the_scene() -> None:
         env.close()
 
 
+@pytest.mark.parametrize("robot", ["panda", "sawyer"])
+def test_both_arms_are_told_the_same_facts_about_the_robot_and_the_table(robot: str) -> None:
+    zero_shot = first_messages("main", "place_apple_in_bowl", robot=robot).system
+    environment = zero_shot.split("ENVIRONMENT:")[1].split("COLLISION AVOIDANCE:")[0]
+    facts = robot_facts_of(robot)
+    cap = CAP_METHODS["cap"].prompts(MAIN, facts).system()
+    preamble = cap.split("Functions:")[0]
+    numbers = re.compile(r"-?\d+\.\d+|-?pi\b")
+    assert sorted(numbers.findall(preamble)) == sorted(numbers.findall(environment))
+    for told in ("right", "away from the robot", "anticlockwise", "clockwise", "open"):
+        assert told in preamble and told in environment
+    for untold in (facts.workspace.describe(), "reachable", "between consecutive poses",
+                   f"{facts.workspace.max_step:.3f}", "workspace"):  # fmt: skip
+        assert untold not in cap and untold not in zero_shot, untold
+
+
+def robot_facts_of(robot: str) -> RobotFacts:
+    from trajgen.sim import SceneSpec
+    from trajgen.wiring.robots import build_sim_robot
+
+    world, arm = build_sim_robot(robot, SceneSpec(()))
+    try:
+        return robot_facts(arm)
+    finally:
+        world.close()
+
+
 # --- through the real loop ---------------------------------------------------------------
-def test_pick_and_place_succeeds_through_the_loop() -> None:
+def test_pick_and_place_succeeds_through_the_loop_without_success_detection() -> None:
     reply = code("pick('apple')\nplace('bowl')\ntask_completed()")
-    record, llm = run("place_apple_in_bowl", [reply, COMPLETED])
+    record, llm = run("place_apple_in_bowl", [reply])
     assert record.success_ground_truth is True
-    assert record.success_model is True and record.end_reason == "model_judged_success"
+    # as the paper ran Code as Policies: the program's task_completed() ends the attempt,
+    # nobody judges it (the model is asked once) and the record holds no model verdict
+    assert len(llm.calls) == 1 and record.success_model is None
+    judgement = record.attempts[0].judgement
+    assert judgement is not None and judgement.reply.startswith(NO_DETECTION_LABEL)
+    assert judgement.tokens.prompt == judgement.tokens.completion == 0
+    assert verdict_lines(record.attempts[0])[0] == "model's verdict: not asked"
     system = llm.calls[0][0].content
     assert system.startswith("You write Python programs") and llm.calls[0][1].content == (
         "# place the apple in the bowl"
     )
     calls = [c.name for c in record.attempts[0].turns[0].blocks[0].calls]
     assert calls == ["pick", "place", "task_completed"]
-    judge_prompt = llm.calls[1][-1].content
-    assert "apple" in judge_prompt and "bowl" in judge_prompt and "task_failed" in judge_prompt
+
+
+def test_the_zero_shot_arm_still_judges_its_attempts() -> None:
+    assert METHODS["zero_shot"].success_detection
+    assert not any(m.success_detection for m in CAP_METHODS.values())
 
 
 def test_a_bad_object_name_names_the_valid_ones_and_the_model_can_correct() -> None:
@@ -209,7 +253,7 @@ def test_a_bad_object_name_names_the_valid_ones_and_the_model_can_correct() -> N
         code("task_completed()"),
         COMPLETED,
     ]
-    record, llm = run("place_apple_in_bowl", replies)
+    record, llm = run("place_apple_in_bowl", replies[:3])
     feedback = llm.calls[1][-1].content
     assert "ValueError" in feedback and "'red apple'" in feedback
     assert "Valid names: 'bowl', 'apple', 'orange', 'bowl rim'" in feedback
@@ -259,7 +303,7 @@ _EXAMPLE_TASKS = [t.id for t in TASKS.values() if t.instruction in {e.query for 
 def test_a_task_example_solves_its_own_task(task_id: str) -> None:
     task = get_task(task_id)
     example = next(e for e in TASK_EXAMPLES if e.query == task.instruction)
-    record, _ = run(task_id, [code(example.code), COMPLETED])
+    record, _ = run(task_id, [code(example.code)])
     errors = [b.error for t in record.attempts[0].turns for b in t.blocks if b.error]
     assert not errors
     assert record.success_ground_truth is True, record.attempts[0].ground_truth

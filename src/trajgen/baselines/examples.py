@@ -2,38 +2,33 @@
 
 Each example is a query (shown as a comment) and the code that answers it, written
 against the baseline's functions (cap_api). BASE_EXAMPLES are generic tabletop
-pick-and-place programs (blocks, bowls, cups: none of the benchmark's tasks). TASK_EXAMPLES
+programs (blocks, bowls, cups, boxes: none of the benchmark's tasks) in Code as Policies'
+coverage and about its size: perception, positions, motion and functions
+(trajgen.baselines.generic_examples) and pick and place (PLANNING_EXAMPLES). TASK_EXAMPLES
 hold one example per paper task outside HELD_OUT_INSTRUCTIONS, the ten tasks the paper
 keeps unseen; the unseen-task study appends 0, 10 or 20 of them (task_examples).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
+from trajgen.baselines.example import Example
+from trajgen.baselines.generic_examples import (
+    FUNCTION_EXAMPLES,
+    MOTION_EXAMPLES,
+    PERCEPTION_EXAMPLES,
+    POSITION_EXAMPLES,
+)
 from trajgen.tasks.paper import UNSEEN_TASKS
 
 __all__ = [
     "BASE_EXAMPLES",
     "HELD_OUT_INSTRUCTIONS",
+    "PLANNING_EXAMPLES",
     "TASK_EXAMPLES",
     "TEN_TASK_EXAMPLES",
     "Example",
     "task_examples",
 ]
-
-
-@dataclass(frozen=True)
-class Example:
-    """query: the instruction, as the comment above the code. code: the answer.
-    task: the paper instruction this example solves, or None for a generic one."""
-
-    query: str
-    code: str
-    task: str | None = None
-
-    def render(self) -> str:
-        return f"# {self.query}\n{self.code.strip()}"
 
 
 HELD_OUT_INSTRUCTIONS = UNSEEN_TASKS
@@ -44,7 +39,7 @@ def _ex(query: str, code: str) -> Example:
     return Example(query, code)
 
 
-BASE_EXAMPLES: tuple[Example, ...] = (
+PLANNING_EXAMPLES: tuple[Example, ...] = (
     _ex("pick up the yellow block", "pick('yellow block')\ntask_completed()"),
     _ex(
         "put the blue block on the red bowl",
@@ -172,15 +167,143 @@ place([x, y + box['length'] / 2 + 0.07])
 task_completed()
 """,
     ),
+    _ex(
+        "put each block in the bowl of its colour",
+        """
+names = get_obj_names()
+for name in names:
+    words = name.split()
+    if 'block' in words and f'{words[0]} bowl' in names:
+        pick(name)
+        place(f'{words[0]} bowl')
+task_completed()
+""",
+    ),
+    _ex(
+        "swap the red block and the blue block",
+        """
+(rx, ry, _), (bx, by, _) = get_obj_pos('red block'), get_obj_pos('blue block')
+pick('red block')
+place([(rx + bx) / 2, max(ry, by) + 0.10])  # out of the way, further from the robot
+pick('blue block')
+place([rx, ry])
+pick('red block')
+place([bx, by])
+task_completed()
+""",
+    ),
+    _ex(
+        "take the tower of blocks apart and set them in a row to its right",
+        """
+x, y, _ = get_obj_pos('red block')
+tower = [name for name in get_obj_names() if 'block' in name.split()
+         and abs(get_obj_pos(name)[0] - x) < 0.02 and abs(get_obj_pos(name)[1] - y) < 0.02]
+tower.sort(key=lambda name: get_obj_pos(name)[2], reverse=True)  # the top block first
+for i, name in enumerate(tower):
+    pick(name)
+    place([x + 0.08 * (i + 1), y])
+task_completed()
+""",
+    ),
+    _ex(
+        "put the smallest block on the largest block",
+        """
+blocks = [name for name in get_obj_names() if 'block' in name.split()]
+
+def size(name):
+    box = get_obj_box(name)
+    return box['width'] * box['length'] * box['height']
+
+pick(min(blocks, key=size))
+place(max(blocks, key=size))
+task_completed()
+""",
+    ),
+    _ex(
+        "put the green block in the bowl furthest from it",
+        """
+import math
+
+gx, gy, _ = get_obj_pos('green block')
+bowls = [name for name in get_obj_names() if 'bowl' in name.split()]
+far = max(bowls, key=lambda n: math.hypot(get_obj_pos(n)[0] - gx, get_obj_pos(n)[1] - gy))
+pick('green block')
+place(far)
+task_completed()
+""",
+    ),
+    _ex(
+        "put the red block in the green bowl and the blue block in the yellow bowl",
+        """
+pick('red block')
+place('green bowl')
+pick('blue block')
+place('yellow bowl')
+task_completed()
+""",
+    ),
+    _ex(
+        "hold the yellow block 10 cm to the right of where it was",
+        """
+x, y, z = get_obj_pos('yellow block')
+pick('yellow block')
+px, py, pz, yaw = get_ee_pose()
+move_to([x + 0.10, y, pz])  # keep holding it: no place
+task_completed()
+""",
+    ),
+    _ex(
+        "if there is a red block, put it in the blue bowl; otherwise say so",
+        """
+if 'red block' in get_obj_names():
+    pick('red block')
+    place('blue bowl')
+else:
+    print('there is no red block')
+task_completed()
+""",
+    ),
+    _ex(
+        "order the blocks by height, shortest on the left, 8 cm apart where they are now",
+        """
+blocks = [name for name in get_obj_names() if 'block' in name.split()]
+xs = sorted(get_obj_pos(name)[0] for name in blocks)
+y = max(get_obj_pos(name)[1] for name in blocks) + 0.10  # a free row behind them
+for i, name in enumerate(sorted(blocks, key=lambda n: get_obj_box(n)['height'])):
+    pick(name)
+    place([xs[0] + 0.08 * i, y])
+task_completed()
+""",
+    ),
+    _ex(
+        "put the cup in the red bowl, then the box where the cup was",
+        """
+x, y, z = get_obj_pos('cup')
+pick('cup')
+place('red bowl')
+pick('box')
+place([x, y])
+task_completed()
+""",
+    ),
 )
-"""Generic pick-and-place examples; the base prompt ("cap")."""
+"""Generic pick-and-place and multi-step programs."""
+
+BASE_EXAMPLES: tuple[Example, ...] = (
+    *PERCEPTION_EXAMPLES,
+    *POSITION_EXAMPLES,
+    *MOTION_EXAMPLES,
+    *FUNCTION_EXAMPLES,
+    *PLANNING_EXAMPLES,
+)
+"""Every generic example, in the prompt's order; the base prompt ("cap")."""
 
 
 _FRUITS = "('apple', 'orange', 'pear', 'banana', 'lemon', 'peach', 'plum', 'strawberry')"
 
 
 def _task(instruction: str, code: str) -> Example:
-    return Example(instruction, code, task=instruction)
+    return Example(instruction, code, task=instruction, section="tasks")
 
 
 TASK_EXAMPLES: tuple[Example, ...] = (

@@ -28,10 +28,14 @@ class CodeAsPolicies:
 
     name: how results refer to it. extra_examples: task examples appended to the base
     examples (0, 10 or 20; see trajgen.baselines.examples.task_examples).
+    success_detection: whether the model judges its attempt from the track table; off,
+    as the paper ran Code as Policies (the attempt ends when its program calls
+    task_completed(), and the episode has no model verdict).
     """
 
     name: str = "cap"
     extra_examples: int = 0
+    success_detection: bool = False
 
     def __post_init__(self) -> None:
         task_examples(self.extra_examples)

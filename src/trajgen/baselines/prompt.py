@@ -1,11 +1,11 @@
 """The baseline's texts: a Code-as-Policies-style prompt (preamble, primitive API,
 in-context examples) and the loop's messages, all in trajgen's own words.
 
-The query goes to the model as a comment line, the way the examples show it. Success
-detection and re-planning use the same loop as the zero-shot method: after
-task_completed() the model judges the tracked object boxes with task_completed() or
-task_failed(); on failure it summarises, the scene resets and the query comes back
-with the summary.
+The query goes to the model as a comment line, the way the examples show it. As the
+paper ran Code as Policies, the method has no success detection and no re-planning
+(CodeAsPolicies.success_detection is False: the attempt ends when the program calls
+task_completed(); the presets allow it one attempt); the detection, summary and re-plan
+texts below serve a run that switches them on.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from trajgen.agent.record import MessageRecord
 from trajgen.baselines.cap_api import CAP_API
-from trajgen.baselines.examples import Example
+from trajgen.baselines.example import SECTIONS, Example
 from trajgen.prompts import SUCCESS_API, RobotFacts, fill, render_api
 
 __all__ = ["CapPrompts", "render_cap_prompt"]
@@ -25,12 +25,18 @@ You write Python programs that make a robot arm carry out queries about objects 
 table. Each query comes as a comment line; answer it with one ```python code block \
 that calls the functions below, and end the program with task_completed().
 
-The world: metres and radians; x points to the right, y away from the robot, z up. The \
-gripper always points straight down; a gripper pose is \
-[x, y, z, yaw], where yaw turns it anticlockwise about +z and at yaw 0 the two fingers \
-close along the x axis. The fingers open $max_opening m wide. Poses must stay inside: \
-$workspace. You may import math and numpy; whatever you print is shown to you after the \
-program runs."""
+The world: metres and radians; x grows to the right, y away from the robot, z upwards. \
+The gripper faces straight down onto the table and turns about the z axis only, from \
+$yaw_min to $yaw_max: a gripper pose is [x, y, z, yaw], and a positive yaw turns it \
+anticlockwise, a negative one clockwise. At the start the gripper is open at \
+$start_position with yaw $start_yaw, its two fingers parallel to the $finger_axis. It \
+can grasp an object only across a side shorter than $max_opening m, the widest its \
+fingers open. You may import math and numpy; whatever you print is shown to you after \
+the program runs."""
+"""The baseline's preamble: the facts the zero-shot prompt's ENVIRONMENT section gives
+(axes, units, the start pose, the top-down gripper and its yaw range, the finger axis,
+the widest grasp, the sense of rotation), and no others: neither arm is told the
+workspace box, the reach or the step between poses."""
 
 EXAMPLES_HEADER = "Examples of queries and the programs that answer them:"
 
@@ -73,16 +79,21 @@ def _comment(text: str) -> str:
 
 
 def render_cap_prompt(facts: RobotFacts, examples: Sequence[Example]) -> str:
-    """The system prompt: preamble, the API generated from cap_api's stubs, the examples."""
+    """The system prompt: preamble, the API generated from cap_api's stubs, the examples
+    grouped by section (trajgen.baselines.example.SECTIONS), each under its heading."""
+    values = facts.placeholders()
     preamble = fill(
         PREAMBLE,
-        {
-            "max_opening": f"{facts.max_opening_m:.3f}",
-            "workspace": facts.workspace.describe(),
-        },
+        {k: values[k] for k in ("yaw_min", "yaw_max", "start_position", "start_yaw",
+                                "finger_axis", "max_opening")},
         where="CaP preamble",
-    )
-    listing = "\n\n".join(e.render() for e in examples)
+    )  # fmt: skip
+    blocks = []
+    for section, heading in SECTIONS.items():
+        chosen = [e.render() for e in examples if e.section == section]
+        if chosen:
+            blocks.append("\n\n".join([f"# --- {heading} ---", *chosen]))
+    listing = "\n\n".join(blocks)
     return (
         f"{preamble}\n\nFunctions:\n{render_api(CAP_API)}\n\n"
         f"{EXAMPLES_HEADER}\n```python\n{listing}\n```"

@@ -36,11 +36,13 @@ from trajgen.wiring.methods import Method, get_method
 
 __all__ = [
     "FRAMES_JUDGE_REPLY",
+    "NO_DETECTION_LABEL",
     "REFERENCE_JUDGE_REPLY",
     "TABLE_JUDGE_LABEL",
     "backend_line",
     "control_llm",
     "control_of",
+    "no_detection_llm",
     "reference_llm",
     "resolve_llm",
     "show_retries",
@@ -58,6 +60,20 @@ FRAMES_JUDGE_REPLY = (
     "frames and this message has no track table; the scripted reference reports "
     "completion.\n```python\ntask_completed()\n```"
 )
+
+
+NO_DETECTION_LABEL = "[no success detection in this method; nobody judged]"
+NO_DETECTION_REPLY = (
+    f"{NO_DETECTION_LABEL} The attempt ends where the program called task_completed()."
+    "\n```python\ntask_completed()\n```"
+)
+
+
+def no_detection_llm() -> ReferenceLLM:
+    """The stand-in that ends an attempt of a method without success detection (the
+    paper's Code as Policies): it answers the detection message with task_completed(),
+    labelled, at no tokens; the record then holds no model verdict."""
+    return ReferenceLLM(lambda messages: NO_DETECTION_REPLY, policy_name="no-success-detection")
 
 
 def reference_llm(task: Task, method: Method | None = None) -> ReferenceLLM:

@@ -20,7 +20,13 @@ from trajgen.perception import FrameSource, Segmenter
 from trajgen.sim import SceneSpec
 from trajgen.tasks import Task, episode_rng, get_task
 from trajgen.viz.viewer import LiveViewer
-from trajgen.wiring.backends import control_llm, reference_llm, table_judge_llm
+from trajgen.wiring.backends import (
+    NO_DETECTION_LABEL,
+    control_llm,
+    no_detection_llm,
+    reference_llm,
+    table_judge_llm,
+)
 from trajgen.wiring.methods import documented_api, get_method
 from trajgen.wiring.provenance import provenance
 from trajgen.wiring.robots import (
@@ -49,7 +55,8 @@ def verdict_lines(attempt: AttemptRecord) -> list[str]:
     truth's, of its last attempt."""
     said = {"completed": "completed", "failed": "failed", "unclear": "no verdict"}
     j = attempt.judgement
-    model = "not asked" if j is None else said[j.verdict]
+    asked = j is not None and not j.reply.startswith(NO_DETECTION_LABEL)
+    model = said[j.verdict] if j is not None and asked else "not asked"
     truth = attempt.ground_truth
     gt = "no check" if truth is None else ("success" if truth.success else "failure")
     reason = "" if truth is None else f" ({truth.reason[:90]})"
@@ -129,6 +136,8 @@ def run_episode(
     model = llm or (control_llm(task, control) if control else reference_llm(task, method))
     scripted_judge = model.kind in ("reference", "control")
     judge_model = judge_llm or (table_judge_llm(task, config.judge) if scripted_judge else model)
+    if not method.success_detection:
+        judge_model = no_detection_llm()
     check_image_support(model, judge_model, config)
     variant = config.variant()
     scene = task.build_scene(episode_rng(task.id, trial, seed))
@@ -223,7 +232,10 @@ def episode_record(
         config=config,
         attempts=outcome.attempts,
         success_ground_truth=None if last.ground_truth is None else last.ground_truth.success,
-        success_model=None if judged is None or judged.verdict == "unclear"
+        success_model=None
+        if judged is None or judged.verdict == "unclear" or judged.reply.startswith(
+            NO_DETECTION_LABEL
+        )
         else judged.verdict == "completed",
         end_reason=outcome.end_reason,
         turns=outcome.turns,

@@ -24,10 +24,14 @@ __all__ = ["METHODS", "Method", "ZeroShot", "documented_api", "get_method"]
 
 
 class Method(Protocol):
-    """name: how results refer to it."""
+    """name: how results refer to it. success_detection: whether the model judges each
+    attempt (False: the attempt ends at task_completed(), with no verdict)."""
 
     @property
     def name(self) -> str: ...
+
+    @property
+    def success_detection(self) -> bool: ...
 
     def prompts(self, variant: PromptVariant, facts: RobotFacts) -> LoopPrompts:
         """The loop's texts (system prompt, feedback, success detection, summary)."""
@@ -75,6 +79,7 @@ class ZeroShot:
     """The paper's method: the task-agnostic prompt and its five functions."""
 
     name: str = "zero_shot"
+    success_detection: bool = True
 
     def prompts(self, variant: PromptVariant, facts: RobotFacts) -> LoopPrompts:
         return VariantPrompts(variant, facts)
