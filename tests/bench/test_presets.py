@@ -103,7 +103,7 @@ def test_attempts_override_a_first_try_preset_and_the_notes_say_so() -> None:
     exp = build_experiment("full", attempts=3)
     assert {v.max_attempts for v in exp.variants} == {3}
     assert any("--attempts 3" in n and "first-try" in n for n in exp.notes)
-    assert build_experiment("full", attempts=1).notes == ()
+    assert not [n for n in build_experiment("full", attempts=1).notes if "--attempts" in n]
     on, off = build_experiment("replanning", attempts=5).variants
     assert (on.max_attempts, off.max_attempts) == (5, 1)
 
@@ -139,6 +139,9 @@ def test_presets_run_on_the_sawyer_where_its_model_is_installed_else_the_panda(
     assert paper_robot() == "panda"
     assert {v.robot for v in build_experiment("full").variants} == {"panda"}
     assert {v.robot for v in build_experiment("full", robot="sawyer").variants} == {"sawyer"}
+    assert not any("sawyer" in n for n in build_experiment("full").notes)
+    on_sawyer = build_experiment("full", robot="sawyer").notes
+    assert any("push_left_bottle_to_orange" in n for n in on_sawyer)
 
 
 def test_the_paper_preset_runs_each_shared_episode_once() -> None:

@@ -30,6 +30,7 @@ from trajgen.bench.experiment import (
     unique,
 )
 from trajgen.prompts import ABLATIONS, GRIPPER_BINARY, OUTPUT_NUMBERS
+from trajgen.robots import SIM_ARMS
 from trajgen.sim.assets import AssetError, sawyer_xml
 from trajgen.tasks import TASKS, get_task, tasks_with_tag
 from trajgen.tasks.paper import ABLATION_TASKS, ALL_TASKS, OUTPUT_TASKS, UNSEEN_TASKS
@@ -380,6 +381,19 @@ def apply_attempts(preset: BenchPreset, variants: Sequence[Variant], attempts: i
     )
 
 
+def _arm_notes(robot: str, task_ids: Sequence[str]) -> list[str]:
+    """What a reader must know about the arm: tasks whose scripted reference does not
+    succeed on it (measured by benchmarks/arm_references.py), so no harness check."""
+    facts = SIM_ARMS.get(robot)
+    weak = [t for t in task_ids if facts is not None and t in facts.unsupported_tasks]
+    if not weak:
+        return []
+    return [
+        f"on the {robot}, the scripted reference does not succeed on {', '.join(weak)} "
+        f"(trajgen.robots.SIM_ARMS[{robot!r}].unsupported_tasks says why)"
+    ]
+
+
 def _selected(p: BenchPreset, tasks: Sequence[str] | None) -> tuple[
     tuple[str, ...], tuple[str, ...]
 ]:  # fmt: skip
@@ -429,6 +443,7 @@ def build_experiment(
         notes += [note] if note else []
     arm = robot or paper_robot()
     variants = tuple(replace(v, robot=arm) for v in variants)
+    notes += _arm_notes(arm, found)
     missing_methods = unique([v.method for v in variants if v.method not in METHODS])
     return Experiment(
         name=name or preset,
@@ -464,12 +479,14 @@ def _combined(
     tasks_of: dict[str, list[str]] = {}
     figures: list[Figure] = []
     missing: list[str] = []
+    notes: list[str] = []
     for figure in p.figures:
         fp = get_preset(figure)
         chosen = (given if figure == "llm-comparison" else given[:1]) or ("reference",)
         exp = build_experiment(figure, llms=chosen, trials=trials, seed=seed, robot=robot)
         ids = tuple(t for t in exp.task_ids if keep is None or t in keep)
         missing += exp.missing_tasks
+        notes += [n for n in exp.notes if n not in notes]
         for v in exp.variants:
             variants.setdefault(v.name, v)
             tasks_of.setdefault(v.name, [])
@@ -495,4 +512,5 @@ def _combined(
         video=video,
         tasks_of=tuple((v.name, tuple(tasks_of[v.name])) for v in kept),
         figures=tuple(figures),
+        notes=tuple(notes),
     )
