@@ -85,6 +85,9 @@ ALTERNATIVES: dict[str, object] = {
     "vision": "every-detect",
     "judge": "frames",
     "robot": "second_arm",
+    "loop": "paper",
+    "track": "paper",
+    "between_attempts": "arm-home",
 }
 """For each field of a bench Variant, another value than the default ("second_arm": a
 catalogue entry the test adds, a copy of the Panda's under another name)."""
