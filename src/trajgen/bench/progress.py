@@ -10,7 +10,7 @@ from rich.table import Table
 
 from trajgen.bench.executors import Event, Finished, Retried, Started
 from trajgen.bench.experiment import Experiment
-from trajgen.bench.rows import EpisodeRow
+from trajgen.bench.rows import EpisodeRow, not_run
 from trajgen.bench.sweep import BenchSummary
 
 __all__ = ["RichProgress", "headline", "print_summary", "summary_table"]
@@ -83,7 +83,7 @@ class RichProgress:
 
     def stored(self, row: EpisodeRow) -> None:
         self.done += 1
-        if not row.success_ground_truth:
+        if not row.success_ground_truth and not not_run(row):
             self.failed += 1
         if row.error_class is not None:
             self.console.print(

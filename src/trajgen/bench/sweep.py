@@ -174,8 +174,9 @@ def summarize(
     by_variant: dict[str, list[EpisodeRow]] = defaultdict(list)
     by_both: dict[str, list[EpisodeRow]] = defaultdict(list)
     categories: dict[str, int] = defaultdict(int)
+    model_tasks = {r.task_id for r in model}
     for r in chosen:
-        if not r.scripted_reference or not any(m.task_id == r.task_id for m in model):
+        if not r.scripted_reference or r.task_id not in model_tasks:
             by_task[r.task_id].append(r)
         by_variant[r.variant].append(r)
         by_both[f"{r.task_id}|{r.variant}"].append(r)
