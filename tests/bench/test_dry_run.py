@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from trajgen.bench import BENCH_PRESETS, build_experiment
+from trajgen.bench import BENCH_PRESETS, Experiment, build_experiment
 from trajgen.bench.estimates import EpisodeFigures, estimate
 from trajgen.cli import app
 from trajgen.llm.scripted import estimate_tokens
@@ -98,3 +98,13 @@ def test_bench_without_a_preset_defaults_to_one_attempt(tmp_path: Path) -> None:
     (three,), _ = _dry(tmp_path, "--tasks", "pick_rightmost_can", "--attempts", "3",
                        "--loop", "paper")  # fmt: skip
     assert three["attempts"] == 3 and three["loop"] == "paper"
+
+
+def test_the_cap_arm_is_estimated_without_a_judge_request() -> None:
+    seen = build_experiment("cap-seen", llms=["openai:gpt-4o"], tasks=["pick_rightmost_can"],
+                            trials=1)  # fmt: skip
+    zero_shot, cap = (Experiment("e", seen.task_ids, 1, (v,)) for v in seen.variants)
+    f = EpisodeFigures()
+    per_zero_shot = estimate(zero_shot, concurrency=1).backends[0].requests
+    per_cap = estimate(cap, concurrency=1).backends[0].requests
+    assert per_zero_shot == f.turns_per_attempt + 1 and per_cap == f.turns_per_attempt

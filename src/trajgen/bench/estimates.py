@@ -7,7 +7,8 @@ token). The rest are the per-episode figures of EpisodeFigures, each with where 
 from; every allowed attempt is assumed used, so a variant with re-planning is an upper
 bound. Wall time is the largest of three bounds: waiting for replies at the chosen
 concurrency, the CPU of the episodes on the machine's cores, and each backend's default
-requests and tokens per minute (trajgen.llm.presets; --rpm/--tpm change them).
+requests and tokens per minute (trajgen.llm.presets; --rpm/--tpm change them). Images
+sent to the model (--vision, --judge frames) are not counted.
 """
 
 from __future__ import annotations
@@ -30,6 +31,10 @@ from trajgen.wiring.methods import get_method
 from trajgen.wiring.robots import build_sim_robot, robot_facts
 
 __all__ = ["BackendEstimate", "EpisodeFigures", "Estimate", "estimate"]
+
+
+JUDGE_REPLY_TOKENS = 100
+"""Completion tokens of a success-detection reply (a few sentences and one call)."""
 
 
 @dataclass(frozen=True)
@@ -145,10 +150,11 @@ def _episode(v: Variant, task_id: str, f: EpisodeFigures) -> tuple[float, float,
     planning = n * first + turn * n * (n - 1) / 2
     a = v.max_attempts
     replans = a - 1
+    judged = get_method(v.method).success_detection  # CaP, as the paper ran it: no judge
     summary = replans * (first + turn * n + f.summary_tokens)
-    requests = a * (n + 1) + replans
-    prompt = a * (planning + f.judge_tokens) + summary
-    completion = a * (n * f.reply_tokens + 100) + replans * f.summary_tokens
+    requests = a * (n + judged) + replans
+    prompt = a * (planning + judged * f.judge_tokens) + summary
+    completion = a * (n * f.reply_tokens + judged * JUDGE_REPLY_TOKENS) + replans * f.summary_tokens
     return requests, prompt, completion
 
 
