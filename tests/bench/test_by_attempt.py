@@ -56,6 +56,12 @@ def test_first_try_and_success_within_k_attempts_side_by_side(tmp_path: Path) ->
     assert "Success within k attempts" in text
     assert "| first try | within 2 | within 3 |" in text
     assert "| 0% (0/1)" in text and "| 100% (1/1)" in text
+    first_try = next(
+        line
+        for line in text.splitlines()
+        if line.startswith("| vllm:stand-in") and "within" not in line and "0% (0/1)" in line
+    )
+    assert "0\u2717" in first_try.split("|")[2] and "0\u2713" in first_try.split("|")[3]
 
 
 def test_rows_stored_before_attempt_truths_still_read() -> None:

@@ -94,10 +94,14 @@ def _mark(e: Episode) -> Link:
     return Link(f"{r.trial}{sign}", e.page, f"trial {r.trial}, seed {r.seed}: {word}")
 
 
-def _rate_cell(eps: Sequence[Episode], ok: Callable[[EpisodeRow], bool]) -> Cell:
+def _rate_cell(
+    eps: Sequence[Episode],
+    ok: Callable[[EpisodeRow], bool],
+    mark: Callable[[Episode], Link] = _mark,
+) -> Cell:
     r = rate(sum(ok(e.row) for e in eps), len(eps))
     kind = "" if r.value is None else "ok" if r.value >= 0.8 else "bad" if r.value < 0.4 else "mid"
-    return Cell(r.text(), tuple(_mark(e) for e in eps), kind)
+    return Cell(r.text(), tuple(mark(e) for e in eps), kind)
 
 
 def _succeeded(row: EpisodeRow) -> bool:
@@ -131,6 +135,19 @@ def _succeeded_within(k: int) -> Callable[[EpisodeRow], bool]:
     return ok
 
 
+def _mark_within(k: int) -> Callable[[Episode], Link]:
+    """An episode's link marked with its result had it been allowed k attempts."""
+
+    def mark(e: Episode) -> Link:
+        r = e.row
+        won = success_within(r, k) is True
+        sign, word = ("\u2713", "success") if won else ("\u2717", "failure")
+        title = f"trial {r.trial}, seed {r.seed}: {word} within {k} attempt(s)"
+        return Link(f"{r.trial}{sign}", e.page, title)
+
+    return mark
+
+
 def attempts_table(episodes: Sequence[Episode], name: str = "attempts") -> Table | None:
     """Per variant allowing more than one attempt: success had it been allowed 1, 2, ...
     attempts (the ground truth of attempt min(k, used)), first try first; None when no
@@ -146,7 +163,7 @@ def attempts_table(episodes: Sequence[Episode], name: str = "attempts") -> Table
         cells = [Cell(g)]
         for k in range(1, most + 1):
             known = [e for e in eps if not not_run(e.row) and success_within(e.row, k) is not None]
-            cells.append(_rate_cell(known, _succeeded_within(k)))
+            cells.append(_rate_cell(known, _succeeded_within(k), _mark_within(k)))
         rows.append(tuple(cells))
     return Table(
         name, "Success within k attempts (k = 1: first try)",
