@@ -62,6 +62,10 @@ def test_first_try_and_success_within_k_attempts_side_by_side(tmp_path: Path) ->
         if line.startswith("| vllm:stand-in") and "within" not in line and "0% (0/1)" in line
     )
     assert "0\u2717" in first_try.split("|")[2] and "0\u2713" in first_try.split("|")[3]
+    (page,) = report.episode_pages
+    html = page.read_text()
+    assert "F T" in html  # the ground truth of each attempt
+    assert "trajgen / dense / scene-reset" in html  # bench without a preset: this project's
 
 
 def test_rows_stored_before_attempt_truths_still_read() -> None:
