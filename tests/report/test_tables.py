@@ -70,6 +70,9 @@ def test_failure_and_token_tables() -> None:
     table = failure_table(_eps(rows))
     cells = {r[0].text: r[1].text for r in table.rows}
     assert cells == {"gripper_pose": "3 (75%)", "detection": "1 (25%)", "failed episodes": "4"}
+    # ours are assigned by rules, the paper's by people: said, and never set side by side
+    assert "rule-based" in table.title and "not comparable" in table.note
+    assert "48.3%" not in " ".join(c.text for r in table.rows for c in r)
     tokens = tokens_table(_eps(rows)).rows[0]
     assert [c.text for c in tokens[:5]] == ["main", "5", "5,000", "1,000", "1,500"]
     assert tokens[6].text == "$0.0500"
