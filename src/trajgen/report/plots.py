@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from trajgen.bench.rows import EpisodeRow
+from trajgen.bench.rows import EpisodeRow, not_run
 from trajgen.prompts import ABLATIONS, GRIPPER_BINARY, MAIN, OUTPUT_NUMBERS
 from trajgen.report.stats import Rate, rate
 from trajgen.report.tables import Episode, group_label
@@ -197,7 +197,7 @@ def plot_methods(rows: Sequence[EpisodeRow]) -> Figure | None:
 
 
 def plot_failures(rows: Sequence[EpisodeRow]) -> Figure | None:
-    failed = [r for r in rows if not _ok(r)]
+    failed = [r for r in rows if not _ok(r) and not not_run(r)]
     if not failed:
         return None
     by = _by(failed, lambda r: r.failure_category or "not categorised")
@@ -208,7 +208,7 @@ def plot_failures(rows: Sequence[EpisodeRow]) -> Figure | None:
     wedge = {"linewidth": 1, "edgecolor": "white"}
     pie.pie(sizes, labels=labels, colors=colours, autopct="%1.0f%%", startangle=90,
             textprops={"fontsize": 8}, wedgeprops=wedge)  # fmt: skip
-    pie.set_title(f"Failure modes ({len(failed)} failed episodes)", fontsize=10)
+    pie.set_title(f"Failure modes, rule-based ({len(failed)} failed episodes)", fontsize=10)
     bar.barh(labels[::-1], sizes[::-1], color=colours[::-1])
     bar.set_xlabel("failed episodes")
     for side in ("top", "right"):
@@ -231,7 +231,9 @@ PLOTS: dict[str, tuple[str, str, Callable[[Sequence[EpisodeRow]], Figure | None]
                    plot_replanning),
     "methods": ("Baseline vs zero-shot", "Code-as-Policies-style prompt vs the zero-shot prompt",
                 plot_methods),
-    "failures": ("Failure modes", "failure category of every failed episode", plot_failures),
+    "failures": ("Failure modes", "failure category of every failed episode, assigned by "
+                 "trajgen's rules (the paper's were assigned by people: not comparable with its "
+                 "shares)", plot_failures),
 }  # fmt: skip
 """name -> (title, caption, draw); draw returns None when the rows do not hold the study."""
 
