@@ -108,3 +108,14 @@ def test_reference_rows_never_enter_model_totals(tmp_path: Path) -> None:
 
 def _hrefs(html: str) -> list[str]:
     return [part.split('"', 1)[0] for part in html.split('href="')[1:]]
+
+
+def test_an_episode_that_never_reached_the_model_is_not_run_not_a_failure() -> None:
+    ran = synthetic(2, 4)
+    unreachable = synthetic(0, 1, end_reason="llm_error", turns=0, success_model=None)
+    rows = [*ran, replace(unreachable[0], trial=9, failure_category="unclassifiable")]
+    table = success_table(_eps(rows))
+    by_task = {r[0].text: r for r in table.rows}
+    assert by_task["all tasks"][1].text.startswith("50% (2/4)")  # not 2/5
+    assert by_task["not run"][1].text == "1" and by_task["not run"][1].links[0].text == "9!"
+    assert "not run" not in {r[0].text for r in success_table(_eps(ran)).rows}

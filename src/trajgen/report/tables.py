@@ -85,7 +85,9 @@ def groups(episodes: Sequence[Episode]) -> list[str]:
 
 def _mark(e: Episode) -> Link:
     r = e.row
-    if r.success_ground_truth is None:
+    if not_run(r):
+        sign, word = "!", f"not run ({r.error_class or r.end_reason} before the model answered)"
+    elif r.success_ground_truth is None:
         sign, word = "!", f"crashed ({r.error_class or r.end_reason})"
     elif r.success_ground_truth:
         sign, word = "\u2713", "success"
@@ -109,22 +111,32 @@ def _succeeded(row: EpisodeRow) -> bool:
 
 
 def success_table(episodes: Sequence[Episode], name: str = "success") -> Table:
-    """Success rate (ground truth) per task and variant, 95% Wilson interval; last row: all."""
+    """Success rate (ground truth) per task and variant, 95% Wilson interval; last row: all.
+    Episodes that never reached the model (bench.rows.not_run) count in no rate: a last
+    row gives how many there were, each linked, when there are any."""
     cols = groups(episodes)
     tasks = list(dict.fromkeys(e.row.task_id for e in episodes))
+    ran = [e for e in episodes if not not_run(e.row)]
     rows = []
     for task in [*tasks, None]:
         cells = [Cell(task or "all tasks")]
         for g in cols:
-            eps = [e for e in episodes if group_label(e.row) == g and task in (None, e.row.task_id)]
+            eps = [e for e in ran if group_label(e.row) == g and task in (None, e.row.task_id)]
             cells.append(
                 _rate_cell(eps, _succeeded) if task else Cell(_rate_cell(eps, _succeeded).text)
             )
         rows.append(tuple(cells))
+    if len(ran) < len(episodes):
+        skipped = [[e for e in episodes if not_run(e.row) and group_label(e.row) == g]
+                   for g in cols]  # fmt: skip
+        rows.append((Cell("not run"), *(Cell(str(len(x)), tuple(_mark(e) for e in x))
+                                        for x in skipped)))  # fmt: skip
     return Table(
         name, "Success rate per task (ground truth)", ("task", *cols), tuple(rows),
         "k/n successes, [95% Wilson interval] in %; each trial links to its episode "
-        "(\u2713 success, \u2717 failure, ! crashed).",
+        "(\u2713 success, \u2717 failure, ! crashed or not run). Not run: episodes that "
+        "ended before the model answered once (its backend unreachable, or a crash first), "
+        "in no rate.",
     )  # fmt: skip
 
 
