@@ -80,7 +80,8 @@ def make_experiment(
         if given:
             raise ValueError(
                 f"preset {preset!r} runs the paper's protocol (loop paper, track paper, "
-                f"between attempts arm-home); {', '.join(given)} are for runs without a preset"
+                f"between attempts arm-home); {', '.join(given)} "
+                f"{'is' if len(given) == 1 else 'are'} for runs without a preset"
             )
         subset = None if tasks == "all" else select_tasks(tasks)
         return build_experiment(
