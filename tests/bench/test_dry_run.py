@@ -4,12 +4,13 @@ attempts refused saying why."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
-from trajgen.bench import BENCH_PRESETS, Experiment, build_experiment
+from trajgen.bench import BENCH_PRESETS, EpisodeRow, Experiment, ResultStore, build_experiment
 from trajgen.bench.estimates import EpisodeFigures, estimate
 from trajgen.cli import app
 from trajgen.llm.scripted import estimate_tokens
@@ -108,3 +109,28 @@ def test_the_cap_arm_is_estimated_without_a_judge_request() -> None:
     per_zero_shot = estimate(zero_shot, concurrency=1).backends[0].requests
     per_cap = estimate(cap, concurrency=1).backends[0].requests
     assert per_zero_shot == f.turns_per_attempt + 1 and per_cap == f.turns_per_attempt
+
+
+def test_the_estimate_uses_the_model_episodes_the_database_holds(tmp_path: Path) -> None:
+    db = tmp_path / "earlier.db"
+    base = EpisodeRow(
+        "e", "v", "pick_rightmost_can", 0, 0, "openai:gpt-4o", False, "zero_shot", "main",
+        False, True, True, True, None, "model_judged_success", 1, 6, 9000, 0, 1200, None, 30.0,
+        None, None, None, None, None,
+    )  # fmt: skip
+    scripted = replace(base, trial=1, scripted_reference=True, turns=50, wall_s=1.0)
+    unreachable = replace(base, trial=2, turns=0, end_reason="llm_error", wall_s=0.1)
+    with ResultStore(db) as store:
+        for row in (base, replace(base, trial=3, turns=2, attempts=2, completion_tokens=400,
+                                  wall_s=10.0), scripted, unreachable):  # fmt: skip
+            store.insert(row)
+    result = CliRunner().invoke(app, ["bench", "--preset", "full", "--llm", "openai:gpt-4o",
+                                      "--dry-run", "--json", "--db", str(db)])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assumed = json.loads(result.stdout.strip().splitlines()[-1])["estimate"]["assumed"]
+    # the two model episodes that ran: 8 turns over 3 attempts, 40 s, 1,600 tokens
+    assert assumed["measured_from_episodes"] == 2
+    assert assumed["turns_per_attempt"] == round(8 / 3, 2) and assumed["s_per_turn"] == 5.0
+    assert assumed["reply_tokens"] == 200
+    shown = CliRunner().invoke(app, ["bench", "--preset", "full", "--dry-run", "--db", str(db)])
+    assert "measured from 2 model episodes" in " ".join(shown.output.split())

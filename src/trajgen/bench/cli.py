@@ -10,12 +10,14 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from trajgen.bench.estimates import EpisodeFigures
 from trajgen.bench.executors import EXECUTORS
 from trajgen.bench.experiment import Experiment, Variant
 from trajgen.bench.plan import show_plan
 from trajgen.bench.presets import BENCH_PRESETS, build_experiment, select_tasks
 from trajgen.bench.progress import RichProgress, print_summary
 from trajgen.bench.runner import RunSettings
+from trajgen.bench.store import read_rows
 from trajgen.bench.sweep import default_workers, run_experiment
 from trajgen.exitcodes import EXIT_HARNESS_ERROR, EXIT_MODEL_FAILED, EXIT_RAN
 from trajgen.llm import CallSettings, LLMConfigError, LLMError, parse_spec
@@ -215,7 +217,8 @@ def bench_command(
         raise typer.BadParameter(str(message)) from None
     if dry_run:
         concurrency = (workers or default_workers()) * per_worker
-        show_plan(exp, concurrency=concurrency, json_out=json_out)
+        figures = EpisodeFigures.from_rows(read_rows(db)) if db.exists() else None
+        show_plan(exp, concurrency=concurrency, json_out=json_out, figures=figures)
         return 0
     unchecked = [t for t in exp.task_ids if t in TASKS and TASKS[t].check is None]
     if unchecked:

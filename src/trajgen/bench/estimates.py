@@ -4,7 +4,8 @@ backend, wall time at a concurrency (`trajgen bench --dry-run`).
 The prompt's size is measured: the first two messages of each variant, rendered for its
 robot and counted as trajgen.llm.scripted.estimate_tokens counts (about 4 characters a
 token). The rest are the per-episode figures of EpisodeFigures, each with where it comes
-from; every allowed attempt is assumed used, so a variant with re-planning is an upper
+from (measured from the results database's model episodes where it has some); every
+allowed attempt is assumed used, so a variant with re-planning is an upper
 bound. Wall time is the largest of three bounds: waiting for replies at the chosen
 concurrency, the CPU of the episodes on the machine's cores, and each backend's default
 requests and tokens per minute (trajgen.llm.presets; --rpm/--tpm change them). Images
@@ -15,11 +16,12 @@ from __future__ import annotations
 
 import os
 from collections import defaultdict
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache
 
 from trajgen.bench.experiment import Experiment, Variant
+from trajgen.bench.rows import EpisodeRow, not_run
 from trajgen.llm import parse_spec
 from trajgen.llm.presets import PRESETS
 from trajgen.llm.scripted import estimate_tokens
@@ -47,7 +49,9 @@ class EpisodeFigures:
     its process plus 0.27 s in its sandbox workers). reply_tokens, feedback_tokens:
     tokens of one reply and of the message that answers it; judge_tokens: the
     success-detection message (its track table); summary_tokens: a re-plan's summary.
-    These four are assumptions (no recorded model sweep to measure them from)."""
+    These four are assumptions. from_rows measures turns_per_attempt, turn_s (the
+    episode's wall time per reply, simulation included) and reply_tokens from the model
+    episodes a results database holds, where it holds some."""
 
     turns_per_attempt: float = 4.0
     turn_s: float = 10.0
@@ -56,6 +60,23 @@ class EpisodeFigures:
     feedback_tokens: int = 200
     judge_tokens: int = 1500
     summary_tokens: int = 300
+    measured_from: int = 0
+
+    @classmethod
+    def from_rows(cls, rows: Sequence[EpisodeRow]) -> EpisodeFigures:
+        """The figures measured from stored model episodes where there are any (turns per
+        attempt, wall s per turn, completion tokens per turn; the rest as assumed);
+        measured_from: how many episodes they come from (0: all assumed)."""
+        ran = [r for r in rows if not r.scripted_reference and not not_run(r) and r.turns]
+        if not ran:
+            return cls()
+        turns = sum(r.turns for r in ran)
+        return cls(
+            turns_per_attempt=round(turns / sum(max(1, r.attempts) for r in ran), 2),
+            turn_s=round(sum(r.wall_s for r in ran) / turns, 2),
+            reply_tokens=round(sum(r.completion_tokens for r in ran) / turns),
+            measured_from=len(ran),
+        )
 
 
 @dataclass(frozen=True)
@@ -119,6 +140,7 @@ class Estimate:
                 "feedback_tokens": self.figures.feedback_tokens,
                 "judge_tokens": self.figures.judge_tokens,
                 "all_attempts_used": True,
+                "measured_from_episodes": self.figures.measured_from,
             },
         }
 

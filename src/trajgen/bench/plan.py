@@ -14,7 +14,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from trajgen.bench.estimates import Estimate, estimate
+from trajgen.bench.estimates import EpisodeFigures, Estimate, estimate
 from trajgen.bench.experiment import Experiment
 from trajgen.wiring import spec_kind
 
@@ -87,9 +87,12 @@ def _table(rows: list[dict[str, Any]]) -> tuple[Table, str]:
     return table, f"every variant: {line}" if line else ""
 
 
-def show_plan(exp: Experiment, *, concurrency: int, json_out: bool) -> None:
-    """Print exp's plan: JSON lines (variants, then the total) or tables."""
-    est = estimate(exp, concurrency=concurrency)
+def show_plan(
+    exp: Experiment, *, concurrency: int, json_out: bool, figures: EpisodeFigures | None = None
+) -> None:
+    """Print exp's plan: JSON lines (variants, then the total) or tables. figures: the
+    per-episode figures of the estimate (default: the assumed ones)."""
+    est = estimate(exp, concurrency=concurrency, figures=figures)
     rows, total = plan_rows(exp), plan_total(exp, est)
     if json_out:
         for r in [*rows, total]:
@@ -117,6 +120,11 @@ def show_plan(exp: Experiment, *, concurrency: int, json_out: bool) -> None:
         f"~{est.wall_h:.1f} h (replies {est.waiting_h:.1f} h, CPU {est.cpu_h:.1f} h, "
         f"rate limits {est.rate_limit_h:.1f} h); every allowed attempt counted, "
         f"{est.figures.turns_per_attempt:g} turns of {est.figures.turn_s:g} s each"
+        + (
+            f", measured from {est.figures.measured_from} model episodes in the database"
+            if est.figures.measured_from
+            else " (assumed: no model episodes in the database to measure)"
+        )
     )
     for note in exp.notes:
         console.print(f"[yellow]{note}[/yellow]")
