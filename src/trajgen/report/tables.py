@@ -9,7 +9,13 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from trajgen.bench.rows import FAILURE_CATEGORIES, EpisodeRow
+from trajgen.bench.rows import (
+    FAILURE_CATEGORIES,
+    EpisodeRow,
+    allowed_attempts,
+    not_run,
+    success_within,
+)
 from trajgen.report.labels import readable_variant
 from trajgen.report.stats import rate
 
@@ -18,6 +24,7 @@ __all__ = [
     "Episode",
     "Link",
     "Table",
+    "attempts_table",
     "confusion_counts",
     "confusion_table",
     "executable_table",
@@ -78,7 +85,9 @@ def groups(episodes: Sequence[Episode]) -> list[str]:
 
 def _mark(e: Episode) -> Link:
     r = e.row
-    if r.success_ground_truth is None:
+    if not_run(r):
+        sign, word = "!", f"not run ({r.error_class or r.end_reason} before the model answered)"
+    elif r.success_ground_truth is None:
         sign, word = "!", f"crashed ({r.error_class or r.end_reason})"
     elif r.success_ground_truth:
         sign, word = "\u2713", "success"
@@ -87,10 +96,14 @@ def _mark(e: Episode) -> Link:
     return Link(f"{r.trial}{sign}", e.page, f"trial {r.trial}, seed {r.seed}: {word}")
 
 
-def _rate_cell(eps: Sequence[Episode], ok: Callable[[EpisodeRow], bool]) -> Cell:
+def _rate_cell(
+    eps: Sequence[Episode],
+    ok: Callable[[EpisodeRow], bool],
+    mark: Callable[[Episode], Link] = _mark,
+) -> Cell:
     r = rate(sum(ok(e.row) for e in eps), len(eps))
     kind = "" if r.value is None else "ok" if r.value >= 0.8 else "bad" if r.value < 0.4 else "mid"
-    return Cell(r.text(), tuple(_mark(e) for e in eps), kind)
+    return Cell(r.text(), tuple(mark(e) for e in eps), kind)
 
 
 def _succeeded(row: EpisodeRow) -> bool:
@@ -98,22 +111,79 @@ def _succeeded(row: EpisodeRow) -> bool:
 
 
 def success_table(episodes: Sequence[Episode], name: str = "success") -> Table:
-    """Success rate (ground truth) per task and variant, 95% Wilson interval; last row: all."""
+    """Success rate (ground truth) per task and variant, 95% Wilson interval; last row: all.
+    Episodes that never reached the model (bench.rows.not_run) count in no rate: a last
+    row gives how many there were, each linked, when there are any."""
     cols = groups(episodes)
     tasks = list(dict.fromkeys(e.row.task_id for e in episodes))
+    ran = [e for e in episodes if not not_run(e.row)]
     rows = []
     for task in [*tasks, None]:
         cells = [Cell(task or "all tasks")]
         for g in cols:
-            eps = [e for e in episodes if group_label(e.row) == g and task in (None, e.row.task_id)]
+            eps = [e for e in ran if group_label(e.row) == g and task in (None, e.row.task_id)]
             cells.append(
                 _rate_cell(eps, _succeeded) if task else Cell(_rate_cell(eps, _succeeded).text)
             )
         rows.append(tuple(cells))
+    if len(ran) < len(episodes):
+        skipped = [[e for e in episodes if not_run(e.row) and group_label(e.row) == g]
+                   for g in cols]  # fmt: skip
+        rows.append((Cell("not run"), *(Cell(str(len(x)), tuple(_mark(e) for e in x))
+                                        for x in skipped)))  # fmt: skip
     return Table(
         name, "Success rate per task (ground truth)", ("task", *cols), tuple(rows),
         "k/n successes, [95% Wilson interval] in %; each trial links to its episode "
-        "(\u2713 success, \u2717 failure, ! crashed).",
+        "(\u2713 success, \u2717 failure, ! crashed or not run). Not run: episodes that "
+        "ended before the model answered once (its backend unreachable, or a crash first), "
+        "in no rate.",
+    )  # fmt: skip
+
+
+def _succeeded_within(k: int) -> Callable[[EpisodeRow], bool]:
+    def ok(row: EpisodeRow) -> bool:
+        return success_within(row, k) is True
+
+    return ok
+
+
+def _mark_within(k: int) -> Callable[[Episode], Link]:
+    """An episode's link marked with its result had it been allowed k attempts."""
+
+    def mark(e: Episode) -> Link:
+        r = e.row
+        won = success_within(r, k) is True
+        sign, word = ("\u2713", "success") if won else ("\u2717", "failure")
+        title = f"trial {r.trial}, seed {r.seed}: {word} within {k} attempt(s)"
+        return Link(f"{r.trial}{sign}", e.page, title)
+
+    return mark
+
+
+def attempts_table(episodes: Sequence[Episode], name: str = "attempts") -> Table | None:
+    """Per variant allowing more than one attempt: success had it been allowed 1, 2, ...
+    attempts (the ground truth of attempt min(k, used)), first try first; None when no
+    variant re-plans. Episodes that never reached the model, or whose attempt k has no
+    ground truth (older rows keep only the last), are left out of that column."""
+    keyed = [(g, [e for e in episodes if group_label(e.row) == g]) for g in groups(episodes)]
+    keyed = [(g, eps) for g, eps in keyed if max(allowed_attempts(e.row) for e in eps) > 1]
+    if not keyed:
+        return None
+    most = max(allowed_attempts(e.row) for _, eps in keyed for e in eps)
+    rows = []
+    for g, eps in keyed:
+        cells = [Cell(g)]
+        for k in range(1, most + 1):
+            known = [e for e in eps if not not_run(e.row) and success_within(e.row, k) is not None]
+            cells.append(_rate_cell(known, _succeeded_within(k), _mark_within(k)))
+        rows.append(tuple(cells))
+    return Table(
+        name, "Success within k attempts (k = 1: first try)",
+        ("variant", *(f"within {k}" if k > 1 else "first try" for k in range(1, most + 1))),
+        tuple(rows),
+        "The ground truth of attempt k, or of the last attempt when the episode ended earlier: "
+        "what the variant would score allowed only k attempts. The paper's figures other than "
+        "re-planning are first-try results.",
     )  # fmt: skip
 
 
@@ -238,8 +308,11 @@ def failure_table(episodes: Sequence[Episode], name: str = "failures") -> Table:
     totals += [Cell(str(sum(group_label(e.row) == g for e in failed))) for g in cols]
     rows.append(tuple(totals))
     return Table(
-        name, "Failure categories", ("category", *cols), tuple(rows),
-        "Share of each variant's failed episodes (categories assigned by trajgen.bench's rules).",
+        name, "Failure categories (rule-based)", ("category", *cols), tuple(rows),
+        "Share of each variant's failed episodes. Categories are assigned here by rules over "
+        "the record (trajgen.bench.failures); the paper's were assigned by people watching "
+        "the robot, so these shares are not comparable with the paper's 48.3% gripper pose "
+        "and 25.9% task planning.",
     )  # fmt: skip
 
 
