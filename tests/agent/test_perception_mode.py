@@ -101,14 +101,15 @@ def test_every_variant_field_but_the_label_changes_the_episode_config_or_model(
     )
     fields = {f.name for f in dataclasses.fields(Variant)} - {"label"}
     assert fields == set(ALTERNATIVES), "a new Variant field needs an entry here"
-    base = Variant()
     for name, value in ALTERNATIVES.items():
         if name == "llm":
             continue  # the model itself (checked by the episode below)
+        # the trajgen loop re-plans only after a scene reset: arm-home is varied under loop paper
+        base = Variant(loop="paper") if name == "between_attempts" else Variant()
         other = dataclasses.replace(base, **{name: value})
         assert other.config(video=False) != base.config(video=False), name
         assert other.name != base.name, name
-    assert dataclasses.replace(base, label="x").name == base.name
+    assert dataclasses.replace(Variant(), label="x").name == Variant().name
 
 
 def test_the_perception_field_changes_what_the_model_reads() -> None:
