@@ -13,7 +13,7 @@ import trajgen
 SRC = Path(trajgen.__file__).parent
 
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("angles", "trajectory", "exitcodes"),
+    ("angles", "trajectory", "exitcodes", "text"),
     ("sim",),
     ("robots",),
     ("perception", "viz", "llm", "prompts", "sandbox"),

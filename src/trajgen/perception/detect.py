@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from trajgen.perception.box import DEFAULT_PARAMS, Box3D, BoxFitParams, fit_box
 from trajgen.perception.camera import Camera
+from trajgen.perception.labels import check_query
 from trajgen.perception.printout import DetectionResult, format_detections
 from trajgen.perception.segment import Detection, Segmenter, SimSegmenter
 from trajgen.sim.types import Frame
@@ -28,7 +29,9 @@ def detect(
     """Segment `query` in `frame` (default: SimSegmenter), fit one box per
     instance from the frame's depth, and build the printout. measure: where the
     boxes come from instead of the depth (e.g. the simulator's ground truth,
-    trajgen.perception.truth.true_box); the printout is the same."""
+    trajgen.perception.truth.true_box); the printout is the same. A query longer than
+    trajgen.perception.labels.MAX_QUERY_CHARS is refused (ValueError naming the limit)."""
+    check_query(query)
     if frame.depth is None and measure is None:
         raise ValueError("detect needs a frame rendered with depth")
     seg = segmenter if segmenter is not None else SimSegmenter()

@@ -23,7 +23,9 @@ from trajgen.sim.types import SegmentLabel
 __all__ = [
     "COLOURS",
     "GENERIC_WORDS",
+    "MAX_QUERY_CHARS",
     "Query",
+    "check_query",
     "label_matches",
     "parse_query",
     "part_matches",
@@ -59,6 +61,10 @@ GENERIC_WORDS = frozenset(
 """Words (singular) that make a query generic when nothing more specific than a
 colour is left: "all objects", "everything", "items", "things"."""
 _SCENE_PHRASE = re.compile(r"\b(?:on|in|of|at)\s+(?:the\s+)?(?:table|scene|image|view|picture)\b")
+
+MAX_QUERY_CHARS = 300
+"""The longest query detect_object reads, in characters (a query names objects in a few
+words; a longer one is refused with a message naming this limit)."""
 
 _IGNORED = frozenset(
     [
@@ -172,21 +178,32 @@ class Query:
         return " ".join(words)
 
 
+def check_query(text: str) -> None:
+    """ValueError, for the model, when a detect_object query is longer than MAX_QUERY_CHARS."""
+    if len(text) > MAX_QUERY_CHARS:
+        raise ValueError(
+            f"the query is {len(text)} characters long; a detect_object query may have at "
+            f"most {MAX_QUERY_CHARS}: name the object in a few words, e.g. 'red apple'"
+        )
+
+
 def parse_query(text: str, part_words: Iterable[str] = ()) -> Query:
     """Parse a query. part_words: the part names that exist in the scene
     ("rim", "handle"); a trailing one of them ("bowl rim"), or one alone ("cap"),
-    is read as a part. Raises ValueError on a query with no words."""
-    raw = text.strip()
+    is read as a part. Raises ValueError on a query with no words or one longer than
+    MAX_QUERY_CHARS. Linear in len(text): runs of whitespace are one space first."""
+    check_query(text)
+    raw = " ".join(text.split())
     lowered = _SCENE_PHRASE.sub(" ", raw.lower())
     generic = _is_generic(lowered)
     parts = {singular(p) for p in part_words}
     part: str | None = None
-    m_of = re.match(r"^(.*?)\s+of\s+(.+)$", lowered)
-    m_pos = re.match(r"^(.*?)'s\s+(.+)$", lowered)
-    if m_of:
-        part_text, object_text = m_of.group(1), m_of.group(2)
-    elif m_pos:
-        object_text, part_text = m_pos.group(1), m_pos.group(2)
+    before_of, of, after_of = lowered.partition(" of ")
+    before_s, s, after_s = lowered.partition("'s ")
+    if of and before_of and after_of:
+        part_text, object_text = before_of, after_of
+    elif s and after_s:
+        object_text, part_text = before_s, after_s
     else:
         part_text, object_text = "", lowered
     skip = _IGNORED | _QUALIFIERS | {"'s"}

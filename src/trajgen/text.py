@@ -1,0 +1,69 @@
+"""Text from a model or its endpoint, made safe to show and to store, in one place.
+
+Such text is data: a terminal must show it, not obey it, and a file must keep it
+exactly. `shown` turns every control character (C0 except newline and tab, DEL,
+C1, and so ESC) and every lone surrogate into a visible escape (``\\x1b``,
+``\\x9b``, ``\\ud800``); `capped` cuts text to a size with a visible marker that
+states what was cut (its size and hash). Both run in one pass over the text.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+__all__ = ["Cut", "capped", "cut_marker", "has_surrogates", "shown"]
+
+
+def _escape(code: int) -> str:
+    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
+
+
+_CONTROLS = [*range(0x00, 0x09), *range(0x0B, 0x20), *range(0x7F, 0xA0)]
+_SURROGATES = range(0xD800, 0xE000)
+_TABLE: dict[int, str] = {c: _escape(c) for c in (*_CONTROLS, *_SURROGATES)}
+
+
+def shown(text: str) -> str:
+    """text as a terminal, a log or a window title may show it: control characters (all
+    of C0 but newline and tab, DEL, C1) and lone surrogates as visible escapes
+    ("\\x1b[2J" shows as the seven characters ``\\x1b[2J``). Linear in len(text)."""
+    return text.translate(_TABLE)
+
+
+def has_surrogates(text: str) -> bool:
+    """Whether text holds a lone surrogate (which no UTF-8 file or stream can carry)."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return True
+    return False
+
+
+@dataclass(frozen=True)
+class Cut:
+    """What capped removed: chars of it and the sha256 of its UTF-8 bytes (lone
+    surrogates as surrogatepass), so a record can prove what was there."""
+
+    chars: int
+    sha256: str
+
+
+def cut_marker(cut: Cut, why: str) -> str:
+    """The marker put where text was cut, e.g. "[... 12345 characters cut here (a reply
+    is read up to 100000 characters); sha256 of the cut part: ab12...]"."""
+    return f"\n[... {cut.chars} characters cut here ({why}); sha256 of the cut part: {cut.sha256}]\n"
+
+
+def capped(text: str, limit: int, why: str) -> tuple[str, Cut | None]:
+    """text cut to at most limit chars (its head, then a marker saying what was cut and
+    why, e.g. "a reply is read up to 100000 characters"), and what was cut (None when
+    text fits). limit: chars, >= 0."""
+    if limit < 0:
+        raise ValueError(f"a text cap must be >= 0 characters, got {limit}")
+    if len(text) <= limit:
+        return text, None
+    rest = text[limit:]
+    digest = hashlib.sha256(rest.encode("utf-8", "surrogatepass")).hexdigest()
+    cut = Cut(chars=len(rest), sha256=digest)
+    return text[:limit] + cut_marker(cut, why), cut
