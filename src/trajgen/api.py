@@ -32,7 +32,7 @@ from trajgen.perception.detectors import make_segmenter
 from trajgen.tasks import TASKS, Task, get_task, load_external_tasks
 from trajgen.tasks.catalogue import CheckInfo, KindSummary, check_infos, kind_summaries
 from trajgen.tasks.freeform import freeform_task, scene_task
-from trajgen.wiring import episode_id, run_episode
+from trajgen.wiring import new_run_id, record_name, run_episode
 from trajgen.wiring import session as _session
 
 __all__ = ["Episode", "Session", "all_tasks", "checks", "kinds", "run"]
@@ -162,7 +162,8 @@ def run(
     text, see `trajgen kinds`) or on scene_from (a task id whose scene to use).
 
     trial, seed: pick the scene. variant: prompt variant. attempts: incl. re-plans.
-    out_dir: where the record (<id>.json) and video go (None keeps nothing on disk).
+    out_dir: where the record and video go, named by task, trial, seed, robot and a new
+    run id, so that no run replaces another's (None keeps nothing on disk).
     detector, weights: the segmenter (trajgen.perception.detectors). robot, robot_host:
     the catalogue robot (`trajgen robots`) and a real one's controller. Raises
     NoModelError when no model is given and the scripted reference cannot answer.
@@ -178,13 +179,14 @@ def run(
         robot=robot,
     )
     segmenter = None if detector == "sim" else make_segmenter(detector, weights)
+    run_id = new_run_id()
     record = run_episode(
         the_task, model, trial=trial, seed=seed, config=config, out_dir=out_dir,
-        segmenter=segmenter, robot_host=robot_host,
+        segmenter=segmenter, robot_host=robot_host, run_id=run_id,
     )  # fmt: skip
     if out_dir is None:
         return Episode(record)
-    path = out_dir / f"{episode_id(the_task.id, trial, seed)}.json"
+    path = out_dir / f"{record_name(the_task.id, trial, seed, robot, run_id)}.json"
     return Episode(record, path, None if record.video is None else out_dir / record.video)
 
 

@@ -20,23 +20,25 @@ from types import FrameType
 import typer
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from trajgen.agent import ConsoleObserver, EpisodeConfig
 from trajgen.agent.nomodel import NoModelError
 from trajgen.agent.vision import check_image_support
 from trajgen.commands import backend_line, choose_robot, choose_segmenter, resolve_llm
+from trajgen.exitcodes import EXIT_INTERRUPTED
 from trajgen.llm import LLMError
 from trajgen.prompts import PromptError
 from trajgen.tasks import Task, get_task
 from trajgen.tasks.freeform import scene_task
 from trajgen.tasks.scenes import SceneError
+from trajgen.text import shown
 from trajgen.viz.viewer import display_problem
 from trajgen.wiring import RobotSetupError
 from trajgen.wiring.session import Session, estimate_tokens, load_session
 
 __all__ = ["SLASH_COMMANDS", "chat_command", "report_session"]
 
-EXIT_INTERRUPTED = 130
 HISTORY_FILE = Path.home() / ".trajgen_history"
 """Where readline keeps the typed lines between sessions."""
 
@@ -103,7 +105,7 @@ def _scene_table(session: Session) -> Table:
     for o in session.scene.objects:
         x, y, z = (float(v) for v in session.env.world.object_pose(o.name).pos)
         table.add_row(
-            o.name, o.kind, o.colour or "(default)", f"({o.x:.3f}, {o.y:.3f})",
+            Text(o.name), Text(o.kind), Text(o.colour or "(default)"), f"({o.x:.3f}, {o.y:.3f})",
             f"({x:.3f}, {y:.3f}, {z:.3f})",
         )  # fmt: skip
     return table
@@ -114,7 +116,7 @@ def _show_prompt(session: Session, console: Console) -> None:
     if not context:
         why = "--fresh-context is on" if session.fresh_context else "no command has run yet"
         console.print(f"the next command starts from the main prompt ({why}):")
-        console.print(session._prompts.system())
+        console.print(Text(shown(session._prompts.system())))
         return
     console.print(
         f"the next command continues {len(context)} messages, about "
@@ -122,7 +124,7 @@ def _show_prompt(session: Session, console: Console) -> None:
     )
     for m in context[1:]:
         first = m.content.strip().splitlines()[0] if m.content.strip() else ""
-        console.print(f"  {m.role:9} {len(m.content):6} chars  {first[:60]}")
+        console.print(Text(shown(f"  {m.role:9} {len(m.content):6} chars  {first[:60]}")))
 
 
 def _result_line(session: Session) -> str:
@@ -151,21 +153,23 @@ def _slash(line: str, session: Session, console: Console, record_dir: Path) -> b
     elif word == "/scene":
         console.print(_scene_table(session))
         p = session.pose
-        console.print(f"gripper at [{p.x:.3f}, {p.y:.3f}, {p.z:.3f}, {p.yaw:.3f}]")
+        console.print(Text(f"gripper at [{p.x:.3f}, {p.y:.3f}, {p.z:.3f}, {p.yaw:.3f}]"))
     elif word == "/prompt":
         _show_prompt(session, console)
     elif word == "/video":
         if session.last_video is None:
             console.print("no video yet (or --no-video)")
         else:
-            console.print(f"video: {session.last_video}")
+            console.print(Text(f"video: {session.last_video}"))
     elif word == "/save":
         path = Path(rest.strip()) if rest.strip() else record_dir / f"{session.id}.json"
-        console.print(f"session record: {session.save(path)}")
+        console.print(Text(f"session record: {session.save(path)}"))
     elif word in ("/quit", "/exit"):
         return False
     else:
-        console.print(f"unknown command {word!r}; commands: {', '.join(SLASH_COMMANDS)}")
+        console.print(
+            Text(shown(f"unknown command {word!r}; commands: {', '.join(SLASH_COMMANDS)}"))
+        )
     return True
 
 
@@ -182,11 +186,11 @@ def _command(session: Session, line: str, console: Console) -> None:
         try:
             session.run(line)
         except NoModelError as exc:
-            console.print(f"[yellow]{exc}[/yellow]")
+            console.print(Text(shown(str(exc)), style="yellow"))
             return
     if session.stopped:
-        console.print("[yellow]stopped: the arm holds where it is[/yellow]")
-    console.print(_result_line(session))
+        console.print(Text("stopped: the arm holds where it is", style="yellow"))
+    console.print(Text(_result_line(session)))
 
 
 def chat_command(
@@ -235,7 +239,7 @@ def chat_command(
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         raise typer.BadParameter(str(message)) from None
     segmenter = choose_segmenter(detector, weights)
-    console.print(f"[dim]{backend_line(model)}[/dim]")
+    console.print(Text(shown(backend_line(model)), style="dim"))
     if model is None:
         console.print(
             "[yellow]the scripted reference is not a language model: it answers the benchmark "
@@ -254,7 +258,7 @@ def chat_command(
     save_history = _readline(history)
     _take_ctrl_c()
     names = ", ".join(o.name for o in session.scene.objects)
-    console.print(f"scene: {names}. Type a command for the robot, or /help.")
+    console.print(Text(shown(f"scene: {names}. Type a command for the robot, or /help.")))
     code = 0
     presses = 0
     try:
@@ -284,7 +288,7 @@ def chat_command(
         save_history()
         path = session.save(record_dir / f"{session.id}.json")
         session.close()
-        console.print(f"\nsession record ({len(session.commands)} commands): {path}")
+        console.print(Text(f"\nsession record ({len(session.commands)} commands): {path}"))
     return code
 
 
@@ -294,11 +298,13 @@ def report_session(path: Path) -> int:
     try:
         rec = load_session(path)
     except (OSError, ValueError) as exc:
-        console.print(f"trajgen report: {path} is not a session record ({exc})")
+        console.print(Text(shown(f"trajgen report: {path} is not a session record ({exc})")))
         return 2
     console.print(
-        f"session on {rec.scene_source} with {rec.llm}: {len(rec.commands)} commands"
-        + (", one conversation" if not rec.fresh_context else ", each from the main prompt")
+        Text(
+            shown(f"session on {rec.scene_source} with {rec.llm}: {len(rec.commands)} commands")
+            + (", one conversation" if not rec.fresh_context else ", each from the main prompt")
+        )
     )
     table = Table()
     for column in ("#", "command", "model's verdict", "ground truth", "ended", "attempts"):
@@ -308,7 +314,7 @@ def report_session(path: Path) -> int:
         r = c.record
         mark = " (after /reset)" if c.index in rec.resets else ""
         table.add_row(
-            str(c.index + 1), c.instruction + mark, words[r.success_model],
+            str(c.index + 1), Text(shown(c.instruction) + mark), words[r.success_model],
             words[r.success_ground_truth], r.end_reason.replace("_", " "), str(len(r.attempts)),
         )  # fmt: skip
     console.print(table)

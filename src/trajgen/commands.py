@@ -5,20 +5,30 @@ from __future__ import annotations
 
 import hashlib
 import json
+import signal
 import traceback
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
+from types import FrameType
 from typing import Any
 
 import numpy as np
 import typer
 from rich.console import Console
+from rich.text import Text
 
 from trajgen.agent import ConsoleObserver, EpisodeConfig, EpisodeRecord
 from trajgen.agent.config import JUDGE_MODES, PERCEPTION_MODES, VISION_MODES
 from trajgen.agent.nomodel import no_model_help
 from trajgen.agent.vision import check_image_support
-from trajgen.exitcodes import EXIT_HARNESS_ERROR, EXIT_MODEL_FAILED, EXIT_RAN, EXIT_USAGE
+from trajgen.exitcodes import (
+    EXIT_HARNESS_ERROR,
+    EXIT_INTERRUPTED,
+    EXIT_MODEL_FAILED,
+    EXIT_RAN,
+    EXIT_USAGE,
+)
 from trajgen.llm import CallSettings, LLMError
 from trajgen.perception import Segmenter
 from trajgen.perception.detectors import DETECTORS, DetectorSetupError, make_segmenter
@@ -29,6 +39,7 @@ from trajgen.tasks import Task, get_task
 from trajgen.tasks.controls import near_miss
 from trajgen.tasks.freeform import FREEFORM_TAG, freeform_task
 from trajgen.tasks.scenes import SceneError
+from trajgen.text import shown
 from trajgen.viz.overlays import parse_overlays
 from trajgen.viz.viewer import display_problem
 from trajgen.wiring import (
@@ -38,9 +49,10 @@ from trajgen.wiring import (
     backend_line,
     check_robot,
     control_of,
-    episode_id,
+    new_run_id,
     open_camera,
     parse_camera,
+    record_name,
     resolve_llm,
     run_episode,
     show_retries,
@@ -48,6 +60,7 @@ from trajgen.wiring import (
 
 __all__ = [
     "EXIT_HARNESS_ERROR",
+    "EXIT_INTERRUPTED",
     "EXIT_MODEL_FAILED",
     "EXIT_RAN",
     "EXIT_USAGE",
@@ -213,6 +226,46 @@ def summary_line(record: EpisodeRecord, path: Path | None) -> dict[str, object]:
     }
 
 
+@contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt while held (as Ctrl-C does), so that a
+    terminated episode ends as interrupted with its record; the old handler after."""
+
+    def interrupt(signum: int, frame: FrameType | None) -> None:
+        raise KeyboardInterrupt(f"signal {signal.Signals(signum).name}")
+
+    try:
+        old = signal.signal(signal.SIGTERM, interrupt)
+    except ValueError:  # not the main thread: signals stay as they are
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def _harness_error(console: Console, exc: Exception, path: Path) -> None:
+    """Say in one line that trajgen failed, where the record is (when it was written)
+    and where the traceback went (beside it, or on the console)."""
+    console.print(
+        Text(
+            f"trajgen run: harness error, the episode could not run: "
+            f"{shown(f'{type(exc).__name__}: {exc}')}",
+            style="red",
+        )
+    )
+    if path.is_file():
+        console.print(Text(f"record: {path}"))
+    trace = path.with_suffix(".error.txt")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        trace.write_text(shown(traceback.format_exc()), encoding="utf-8")
+        console.print(Text(f"traceback: {trace}"))
+    except OSError:
+        console.print(Text(shown(traceback.format_exc())))
+
+
 def run_command(
     *,
     task: str | None,
@@ -290,7 +343,7 @@ def run_command(
     if control is not None:
         console.print(f"[dim]backend: the {control} control (not a language model)[/dim]")
     else:
-        console.print(f"[dim]{backend_line(model)}[/dim]")
+        console.print(Text(shown(backend_line(model)), style="dim"))
     if control is not None:
         console.print(
             f"[yellow]running the {control} control: a scripted policy made to fail, not a "
@@ -302,53 +355,53 @@ def run_command(
             "model, and its results never count as one's[/yellow]"
         )
     observer = None if quiet or json_out else ConsoleObserver(console)
-    ident = episode_id(the_task.id, trial, seed)
+    run_id = new_run_id()
+    ident = record_name(the_task.id, trial, seed, robot, run_id)
+    path = record_dir / f"{ident}.json"
     try:
         source = None if camera is None else open_camera(camera)
     except CameraSetupError as exc:
         raise typer.BadParameter(str(exc), param_hint="--camera") from None
     try:
-        record = run_episode(
-            the_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
-            observer=observer, control=control, segmenter=segmenter, viewer_speed=viewer_speed,
-            robot_host=robot_host, camera=source,
-        )  # fmt: skip
+        with _sigterm_as_interrupt():
+            record = run_episode(
+                the_task, model, trial=trial, seed=seed, config=config, out_dir=record_dir,
+                observer=observer, control=control, segmenter=segmenter,
+                viewer_speed=viewer_speed, robot_host=robot_host, camera=source,
+                run_id=run_id,
+            )  # fmt: skip
     except SceneError as exc:
         raise typer.BadParameter(str(exc), param_hint="--scene") from None
     except RobotSetupError as exc:
         raise typer.BadParameter(str(exc), param_hint="--robot") from None
+    except KeyboardInterrupt:
+        said = f"record: {path}" if path.is_file() else "no record (the episode had not begun)"
+        console.print(Text(f"trajgen run: interrupted; {said}", style="yellow"))
+        return EXIT_INTERRUPTED
     except Exception as exc:  # a harness bug: say so in one line, keep the traceback
-        console.print(
-            f"[red]trajgen run: harness error, the episode could not run: "
-            f"{type(exc).__name__}: {exc}[/red]"
-        )
-        trace = record_dir / f"{ident}.error.txt"
-        try:
-            record_dir.mkdir(parents=True, exist_ok=True)
-            trace.write_text(traceback.format_exc())
-            console.print(f"traceback: {trace}")
-        except OSError:
-            console.print(traceback.format_exc(), markup=False)
+        _harness_error(console, exc, path)
         return EXIT_HARNESS_ERROR
     finally:
         if source is not None:
             source.close()
-    path = record_dir / f"{ident}.json"
     code = EXIT_MODEL_FAILED if record.end_reason == "llm_error" else EXIT_RAN
     if json_out:
         typer.echo(json.dumps(summary_line(record, path)))
         return code
     truth = record.attempts[-1].ground_truth
-    gt_words: dict[bool | None, str] = {
-        True: "[green]success[/green]",
-        False: "[red]failure[/red]",
-        None: "none (no success check: the model's verdict only)",
+    gt_words: dict[bool | None, Text] = {
+        True: Text("success", style="green"),
+        False: Text("failure", style="red"),
+        None: Text("none (no success check: the model's verdict only)"),
     }
     gt = gt_words[record.success_ground_truth]
     judged = {True: "success", False: "failure", None: "no verdict"}[record.success_model]
     console.rule("result")
-    console.print(f"task: {the_task.instruction}  ({the_task.id}, trial {trial}, seed {seed})")
-    console.print(f"ground truth: {gt}" + (f" ({truth.reason})" if truth else ""))
+    console.print(
+        Text(shown(f"task: {the_task.instruction}  ({the_task.id}, trial {trial}, seed {seed})"))
+    )
+    reason = Text(shown(f" ({truth.reason})")) if truth else Text()
+    console.print(Text.assemble("ground truth: ", gt, reason))
     if record.backend != "model":
         console.print(
             f"verdict of the task's table-only scripted judge: {judged}; "
@@ -361,9 +414,9 @@ def run_command(
         f"{len(record.attempts)} attempt(s), {record.turns} turns, {record.tokens.total} tokens"
         f"{retried}, {record.wall_s:.1f} s"
     )
-    console.print(f"record: {path}")
+    console.print(Text(f"record: {path}"))
     if record.video:
-        console.print(f"video: {record_dir / record.video}")
+        console.print(Text(f"video: {record_dir / record.video}"))
     if code == EXIT_MODEL_FAILED:
         console.print("[red]the model could not be reached or refused: the episode did not run "
                       "to its end (exit code 3)[/red]")  # fmt: skip

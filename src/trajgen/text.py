@@ -12,7 +12,7 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass
 
-__all__ = ["Cut", "capped", "cut_marker", "has_surrogates", "shown"]
+__all__ = ["Cut", "capped", "cut_marker", "has_surrogates", "json_lossless", "shown"]
 
 
 def _escape(code: int) -> str:
@@ -29,6 +29,17 @@ def shown(text: str) -> str:
     of C0 but newline and tab, DEL, C1) and lone surrogates as visible escapes
     ("\\x1b[2J" shows as the seven characters ``\\x1b[2J``). Linear in len(text)."""
     return text.translate(_TABLE)
+
+
+_JSON_SURROGATES: dict[int, str] = {c: f"\\u{c:04x}" for c in _SURROGATES}
+
+
+def json_lossless(json_text: str) -> str:
+    """JSON text (as json.dumps(..., ensure_ascii=False) writes it) with each lone
+    surrogate as its JSON escape, so that it can be written as UTF-8 and json.loads
+    gives back exactly the same strings. Only for JSON text: a surrogate can only stand
+    inside a JSON string, where the escape means the same character."""
+    return json_text.translate(_JSON_SURROGATES) if has_surrogates(json_text) else json_text
 
 
 def has_surrogates(text: str) -> bool:
@@ -52,7 +63,9 @@ class Cut:
 def cut_marker(cut: Cut, why: str) -> str:
     """The marker put where text was cut, e.g. "[... 12345 characters cut here (a reply
     is read up to 100000 characters); sha256 of the cut part: ab12...]"."""
-    return f"\n[... {cut.chars} characters cut here ({why}); sha256 of the cut part: {cut.sha256}]\n"
+    return (
+        f"\n[... {cut.chars} characters cut here ({why}); sha256 of the cut part: {cut.sha256}]\n"
+    )
 
 
 def capped(text: str, limit: int, why: str) -> tuple[str, Cut | None]:

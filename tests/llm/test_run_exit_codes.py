@@ -73,6 +73,7 @@ def test_a_cut_off_response_is_retried_then_ends_as_llm_error_with_its_record(
             TASK, llm, config=EpisodeConfig(video=False, max_attempts=1), out_dir=tmp_path
         )
         assert srv.request_count == 3
-    saved = load_record(tmp_path / f"{TASK}-trial0-seed0.json")
+    [path] = tmp_path.glob(f"{TASK}-trial0-seed0-panda-*.json")
+    saved = load_record(path)
     assert saved.end_reason == record.end_reason == "llm_error"
     assert saved.llm_retries == 2 and saved.turns == 0

@@ -109,7 +109,7 @@ def test_an_episode_runs_on_franky_from_a_recorded_frame(
     camera.close()
     assert record.config.robot == "franky" and record.backend == "scripted"
     assert record.success_ground_truth is None and record.success_model is True
-    assert (tmp_path / "push_can_right-trial0-seed0.json").is_file()
+    assert len(list(tmp_path.glob("push_can_right-trial0-seed0-franky-*.json"))) == 1
     attempt = record.attempts[0]
     # the detection: the can of the recorded frame, printed to the model
     (can,) = attempt.detections

@@ -10,7 +10,9 @@ re-plan, up to the configured number of attempts. A verdict reply that calls
 neither (or both) ends the episode as "model_no_verdict", without re-planning.
 Budgets end an episode with a recorded reason; a model call that fails for good
 (after its HTTP retries) ends it as "llm_error". The ground-truth check is
-computed at the end of every attempt and never shown to the model.
+computed at the end of every attempt and never shown to the model. Anything else that
+stops the loop (an error of the harness, Ctrl-C) comes out as EpisodeAbortedError, carrying
+what had happened so far, so that the record is always written.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ from trajgen.agent.replies import (
     ACTION_FUNCTIONS,
     ReplyPart,
     TrajectoryParseError,
+    cap_reply,
     parse_number_trajectory,
     split_reply,
 )
@@ -51,7 +54,14 @@ from trajgen.agent.vision import (
 )
 from trajgen.llm import LLM, Detail, GenerationParams, ImagePart, LLMError
 
-__all__ = ["CODE_NOT_RUN", "EpisodeOutcome", "Judge", "LoopPrompts", "run_attempts"]
+__all__ = [
+    "CODE_NOT_RUN",
+    "EpisodeAbortedError",
+    "EpisodeOutcome",
+    "Judge",
+    "LoopPrompts",
+    "run_attempts",
+]
 
 
 class LoopPrompts(Protocol):
@@ -156,8 +166,9 @@ def _ask(
     budget.llm_s += completion.latency_s
     budget.retries += completion.retries
     return _Answer(
-        completion.text, tokens, completion.latency_s, completion.cached, completion.retries
-    )
+        cap_reply(completion.text), tokens, completion.latency_s, completion.cached,
+        completion.retries,
+    )  # fmt: skip
 
 
 CODE_NOT_RUN = (
@@ -472,17 +483,27 @@ def run_attempts(
     )  # fmt: skip
     attempts: list[AttemptRecord] = []
     summary: str | None = None
-    for index in range(config.max_attempts):
-        attempt = _begin(s, index, summary)
-        while attempt.end is None:
-            _step(s, attempt)
-        verdict = _ground_truth(s)
-        tracks = env.tracks() if env.detected() else None
-        summary = _summary(s, attempt, tracks)
-        assert attempt.end is not None  # the turn loop ran until an end was set
-        attempts.append(_attempt_record(s, attempt, attempt.end, verdict, tracks, summary))
-        if summary is None:
-            break
+    current: _Attempt | None = None
+    try:
+        for index in range(config.max_attempts):
+            attempt = current = _begin(s, index, summary)
+            while attempt.end is None:
+                _step(s, attempt)
+            verdict = _ground_truth(s)
+            tracks = env.tracks() if env.detected() else None
+            summary = _summary(s, attempt, tracks)
+            assert attempt.end is not None  # the turn loop ran until an end was set
+            attempts.append(_attempt_record(s, attempt, attempt.end, verdict, tracks, summary))
+            current = None
+            if summary is None:
+                break
+    except BaseException as exc:  # the record of what ran is written by the caller
+        raise EpisodeAbortedError(_outcome(s, _so_far(s, attempts, current, exc)), exc) from exc
+    return _outcome(s, attempts)
+
+
+def _outcome(s: _Setting, attempts: list[AttemptRecord]) -> EpisodeOutcome:
+    budget = s.budget
     return EpisodeOutcome(
         attempts=attempts,
         end_reason=attempts[-1].end_reason,
@@ -492,3 +513,37 @@ def run_attempts(
         llm_retries=budget.retries,
         images=budget.images,
     )
+
+
+def _so_far(
+    s: _Setting, attempts: list[AttemptRecord], current: _Attempt | None, exc: BaseException
+) -> list[AttemptRecord]:
+    """The attempts of an episode the harness could not finish, the unfinished one last
+    (ended "interrupted" on Ctrl-C or SIGTERM, else "harness_error"; no verdicts)."""
+    end: EndReason = "interrupted" if isinstance(exc, KeyboardInterrupt) else "harness_error"
+    unfinished = current or _Attempt(index=len(attempts), messages=[])
+    try:  # the environment itself may be what failed
+        detected, sim_time, detections = s.env.detected(), s.env.sim_time(), s.env.detections()
+    except Exception:
+        detected, sim_time, detections = [], 0.0, []
+    return [
+        *attempts,
+        AttemptRecord(
+            index=unfinished.index, messages=unfinished.messages, turns=unfinished.turns,
+            detected=detected, tracks=None, judgement=unfinished.judgement,
+            ground_truth=None, summary=None, end_reason=end, sim_time_s=sim_time,
+            detections=detections,
+        ),
+    ]  # fmt: skip
+
+
+class EpisodeAbortedError(Exception):
+    """run_attempts stopped by an error of the harness or by an interrupt (cause: the
+    exception, KeyboardInterrupt included). outcome: what had happened so far, its last
+    attempt ended "harness_error" or "interrupted", for the record the caller writes
+    before it raises cause again."""
+
+    def __init__(self, outcome: EpisodeOutcome, cause: BaseException) -> None:
+        super().__init__(f"the episode stopped: {type(cause).__name__}: {cause}")
+        self.outcome = outcome
+        self.cause = cause

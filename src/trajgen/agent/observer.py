@@ -1,4 +1,9 @@
-"""Watching an episode as it happens: a no-op observer and a readable console one."""
+"""Watching an episode as it happens: a no-op observer and a readable console one.
+
+Everything the console observer shows from the model or its endpoint is plain text:
+never read as rich markup (a reply's "[/bold]" is shown as written), its control
+characters and lone surrogates escaped (trajgen.text.shown), and Markdown links shown
+as text, not as terminal hyperlinks."""
 
 from __future__ import annotations
 
@@ -11,12 +16,30 @@ from rich.console import Console, ConsoleOptions, RenderResult
 from rich.markdown import Markdown
 from rich.panel import Panel
 from rich.syntax import Syntax
+from rich.text import Text
 
 from trajgen.agent.record import BlockRecord, GroundTruth, ModelJudgement
+from trajgen.text import capped, shown
 
 __all__ = ["ConsoleObserver", "EpisodeObserver", "SilentObserver"]
 
 _CODE = re.compile(r"```.*?(?:```|\Z)", re.DOTALL)
+_SHOWN_CHARS = 20_000
+"""The most characters of one reply, block or verdict the console shows (the record
+keeps all of it)."""
+
+
+def _plain(text: str, style: str = "") -> Text:
+    """Untrusted text as the console shows it: no markup, controls escaped, capped."""
+    return Text(_capped(text), style=style)
+
+
+def _capped(text: str) -> str:
+    return shown(capped(text, _SHOWN_CHARS, "the console shows the first part; the record all")[0])
+
+
+def _markdown(text: str) -> Markdown:
+    return Markdown(_capped(text), hyperlinks=False)
 
 
 class EpisodeObserver(Protocol):
@@ -78,52 +101,55 @@ class ConsoleObserver:
         self._block = 0
 
     def attempt_started(self, index: int, instruction: str, summary: str | None) -> None:
-        title = f"attempt {index + 1}"
-        body = f"[bold]{instruction}[/bold]"
+        body = Text.assemble(_plain(instruction, "bold"))
         if summary:
-            body += f"\n\n[dim]summary of the previous attempt:[/dim]\n{summary}"
-        self.console.rule(title)
+            body.append("\n\nsummary of the previous attempt:\n", style="dim")
+            body.append_text(_plain(summary))
+        self.console.rule(f"attempt {index + 1}")
         self.console.print(body)
 
     def reply(self, text: str, turn: int) -> None:
-        count = iter(range(1, 10_000))
+        count = iter(range(1, 10_000_000))
         prose = _CODE.sub(lambda _m: f"*[code block {next(count)}]*", text).strip()
         self._block = 0
         self.console.print(
-            Panel(Markdown(prose), title=f"model, turn {turn + 1}", border_style="blue")
+            Panel(_markdown(prose), title=f"model, turn {turn + 1}", border_style="blue")
         )
 
     def block(self, block: BlockRecord) -> None:
         self._block += 1
         kind = {"code": "code block", "trajectory": "trajectory block"}.get(block.kind, "action")
-        self.console.print(f"[bold blue]{kind} {self._block}[/bold blue]")
+        self.console.print(Text(f"{kind} {self._block}", style="bold blue"))
         lexer = "python" if block.kind == "code" else "text"
-        self.console.print(Syntax(block.code, lexer, line_numbers=True, word_wrap=True))
+        self.console.print(Syntax(_capped(block.code), lexer, line_numbers=True, word_wrap=True))
         out = block.output.rstrip()
         if out:
-            lines = out.splitlines()
+            lines = _capped(out).splitlines()
             if len(lines) > self.max_output_lines:
                 hidden = len(lines) - self.max_output_lines
                 lines = [*lines[: self.max_output_lines], f"... ({hidden} more lines)"]
-            self.console.print(Panel("\n".join(lines), title="output", border_style="green"))
+            self.console.print(Panel(Text("\n".join(lines)), title="output", border_style="green"))
         if block.error:
-            self.console.print(Panel(block.error.rstrip(), title="error", border_style="red"))
+            self.console.print(
+                Panel(_plain(block.error.rstrip()), title="error", border_style="red")
+            )
 
     def judgement(self, judgement: ModelJudgement) -> None:
         style = {"completed": "green", "failed": "red", "unclear": "yellow"}[judgement.verdict]
         said = {"completed": "completed", "failed": "failed", "unclear": "no verdict"}
         title = f"model's success detection: {said[judgement.verdict]}"
-        self.console.print(Panel(Markdown(judgement.reply), title=title, border_style=style))
+        self.console.print(Panel(_markdown(judgement.reply), title=title, border_style=style))
 
     def ground_truth(self, verdict: GroundTruth) -> None:
-        mark = "[green]success[/green]" if verdict.success else "[red]failure[/red]"
-        self.console.print(f"ground truth: {mark} ({verdict.reason})")
+        mark = Text("success", style="green") if verdict.success else Text("failure", "red")
+        line = Text.assemble("ground truth: ", mark, " (", _plain(verdict.reason), ")")
+        self.console.print(line)
 
     def note(self, text: str) -> None:
-        self.console.print(f"[dim]{text}[/dim]")
+        self.console.print(_plain(text, "dim"))
 
     def warning(self, text: str) -> None:
-        self.console.print(Panel(text, title="warning", border_style="yellow"))
+        self.console.print(Panel(_plain(text), title="warning", border_style="yellow"))
 
     def waiting(self, purpose: str) -> AbstractContextManager[object]:
         """A live line on a terminal, counting the seconds; nothing elsewhere."""

@@ -2,20 +2,29 @@
 
 It is the single source for replays, reports and failure analysis. Times are
 seconds; token counts are the provider's. Nothing here holds an API key.
+
+Model text is stored losslessly (a lone surrogate as its JSON escape), a record file
+is capped in size (RECORD_MAX_CHARS: its longest texts are cut, each with a marker
+holding the size and sha256 of what was cut) and never overwritten.
 """
 
 from __future__ import annotations
 
+import json
+import os
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic_core import PydanticSerializationError
 
 from trajgen.agent.config import EpisodeConfig
 from trajgen.llm import BackendKind
 from trajgen.perception import Box3D
+from trajgen.text import capped, json_lossless
 
 __all__ = [
+    "RECORD_MAX_CHARS",
     "SCHEMA_VERSION",
     "AttemptRecord",
     "BlockRecord",
@@ -30,12 +39,19 @@ __all__ = [
     "TokenCount",
     "TurnRecord",
     "load_record",
+    "model_json",
+    "read_model_json",
 ]
 
-SCHEMA_VERSION = 2
-"""2: config typed (EpisodeConfig), backend kind, detected boxes, error types, per-call
-durations and truncation flags. Records of version 1 still load (the new fields are
-empty or derived)."""
+SCHEMA_VERSION = 3
+"""3: the end reasons harness_error and interrupted, the record's error and
+capped_from_chars. 2: config typed (EpisodeConfig), backend kind, detected boxes, error
+types, per-call durations and truncation flags. Records of versions 1 and 2 still load
+(the new fields are empty or derived)."""
+
+RECORD_MAX_CHARS = 8_000_000
+"""The most characters a record file holds; a longer record has its longest texts cut
+(to the same length each, with a marker) until it fits."""
 
 EndReason = Literal[
     "model_judged_success",
@@ -47,7 +63,11 @@ EndReason = Literal[
     "budget_wall_time",
     "llm_error",
     "stopped",
+    "harness_error",
+    "interrupted",
 ]
+"""Why an episode (or attempt) ended. harness_error: trajgen itself failed (the record's
+error says how); interrupted: Ctrl-C or SIGTERM."""
 
 
 class _Frozen(BaseModel):
@@ -217,7 +237,10 @@ class EpisodeRecord(_Frozen):
     relative to it) holding the PNG files of every ImageRecord, or None when no image
     was sent. backend: what answered (trajgen.llm.BackendKind); scripted_reference: it
     was not a language model (backend != "model"), so its results never count as one's.
-    config: the episode's settings."""
+    config: the episode's settings. error: "Type: message" of what stopped an episode
+    that ended harness_error or interrupted, else None. capped_from_chars: the size the
+    record's JSON had before its longest texts were cut to RECORD_MAX_CHARS (None:
+    nothing was cut)."""
 
     schema_version: int = SCHEMA_VERSION
     task_id: str
@@ -242,6 +265,8 @@ class EpisodeRecord(_Frozen):
     git_dirty: bool | None
     llm_retries: int = 0
     images: str | None = None
+    error: str | None = None
+    capped_from_chars: int | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -258,11 +283,37 @@ class EpisodeRecord(_Frozen):
         """Whether this episode is a language model's result (not a stand-in's)."""
         return self.backend == "model"
 
+    def to_json(self, max_chars: int = RECORD_MAX_CHARS) -> str:
+        """The record as JSON text that any UTF-8 file can hold and load_record reads back
+        exactly (lone surrogates escaped); at most about max_chars long (see
+        RECORD_MAX_CHARS)."""
+        text = model_json(self)
+        if len(text) <= max_chars:
+            return text
+        data = self.model_dump(mode="json")
+        data["capped_from_chars"] = len(text)
+        limit = max(max_chars // 8, 1_000)
+        while True:
+            shorter = _json_data(_cap_strings(data, limit))
+            if len(shorter) <= max_chars or limit <= 200:
+                return shorter
+            limit //= 2
+
     def save(self, path: Path) -> Path:
+        """Write the record to path (its folder made if need be). FileExistsError, naming
+        the file, when path exists: a record is never overwritten."""
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        tmp.write_text(self.model_dump_json(indent=1))
-        tmp.replace(path)
+        tmp = path.with_suffix(path.suffix + f".{os.getpid()}.tmp")
+        tmp.write_text(self.to_json(), encoding="utf-8")
+        try:
+            os.link(tmp, path)  # fails, atomically, if path exists
+        except FileExistsError:
+            raise FileExistsError(
+                f"{path} exists: an episode record is never overwritten (give the run "
+                "another id or record directory)"
+            ) from None
+        finally:
+            tmp.unlink()
         return path
 
     def without_timings(self) -> dict[str, Any]:
@@ -286,6 +337,46 @@ class EpisodeRecord(_Frozen):
         return data
 
 
+def model_json(model: BaseModel) -> str:
+    """model as JSON text (indented) that UTF-8 can carry and read_model_json gives back
+    exactly: a lone surrogate of model text is written as its JSON escape."""
+    try:
+        return model.model_dump_json(indent=1)
+    except PydanticSerializationError:  # a lone surrogate: escaped, as JSON allows
+        return _json_data(model.model_dump(mode="json"))
+
+
+def _json_data(data: Any) -> str:
+    return json_lossless(json.dumps(data, indent=1, ensure_ascii=False))
+
+
+def _cap_strings(data: Any, limit: int) -> Any:
+    """data with every string longer than limit chars cut to limit (with a marker)."""
+    if isinstance(data, str):
+        why = f"the record keeps at most {limit} characters of each text to fit its size cap"
+        return capped(data, limit, why)[0]
+    if isinstance(data, dict):
+        return {k: _cap_strings(v, limit) for k, v in data.items()}
+    if isinstance(data, list):
+        return [_cap_strings(v, limit) for v in data]
+    return data
+
+
+_Model = TypeVar("_Model", bound=BaseModel)
+
+
+def read_model_json(cls: type[_Model], text: str) -> _Model:
+    """cls from JSON text written by model_json (lone surrogates, written escaped, come
+    back; pydantic's own JSON reader refuses them). ValidationError or JSONDecodeError
+    when text is not such a model."""
+    try:
+        return cls.model_validate_json(text)
+    except ValidationError as exc:
+        if exc.errors()[0]["type"] != "json_invalid":
+            raise
+    return cls.model_validate(json.loads(text))
+
+
 class RecordError(ValueError):
     """A file that is not an episode record this version can read; the message says why."""
 
@@ -293,13 +384,16 @@ class RecordError(ValueError):
 def load_record(path: Path) -> EpisodeRecord:
     """Read an episode record written by EpisodeRecord.save (this schema version or an
     earlier one); RecordError naming the file and the first field that does not fit."""
+    text = path.read_text(encoding="utf-8")
     try:
-        return EpisodeRecord.model_validate_json(path.read_text())
+        return read_model_json(EpisodeRecord, text)
+    except json.JSONDecodeError as exc:
+        raise RecordError(f"{path} is not an episode record: not JSON ({exc})") from None
     except ValidationError as exc:
         first = exc.errors()[0]
         where = ".".join(str(p) for p in first["loc"]) or "(top level)"
         raise RecordError(
             f"{path} is not an episode record this version of trajgen can read: {where}: "
             f"{first['msg']} ({exc.error_count()} problem(s); schema version "
-            f"{SCHEMA_VERSION} and 1 are read)"
+            f"{SCHEMA_VERSION} and earlier are read)"
         ) from None

@@ -250,7 +250,7 @@ class _NotNumber:
 _Value = float | _NotNumber | list["_Value"]
 
 
-class _Unreadable(Exception):
+class _UnreadableError(Exception):
     pass
 
 
@@ -265,13 +265,13 @@ def _sequence(text: str, limits: ReplyLimits) -> _Value:
         tok = m.group(0)
         if tok in _OPEN:
             if not expect_item or len(stack) > 3:
-                raise _Unreadable
+                raise _UnreadableError
             stack.append([])
             closers.append(_OPEN[tok])
             continue
         if tok in ")]":
             if not closers or closers.pop() != tok:
-                raise _Unreadable
+                raise _UnreadableError
             group = stack.pop()
             stack[-1].append(group)
             count += len(stack) == 2
@@ -284,15 +284,15 @@ def _sequence(text: str, limits: ReplyLimits) -> _Value:
             continue
         if tok == ",":
             if expect_item:
-                raise _Unreadable
+                raise _UnreadableError
             expect_item = True
             continue
         if not expect_item:
-            raise _Unreadable
+            raise _UnreadableError
         stack[-1].append(_atom(tok, limits))
         expect_item = False
     if closers or len(stack) != 1 or not stack[0]:
-        raise _Unreadable
+        raise _UnreadableError
     items = stack[0]
     trailing_comma = expect_item
     return items[0] if len(items) == 1 and not trailing_comma else list(items)
@@ -330,11 +330,11 @@ def parse_number_trajectory(
     value: _Value
     try:
         value = _sequence(body, limits)
-    except _Unreadable:
+    except _UnreadableError:
         lines = [ln.strip().rstrip(",") for ln in body.splitlines() if ln.strip()]
         try:
             value = [_sequence(ln, limits) for ln in lines]
-        except _Unreadable:
+        except _UnreadableError:
             raise TrajectoryParseError(
                 f"could not read the <trajectory> block as numbers; it must hold {fmt}"
             ) from None

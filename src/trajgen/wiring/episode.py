@@ -4,12 +4,13 @@ backend and method; the loop itself (trajgen.agent) sees only their protocols.""
 
 from __future__ import annotations
 
+import secrets
 import time
 from contextlib import ExitStack
 from pathlib import Path
 
 from trajgen.agent.config import EpisodeConfig
-from trajgen.agent.loop import EpisodeOutcome, run_attempts
+from trajgen.agent.loop import EpisodeAbortedError, EpisodeOutcome, run_attempts
 from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.record import AttemptRecord, EpisodeRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
@@ -36,6 +37,8 @@ from trajgen.wiring.robots import (
 __all__ = [
     "episode_id",
     "episode_record",
+    "new_run_id",
+    "record_name",
     "run_episode",
     "run_real_episode",
     "save_images",
@@ -76,7 +79,30 @@ def sim_environment(
 
 
 def episode_id(task_id: str, trial: int, seed: int) -> str:
+    """An episode's place in an experiment (task, trial, seed); bench names its files so."""
     return f"{task_id}-trial{trial}-seed{seed}"
+
+
+def new_run_id() -> str:
+    """A run id no other run shares: UTC time to the second and 6 random hex digits
+    ("20261223T211003-3fa2c1")."""
+    return f"{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}-{secrets.token_hex(3)}"
+
+
+def record_name(task_id: str, trial: int, seed: int, robot: str, run_id: str) -> str:
+    """The file name (without suffix) of one run's record, video and images: the episode,
+    the robot and the run id, so that no run's files replace another's."""
+    return f"{episode_id(task_id, trial, seed)}-{robot}-{run_id}"
+
+
+def _aborted(outcome: EpisodeOutcome, cause: BaseException) -> tuple[EpisodeOutcome, str]:
+    """outcome with its end reason that of its last attempt (harness_error or
+    interrupted), and the cause as the record states it ("Type: message")."""
+    end = outcome.attempts[-1].end_reason
+    return EpisodeOutcome(
+        attempts=outcome.attempts, end_reason=end, tokens=outcome.tokens, turns=outcome.turns,
+        llm_s=outcome.llm_s, llm_retries=outcome.llm_retries, images=outcome.images,
+    ), f"{type(cause).__name__}: {cause}"  # fmt: skip
 
 
 def run_episode(
@@ -95,14 +121,19 @@ def run_episode(
     robot_host: str | None = None,
     camera: FrameSource | None = None,
     video_only_on_failure: bool = False,
+    run_id: str | None = None,
 ) -> EpisodeRecord:
     """Run one episode of task with llm (default: the task's scripted reference policy,
     or the control named by `control`: "null" or "near-miss").
 
     trial, seed: choose the scene (every variant of an experiment sees the same
     scene for the same pair). config.robot: the catalogue robot it runs on (robot_host:
-    the controller of a real one). out_dir: where the record (<id>.json) and the
-    video (<id>.mp4) go; None keeps nothing on disk. judge_llm: who judges
+    the controller of a real one). out_dir: where the record (<name>.json) and the
+    video (<name>.mp4) go, name = record_name(task, trial, seed, robot, run_id) (run_id:
+    default a new one); None keeps nothing on disk. When the harness fails or is
+    interrupted (KeyboardInterrupt) during the conversation, the record of what ran is
+    written (end reason harness_error or interrupted, the cause in its error), no video
+    is kept, and the exception is raised again. judge_llm: who judges
     success from the tracks (default: llm; for the scripted reference and the
     controls, the task's table-only judge). segmenter: what
     detect_object segments with (default: the simulated camera's segmentation).
@@ -123,6 +154,7 @@ def run_episode(
         return run_real_episode(
             task, llm, robot_host=robot_host, camera=camera, config=config,
             segmenter=segmenter, out_dir=out_dir, observer=observer, judge_llm=judge_llm,
+            run_id=run_id,
         )  # fmt: skip
     if llm is not None and control is not None:
         raise ValueError(f"give a model or a control, not both (control {control!r})")
@@ -132,7 +164,7 @@ def run_episode(
     check_image_support(model, judge_model, config)
     variant = config.variant()
     scene = task.build_scene(episode_rng(task.id, trial, seed))
-    ident = episode_id(task.id, trial, seed)
+    ident = record_name(task.id, trial, seed, config.robot, run_id or new_run_id())
     video_path = out_dir / f"{ident}.mp4" if out_dir is not None else None
     env = sim_environment(
         task, scene, config, segmenter=segmenter, video_path=video_path,
@@ -147,6 +179,7 @@ def run_episode(
         method.api(env, variant), trajectory_handler=env.api()["execute_trajectory"]
     )
     judge = SandboxJudge()
+    aborted: EpisodeAbortedError | None = None
     try:
         outcome = run_attempts(
             instruction=task.instruction,
@@ -169,21 +202,30 @@ def run_episode(
         truth = outcome.attempts[-1].ground_truth
         succeeded = truth is not None and truth.success
         video = env.finish_video(keep=not (video_only_on_failure and succeeded))
+    except EpisodeAbortedError as stopped:
+        aborted = stopped
+        env.finish_video(keep=False)  # no partial video under the record's name
     finally:
         if viewer is not None:
-            viewer.close(linger_s=2.0)
+            viewer.close(linger_s=0.0 if aborted else 2.0)
         runner.close()
         judge.close()
         env.close()
+    error = None
+    if aborted is not None:
+        outcome, error = _aborted(aborted.outcome, aborted.cause)
+        video = None
     wall = time.perf_counter() - t0
     record = episode_record(
         task, task.instruction, trial, seed, model, config, outcome, video, wall,
-        build_s=t_built - t0,
+        build_s=t_built - t0, error=error,
     )  # fmt: skip
     if out_dir is not None:
         if outcome.images:
             record = record.model_copy(update={"images": save_images(out_dir, ident, outcome)})
         record.save(out_dir / f"{ident}.json")
+    if aborted is not None:
+        raise aborted.cause
     return record
 
 
@@ -199,9 +241,11 @@ def episode_record(
     wall_s: float,
     *,
     build_s: float | None = None,
+    error: str | None = None,
 ) -> EpisodeRecord:
     """The record of a finished episode (or a session's command): what ran, who answered
-    (model.kind), the verdicts and totals. build_s: s spent building the world, if any."""
+    (model.kind), the verdicts and totals. build_s: s spent building the world, if any.
+    error: what stopped an episode the harness could not finish ("Type: message")."""
     last = outcome.attempts[-1]
     judged = last.judgement
     prov = provenance()
@@ -234,6 +278,7 @@ def episode_record(
         git_commit=prov.commit,
         git_dirty=prov.dirty,
         llm_retries=outcome.llm_retries,
+        error=error,
     )  # fmt: skip
 
 
@@ -248,6 +293,7 @@ def run_real_episode(
     out_dir: Path | None = None,
     observer: EpisodeObserver | None = None,
     judge_llm: LLM | None = None,
+    run_id: str | None = None,
 ) -> EpisodeRecord:
     """One episode of task's instruction on the real robot config.robot at robot_host,
     seeing through camera with segmenter (a model segmenter: a real frame has no
@@ -285,6 +331,7 @@ def run_real_episode(
     robot = build_real_robot(config.robot, robot_host)
     variant = config.variant()
     instruction = task.instruction
+    aborted: EpisodeAbortedError | None = None
     with ExitStack() as owned:  # closed in reverse, the robot last, also on an error
         owned.callback(close_robot, robot)
         robot.home()
@@ -294,16 +341,27 @@ def run_real_episode(
         owned.callback(runner.close)
         judge = SandboxJudge()
         owned.callback(judge.close)
-        outcome = run_attempts(
-            instruction=instruction, llm=llm, judge_llm=judge_llm or llm, env=env,
-            runner=runner, prompts=get_method("zero_shot").prompts(variant, robot_facts(robot)),
-            judge=judge, config=config, observer=observer,
-        )  # fmt: skip
+        try:
+            outcome = run_attempts(
+                instruction=instruction, llm=llm, judge_llm=judge_llm or llm, env=env,
+                runner=runner,
+                prompts=get_method("zero_shot").prompts(variant, robot_facts(robot)),
+                judge=judge, config=config, observer=observer,
+            )  # fmt: skip
+        except EpisodeAbortedError as stopped:
+            aborted = stopped
+    error = None
+    if aborted is not None:
+        outcome, error = _aborted(aborted.outcome, aborted.cause)
     record = episode_record(
-        task, instruction, 0, 0, llm, config, outcome, None, time.perf_counter() - t0
-    )
+        task, instruction, 0, 0, llm, config, outcome, None, time.perf_counter() - t0,
+        error=error,
+    )  # fmt: skip
     if out_dir is not None:
-        record.save(out_dir / f"{episode_id(task.id, 0, 0)}.json")
+        name = record_name(task.id, 0, 0, config.robot, run_id or new_run_id())
+        record.save(out_dir / f"{name}.json")
+    if aborted is not None:
+        raise aborted.cause
     return record
 
 

@@ -21,17 +21,17 @@ newest command are always kept whole.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict
 
 from trajgen.agent.config import EpisodeConfig
-from trajgen.agent.loop import EpisodeOutcome, LoopPrompts, run_attempts
+from trajgen.agent.loop import EpisodeAbortedError, EpisodeOutcome, LoopPrompts, run_attempts
 from trajgen.agent.nomodel import NoModelError, no_model_help
 from trajgen.agent.observer import EpisodeObserver
-from trajgen.agent.record import EpisodeRecord, MessageRecord
+from trajgen.agent.record import EpisodeRecord, MessageRecord, model_json, read_model_json
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.agent.vision import check_image_support
 from trajgen.environments import SimEnvironment
@@ -43,7 +43,7 @@ from trajgen.tasks import TASKS, Task, episode_rng
 from trajgen.tasks.freeform import freeform_task
 from trajgen.viz.viewer import LiveViewer
 from trajgen.wiring.backends import reference_llm, table_judge_llm
-from trajgen.wiring.episode import episode_record, save_images
+from trajgen.wiring.episode import episode_record, new_run_id, save_images
 from trajgen.wiring.methods import get_method
 from trajgen.wiring.provenance import provenance
 from trajgen.wiring.robots import RobotSetupError, build_sim_robot, check_robot, robot_facts
@@ -109,16 +109,17 @@ class SessionRecord(BaseModel):
     git_dirty: bool | None
 
     def save(self, path: Path) -> Path:
+        """Write (or rewrite: a session's record grows with each command) the record."""
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(path.suffix + ".tmp")
-        tmp.write_text(self.model_dump_json(indent=1))
+        tmp.write_text(model_json(self), encoding="utf-8")
         tmp.replace(path)
         return path
 
 
 def load_session(path: Path) -> SessionRecord:
     """Read a session record written by Session.save."""
-    return SessionRecord.model_validate_json(path.read_text())
+    return read_model_json(SessionRecord, path.read_text(encoding="utf-8"))
 
 
 @dataclass(frozen=True)
@@ -199,7 +200,7 @@ class Session:
             config = config.model_copy(update={"video": False})
         self.config = config
         self.out_dir = out_dir
-        self.id = f"session-{scene_task.id}-{time.strftime('%Y%m%d-%H%M%S')}"
+        self.id = f"session-{scene_task.id}-{config.robot}-{new_run_id()}"
         self.observer = observer
         self.fresh_context = fresh_context
         self.max_context_tokens = max_context_tokens
@@ -350,7 +351,42 @@ class Session:
         ident = f"{self.id}-c{index:02d}"
         if self.out_dir is not None:
             self.env.start_video(self.out_dir / f"{ident}.mp4")
-        outcome = run_attempts(
+        aborted: EpisodeAbortedError | None = None
+        try:
+            outcome = self._attempts(text, model, judge_model, prompts, preamble, context, index)
+        except EpisodeAbortedError as stopped:
+            aborted = stopped
+            self.env.finish_video(keep=False)  # no partial video under the record's name
+            outcome, error = aborted.outcome, f"{type(stopped.cause).__name__}: {stopped.cause}"
+            outcome = replace(outcome, end_reason=outcome.attempts[-1].end_reason)
+        self._images.update(outcome.images or {})
+        video = None if aborted else self.env.finish_video()
+        self.last_video = video
+        record = self._record(text, task, model, outcome, video, time.perf_counter() - t0)
+        if aborted is not None:
+            record = record.model_copy(update={"error": error})
+        if self.out_dir is not None:
+            if outcome.images:
+                folder = save_images(self.out_dir, ident, outcome)
+                record = record.model_copy(update={"images": folder})
+            record.save(self.out_dir / f"{ident}.json")
+        if aborted is not None:
+            self._previous = record
+            self.commands.append(CommandEntry(index=index, instruction=text, record=record))
+            raise aborted.cause
+        return self._remember(text, index, context, outcome, record)
+
+    def _attempts(
+        self,
+        text: str,
+        model: LLM,
+        judge_model: LLM,
+        prompts: LoopPrompts,
+        preamble: str,
+        context: list[MessageRecord],
+        index: int,
+    ) -> EpisodeOutcome:
+        return run_attempts(
             instruction=text,
             llm=model,
             judge_llm=judge_model,
@@ -366,15 +402,16 @@ class Session:
             vision=self.env if self.config.images_to_model else None,
             context_images=self._images,
         )
-        self._images.update(outcome.images or {})
-        video = self.env.finish_video()
-        self.last_video = video
-        record = self._record(text, task, model, outcome, video, time.perf_counter() - t0)
-        if self.out_dir is not None:
-            if outcome.images:
-                folder = save_images(self.out_dir, ident, outcome)
-                record = record.model_copy(update={"images": folder})
-            record.save(self.out_dir / f"{ident}.json")
+
+    def _remember(
+        self,
+        text: str,
+        index: int,
+        context: list[MessageRecord],
+        outcome: EpisodeOutcome,
+        record: EpisodeRecord,
+    ) -> EpisodeRecord:
+        """Keep a finished command in the session's history and its list of commands."""
         last = outcome.attempts[-1]
         own = last.messages[len(context) or 1 :]
         digest = [
