@@ -12,7 +12,15 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass
 
-__all__ = ["Cut", "capped", "cut_marker", "has_surrogates", "json_lossless", "shown"]
+__all__ = [
+    "Cut",
+    "capped",
+    "cut_marker",
+    "has_surrogates",
+    "json_lossless",
+    "shown",
+    "without_surrogates",
+]
 
 
 def _escape(code: int) -> str:
@@ -29,6 +37,15 @@ def shown(text: str) -> str:
     of C0 but newline and tab, DEL, C1) and lone surrogates as visible escapes
     ("\\x1b[2J" shows as the seven characters ``\\x1b[2J``). Linear in len(text)."""
     return text.translate(_TABLE)
+
+
+_SURROGATE_ESCAPES: dict[int, str] = {c: _escape(c) for c in _SURROGATES}
+
+
+def without_surrogates(text: str) -> str:
+    """text with each lone surrogate as its visible escape ("\\ud800"), for a channel that
+    must be valid UTF-8 (a request to a model's endpoint); other text as it is."""
+    return text.translate(_SURROGATE_ESCAPES) if has_surrogates(text) else text
 
 
 _JSON_SURROGATES: dict[int, str] = {c: f"\\u{c:04x}" for c in _SURROGATES}

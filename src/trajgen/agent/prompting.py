@@ -1,9 +1,11 @@
-"""The loop's texts, rendered from the prompt package for one variant and one robot."""
+"""The loop's texts, rendered from the prompt package for one variant and one robot;
+and the cap on what of the model code's output goes back to it (CappedFeedback)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from trajgen.agent.loop import LoopPrompts
 from trajgen.agent.record import MessageRecord
 from trajgen.prompts import (
     PromptVariant,
@@ -16,8 +18,15 @@ from trajgen.prompts import (
     render_summary_request,
     render_task_message,
 )
+from trajgen.text import capped
 
-__all__ = ["NO_CODE_MESSAGE", "VariantPrompts"]
+__all__ = [
+    "FEEDBACK_LIMITS",
+    "NO_CODE_MESSAGE",
+    "CappedFeedback",
+    "FeedbackLimits",
+    "VariantPrompts",
+]
 
 NO_CODE_MESSAGE = (
     "Your reply had no ```python code block, so nothing ran. Continue with the next step "
@@ -61,3 +70,64 @@ class VariantPrompts:
         if not tracks:
             return render_summary_request()
         return f"The tracked objects moved as follows:\n{tracks}\n\n{render_summary_request()}"
+
+
+@dataclass(frozen=True)
+class FeedbackLimits:
+    """How much printed output and error text goes back to the model, in characters.
+
+    turn_chars: after one reply (its blocks' output together, and its error).
+    episode_chars: over all the replies of an episode. spent_chars: after one reply once
+    the episode's share is spent (enough to see what went wrong).
+    """
+
+    turn_chars: int = 20_000
+    episode_chars: int = 200_000
+    spent_chars: int = 2_000
+
+
+FEEDBACK_LIMITS = FeedbackLimits()
+
+
+class CappedFeedback:
+    """LoopPrompts whose feedback carries at most FeedbackLimits of the output and error
+    it is given: the rest is cut with a marker that names the limit and holds the size
+    and sha256 of what was cut (so the record, which keeps the feedback, keeps them).
+    One per episode (it counts what the episode has sent); the other texts are inner's."""
+
+    def __init__(self, inner: LoopPrompts, limits: FeedbackLimits = FEEDBACK_LIMITS) -> None:
+        self.inner = inner
+        self.limits = limits
+        self.sent = 0
+
+    def system(self) -> str:
+        return self.inner.system()
+
+    def instruction(self, instruction: str, summary: str | None) -> str:
+        return self.inner.instruction(instruction, summary)
+
+    def feedback(self, output: str, error: str | None, tries_left: int) -> str:
+        lim = self.limits
+        left = lim.episode_chars - self.sent
+        if left < lim.spent_chars:
+            limit = lim.spent_chars
+            why = f"this episode's {lim.episode_chars} characters of output are spent"
+        else:
+            limit = min(lim.turn_chars, left)
+            why = (
+                f"at most {lim.turn_chars} characters of output go back after a reply, "
+                f"{lim.episode_chars} in an episode"
+            )
+        err = None if error is None else capped(error, limit, why)[0]
+        out = capped(output, max(0, limit - len(err or "")), why)[0]
+        self.sent += len(out) + len(err or "")
+        return self.inner.feedback(out, err, tries_left)
+
+    def no_code(self) -> str:
+        return self.inner.no_code()
+
+    def detection(self, instruction: str, tracks: str) -> list[MessageRecord]:
+        return self.inner.detection(instruction, tracks)
+
+    def summary_request(self, tracks: str | None) -> str:
+        return self.inner.summary_request(tracks)

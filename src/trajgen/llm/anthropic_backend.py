@@ -29,6 +29,7 @@ from trajgen.llm.types import (
     ProviderModel,
     Usage,
 )
+from trajgen.text import without_surrogates
 
 __all__ = ["AnthropicLLM", "load_anthropic"]
 
@@ -81,7 +82,7 @@ class AnthropicLLM(ProviderModel):
         return f"AnthropicLLM({self.name!r}, base_url={self.base_url!r})"
 
     def _request(self, messages: Sequence[Message], params: GenerationParams) -> dict[str, Any]:
-        system = "\n\n".join(m.content for m in messages if m.role == "system")
+        system = without_surrogates("\n\n".join(m.content for m in messages if m.role == "system"))
         turns = [_turn(m) for m in messages if m.role != "system"]
         if not turns:
             raise ValueError("the anthropic API needs at least one user message")
@@ -137,9 +138,10 @@ def _image(image: ImagePart) -> dict[str, Any]:
 
 
 def _turn(m: Message) -> dict[str, Any]:
+    content = without_surrogates(m.content)  # a reply's lone surrogate cannot go as UTF-8
     if not m.images:
-        return {"role": m.role, "content": m.content}
-    blocks = [{"type": "text", "text": m.content}, *(_image(i) for i in m.images)]
+        return {"role": m.role, "content": content}
+    blocks = [{"type": "text", "text": content}, *(_image(i) for i in m.images)]
     return {"role": m.role, "content": blocks}
 
 

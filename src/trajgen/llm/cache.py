@@ -22,6 +22,7 @@ from typing import Literal, get_args
 
 from trajgen.llm.errors import LLMConfigError
 from trajgen.llm.types import Completion, GenerationParams, Message, Usage
+from trajgen.text import json_lossless, without_surrogates
 
 __all__ = [
     "CACHE_MODES",
@@ -60,7 +61,7 @@ def request_key(
         "params": params.as_dict(),
     }
     blob = json.dumps(payload, sort_keys=True, ensure_ascii=False, separators=(",", ":"))
-    return hashlib.sha256(blob.encode("utf-8")).hexdigest()
+    return hashlib.sha256(without_surrogates(blob).encode("utf-8")).hexdigest()
 
 
 def _message_key(m: Message) -> list[str]:
@@ -201,7 +202,9 @@ class ResponseCache:
             return None
         path = self.path_for(entry.provider, entry.model, entry.key)
         path.parent.mkdir(parents=True, exist_ok=True)
-        text = json.dumps(entry.to_json(), indent=2, sort_keys=True, ensure_ascii=False) + "\n"
+        text = json_lossless(
+            json.dumps(entry.to_json(), indent=2, sort_keys=True, ensure_ascii=False) + "\n"
+        )
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".json")
         try:
             with os.fdopen(fd, "w", encoding="utf-8") as f:

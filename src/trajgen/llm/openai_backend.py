@@ -26,6 +26,7 @@ from trajgen.llm.types import (
     ProviderModel,
     Usage,
 )
+from trajgen.text import without_surrogates
 
 __all__ = ["OpenAICompatLLM"]
 
@@ -130,9 +131,10 @@ def _image(image: ImagePart) -> dict[str, Any]:
 
 
 def _message(m: Message) -> dict[str, Any]:
+    content = without_surrogates(m.content)  # a reply's lone surrogate cannot go as UTF-8
     if not m.images:
-        return {"role": m.role, "content": m.content}
-    parts = [{"type": "text", "text": m.content}, *(_image(i) for i in m.images)]
+        return {"role": m.role, "content": content}
+    parts = [{"type": "text", "text": content}, *(_image(i) for i in m.images)]
     return {"role": m.role, "content": parts}
 
 

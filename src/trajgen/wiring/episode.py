@@ -12,6 +12,7 @@ from pathlib import Path
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.loop import EpisodeAbortedError, EpisodeOutcome, run_attempts
 from trajgen.agent.observer import EpisodeObserver
+from trajgen.agent.prompting import CappedFeedback
 from trajgen.agent.record import AttemptRecord, EpisodeRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.agent.vision import check_image_support, image_file
@@ -187,7 +188,7 @@ def run_episode(
             judge_llm=judge_model,
             env=env,
             runner=runner,
-            prompts=method.prompts(variant, robot_facts(env.robot)),
+            prompts=CappedFeedback(method.prompts(variant, robot_facts(env.robot))),
             judge=judge,
             config=config,
             observer=observer,
@@ -345,7 +346,9 @@ def run_real_episode(
             outcome = run_attempts(
                 instruction=instruction, llm=llm, judge_llm=judge_llm or llm, env=env,
                 runner=runner,
-                prompts=get_method("zero_shot").prompts(variant, robot_facts(robot)),
+                prompts=CappedFeedback(
+                    get_method("zero_shot").prompts(variant, robot_facts(robot))
+                ),
                 judge=judge, config=config, observer=observer,
             )  # fmt: skip
         except EpisodeAbortedError as stopped:

@@ -31,6 +31,7 @@ from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.loop import EpisodeAbortedError, EpisodeOutcome, LoopPrompts, run_attempts
 from trajgen.agent.nomodel import NoModelError, no_model_help
 from trajgen.agent.observer import EpisodeObserver
+from trajgen.agent.prompting import CappedFeedback
 from trajgen.agent.record import EpisodeRecord, MessageRecord, model_json, read_model_json
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.agent.vision import check_image_support
@@ -392,7 +393,7 @@ class Session:
             judge_llm=judge_model,
             env=self.env,
             runner=self.runner,
-            prompts=_CommandPrompts(prompts, preamble),
+            prompts=CappedFeedback(_CommandPrompts(prompts, preamble)),
             judge=self.judge,
             config=self.config,
             observer=self.observer,
