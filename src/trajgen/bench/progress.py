@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TaskID, TextColumn
 from rich.table import Table
 
@@ -12,8 +13,15 @@ from trajgen.bench.executors import Event, Finished, Retried, Started
 from trajgen.bench.experiment import Experiment
 from trajgen.bench.rows import EpisodeRow
 from trajgen.bench.sweep import BenchSummary
+from trajgen.text import shown
 
 __all__ = ["RichProgress", "summary_table"]
+
+
+def _text(text: str) -> str:
+    """Text from outside (a task, an experiment's name, an error) inside this module's
+    markup: shown as written (trajgen.text.shown), never read as markup."""
+    return escape(shown(text))
 
 
 def _eta(seconds: float | None) -> str:
@@ -46,18 +54,20 @@ class RichProgress:
 
     def begin(self, experiment: Experiment, total: int, skipped: int) -> None:
         for text in experiment.missing_tasks:
-            self.console.print(f"[bold red]missing task (not implemented):[/bold red] {text}")
+            self.console.print(
+                f"[bold red]missing task (not implemented):[/bold red] {_text(text)}"
+            )
         for name in experiment.missing_methods:
             self.console.print(
                 f"[bold red]missing method (not registered), its variants are not run:"
-                f"[/bold red] {name}"
+                f"[/bold red] {_text(name)}"
             )
         if skipped:
             self.console.print(f"{skipped} episode(s) already stored: skipped")
         self.total = total
         self.t0 = time.perf_counter()
         self.progress.start()
-        self.task = self.progress.add_task(experiment.name, total=total, stats=self._stats())
+        self.task = self.progress.add_task(_text(experiment.name), total=total, stats=self._stats())
 
     def _stats(self) -> str:
         elapsed = time.perf_counter() - self.t0
@@ -75,7 +85,8 @@ class RichProgress:
             self.running -= 1
             s = event.spec
             self.console.print(
-                f"[yellow]run again[/yellow] {s.task_id} trial {s.trial}: {event.reason}"
+                f"[yellow]run again[/yellow] {_text(s.task_id)} trial {s.trial}: "
+                f"{_text(event.reason)}"
             )
         elif isinstance(event, Finished):
             self.running -= 1
@@ -87,8 +98,8 @@ class RichProgress:
             self.failed += 1
         if row.error_class is not None:
             self.console.print(
-                f"[red]crashed[/red] {row.task_id} trial {row.trial} ({row.variant}): "
-                f"{row.error_class}"
+                f"[red]crashed[/red] {_text(row.task_id)} trial {row.trial} "
+                f"({_text(row.variant)}): {_text(str(row.error_class))}"
             )
         elif row.end_reason == "llm_error":
             self.console.print(

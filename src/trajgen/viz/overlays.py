@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.sim.types import CameraInfo
+from trajgen.text import shown
 
 __all__ = [
     "OVERLAYS",
@@ -80,9 +81,9 @@ def parse_overlays(text: str) -> tuple[str, ...]:
 
 
 def caption_lines(text: str, width: int = CAPTION_CHARS) -> list[str]:
-    """text as caption lines: ASCII only (MuJoCo's font has no other characters), wrapped
-    at width characters."""
-    ascii_text = text.replace("\u00b7", "|").encode("ascii", "replace").decode()
+    """text as caption lines: ASCII only (MuJoCo's font has no other characters), control
+    characters as visible escapes (trajgen.text.shown), wrapped at width characters."""
+    ascii_text = shown(text.replace("\u00b7", "|")).encode("ascii", "replace").decode()
     return textwrap.wrap(ascii_text, width) or [""]
 
 
@@ -389,7 +390,8 @@ def _box(
     top = corners[(1, 1, 1)]
     _marker(scene, top, 0.004, rgba, box.label if texts is None else "")
     if texts is not None:
-        texts.append(Text(box.label, (float(top[0]), float(top[1]), float(top[2]))))
+        label = caption_lines(box.label, width=10_000)[0]  # a model's query: shown as text
+        texts.append(Text(label, (float(top[0]), float(top[1]), float(top[2]))))
 
 
 def _caption(scene: mujoco.MjvScene, lines: Sequence[str], aspect: float) -> None:

@@ -32,6 +32,7 @@ from trajgen.llm import (
 )
 from trajgen.tasks import Task
 from trajgen.tasks.controls import control_policy
+from trajgen.text import shown
 from trajgen.wiring.methods import Method, get_method
 
 __all__ = [
@@ -158,12 +159,20 @@ def backend_line(model: LLM | None) -> str:
     return f"backend: {model.provider}, model: {model.model}{where}"
 
 
+def _shown_filter(record: logging.LogRecord) -> bool:
+    """A log record's message with its control characters escaped (an endpoint's error
+    text is not the terminal's to obey)."""
+    record.msg, record.args = shown(record.getMessage()), None
+    return True
+
+
 def show_retries(console: Console) -> None:
     """Print the backends' retry warnings ("HTTP 500 ...; retry 1 of 4 in 1.0 s") on console."""
     logger = logging.getLogger("trajgen.llm")
     for old in [h for h in logger.handlers if isinstance(h, RichHandler)]:
         logger.removeHandler(old)  # an earlier command's console (tests run several)
-    handler = RichHandler(console=console, show_time=False, show_path=False)
+    handler = RichHandler(console=console, show_time=False, show_path=False, markup=False)
     handler.setLevel(logging.WARNING)
+    handler.addFilter(_shown_filter)
     logger.addHandler(handler)
     logger.propagate = False
