@@ -24,9 +24,10 @@ from trajgen.text import capped, shown
 __all__ = ["ConsoleObserver", "EpisodeObserver", "SilentObserver"]
 
 _CODE = re.compile(r"```.*?(?:```|\Z)", re.DOTALL)
-_SHOWN_CHARS = 20_000
-"""The most characters of one reply, block or verdict the console shows (the record
-keeps all of it)."""
+_SHOWN_CHARS = 6_000
+_SHOWN_LINES = 120
+"""The most characters and lines of one reply, block, output or message the console
+shows (the record keeps all of it): rendering is slow in the size of what it shows."""
 
 
 def _plain(text: str, style: str = "") -> Text:
@@ -35,7 +36,15 @@ def _plain(text: str, style: str = "") -> Text:
 
 
 def _capped(text: str) -> str:
-    return shown(capped(text, _SHOWN_CHARS, "the console shows the first part; the record all")[0])
+    """text cut to _SHOWN_LINES lines and _SHOWN_CHARS characters, controls escaped."""
+    end = -1
+    for _ in range(_SHOWN_LINES):
+        end = text.find("\n", end + 1)
+        if end == -1:
+            end = len(text)
+            break
+    why = "the console shows the first part; the record keeps all"
+    return shown(capped(text, min(end, _SHOWN_CHARS), why)[0])
 
 
 def _markdown(text: str) -> Markdown:
