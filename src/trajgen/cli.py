@@ -298,7 +298,9 @@ def run(
 
     Exit codes: 0 ran (whatever the result), 2 bad usage, 3 the model could not be
     reached or refused after retries (end reason llm_error, record written), 4 harness
-    error.
+    error (end reason harness_error, record written), 130 Ctrl-C or SIGTERM (end reason
+    interrupted, record written). A record is named by task, trial, seed, robot and a
+    new run id: no run replaces another's.
     """
     from trajgen.commands import call_settings, run_command
 

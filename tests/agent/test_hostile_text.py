@@ -26,7 +26,9 @@ from trajgen.agent import EpisodeConfig, EpisodeRecord, load_record
 from trajgen.cli import app
 from trajgen.exitcodes import EXIT_HARNESS_ERROR, EXIT_INTERRUPTED, EXIT_RAN
 from trajgen.perception.labels import MAX_QUERY_CHARS
+from trajgen.tasks import get_task
 from trajgen.wiring import run_episode
+from trajgen.wiring.session import Session
 
 TASK = "pick_rightmost_can"
 DONE = "Done.\n```python\ntask_completed()\n```"
@@ -114,7 +116,7 @@ def test_a_bare_fence_before_200000_nots_is_not_a_crash(tmp_path: Path) -> None:
 
 
 def test_numbers_mode_with_400_nines_is_told_the_digit_limit(tmp_path: Path) -> None:
-    reply = "<trajectory>[[" + "9" * 400
+    reply = "<trajectory>[[" + "9" * 400 + ", 0.4, 0.2, 0.0, 1]]</trajectory>"
     code, out, [record] = _run(
         tmp_path, [reply], "--variant", "output_numbers", default="<task_completed/>"
     )
@@ -191,6 +193,14 @@ def test_records_are_never_overwritten(tmp_path: Path) -> None:
     record = load_record(tmp_path / names[0])
     with pytest.raises(FileExistsError, match="never overwritten"):
         record.save(tmp_path / names[0])
+
+
+def test_typed_commands_of_two_sessions_never_share_a_name() -> None:
+    ids = []
+    for robot in ("panda", "panda", "sawyer"):
+        with Session(get_task(TASK), None, config=EpisodeConfig(video=False, robot=robot)) as s:
+            ids.append(s.id)
+    assert len(set(ids)) == 3 and "-sawyer-" in ids[2] and "-panda-" in ids[0]
 
 
 def test_the_record_is_capped_in_size_with_markers(tmp_path: Path) -> None:

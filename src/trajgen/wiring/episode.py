@@ -6,14 +6,15 @@ from __future__ import annotations
 
 import secrets
 import time
-from contextlib import ExitStack
+from contextlib import ExitStack, suppress
+from dataclasses import replace
 from pathlib import Path
 
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.loop import EpisodeAbortedError, EpisodeOutcome, run_attempts
 from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.prompting import CappedFeedback
-from trajgen.agent.record import AttemptRecord, EpisodeRecord
+from trajgen.agent.record import AttemptRecord, EndReason, EpisodeRecord
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.agent.vision import check_image_support, image_file
 from trajgen.environments import MAX_BLOCK_SIM_S, RealEnvironment, SimEnvironment
@@ -100,10 +101,15 @@ def _aborted(outcome: EpisodeOutcome, cause: BaseException) -> tuple[EpisodeOutc
     """outcome with its end reason that of its last attempt (harness_error or
     interrupted), and the cause as the record states it ("Type: message")."""
     end = outcome.attempts[-1].end_reason
-    return EpisodeOutcome(
-        attempts=outcome.attempts, end_reason=end, tokens=outcome.tokens, turns=outcome.turns,
-        llm_s=outcome.llm_s, llm_retries=outcome.llm_retries, images=outcome.images,
-    ), f"{type(cause).__name__}: {cause}"  # fmt: skip
+    return replace(outcome, end_reason=end), f"{type(cause).__name__}: {cause}"
+
+
+def _ended(outcome: EpisodeOutcome, cause: BaseException) -> EpisodeOutcome:
+    """A finished conversation's outcome whose last attempt is marked as ended by cause
+    (what failed after it: harness_error, or interrupted for Ctrl-C)."""
+    end: EndReason = "interrupted" if isinstance(cause, KeyboardInterrupt) else "harness_error"
+    last = outcome.attempts[-1].model_copy(update={"end_reason": end})
+    return replace(outcome, attempts=[*outcome.attempts[:-1], last], end_reason=end)
 
 
 def run_episode(
@@ -180,7 +186,8 @@ def run_episode(
         method.api(env, variant), trajectory_handler=env.api()["execute_trajectory"]
     )
     judge = SandboxJudge()
-    aborted: EpisodeAbortedError | None = None
+    aborted: tuple[EpisodeOutcome, BaseException] | None = None
+    outcome: EpisodeOutcome | None = None
     try:
         outcome = run_attempts(
             instruction=task.instruction,
@@ -203,9 +210,15 @@ def run_episode(
         truth = outcome.attempts[-1].ground_truth
         succeeded = truth is not None and truth.success
         video = env.finish_video(keep=not (video_only_on_failure and succeeded))
-    except EpisodeAbortedError as stopped:
-        aborted = stopped
-        env.finish_video(keep=False)  # no partial video under the record's name
+    except BaseException as exc:  # the record of what ran is written, then exc raised
+        if isinstance(exc, EpisodeAbortedError):
+            aborted = exc.outcome, exc.cause
+        elif outcome is not None:  # after the conversation: the video, the verdict lines
+            aborted = _ended(outcome, exc), exc
+        else:
+            raise
+        with suppress(Exception):  # no partial video under the record's name
+            env.finish_video(keep=False)
     finally:
         if viewer is not None:
             viewer.close(linger_s=0.0 if aborted else 2.0)
@@ -214,8 +227,9 @@ def run_episode(
         env.close()
     error = None
     if aborted is not None:
-        outcome, error = _aborted(aborted.outcome, aborted.cause)
+        outcome, error = _aborted(*aborted)
         video = None
+    assert outcome is not None  # run_attempts returned, or aborted holds its outcome
     wall = time.perf_counter() - t0
     record = episode_record(
         task, task.instruction, trial, seed, model, config, outcome, video, wall,
@@ -226,7 +240,7 @@ def run_episode(
             record = record.model_copy(update={"images": save_images(out_dir, ident, outcome)})
         record.save(out_dir / f"{ident}.json")
     if aborted is not None:
-        raise aborted.cause
+        raise aborted[1]
     return record
 
 
@@ -332,7 +346,7 @@ def run_real_episode(
     robot = build_real_robot(config.robot, robot_host)
     variant = config.variant()
     instruction = task.instruction
-    aborted: EpisodeAbortedError | None = None
+    real_aborted: EpisodeAbortedError | None = None
     with ExitStack() as owned:  # closed in reverse, the robot last, also on an error
         owned.callback(close_robot, robot)
         robot.home()
@@ -352,10 +366,10 @@ def run_real_episode(
                 judge=judge, config=config, observer=observer,
             )  # fmt: skip
         except EpisodeAbortedError as stopped:
-            aborted = stopped
+            real_aborted = stopped
     error = None
-    if aborted is not None:
-        outcome, error = _aborted(aborted.outcome, aborted.cause)
+    if real_aborted is not None:
+        outcome, error = _aborted(real_aborted.outcome, real_aborted.cause)
     record = episode_record(
         task, instruction, 0, 0, llm, config, outcome, None, time.perf_counter() - t0,
         error=error,
@@ -363,8 +377,8 @@ def run_real_episode(
     if out_dir is not None:
         name = record_name(task.id, 0, 0, config.robot, run_id or new_run_id())
         record.save(out_dir / f"{name}.json")
-    if aborted is not None:
-        raise aborted.cause
+    if real_aborted is not None:
+        raise real_aborted.cause
     return record
 
 
