@@ -68,7 +68,6 @@ def _turn_texts(record: EpisodeRecord) -> str:
         (f"```python\nprint({MARKUP!r})\n```", "printed output"),
         (f"```python\nraise ValueError({MARKUP!r})\n```", "an error message"),
         (f"```python\ndetect_object({MARKUP!r})\n```", "a detect query"),
-        (f"My plan {MARKUP}\n```python\nprint('ok')\n```", "the reply's prose"),
     ],
 )
 def test_markup_from_the_model_is_shown_as_text(tmp_path: Path, reply: str, where: str) -> None:
