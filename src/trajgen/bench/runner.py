@@ -166,7 +166,7 @@ def run_spec(spec: EpisodeSpec, settings: RunSettings | None = None) -> EpisodeR
         row = crashed_row(spec, exc, time.perf_counter() - t0)
         return EpisodeResult(spec, row, None, None, traceback.format_exc())
     row = row_from_record(spec, record)
-    return EpisodeResult(spec, row, record.model_dump_json(indent=1).encode(), video)
+    return EpisodeResult(spec, row, record.to_json().encode("utf-8"), video)
 
 
 def finish_paths(result: EpisodeResult, root: Path) -> tuple[EpisodeRow, dict[Path, bytes]]:
