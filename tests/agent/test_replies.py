@@ -1,6 +1,12 @@
 import pytest
 
-from trajgen.agent.replies import TrajectoryParseError, parse_number_trajectory, split_reply
+from trajgen.agent.replies import (
+    ReplyLimits,
+    TrajectoryParseError,
+    cap_reply,
+    parse_number_trajectory,
+    split_reply,
+)
 
 REPLY = """Step 1: find the can.
 ```python
@@ -109,3 +115,29 @@ def test_task_completed_tag_forms(tag: str) -> None:
 def test_tags_are_plain_text_where_the_mode_has_none() -> None:
     # in code output the tags are text and the fenced list is a code block
     assert [p.kind for p in split_reply(NUMBERS_REPLY)] == ["code", "code"]
+
+
+def test_a_block_fenced_as_another_language_is_skipped_whole() -> None:
+    reply = "```bash\nls\n```\nthen\n```python\nprint(2)\n```"
+    assert [p.text for p in split_reply(reply)] == ["print(2)"]
+
+
+def test_every_cap_names_its_limit() -> None:
+    limits = ReplyLimits(poses=3, digits=5, reply_chars=10)
+    pose = "[0.1, 0.4, 0.2, 0.0]"
+    with pytest.raises(TrajectoryParseError, match="more than 3 poses; at most 3 are read"):
+        parse_number_trajectory(f"[{', '.join([pose] * 4)}]", limits=limits)
+    with pytest.raises(TrajectoryParseError, match="lists 4 poses; at most 3 are read"):
+        parse_number_trajectory("\n".join([pose] * 4), limits=limits)
+    with pytest.raises(TrajectoryParseError, match="has 6 digits; at most 5 are read"):
+        parse_number_trajectory("[[123456, 0.4, 0.2, 0.0]]", limits=limits)
+    cut = cap_reply("r" * 25, limits)
+    assert cut.startswith("r" * 10) and "15 characters cut here" in cut
+    assert "a reply is read up to 10 characters" in cut
+
+
+def test_huge_numbers_and_deep_nesting_are_parse_errors_not_crashes() -> None:
+    for text in ["[[" + "9" * 400 + ", 0.4, 0.2, 0.0]]", "[" * 100_000, "(" * 5 + ")" * 5]:
+        with pytest.raises(TrajectoryParseError):
+            parse_number_trajectory(text)
+    assert parse_number_trajectory("[[1e999, 0.4, 0.2, 0.0]]") == [[float("inf"), 0.4, 0.2, 0.0]]

@@ -3,7 +3,7 @@ import math
 import pytest
 
 from trajgen.perception import Camera, SimSegmenter, detect, parse_query
-from trajgen.perception.labels import singular
+from trajgen.perception.labels import MAX_QUERY_CHARS, singular
 from trajgen.perception.synthetic import Cuboid, Cylinder, render, top_down_camera
 from trajgen.sim.types import Frame
 
@@ -163,3 +163,15 @@ def test_detect_boxes_follow_the_instances() -> None:
     cam = Camera.from_info(FRAME.camera)
     assert all(b is not None and b.round for b in res.boxes)
     assert cam.width == 320 and math.isfinite(xs[0])
+
+
+def test_a_query_is_read_with_its_whitespace_runs_as_one_space() -> None:
+    spaced = parse_query("  the   rim \n of\tthe    bowl  ", ["rim"])
+    assert (spaced.objects, spaced.part) == (parse_query("rim of the bowl", ["rim"]).objects, "rim")
+    wide, plain = parse_query("red" + " " * 250 + "can"), parse_query("red can")
+    assert (wide.colours, wide.objects) == (plain.colours, plain.objects) == (("red",), ("can",))
+
+
+def test_a_query_over_the_limit_is_refused_naming_it() -> None:
+    with pytest.raises(ValueError, match=f"may have at most {MAX_QUERY_CHARS}"):
+        parse_query("a" + " " * 120_000 + "b")
