@@ -96,11 +96,12 @@ def test_control_characters_are_shown_as_visible_escapes(tmp_path: Path) -> None
 
 
 def test_a_lone_surrogate_is_stored_losslessly_and_shown_escaped(tmp_path: Path) -> None:
-    reply = "a lone \ud800 surrogate\n```python\nprint('x')\n```"
+    reply = "a lone \ud800 surrogate\n```python\nprint(chr(0xdc00) + 'printed')\n```"
     code, out, [record] = _run(tmp_path, [reply])
     assert code == EXIT_RAN, out[-2000:]
-    assert record.attempts[0].turns[0].reply == reply
-    assert "a lone \\ud800 surrogate" in out
+    first = record.attempts[0].turns[0]
+    assert first.reply == reply and first.blocks[0].output == "\udc00printed\n"
+    assert "a lone \\ud800 surrogate" in out and "\\udc00printed" in out
     [path] = tmp_path.glob("*.json")
     path.read_bytes().decode("utf-8")  # a valid UTF-8 file
 
