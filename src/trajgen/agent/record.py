@@ -303,17 +303,24 @@ class EpisodeRecord(_Frozen):
         """Write the record to path (its folder made if need be). FileExistsError, naming
         the file, when path exists: a record is never overwritten."""
         path.parent.mkdir(parents=True, exist_ok=True)
+        text = self.to_json()
         tmp = path.with_suffix(path.suffix + f".{os.getpid()}.tmp")
-        tmp.write_text(self.to_json(), encoding="utf-8")
         try:
-            os.link(tmp, path)  # fails, atomically, if path exists
+            tmp.write_text(text, encoding="utf-8")
+            try:
+                os.link(tmp, path)  # whole or not at all; fails if path exists
+            except FileExistsError:
+                raise
+            except OSError:  # a file system without hard links: an exclusive create
+                with path.open("x", encoding="utf-8") as f:
+                    f.write(text)
         except FileExistsError:
             raise FileExistsError(
                 f"{path} exists: an episode record is never overwritten (give the run "
                 "another id or record directory)"
             ) from None
         finally:
-            tmp.unlink()
+            tmp.unlink(missing_ok=True)
         return path
 
     def without_timings(self) -> dict[str, Any]:
