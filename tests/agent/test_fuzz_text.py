@@ -18,7 +18,8 @@ from hypothesis import strategies as st
 from rich.console import Console
 
 from trajgen.agent import ConsoleObserver, EpisodeConfig, EpisodeRecord
-from trajgen.agent.prompting import CappedFeedback, FeedbackLimits, VariantPrompts
+from trajgen.agent.feedback import FeedbackLimits
+from trajgen.agent.prompting import CappedFeedback, VariantPrompts
 from trajgen.agent.record import (
     AttemptRecord,
     BlockRecord,

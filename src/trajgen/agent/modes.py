@@ -27,6 +27,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
+from trajgen.agent.feedback import FEEDBACK_LIMITS
 from trajgen.agent.record import BlockRecord
 from trajgen.prompts import (
     render_paper_error,
@@ -34,6 +35,7 @@ from trajgen.prompts import (
     render_paper_output,
     render_paper_summary_request,
 )
+from trajgen.text import capped
 
 if TYPE_CHECKING:
     from trajgen.agent.config import EpisodeConfig
@@ -127,7 +129,9 @@ class PaperLoop:
     ) -> str:
         failed = _first_error(blocks)
         if failed is not None:
-            return render_paper_error(failed[1], block=failed[0])
+            limit = FEEDBACK_LIMITS.turn_chars
+            why = f"at most {limit} characters of an error go back after a reply"
+            return render_paper_error(capped(failed[1], limit, why)[0], block=failed[0])
         last = blocks[-1].output if blocks else ""
         return render_paper_output(last) if _shown(last) else ""
 

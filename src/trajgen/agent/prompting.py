@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from trajgen.agent.feedback import FEEDBACK_LIMITS, FeedbackLimits
 from trajgen.agent.loop import LoopPrompts
 from trajgen.agent.record import MessageRecord
 from trajgen.prompts import (
@@ -70,23 +71,6 @@ class VariantPrompts:
         if not tracks:
             return render_summary_request()
         return f"The tracked objects moved as follows:\n{tracks}\n\n{render_summary_request()}"
-
-
-@dataclass(frozen=True)
-class FeedbackLimits:
-    """How much printed output and error text goes back to the model, in characters.
-
-    turn_chars: after one reply (its blocks' output together, and its error).
-    episode_chars: over all the replies of an episode. spent_chars: after one reply once
-    the episode's share is spent (enough to see what went wrong).
-    """
-
-    turn_chars: int = 20_000
-    episode_chars: int = 200_000
-    spent_chars: int = 2_000
-
-
-FEEDBACK_LIMITS = FeedbackLimits()
 
 
 class CappedFeedback:
