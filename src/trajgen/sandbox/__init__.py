@@ -46,14 +46,18 @@ Layers, outermost first:
 5. OS confinement (confine.py): when started as root the worker becomes
    nobody; it gets SIGKILL when its parent dies (PR_SET_PDEATHSIG, and it
    exits on end-of-file from the parent's pipe); its start directory is
-   removed as soon as it runs (stale ones are cleaned when a Sandbox starts);
-   Landlock (when the kernel has it) removes all file system access, TCP, and
-   signals or abstract sockets outside the worker; seccomp (pyseccomp over the
-   system libseccomp) refuses file opens, file metadata by path (stat, access,
-   readlink, statfs, xattrs, which Landlock does not cover), path changes,
-   exec, fork/clone, sockets, ptrace and other processes' memory, mounts and
-   namespaces, io_uring, bpf, identity and rlimit changes and clearing the
-   parent-death signal, even if every Python-level layer were bypassed.
+   removed once it is ready (stale ones are cleaned when a Sandbox starts);
+   argv and environment name no host path (the module search path is the
+   first frame on the pipe); Landlock (when the kernel has it) removes all
+   file system access, TCP, and signals or abstract sockets outside the
+   worker; seccomp (pyseccomp over the system libseccomp) is an allowlist of
+   what CPython, numpy and the pipe protocol need (confine.ALLOWED_SYSCALLS:
+   memory that is never executable, clocks, in-process locks, entropy, its own
+   signals, exit; read and write on its own pipes only; fcntl that only reads
+   flags), every other call failing with EPERM, and is enough without the
+   other layers. The parent switches Landlock off for workers it starts when
+   its environment has TRAJGEN_SANDBOX_LANDLOCK=off (tests prove the other
+   layers alone that way; nothing else reads the variable).
 
 Defends against: reading or writing files, the network, starting programs or
 processes, reading the host's environment or memory, reaching the simulator's
@@ -68,8 +72,8 @@ own memory (it holds nothing secret); the model misusing the API it is given
 (that is what trajectory validation is for); information in handler results.
 numpy's C code imports its own already-loaded helpers through the restricted
 __import__, so numpy.* internals are handed out to such calls (model code
-cannot name them). seccomp is a denylist of known calls; Landlock is absent
-on older kernels (Confinement.landlock_abi says what is in force).
+cannot name them). Landlock is absent on older kernels
+(Confinement.landlock_abi says what is in force).
 """
 
 from trajgen.sandbox.budget import (

@@ -6,15 +6,18 @@ no signals or abstract sockets outside the worker), then seccomp (which
 also stops the calls that change all of the above). Everything here is
 irreversible for the process.
 
-seccomp: default allow, and EPERM for file opens of any kind (all files the
-worker needs are already open), every path-changing call, file metadata by
-path (stat, access, readlink, statfs, xattrs: Landlock does not cover them),
-exec, fork/clone, sockets, ptrace and reading other processes' memory, mounts
-and namespaces, kernel modules, keyrings, io_uring (which bypasses seccomp),
-bpf, changing user ids or any rlimit (hard limits equal soft ones, set before
-the filter), clearing the parent-death signal, and signals to any process but
-itself. It is a denylist over x86-64/aarch64 names, and libseccomp kills on a
-foreign architecture ABI.
+seccomp is an allowlist: every system call fails with EPERM unless it is one
+of the groups in ALLOWED_SYSCALLS (memory without PROT_EXEC, clocks and
+sleeping, in-process locks, entropy, signals within the process, exit, closing
+descriptors), read on the parent's pipe only, write on its pipe to the parent
+and /dev/null only, tgkill to itself, prlimit64 reading its own limits, and
+fcntl's F_GETFD/F_GETFL (no F_SETOWN, F_SETSIG or O_ASYNC: the kernel would
+signal another process for the worker's pipe). EPERM rather than a kill: what
+CPython tries and may be refused (the traceback module stats and opens source
+files) fails as an ordinary OSError, and a forbidden call from escaped code
+gets nothing either way. A foreign architecture ABI (int 0x80, x32) kills the
+process. The filter is enough on its own: the tests prove it with Landlock
+switched off and the worker's uid equal to its target's.
 """
 
 from __future__ import annotations
@@ -148,41 +151,32 @@ def apply_landlock() -> int:
     return abi
 
 
-_DENY_ALWAYS = (
-    # files: every open (the worker needs none after start-up) and path changes
-    "open", "openat", "openat2", "creat", "open_by_handle_at", "name_to_handle_at",
-    "unlink", "unlinkat", "rename", "renameat", "renameat2", "mkdir", "mkdirat", "rmdir",
-    "link", "linkat", "symlink", "symlinkat", "chmod", "fchmod", "fchmodat", "fchmodat2",
-    "chown", "fchown", "lchown", "fchownat", "truncate", "mknod", "mknodat", "utime",
-    "utimes", "utimensat", "futimesat", "chdir", "fchdir", "chroot", "acct",
-    "setxattr", "lsetxattr", "fsetxattr", "removexattr", "lremovexattr", "fremovexattr",
-    "inotify_init", "inotify_init1", "fanotify_init", "memfd_create", "memfd_secret",
-    "mq_open", "shmget", "shmat", "msgget", "semget",
-    # file metadata by path (Landlock does not cover it): size, owner, existence, targets
-    "stat", "lstat", "newfstatat", "fstatat64", "statx", "access", "faccessat", "faccessat2",
-    "readlink", "readlinkat", "statfs", "fstatfs", "getxattr", "lgetxattr", "fgetxattr",
-    "listxattr", "llistxattr", "flistxattr", "getcwd", "mount_setattr",
-    # processes and programs
-    "execve", "execveat", "fork", "vfork", "clone", "clone3", "ptrace",
-    "process_vm_readv", "process_vm_writev", "pidfd_open", "pidfd_getfd",
-    "pidfd_send_signal", "kill", "tkill", "rt_sigqueueinfo", "rt_tgsigqueueinfo",
-    "kcmp", "move_pages", "migrate_pages",
-    # network
-    "socket", "socketpair", "connect", "bind", "listen", "accept", "accept4",
-    # the machine and the kernel
-    "mount", "umount2", "pivot_root", "move_mount", "open_tree", "fsopen", "fsmount",
-    "fsconfig", "fspick", "unshare", "setns", "bpf", "perf_event_open", "userfaultfd",
-    "io_uring_setup", "io_uring_enter", "io_uring_register", "keyctl", "add_key",
-    "request_key", "init_module", "finit_module", "delete_module", "kexec_load",
-    "kexec_file_load", "reboot", "swapon", "swapoff", "syslog", "personality",
-    "sethostname", "setdomainname", "settimeofday", "clock_settime", "clock_adjtime",
-    "adjtimex", "iopl", "ioperm", "quotactl", "vhangup", "uselib", "lookup_dcookie",
-    "landlock_create_ruleset", "landlock_add_rule",
-    # identities and limits
-    "setuid", "setgid", "setreuid", "setregid", "setresuid", "setresgid", "setgroups",
-    "setfsuid", "setfsgid", "capset", "setrlimit", "setpriority", "sched_setscheduler",
-    "sched_setaffinity", "ioprio_set",
+# The allowlist: every system call not named here fails with EPERM. Each group is
+# what the worker does after confinement (measured with strace over episodes of
+# numpy, math, printing, API calls, errors and the judge's blocks), with its reason.
+ALLOWED_SYSCALLS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    # CPython's and numpy's allocators; mmap and mprotect are added below without PROT_EXEC
+    ("memory", ("brk", "munmap", "mremap", "madvise", "mbind")),
+    # time.time, perf_counter, monotonic, process_time and time.sleep
+    ("clocks and sleeping", ("clock_gettime", "clock_getres", "gettimeofday",
+                             "clock_nanosleep", "nanosleep")),
+    # the GIL and the locks of numpy and OpenBLAS inside the one process
+    ("locks", ("futex", "sched_yield")),
+    # random and numpy.random seed themselves from the kernel when given no seed
+    ("entropy", ("getrandom",)),
+    # a library's abort() (SIGABRT to itself, tgkill added below) and signal returns
+    ("signals within the process", ("rt_sigreturn", "rt_sigprocmask", "rt_sigaction",
+                                    "restart_syscall", "getpid", "gettid")),
+    # ending: the parent reads the exit status
+    ("exit", ("exit", "exit_group")),
+    # its own pipes and /dev/null: read and write are added below for those fds only
+    ("closing its own descriptors", ("close",)),
 )  # fmt: skip
+
+# fcntl commands that only read a descriptor's flags; F_SETOWN, F_SETSIG and F_SETFL
+# (O_ASYNC) would make the kernel signal another process, so no command that sets is allowed
+_F_GETFD, _F_GETFL = 1, 3
+_PROT_EXEC = 0x4
 
 
 def load_seccomp_library() -> Any:
@@ -192,21 +186,33 @@ def load_seccomp_library() -> Any:
     return pyseccomp
 
 
-def apply_seccomp(sc: Any) -> None:
-    """Load the syscall filter described in the module docstring; sc is pyseccomp."""
+def apply_seccomp(sc: Any, read_fds: tuple[int, ...], write_fds: tuple[int, ...]) -> None:
+    """Load the allowlist filter described in the module docstring; sc is pyseccomp.
+
+    read_fds: the descriptors it may read (the parent's pipe). write_fds: those it
+    may write (its pipe to the parent, /dev/null on 1 and 2).
+    """
     pid = os.getpid()
-    flt = sc.SyscallFilter(sc.ALLOW)
-    eperm = sc.ERRNO(errno.EPERM)
-    for name in _DENY_ALWAYS:
-        try:
-            flt.add_rule(eperm, name)
-        except (OSError, ValueError, RuntimeError):
-            continue  # not a syscall on this architecture
-    # signals only to itself (Python's signal.raise_signal and abort use tgkill)
-    flt.add_rule(eperm, "tgkill", sc.Arg(0, sc.NE, pid))
+    flt = sc.SyscallFilter(sc.ERRNO(errno.EPERM))
+    with contextlib.suppress(AttributeError, OSError, ValueError, RuntimeError):
+        flt.set_attr(sc.Attr.ACT_BADARCH, sc.KILL_PROCESS)  # a foreign ABI (int 0x80, x32)
+    for _, names in ALLOWED_SYSCALLS:
+        for name in names:
+            try:
+                flt.add_rule(sc.ALLOW, name)
+            except (OSError, ValueError, RuntimeError):
+                continue  # not a syscall on this architecture
+    for fd in read_fds:
+        flt.add_rule(sc.ALLOW, "read", sc.Arg(0, sc.EQ, fd))
+    for fd in write_fds:
+        flt.add_rule(sc.ALLOW, "write", sc.Arg(0, sc.EQ, fd))
+    # new memory, never executable: no code can be added to the process
+    for name in ("mmap", "mprotect"):
+        flt.add_rule(sc.ALLOW, name, sc.Arg(2, sc.MASKED_EQ, _PROT_EXEC, 0))
+    # signals only to itself (abort() uses tgkill(own pid, own tid, SIGABRT))
+    flt.add_rule(sc.ALLOW, "tgkill", sc.Arg(0, sc.EQ, pid))
     # rlimits: read its own only (getrlimit is prlimit64(0, res, NULL, old)); no changes
-    flt.add_rule(eperm, "prlimit64", sc.Arg(0, sc.NE, 0))
-    flt.add_rule(eperm, "prlimit64", sc.Arg(2, sc.NE, 0))
-    # the parent-death signal stays as set before the filter
-    flt.add_rule(eperm, "prctl", sc.Arg(0, sc.EQ, _PR_SET_PDEATHSIG))
+    flt.add_rule(sc.ALLOW, "prlimit64", sc.Arg(0, sc.EQ, 0), sc.Arg(2, sc.EQ, 0))
+    for command in (_F_GETFD, _F_GETFL):
+        flt.add_rule(sc.ALLOW, "fcntl", sc.Arg(1, sc.EQ, command))
     flt.load()

@@ -6,13 +6,13 @@ import contextlib
 import importlib.util
 import inspect
 import io
-import json
 import keyword
 import os
 import shutil
 import signal
 import subprocess
 import sys
+import sysconfig
 import tempfile
 import threading
 import time
@@ -55,11 +55,27 @@ __all__ = [
 
 DEFAULT_SANDBOX_LIMITS = SandboxLimits()
 
+# argv carries no host path: the module search path arrives as the first frame
 _BOOTSTRAP = (
-    "import sys, json; sys.path[:0] = json.loads(sys.argv[1]); "
-    "from trajgen.sandbox.worker import main; "
-    "main(int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]))"
+    "import os, sys, json\n"
+    "def rd(fd, n):\n"
+    "    b = b''\n"
+    "    while len(b) < n:\n"
+    "        c = os.read(fd, n - len(b))\n"
+    "        if not c:\n"
+    "            os._exit(70)\n"
+    "        b += c\n"
+    "    return b\n"
+    "r = int(sys.argv[1])\n"
+    "sys.path[:0] = json.loads(rd(r, int.from_bytes(rd(r, 4), 'big')))['path']\n"
+    "from trajgen.sandbox.worker import main\n"
+    "main(r, int(sys.argv[2]), int(sys.argv[3]))\n"
 )
+WORKER_NAME = "trajgen-sandbox-worker"
+"""The worker's argv[0] when the interpreter finds its library without its own path."""
+LANDLOCK_SWITCH = "TRAJGEN_SANDBOX_LANDLOCK"
+"""Environment variable of the parent: "off" starts workers without Landlock, so that
+tests prove seccomp and the uid alone; "on" (or unset) applies it where the kernel has it."""
 _TMP_PREFIX = "trajgen-sandbox-"
 _STALE_AFTER_S = 60.0
 _CPU_POLL_S = 0.25
@@ -89,9 +105,10 @@ _RESTART_NOTE = (
 def clean_stale_dirs(root: str | None = None, older_than_s: float = _STALE_AFTER_S) -> int:
     """Remove worker directories left by killed parents; returns how many were removed.
 
-    A worker's directory lives only from its creation until the worker has
-    started in it (it is removed at once after), so one older than
-    older_than_s belongs to no live worker.
+    A worker's directory lives from its creation until the worker is ready (or
+    killed); the interpreter needs it only while it starts, so one older than
+    older_than_s is left by a killed parent or belongs to a pre-started worker
+    that no longer needs it.
     """
     base = Path(root or tempfile.gettempdir())
     removed = 0
@@ -108,6 +125,21 @@ def clean_stale_dirs(root: str | None = None, older_than_s: float = _STALE_AFTER
 def worker_environment() -> dict[str, str]:
     """The complete environment a worker starts with (no inherited variables)."""
     return dict(_WORKER_ENV)
+
+
+def _worker_argv0() -> str:
+    """WORKER_NAME when the interpreter finds its standard library from its build prefix
+    (it then needs no path in argv), else its own path."""
+    if sysconfig.get_config_var("prefix") == sys.base_prefix:
+        return WORKER_NAME
+    return sys.executable
+
+
+def _landlock_wanted() -> bool:
+    value = os.environ.get(LANDLOCK_SWITCH, "on")
+    if value not in ("on", "off"):
+        raise SandboxError(f"{LANDLOCK_SWITCH} must be 'on' or 'off', got {value[:40]!r}")
+    return value == "on"
 
 
 def _search_path() -> list[str]:
@@ -129,30 +161,24 @@ class _Worker:
     The process starts at once and imports its modules; it applies its settings
     (the API's names, the limits) and its confinement only when configure() sends
     them, so it can be started before the Sandbox that will use it (see _spare).
+    command: the program to start instead of the Python worker (see Sandbox).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, command: tuple[str, ...] | None = None) -> None:
         to_child_r, self.to_child = os.pipe()
         self.from_child, from_child_w = os.pipe()
-        # an empty directory for the worker to start in, removed as soon as it runs there
+        # an empty directory for the worker to start in, removed once it is ready (the
+        # interpreter resolves its start-up paths against it, as argv[0] holds none)
         self.tmpdir = tempfile.mkdtemp(prefix=_TMP_PREFIX)
         self.stderr = tempfile.TemporaryFile()  # noqa: SIM115 (closed in kill)
         self.started = time.perf_counter()
         self.owner_pid = os.getpid()
         self.owner_thread = threading.get_ident()
         try:
+            argv = command or (_worker_argv0(), "-I", "-S", "-c", _BOOTSTRAP)
             self.proc = subprocess.Popen(
-                [
-                    sys.executable,
-                    "-I",
-                    "-S",
-                    "-c",
-                    _BOOTSTRAP,
-                    json.dumps(_search_path()),
-                    str(to_child_r),
-                    str(from_child_w),
-                    str(os.getpid()),
-                ],
+                [*argv, str(to_child_r), str(from_child_w), str(os.getpid())],
+                executable=sys.executable if command is None else None,
                 env=worker_environment(),
                 cwd=self.tmpdir,
                 stdin=subprocess.DEVNULL,
@@ -164,9 +190,10 @@ class _Worker:
         finally:
             os.close(to_child_r)
             os.close(from_child_w)
-            shutil.rmtree(self.tmpdir, ignore_errors=True)
         os.set_blocking(self.to_child, False)
         os.set_blocking(self.from_child, False)
+        with contextlib.suppress(WorkerGoneError, TimeoutError):  # it then never gets ready
+            self.send({"op": "path", "path": _search_path()}, deadline=time.monotonic() + 5.0)
         self.reader: FrameReader | None = None
         self.confinement: Confinement | None = None
         self.ready_s: float | None = None
@@ -180,6 +207,7 @@ class _Worker:
             "max_output_chars": limits.max_output_chars,
             "memory_bytes": limits.memory_bytes,
             "cpu_total_s": limits.cpu_total_s,
+            "landlock": _landlock_wanted(),
         }
         self.send(settings | {"op": "settings"}, deadline=time.monotonic() + 5.0)
 
@@ -202,6 +230,7 @@ class _Worker:
             )
         if message.get("op") != "ready":
             raise SandboxError(f"the sandbox worker sent {message.get('op')!r} before 'ready'")
+        shutil.rmtree(self.tmpdir, ignore_errors=True)
         self.confinement = _confinement(message.get("confinement"))
         self.ready_s = time.perf_counter() - self.started
         if limits.require_seccomp and not self.confinement.seccomp:
@@ -244,6 +273,7 @@ class _Worker:
             with contextlib.suppress(OSError):
                 os.close(fd)
         self.stderr.close()
+        shutil.rmtree(self.tmpdir, ignore_errors=True)
 
 
 _CLOCK_TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
@@ -416,6 +446,12 @@ class Sandbox:
     Use as a context manager; start() launches the worker in the background (or takes
     the one this thread pre-started), and then, unless prestart is False, pre-starts
     the next one for the thread's next Sandbox or restart.
+
+    worker_command: a program to start instead of the Python worker, with the same
+    pipes (its argv ends with the fd it reads, the fd it writes and the parent's pid;
+    the first frame it reads is the module search path, the second the settings).
+    Tests stand a native-code program in for a worker whose code has escaped every
+    Python layer; such a Sandbox neither takes nor keeps pre-started workers.
     """
 
     def __init__(
@@ -425,6 +461,7 @@ class Sandbox:
         *,
         capture_handler_print: bool = True,
         prestart: bool = True,
+        worker_command: tuple[str, ...] | None = None,
     ) -> None:
         for name, handler in api.items():
             if (
@@ -445,7 +482,8 @@ class Sandbox:
         self._signatures = {name: _signature(h) for name, h in api.items()}
         self._limits = limits
         self._capture = capture_handler_print
-        self._prestart = prestart
+        self._command = worker_command
+        self._prestart = prestart and worker_command is None
         self._worker: _Worker | None = None
         self._blocks = 0
         self._closed = False
@@ -460,7 +498,8 @@ class Sandbox:
         if self._worker is None:
             if self.restarts == 0:
                 clean_stale_dirs()
-            worker = _take_spare() or _Worker()
+            spare = _take_spare() if self._command is None else None
+            worker = spare or _Worker(self._command)
             try:
                 worker.configure(list(self._api), self._limits)
             except BaseException:

@@ -1,8 +1,10 @@
 """The worker process: confine itself, then run blocks in one namespace.
 
-Started by Sandbox as `python -I -S -c <bootstrap>` with an empty environment
-in an empty temporary directory; it talks to the parent only over two
-inherited pipe file descriptors. Never imported by the parent's code path.
+Started by Sandbox as `python -I -S -c <bootstrap> <fd> <fd> <pid>` with an
+empty environment in an empty temporary directory (argv and environment name
+no host path: the module search path is the first frame on the pipe); it talks
+to the parent only over two inherited pipe file descriptors. Never imported by
+the parent's code path.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from trajgen.sandbox.protocol import (
     write_frame,
 )
 
-__all__ = ["main"]
+__all__ = ["confine_self", "main"]
 
 _BASES: dict[str, type[Exception]] = {
     cls.__name__: cls
@@ -164,23 +166,15 @@ def _format_error(exc: BaseException) -> str:
     return text if len(text) <= 8000 else text[:4000] + "\n...\n" + text[-4000:]
 
 
-def main(rfd: int, wfd: int, parent_pid: int | None = None) -> None:
-    """Worker entry point: import the allowed modules, then wait for the settings
-    (the first frame), then confine.
+def confine_self(
+    rfd: int, wfd: int, settings: dict[str, Any], parent_pid: int | None
+) -> dict[str, Any]:
+    """Apply every OS layer to this process (irreversible) and say what is in force.
 
-    The imports do not depend on the settings, so a worker can be started before
-    the parent knows what it will run (a pre-started spare); until its settings
-    arrive it runs no code of anyone's and exits when the parent's pipe closes.
-    parent_pid: the pid that started this worker; the worker dies with it
-    (PR_SET_PDEATHSIG) and exits at once if it is already gone.
+    Call after every import that reads a file: nothing can be opened afterwards.
+    settings["landlock"] False leaves Landlock out (the switch of the tests that
+    prove the other layers alone). Returns the ready frame's confinement report.
     """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    modules = build_modules()
-    try:
-        settings = read_frame_blocking(rfd)
-    except WorkerGoneError:
-        os._exit(_PARENT_GONE_EXIT)
-    worker = _Worker(rfd, wfd, settings, modules)
     notes: list[str] = []
     try:
         seccomp_lib = confine.load_seccomp_library()
@@ -195,31 +189,49 @@ def main(rfd: int, wfd: int, parent_pid: int | None = None) -> None:
         confine.die_with_parent(parent_pid)
     memory = int(settings["memory_bytes"])
     confine.set_resource_limits(memory, int(settings["cpu_total_s"]))
-    try:
-        abi = confine.apply_landlock()
-    except OSError as exc:
-        abi = 0
-        notes.append(f"landlock: {exc}")
+    abi = 0
+    if settings.get("landlock", True) is not True:
+        notes.append("landlock: switched off by the parent")
+    else:
+        try:
+            abi = confine.apply_landlock()
+        except OSError as exc:
+            notes.append(f"landlock: {exc}")
     seccomp = False
     if seccomp_lib is not None:
         try:
-            confine.apply_seccomp(seccomp_lib)
+            confine.apply_seccomp(seccomp_lib, read_fds=(rfd,), write_fds=(wfd, 1, 2))
             seccomp = True
         except Exception as exc:
             notes.append(f"seccomp: {exc}")
     os.environ.clear()
-    worker.send(
-        {
-            "op": "ready",
-            "confinement": {
-                "seccomp": seccomp,
-                "landlock_abi": abi,
-                "dropped_to_uid": uid,
-                "memory_bytes": memory,
-                "notes": notes,
-            },
-        }
-    )
+    return {
+        "seccomp": seccomp,
+        "landlock_abi": abi,
+        "dropped_to_uid": uid,
+        "memory_bytes": memory,
+        "notes": notes,
+    }
+
+
+def main(rfd: int, wfd: int, parent_pid: int | None = None) -> None:
+    """Worker entry point: import the allowed modules, then wait for the settings
+    (the first frame after the search path), then confine.
+
+    The imports do not depend on the settings, so a worker can be started before
+    the parent knows what it will run (a pre-started spare); until its settings
+    arrive it runs no code of anyone's and exits when the parent's pipe closes.
+    parent_pid: the pid that started this worker; the worker dies with it
+    (PR_SET_PDEATHSIG) and exits at once if it is already gone.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    modules = build_modules()
+    try:
+        settings = read_frame_blocking(rfd)
+    except WorkerGoneError:
+        os._exit(_PARENT_GONE_EXIT)
+    worker = _Worker(rfd, wfd, settings, modules)
+    worker.send({"op": "ready", "confinement": confine_self(rfd, wfd, settings, parent_pid)})
     while True:
         try:
             message = read_frame_blocking(rfd)
