@@ -397,7 +397,12 @@ class _Output:
 
 
 def _death_cause(status: int | None, limits: SandboxLimits) -> str:
-    if status is None or status >= 0:
+    if status is None:
+        return (
+            "the worker process closed its pipe to the sandbox without exiting, so it was "
+            "replaced; this happens only when code reaches past the sandbox's Python layers"
+        )
+    if status >= 0:
         return (
             f"the worker process exited unexpectedly (status {status}); the code may not end "
             "the Python process, so let the block finish or raise an exception"
