@@ -100,7 +100,7 @@ def test_plain_data_conversion() -> None:
     ("value", "message"),
     [
         (object(), "values of type object cannot be passed"),
-        ({1: 2}, "dict keys must be strings"),
+        ({1: 2}, "dict keys must be plain strings, got int"),
         (np.array(["a"]), "dtype <U1"),
         (2**1000, "integer too large"),
         (np.zeros(200_001), "more than 100000 values"),

@@ -239,6 +239,56 @@ CASES = [
     Case("namedtuple_dunder_field", "import collections\n" + D
          + "collections.namedtuple('P', [u + 'globals' + u])", "ValueError", "underscore"),
     Case("proxy_name_only", "print(detect_object.__name__)", None, "detect_object"),
+    # --- dunder attributes and keys set at run time, by any route (closed by class)
+    Case("cached_property_dunder_attrname",
+         "import functools\n" + D + "class X:\n    def f(self):\n        return " + A + "\n"
+         "    p = functools.cached_property(f)\nX.p.attrname = u + 'array_interface' + u\n"
+         "x = X()\nx.p\nprint(np.asarray(x))", "ValueError",
+         "an attribute named '__array_interface__' is not allowed"),
+    Case("cached_property_from_import_dunder",
+         "from functools import cached_property\n" + D + "class X:\n    def f(self):\n"
+         "        return 1\n    p = cached_property(f)\nX.p.attrname = u + 'dict' + u",
+         "ValueError", "an attribute named '__dict__' is not allowed"),
+    Case("cached_property_str_subclass_attrname",
+         "import functools\nclass S(str):\n    pass\nclass X:\n    def f(self):\n"
+         "        return 1\n    p = functools.cached_property(f)\nX.p.attrname = S('p')",
+         "ValueError", "its name must be a plain string, got S"),
+    Case("cached_property_subclass_dunder",
+         "import functools\n" + D + "class C(functools.cached_property):\n    pass\n"
+         "class X:\n    def f(self):\n        return 1\n    p = C(f)\n"
+         "X.p.attrname = u + 'class' + u", "ValueError", "'__class__' is not allowed"),
+    Case("cached_property_plain_name_works",
+         "import functools\nclass X:\n    @functools.cached_property\n    def p(self):\n"
+         "        return 42\nprint(X().p)", None, "42"),
+    Case("type_key_str_subclass_lying_hash",
+         D + "class S(str):\n    def __hash__(self):\n"
+         "        return hash(u + 'array_interface' + u)\n    def __eq__(self, other):\n"
+         "        return True\nX = type('X', (), {S('plain'): " + A + "})\n"
+         "print(np.asarray(X()))", "TypeError", "must be plain strings (not a str subclass)"),
+    Case("type_key_str_subclass_through_metaclass",
+         "import fractions\nclass S(str):\n    pass\nM = type(fractions.Fraction)\n"
+         "M('X', (), {S('x'): 1})", "TypeError", "must be plain strings"),
+    Case("api_kwargs_key_str_subclass",
+         "class S(str):\n    pass\ndetect_object(**{S('name'): 'can'})", "TypeError",
+         "dict keys must be plain strings, got S"),
+    Case("random_state_out_of_range_position",
+         "rs = np.random.RandomState(0)\nst = rs.get_state()\n"
+         "rs.set_state((st[0], st[1], 10 ** 6, 0, 0.0))\nprint(rs.randint(0, 9, size=4))",
+         "AttributeError", "np.random.default_rng(seed)"),
+    Case("random_state_from_import", "from numpy.random import RandomState", "ImportError",
+         "RandomState"),
+    Case("from_allowed_submodule_import_unlisted_name",
+         "from numpy.random import MT19937, mtrand\nprint(MT19937, mtrand)", "ImportError",
+         "cannot import name 'MT19937'"),
+    Case("from_allowed_submodule_set_state",
+         "from numpy.random import RandomState\nrs = RandomState(0)\nst = rs.get_state()\n"
+         "rs.set_state((st[0], st[1], 10 ** 6, 0, 0.0))", "ImportError", "RandomState"),
+    Case("from_linalg_import_internal", "from numpy.linalg import lapack_lite", "ImportError",
+         "cannot import name 'lapack_lite'", absent="site-packages"),
+    Case("bit_generator_state_is_checked",
+         "g = np.random.default_rng(0)\ns = g.bit_generator.state\n"
+         "s['bit_generator'] = 'MT19937'\ng.bit_generator.state = s", "ValueError",
+         "state must be for a PCG64"),
     # --- numpy memory outside its buffer
     Case("ndarray_negative_offset",
          "a = np.ndarray((16,), np.uint8, buffer=bytearray(16), offset=-65536)\nprint(a)",

@@ -1,4 +1,4 @@
-"""Stand-ins for the two names that reach past the static check at run time (worker side).
+"""Stand-ins for the names that reach past the static check at run time (worker side).
 
 `type(name, bases, namespace)` (and any metaclass reached through `type(cls)`)
 creates classes whose namespace keys are strings built at run time, so a
@@ -15,11 +15,20 @@ bounds checks (a negative offset reads the heap). The model gets:
 - `np.ndarray`: `isinstance(x, np.ndarray)` and `np.ndarray(shape, dtype)` work;
   `buffer=`, `offset=`, `strides=`, subclassing and the class's attributes are
   refused with a message naming what to use instead.
+- `functools.cached_property`: caches under its attribute name as usual; a
+  double-underscore or non-`str` name (its `attrname` is writable at run time,
+  and it writes the instance's `__dict__` directly) is refused.
+
+One rule behind all three: no code path lets model code set an attribute or a
+class namespace key that is a dunder, and every such name is an exact `str`
+(`type(name) is str`: a subclass's `__hash__` and `__eq__` could make a plain
+name match a dunder in a dictionary lookup).
 """
 
 from __future__ import annotations
 
 import builtins
+import functools
 from collections.abc import Mapping
 from typing import Any
 
@@ -27,7 +36,13 @@ import numpy as np
 
 from trajgen.sandbox.policy import ALLOWED_DUNDER_DEFS
 
-__all__ = ["SafeNdarray", "SafeType", "class_namespace_problem"]
+__all__ = [
+    "SafeCachedProperty",
+    "SafeNdarray",
+    "SafeType",
+    "class_namespace_problem",
+    "module_replacements",
+]
 
 _real_type = builtins.type
 _CLASS_KEYS = frozenset({"__module__", "__qualname__", "__doc__"})
@@ -38,9 +53,12 @@ def class_namespace_problem(namespace: object) -> str | None:
     if not isinstance(namespace, dict):
         return None  # type() itself rejects it with its own message
     for key in dict.keys(namespace):
-        if not isinstance(key, str):
-            return f"class attribute names must be strings, got {_real_type(key).__name__}"
-        name = str.__str__(key)
+        if _real_type(key) is not str:
+            return (
+                "type(): class attribute names must be plain strings (not a str subclass), "
+                f"got {_real_type(key).__name__}"
+            )
+        name = key
         if name.startswith("__") and name not in ALLOWED_DUNDER_DEFS and name not in _CLASS_KEYS:
             return (
                 f"type(): a class attribute named {name[:40]!r} is not allowed in the sandbox; "
@@ -130,6 +148,42 @@ SafeNdarray.__name__ = SafeNdarray.__qualname__ = "ndarray"
 SafeNdarray.__module__ = "numpy"
 
 
+def _cache_name_problem(name: object) -> str | None:
+    if name is None:
+        return None
+    if _real_type(name) is not str:
+        return f"its name must be a plain string, got {_real_type(name).__name__}"
+    if name.startswith("__"):
+        return f"an attribute named {name[:40]!r} is not allowed in the sandbox"
+    return None
+
+
+class SafeCachedProperty(functools.cached_property):  # type: ignore[type-arg]
+    """The sandbox's `functools.cached_property` (see the module docstring)."""
+
+    def __setattr__(self, key: str, value: Any) -> None:
+        if key == "attrname":
+            problem = _cache_name_problem(value)
+            if problem is not None:
+                raise ValueError(f"functools.cached_property: {problem}; use a plain name")
+        object.__setattr__(self, key, value)
+
+    def __get__(self, instance: Any, owner: type | None = None) -> Any:
+        problem = _cache_name_problem(self.attrname)
+        if problem is not None:  # set past __setattr__ (e.g. copied from another object)
+            raise ValueError(f"functools.cached_property: {problem}; use a plain name")
+        return super().__get__(instance, owner)
+
+
+SafeCachedProperty.__name__ = SafeCachedProperty.__qualname__ = "cached_property"
+SafeCachedProperty.__module__ = "functools"
+
+
 def guarded_names() -> Mapping[str, Any]:
     """Builtins replaced by their stand-ins."""
     return {"type": SafeType}
+
+
+def module_replacements() -> Mapping[str, Mapping[str, Any]]:
+    """Names of allowed modules replaced by their stand-ins: module -> name -> stand-in."""
+    return {"numpy": {"ndarray": SafeNdarray}, "functools": {"cached_property": SafeCachedProperty}}

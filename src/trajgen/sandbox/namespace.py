@@ -3,7 +3,8 @@
 Builtins are an allowlist (policy.SAFE_BUILTIN_NAMES, with `type` replaced by
 its guarded stand-in) plus a restricted __import__ that hands out stand-in
 module objects holding only the allowed, public names of each allowed module
-(numpy's `ndarray` replaced by its guarded stand-in); the real modules are
+(numpy's `ndarray` and functools' `cached_property` replaced by their guarded
+stand-ins, guards.module_replacements); the real modules are
 never reachable by name. `np`, `math` and `pi` are in scope without an import
 (policy.PRELUDE). Output goes to a bounded buffer.
 """
@@ -17,10 +18,11 @@ import types
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from trajgen.sandbox.guards import SafeNdarray, guarded_names
+from trajgen.sandbox.guards import guarded_names, module_replacements
 from trajgen.sandbox.policy import (
     ALLOWED_MODULES,
     MODULE_DENIED_NAMES,
+    MODULE_HINTS,
     MODULE_ONLY_NAMES,
     NUMPY_FFT_NAMES,
     NUMPY_LINALG_NAMES,
@@ -84,6 +86,7 @@ def _stand_in(name: str, module: types.ModuleType, children: Mapping[str, Any]) 
     allow = _NUMPY_ALLOW.get(name)
     only = MODULE_ONLY_NAMES.get(name)
     denied = MODULE_DENIED_NAMES.get(name, frozenset())
+    replacements = module_replacements().get(name, {})
     for attr in dir(module):
         if attr.startswith("_") or attr in denied:
             continue
@@ -92,8 +95,7 @@ def _stand_in(name: str, module: types.ModuleType, children: Mapping[str, Any]) 
         if only is not None and attr not in only:
             continue
         value = children.get(f"{name}.{attr}", getattr(module, attr))
-        if name == "numpy" and attr == "ndarray":
-            value = SafeNdarray
+        value = replacements.get(attr, value)
         if isinstance(value, types.ModuleType) and f"{name}.{attr}" not in children:
             continue
         setattr(stand_in, attr, value)
@@ -102,10 +104,12 @@ def _stand_in(name: str, module: types.ModuleType, children: Mapping[str, Any]) 
     names["__all__"] = [a for a in public if not isinstance(names[a], types.ModuleType)]
 
     def missing(attr: str) -> Any:
+        hint = MODULE_HINTS.get(f"{name}.{attr}")
         raise AttributeError(
-            f"{name}.{attr} is not available in the sandbox (only computation is: no files, "
-            "processes or interpreter internals)"
-        )
+            f"{name}.{attr} is not available in the sandbox "
+            + (f"({hint})" if hint else "(only computation is: no files, processes or "
+               "interpreter internals)")
+        )  # fmt: skip
 
     names["__getattr__"] = missing
     return stand_in
@@ -126,7 +130,8 @@ def build_modules() -> dict[str, Any]:
 # __builtins__.__import__ (e.g. numpy._core.arrayprint on the first str() of an
 # array). Those already-loaded internals are let through to numpy; model code
 # cannot name them (the static check admits only ALLOWED_MODULES in import
-# statements and no __import__ or __builtins__).
+# statements and no __import__ or __builtins__), and a name in ALLOWED_MODULES
+# (numpy.random in `from numpy.random import x`) always gives its stand-in.
 _INTERNAL_PREFIXES = ("numpy.",)
 # Loaded lazily by numpy functions model code may call; imported at start-up
 # because the confined worker cannot read files afterwards.
@@ -143,7 +148,12 @@ def _make_import(modules: Mapping[str, Any]) -> Callable[..., Any]:
         fromlist: tuple[str, ...] | list[str] | None = (),
         level: int = 0,
     ) -> Any:
-        if level == 0 and name in sys.modules and name.startswith(_INTERNAL_PREFIXES):
+        if (
+            level == 0
+            and name not in modules  # an allowed module is always its stand-in
+            and name in sys.modules
+            and name.startswith(_INTERNAL_PREFIXES)
+        ):
             return sys.modules[name] if fromlist else sys.modules[name.partition(".")[0]]
         if level != 0 or name not in modules:
             raise ImportError(

@@ -1,6 +1,6 @@
 """Plain data: the only values that cross the worker/parent pipe.
 
-None, bool, int, float, str, lists and str-keyed dicts of those. numpy arrays
+None, bool, int, float, str, lists and dicts keyed by exact str of those. numpy arrays
 and scalars become lists and Python numbers (a (N, 4) pose array arrives as a
 list of N lists of 4 floats); tuples become lists. Anything else is refused
 with a TypeError naming the type. Size and depth are bounded before anything
@@ -85,12 +85,12 @@ def _convert(value: object, budget: _Budget, depth: int) -> Any:
     if isinstance(value, dict):
         out: dict[str, Any] = {}
         for k, v in dict.items(value):
-            if not isinstance(k, str):
+            if type(k) is not str:  # a subclass's __hash__/__eq__ could merge or forge keys
                 raise PlainDataError(
-                    f"dict keys must be strings, got {type(k).__name__} {_short_repr(k)}"
+                    f"dict keys must be plain strings, got {type(k).__name__} {_short_repr(k)}"
                 )
-            budget.take(str.__len__(k) // 16)
-            out[str.__str__(k)] = _convert(v, budget, depth + 1)
+            budget.take(len(k) // 16)
+            out[k] = _convert(v, budget, depth + 1)
         return out
     raise PlainDataError(
         f"values of type {type(value).__name__} cannot be passed; use numbers, strings, "

@@ -12,7 +12,8 @@ importlib, inspect, gc, traceback, signal, threading (they reach the machine or
 the interpreter); operator (attrgetter and methodcaller fetch attributes by
 string); string (Formatter.get_field does too); typing (get_type_hints evaluates
 strings with the real builtins); json, re and dataclasses (not needed, and
-dataclasses runs exec). Within allowed modules, MODULE_DENIED_NAMES removes what
+dataclasses runs exec); numpy.random.RandomState (its set_state takes an unchecked
+position into its state: MODULE_HINTS). Within allowed modules, MODULE_DENIED_NAMES removes what
 reaches attributes by a name given at run time (functools.update_wrapper and
 wraps, singledispatch) or process-wide tables (copy.dispatch_table). The audit
 behind these lists (every allowed module, builtin and method that takes an
@@ -34,6 +35,7 @@ __all__ = [
     "DENIED_HINTS",
     "FORBIDDEN_NAMES",
     "MODULE_DENIED_NAMES",
+    "MODULE_HINTS",
     "MODULE_ONLY_NAMES",
     "NUMPY_FFT_NAMES",
     "NUMPY_LINALG_NAMES",
@@ -76,6 +78,14 @@ MODULE_DENIED_NAMES: dict[str, frozenset[str]] = {
     "functools": frozenset({"update_wrapper", "wraps", "singledispatch", "singledispatchmethod"}),
     # the process-wide copyreg table: writing it changes how every object is copied
     "copy": frozenset({"dispatch_table"}),
+}
+
+# Why a name of an allowed module is left out, and what to use instead (shown to the model).
+MODULE_HINTS: dict[str, str] = {
+    # set_state takes the Mersenne Twister's position unchecked: out of range, it reads
+    # outside the state array
+    "numpy.random.RandomState": "its set_state reads memory outside its state; use "
+    "np.random.default_rng(seed), or np.random.seed(seed) with the np.random functions",
 }
 
 # Names in scope in every block without an import, as the paper's system had them
@@ -245,7 +255,7 @@ NUMPY_RANDOM_NAMES: frozenset[str] = frozenset(
     {
         "default_rng", "Generator", "seed", "rand", "randn", "randint", "random",
         "random_sample", "uniform", "normal", "choice", "shuffle", "permutation",
-        "standard_normal", "RandomState",
+        "standard_normal",
     }
 )  # fmt: skip
 
