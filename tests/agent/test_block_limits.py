@@ -1,5 +1,6 @@
-"""A code block's API calls in the real simulated world are held to the block's limits:
-simulated time, wall time inside the handlers, nothing after task_completed()."""
+"""A code block's API calls in the real simulated world are held to the simulator's own
+budget (simulated time per block, whatever the wall time), and nothing runs after
+task_completed()."""
 
 from __future__ import annotations
 
@@ -51,29 +52,24 @@ def test_a_gripper_toggled_forever_stops_at_the_blocks_simulated_time(
         assert again.output == "closed\n"
 
 
-def test_a_huge_trajectory_stops_at_the_blocks_wall_limit() -> None:
-    env = environment(max_block_sim_s=10_000.0)
-    limits = SandboxLimits(block_wall_s=2.0, grace_s=0.5)
+def test_a_huge_trajectory_stops_at_the_blocks_simulated_time_not_at_a_clock() -> None:
+    env = environment(max_block_sim_s=2.0)
     code = (
         "n = 5000\n"
         "poses = [[0.1 * math.sin(i / 50), 0.35, 0.4, 0.0] for i in range(n)]\n"
         "execute_trajectory(poses)\n"
     )
     try:
-        with Sandbox(env.api(), limits) as sb:
-            sb.start(wait=True)
-            t0 = time.monotonic()
+        with Sandbox(env.api(), SandboxLimits(timeout_s=2.0)) as sb:
+            t_sim = env.world.time
             result = sb.run(code)
-            took = time.monotonic() - t0
+            used = env.world.time - t_sim
     finally:
         env.close()
     assert result.error_type == "BlockLimitError", result.error
-    assert "the robot's motion was stopped: this code block reached its limit of 2 s" in (
-        result.error or ""
-    )
-    # unbounded, this block ran for minutes; the slack is for a loaded machine
-    assert took < limits.block_wall_s + limits.grace_s + 10.0
-    assert env.sim_time() < 5000 * 0.05
+    assert "2 s of simulated time, the most one block may" in (result.error or "")
+    assert not result.restarted
+    assert 2.0 < used < 2.1  # unbounded, the 5000 poses would move it for 250 s
 
 
 def test_a_number_trajectory_is_held_to_the_same_limits() -> None:
@@ -107,3 +103,34 @@ def test_calls_after_task_completed_in_the_same_block_are_refused() -> None:
     assert [c.name for c in result.calls] == ["task_completed", "close_gripper"]
     assert moved == 0.0
     assert env.completed_called
+
+
+SLOW_EPISODE = [
+    "detect_object('can')",
+    "poses = [[0.002 * i, 0.35, 0.4 - 0.002 * i, 0.0] for i in range(40)]\n"
+    "execute_trajectory(poses)\nclose_gripper()\nopen_gripper()\nprint('moved')",
+    "execute_trajectory([[0.08, 0.35, 0.32 + 0.002 * i, 0.0] for i in range(40)])\n"
+    "print('back')",
+]
+
+
+def _episode(step_delay_s: float) -> tuple[list[tuple[str, str | None, bool]], list[float]]:
+    env = environment()
+    if step_delay_s:  # a slowed simulator: every physics step takes longer in wall time
+        env.world.add_step_callback(lambda world: time.sleep(step_delay_s))
+    try:
+        with Sandbox(env.api(), SandboxLimits(timeout_s=1.0)) as sb:
+            results = [sb.run(code) for code in SLOW_EPISODE]
+        tcp = env.world.data.site_xpos[env.world.tcp_site]
+        state = [round(float(v), 9) for v in (*tcp, env.world.time)]
+    finally:
+        env.close()
+    if step_delay_s:  # the moving blocks spent more than their own limit inside the calls
+        assert min(r.meta["handlers_s"] for r in results[1:]) > 1.0
+    return [(r.output, r.error, r.restarted) for r in results], state
+
+
+def test_an_episode_in_a_slowed_simulator_ends_as_in_an_idle_one() -> None:
+    idle = _episode(0.0)
+    assert all(error is None for _, error, _ in idle[0]), idle
+    assert _episode(0.001) == idle

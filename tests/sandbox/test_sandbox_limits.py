@@ -1,6 +1,7 @@
-"""Limits the parent holds a block to, with real workers: wall time including handlers,
-call counts, bounded records, untrusted frames, per-call output, and no worker or
-directory outliving its parent."""
+"""Limits the parent holds a block to, with real workers: the block's own time (never the
+time inside its API calls, so a slowed simulator changes no outcome), call counts,
+bounded records, untrusted frames, per-call output, and no worker or directory
+outliving its parent."""
 
 from __future__ import annotations
 
@@ -22,83 +23,98 @@ from trajgen.sandbox import (
     BlockLimitError,
     Sandbox,
     SandboxLimits,
-    check_budget,
     clean_stale_dirs,
     current_budget,
 )
 from trajgen.sandbox.protocol import ProtocolError, check_call, check_done
 
-LIMITS = SandboxLimits(timeout_s=2.0, block_wall_s=1.5, grace_s=0.5, memory_bytes=768 << 20)
+LIMITS = SandboxLimits(timeout_s=1.0, memory_bytes=768 << 20)
 
 
-def stepping_handler(steps: list[int]) -> Any:
-    """A handler shaped like a simulated trajectory: many short steps, checking the budget."""
+def slowed_handler(delay_s: float, steps: list[int]) -> Any:
+    """A handler shaped like a simulated trajectory on a slow machine: many steps, each
+    taking delay_s of wall time, bounded by its own budget (n steps), not by a clock."""
 
     def execute(n: int) -> str:
         for i in range(n):
-            check_budget("execute()")
-            time.sleep(0.01)
+            time.sleep(delay_s)
             steps.append(i)
         return f"ran {n}"
 
     return execute
 
 
-def test_a_long_handler_stops_at_the_blocks_wall_limit_and_the_namespace_survives() -> None:
+EPISODE = [
+    "plan = []\nfor i in range(3):\n    plan.append(execute(5))\nprint(plan)",
+    "print(execute(20), len(plan))",
+    "for i in range(4):\n    execute(3)\nprint('moved')",
+]
+
+
+def run_episode(delay_s: float) -> list[tuple[str, str | None, bool, int]]:
     steps: list[int] = []
-    with Sandbox({"execute": stepping_handler(steps)}, LIMITS) as sb:
+    with Sandbox({"execute": slowed_handler(delay_s, steps)}, LIMITS) as sb:
+        results = [sb.run(code) for code in EPISODE]
+    if delay_s:  # every block spent more than its own limit inside the slowed calls
+        assert min(r.meta["handlers_s"] for r in results) > LIMITS.timeout_s
+    return [(r.output, r.error, r.restarted, len(r.calls)) for r in results] + [
+        ("steps", None, False, len(steps))
+    ]
+
+
+def test_an_episode_under_a_slowed_simulator_ends_as_on_an_idle_one() -> None:
+    idle = run_episode(0.0)
+    assert all(error is None for _, error, _, _ in idle), idle
+    assert run_episode(0.12) == idle
+
+
+@pytest.mark.slow
+def test_a_block_whose_calls_take_minutes_on_a_slow_machine_ends_as_on_an_idle_one() -> None:
+    """At full scale, with the default limits: the calls of one block take longer than
+    any wall-clock limit a block ever had (120 s with the calls included, after which
+    later calls were refused)."""
+    code = "for i in range(10):\n    execute(1)\nprint('done', i)"
+    outcomes = []
+    for delay_s in (0.0, 14.0):
+        steps: list[int] = []
+        with Sandbox({"execute": slowed_handler(delay_s, steps)}) as sb:
+            result = sb.run(code)
+            after = sb.run("print(i + 1)")
+        outcomes.append((result.output, result.error, result.restarted, after.output, steps))
+    assert outcomes[0] == outcomes[1] == ("done 9\n", None, False, "10\n", [0] * 10)
+
+
+def test_a_long_handler_is_not_cut_by_the_blocks_own_limit_and_the_namespace_survives() -> None:
+    with Sandbox({"execute": slowed_handler(0.5, [])}, LIMITS) as sb:
         assert sb.run("kept = 1").ok
-        t0 = time.monotonic()
-        result = sb.run("execute(10 ** 6)")
-        took = time.monotonic() - t0
-        assert result.error_type == "BlockLimitError", result.error
-        assert "reached its limit of 1.5 s of wall time" in (result.error or "")
-        assert not result.restarted
-        assert took < LIMITS.block_wall_s + LIMITS.grace_s + 1.0
-        assert 10 < len(steps) < 10**6
+        result = sb.run("print(execute(5))")
+        assert result.ok, result.error
+        assert result.output == "ran 5\n"
+        assert result.meta["handlers_s"] > LIMITS.timeout_s
         assert sb.run("print(kept)").output == "1\n"
 
 
-def test_calls_past_the_deadline_are_refused_and_a_block_that_goes_on_is_killed() -> None:
-    with Sandbox({"execute": stepping_handler([])}, LIMITS) as sb:
-        sb.start(wait=True)
-        t0 = time.monotonic()
-        result = sb.run(
-            "while True:\n    try:\n        execute(10 ** 6)\n    except TimeoutError as e:\n"
-            "        last = str(e)\n"
-        )
-        took = time.monotonic() - t0
+def test_the_blocks_own_time_still_ends_a_block_between_slow_calls() -> None:
+    with Sandbox({"execute": slowed_handler(0.2, [])}, LIMITS) as sb:
+        result = sb.run("execute(5)\nwhile True:\n    pass\n")
     assert result.error_type == "TimeoutError" and result.restarted
-    assert "the most one block may take with the time inside API calls" in (result.error or "")
-    assert took < LIMITS.block_wall_s + LIMITS.grace_s + 1.5
-    assert result.meta["refused_calls"] >= 1
-    assert result.calls[0].error is not None and "BlockLimitError" in result.calls[0].error
-
-
-def test_a_handler_that_ignores_the_budget_still_ends_the_block() -> None:
-    def sleepy() -> None:
-        time.sleep(2.0)
-
-    with Sandbox({"sleepy": sleepy}, LIMITS) as sb:
-        result = sb.run("sleepy()\nsleepy()\n")
-    assert result.error_type == "BlockLimitError"
-    assert "sleepy() was refused" in (result.error or "")
-    assert len(result.calls) == 1  # the second call never ran its handler
+    assert "stopped after running for 1 s" in (result.error or "")
+    assert "time inside API calls is not counted" in (result.error or "")
+    assert [c.result for c in result.calls] == ["'ran 5'"]
 
 
 def test_handlers_see_which_block_they_serve() -> None:
-    seen: list[tuple[int, float]] = []
+    seen: list[int] = []
 
     def probe() -> None:
         budget = current_budget()
         assert budget is not None
-        seen.append((budget.block, budget.left_s()))
+        seen.append(budget.block)
 
     with Sandbox({"probe": probe}, LIMITS) as sb:
         sb.run("probe()\nprobe()")
         sb.run("probe()")
-    assert [b for b, _ in seen] == [1, 1, 2]
-    assert all(0 < left <= LIMITS.block_wall_s for _, left in seen)
+    assert seen == [1, 1, 2]
     assert current_budget() is None
 
 
@@ -206,7 +222,7 @@ _PARENT = textwrap.dedent(
     import json, sys, time
     sys.path.insert(0, sys.argv[1])
     from trajgen.sandbox import Sandbox, SandboxLimits
-    sb = Sandbox({}, SandboxLimits(timeout_s=600, block_wall_s=600, cpu_s=600))
+    sb = Sandbox({}, SandboxLimits(timeout_s=600, cpu_s=600))
     sb.start(wait=True)
     print(json.dumps({"worker": sb.worker_pid}), flush=True)
     sb.run("while True:\\n    pass")

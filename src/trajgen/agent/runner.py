@@ -74,10 +74,9 @@ class SandboxRunner:
         self._host_blocks = 0
 
     def _budget(self) -> CallBudget:
-        """The limits of a code block, for parts the host runs itself."""
+        """A block of its own for parts the host runs itself (their per-block budgets)."""
         self._host_blocks += 1
-        limit = self.sandbox.limits.block_wall_s
-        return CallBudget(id(self), self._host_blocks, time.monotonic() + limit, limit)
+        return CallBudget(id(self), self._host_blocks)
 
     def run_code(self, code: str) -> BlockRecord:
         return block_record(self.sandbox.run(code), code)

@@ -39,7 +39,7 @@ from trajgen.perception import (
 )
 from trajgen.perception.truth import true_box
 from trajgen.robots import Robot
-from trajgen.sandbox import BlockLimitError, Reply, check_budget, current_budget
+from trajgen.sandbox import BlockLimitError, Reply, current_budget
 from trajgen.sim import Frame, FrameStream, SceneSpec, VideoWriter, World
 from trajgen.tasks import Task
 from trajgen.trajectory import GRIPPER_CLOSED, validate_trajectory
@@ -150,7 +150,8 @@ class SimEnvironment(AttemptLog):
         return handlers
 
     def _block_guard(self, world: World) -> None:
-        """Stop a block's calls mid-motion once its wall or simulated time is used up."""
+        """Stop a block's calls mid-motion once its simulated time is used up (the
+        simulator's own budget: wall time inside API calls counts toward no limit)."""
         budget = current_budget()
         if budget is None:
             return
@@ -163,7 +164,6 @@ class SimEnvironment(AttemptLog):
                 f"{self.max_block_sim_s:g} s of simulated time, the most one block may; split "
                 "the motion over several code blocks"
             )
-        check_budget("the robot's motion")
 
     def detect_object(self, object_name: object) -> Reply:
         self._refuse_after_completion("detect_object")

@@ -34,15 +34,16 @@ Layers, outermost first:
    and arrays over raw buffers; API proxies whose globals hold nothing.
 4. Resource limits: RLIMIT_AS (memory), RLIMIT_CPU over the worker's life,
    RLIMIT_FSIZE 0, RLIMIT_NPROC 0, RLIMIT_NOFILE, RLIMIT_CORE 0, every hard
-   limit equal to its soft one; CPU per block measured and enforced by the
-   parent; bounded output and code size. Two clocks per block: timeout_s for
-   the block's own code (time in API handlers excluded) and block_wall_s for
-   everything; handlers see the deadline (budget.py) and stop themselves at
-   it, later calls are refused, and a worker that runs on is killed, a fresh
-   one continuing the episode, the model being told its namespace is gone.
-   Calls per block and the argument data kept in their records are bounded.
-   The parent validates every frame a worker sends (a bad one counts as a
-   crash) and captures what each handler prints per call and thread.
+   limit equal to its soft one; per block, CPU time (measured and enforced by
+   the parent) and the block's own wall time, timeout_s, which leaves out the
+   time inside API calls and the time the worker or the parent waited for a
+   busy CPU: a slow simulator or a loaded machine never changes how a block
+   ends (the simulator bounds its own work by poses and simulated seconds,
+   budget.py). A worker past a limit is killed, a fresh one continuing the
+   episode, the model being told its namespace is gone. Calls per block and
+   the argument data kept in their records are bounded. The parent validates
+   every frame a worker sends (a bad one counts as a crash) and captures what
+   each handler prints per call and thread.
 5. OS confinement (confine.py): when started as root the worker becomes
    nobody; it gets SIGKILL when its parent dies (PR_SET_PDEATHSIG, and it
    exits on end-of-file from the parent's pipe); its start directory is
@@ -76,13 +77,7 @@ cannot name them). Landlock is absent on older kernels
 (Confinement.landlock_abi says what is in force).
 """
 
-from trajgen.sandbox.budget import (
-    BlockLimitError,
-    CallBudget,
-    budget_scope,
-    check_budget,
-    current_budget,
-)
+from trajgen.sandbox.budget import BlockLimitError, CallBudget, budget_scope, current_budget
 from trajgen.sandbox.check import CheckResult, check_code
 from trajgen.sandbox.sandbox import (
     DEFAULT_SANDBOX_LIMITS,
@@ -113,7 +108,6 @@ __all__ = [
     "SandboxError",
     "SandboxLimits",
     "budget_scope",
-    "check_budget",
     "check_code",
     "clean_stale_dirs",
     "current_budget",

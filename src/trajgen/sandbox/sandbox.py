@@ -446,7 +446,9 @@ class Sandbox:
     for TrajectoryError) with the same message. Arguments are bound against
     the handler's signature first, so a wrong call is a TypeError in the
     model's terms (no self, no host class). While a handler runs,
-    budget.current_budget() gives its block's deadline.
+    budget.current_budget() says which block it serves. No wall-clock limit
+    counts the time inside handlers: a handler's work is bounded by its own
+    budget (a simulator's poses and simulated seconds).
 
     Use as a context manager; start() launches the worker in the background (or takes
     the one this thread pre-started), and then, unless prestart is False, pre-starts
@@ -611,6 +613,7 @@ class Sandbox:
         try:
             worker.send({"op": "run", "block": block, "code": code}, time.monotonic() + 5.0)
             cpu0 = worker.cpu_s()
+            state.begin(worker.proc.pid)
             while True:
                 now = time.monotonic()
                 until = state.stop_at()
@@ -624,10 +627,13 @@ class Sandbox:
                     continue
                 op = message.get("op")
                 if op == "call":
+                    serving, refused = state.call_started(), state.refused
                     check_call(message, block, self._api)
                     state.output.add(message.get("out", ""))
                     reply = self._handle_call(message, state)
                     worker.send(reply, deadline=time.monotonic() + 5.0)
+                    if state.refused == refused:  # a refused call is the code's own time
+                        state.call_ended(serving)
                 elif op == "done":
                     check_done(message, block)
                     state.output.add(message.get("out", ""))
@@ -684,7 +690,6 @@ class Sandbox:
         except Exception as exc:
             reply = _error_reply(exc)
             error = f"{reply['type']}: {reply['message']}"
-        state.handler_ended(h0)
         text = printed.getvalue()
         if text:
             state.output.add(text if text.endswith("\n") else text + "\n")
@@ -692,35 +697,65 @@ class Sandbox:
         return reply
 
 
+def _runqueue_wait_s(path: str) -> float:
+    """s the task has waited for a CPU while runnable (/proc/.../schedstat), 0 when unknown."""
+    try:
+        return int(Path(path).read_bytes().split()[1]) / 1e9
+    except (OSError, IndexError, ValueError):
+        return 0.0
+
+
 class _BlockState:
-    """One block's bookkeeping in the parent: deadlines, calls, output."""
+    """One block's bookkeeping in the parent: its own time, calls, output.
+
+    The block's own time is what the worker takes outside API calls: wall time
+    from the run frame on, less the time serving its calls (from a call frame's
+    arrival to the reply written), less the time the worker and this thread
+    waited for a busy CPU. So neither a slow simulator nor a loaded machine
+    moves the limit; the simulator's work is bounded by its own budget (poses,
+    simulated seconds) and the worker's CPU by SandboxLimits.cpu_s.
+    """
 
     def __init__(self, owner: int, block: int, limits: SandboxLimits) -> None:
         self.limits = limits
         self.start = time.monotonic()
-        self.budget = CallBudget(
-            owner, block, self.start + limits.block_wall_s, limits.block_wall_s
-        )
+        self.budget = CallBudget(owner, block)
         self.output = _Output(limits.max_output_chars)
         self.calls: list[CallRecord] = []
-        self.in_handlers = 0.0
+        self.in_calls = 0.0
         self.refused = 0
         self.recorded_items = 0
-        self.out_of_time_at: float | None = None  # when a handler ended past the deadline
+        self._worker_stat = ""
+        self._worker_wait0 = 0.0
+        self._own_stat = f"/proc/{os.getpid()}/task/{threading.get_native_id()}/schedstat"
+        self._own_wait0 = 0.0
+        self._own_wait_in_calls = 0.0
+
+    def begin(self, worker_pid: int) -> None:
+        """The run frame is sent: the block's time starts now."""
+        self.start = time.monotonic()
+        self._worker_stat = f"/proc/{worker_pid}/schedstat"
+        self._worker_wait0 = _runqueue_wait_s(self._worker_stat)
+        self._own_wait0 = _runqueue_wait_s(self._own_stat)
+
+    def call_started(self) -> tuple[float, float]:
+        return time.monotonic(), _runqueue_wait_s(self._own_stat)
+
+    def call_ended(self, started: tuple[float, float]) -> None:
+        self.in_calls += time.monotonic() - started[0]
+        self._own_wait_in_calls += _runqueue_wait_s(self._own_stat) - started[1]
+
+    def waited_s(self) -> float:
+        """s the block stood still outside its calls because a CPU was busy."""
+        worker = _runqueue_wait_s(self._worker_stat) - self._worker_wait0
+        own = _runqueue_wait_s(self._own_stat) - self._own_wait0 - self._own_wait_in_calls
+        return max(worker, 0.0) + max(own, 0.0)
 
     def stop_at(self) -> float:
-        """monotonic s by which the worker must have answered."""
-        own = self.start + self.limits.timeout_s + self.in_handlers
-        if self.out_of_time_at is not None:
-            return min(own, self.out_of_time_at + self.limits.grace_s)
-        return min(own, self.budget.deadline)
+        """monotonic s by which the worker must have answered (its own time used up)."""
+        return self.start + self.limits.timeout_s + self.in_calls + self.waited_s()
 
     def timeout_cause(self) -> str:
-        if self.out_of_time_at is not None or time.monotonic() >= self.budget.deadline:
-            return (
-                f"stopped after {self.limits.block_wall_s:g} s, the most one block may take "
-                "with the time inside API calls; split long motions over several blocks"
-            )
         return (
             f"stopped after running for {self.limits.timeout_s:g} s (the limit per block for "
             "the code itself; time inside API calls is not counted)"
@@ -728,14 +763,6 @@ class _BlockState:
 
     def refusal(self, name: str) -> Exception | None:
         """Why this call is refused without running its handler, or None."""
-        if time.monotonic() > self.budget.deadline:
-            self.refused += 1
-            self.out_of_time_at = self.out_of_time_at or time.monotonic()
-            return BlockLimitError(
-                f"{name}() was refused: this code block reached its limit of "
-                f"{self.limits.block_wall_s:g} s of wall time (time inside API calls counts); "
-                "end the block and continue in the next one"
-            )
         if len(self.calls) >= self.limits.max_calls:
             self.refused += 1
             return BlockLimitError(
@@ -744,12 +771,6 @@ class _BlockState:
                 "call instead of calling in a loop"
             )
         return None
-
-    def handler_ended(self, started: float) -> None:
-        now = time.monotonic()
-        self.in_handlers += now - started
-        if now > self.budget.deadline and self.out_of_time_at is None:
-            self.out_of_time_at = now
 
     def record(
         self, name: str, args: list[Any], kwargs: dict[str, Any], result: str,
@@ -764,7 +785,11 @@ class _BlockState:
         self.calls.append(CallRecord(name, tuple(args), kwargs, result, error, duration_s))
 
     def meta(self) -> dict[str, float]:
-        return {"handlers_s": self.in_handlers, "refused_calls": float(self.refused)}
+        return {
+            "handlers_s": self.in_calls,
+            "waited_s": self.waited_s(),
+            "refused_calls": float(self.refused),
+        }
 
 
 def _count_items(value: Any) -> int:

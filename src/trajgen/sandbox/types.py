@@ -37,14 +37,12 @@ class Confinement:
 class SandboxLimits:
     """Limits for one episode's worker.
 
-    timeout_s: wall-clock seconds the block's own code may run, not counting
-    time inside API handlers in the parent; past it the worker is killed and a
-    fresh one takes over (the namespace is lost). block_wall_s: wall-clock
-    seconds of the whole block, time inside API handlers included: a handler
-    past it stops (BlockLimitError in the model's code, see budget.py), later
-    calls are refused, and a worker still running grace_s after that is killed.
-    grace_s: s the block's code gets to end after its time is up. max_calls:
-    API calls one block may make (later ones are refused). max_record_items:
+    timeout_s: seconds of wall time the block's own code may take: time inside
+    API handlers in the parent and time the worker or the parent waited for a
+    busy CPU are not counted, so neither a slow simulator nor a loaded machine
+    moves it; past it the worker is killed and a fresh one takes over (the
+    namespace is lost). max_calls: API calls one block may make (later ones
+    are refused). max_record_items:
     values of call arguments kept in one block's CallRecords (later calls keep
     a summary). cpu_s: CPU seconds per block (enforced by the parent).
     cpu_total_s: CPU seconds over a worker's life (hard limit). memory_bytes:
@@ -57,8 +55,6 @@ class SandboxLimits:
     """
 
     timeout_s: float = 10.0
-    block_wall_s: float = 120.0
-    grace_s: float = 1.0
     max_calls: int = 1000
     max_record_items: int = 200_000
     cpu_s: int = 10
@@ -73,8 +69,7 @@ class SandboxLimits:
 
     def __post_init__(self) -> None:
         positive = {
-            "timeout_s": self.timeout_s, "block_wall_s": self.block_wall_s,
-            "grace_s": self.grace_s, "max_calls": self.max_calls,
+            "timeout_s": self.timeout_s, "max_calls": self.max_calls,
             "max_record_items": self.max_record_items,
             "cpu_s": self.cpu_s, "cpu_total_s": self.cpu_total_s,
             "memory_bytes": self.memory_bytes, "max_output_chars": self.max_output_chars,
