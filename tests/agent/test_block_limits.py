@@ -109,8 +109,7 @@ SLOW_EPISODE = [
     "detect_object('can')",
     "poses = [[0.002 * i, 0.35, 0.4 - 0.002 * i, 0.0] for i in range(40)]\n"
     "execute_trajectory(poses)\nclose_gripper()\nopen_gripper()\nprint('moved')",
-    "execute_trajectory([[0.08, 0.35, 0.32 + 0.002 * i, 0.0] for i in range(40)])\n"
-    "print('back')",
+    "execute_trajectory([[0.08, 0.35, 0.32 + 0.002 * i, 0.0] for i in range(40)])\nprint('back')",
 ]
 
 
