@@ -1,4 +1,12 @@
-"""Shared fixtures for the sandbox tests: real worker processes, no mocks."""
+"""Shared fixtures for the sandbox tests: real worker processes, no mocks.
+
+The suite proves the OS layers separately when run four ways: as root (workers
+drop to nobody) and as an unprivileged user (workers keep the user's uid, as on
+a desktop), each with Landlock on and with TRAJGEN_SANDBOX_LANDLOCK=off, e.g.
+`setpriv --reuid=nobody --regid=nogroup --clear-groups env TRAJGEN_SANDBOX_LANDLOCK=off
+python -m pytest tests/sandbox`. The OS probe of test_sandbox_confine.py runs
+its unprivileged and Landlock-off modes in every one of them.
+"""
 
 from __future__ import annotations
 

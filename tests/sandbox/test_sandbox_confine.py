@@ -124,9 +124,8 @@ _PROBE = textwrap.dedent(
 # or off. Its target process always has the uid the probe ends with, so no uid check
 # stops a signal to it: with Landlock off, seccomp alone does.
 _ROOT = os.geteuid() == 0
-MODES = [
-    pytest.param("root/landlock-on", marks=pytest.mark.skipif(not _ROOT, reason="needs root")),
-    pytest.param("root/landlock-off", marks=pytest.mark.skipif(not _ROOT, reason="needs root")),
+# Started as root only when the tests run as root (the unprivileged modes run anyway).
+MODES = (["root/landlock-on", "root/landlock-off"] if _ROOT else []) + [
     "unprivileged/landlock-on",
     "unprivileged/landlock-off",
 ]
@@ -303,3 +302,10 @@ def test_landlock_alone_denies_files_and_tcp(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout) == {"read": "EACCES", "write": "EACCES", "tcp": "EACCES"}
     assert not target.exists()
+
+
+def test_the_worker_holds_no_capabilities(sandbox: Sandbox) -> None:
+    sandbox.start(wait=True)
+    status = Path(f"/proc/{sandbox.worker_pid}/status").read_text().splitlines()
+    caps = dict(line.split(":\t") for line in status if line.startswith("Cap"))
+    assert int(caps["CapEff"], 16) == int(caps["CapPrm"], 16) == int(caps["CapAmb"], 16) == 0

@@ -1,7 +1,7 @@
 """OS-level confinement a worker applies to itself before running model code.
 
 Order matters: imports first (they read files), then resource limits, then
-dropping root to nobody, then Landlock (no file system access at all, no TCP,
+dropping root to nobody and every capability, then Landlock (no file system access at all, no TCP,
 no signals or abstract sockets outside the worker), then seccomp (which
 also stops the calls that change all of the above). Everything here is
 irreversible for the process.
@@ -34,6 +34,7 @@ __all__ = [
     "apply_landlock",
     "apply_seccomp",
     "die_with_parent",
+    "drop_capabilities",
     "drop_privileges",
     "landlock_abi",
     "load_seccomp_library",
@@ -77,6 +78,30 @@ _libc.syscall.restype = ctypes.c_long
 _libc.prctl.restype = ctypes.c_int
 _PR_SET_PDEATHSIG = 1
 _PR_SET_NO_NEW_PRIVS = 38
+_PR_CAP_AMBIENT, _PR_CAP_AMBIENT_CLEAR_ALL = 47, 4
+_LINUX_CAPABILITY_VERSION_3 = 0x20080522
+
+
+class _CapHeader(ctypes.Structure):
+    _fields_ = [("version", ctypes.c_uint32), ("pid", ctypes.c_int)]
+
+
+class _CapData(ctypes.Structure):
+    _fields_ = [
+        ("effective", ctypes.c_uint32),
+        ("permitted", ctypes.c_uint32),
+        ("inheritable", ctypes.c_uint32),
+    ]
+
+
+def drop_capabilities() -> None:
+    """Give up every capability the process holds (a non-root parent may have passed
+    ambient ones on); root's are gone already with the uid change."""
+    _libc.prctl(_PR_CAP_AMBIENT, _PR_CAP_AMBIENT_CLEAR_ALL, 0, 0, 0)
+    header = _CapHeader(_LINUX_CAPABILITY_VERSION_3, 0)
+    data = (_CapData * 2)()
+    if _libc.capset(ctypes.byref(header), data) != 0:
+        raise OSError(ctypes.get_errno(), "capset failed")
 
 
 def die_with_parent(parent_pid: int) -> None:

@@ -185,6 +185,7 @@ def confine_self(
     os.dup2(devnull, 2)
     os.close(devnull)
     uid = confine.drop_privileges()
+    confine.drop_capabilities()
     if parent_pid is not None:  # after the uid change, which clears the parent-death signal
         confine.die_with_parent(parent_pid)
     memory = int(settings["memory_bytes"])
