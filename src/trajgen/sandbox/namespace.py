@@ -81,6 +81,12 @@ class BoundedOutput:
         self.dropped = 0
 
 
+def _why_missing(full_name: str) -> str:
+    return MODULE_HINTS.get(
+        full_name, "only computation is: no files, processes or interpreter internals"
+    )
+
+
 def _stand_in(name: str, module: types.ModuleType, children: Mapping[str, Any]) -> Any:
     stand_in = types.ModuleType(name)
     allow = _NUMPY_ALLOW.get(name)
@@ -104,14 +110,15 @@ def _stand_in(name: str, module: types.ModuleType, children: Mapping[str, Any]) 
     names["__all__"] = [a for a in public if not isinstance(names[a], types.ModuleType)]
 
     def missing(attr: str) -> Any:
-        hint = MODULE_HINTS.get(f"{name}.{attr}")
         raise AttributeError(
-            f"{name}.{attr} is not available in the sandbox "
-            + (f"({hint})" if hint else "(only computation is: no files, processes or "
-               "interpreter internals)")
-        )  # fmt: skip
+            f"{name}.{attr} is not available in the sandbox ({_why_missing(f'{name}.{attr}')})"
+        )
 
     names["__getattr__"] = missing
+    # `from m import x` falls back to sys.modules[m.__name__ + ".x"] when m has no x,
+    # which would hand out the real numpy.ma or numpy.random.bit_generator: a stand-in
+    # has no __name__, so there is no name to fall back on
+    del names["__name__"]
     return stand_in
 
 
@@ -160,7 +167,14 @@ def _make_import(modules: Mapping[str, Any]) -> Callable[..., Any]:
                 f"import of '{name}' is not allowed in the sandbox; allowed modules: {allowed}"
             )
         if fromlist:
-            return modules[name]
+            stand_in = modules[name]
+            for wanted in fromlist:
+                if wanted != "*" and wanted not in vars(stand_in):
+                    raise ImportError(
+                        f"cannot import name '{str(wanted)[:60]}' from '{name}': it is not "
+                        f"available in the sandbox ({_why_missing(f'{name}.{wanted}')})"
+                    )
+            return stand_in
         return modules[name.partition(".")[0]]
 
     return restricted_import
