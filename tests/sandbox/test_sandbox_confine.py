@@ -7,6 +7,8 @@ from __future__ import annotations
 import errno
 import json
 import os
+import platform
+import signal
 import subprocess
 import sys
 import tempfile
@@ -309,3 +311,32 @@ def test_the_worker_holds_no_capabilities(sandbox: Sandbox) -> None:
     status = Path(f"/proc/{sandbox.worker_pid}/status").read_text().splitlines()
     caps = dict(line.split(":\t") for line in status if line.startswith("Cap"))
     assert int(caps["CapEff"], 16) == int(caps["CapPrm"], 16) == int(caps["CapAmb"], 16) == 0
+
+
+_FOREIGN_ABI = textwrap.dedent(
+    """
+    import ctypes, mmap
+    from trajgen.sandbox import confine
+    sc = confine.load_seccomp_library()
+    # the i386 getpid through int 0x80 (mov eax, 20; int 0x80; ret), set up before the
+    # filter, as code that had escaped earlier could have
+    page = mmap.mmap(-1, 4096, prot=mmap.PROT_READ | mmap.PROT_WRITE | mmap.PROT_EXEC)
+    page.write(bytes([0xB8, 20, 0, 0, 0, 0xCD, 0x80, 0xC3]))
+    call = ctypes.CFUNCTYPE(ctypes.c_long)(ctypes.addressof(ctypes.c_char.from_buffer(page)))
+    print("before", call() > 0, flush=True)
+    confine.apply_seccomp(sc, read_fds=(0,), write_fds=(1, 2))
+    print("after", call(), flush=True)
+    """
+)
+
+
+if platform.machine() == "x86_64":
+
+    def test_a_system_call_through_the_32_bit_abi_kills_the_worker() -> None:
+        src = str(Path(__file__).resolve().parents[2] / "src")
+        proc = subprocess.run(
+            [sys.executable, "-c", f"import sys; sys.path.insert(0, {src!r})\n" + _FOREIGN_ABI],
+            capture_output=True, text=True, timeout=60, env=worker_environment(), check=False,
+        )  # fmt: skip
+        assert proc.stdout == "before True\n", proc.stderr
+        assert proc.returncode == -signal.SIGSYS
