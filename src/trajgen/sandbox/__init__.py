@@ -28,10 +28,16 @@ Layers, outermost first:
 3. Restricted namespace (namespace.py, guards.py): builtins from an
    allowlist, a restricted __import__ that hands out stand-in modules carrying
    only the allowed public names (numpy through explicit allowlists: no file
-   I/O, ctypeslib, pickle, load, memmap, frombuffer or stride tricks; functools
-   without the wrappers that copy attributes by name); `type` and
-   `np.ndarray` replaced by stand-ins that refuse class namespaces with hooks
-   and arrays over raw buffers; API proxies whose globals hold nothing.
+   I/O, ctypeslib, pickle, load, memmap, frombuffer, stride tricks or
+   RandomState, whose set_state takes unchecked positions; functools without
+   the wrappers that copy attributes by name) and never a real module (a
+   stand-in has no __name__ for `from m import x` to fall back on); `type`,
+   `np.ndarray` and `functools.cached_property` replaced by stand-ins that
+   refuse class namespaces with hooks, arrays over raw buffers and cache names
+   that are dunders. One rule holds across them: no code path sets a dunder
+   attribute or key, and names and keys are exact `str` (`type(k) is str`, so
+   a subclass's lying `__hash__`/`__eq__` cannot pass for a dunder). API
+   proxies' globals hold nothing.
 4. Resource limits: RLIMIT_AS (memory), RLIMIT_CPU over the worker's life,
    RLIMIT_FSIZE 0, RLIMIT_NPROC 0, RLIMIT_NOFILE, RLIMIT_CORE 0, every hard
    limit equal to its soft one; per block, CPU time (measured and enforced by
@@ -45,9 +51,10 @@ Layers, outermost first:
    every frame a worker sends (a bad one counts as a crash) and captures what
    each handler prints per call and thread.
 5. OS confinement (confine.py): when started as root the worker becomes
-   nobody; it gets SIGKILL when its parent dies (PR_SET_PDEATHSIG, and it
-   exits on end-of-file from the parent's pipe); its start directory is
-   removed once it is ready (stale ones are cleaned when a Sandbox starts);
+   nobody, and it gives up every capability; it gets SIGKILL when its parent
+   dies (PR_SET_PDEATHSIG, and it exits on end-of-file from the parent's pipe);
+   its start directory is removed once it is ready (stale ones are cleaned
+   when a Sandbox starts);
    argv and environment name no host path (the module search path is the
    first frame on the pipe); Landlock (when the kernel has it) removes all
    file system access, TCP, and signals or abstract sockets outside the
