@@ -26,6 +26,7 @@ import os
 import select
 import struct
 import time
+from collections.abc import Callable
 from typing import Any
 
 __all__ = [
@@ -68,12 +69,13 @@ def decode(body: bytes) -> dict[str, Any]:
     return message
 
 
-def write_frame(fd: int, data: bytes, deadline: float | None = None) -> None:
-    """Write all of data to fd; with a deadline, fd must be non-blocking."""
+def write_frame(fd: int, data: bytes, deadline: float | Callable[[], float] | None = None) -> None:
+    """Write all of data to fd; with a deadline (monotonic s, or a function giving it
+    as it moves), fd must be non-blocking."""
     view = memoryview(data)
     while view:
         if deadline is not None:
-            left = deadline - time.monotonic()
+            left = (deadline() if callable(deadline) else deadline) - time.monotonic()
             if left <= 0:
                 raise TimeoutError("the other side stopped reading")
             poller = select.poll()

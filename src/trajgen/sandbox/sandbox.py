@@ -79,6 +79,7 @@ tests prove seccomp and the uid alone; "on" (or unset) applies it where the kern
 _TMP_PREFIX = "trajgen-sandbox-"
 _STALE_AFTER_S = 60.0
 _CPU_POLL_S = 0.25
+_SEND_TIMEOUT_S = 5.0  # s of the worker's own time to take a frame (it only reads)
 _MAX_ERROR_TEXT = 2000
 _WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 _BUILTIN_BASES = (
@@ -193,7 +194,7 @@ class _Worker:
         os.set_blocking(self.to_child, False)
         os.set_blocking(self.from_child, False)
         with contextlib.suppress(WorkerGoneError, TimeoutError):  # it then never gets ready
-            self.send({"op": "path", "path": _search_path()}, deadline=time.monotonic() + 5.0)
+            self.send({"op": "path", "path": _search_path()})
         self.reader: FrameReader | None = None
         self.confinement: Confinement | None = None
         self.ready_s: float | None = None
@@ -209,17 +210,30 @@ class _Worker:
             "cpu_total_s": limits.cpu_total_s,
             "landlock": _landlock_wanted(),
         }
-        self.send(settings | {"op": "settings"}, deadline=time.monotonic() + 5.0)
+        self.send(settings | {"op": "settings"})
 
-    def send(self, message: dict[str, Any], deadline: float) -> None:
-        write_frame(self.to_child, encode(message), deadline)
+    def waiting_s(self) -> float:
+        """s the worker has waited for a busy CPU over its life (0 when unknown)."""
+        return _runqueue_wait_s(f"/proc/{self.proc.pid}/schedstat")
+
+    def after_s(self, timeout_s: float) -> Callable[[], float]:
+        """A deadline timeout_s from now that moves on while the worker waits for a CPU."""
+        start, waited = time.monotonic(), self.waiting_s()
+        return lambda: start + timeout_s + max(self.waiting_s() - waited, 0.0)
+
+    def send(self, message: dict[str, Any], timeout_s: float = _SEND_TIMEOUT_S) -> None:
+        """Write a frame; the worker must take it within timeout_s of its own time."""
+        write_frame(self.to_child, encode(message), self.after_s(timeout_s))
 
     def wait_ready(self, limits: SandboxLimits) -> Confinement:
         if self.confinement is not None:
             return self.confinement
         assert self.reader is not None, "configure() first"
+        deadline = self.after_s(limits.startup_timeout_s)
         try:
-            message = self.reader.read(time.monotonic() + limits.startup_timeout_s)
+            message = None
+            while message is None and time.monotonic() < deadline():
+                message = self.reader.read(min(deadline(), time.monotonic() + _CPU_POLL_S))
         except (WorkerGoneError, ProtocolError) as exc:
             raise SandboxError(
                 f"the sandbox worker failed to start ({exc}): {self._stderr()}"
@@ -611,7 +625,7 @@ class Sandbox:
         reader = worker.reader
         assert reader is not None, "a ready worker has its reader"
         try:
-            worker.send({"op": "run", "block": block, "code": code}, time.monotonic() + 5.0)
+            worker.send({"op": "run", "block": block, "code": code})
             cpu0 = worker.cpu_s()
             state.begin(worker.proc.pid)
             while True:
@@ -631,7 +645,7 @@ class Sandbox:
                     check_call(message, block, self._api)
                     state.output.add(message.get("out", ""))
                     reply = self._handle_call(message, state)
-                    worker.send(reply, deadline=time.monotonic() + 5.0)
+                    worker.send(reply)
                     if state.refused == refused:  # a refused call is the code's own time
                         state.call_ended(serving)
                 elif op == "done":

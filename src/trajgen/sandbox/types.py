@@ -50,8 +50,9 @@ class SandboxLimits:
     per block (the rest is counted and dropped). max_code_chars: largest block.
     max_call_items: values (numbers, list items) one API call may pass.
     max_message_bytes: largest frame either side accepts. startup_timeout_s:
-    time a new worker may take to become ready. require_seccomp: refuse to run
-    when the seccomp filter cannot be loaded.
+    time a new worker may take to become ready, its waits for a busy CPU not
+    counted (nor in the 5 s it has to take each frame). require_seccomp: refuse
+    to run when the seccomp filter cannot be loaded.
     """
 
     timeout_s: float = 10.0
