@@ -103,6 +103,35 @@ def test_the_blocks_own_time_still_ends_a_block_between_slow_calls() -> None:
     assert [c.result for c in result.calls] == ["'ran 5'"]
 
 
+def test_a_block_on_a_saturated_cpu_ends_as_on_an_idle_one() -> None:
+    """Eight busy processes share the worker's CPU, so its block takes many times its
+    CPU time in wall time: the time it waited for the CPU is not its own."""
+    cpu = min(os.sched_getaffinity(0))
+    hog = (
+        f"import os\nos.sched_setaffinity(0, {{{cpu}}})\nprint(flush=True)\nwhile True:\n    pass\n"
+    )
+    code = "s = 0\nfor i in range(6_000_000):\n    s += i\nprint(s)"
+    with Sandbox({}, LIMITS, prestart=False) as sb:
+        sb.start(wait=True)
+        assert sb.worker_pid is not None
+        idle = sb.run(code)
+        assert idle.ok, idle.error
+        os.sched_setaffinity(sb.worker_pid, {cpu})
+        hogs = [
+            subprocess.Popen([sys.executable, "-c", hog], stdout=subprocess.PIPE) for _ in range(8)
+        ]
+        try:
+            for proc in hogs:  # each is spinning on the worker's CPU
+                assert proc.stdout is not None and proc.stdout.readline() == b"\n"
+            loaded = sb.run(code)
+        finally:
+            for proc in hogs:
+                proc.kill()
+                proc.wait()
+    assert (loaded.output, loaded.error, loaded.restarted) == (idle.output, None, False)
+    assert loaded.meta["waited_s"] > LIMITS.timeout_s  # the machine did hold it back
+
+
 def test_handlers_see_which_block_they_serve() -> None:
     seen: list[int] = []
 
