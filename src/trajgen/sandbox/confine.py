@@ -28,9 +28,12 @@ import errno
 import os
 import resource
 import signal
+from dataclasses import dataclass
 from typing import Any
 
 __all__ = [
+    "ALLOWED_SYSCALLS",
+    "SyscallGroup",
     "apply_landlock",
     "apply_seccomp",
     "die_with_parent",
@@ -176,26 +179,45 @@ def apply_landlock() -> int:
     return abi
 
 
+@dataclass(frozen=True)
+class SyscallGroup:
+    """System calls the worker may make, and why it needs them.
+
+    calls: allowed with any arguments. filtered: allowed only with the arguments
+    apply_seccomp states (described in the reason).
+    """
+
+    name: str
+    reason: str
+    calls: tuple[str, ...] = ()
+    filtered: tuple[str, ...] = ()
+
+
 # The allowlist: every system call not named here fails with EPERM. Each group is
-# what the worker does after confinement (measured with strace over episodes of
-# numpy, math, printing, API calls, errors and the judge's blocks), with its reason.
-ALLOWED_SYSCALLS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    # CPython's and numpy's allocators; mmap and mprotect are added below without PROT_EXEC
-    ("memory", ("brk", "munmap", "mremap", "madvise", "mbind")),
-    # time.time, perf_counter, monotonic, process_time and time.sleep
-    ("clocks and sleeping", ("clock_gettime", "clock_getres", "gettimeofday",
-                             "clock_nanosleep", "nanosleep")),
-    # the GIL and the locks of numpy and OpenBLAS inside the one process
-    ("locks", ("futex", "sched_yield")),
-    # random and numpy.random seed themselves from the kernel when given no seed
-    ("entropy", ("getrandom",)),
-    # a library's abort() (SIGABRT to itself, tgkill added below) and signal returns
-    ("signals within the process", ("rt_sigreturn", "rt_sigprocmask", "rt_sigaction",
-                                    "restart_syscall", "getpid", "gettid")),
-    # ending: the parent reads the exit status
-    ("exit", ("exit", "exit_group")),
-    # its own pipes and /dev/null: read and write are added below for those fds only
-    ("closing its own descriptors", ("close",)),
+# what the worker does after confinement, measured with strace over episodes of
+# numpy, math, printing, API calls, errors and the judge's blocks.
+ALLOWED_SYSCALLS: tuple[SyscallGroup, ...] = (
+    SyscallGroup("pipe protocol", "frames from and to the parent: read only the parent's "
+                 "pipe, write only its pipe to the parent and /dev/null on 1 and 2, close "
+                 "its own descriptors", ("close",), ("read", "write")),
+    SyscallGroup("memory", "CPython's and numpy's allocators; new or changed mappings are "
+                 "never executable (no PROT_EXEC), so no code can be added",
+                 ("brk", "munmap", "mremap", "madvise", "mbind"), ("mmap", "mprotect")),
+    SyscallGroup("clocks and sleeping", "time.time, perf_counter, monotonic, process_time "
+                 "and time.sleep", ("clock_gettime", "clock_getres", "gettimeofday",
+                                    "clock_nanosleep", "nanosleep")),
+    SyscallGroup("locks", "the GIL and the locks of numpy and OpenBLAS inside the one "
+                 "process", ("futex", "sched_yield")),
+    SyscallGroup("entropy", "random and numpy.random seed themselves from the kernel when "
+                 "given no seed", ("getrandom",)),
+    SyscallGroup("signals within the process", "a library's abort() raises SIGABRT on "
+                 "itself (tgkill only to its own pid) and signal handlers return",
+                 ("rt_sigreturn", "rt_sigprocmask", "rt_sigaction", "restart_syscall",
+                  "getpid", "gettid"), ("tgkill",)),
+    SyscallGroup("own limits and flags, read only", "getrlimit (prlimit64 of pid 0 with no "
+                 "new limit) and fcntl F_GETFD/F_GETFL; F_SETOWN, F_SETSIG and O_ASYNC "
+                 "would make the kernel signal another process", (), ("prlimit64", "fcntl")),
+    SyscallGroup("exit", "ending; the parent reads the exit status", ("exit", "exit_group")),
 )  # fmt: skip
 
 # fcntl commands that only read a descriptor's flags; F_SETOWN, F_SETSIG and F_SETFL
@@ -221,8 +243,8 @@ def apply_seccomp(sc: Any, read_fds: tuple[int, ...], write_fds: tuple[int, ...]
     flt = sc.SyscallFilter(sc.ERRNO(errno.EPERM))
     with contextlib.suppress(AttributeError, OSError, ValueError, RuntimeError):
         flt.set_attr(sc.Attr.ACT_BADARCH, sc.KILL_PROCESS)  # a foreign ABI (int 0x80, x32)
-    for _, names in ALLOWED_SYSCALLS:
-        for name in names:
+    for group in ALLOWED_SYSCALLS:
+        for name in group.calls:
             try:
                 flt.add_rule(sc.ALLOW, name)
             except (OSError, ValueError, RuntimeError):
