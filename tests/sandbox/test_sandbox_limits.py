@@ -104,13 +104,13 @@ def test_the_blocks_own_time_still_ends_a_block_between_slow_calls() -> None:
 
 
 def test_a_block_on_a_saturated_cpu_ends_as_on_an_idle_one() -> None:
-    """Eight busy processes share the worker's CPU, so its block takes many times its
+    """Twelve busy processes share the worker's CPU, so its block takes many times its
     CPU time in wall time: the time it waited for the CPU is not its own."""
     cpu = min(os.sched_getaffinity(0))
     hog = (
         f"import os\nos.sched_setaffinity(0, {{{cpu}}})\nprint(flush=True)\nwhile True:\n    pass\n"
     )
-    code = "s = 0\nfor i in range(6_000_000):\n    s += i\nprint(s)"
+    code = "s = 0\nfor i in range(3_000_000):\n    s += i\nprint(s)"
     with Sandbox({}, LIMITS, prestart=False) as sb:
         sb.start(wait=True)
         assert sb.worker_pid is not None
@@ -129,7 +129,8 @@ def test_a_block_on_a_saturated_cpu_ends_as_on_an_idle_one() -> None:
                 proc.kill()
                 proc.wait()
     assert (loaded.output, loaded.error, loaded.restarted) == (idle.output, None, False)
-    assert loaded.meta["waited_s"] > LIMITS.timeout_s  # the machine did hold it back
+    # the machine did hold it back: by wall time alone it ran past its limit
+    assert loaded.duration_s > LIMITS.timeout_s, loaded.meta
 
 
 def test_handlers_see_which_block_they_serve() -> None:

@@ -636,7 +636,7 @@ class Sandbox:
                     cpu = worker.cpu_s()
                     if cpu is not None and cpu0 is not None and cpu - cpu0 > limits.cpu_s:
                         return finish_dead("WorkerCrash", _death_cause(-signal.SIGXCPU, limits))
-                    if time.monotonic() >= until:
+                    if time.monotonic() >= state.stop_at():  # waits seen while polling
                         return finish_dead("TimeoutError", state.timeout_cause())
                     continue
                 op = message.get("op")
