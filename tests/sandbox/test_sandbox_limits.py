@@ -107,9 +107,7 @@ def test_a_block_on_a_saturated_cpu_ends_as_on_an_idle_one() -> None:
     """Twelve busy processes share the worker's CPU, so its block takes many times its
     CPU time in wall time: the time it waited for the CPU is not its own."""
     cpu = min(os.sched_getaffinity(0))
-    hog = (
-        f"import os\nos.sched_setaffinity(0, {{{cpu}}})\nprint(flush=True)\nwhile True:\n    pass\n"
-    )
+    hog = f"import os\nos.sched_setaffinity(0, {{{cpu}}})\nprint(flush=True)\nwhile 1:\n    pass"
     code = "s = 0\nfor i in range(3_000_000):\n    s += i\nprint(s)"
     with Sandbox({}, LIMITS, prestart=False) as sb:
         sb.start(wait=True)
@@ -117,20 +115,26 @@ def test_a_block_on_a_saturated_cpu_ends_as_on_an_idle_one() -> None:
         idle = sb.run(code)
         assert idle.ok, idle.error
         os.sched_setaffinity(sb.worker_pid, {cpu})
+        # each in a session of its own, as the worker is: the scheduler shares a CPU
+        # between sessions first
         hogs = [
-            subprocess.Popen([sys.executable, "-c", hog], stdout=subprocess.PIPE) for _ in range(8)
+            subprocess.Popen(
+                [sys.executable, "-c", hog], stdout=subprocess.PIPE, start_new_session=True
+            )
+            for _ in range(12)
         ]
         try:
             for proc in hogs:  # each is spinning on the worker's CPU
                 assert proc.stdout is not None and proc.stdout.readline() == b"\n"
-            loaded = sb.run(code)
+            loaded = [sb.run(code) for _ in range(2)]
         finally:
             for proc in hogs:
                 proc.kill()
                 proc.wait()
-    assert (loaded.output, loaded.error, loaded.restarted) == (idle.output, None, False)
+    for result in loaded:
+        assert (result.output, result.error, result.restarted) == (idle.output, None, False)
     # the machine did hold it back: by wall time alone it ran past its limit
-    assert loaded.duration_s > LIMITS.timeout_s, loaded.meta
+    assert max(r.duration_s for r in loaded) > LIMITS.timeout_s, [r.meta for r in loaded]
 
 
 def test_handlers_see_which_block_they_serve() -> None:
