@@ -28,32 +28,44 @@ Layers, outermost first:
 3. Restricted namespace (namespace.py, guards.py): builtins from an
    allowlist, a restricted __import__ that hands out stand-in modules carrying
    only the allowed public names (numpy through explicit allowlists: no file
-   I/O, ctypeslib, pickle, load, memmap, frombuffer or stride tricks; functools
-   without the wrappers that copy attributes by name); `type` and
-   `np.ndarray` replaced by stand-ins that refuse class namespaces with hooks
-   and arrays over raw buffers; API proxies whose globals hold nothing.
+   I/O, ctypeslib, pickle, load, memmap, frombuffer, stride tricks or
+   RandomState, whose set_state takes unchecked positions; functools without
+   the wrappers that copy attributes by name) and never a real module (a
+   stand-in has no __name__ for `from m import x` to fall back on); `type`,
+   `np.ndarray` and `functools.cached_property` replaced by stand-ins that
+   refuse class namespaces with hooks, arrays over raw buffers and cache names
+   that are dunders. One rule holds across them: no code path sets a dunder
+   attribute or key, and names and keys are exact `str` (`type(k) is str`, so
+   a subclass's lying `__hash__`/`__eq__` cannot pass for a dunder). API
+   proxies' globals hold nothing.
 4. Resource limits: RLIMIT_AS (memory), RLIMIT_CPU over the worker's life,
    RLIMIT_FSIZE 0, RLIMIT_NPROC 0, RLIMIT_NOFILE, RLIMIT_CORE 0, every hard
-   limit equal to its soft one; CPU per block measured and enforced by the
-   parent; bounded output and code size. Two clocks per block: timeout_s for
-   the block's own code (time in API handlers excluded) and block_wall_s for
-   everything; handlers see the deadline (budget.py) and stop themselves at
-   it, later calls are refused, and a worker that runs on is killed, a fresh
-   one continuing the episode, the model being told its namespace is gone.
-   Calls per block and the argument data kept in their records are bounded.
-   The parent validates every frame a worker sends (a bad one counts as a
-   crash) and captures what each handler prints per call and thread.
+   limit equal to its soft one; per block, CPU time (measured and enforced by
+   the parent) and the block's own wall time, timeout_s, which leaves out the
+   time inside API calls and the time the worker or the parent waited for a
+   busy CPU: a slow simulator or a loaded machine never changes how a block
+   ends (the simulator bounds its own work by poses and simulated seconds,
+   budget.py). A worker past a limit is killed, a fresh one continuing the
+   episode, the model being told its namespace is gone. Calls per block and
+   the argument data kept in their records are bounded. The parent validates
+   every frame a worker sends (a bad one counts as a crash) and captures what
+   each handler prints per call and thread.
 5. OS confinement (confine.py): when started as root the worker becomes
-   nobody; it gets SIGKILL when its parent dies (PR_SET_PDEATHSIG, and it
-   exits on end-of-file from the parent's pipe); its start directory is
-   removed as soon as it runs (stale ones are cleaned when a Sandbox starts);
-   Landlock (when the kernel has it) removes all file system access, TCP, and
-   signals or abstract sockets outside the worker; seccomp (pyseccomp over the
-   system libseccomp) refuses file opens, file metadata by path (stat, access,
-   readlink, statfs, xattrs, which Landlock does not cover), path changes,
-   exec, fork/clone, sockets, ptrace and other processes' memory, mounts and
-   namespaces, io_uring, bpf, identity and rlimit changes and clearing the
-   parent-death signal, even if every Python-level layer were bypassed.
+   nobody, and it gives up every capability; it gets SIGKILL when its parent
+   dies (PR_SET_PDEATHSIG, and it exits on end-of-file from the parent's pipe);
+   its start directory is removed once it is ready (stale ones are cleaned
+   when a Sandbox starts);
+   argv and environment name no host path (the module search path is the
+   first frame on the pipe); Landlock (when the kernel has it) removes all
+   file system access, TCP, and signals or abstract sockets outside the
+   worker; seccomp (pyseccomp over the system libseccomp) is an allowlist of
+   what CPython, numpy and the pipe protocol need (confine.ALLOWED_SYSCALLS:
+   memory that is never executable, clocks, in-process locks, entropy, its own
+   signals, exit; read and write on its own pipes only; fcntl that only reads
+   flags), every other call failing with EPERM, and is enough without the
+   other layers. The parent switches Landlock off for workers it starts when
+   its environment has TRAJGEN_SANDBOX_LANDLOCK=off (tests prove the other
+   layers alone that way; nothing else reads the variable).
 
 Defends against: reading or writing files, the network, starting programs or
 processes, reading the host's environment or memory, reaching the simulator's
@@ -68,17 +80,11 @@ own memory (it holds nothing secret); the model misusing the API it is given
 (that is what trajectory validation is for); information in handler results.
 numpy's C code imports its own already-loaded helpers through the restricted
 __import__, so numpy.* internals are handed out to such calls (model code
-cannot name them). seccomp is a denylist of known calls; Landlock is absent
-on older kernels (Confinement.landlock_abi says what is in force).
+cannot name them). Landlock is absent on older kernels
+(Confinement.landlock_abi says what is in force).
 """
 
-from trajgen.sandbox.budget import (
-    BlockLimitError,
-    CallBudget,
-    budget_scope,
-    check_budget,
-    current_budget,
-)
+from trajgen.sandbox.budget import BlockLimitError, CallBudget, budget_scope, current_budget
 from trajgen.sandbox.check import CheckResult, check_code
 from trajgen.sandbox.sandbox import (
     DEFAULT_SANDBOX_LIMITS,
@@ -109,7 +115,6 @@ __all__ = [
     "SandboxError",
     "SandboxLimits",
     "budget_scope",
-    "check_budget",
     "check_code",
     "clean_stale_dirs",
     "current_budget",

@@ -6,13 +6,13 @@ import contextlib
 import importlib.util
 import inspect
 import io
-import json
 import keyword
 import os
 import shutil
 import signal
 import subprocess
 import sys
+import sysconfig
 import tempfile
 import threading
 import time
@@ -55,14 +55,31 @@ __all__ = [
 
 DEFAULT_SANDBOX_LIMITS = SandboxLimits()
 
+# argv carries no host path: the module search path arrives as the first frame
 _BOOTSTRAP = (
-    "import sys, json; sys.path[:0] = json.loads(sys.argv[1]); "
-    "from trajgen.sandbox.worker import main; "
-    "main(int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]))"
+    "import os, sys, json\n"
+    "def rd(fd, n):\n"
+    "    b = b''\n"
+    "    while len(b) < n:\n"
+    "        c = os.read(fd, n - len(b))\n"
+    "        if not c:\n"
+    "            os._exit(70)\n"
+    "        b += c\n"
+    "    return b\n"
+    "r = int(sys.argv[1])\n"
+    "sys.path[:0] = json.loads(rd(r, int.from_bytes(rd(r, 4), 'big')))['path']\n"
+    "from trajgen.sandbox.worker import main\n"
+    "main(r, int(sys.argv[2]), int(sys.argv[3]))\n"
 )
+WORKER_NAME = "trajgen-sandbox-worker"
+"""The worker's argv[0] when the interpreter finds its library without its own path."""
+LANDLOCK_SWITCH = "TRAJGEN_SANDBOX_LANDLOCK"
+"""Environment variable of the parent: "off" starts workers without Landlock, so that
+tests prove seccomp and the uid alone; "on" (or unset) applies it where the kernel has it."""
 _TMP_PREFIX = "trajgen-sandbox-"
 _STALE_AFTER_S = 60.0
 _CPU_POLL_S = 0.25
+_SEND_TIMEOUT_S = 5.0  # s of the worker's own time to take a frame (it only reads)
 _MAX_ERROR_TEXT = 2000
 _WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 _BUILTIN_BASES = (
@@ -89,9 +106,10 @@ _RESTART_NOTE = (
 def clean_stale_dirs(root: str | None = None, older_than_s: float = _STALE_AFTER_S) -> int:
     """Remove worker directories left by killed parents; returns how many were removed.
 
-    A worker's directory lives only from its creation until the worker has
-    started in it (it is removed at once after), so one older than
-    older_than_s belongs to no live worker.
+    A worker's directory lives from its creation until the worker is ready (or
+    killed); the interpreter needs it only while it starts, so one older than
+    older_than_s is left by a killed parent or belongs to a pre-started worker
+    that no longer needs it.
     """
     base = Path(root or tempfile.gettempdir())
     removed = 0
@@ -108,6 +126,21 @@ def clean_stale_dirs(root: str | None = None, older_than_s: float = _STALE_AFTER
 def worker_environment() -> dict[str, str]:
     """The complete environment a worker starts with (no inherited variables)."""
     return dict(_WORKER_ENV)
+
+
+def _worker_argv0() -> str:
+    """WORKER_NAME when the interpreter finds its standard library from its build prefix
+    (it then needs no path in argv), else its own path."""
+    if sysconfig.get_config_var("prefix") == sys.base_prefix:
+        return WORKER_NAME
+    return sys.executable
+
+
+def _landlock_wanted() -> bool:
+    value = os.environ.get(LANDLOCK_SWITCH, "on")
+    if value not in ("on", "off"):
+        raise SandboxError(f"{LANDLOCK_SWITCH} must be 'on' or 'off', got {value[:40]!r}")
+    return value == "on"
 
 
 def _search_path() -> list[str]:
@@ -129,30 +162,24 @@ class _Worker:
     The process starts at once and imports its modules; it applies its settings
     (the API's names, the limits) and its confinement only when configure() sends
     them, so it can be started before the Sandbox that will use it (see _spare).
+    command: the program to start instead of the Python worker (see Sandbox).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, command: tuple[str, ...] | None = None) -> None:
         to_child_r, self.to_child = os.pipe()
         self.from_child, from_child_w = os.pipe()
-        # an empty directory for the worker to start in, removed as soon as it runs there
+        # an empty directory for the worker to start in, removed once it is ready (the
+        # interpreter resolves its start-up paths against it, as argv[0] holds none)
         self.tmpdir = tempfile.mkdtemp(prefix=_TMP_PREFIX)
         self.stderr = tempfile.TemporaryFile()  # noqa: SIM115 (closed in kill)
         self.started = time.perf_counter()
         self.owner_pid = os.getpid()
         self.owner_thread = threading.get_ident()
         try:
+            argv = command or (_worker_argv0(), "-I", "-S", "-c", _BOOTSTRAP)
             self.proc = subprocess.Popen(
-                [
-                    sys.executable,
-                    "-I",
-                    "-S",
-                    "-c",
-                    _BOOTSTRAP,
-                    json.dumps(_search_path()),
-                    str(to_child_r),
-                    str(from_child_w),
-                    str(os.getpid()),
-                ],
+                [*argv, str(to_child_r), str(from_child_w), str(os.getpid())],
+                executable=sys.executable if command is None else None,
                 env=worker_environment(),
                 cwd=self.tmpdir,
                 stdin=subprocess.DEVNULL,
@@ -164,9 +191,10 @@ class _Worker:
         finally:
             os.close(to_child_r)
             os.close(from_child_w)
-            shutil.rmtree(self.tmpdir, ignore_errors=True)
         os.set_blocking(self.to_child, False)
         os.set_blocking(self.from_child, False)
+        with contextlib.suppress(WorkerGoneError, TimeoutError):  # it then never gets ready
+            self.send({"op": "path", "path": _search_path()})
         self.reader: FrameReader | None = None
         self.confinement: Confinement | None = None
         self.ready_s: float | None = None
@@ -180,18 +208,32 @@ class _Worker:
             "max_output_chars": limits.max_output_chars,
             "memory_bytes": limits.memory_bytes,
             "cpu_total_s": limits.cpu_total_s,
+            "landlock": _landlock_wanted(),
         }
-        self.send(settings | {"op": "settings"}, deadline=time.monotonic() + 5.0)
+        self.send(settings | {"op": "settings"})
 
-    def send(self, message: dict[str, Any], deadline: float) -> None:
-        write_frame(self.to_child, encode(message), deadline)
+    def waiting_s(self) -> float:
+        """s the worker has waited for a busy CPU over its life (0 when unknown)."""
+        return _runqueue_wait_s(f"/proc/{self.proc.pid}/schedstat")
+
+    def after_s(self, timeout_s: float) -> Callable[[], float]:
+        """A deadline timeout_s from now that moves on while the worker waits for a CPU."""
+        start, waited = time.monotonic(), self.waiting_s()
+        return lambda: start + timeout_s + max(self.waiting_s() - waited, 0.0)
+
+    def send(self, message: dict[str, Any], timeout_s: float = _SEND_TIMEOUT_S) -> None:
+        """Write a frame; the worker must take it within timeout_s of its own time."""
+        write_frame(self.to_child, encode(message), self.after_s(timeout_s))
 
     def wait_ready(self, limits: SandboxLimits) -> Confinement:
         if self.confinement is not None:
             return self.confinement
         assert self.reader is not None, "configure() first"
+        deadline = self.after_s(limits.startup_timeout_s)
         try:
-            message = self.reader.read(time.monotonic() + limits.startup_timeout_s)
+            message = None
+            while message is None and time.monotonic() < deadline():
+                message = self.reader.read(min(deadline(), time.monotonic() + _CPU_POLL_S))
         except (WorkerGoneError, ProtocolError) as exc:
             raise SandboxError(
                 f"the sandbox worker failed to start ({exc}): {self._stderr()}"
@@ -202,6 +244,7 @@ class _Worker:
             )
         if message.get("op") != "ready":
             raise SandboxError(f"the sandbox worker sent {message.get('op')!r} before 'ready'")
+        shutil.rmtree(self.tmpdir, ignore_errors=True)
         self.confinement = _confinement(message.get("confinement"))
         self.ready_s = time.perf_counter() - self.started
         if limits.require_seccomp and not self.confinement.seccomp:
@@ -244,6 +287,7 @@ class _Worker:
             with contextlib.suppress(OSError):
                 os.close(fd)
         self.stderr.close()
+        shutil.rmtree(self.tmpdir, ignore_errors=True)
 
 
 _CLOCK_TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
@@ -367,7 +411,12 @@ class _Output:
 
 
 def _death_cause(status: int | None, limits: SandboxLimits) -> str:
-    if status is None or status >= 0:
+    if status is None:
+        return (
+            "the worker process closed its pipe to the sandbox without exiting, so it was "
+            "replaced; this happens only when code reaches past the sandbox's Python layers"
+        )
+    if status >= 0:
         return (
             f"the worker process exited unexpectedly (status {status}); the code may not end "
             "the Python process, so let the block finish or raise an exception"
@@ -411,11 +460,19 @@ class Sandbox:
     for TrajectoryError) with the same message. Arguments are bound against
     the handler's signature first, so a wrong call is a TypeError in the
     model's terms (no self, no host class). While a handler runs,
-    budget.current_budget() gives its block's deadline.
+    budget.current_budget() says which block it serves. No wall-clock limit
+    counts the time inside handlers: a handler's work is bounded by its own
+    budget (a simulator's poses and simulated seconds).
 
     Use as a context manager; start() launches the worker in the background (or takes
     the one this thread pre-started), and then, unless prestart is False, pre-starts
     the next one for the thread's next Sandbox or restart.
+
+    worker_command: a program to start instead of the Python worker, with the same
+    pipes (its argv ends with the fd it reads, the fd it writes and the parent's pid;
+    the first frame it reads is the module search path, the second the settings).
+    Tests stand a native-code program in for a worker whose code has escaped every
+    Python layer; such a Sandbox neither takes nor keeps pre-started workers.
     """
 
     def __init__(
@@ -425,6 +482,7 @@ class Sandbox:
         *,
         capture_handler_print: bool = True,
         prestart: bool = True,
+        worker_command: tuple[str, ...] | None = None,
     ) -> None:
         for name, handler in api.items():
             if (
@@ -445,7 +503,8 @@ class Sandbox:
         self._signatures = {name: _signature(h) for name, h in api.items()}
         self._limits = limits
         self._capture = capture_handler_print
-        self._prestart = prestart
+        self._command = worker_command
+        self._prestart = prestart and worker_command is None
         self._worker: _Worker | None = None
         self._blocks = 0
         self._closed = False
@@ -460,7 +519,8 @@ class Sandbox:
         if self._worker is None:
             if self.restarts == 0:
                 clean_stale_dirs()
-            worker = _take_spare() or _Worker()
+            spare = _take_spare() if self._command is None else None
+            worker = spare or _Worker(self._command)
             try:
                 worker.configure(list(self._api), self._limits)
             except BaseException:
@@ -565,8 +625,9 @@ class Sandbox:
         reader = worker.reader
         assert reader is not None, "a ready worker has its reader"
         try:
-            worker.send({"op": "run", "block": block, "code": code}, time.monotonic() + 5.0)
+            worker.send({"op": "run", "block": block, "code": code})
             cpu0 = worker.cpu_s()
+            state.begin(worker.proc.pid)
             while True:
                 now = time.monotonic()
                 until = state.stop_at()
@@ -575,15 +636,18 @@ class Sandbox:
                     cpu = worker.cpu_s()
                     if cpu is not None and cpu0 is not None and cpu - cpu0 > limits.cpu_s:
                         return finish_dead("WorkerCrash", _death_cause(-signal.SIGXCPU, limits))
-                    if time.monotonic() >= until:
+                    if time.monotonic() >= state.stop_at():  # waits seen while polling
                         return finish_dead("TimeoutError", state.timeout_cause())
                     continue
                 op = message.get("op")
                 if op == "call":
+                    serving, refused = state.call_started(), state.refused
                     check_call(message, block, self._api)
                     state.output.add(message.get("out", ""))
                     reply = self._handle_call(message, state)
-                    worker.send(reply, deadline=time.monotonic() + 5.0)
+                    worker.send(reply)
+                    if state.refused == refused:  # a refused call is the code's own time
+                        state.call_ended(serving)
                 elif op == "done":
                     check_done(message, block)
                     state.output.add(message.get("out", ""))
@@ -640,7 +704,6 @@ class Sandbox:
         except Exception as exc:
             reply = _error_reply(exc)
             error = f"{reply['type']}: {reply['message']}"
-        state.handler_ended(h0)
         text = printed.getvalue()
         if text:
             state.output.add(text if text.endswith("\n") else text + "\n")
@@ -648,35 +711,65 @@ class Sandbox:
         return reply
 
 
+def _runqueue_wait_s(path: str) -> float:
+    """s the task has waited for a CPU while runnable (/proc/.../schedstat), 0 when unknown."""
+    try:
+        return int(Path(path).read_bytes().split()[1]) / 1e9
+    except (OSError, IndexError, ValueError):
+        return 0.0
+
+
 class _BlockState:
-    """One block's bookkeeping in the parent: deadlines, calls, output."""
+    """One block's bookkeeping in the parent: its own time, calls, output.
+
+    The block's own time is what the worker takes outside API calls: wall time
+    from the run frame on, less the time serving its calls (from a call frame's
+    arrival to the reply written), less the time the worker and this thread
+    waited for a busy CPU. So neither a slow simulator nor a loaded machine
+    moves the limit; the simulator's work is bounded by its own budget (poses,
+    simulated seconds) and the worker's CPU by SandboxLimits.cpu_s.
+    """
 
     def __init__(self, owner: int, block: int, limits: SandboxLimits) -> None:
         self.limits = limits
         self.start = time.monotonic()
-        self.budget = CallBudget(
-            owner, block, self.start + limits.block_wall_s, limits.block_wall_s
-        )
+        self.budget = CallBudget(owner, block)
         self.output = _Output(limits.max_output_chars)
         self.calls: list[CallRecord] = []
-        self.in_handlers = 0.0
+        self.in_calls = 0.0
         self.refused = 0
         self.recorded_items = 0
-        self.out_of_time_at: float | None = None  # when a handler ended past the deadline
+        self._worker_stat = ""
+        self._worker_wait0 = 0.0
+        self._own_stat = f"/proc/{os.getpid()}/task/{threading.get_native_id()}/schedstat"
+        self._own_wait0 = 0.0
+        self._own_wait_in_calls = 0.0
+
+    def begin(self, worker_pid: int) -> None:
+        """The run frame is sent: the block's time starts now."""
+        self.start = time.monotonic()
+        self._worker_stat = f"/proc/{worker_pid}/schedstat"
+        self._worker_wait0 = _runqueue_wait_s(self._worker_stat)
+        self._own_wait0 = _runqueue_wait_s(self._own_stat)
+
+    def call_started(self) -> tuple[float, float]:
+        return time.monotonic(), _runqueue_wait_s(self._own_stat)
+
+    def call_ended(self, started: tuple[float, float]) -> None:
+        self.in_calls += time.monotonic() - started[0]
+        self._own_wait_in_calls += _runqueue_wait_s(self._own_stat) - started[1]
+
+    def waited_s(self) -> float:
+        """s the block stood still outside its calls because a CPU was busy."""
+        worker = _runqueue_wait_s(self._worker_stat) - self._worker_wait0
+        own = _runqueue_wait_s(self._own_stat) - self._own_wait0 - self._own_wait_in_calls
+        return max(worker, 0.0) + max(own, 0.0)
 
     def stop_at(self) -> float:
-        """monotonic s by which the worker must have answered."""
-        own = self.start + self.limits.timeout_s + self.in_handlers
-        if self.out_of_time_at is not None:
-            return min(own, self.out_of_time_at + self.limits.grace_s)
-        return min(own, self.budget.deadline)
+        """monotonic s by which the worker must have answered (its own time used up)."""
+        return self.start + self.limits.timeout_s + self.in_calls + self.waited_s()
 
     def timeout_cause(self) -> str:
-        if self.out_of_time_at is not None or time.monotonic() >= self.budget.deadline:
-            return (
-                f"stopped after {self.limits.block_wall_s:g} s, the most one block may take "
-                "with the time inside API calls; split long motions over several blocks"
-            )
         return (
             f"stopped after running for {self.limits.timeout_s:g} s (the limit per block for "
             "the code itself; time inside API calls is not counted)"
@@ -684,14 +777,6 @@ class _BlockState:
 
     def refusal(self, name: str) -> Exception | None:
         """Why this call is refused without running its handler, or None."""
-        if time.monotonic() > self.budget.deadline:
-            self.refused += 1
-            self.out_of_time_at = self.out_of_time_at or time.monotonic()
-            return BlockLimitError(
-                f"{name}() was refused: this code block reached its limit of "
-                f"{self.limits.block_wall_s:g} s of wall time (time inside API calls counts); "
-                "end the block and continue in the next one"
-            )
         if len(self.calls) >= self.limits.max_calls:
             self.refused += 1
             return BlockLimitError(
@@ -700,12 +785,6 @@ class _BlockState:
                 "call instead of calling in a loop"
             )
         return None
-
-    def handler_ended(self, started: float) -> None:
-        now = time.monotonic()
-        self.in_handlers += now - started
-        if now > self.budget.deadline and self.out_of_time_at is None:
-            self.out_of_time_at = now
 
     def record(
         self, name: str, args: list[Any], kwargs: dict[str, Any], result: str,
@@ -720,7 +799,11 @@ class _BlockState:
         self.calls.append(CallRecord(name, tuple(args), kwargs, result, error, duration_s))
 
     def meta(self) -> dict[str, float]:
-        return {"handlers_s": self.in_handlers, "refused_calls": float(self.refused)}
+        return {
+            "handlers_s": self.in_calls,
+            "waited_s": self.waited_s(),
+            "refused_calls": float(self.refused),
+        }
 
 
 def _count_items(value: Any) -> int:
