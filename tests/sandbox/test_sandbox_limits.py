@@ -70,12 +70,13 @@ def test_an_episode_under_a_slowed_simulator_ends_as_on_an_idle_one() -> None:
 
 @pytest.mark.slow
 def test_a_block_whose_calls_take_minutes_on_a_slow_machine_ends_as_on_an_idle_one() -> None:
-    """At full scale, with the default limits: the calls of one block take longer than
-    any wall-clock limit a block ever had (120 s with the calls included, after which
-    later calls were refused)."""
+    """With the default limits: the calls of one block take more than twice the block's
+    own wall limit (SandboxLimits().timeout_s), and the block ends as on an idle machine."""
     code = "for i in range(10):\n    execute(1)\nprint('done', i)"
+    slow_s = 2.5
+    assert 10 * slow_s > 2 * SandboxLimits().timeout_s
     outcomes = []
-    for delay_s in (0.0, 14.0):
+    for delay_s in (0.0, slow_s):
         steps: list[int] = []
         with Sandbox({"execute": slowed_handler(delay_s, steps)}) as sb:
             result = sb.run(code)
