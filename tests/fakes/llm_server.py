@@ -398,6 +398,10 @@ class FakeLLMServer:
         if model not in self.models:
             error = FakeError(404, f"The model `{model}` does not exist", code="model_not_found")
             return (*self._error(error, is_anthropic), None)
+        if is_anthropic and any(not text_of(m.get("content")).strip() for m in req.messages):
+            # the Messages API refuses a turn without text (all but a final assistant one)
+            error = FakeError(400, "messages: text content blocks must contain non-whitespace text")
+            return (*self._error(error, is_anthropic), None)
         item = self._next_item(req)
         if self.delay_s > 0:
             time.sleep(self.delay_s)

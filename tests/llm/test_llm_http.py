@@ -22,6 +22,7 @@ from trajgen.llm import (
     RetryPolicy,
     make_llm,
 )
+from trajgen.llm.anthropic_backend import EMPTY_TURN_TEXT
 
 FAST = RetryPolicy(max_retries=3, base_delay_s=0.01, max_delay_s=0.05)
 PARAMS = GenerationParams(temperature=0.0, max_tokens=256)
@@ -75,6 +76,17 @@ def test_multi_turn_conversation_sends_every_turn(api: str) -> None:
     assert second.provider == api and second.model == "test-model" and not second.cached
     assert second.usage.prompt_tokens > first.usage.prompt_tokens > 0
     assert second.usage.completion_tokens > 0 and second.latency_s > 0
+
+
+@pytest.mark.parametrize("api", sorted(BACKENDS))
+def test_an_empty_user_turn_goes_as_the_api_takes_it(api: str) -> None:
+    # the paper loop answers a block that printed nothing with an empty message
+    with FakeLLMServer(default="ok") as srv:
+        llm = BACKENDS[api](srv)
+        history = [SYSTEM, Message("user", "Task."), Message("assistant", "a"), Message("user", "")]
+        assert llm.complete(history, params=PARAMS).text == "ok"
+        last = srv.chat_requests[-1].texts()[-1]
+    assert last == ("" if api == "openai" else EMPTY_TURN_TEXT)
 
 
 @pytest.mark.parametrize("api", sorted(BACKENDS))

@@ -31,7 +31,7 @@ from trajgen.llm.types import (
 )
 from trajgen.text import without_surrogates
 
-__all__ = ["AnthropicLLM", "load_anthropic"]
+__all__ = ["EMPTY_TURN_TEXT", "AnthropicLLM", "load_anthropic"]
 
 
 def load_anthropic() -> ModuleType:
@@ -137,8 +137,16 @@ def _image(image: ImagePart) -> dict[str, Any]:
     }
 
 
+EMPTY_TURN_TEXT = "(empty message)"
+"""What goes in place of a turn with no text (the paper loop's empty message after a block
+that printed nothing): the Messages API refuses a turn without non-whitespace text. The
+record keeps the empty turn."""
+
+
 def _turn(m: Message) -> dict[str, Any]:
     content = without_surrogates(m.content)  # a reply's lone surrogate cannot go as UTF-8
+    if not content.strip():
+        content = EMPTY_TURN_TEXT
     if not m.images:
         return {"role": m.role, "content": content}
     blocks = [{"type": "text", "text": content}, *(_image(i) for i in m.images)]
