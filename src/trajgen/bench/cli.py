@@ -19,7 +19,7 @@ from trajgen.bench.progress import RichProgress, print_summary
 from trajgen.bench.runner import RunSettings
 from trajgen.bench.store import read_rows
 from trajgen.bench.sweep import default_workers, run_experiment
-from trajgen.exitcodes import EXIT_HARNESS_ERROR, EXIT_MODEL_FAILED, EXIT_RAN
+from trajgen.exitcodes import EXIT_HARNESS_ERROR, EXIT_INTERRUPTED, EXIT_MODEL_FAILED, EXIT_RAN
 from trajgen.llm import CallSettings, LLMConfigError, LLMError, parse_spec
 from trajgen.llm.images import model_image_support
 from trajgen.perception.detectors import DetectorSetupError, make_segmenter
@@ -31,7 +31,6 @@ from trajgen.wiring import RobotSetupError, check_robot, show_retries, spec_kind
 __all__ = ["bench_command", "make_experiment"]
 
 DEFAULT_TRIALS = 5
-EXIT_INTERRUPTED = 130
 
 
 def _split(values: Sequence[str]) -> list[str]:
