@@ -102,7 +102,7 @@ COLUMNS: dict[str, tuple[set[str], set[str]]] = {
     "no_reusable_functions": ({"G2f", "G4"}, set()),
     "no_numbered_trajectories": ({"P6n"}, {"G3"}),
     "no_chain_steps": ({"G3", "G3x", "P6n"}, set()),
-    "no_object_part": ({"P1"}, {"F2"}),
+    "no_object_part": ({"P1"}, {"F2", "P2"}),
     "no_collision_section": ({"C1", "C2", "C2p"}, set()),
     "no_clear_objects_phrase": ({"C2p"}, set()),
     "no_section_headings": (set(), set()),
@@ -274,10 +274,21 @@ def test_object_part_column_speaks_of_objects_only() -> None:
     assert "part" in _by_id(render_parts(FACTS))["F2"]
 
 
+@pytest.mark.parametrize("variant", [ABLATIONS["no_object_part"], OUTPUT_NUMBERS.without("P1")])
+def test_without_the_object_part_planning_starts_with_detection_not_then(
+    variant: PromptVariant,
+) -> None:
+    p2 = _by_id(render_parts(FACTS, variant))["P2"]
+    assert p2.startswith("Detect the objects") and "Then" not in p2
+    assert _by_id(render_parts(FACTS))["P2"].startswith("Then detect")
+
+
 def test_numbers_mode_is_the_paper_s() -> None:
     parts = render_parts(FACTS, OUTPUT_NUMBERS)
     by_id = _by_id(parts)
-    assert set(_ids(parts)) == set(PAPER_IDS) - {"G2f", "G3x", "G4", "G5", "P6n"}
+    # the authors' numbers prompt has no stop line after the trajectory (P7): it stops
+    # only after an action
+    assert set(_ids(parts)) == set(PAPER_IDS) - {"G2f", "G3x", "G4", "G5", "P6n", "P7"}
     assert len(_ids(parts)) == len(set(_ids(parts)))
     assert "[x, y, z, yaw, gripper]" in by_id["R2"] and "gripper value 1" in by_id["E2"]
     assert "<detect>" in by_id["F2"] and "<task_completed/>" in by_id["F2"]
@@ -287,6 +298,8 @@ def test_numbers_mode_is_the_paper_s() -> None:
     assert "no functions" in by_id["G6"] and "commented out" in by_id["G6"]
     text = render_main_prompt(FACTS, OUTPUT_NUMBERS)
     assert "```" not in text and "execute_trajectory" not in text and "100" not in text
+    assert "FUNCTIONS:" not in text and "ACTIONS:" in text
+    assert text.count("wait") == 2  # after an action tag (F3) and after detecting (P2s)
     assert [fn.__name__ for fn in api_functions(OUTPUT_NUMBERS)] == [
         "detect_object",
         "task_completed",
@@ -333,6 +346,16 @@ def test_additions_combine_with_ablations_and_modes() -> None:
     numbers = render_main_prompt(FACTS, get_variant("output_numbers+gripper_plan"))
     assert "(1 open, 0 closed)" in numbers
     assert get_variant("no_section_headings+hints").headings is False
+
+
+def test_the_task_ends_the_first_message_where_the_authors_put_it() -> None:
+    first = render_main_prompt(FACTS, instruction="  stir the mug with the spoon ")
+    assert first == render_main_prompt(FACTS) + '\nThe task: "stir the mug with the spoon"\n'
+    numbers = render_main_prompt(FACTS, OUTPUT_NUMBERS, instruction="shake the mustard bottle")
+    assert numbers.rstrip().splitlines()[-1] == 'The task: "shake the mustard bottle"'
+    assert '[task] The task: "x"' in explain_prompt(FACTS, instruction="x")
+    with pytest.raises(PromptError, match="instruction is empty"):
+        render_main_prompt(FACTS, instruction="  ")
 
 
 def test_explain_marks_every_line() -> None:

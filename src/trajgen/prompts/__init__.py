@@ -24,6 +24,7 @@ from trajgen.prompts.messages import (
     render_error_feedback,
     render_replan_message,
     render_success_check,
+    render_success_messages,
     render_summary_request,
     render_task_message,
 )
@@ -107,6 +108,7 @@ __all__ = [
     "render_parts",
     "render_replan_message",
     "render_success_check",
+    "render_success_messages",
     "render_summary_request",
     "render_task_message",
     "task_completed",

@@ -21,6 +21,7 @@ from trajgen.prompts.sections import (
     ADDITIONS,
     MAIN_SECTIONS,
     SPEC_IDS,
+    TASK_SECTION,
     GripperMode,
     OutputMode,
     Part,
@@ -186,6 +187,11 @@ class RenderedPart:
     heading: bool = False
     inline: bool = False
 
+    @property
+    def task(self) -> bool:
+        """This part is the user's command (TASK_SECTION), not an instruction."""
+        return self.section == TASK_SECTION.name
+
 
 def _applies(part: Part, variant: PromptVariant) -> bool:
     return (
@@ -216,10 +222,17 @@ def render_parts(
     variant: PromptVariant | None = None,
     *,
     sections: Iterable[Section] = MAIN_SECTIONS,
+    instruction: str | None = None,
 ) -> list[RenderedPart]:
-    """The prompt for facts in variant's form (default: the paper's), part by part."""
+    """The prompt for facts in variant's form (default: the paper's), part by part; with
+    an instruction, the task (TASK_SECTION) follows as the last line, where the authors'
+    first message has it."""
     chosen = variant or PromptVariant("main", "the full task-agnostic prompt")
     values = {**facts.placeholders(), "api": render_api(api_functions(chosen))}
+    if instruction is not None:
+        if not instruction.strip():
+            raise PromptError("the task's instruction is empty; give the user's command")
+        values["instruction"] = instruction.strip()
     extra = {a.name: a for a in ADDITIONS if a.name in chosen.additions}
     out: list[RenderedPart] = []
     for section in sections:
@@ -227,6 +240,8 @@ def render_parts(
         for addition in extra.values():
             if addition.after == section.name:
                 out += _section_parts(addition.section, chosen, values, addition.name)
+    if instruction is not None:
+        out += _section_parts(TASK_SECTION, chosen, values, None)
     return out
 
 
@@ -252,13 +267,18 @@ def render_main_prompt(
     variant: PromptVariant | None = None,
     *,
     sections: Iterable[Section] = MAIN_SECTIONS,
+    instruction: str | None = None,
 ) -> str:
-    """The task-agnostic prompt for facts, in variant's form (default: the full prompt)."""
-    return _join(render_parts(facts, variant, sections=sections), lambda p: p.text)
+    """The task-agnostic prompt for facts, in variant's form (default: the full prompt);
+    with an instruction, the authors' first message: the prompt ending with the task."""
+    parts = render_parts(facts, variant, sections=sections, instruction=instruction)
+    return _join(parts, lambda p: p.text)
 
 
 def _mark(part: RenderedPart) -> str:
-    if part.heading:
+    if part.task:
+        label = "task"
+    elif part.heading:
         label = f"+{part.addition} heading" if part.addition else "heading"
     elif part.addition:
         label = f"addition: {part.addition}"
@@ -267,7 +287,9 @@ def _mark(part: RenderedPart) -> str:
     return f"[{label}] {part.text}"
 
 
-def explain_prompt(facts: RobotFacts, variant: PromptVariant | None = None) -> str:
+def explain_prompt(
+    facts: RobotFacts, variant: PromptVariant | None = None, instruction: str | None = None
+) -> str:
     """The prompt with every line (and inline continuation) marked with the spec IDs it
-    carries, "heading", or "addition: <name>"."""
-    return _join(render_parts(facts, variant), _mark)
+    carries, "heading", "addition: <name>" or "task"."""
+    return _join(render_parts(facts, variant, instruction=instruction), _mark)

@@ -24,6 +24,7 @@ __all__ = [
     "ADDITIONS",
     "MAIN_SECTIONS",
     "SPEC_IDS",
+    "TASK_SECTION",
     "Addition",
     "GripperMode",
     "OutputMode",
@@ -182,6 +183,7 @@ MAIN_SECTIONS: tuple[Section, ...] = (
                 output="numbers",
             ),
         ),
+        numbers_heading="ACTIONS",
     ),
     Section(
         "environment",
@@ -384,6 +386,12 @@ MAIN_SECTIONS: tuple[Section, ...] = (
             Part(
                 ("P2",),
                 "Then detect the objects you need.",
+                only_with="P1",
+            ),
+            Part(
+                ("P2",),
+                "Detect the objects you need.",
+                only_without="P1",
             ),
             Part(
                 ("P2s",),
@@ -445,15 +453,14 @@ MAIN_SECTIONS: tuple[Section, ...] = (
                 "Stop after each code block and wait for it to run before going on.",
                 output="code",
             ),
-            Part(
-                ("P7",),
-                "Stop after each <trajectory> block and wait for it to be executed before "
-                "going on.",
-                output="numbers",
-            ),
         ),
     ),
 )
+
+
+TASK_SECTION = Section("task", None, (Part((), 'The task: "$instruction"'),))
+"""The user's command, quoted, where the authors' prompt has it: the last line of the
+main prompt, in the same first message (rendered when an instruction is given)."""
 
 
 ADDITIONS: tuple[Addition, ...] = (
