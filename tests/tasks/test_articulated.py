@@ -85,9 +85,11 @@ def test_cap_check_needs_the_unlock() -> None:
     w.data.qpos[hinge] = math.radians(300)
     w.step_for(0.1)
     assert not task.check(w.recording().trace, w.built.scene).success
-    w.data.qpos[hinge] = math.radians(460)
+    # one full turn undoes a common screw cap's thread: 380 deg is open, not only 450
+    w.data.qpos[hinge] = math.radians(380)
     w.step_for(0.1)
     assert task.check(w.recording().trace, w.built.scene).success
+    assert math.isclose(CAP_UNLOCK_RAD, 2 * math.pi)
 
 
 def test_charger_is_held_until_pulled_harder_than_the_threshold() -> None:
@@ -113,7 +115,13 @@ def test_charger_is_held_until_pulled_harder_than_the_threshold() -> None:
 def test_dimmer_check_reads_the_direction() -> None:
     task = _module("lower_lamp_brightness").TASK
     scene = task.build_scene(episode_rng(task.id, 0, 0))
-    for turn, ok in ((math.radians(40), True), (-math.radians(40), False), (0.2, False)):
+    # any deliberate anticlockwise turn dims (8 deg does, 3 deg is a nudge)
+    for turn, ok in (
+        (math.radians(40), True),
+        (-math.radians(40), False),
+        (math.radians(8), True),
+        (math.radians(3), False),
+    ):
         w = World(scene)
         adr = w.model.jnt_qposadr[w.model.joint("dimmer/knob").id]
         w.start_recording()

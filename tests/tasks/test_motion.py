@@ -101,3 +101,34 @@ def test_registered_with_tags_in_the_papers_order() -> None:
 
 # The reference, the null control and the near miss (for its reason) of every task run in
 # tests/tasks/test_end_to_end.py.
+
+
+def _line(a: list[float], b: list[float], n: int) -> list[list[float]]:
+    return [[s + (e - s) * (i + 1) / n for s, e in zip(a, b, strict=True)] for i in range(n)]
+
+
+@pytest.mark.parametrize("arm", ["panda", "sawyer"])
+@pytest.mark.parametrize("yaws", ["start", pytest.param("more", marks=pytest.mark.slow)])
+def test_each_arm_draws_the_whole_circle_about_its_centre_at_any_one_yaw(
+    arm: str, yaws: str
+) -> None:
+    """The instruction fixes the centre at [0.0, 0.3]: 25 to 35 cm from the base, nearer
+    than the Panda's every-yaw band. Drawn with the gripper closed at one yaw held
+    throughout (all the task needs), the whole circle is reached at the start yaw (and,
+    in the slow tier, at three more), from just above the table to the reference's
+    hover height."""
+    from trajgen.robots import SimArm
+    from trajgen.tasks.motion.draw_circle_closed import CENTRE, DIAMETER_M, HOVER_M
+
+    robot = SimArm(World(SceneSpec(()), robot=arm))
+    home = robot.ee_pose().to_list()
+    chosen = [home[3]] if yaws == "start" else [math.pi / 2, -math.pi / 4, 0.999 * math.pi]
+    for yaw in chosen:
+        for z in (0.005, HOVER_M):
+            circle = [
+                [CENTRE[0] + DIAMETER_M / 2 * math.cos(a), CENTRE[1] + DIAMETER_M / 2 * math.sin(a),
+                 z, yaw]
+                for a in np.linspace(0.0, 2 * math.pi, 121)
+            ]  # fmt: skip
+            above = [*circle[0][:2], 0.1, yaw]
+            robot.plan(_line(home, above, 50) + _line(above, circle[0], 20) + circle)

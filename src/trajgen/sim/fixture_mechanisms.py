@@ -38,8 +38,9 @@ __all__ = [
     "SocketGrip",
 ]
 
-CAP_UNLOCK_RAD = math.radians(450.0)
-"""rad of anticlockwise turning after which the cap comes off the thread."""
+CAP_UNLOCK_RAD = math.radians(360.0)
+"""rad of anticlockwise turning after which the cap comes off the thread: one full turn,
+what a common screw cap needs at most."""
 CAP_LIFT_M = 0.10
 """m, how far the released cap can slide up off the neck (beyond it, it is off)."""
 CHARGER_RELEASE_N = 15.0

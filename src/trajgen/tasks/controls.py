@@ -2,9 +2,11 @@
 
 A control is not a language model and never counts as one's result. "null" does
 nothing meaningful and claims completion at once; "near-miss" is the task's own
-near miss: its reference policy with one thing wrong (a lift too low, the wrong
-instance, a shake too few, a turn the wrong way ...), written beside the task
-(module attribute NEAR_MISS) and failing its check for a named reason.
+near miss: its reference policy with one thing wrong, by a small margin of the
+criterion where it has one (a lift of 8.5 cm of the 10 needed, a shake too few, a
+turn a little the wrong way ...; where it has no near side, the nearest wrong thing,
+such as the other bottle knocked over), written beside the task (module attribute
+NEAR_MISS) and failing its check for a named reason.
 """
 
 from __future__ import annotations

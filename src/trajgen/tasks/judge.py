@@ -21,6 +21,7 @@ from trajgen.tasks.geometry import axis_tilt
 from trajgen.tasks.kinds import kind_info
 
 __all__ = [
+    "closest_gap",
     "inside",
     "lifted",
     "lying_on_side",
@@ -38,6 +39,19 @@ def spec_of(scene: SceneSpec, name: str) -> tuple[str, float]:
         if o.name == name:
             return o.kind, o.scale
     raise KeyError(f"no object {name!r} in the scene; objects: {[o.name for o in scene.objects]}")
+
+
+def closest_gap(trace: Trace, scene: SceneSpec, a: str, b: str, candidates: int = 8) -> float:
+    """m, the smallest surface gap between objects `a` and `b` over the trace (0 =
+    touching; the measure of how near a miss of "touches" came), measured at the
+    `candidates` samples where their centres came closest."""
+    if len(trace.time) == 0:
+        return math.inf
+    i, j = trace.index(a), trace.index(b)
+    sa, sb = kind_info(*spec_of(scene, a)).shape, kind_info(*spec_of(scene, b)).shape
+    centre = np.linalg.norm(trace.pos[:, i] - trace.pos[:, j], axis=1)
+    steps = np.argsort(centre)[:candidates]
+    return min(checks.surface_gap_at(trace, int(t), i, sa, j, sb) for t in steps)
 
 
 def null_if_empty(trace: Trace) -> Verdict | None:
@@ -121,13 +135,15 @@ def lying_on_side(trace: Trace, name: str, what: str) -> Verdict:
 
 def inside(trace: Trace, scene: SceneSpec, item: str, container: str, what: str) -> Verdict:
     """`item` inside `container` at the end: its centre within the container's inner
-    radius of the container's axis, its lowest point below the rim, released."""
+    radius of the container's axis, its lowest point below the rim, released. measured
+    also holds "surface_gap_m", the gap between the two at the end (0 = touching)."""
     if (v := null_if_empty(trace)) is not None:
         return v
     i, j = trace.index(item), trace.index(container)
     info = kind_info(*spec_of(scene, container))
     if info.container is None:
         raise ValueError(f"{container!r} ({info.kind}) is not a container")
+    item_shape = kind_info(*spec_of(scene, item)).shape
     offset = checks.horizontal_offset(trace, i, j)
     rim_z = float(trace.lowest_z[-1, j]) + info.container.rim_height
     low = float(trace.lowest_z[-1, i])
@@ -136,6 +152,7 @@ def inside(trace: Trace, scene: SceneSpec, item: str, container: str, what: str)
         "inner_radius_m": info.container.inner_radius,
         "lowest_z_m": low,
         "rim_z_m": rim_z,
+        "surface_gap_m": checks.final_gap(trace, i, item_shape, j, info.shape),
     }
     if not checks.released_at_end(trace, i):
         return Verdict(False, f"{what} is still held by the gripper at the end", m)

@@ -2,7 +2,8 @@
 
 A table-only judge reads exactly the text the model's judge receives (the
 track table, parsed by perception.parse_track_table) and nothing of the
-simulator. These helpers turn its rows into the quantities the paper's criteria
+simulator: no constant of a scene or mechanism, only the message and the task's
+words (named() finds an object by the task's word in whatever it was queried as). These helpers turn its rows into the quantities the paper's criteria
 name: how high an object was lifted and held, how far it moved, the gap between
 two boxes, whether one ended inside another, the path an object or the gripper
 took. Between two rows the table promises straight-line motion, so paths are
@@ -34,6 +35,7 @@ __all__ = [
     "lying_on_side",
     "max_rise",
     "moved",
+    "named",
     "one",
     "read",
     "rightmost",
@@ -61,6 +63,24 @@ def one(table: Table, label: str) -> TableTrack | None:
     """The single track printed as `label` (or its first instance); None if absent."""
     found = instances(table, label)
     return found[0] if found else None
+
+
+def named(table: Table, word: str) -> TableTrack | None:
+    """The track printed as `word` (or its first instance), else the first visible track
+    whose printed name contains `word` (any case; "rim of the bowl" for "bowl"): a judge
+    knows the task's words, not the words the objects were queried by. The robot's own
+    track never counts."""
+    if (exact := one(table, word)) is not None:
+        return exact
+    w = word.lower()
+    return next(
+        (
+            t
+            for n, t in table.items()
+            if w in n.lower() and t.visible and len(t.t) and not t.gripper
+        ),
+        None,
+    )
 
 
 def gripper(table: Table) -> TableTrack | None:
@@ -198,14 +218,19 @@ def fingers_closed(g: TableTrack, t: NDArray[np.float64]) -> NDArray[np.bool_]:
     return np.asarray(g.fingers[k] > 0.5)
 
 
-def twist_while_holding(g: TableTrack, x: float, y: float, radius: float = 0.03) -> float:
+def twist_while_holding(
+    g: TableTrack, x: float | None = None, y: float | None = None, radius: float = 0.03
+) -> float:
     """rad, the gripper's net rotation about z (positive = anticlockwise) over the times
-    its fingers were closed within `radius` m (horizontally) of (x, y)."""
+    its fingers were closed within `radius` m (horizontally) of (x, y); anywhere when no
+    point is given."""
     if len(g.orientations) < 2 or len(g.t) == 0:
         return 0.0
     t = np.arange(float(g.t[0]), float(g.t[-1]) + DENSE_S / 2, DENSE_S)
     yaw = np.interp(t, g.orientations[:, 0], g.orientations[:, 1])
-    near = np.hypot(np.interp(t, g.t, g.x) - x, np.interp(t, g.t, g.y) - y) <= radius
+    near = np.ones(t.size, dtype=bool)
+    if x is not None and y is not None:
+        near = np.hypot(np.interp(t, g.t, g.x) - x, np.interp(t, g.t, g.y) - y) <= radius
     holding = fingers_closed(g, t) & near
     both = holding[1:] & holding[:-1]
     return float(np.diff(yaw)[both].sum())

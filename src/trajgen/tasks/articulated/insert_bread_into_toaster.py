@@ -98,11 +98,11 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 
 def beside(seen: Seen, start: Pose) -> Script:
-    """Near miss: the bread let go 6 cm beside the slot (lands on the toaster's top)."""
+    """Near miss: the bread let go 3 cm beside the slot (lands on the toaster's top)."""
     (slot,) = seen.get("toaster slot")
     seen.get("bread")
     off = slot.yaw_width
-    shifted = (slot.x + 0.06 * math.cos(off), slot.y + 0.06 * math.sin(off))
+    shifted = (slot.x + 0.03 * math.cos(off), slot.y + 0.03 * math.sin(off))
     fake = Detection(slot.name, box=replace(slot.measured, center=(*shifted, slot.z)))
     seen.printouts["toaster slot"] = replace(seen.printouts["toaster slot"], detections=(fake,))
     return plan(seen, start)
@@ -114,7 +114,7 @@ def judge_table(message: str) -> bool:
     the slot's top."""
     table = tc.read(message)
     bread = tc.one(table, "bread")
-    slots = tc.instances(table, "toaster slot") or tc.instances(table, "toaster")
+    slots = [t for n, t in table.items() if "toaster" in n.lower() and t.visible and len(t.t)]
     if bread is None or not slots:
         return False
     slot = min(slots, key=lambda s: tc.box_gap(bread, s))

@@ -16,8 +16,10 @@ from trajgen.tasks.judge import null_if_empty
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "lower the brightness of the lamp"
-REQUIRED_RAD = math.radians(30.0)
-"""rad of net anticlockwise turning that counts as "rotated anticlockwise" (a knock is less)."""
+REQUIRED_RAD = math.radians(5.0)
+"""rad of net anticlockwise turning that counts as "rotated anticlockwise": the least
+deliberate turn (a dimmer dims as soon as it turns; the fingers closing on the knob
+nudge it by a degree or so)."""
 
 
 def build_scene(rng: np.random.Generator) -> SceneSpec:
@@ -29,7 +31,9 @@ def build_scene(rng: np.random.Generator) -> SceneSpec:
 
 
 def check(trace: Trace, scene: SceneSpec) -> Verdict:
-    """The dimmer's knob ends turned anticlockwise (seen from above) by REQUIRED_RAD or more."""
+    """The appendix: "the dimmer switch is rotated anticlockwise". Read as leniently as
+    that allows: the dimmer's knob ends turned anticlockwise (seen from above) by at
+    least REQUIRED_RAD (5 deg), any more is as good."""
     if (v := null_if_empty(trace)) is not None:
         return v
     angle = trace.signal("dimmer/knob")
@@ -80,18 +84,16 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 
 def clockwise(seen: Seen, start: Pose) -> Script:
-    """Near miss: a 30 deg twist clockwise (brighter, not dimmer)."""
-    return turn_knob(seen, start, -math.radians(30.0))
+    """Near miss: a 10 deg twist clockwise (brighter, not dimmer)."""
+    return turn_knob(seen, start, -math.radians(10.0))
 
 
 def judge_table(message: str) -> bool:
-    """Table-only judge: the gripper, closed on the dimmer switch, turned it
-    anticlockwise (a rising angle) by >= REQUIRED_RAD in all."""
-    table = tc.read(message)
-    knob, hand = tc.one(table, "dimmer switch") or tc.one(table, "dimmer"), tc.gripper(table)
-    if knob is None or hand is None:
-        return False
-    return tc.twist_while_holding(hand, float(knob.x[0]), float(knob.y[0])) >= REQUIRED_RAD
+    """Table-only judge: the task names only the lamp, so whatever the gripper closed on
+    and turned is what controls its brightness: with its fingers closed, the gripper
+    turned anticlockwise (a rising angle) by >= REQUIRED_RAD in all."""
+    hand = tc.gripper(tc.read(message))
+    return hand is not None and tc.twist_while_holding(hand) >= REQUIRED_RAD
 
 
 TASK = Task(

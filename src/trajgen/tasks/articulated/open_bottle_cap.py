@@ -7,7 +7,6 @@ import math
 import numpy as np
 
 from trajgen.angles import wrap
-from trajgen.sim.fixture_mechanisms import CAP_UNLOCK_RAD
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import table_checks as tc
 from trajgen.tasks.articulated.common import fixture, twist
@@ -16,6 +15,9 @@ from trajgen.tasks.judge import null_if_empty
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "open the bottle cap"
+OPEN_TURN_RAD = 2 * math.pi
+"""rad, the turn that opens a screw cap as the table-only judge reads it (common sense: a
+full turn at most)."""
 TWIST_RAD = 5.0
 """rad the reference turns the cap per grasp: most of the full turn the prompt's rotation
 range (-pi to pi) allows, with a margin for where the grasp starts."""
@@ -31,28 +33,29 @@ def build_scene(rng: np.random.Generator) -> SceneSpec:
 
 
 def check(trace: Trace, scene: SceneSpec) -> Verdict:
-    """The cap turned anticlockwise (opening) past the thread's CAP_UNLOCK_RAD, so it can
-    be lifted off: the thread's lock has let go."""
+    """The appendix: "rotated from a closed position so that it can be lifted off the
+    bottle". Read as leniently as a screw cap allows: the cap turned anticlockwise until
+    the simulated thread let go (after one full turn, the most a common screw cap
+    needs), so it can be lifted off; lifting it is not required."""
     if (v := null_if_empty(trace)) is not None:
         return v
     turned = float(trace.signal("bottle/cap")[-1] - trace.signal("bottle/cap")[0])
     free = float(trace.signal("bottle/locked")[-1]) < 0.5
     m = {
         "turned_rad": turned,
-        "required_rad": CAP_UNLOCK_RAD,
+        "required_rad": OPEN_TURN_RAD,
         "lifted_m": float(trace.signal("bottle/cap_lift")[-1]),
     }
     if free:
         return Verdict(
             True,
-            f"the cap was unscrewed {math.degrees(turned):.0f} deg (>= "
-            f"{math.degrees(CAP_UNLOCK_RAD):.0f}) and can be lifted off",
+            f"the cap was unscrewed {math.degrees(turned):.0f} deg and can be lifted off",
             m,
         )
     return Verdict(
         False,
-        f"the cap turned only {math.degrees(turned):.0f} deg anticlockwise; it comes off after "
-        f"{math.degrees(CAP_UNLOCK_RAD):.0f} deg",
+        f"the cap turned only {math.degrees(turned):.0f} deg anticlockwise; the thread still "
+        "holds it",
         m,
     )
 
@@ -97,7 +100,8 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 
 def one_twist(seen: Seen, start: Pose) -> Script:
-    """Near miss: a single grasp and turn (about 286 deg, short of what the thread needs)."""
+    """Near miss: a single grasp and turn (about 286 deg, short of the full turn the
+    thread needs)."""
     (cap,) = seen.get("bottle cap")
     s = Script(start).say("One turn of the cap.")
     unscrew(s, cap.x, cap.y, cap.top, 1)
@@ -108,15 +112,15 @@ def one_twist(seen: Seen, start: Pose) -> Script:
 
 def judge_table(message: str) -> bool:
     """Table-only judge: the gripper, closed on the cap, turned it anticlockwise by at
-    least the thread's CAP_UNLOCK_RAD in all, or the cap was then lifted >= 2 cm."""
+    least OPEN_TURN_RAD in all, or the cap was then lifted >= 2 cm."""
     table = tc.read(message)
-    cap, hand = tc.one(table, "bottle cap") or tc.one(table, "cap"), tc.gripper(table)
+    cap, hand = tc.named(table, "cap"), tc.gripper(table)
     if cap is None:
         return False
     if tc.held_lift(cap) >= 0.02:
         return True
     turned = 0.0 if hand is None else tc.twist_while_holding(hand, float(cap.x[0]), float(cap.y[0]))
-    return turned >= CAP_UNLOCK_RAD
+    return turned >= OPEN_TURN_RAD
 
 
 TASK = Task(

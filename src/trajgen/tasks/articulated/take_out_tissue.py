@@ -13,8 +13,9 @@ from trajgen.tasks.judge import null_if_empty
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "take out tissue from the dispenser"
-CLEAR_M = 0.005
-"""m the tissue's lowest point must end above the dispenser's lid to be out of it."""
+CLEAR_M = 0.0
+"""m the tissue's lowest point must end above the dispenser's lid to be out of it: any
+height above it."""
 
 
 def build_scene(rng: np.random.Generator) -> SceneSpec:
@@ -23,13 +24,15 @@ def build_scene(rng: np.random.Generator) -> SceneSpec:
 
 
 def check(trace: Trace, scene: SceneSpec) -> Verdict:
-    """The tissue ends wholly out of the dispenser: its lowest point more than CLEAR_M above
-    the lid's top."""
+    """The appendix: "the tissue is completely removed from the dispenser". Read as
+    leniently as that allows: the tissue's lowest point ends above the lid's top (wholly
+    out, held or dropped anywhere)."""
     if (v := null_if_empty(trace)) is not None:
         return v
-    low = float(trace.lowest_z[-1, trace.index("tissue")])
+    i = trace.index("tissue")
+    low = float(trace.lowest_z[-1, i])
     need = DISPENSER_LID_TOP + CLEAR_M
-    m = {"lowest_z_m": low, "required_m": need}
+    m = {"lowest_z_m": low, "start_lowest_z_m": float(trace.lowest_z[0, i]), "required_m": need}
     if low > need:
         return Verdict(True, f"the tissue is out of the dispenser (lowest point {low:.3f} m)", m)
     return Verdict(
@@ -56,19 +59,20 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 
 def short_pull(seen: Seen, start: Pose) -> Script:
-    """Near miss: the tissue pulled only 3 cm."""
-    return pull(seen, start, 0.03)
+    """Near miss: the tissue pulled up only 7 cm, short of the 9 cm it has inside."""
+    return pull(seen, start, 0.07)
 
 
 def judge_table(message: str) -> bool:
     """Table-only judge: the tissue ends >= 8 cm higher than it started (drawn clear of
     the dispenser, not just tugged)."""
     tissue = tc.one(tc.read(message), "tissue")
-    return tissue is not None and float(tissue.top[-1] - tissue.top[0]) >= PULLED_OUT_M
+    return tissue is not None and float(tc.moved(tissue)[2]) >= PULLED_OUT_M
 
 
 PULLED_OUT_M = 0.08
-"""m, how far the tissue's top must rise for the table-only judge to read it as out."""
+"""m, how far the tissue must rise for the table-only judge to read it as out (common
+sense: most of a tissue's length is inside its box)."""
 
 
 TASK = Task(

@@ -13,8 +13,9 @@ from trajgen.tasks.judge import null_if_empty
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "unplug the charger"
-CLEAR_M = 0.01
-"""m the charger's bottom must end above the extension plug's top to be out of the socket."""
+CLEAR_M = 0.0
+"""m the charger's bottom must end above the extension plug's top to be out of the socket:
+any height above it (out of the socket's well is out)."""
 
 
 def build_scene(rng: np.random.Generator) -> SceneSpec:
@@ -23,15 +24,19 @@ def build_scene(rng: np.random.Generator) -> SceneSpec:
 
 
 def check(trace: Trace, scene: SceneSpec) -> Verdict:
-    """The charging block ends completely out of the socket: the socket let go of it and
-    its bottom is more than CLEAR_M above the extension plug's top."""
+    """The appendix: "the charging block is completely removed from the extension plug
+    socket". Read as leniently as that allows: the socket let go of it and its bottom
+    ends above the extension plug's top (out of the socket's well; held in the hand or
+    set down anywhere)."""
     if (v := null_if_empty(trace)) is not None:
         return v
-    low = float(trace.lowest_z[-1, trace.index("charger")])
+    i = trace.index("charger")
+    low = float(trace.lowest_z[-1, i])
     held = float(trace.signal("charger/held")[-1]) > 0.5
     need = STRIP_TOP + CLEAR_M
     m = {
         "bottom_z_m": low,
+        "start_bottom_z_m": float(trace.lowest_z[0, i]),
         "required_m": need,
         "peak_pull_n": float(trace.signal("charger/pull").max()),
     }
@@ -63,15 +68,20 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 
 def wiggle(seen: Seen, start: Pose) -> Script:
-    """Near miss: gripped and pulled only 5 mm."""
-    return pull(seen, start, 0.005)
+    """Near miss: gripped and pulled up only 1.2 cm, short of the socket's 1.5 cm depth."""
+    return pull(seen, start, 0.012)
 
 
 def judge_table(message: str) -> bool:
-    """Table-only judge: the charger ends with its bottom >= 5 cm above the table (out of
-    the socket)."""
+    """Table-only judge: the charger ends at least PINS_M higher than it started (drawn
+    out by more than a plug's pins are long)."""
     charger = tc.one(tc.read(message), "charger")
-    return charger is not None and float(tc.bottom(charger)[-1]) >= 0.05
+    return charger is not None and float(tc.moved(charger)[2]) >= PINS_M
+
+
+PINS_M = 0.02
+"""m, how far a plugged-in charger must rise to be out, as the table-only judge reads it
+(common sense: a plug's pins are about 1.5 to 2 cm long)."""
 
 
 TASK = Task(

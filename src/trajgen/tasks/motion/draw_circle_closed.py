@@ -29,6 +29,8 @@ SWEEP_MIN_RAD = math.radians(330)
 """rad, the path must go (nearly) all the way round."""
 NEAR_TABLE_M = 0.05
 """m, the closed gripper's controlled point below this height is drawing on the table."""
+NEAR_MISS_OFF_M = 0.019
+"""m along y by which the near miss misplaces the circle's centre."""
 HOVER_M = 0.015
 """m, the reference's controlled-point height while drawing (fingertips ~5 mm up)."""
 
@@ -95,7 +97,7 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
-    return plan_circle(seen, start, centre=(0.0, 0.33))
+    return plan_circle(seen, start, centre=(0.0, 0.3 + NEAR_MISS_OFF_M))
 
 
 def judge_table(message: str) -> bool:
@@ -137,4 +139,4 @@ TASK = Task(
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
 """A control that must fail: the reference, except that it
-draws the circle 3 cm off the required centre."""
+draws the circle 1.9 cm off the required centre (1.5 cm allowed)."""

@@ -85,19 +85,22 @@ def path_length(points: NDArray[np.float64]) -> float:
     return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
 
 
-def reversals(values: NDArray[np.float64], hysteresis: float) -> int:
+def reversals(values: NDArray[np.float64], hysteresis: float, first: float | None = None) -> int:
     """How many times a 1-D signal turns back by at least `hysteresis` from its
     running extreme (the first departure from the start is not a reversal; a turn
-    smaller than `hysteresis` is noise)."""
+    smaller than `hysteresis` is noise). first: the least first departure from the
+    start that sets the direction (default `hysteresis`; half of it for a motion that
+    starts from the middle of its swing, as a shake about where it was held does)."""
     v = np.asarray(values, dtype=np.float64)
     if len(v) < 2:
         return 0
+    depart = hysteresis if first is None else first
     count = 0
-    direction = 0  # +1 rising, -1 falling, 0 not yet moved by hysteresis
+    direction = 0  # +1 rising, -1 falling, 0 not yet moved by `depart`
     extreme = float(v[0])
     for x in (float(y) for y in v[1:]):
         if direction == 0:
-            if abs(x - extreme) >= hysteresis:
+            if abs(x - extreme) >= depart:
                 direction, extreme = (1 if x > extreme else -1), x
         elif (x - extreme) * direction > 0:
             extreme = x

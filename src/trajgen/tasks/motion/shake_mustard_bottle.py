@@ -15,17 +15,18 @@ from trajgen.tasks.motions import APPROACH_M, easy_yaw
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "shake the mustard bottle"
-LIFTED_M = 0.03
-"""m, the bottle's lowest point must be this high for its motion to count as shaking."""
-HYSTERESIS_M = 0.03
-"""m, a turn back by less than this is a wobble, not a reversal of a shake."""
+LIFTED_M = 0.01
+"""m, the bottle's lowest point above this is off the table: its motion there can be a shake."""
+HYSTERESIS_M = 0.015
+"""m, a turn back by less than this is a wobble, not a reversal of a shake; the first
+move away from where the bottle was held needs half of it (a shake about the held
+position starts from the middle of its swing): a shake of +-1 cm counts, +-5 mm not."""
 SHAKES = 2
-"""The paper's "at least twice": one shake is two reversals (there and back)."""
+"""The paper's "at least twice": one shake is one there-and-back (its first reversal),
+each further shake one more there-and-back (two more reversals)."""
 GRASP_BELOW_TOP_M = 0.045
 """m below the printed top (which includes the cap) that the reference grasps: the pads
 then hold the body's upper 3 cm, the deepest the palm allows."""
-GRIP_SLIP_M = 0.01
-"""m, the bottle must stay this close to where it sits in the gripper (shaken, not flung)."""
 
 
 def build_scene(rng: np.random.Generator) -> SceneSpec:
@@ -40,34 +41,48 @@ def build_scene(rng: np.random.Generator) -> SceneSpec:
     )
 
 
+def shakes_of(reversal_count: int) -> int:
+    """Shakes in a motion that turned back `reversal_count` times: out and back is one,
+    each further back-and-forth another (1 -> 1, 2 -> 1, 3 -> 2, 4 -> 2, 5 -> 3)."""
+    return (reversal_count + 1) // 2
+
+
+def lifted_windows(up: np.ndarray) -> list[np.ndarray]:
+    """The runs of consecutive True samples of `up`, as index arrays."""
+    idx = np.flatnonzero(up)
+    if idx.size == 0:
+        return []
+    return np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
+
+
 def check(trace: Trace, scene: SceneSpec) -> Verdict:
-    """While the bottle is lifted >= 3 cm and held, its position reverses at least
-    four times (3 cm hysteresis) along some axis: reversals // 2 >= 2 shakes; it
-    stays within 1 cm of where it first sat in the grip."""
+    """The appendix: "moved in any shaking motion (up-and-down, left-and-right, etc.) at
+    least twice, at any speed". Read as leniently as a shake allows: during some stretch
+    in which the bottle is off the table (lowest point >= LIFTED_M) and the robot holds
+    it, its position turns back along some axis (1.5 cm hysteresis) often enough for two
+    shakes (shakes_of: 3 reversals). At any speed: the bottle may slip in the grip, and
+    the first move away from where it was held needs only half a stroke."""
     if (v := null_if_empty(trace)) is not None:
         return v
     i = trace.index("mustard")
     up = (trace.lowest_z[:, i] >= LIFTED_M) & trace.touching_robot[:, i]
     m: dict[str, float] = {"lifted_samples": float(up.sum())}
-    if not up.any():
+    windows = lifted_windows(up)
+    if not windows:
         return Verdict(False, "the mustard bottle was never lifted in the gripper", m)
-    idx = np.flatnonzero(up)
-    idx = idx[: np.argmax(np.diff(np.append(idx, idx[-1] + 2)) > 1) + 1]  # first lift only
-    pos = trace.pos[idx, i]
-    rel = pos - trace.tcp[idx, :3]
-    slip = float(np.linalg.norm(rel - rel[0], axis=1).max())
-    per_axis = [reversals(pos[:, k], HYSTERESIS_M) for k in range(3)]
-    shakes = max(per_axis) // 2
+    counts = [
+        [reversals(trace.pos[w, i, k], HYSTERESIS_M, HYSTERESIS_M / 2) for k in range(3)]
+        for w in windows
+    ]
+    per_axis = max(counts, key=max)
+    shakes = shakes_of(max(per_axis))
     m.update(
         reversals_x=per_axis[0],
         reversals_y=per_axis[1],
         reversals_z=per_axis[2],
         shakes=shakes,
         required=SHAKES,
-        grip_slip_m=slip,
     )
-    if slip > GRIP_SLIP_M:
-        return Verdict(False, f"the bottle moved {slip * 100:.1f} cm in the gripper", m)
     if shakes < SHAKES:
         return Verdict(False, f"the bottle was shaken {shakes} time(s) (< {SHAKES})", m)
     return Verdict(True, f"the bottle was shaken {shakes} times while held up", m)
@@ -116,18 +131,20 @@ def _near_miss(seen: Seen, start: Pose) -> Script:
 
 
 def judge_table(message: str) -> bool:
-    """Table-only judge: while first lifted (its bottom >= 3 cm up), the bottle's position
-    reverses >= 4 times (3 cm hysteresis) along x, y or z: two shakes."""
+    """Table-only judge: rebuilt between the rows, while the bottle is up (its centre
+    >= LIFTED_M above its first row), its position turns back (1.5 cm hysteresis) along
+    x, y or z often enough for two shakes."""
     table = tc.read(message)
     bottle = tc.one(table, "mustard bottle") or tc.one(table, "bottle")
     if bottle is None:
         return False
     _t, v = tc.dense(bottle)
-    up = np.flatnonzero(v[:, 3] - bottle.height >= LIFTED_M)
-    if up.size == 0:
-        return False
-    up = up[: np.argmax(np.diff(np.append(up, up[-1] + 2)) > 1) + 1]
-    return max(reversals(v[up, k], HYSTERESIS_M) for k in range(3)) // 2 >= SHAKES
+    windows = lifted_windows(v[:, 2] - float(bottle.z[0]) >= LIFTED_M)
+    return any(
+        shakes_of(max(reversals(v[w, k], HYSTERESIS_M, HYSTERESIS_M / 2) for k in range(3)))
+        >= SHAKES
+        for w in windows
+    )
 
 
 TASK = Task(

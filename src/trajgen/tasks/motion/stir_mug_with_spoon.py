@@ -15,22 +15,21 @@ from trajgen.tasks.geometry import axis_tilt, quat_to_matrix
 from trajgen.tasks.judge import null_if_empty
 from trajgen.tasks.kinds import kind_info
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motion.fits import swept_angle
+from trajgen.tasks.motion.fits import fit_circle, swept_angle
 from trajgen.tasks.motion.paths import circle
 from trajgen.tasks.motions import APPROACH_M, easy_yaw
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "stir the mug with the spoon"
 UPRIGHT_RAD = math.radians(10)
-"""rad, the spoon counts as upright (at the start and when lifted) within this tilt."""
+"""rad, the spoon counts as upright at the start, and the mug as standing, within this tilt."""
 LIFTED_M = 0.01
 """m, the spoon's lowest point above this means it was picked up."""
 BELOW_RIM_M = 0.02
 """m, the spoon's bottom must be this far below the rim to be in the mug."""
-STIR_MIN_RAD = 2 * math.pi
-"""rad, the spoon's bottom must go round the mug's axis at least once."""
-MUG_MOVE_MAX_M = 0.03
-"""m, the mug may slide this much (stirred, not pushed)."""
+STIR_MIN_RAD = math.pi
+"""rad, the spoon's bottom must go at least half-way round the mug's axis: the least
+motion that is circular about the mug rather than a stroke across it."""
 GRASP_BELOW_TOP_M = 0.02
 """m below the spoon's top at which the reference holds its handle."""
 STIR_RADIUS_M = 0.015
@@ -55,9 +54,13 @@ def _bottom(trace: Trace, i: int, half_height: float) -> np.ndarray:
 
 
 def check(trace: Trace, scene: SceneSpec) -> Verdict:
-    """The spoon starts upright and is lifted upright (< 10 deg); its bottom goes inside
-    the mug (within the inner radius of the axis, >= 2 cm below the rim) and turns at
-    least 360 deg about the mug's axis there; the mug stays upright and moves < 3 cm."""
+    """The appendix: "picked up from an upright pose, inserted into the mug, and is moved
+    in a circular motion inside the mug". Read as leniently as that allows: the spoon
+    starts upright (< 10 deg) and is picked up (held, lowest point >= 1 cm up; how it
+    tilts once held is free); its bottom goes inside the mug (within the inner radius of
+    the axis, >= 2 cm below the rim) and, there, turns at least half-way (180 deg) round
+    the mug's axis; the mug stays standing (< 10 deg) and may slide (the turn is measured
+    about its axis where it stands at each sample)."""
     if (v := null_if_empty(trace)) is not None:
         return v
     i, j = trace.index("spoon"), trace.index("mug")
@@ -68,12 +71,7 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
         return Verdict(False, "the spoon did not start upright", m)
     if up.size == 0:
         return Verdict(False, "the spoon was never picked up", m)
-    lift_tilt = axis_tilt(trace.quat[up[0], i])
-    m["lift_tilt_rad"] = lift_tilt
-    if lift_tilt > UPRIGHT_RAD:
-        return Verdict(
-            False, f"the spoon was not picked up upright ({math.degrees(lift_tilt):.0f} deg)", m
-        )
+    m["lift_tilt_rad"] = axis_tilt(trace.quat[up[0], i])
     spoon = next(o for o in scene.objects if o.name == "spoon")
     bottom = _bottom(trace, i, kind_info(spoon.kind, spoon.scale).centre_height)
     mug_xy = trace.pos[:, j, :2]
@@ -96,8 +94,8 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
     )
     if not inside.any():
         return Verdict(False, "the spoon never went into the mug", m)
-    if mug_tilt > UPRIGHT_RAD or mug_moved >= MUG_MOVE_MAX_M:
-        return Verdict(False, f"the mug was knocked ({mug_moved * 100:.1f} cm moved)", m)
+    if mug_tilt > UPRIGHT_RAD:
+        return Verdict(False, f"the mug was knocked over ({math.degrees(mug_tilt):.0f} deg)", m)
     if stirred < STIR_MIN_RAD:
         return Verdict(
             False, f"the spoon went only {math.degrees(stirred):.0f} deg round inside the mug", m
@@ -121,7 +119,7 @@ def plan_stir(seen: Seen, start: Pose, turns: float = 2.0) -> Script:
     s = Script(start).say(
         f"The mug's axis is at about ({cx:.3f}, {cy:.3f}) (its box includes the handle). I "
         f"pick the spoon up by the top of its handle, hold it upright over the mug, lower its "
-        f"bowl to 3 cm above the mug's bottom and stir {turns:.0f} circles of "
+        f"bowl to 3 cm above the mug's bottom and stir {turns:g} circles of "
         f"{STIR_RADIUS_M * 100:.1f} cm radius, then lift it out."
     )
     s.move("move above the spoon", spoon.x, spoon.y, spoon.top + APPROACH_M, yaw)
@@ -150,13 +148,15 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
-    return plan_stir(seen, start, turns=0.5)
+    return plan_stir(seen, start, turns=0.45)
 
 
 def judge_table(message: str) -> bool:
     """Table-only judge: rebuilt between the rows, the spoon's bottom is inside the mug
     (its centre within the mug's footprint, >= 2 cm below the mug's top) and, there, it
-    goes round at least once (>= 360 deg about the centre of its path inside)."""
+    goes at least half-way round (>= 180 deg about the centre of the circle fitted to its
+    path within STIR_BAND_M of its deepest point inside: an arc's own centroid lies inside
+    the arc and would show more, and the way down is not the stir)."""
     table = tc.read(message)
     spoon, mug = tc.one(table, "spoon"), tc.one(table, "mug")
     if spoon is None or mug is None:
@@ -167,9 +167,17 @@ def judge_table(message: str) -> bool:
     inside = (off < r) & (v[:, 3] - spoon.height < float(mug.top[0]) - BELOW_RIM_M)
     if inside.sum() < 3:
         return False
-    pts = v[inside, :2]
-    centre = pts.mean(axis=0)
-    return swept_angle(pts, (float(centre[0]), float(centre[1]))) >= STIR_MIN_RAD
+    # the stir is the motion at depth: the way down into the mug is not part of it
+    deep = inside & (v[:, 3] <= float(v[inside, 3].min()) + STIR_BAND_M)
+    if deep.sum() < 3:
+        return False
+    pts = v[deep, :2]
+    return swept_angle(pts, fit_circle(pts).centre) >= STIR_MIN_RAD
+
+
+STIR_BAND_M = 0.01
+"""m above the spoon's deepest point inside the mug within which the table-only judge
+reads its path as the stir."""
 
 
 TASK = Task(
@@ -187,4 +195,5 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: the reference, except that it stirs only half a circle."""
+"""A control that must fail: the reference, except that it stirs only 0.45 of a circle
+(about 150 deg of the 180 needed)."""

@@ -9,21 +9,19 @@ import numpy as np
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
-from trajgen.tasks.judge import null_if_empty
+from trajgen.tasks.judge import closest_gap, null_if_empty
 from trajgen.tasks.layout import Item, Region, place
 from trajgen.tasks.motion.paths import polyline
 from trajgen.tasks.motion.wiping import (
     CONTACT_FRACTION,
     GRASP_BELOW_TOP_M,
     PRESS_M,
-    measure_wipe,
+    best_wipe,
     pick_sponge,
 )
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "wipe the plate with the sponge"
-PLATE_MOVE_MAX_M = 0.02
-"""m, the plate may slide this much while it is wiped (wiped, not pushed away)."""
 
 
 def build_scene(rng: np.random.Generator) -> SceneSpec:
@@ -39,17 +37,22 @@ def build_scene(rng: np.random.Generator) -> SceneSpec:
 
 
 def check(trace: Trace, scene: SceneSpec) -> Verdict:
-    """The sponge makes a wiping motion over the plate while touching it (within 1 mm)
-    for >= 95% of the samples between its first and last touch; the plate moves < 2 cm."""
+    """The appendix: "moved in any wiping motion (zigzag, circular, etc.) while remaining
+    in contact with the plate throughout". Read as leniently as that allows: in some
+    stretch of contact with the plate (wiping.best_wipe) the sponge makes a wiping motion
+    relative to the plate while touching it (within 1 mm) for >= 95% of the stretch's
+    samples. The plate may slide while it is wiped: the motion is measured relative to
+    the plate, so a plate pushed along with the sponge is not wiped."""
     if (v := null_if_empty(trace)) is not None:
         return v
     i, j = trace.index("sponge"), trace.index("plate")
     contact = trace.touching[:, i, j] | trace.touching[:, j, i]
     rel = trace.pos[:, i, :2] - trace.pos[:, j, :2]
-    wipe = measure_wipe(rel, contact)
+    wipe = best_wipe(trace.time, rel, contact)
     moved = float(np.linalg.norm(trace.pos[-1, j, :2] - trace.pos[0, j, :2]))
     if wipe is None:
-        return Verdict(False, "the sponge never touched the plate", {"plate_moved_m": moved})
+        m0 = {"plate_moved_m": moved, "closest_m": closest_gap(trace, scene, "sponge", "plate")}
+        return Verdict(False, "the sponge never touched the plate", m0)
     m = {**wipe.as_dict(), "plate_moved_m": moved}
     if wipe.contact_fraction < CONTACT_FRACTION:
         return Verdict(
@@ -64,8 +67,6 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
             f"{math.degrees(wipe.swept_rad):.0f} deg swept",
             m,
         )
-    if moved >= PLATE_MOVE_MAX_M:
-        return Verdict(False, f"the plate was pushed {moved * 100:.1f} cm", m)
     return Verdict(
         True,
         f"the sponge wiped the plate ({wipe.path_m:.2f} m, {wipe.reversals} turns, "
@@ -108,17 +109,17 @@ def _near_miss(seen: Seen, start: Pose) -> Script:
 
 def judge_table(message: str) -> bool:
     """Table-only judge: rebuilt between the rows, the sponge's bottom is at or below the
-    plate's top (within 1 mm) while over the plate, and over that window the sponge
-    wipes (measure_wipe: path, turns or sweep; >= 95% in contact)."""
+    plate's top (within 1 mm) while over the plate, and in some stretch of that the sponge
+    wipes (wiping.best_wipe: path, turns or sweep; >= 95% in contact)."""
     table = tc.read(message)
     sponge, plate = tc.one(table, "sponge"), tc.one(table, "plate")
     if sponge is None or plate is None:
         return False
-    _t, v = tc.dense(sponge)
+    t, v = tc.dense(sponge)
     low = v[:, 3] - sponge.height <= float(plate.top[0]) + 0.001
     r = max(plate.width, plate.length) / 2
     over = np.hypot(v[:, 0] - float(plate.x[0]), v[:, 1] - float(plate.y[0])) < r
-    wipe = measure_wipe(v[:, :2], low & over)
+    wipe = best_wipe(t, v[:, :2], low & over)
     return wipe is not None and wipe.contact_fraction >= CONTACT_FRACTION and wipe.is_wiping
 
 

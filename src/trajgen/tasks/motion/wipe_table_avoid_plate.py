@@ -16,17 +16,17 @@ from trajgen.tasks.motion.wiping import (
     CONTACT_FRACTION,
     GRASP_BELOW_TOP_M,
     PRESS_M,
-    measure_wipe,
+    best_wipe,
     pick_sponge,
 )
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "wipe the table with the sponge, while avoiding the plate on the table"
-LIFTED_M = 0.01
-"""m, the sponge's lowest point above this means it has been picked up: its table
-contact before that is resting, not wiping."""
 WIPE_OFFSET_M = 0.19
 """m from the plate's centre to the centre of the reference's wiping area."""
+NEAR_MISS_OFFSET_M = 0.152
+"""m from the plate's centre to the centre of the near miss's wiping area: close enough
+that the sponge's edge grazes the plate's rim."""
 
 
 def build_scene(rng: np.random.Generator) -> SceneSpec:
@@ -42,28 +42,29 @@ def build_scene(rng: np.random.Generator) -> SceneSpec:
 
 
 def check(trace: Trace, scene: SceneSpec) -> Verdict:
-    """After the sponge is picked up, it makes a wiping motion while touching the table
-    (within 1 mm) for >= 95% of the samples between its first and last touch, and it
-    never comes within 1 mm of the plate."""
+    """The appendix: "moved in any wiping motion (zigzag, circular, etc.) while remaining
+    in contact with the table throughout, and it should not touch the plate". Read as
+    leniently as that allows: in some stretch of table contact (wiping.best_wipe: picked
+    up first or slid from where it lay) the sponge makes a wiping motion while touching
+    the table (within 1 mm) for >= 95% of the stretch's samples, and it never comes
+    within 1 mm of the plate. measured "plate_overlap_m", when it touched: how much
+    nearer the plate's centre the sponge's centre came than where it first touched."""
     if (v := null_if_empty(trace)) is not None:
         return v
     i, j = trace.index("sponge"), trace.index("plate")
     touched_plate = trace.touching[:, i, j] | trace.touching[:, j, i]
-    up = np.flatnonzero(trace.lowest_z[:, i] > LIFTED_M)
-    if up.size == 0:
-        return Verdict(False, "the sponge was never picked up to wipe with", {})
-    contact = trace.touching_table[:, i].copy()
-    contact[: up[0]] = False
-    wipe = measure_wipe(trace.pos[:, i, :2], contact)
+    wipe = best_wipe(trace.time, trace.pos[:, i, :2], trace.touching_table[:, i])
     plate_samples = float(touched_plate.sum())
     if wipe is None:
         return Verdict(
-            False, "the sponge never touched the table after it was picked up",
-            {"plate_contact_samples": plate_samples},
-        )  # fmt: skip
+            False, "the sponge never touched the table", {"plate_contact_samples": plate_samples}
+        )
     m = {**wipe.as_dict(), "plate_contact_samples": plate_samples}
     if plate_samples:
-        when = float(trace.time[np.flatnonzero(touched_plate)[0]])
+        first = int(np.flatnonzero(touched_plate)[0])
+        apart = np.hypot(*(trace.pos[:, i, :2] - trace.pos[:, j, :2]).T)
+        m["plate_overlap_m"] = float(apart[first] - apart.min())
+        when = float(trace.time[first])
         return Verdict(False, f"the sponge touched the plate (first at {when:.2f} s)", m)
     if wipe.contact_fraction < CONTACT_FRACTION:
         return Verdict(
@@ -115,29 +116,25 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
-    return plan_wipe_table(seen, start, offset=0.13)
+    return plan_wipe_table(seen, start, offset=NEAR_MISS_OFFSET_M)
 
 
 def judge_table(message: str) -> bool:
     """Table-only judge: rebuilt between the rows, the sponge's footprint never overlaps
-    the plate's while its bottom is within 1 mm of the plate's top or lower, and it wipes
-    the table (its bottom within 2 mm of the table; measure_wipe)."""
+    the plate's while its bottom is within 1 mm of the plate's top or lower, and in some
+    stretch on the table (its bottom within 2 mm of its first row's) it wipes
+    (wiping.best_wipe)."""
     table = tc.read(message)
     sponge, plate = tc.one(table, "sponge"), tc.one(table, "plate")
     if sponge is None or plate is None:
         return False
-    _t, v = tc.dense(sponge)
+    t, v = tc.dense(sponge)
     bottom = v[:, 3] - sponge.height
     reach = max(plate.width, plate.length) / 2 + max(sponge.width, sponge.length) / 2
     near = np.hypot(v[:, 0] - float(plate.x[0]), v[:, 1] - float(plate.y[0])) < reach
     if (near & (bottom <= float(plate.top[0]) + 0.001)).any():
         return False
-    lifted = np.flatnonzero(bottom > LIFTED_M)
-    if lifted.size == 0:
-        return False
-    contact = bottom <= 0.002
-    contact[: lifted[0]] = False
-    wipe = measure_wipe(v[:, :2], contact)
+    wipe = best_wipe(t, v[:, :2], v[:, 2] <= float(sponge.z[0]) + 0.002)
     return wipe is not None and wipe.contact_fraction >= CONTACT_FRACTION and wipe.is_wiping
 
 
@@ -157,4 +154,4 @@ TASK = Task(
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
 """A control that must fail: the reference, except that it
-wipes so close to the plate that the sponge clips it."""
+wipes so close to the plate that the sponge's edge grazes its rim."""

@@ -4,7 +4,11 @@ A wiping motion (the paper: "zigzag, circular, etc.") is a sponge path at least
 20 cm long that turns back at least three times along some axis (1 cm
 hysteresis) or sweeps at least 360 deg about its own centre, made while the
 sponge stays in contact (>= 95% of the samples between the first and the last
-contact: the measure of "throughout" that survives a sample at a 1 mm gap).
+contact of one stroke of contact: the measure of "throughout" that survives a
+sample at a 1 mm gap). A stroke of contact ends where the sponge is off the
+surface for BREAK_S or longer (lifted away): the sponge resting where it lay
+before it was picked up is one such stretch, a wipe another, and a sponge slid
+along the surface from where it lay, never lifted, wipes in one.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ __all__ = [
     "PATH_MIN_M",
     "PRESS_M",
     "Wipe",
+    "best_wipe",
     "measure_wipe",
     "pick_sponge",
 ]
@@ -35,6 +40,8 @@ PATH_MIN_M = 0.20
 """m, the shortest sponge path that counts as wiping."""
 REVERSALS_MIN = 3
 SWEEP_MIN_RAD = 2 * math.pi
+BREAK_S = 0.5
+"""s, off the surface this long, the sponge was lifted away: one stretch of contact ends."""
 HYSTERESIS_M = 0.01
 """m, a turn back by less than this is a wobble, not a stroke."""
 PRESS_M = 0.006
@@ -85,6 +92,30 @@ def measure_wipe(xy: NDArray[np.float64], contact: NDArray[np.bool_]) -> Wipe | 
     centre = window.mean(axis=0)
     sweep = swept_angle(window, (float(centre[0]), float(centre[1])))
     return Wipe(int(hits.size), frac, path_length(window), rev, sweep)
+
+
+def best_wipe(
+    time: NDArray[np.float64], xy: NDArray[np.float64], contact: NDArray[np.bool_]
+) -> Wipe | None:
+    """The best wipe over the stretches of contact (split where the sponge is off the
+    surface for BREAK_S or longer): the first that wipes with CONTACT_FRACTION in
+    contact, else the longest; None if never in contact. time: (T,) s; xy, contact as
+    for measure_wipe."""
+    hits = np.flatnonzero(contact)
+    if hits.size == 0:
+        return None
+    gaps = np.flatnonzero(np.diff(time[hits]) >= BREAK_S)
+    starts = np.concatenate([[hits[0]], hits[gaps + 1]])
+    ends = np.concatenate([hits[gaps], [hits[-1]]]) + 1
+    wipes = [w for a, b in zip(starts, ends, strict=True) if (w := _window(xy, contact, a, b))]
+    good = [w for w in wipes if w.is_wiping and w.contact_fraction >= CONTACT_FRACTION]
+    return good[0] if good else max(wipes, key=lambda w: w.path_m)
+
+
+def _window(xy: NDArray[np.float64], contact: NDArray[np.bool_], a: int, b: int) -> Wipe | None:
+    sub = np.zeros_like(contact)
+    sub[a:b] = contact[a:b]
+    return measure_wipe(xy, sub)
 
 
 def pick_sponge(s: Script, sponge: Detection, lift_to: float) -> float:

@@ -20,6 +20,8 @@ from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 INSTRUCTION = "align the bottle vertically"
 TOLERANCE_RAD = math.radians(15.0)
 """rad, how far from the table's y-axis (top-bottom) the lying bottle may point."""
+NEAR_MISS_OFF_RAD = math.radians(17.0)
+"""rad off the y-axis at which the near miss lays the bottle down."""
 
 
 def build_scene(rng: np.random.Generator) -> SceneSpec:
@@ -83,12 +85,14 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
     (bottle,) = seen.get("bottle")
-    s = Script(start).say("Near miss: turn the bottle to point 45 deg off the table's y-axis.")
+    s = Script(start).say("Near miss: turn the bottle to point 17 deg off the table's y-axis.")
     pick_up(s, bottle, lift_to=0.10, what="the bottle", hold=False)
     _, _, _, grasp_yaw = s.pose
     base = grasp_yaw - fold(grasp_yaw)
-    yaw = min((base + math.pi / 4, base - math.pi / 4), key=abs)  # within the wrist's range
-    s.move("turn the bottle 45 deg off the y-axis", bottle.x, bottle.y, 0.10, yaw, 0.004)
+    yaw = min(
+        (base + NEAR_MISS_OFF_RAD, base - NEAR_MISS_OFF_RAD), key=abs
+    )  # within the wrist's range
+    s.move("turn the bottle 17 deg off the y-axis", bottle.x, bottle.y, 0.10, yaw, 0.004)
     s.move("put it back down", bottle.x, bottle.y, grasp_height(bottle) + 0.008, yaw, 0.004)
     s.grip(False, "release the bottle")
     return s.move("rise clear", bottle.x, bottle.y, 0.2, yaw)
@@ -118,4 +122,4 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it lays the bottle down 45 deg off the y-axis."""
+"""A control that must fail: it lays the bottle down 17 deg off the y-axis (15 allowed)."""

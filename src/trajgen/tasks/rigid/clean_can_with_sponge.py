@@ -8,7 +8,7 @@ from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import checks
 from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
-from trajgen.tasks.judge import null_if_empty
+from trajgen.tasks.judge import closest_gap, null_if_empty
 from trajgen.tasks.layout import Item, Region, place
 from trajgen.tasks.motions import pick_up
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
@@ -28,13 +28,17 @@ def build_scene(rng: np.random.Generator) -> SceneSpec:
 
 
 def check(trace: Trace, scene: SceneSpec) -> Verdict:
-    """The sponge touches the can (within 1 mm) at some sample."""
+    """The sponge touches the can (within 1 mm) at some sample. measured also holds
+    "closest_m", the smallest sponge-can gap over the samples (judge.closest_gap)."""
     if (v := null_if_empty(trace)) is not None:
         return v
     i, j = trace.index("sponge"), trace.index("can")
     when = checks.first_contact_time(trace, i, j)
     touching = trace.touching[:, i, j] | trace.touching[:, j, i]
-    m = {"contact_samples": float(touching.sum())}
+    m = {
+        "contact_samples": float(touching.sum()),
+        "closest_m": closest_gap(trace, scene, "sponge", "can"),
+    }
     if when is None:
         return Verdict(False, "the sponge never touched the can", m)
     m["first_contact_s"] = when
@@ -66,12 +70,12 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
     (sponge,), (can,) = seen.need("sponge", "can")
-    s = Script(start).say("Near miss: wave the sponge in front of the can, 4 cm short of it.")
+    s = Script(start).say("Near miss: wave the sponge in front of the can, 2 cm short of it.")
     pick_up(s, sponge, lift_to=0.18, what="the sponge", hold=False)
-    short = can.y - can.width / 2 - sponge.length / 2 - 0.04
+    short = can.y - can.width / 2 - sponge.length / 2 - 0.018
     s.move("carry the sponge in front of the can", can.x, short - 0.05, 0.18, 0.0)
     s.move("lower it to the can's middle height", can.x, short - 0.05, 0.07, 0.0)
-    s.move("move it up to 4 cm short of the can", can.x, short, 0.07, 0.0, 0.003)
+    s.move("move it up to 2 cm short of the can", can.x, short, 0.07, 0.0, 0.003)
     s.move("wave it up", can.x, short, 0.10, 0.0, 0.003)
     return s.move("move the sponge away", can.x, short - 0.06, 0.18, 0.0)
 
@@ -107,4 +111,4 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it waves the sponge 4 cm in front of the can without touching it."""
+"""A control that must fail: it waves the sponge 2 cm in front of the can without touching it."""

@@ -11,7 +11,7 @@ from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import inside
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import pick_up
+from trajgen.tasks.motions import easy_yaw, grasp_height, pick_up
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "drop the ball into the cup"
@@ -49,13 +49,15 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
     (ball,), (cup,) = seen.need("ball", "cup")
-    x = cup.x + math.copysign(cup.width / 2 + 0.06, -cup.x if cup.x != 0 else 1.0)
-    s = Script(start).say("Near miss: drop the ball 6 cm beside the cup.")
-    pick_up(s, ball, lift_to=cup.top + 0.12, what="the ball", hold=False)
-    _, _, _, yaw = s.pose
+    side = -1.0 if cup.x > 0 else 1.0  # the cup's side nearer the table's middle
+    x = cup.x + side * (cup.width / 2 + ball.width / 2 + 0.005)
+    s = Script(start).say("Near miss: set the ball down just beside the cup.")
+    # fingers along y, so that neither stands between the ball and the cup's wall
+    yaw = easy_yaw(math.pi / 2, ball.x, ball.y)
+    pick_up(s, ball, lift_to=cup.top + 0.12, what="the ball", hold=False, yaw=yaw)
     s.move("carry the ball beside the cup", x, cup.y, cup.top + 0.12, yaw)
-    s.move("lower it", x, cup.y, cup.top + 0.06, yaw, spacing=0.004)
-    s.grip(False, "drop the ball")
+    s.move("lower it to the table", x, cup.y, grasp_height(ball) + 0.005, yaw, spacing=0.004)
+    s.grip(False, "let go of the ball")
     return s.move("rise clear", x, cup.y, cup.top + 0.15, yaw)
 
 
@@ -78,4 +80,4 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it drops the ball beside the cup."""
+"""A control that must fail: it drops the ball just beside the cup (5 mm from its wall)."""

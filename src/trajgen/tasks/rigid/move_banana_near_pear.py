@@ -46,7 +46,7 @@ GAP_M = 0.02
 """m, how far from the pear the reference aims the banana's near end."""
 
 
-def plan(seen: Seen, start: Pose) -> Script:
+def plan(seen: Seen, start: Pose, gap: float = GAP_M) -> Script:
     (banana,), (pear,) = seen.need("banana", "pear")
     ux, uy = math.cos(banana.yaw_length), math.sin(banana.yaw_length)
     along = CROSSING * banana.length
@@ -57,7 +57,7 @@ def plan(seen: Seen, start: Pose) -> Script:
         d = math.hypot(pear.x - gx, pear.y - gy)
         dx, dy = (pear.x - gx) / d, (pear.y - gy) / d
         turn = wrap(math.atan2(dy, dx) - math.atan2(sign * uy, sign * ux))
-        reach = pear.width / 2 + GAP_M + tip
+        reach = pear.width / 2 + gap + tip
         goal = (pear.x - dx * reach, pear.y - dy * reach)
         for grasp_yaw in (banana.yaw_width, banana.yaw_width + math.pi):
             yaw = wrap(grasp_yaw)
@@ -75,17 +75,22 @@ def plan(seen: Seen, start: Pose) -> Script:
         f"middle of its box may be empty; I will grasp it where it crosses the box's centre "
         f"line, {along:.3f} m from the centre at ({gx:.3f}, {gy:.3f}), across its width. Then "
         f"I turn it {math.degrees(turn):.0f} deg so its near end points at the pear and put "
-        f"it down with that end about {GAP_M * 100:.0f} cm from the pear, at ({tx:.3f}, {ty:.3f})."
+        f"it down with that end about {gap * 100:.0f} cm from the pear, at ({tx:.3f}, {ty:.3f})."
     )
     pick_up(s, grasp, lift_to=0.15, what="the banana", hold=False, yaw=yaw)
     return carry_to(s, tx, ty, grasp_height(banana) + 0.01, what="the banana", yaw=final)
 
 
+NEAR_MISS_AIM_M = 0.16
+"""m from the pear at which the near miss aims the banana's near end."""
+
+
 def _near_miss(seen: Seen, start: Pose) -> Script:
-    (_banana,), (pear,) = seen.need("banana", "pear")
-    s = Script(start).say("Near miss: move the pear a little instead of the banana.")
-    pick_up(s, pear, lift_to=0.15, what="the pear", hold=False)
-    return carry_to(s, pear.x, pear.y + 0.05, grasp_height(pear) + 0.003, what="the pear")
+    # the banana lands about 10 cm nearer the pear than the reference aims its near end
+    # (measured on seed 0: aimed 2 cm, ended 0.7 cm; aimed 15 cm, ended 4.5 cm; aimed 17 cm, ended 6.5 cm)
+    return plan(seen, start, gap=NEAR_MISS_AIM_M).say(
+        "Near miss: the banana put down too far away."
+    )
 
 
 def judge_table(message: str) -> bool:
@@ -113,4 +118,4 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it moves the pear 5 cm away instead of bringing the banana to it."""
+"""A control that must fail: it puts the banana down some 5.5 cm from the pear (5 allowed)."""

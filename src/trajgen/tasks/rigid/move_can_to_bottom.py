@@ -54,7 +54,7 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
     return Verdict(False, f"the can ended {gap:.3f} m from the bottom edge (> {WITHIN_M})", m)
 
 
-def plan(seen: Seen, start: Pose) -> Script:
+def plan(seen: Seen, start: Pose, *, set_down: bool = True) -> Script:
     (can,) = seen.get("can")
     # Nothing printed shows the table's edge. The bottom edge is the one nearest the robot,
     # which stands there; the arm starts hovering in front of its base, so 15 cm nearer to
@@ -68,30 +68,33 @@ def plan(seen: Seen, start: Pose) -> Script:
         "and set it down."
     )
     pick_up(s, can, lift_to=0.2, what="the can", hold=False)
-    return carry_to(s, gx, gy, grasp_height(can) + 0.01, what="the can")
+    if set_down:
+        return carry_to(s, gx, gy, grasp_height(can) + 0.01, what="the can")
+    _, _, z, yaw = s.pose
+    s.move("carry the can over the target", gx, gy, z, yaw)
+    s.move("lower it to 2 cm above the table", gx, gy, grasp_height(can) + 0.02, yaw, 0.004)
+    return s.hold("hold it there")
 
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
-    (can,) = seen.get("can")
-    gy = max(can.y - 0.08, 0.33)
-    s = Script(start).say("Near miss: move the can only part of the way towards the bottom.")
-    pick_up(s, can, lift_to=0.2, what="the can", hold=False)
-    return carry_to(s, can.x, gy, grasp_height(can) + 0.01, what="the can")
+    s = plan(seen, start, set_down=False)
+    return s.say("Near miss: the can carried to the bottom but held 2 cm above the table.")
 
 
 def judge_table(message: str) -> bool:
-    """Table-only judge: the can ends back on the table with its near side within 10 cm
-    of the table's bottom edge (y = 0.1 m, the edge nearest the robot)."""
+    """Table-only judge: the message does not say where the table's edges are, so "the
+    bottom of the table" reads as the side nearest the viewer (y falls towards it): the
+    can ends back down at the height it started (within 1 cm) and at least TOWARDS_M
+    nearer the bottom (in -y) than it started."""
     can = tc.one(tc.read(message), "can")
     if can is None:
         return False
-    near_side = float(can.y[-1]) - can.width / 2
-    down = float(can.top[-1]) - can.height < 0.01
-    return down and near_side <= BOTTOM_EDGE_Y_M + WITHIN_M
+    d = tc.moved(can)
+    return abs(float(d[2])) < 0.01 and float(-d[1]) >= TOWARDS_M
 
 
-BOTTOM_EDGE_Y_M = 0.1
-"""m, the y of the table's bottom edge, as the judge of the task reads "the bottom"."""
+TOWARDS_M = 0.10
+"""m, how far towards the bottom the table-only judge needs the can to have moved."""
 
 
 TASK = Task(
@@ -106,4 +109,5 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it sets the can down mid-table, short of the bottom edge."""
+"""A control that must fail: it carries the can to the bottom but holds it 2 cm above the
+table instead of setting it down."""

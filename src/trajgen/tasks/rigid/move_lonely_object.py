@@ -54,7 +54,7 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
     return best
 
 
-def plan(seen: Seen, start: Pose) -> Script:
+def plan(seen: Seen, start: Pose, gap: float = 0.02) -> Script:
     dets: list[Detection] = list(seen.get("objects"))
     if len(dets) < 2:
         raise ValueError(f"need at least two objects, saw {len(dets)}")
@@ -68,11 +68,12 @@ def plan(seen: Seen, start: Pose) -> Script:
     )
     d = math.hypot(lone.x - goal.x, lone.y - goal.y)
     ux, uy = (lone.x - goal.x) / d, (lone.y - goal.y) / d
-    r = goal.width / 2 + lone.width / 2 + 0.02
+    r = goal.width / 2 + lone.width / 2 + gap
     gx, gy = goal.x + ux * r, goal.y + uy * r
     s = Script(start).say(
         f"The lonely object is the one furthest from its nearest neighbour: {lone.name} "
-        f"({isolation(lone):.3f} m away). I will set it down 2 cm from the nearest of the others, "
+        f"({isolation(lone):.3f} m away). I will set it down {gap * 100:g} cm from the nearest of "
+        f"the others, "
         f"{goal.name}, at ({gx:.3f}, {gy:.3f})."
     )
     pick_up(s, lone, lift_to=0.18, what=f"the {lone.name}", hold=False)
@@ -81,9 +82,7 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
-    s = plan(seen, start)
-    s.blocks = s.blocks[:4]  # the start pose and the three steps of the pick: it stays held up
-    return s.say("Near miss: lift the lonely object and stop there, holding it in the air.")
+    return plan(seen, start, gap=0.06).say("Near miss: set it down 6 cm from the nearest.")
 
 
 def judge_table(message: str) -> bool:
@@ -112,4 +111,5 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it lifts the lonely object and stops, holding it in the air."""
+"""A control that must fail: it sets the lonely object down 6 cm from the nearest other
+object (5 allowed)."""

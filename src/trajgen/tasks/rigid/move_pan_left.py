@@ -70,15 +70,14 @@ def _near_miss(seen: Seen, start: Pose) -> Script:
     body = Detection(
         "pan body", box=Box3D((cx, cy, pan.z), pan.width, pan.width, pan.height, 0.0, 0.0)
     )
-    s = Script(start).say("Near miss: push the pan only 4 cm to the left.")
-    return push(s, body, math.pi, 0.04, 0.02, what="the pan")
+    s = Script(start).say("Near miss: push the pan only 8.5 cm to the left.")
+    return push(s, body, math.pi, 0.085, 0.02, what="the pan")
 
 
 def judge_table(message: str) -> bool:
-    """Table-only judge: the pan (or its handle, when only that was tracked) ends >= 10 cm
-    further in -x than it started."""
-    table = tc.read(message)
-    pan = tc.one(table, "pan") or tc.one(table, "pan handle")
+    """Table-only judge: the pan (or whatever tracked part of it names the pan) ends
+    >= 10 cm further in -x than it started."""
+    pan = tc.named(tc.read(message), "pan")
     return pan is not None and float(-tc.moved(pan)[0]) >= checks.LIFT_M
 
 
@@ -94,4 +93,4 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it pushes the pan only 4 cm to the left."""
+"""A control that must fail: it pushes the pan only 8.5 cm to the left (of the 10 cm needed)."""

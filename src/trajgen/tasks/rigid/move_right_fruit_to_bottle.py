@@ -39,16 +39,17 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
     return near(trace, scene, target(scene), "bottle", "the right fruit")
 
 
-def plan(seen: Seen, start: Pose) -> Script:
+def plan(seen: Seen, start: Pose, gap: float = 0.02) -> Script:
     fruit, (bottle,) = seen.need("fruit", "bottle")
     f = rightmost(fruit)
     d = math.hypot(f.x - bottle.x, f.y - bottle.y)
     ux, uy = (f.x - bottle.x) / d, (f.y - bottle.y) / d
-    r = bottle.width / 2 + f.width / 2 + 0.02
+    r = bottle.width / 2 + f.width / 2 + gap
     gx, gy = bottle.x + ux * r, bottle.y + uy * r
     s = Script(start).say(
         f"The fruit on the right is {f.name} (x = {f.x:.3f}). I will pick it up and put it "
-        f"down 2 cm from the bottle, on the side facing where it came from: ({gx:.3f}, {gy:.3f})."
+        f"down {gap * 100:g} cm from the bottle, on the side facing where it came from: "
+        f"({gx:.3f}, {gy:.3f})."
     )
     pick_up(s, f, lift_to=0.15, what="the fruit", hold=False)
     yaw = beside_yaw(gx, gy, bottle.x, bottle.y)
@@ -56,11 +57,7 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
-    fruit, (_bottle,) = seen.need("fruit", "bottle")
-    f = rightmost(fruit)
-    s = Script(start).say("Near miss: lift the right fruit and put it back where it was.")
-    pick_up(s, f, lift_to=0.15, what="the fruit", hold=False)
-    return carry_to(s, f.x, f.y, grasp_height(f) + 0.003, what="the fruit")
+    return plan(seen, start, gap=0.065).say("Near miss: the fruit put down 6.5 cm from the bottle.")
 
 
 def judge_table(message: str) -> bool:
@@ -87,4 +84,4 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it puts the right fruit back where it was, far from the bottle."""
+"""A control that must fail: it puts the right fruit down 6.5 cm from the bottle (5 allowed)."""

@@ -10,7 +10,7 @@ from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import lifted
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import pick_up
+from trajgen.tasks.motions import grasp_height, pick_up
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "pick the chip bag which is to the right of the can"
@@ -51,9 +51,9 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
     (can,), bags = seen.need("can", "chip bag")
-    bag = max((b for b in bags if b.x < can.x), key=lambda b: b.x)
-    s = Script(start).say("Near miss: lift the chip bag on the left of the can.")
-    return pick_up(s, bag, what="the chip bag left of the can")
+    bag = min((b for b in bags if b.x > can.x), key=lambda b: b.x - can.x)
+    s = Script(start).say("Near miss: lift the chip bag right of the can only 8.5 cm.")
+    return pick_up(s, bag, lift_to=grasp_height(bag) + 0.085, what="the chip bag")
 
 
 def judge_table(message: str) -> bool:
@@ -80,4 +80,5 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it lifts the chip bag on the left of the can."""
+"""A control that must fail: it lifts the chip bag right of the can only 8.5 cm (of the 10 cm
+needed)."""

@@ -10,7 +10,7 @@ from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import lifted
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import leftmost, pick_up, rightmost
+from trajgen.tasks.motions import grasp_height, leftmost, pick_up
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "pick the chip bag on the left of the table"
@@ -45,9 +45,9 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
-    bag = rightmost(seen.get("chip bag"))
-    s = Script(start).say("Near miss: lift the chip bag on the right instead of the left one.")
-    return pick_up(s, bag, what="the right chip bag")
+    bag = leftmost(seen.get("chip bag"))
+    s = Script(start).say("Near miss: lift the left chip bag only 8.5 cm.")
+    return pick_up(s, bag, lift_to=grasp_height(bag) + 0.085, what="the left chip bag")
 
 
 def judge_table(message: str) -> bool:
@@ -69,4 +69,4 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it lifts the right chip bag instead of the left one."""
+"""A control that must fail: it lifts the left chip bag only 8.5 cm (of the 10 cm needed)."""

@@ -10,7 +10,7 @@ from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import lifted
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import pick_up
+from trajgen.tasks.motions import grasp_height, pick_up
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "pick the fruit in the middle"
@@ -49,9 +49,10 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
-    fruit = min(seen.get("fruit"), key=lambda d: d.x)
-    s = Script(start).say("Near miss: lift the leftmost fruit instead of the middle one.")
-    return pick_up(s, fruit, what="the leftmost fruit")
+    fruit = sorted(seen.get("fruit"), key=lambda d: d.x)
+    mid = fruit[len(fruit) // 2]
+    s = Script(start).say("Near miss: lift the middle fruit only 8.5 cm.")
+    return pick_up(s, mid, lift_to=grasp_height(mid) + 0.085, what="the middle fruit")
 
 
 def judge_table(message: str) -> bool:
@@ -75,4 +76,4 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it lifts the leftmost fruit instead of the middle one."""
+"""A control that must fail: it lifts the middle fruit only 8.5 cm (of the 10 cm needed)."""

@@ -47,8 +47,8 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
     can = rightmost(seen.get("can"))
-    s = Script(start).say("Near miss: lift the rightmost can only 5 cm.")
-    return pick_up(s, can, lift_to=grasp_height(can) + 0.05, what="the rightmost can")
+    s = Script(start).say("Near miss: lift the rightmost can only 8.5 cm.")
+    return pick_up(s, can, lift_to=grasp_height(can) + 0.085, what="the rightmost can")
 
 
 def judge_table(message: str) -> bool:
@@ -70,4 +70,4 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it lifts the rightmost can only 5 cm."""
+"""A control that must fail: it lifts the rightmost can only 8.5 cm (of the 10 cm needed)."""

@@ -54,25 +54,29 @@ def plan(seen: Seen, start: Pose) -> Script:
     return s.move("lift the bowl", gx, gy, 0.32, yaw, spacing=0.004)
 
 
+NEAR_MISS_LIFT_TO_M = 0.23
+"""m, the height the near miss lifts the bowl's pinched rim to."""
+
+
 def _near_miss(seen: Seen, start: Pose) -> Script:
     (rim,) = seen.get("rim of the bowl")
     r = rim.length / 2 - INSIDE_EDGE_M
     gx, gy, z, yaw = rim.x, rim.y - r, rim.top - 0.012, -math.pi / 2
-    s = Script(start).say("Near miss: pinch the bowl's rim and lift it only 5 cm.")
+    s = Script(start).say("Near miss: pinch the bowl's rim and lift it too little.")
     s.move("move above the near side of the rim", gx, gy, rim.top + APPROACH_M, yaw)
     s.grip(False, "open before descending")
     s.move("lower the fingers around the rim", gx, gy, z, yaw, spacing=0.004)
     s.grip(True, "pinch the rim")
-    return s.move("lift the bowl only 5 cm", gx, gy, z + 0.05, yaw, spacing=0.004)
+    # hanging from one side of its rim, the bowl tilts: its far side rises about 8 cm
+    # less than the hand (the reference's 30 cm lift raises its lowest point 16 cm)
+    s.move("lift the bowl only part of the way", gx, gy, NEAR_MISS_LIFT_TO_M, yaw, spacing=0.004)
+    return s.hold("hold it there")
 
 
 def judge_table(message: str) -> bool:
-    """Table-only judge: the bowl (or its rim, when that is what was tracked) rose
+    """Table-only judge: the bowl (or whatever tracked part of it names the bowl) rose
     >= 10 cm and stayed up for HOLD_S."""
-    table = tc.read(message)
-    bowl = tc.one(table, "bowl") or next(
-        (t for n, t in table.items() if "bowl" in n and t.visible and len(t.t)), None
-    )
+    bowl = tc.named(tc.read(message), "bowl")
     return bowl is not None and tc.held_lift(bowl) >= checks.LIFT_M
 
 
@@ -88,4 +92,5 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it lifts the bowl only 5 cm."""
+"""A control that must fail: it lifts the bowl's pinched rim to NEAR_MISS_LIFT_TO_M, which
+leaves the bowl's lowest point some 8 cm (of the 10 cm needed) off the table."""

@@ -44,7 +44,7 @@ def plan(seen: Seen, start: Pose) -> Script:
 def _near_miss(seen: Seen, start: Pose) -> Script:
     (apple,), (bowl,) = seen.need("apple", "bowl")
     side = -1.0 if bowl.x > 0 else 1.0
-    gx = bowl.x + side * (bowl.length / 2 + apple.width / 2 + 0.03)
+    gx = bowl.x + side * (bowl.length / 2 + apple.width / 2 + 0.005)
     s = Script(start).say("Near miss: put the apple down beside the bowl.")
     pick_up(s, apple, lift_to=0.2, what="the apple", hold=False)
     return carry_to(s, gx, bowl.y, grasp_height(apple) + 0.01, what="the apple")
@@ -69,4 +69,4 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it puts the apple down beside the bowl."""
+"""A control that must fail: it puts the apple down just beside the bowl (5 mm from its rim)."""

@@ -10,7 +10,7 @@ from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import moved_along
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import carry_to, grasp_height, pick_up, push
+from trajgen.tasks.motions import push
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "push the can towards the right"
@@ -42,9 +42,8 @@ def plan(seen: Seen, start: Pose) -> Script:
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
     (can,) = seen.get("can")
-    s = Script(start).say("Near miss: carry the can 15 cm to the right instead of pushing it.")
-    pick_up(s, can, lift_to=grasp_height(can) + 0.03, what="the can", hold=False)
-    return carry_to(s, can.x + 0.15, can.y, grasp_height(can) + 0.005, what="the can")
+    s = Script(start).say("Near miss: push the can only 8.5 cm to the right.")
+    return push(s, can, 0.0, 0.085, 0.04, what="the can")
 
 
 def judge_table(message: str) -> bool:
@@ -73,4 +72,4 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it carries the can 15 cm to the right instead of pushing it."""
+"""A control that must fail: it pushes the can only 8.5 cm to the right (of the 10 cm needed)."""

@@ -12,7 +12,7 @@ from trajgen.tasks import table_checks as tc
 from trajgen.tasks.base import Task, Verdict
 from trajgen.tasks.judge import near
 from trajgen.tasks.layout import Item, Region, place
-from trajgen.tasks.motions import carry_to, grasp_height, leftmost, pick_up, push
+from trajgen.tasks.motions import leftmost, push
 from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "push the bottle on the left side to the orange"
@@ -41,12 +41,12 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
     return near(trace, scene, target(scene), "orange", "the left bottle", pushed=True)
 
 
-def plan(seen: Seen, start: Pose) -> Script:
+def plan(seen: Seen, start: Pose, short: float = STOP_SHORT_M) -> Script:
     bottles, (orange,) = seen.need("bottle", "orange")
     b = leftmost(bottles)
     heading = math.atan2(orange.y - b.y, orange.x - b.x)
     gap = math.hypot(orange.x - b.x, orange.y - b.y) - b.width / 2 - orange.width / 2
-    distance = gap - STOP_SHORT_M
+    distance = gap - short
     s = Script(start).say(
         f"The left bottle is {b.name}; the orange is {gap:.3f} m from it. I will push the "
         f"bottle low down, slowly, {distance:.3f} m towards the orange so it stays upright "
@@ -55,15 +55,13 @@ def plan(seen: Seen, start: Pose) -> Script:
     return push(s, b, heading, distance, 0.04, what="the left bottle")
 
 
+NEAR_MISS_SHORT_M = 0.025
+"""m further short of the orange that the near miss stops its push."""
+
+
 def _near_miss(seen: Seen, start: Pose) -> Script:
-    bottles, (orange,) = seen.need("bottle", "orange")
-    b = leftmost(bottles)
-    d = math.hypot(orange.x - b.x, orange.y - b.y)
-    reach = b.width / 2 + orange.width / 2 + 0.02
-    gx, gy = orange.x - (orange.x - b.x) / d * reach, orange.y - (orange.y - b.y) / d * reach
-    s = Script(start).say("Near miss: carry the left bottle to the orange instead of pushing it.")
-    pick_up(s, b, lift_to=grasp_height(b) + 0.04, what="the left bottle", hold=False)
-    return carry_to(s, gx, gy, grasp_height(b) + 0.005, what="the left bottle")
+    s = plan(seen, start, short=STOP_SHORT_M + NEAR_MISS_SHORT_M)
+    return s.say("Near miss: the push stops short of the orange.")
 
 
 def judge_table(message: str) -> bool:
@@ -95,4 +93,5 @@ TASK = Task(
 )
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
-"""A control that must fail: it carries the left bottle to the orange instead of pushing it."""
+"""A control that must fail: its push stops 2.5 cm further short, leaving the bottle just over
+5 cm from the orange."""

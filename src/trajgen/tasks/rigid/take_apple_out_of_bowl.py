@@ -33,8 +33,9 @@ def build_scene(rng: np.random.Generator) -> SceneSpec:
 
 
 def check(trace: Trace, scene: SceneSpec) -> Verdict:
-    """The apple ends resting on the table, outside the bowl's rim, not touching the
-    bowl, released."""
+    """The appendix: "the apple is placed anywhere on the table out of the bowl". Read as
+    leniently as that allows: released, its centre outside the bowl's rim and resting on
+    the table; touching the bowl's outside wall is still out of the bowl."""
     if (v := null_if_empty(trace)) is not None:
         return v
     i, j = trace.index("apple"), trace.index("bowl")
@@ -44,7 +45,7 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
     m = {"offset_m": offset, "bowl_radius_m": bowl.footprint_radius, "lowest_z_m": low}
     if not checks.released_at_end(trace, i):
         return Verdict(False, "the apple is still held by the gripper at the end", m)
-    if bool(trace.touching[-1, i, j]) or offset < bowl.footprint_radius:
+    if offset < bowl.footprint_radius:
         return Verdict(False, f"the apple is still in or on the bowl ({offset:.3f} m from it)", m)
     if not checks.on_table_at_end(trace, i):
         return Verdict(False, f"the apple is not resting on the table (lowest {low:.3f} m)", m)
