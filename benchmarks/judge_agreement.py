@@ -1,45 +1,93 @@
-"""How often the table-only judges agree with the ground truth.
+"""How often the table-only judges agree with the ground truth, per task and track mode.
 
-For every task, over --seeds seeds, this runs the scripted reference and the task's
-near-miss control (one attempt each, no video), and compares the table-only judge's
-verdict (it reads only the success-check message the model's judge would receive) with
-the ground-truth check. Target: >= 95% over everything, >= 90% per task.
+For every task, over --seeds seeds and for each track mode (--tracks: "dense", this
+project's table, and "paper", the table the authors' judge read), this runs the scripted
+reference and the task's near-miss control (one attempt each, no video) and compares the
+table-only judge's verdict (it reads only the success-check message the model's judge
+would receive) with the ground-truth check. Target for the dense table: >= 95% over
+everything, >= 90% per task. Where the paper's table cannot carry a task's criterion (it
+has no sizes, no top column, no gripper track and a row only every 20th frame), the task's
+row says so (NOTES) instead of a judge tuned to it.
 
-    python benchmarks/judge_agreement.py --seeds 10 --json
-    python benchmarks/judge_agreement.py --seeds 2 --tasks shake_mustard_bottle,push_can_right
-    python benchmarks/judge_agreement.py --rejudge runs/judge.jsonl   # judges only, no sim
+    python benchmarks/judge_agreement.py --seeds 10
+    python benchmarks/judge_agreement.py --seeds 2 --tracks dense --tasks shake_mustard_bottle
+    python benchmarks/judge_agreement.py --rejudge runs/judge_agreement.jsonl  # no sim
 
-Every episode is appended to --out (JSON lines: task, policy, seed, ground truth, the
-judge's verdict, the success-check message), so an interrupted run resumes and
---rejudge re-applies the current judges to the stored messages without simulating.
+Output: one JSON line (per track mode: agreement overall and per task, the cells per
+policy), then a readable table, one row per task with a column per track mode. Every
+episode is appended to --out (JSON lines: task, track, policy, seed, ground truth, the
+judge's verdict, the success-check message), so an interrupted run resumes and --rejudge
+re-applies the current judges to the stored messages without simulating. One process,
+one episode at a time (CPU-heavy).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import platform
 import time
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 from trajgen.agent import EpisodeConfig, SilentObserver
+from trajgen.agent.config import TRACK_MODES
 from trajgen.tasks import TASKS
 from trajgen.wiring import run_episode
 
 POLICIES = ("reference", "near-miss")
-CONFIG = EpisodeConfig(video=False, max_attempts=1)
+
+_NO_GRIPPER = "no gripper track in the paper's table"
+_NO_SIZES = "no sizes or top column in the paper's table"
+_SPARSE = "a row every 20th frame misses strokes faster than the rows"
+NOTES: dict[str, str] = {
+    "draw_circle_closed_gripper": f"{_NO_GRIPPER}: the closed gripper moves no object",
+    "open_bottle_cap": f"{_NO_GRIPPER}; a round cap's box shows no turn unless lifted",
+    "lower_lamp_brightness": f"{_NO_GRIPPER}; a round knob's box shows no turn",
+    "shake_mustard_bottle": _SPARSE,
+    "stir_mug_with_spoon": f"{_SPARSE}; {_NO_SIZES} (depth in the mug)",
+    "wipe_plate_with_sponge": f"{_SPARSE}; {_NO_SIZES} (contact with the plate's top)",
+    "wipe_table_avoid_plate": f"{_SPARSE}; {_NO_SIZES} (the plate's outline)",
+    "draw_star_with_pen": f"{_SPARSE}; {_NO_SIZES} (the pen's tip on the table)",
+    "move_right_fruit_to_bottle": f"{_NO_SIZES}: a 5 cm gap between surfaces",
+    "move_banana_near_pear": (
+        f"either table: a curved banana's box reaches past it, so a near miss reads as near; "
+        f"{_NO_SIZES}"
+    ),
+    "pick_up_bowl": (
+        "either table: the top camera sees the pinched rim rise, not the far side hanging "
+        "below 10 cm"
+    ),
+    "push_left_bottle_to_orange": f"{_NO_SIZES}: a 5 cm gap between surfaces",
+    "move_lonely_object": f"{_NO_SIZES}: a 5 cm gap between surfaces",
+    "clean_can_with_sponge": f"{_NO_SIZES}: touching needs the outlines",
+    "place_apple_in_bowl": f"{_NO_SIZES}: inside needs the bowl's outline and rim",
+    "drop_ball_into_cup": f"{_NO_SIZES}: inside needs the cup's outline and rim",
+    "take_apple_out_of_bowl": f"{_NO_SIZES}: out of the bowl needs its outline",
+    "insert_bread_into_toaster": f"{_NO_SIZES}: inside a slot needs its outline",
+    "knock_over_left_bottle": f"{_NO_SIZES}: lying down needs the standing height",
+    "align_bottle_vertically": f"{_NO_SIZES}: lying down needs the standing height",
+    "hang_towel_on_rack": f"{_NO_SIZES}: on the bar needs the rack's height",
+    "move_can_to_bottom": "no table edge in either table: read as >= 10 cm towards the bottom",
+}
+"""Per task, why a table cannot carry its criterion (the paper's, unless it says either)."""
 
 
-def run_one(task_id: str, policy: str, seed: int) -> dict[str, Any]:
+def run_one(task_id: str, policy: str, seed: int, track: str) -> dict[str, Any]:
     t0 = time.perf_counter()
     control = None if policy == "reference" else policy
+    config = EpisodeConfig(video=False, max_attempts=1, track=track)
     rec = run_episode(
-        task_id, trial=0, seed=seed, config=CONFIG, observer=SilentObserver(), control=control
+        task_id, trial=0, seed=seed, config=config, observer=SilentObserver(), control=control
     )
     last = rec.attempts[-1]
     return {
         "task": task_id,
+        "track": track,
         "policy": policy,
         "seed": seed,
         "ground_truth": rec.success_ground_truth,
@@ -57,10 +105,11 @@ def rejudge(row: dict[str, Any]) -> dict[str, Any]:
     return {**row, "judge": judge(row["message"])}
 
 
-def table(rows: list[dict[str, Any]]) -> dict[str, Any]:
+def summarise(rows: list[dict[str, Any]], track: str) -> dict[str, Any]:
+    """Agreement of one track mode's rows: overall, per task and per policy."""
     per: dict[str, dict[str, list[bool]]] = defaultdict(lambda: defaultdict(list))
     for r in rows:
-        if r["ground_truth"] is None or r["judge"] is None:
+        if r.get("track", "dense") != track or r["ground_truth"] is None or r["judge"] is None:
             continue
         per[r["task"]][r["policy"]].append(r["judge"] == r["ground_truth"])
     out: dict[str, Any] = {"per_task": {}, "episodes": 0, "agree": 0}
@@ -74,13 +123,26 @@ def table(rows: list[dict[str, Any]]) -> dict[str, Any]:
         out["episodes"] += n
         out["agree"] += agree
     out["agreement"] = round(out["agree"] / out["episodes"], 4) if out["episodes"] else None
-    gt = [r for r in rows if r["ground_truth"] is not None]
-    out["ground_truth_success"] = {
-        p: f"{sum(r['ground_truth'] for r in gt if r['policy'] == p)}/"
-        f"{sum(r['policy'] == p for r in gt)}"
-        for p in POLICIES
-    }
     return out
+
+
+def readable(summary: dict[str, dict[str, Any]]) -> str:
+    """One row per task: the agreement cells of each track mode, then the task's note."""
+    tracks = list(summary)
+    tasks = [t for t in TASKS if any(t in summary[m]["per_task"] for m in tracks)]
+    head = f"{'task':30} " + " ".join(f"{m + ' (ref, near)':>20}" for m in tracks) + "  note"
+    lines = [head, "-" * len(head)]
+    for task in tasks:
+        cols = []
+        for m in tracks:
+            c = summary[m]["per_task"].get(task)
+            text = "-" if c is None else f"{c.get('reference', '-')}, {c.get('near-miss', '-')}"
+            cols.append(f"{text:>20}")
+        lines.append(f"{task:30} " + " ".join(cols) + f"  {NOTES.get(task, '')}")
+    for m in tracks:
+        s = summary[m]
+        lines.append(f"{m}: agreement {s['agreement']} over {s['episodes']} episodes")
+    return "\n".join(lines)
 
 
 def main() -> None:
@@ -88,10 +150,20 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--tasks", default="all", help="comma-separated task ids, or all")
     ap.add_argument("--policies", default=",".join(POLICIES))
+    ap.add_argument(
+        "--tracks", default="dense,paper", help=f"comma-separated: {', '.join(TRACK_MODES)}"
+    )
     ap.add_argument("--out", type=Path, default=Path("runs/judge_agreement.jsonl"))
     ap.add_argument("--rejudge", type=Path, help="re-apply the judges to a stored run only")
-    ap.add_argument("--json", action="store_true", help="print the summary as JSON")
+    ap.add_argument("--quiet", action="store_true", help="no line per episode")
     args = ap.parse_args()
+    tracks = args.tracks.split(",")
+    for m in tracks:
+        if m not in TRACK_MODES:
+            raise SystemExit(f"unknown track mode {m!r}; valid: {', '.join(TRACK_MODES)}")
+    for p in args.policies.split(","):
+        if p not in POLICIES:
+            raise SystemExit(f"unknown policy {p!r}; valid: {', '.join(POLICIES)}")
     if args.rejudge is not None:
         rows = [rejudge(json.loads(line)) for line in args.rejudge.read_text().splitlines()]
     else:
@@ -103,31 +175,30 @@ def main() -> None:
         rows = (
             [json.loads(x) for x in args.out.read_text().splitlines()] if args.out.exists() else []
         )
-        done = {(r["task"], r["policy"], r["seed"]) for r in rows}
+        done = {(r["task"], r.get("track", "dense"), r["policy"], r["seed"]) for r in rows}
         with args.out.open("a") as f:
             for seed in range(args.seeds):
                 for task in ids:
-                    for policy in args.policies.split(","):
-                        if (task, policy, seed) in done:
-                            continue
-                        row = run_one(task, policy, seed)
-                        f.write(json.dumps(row) + "\n")
-                        f.flush()
-                        rows.append(row)
-                        if not args.json:
-                            mark = "ok" if row["judge"] == row["ground_truth"] else "DISAGREE"
-                            print(
-                                f"{task} {policy} seed {seed}: gt {row['ground_truth']} "
-                                f"judge {row['judge']} {mark} ({row['wall_s']} s)",
-                                flush=True,
-                            )
-    summary = table(rows)
-    if args.json:
-        print(json.dumps(summary, indent=1))
-        return
-    for task, cells in summary["per_task"].items():
-        print(f"{task:32} " + "  ".join(f"{k} {v}" for k, v in cells.items()))
-    print(f"overall agreement {summary['agreement']} over {summary['episodes']} episodes")
+                    for track in tracks:
+                        for policy in args.policies.split(","):
+                            if (task, track, policy, seed) in done:
+                                continue
+                            row = run_one(task, policy, seed, track)
+                            f.write(json.dumps(row) + "\n")
+                            f.flush()
+                            rows.append(row)
+                            if not args.quiet:
+                                mark = "ok" if row["judge"] == row["ground_truth"] else "DISAGREE"
+                                print(
+                                    f"{task} {track} {policy} seed {seed}: gt "
+                                    f"{row['ground_truth']} judge {row['judge']} {mark} "
+                                    f"({row['wall_s']} s)",
+                                    flush=True,
+                                )
+    summary = {m: summarise(rows, m) for m in tracks}
+    machine = f"{platform.machine()}, {os.cpu_count()} cores"
+    print(json.dumps({"machine": machine, "tracks": summary, "notes": NOTES}))
+    print(readable(summary))
 
 
 if __name__ == "__main__":
