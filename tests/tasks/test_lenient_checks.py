@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -237,3 +238,35 @@ def test_half_a_turn_round_the_mug_is_a_circular_stir_even_if_the_mug_slides() -
     tr, scene = _stir_trace(150.0, 0.0)
     v = check(tr, scene)
     assert not v.success and "went only" in v.reason, v.reason
+
+
+def test_a_pen_that_tilts_once_picked_up_still_draws_its_star() -> None:
+    from trajgen.tasks.geometry import quat_to_matrix
+    from trajgen.tasks.motion.draw_star_with_pen import star_corners
+
+    check = check_of("draw_star_with_pen")
+    scene = _scene(ObjectSpec("pen", "pen", 0.15, 0.45))
+    half = kind_info("pen", 1.0).centre_height
+    corners = np.array(star_corners(-0.1, 0.45, 0.10))
+    s = np.linspace(0.0, 1.0, 40)[:, None]
+    drawn = np.concatenate([corners[k] + s * (corners[k + 1] - corners[k]) for k in range(5)])
+    n_up, n = 100, 100 + len(drawn)
+    tilt = math.radians(20.0)  # leaning 20 deg about x from the moment it is lifted
+    q = np.array([math.cos(tilt / 2), math.sin(tilt / 2), 0.0, 0.0])
+    axis = quat_to_matrix(q)[:, 2]
+    pos = np.tile([0.15, 0.45, half], (n, 1))
+    pos[50:n_up] = [0.15, 0.45, half + 0.1]
+    tip = np.column_stack([drawn, np.zeros(len(drawn))])
+    pos[n_up:] = tip + half * axis
+    tr = trace_of(
+        scene,
+        {"pen": pos},
+        lowest={"pen": np.concatenate([np.zeros(50), np.full(50, 0.1), np.zeros(len(drawn))])},
+        held={"pen": np.arange(n) >= 50},
+    )
+    quat = tr.quat.copy()
+    quat[50:, 0] = q
+    tr = replace(tr, quat=quat)
+    v = check(tr, scene)
+    assert v.success, v.reason
+    assert v.measured["lift_tilt_rad"] == pytest.approx(tilt)

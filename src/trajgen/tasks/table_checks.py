@@ -3,11 +3,12 @@
 A table-only judge reads exactly the text the model's judge receives (the
 track table, parsed by perception.parse_track_table) and nothing of the
 simulator: no constant of a scene or mechanism, only the message and the task's
-words (named() finds an object by the task's word in whatever it was queried as). These helpers turn its rows into the quantities the paper's criteria
-name: how high an object was lifted and held, how far it moved, the gap between
-two boxes, whether one ended inside another, the path an object or the gripper
-took. Between two rows the table promises straight-line motion, so paths are
-rebuilt by linear interpolation at DENSE_S.
+words (named() finds an object by the task's word in whatever it was queried as).
+These helpers turn its rows into the quantities the paper's criteria name:
+how high an object was lifted and held, how far it moved, the gap between two
+boxes, whether one ended inside another, the path an object or the gripper took.
+Between two rows the table promises straight-line motion, so paths are rebuilt
+by linear interpolation at DENSE_S.
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ from trajgen.tasks.reference import Pose, Script, Seen, scripted_policy
 
 INSTRUCTION = "draw a five-pointed star 10cm wide on the table with a pen"
 UPRIGHT_RAD = math.radians(10)
-"""rad, the pen counts as upright (at the start and when lifted) within this tilt."""
+"""rad, the pen counts as upright at the start within this tilt."""
 LIFTED_M = 0.01
 """m, the pen's lowest point above this means it was picked up."""
 WIDTH_M = 0.10
@@ -61,10 +61,13 @@ def star_corners(cx: float, cy: float, width: float) -> list[tuple[float, float]
 
 
 def check(trace: Trace, scene: SceneSpec) -> Verdict:
-    """The pen starts upright and is lifted upright; between the first and last sample
-    at which its tip touches the table after that, the tip touches it >= 90% of the
-    time and its path fits a five-pointed star (Chamfer < 8 mm, every template point
-    within 15 mm) whose width is 10 +- 2 cm."""
+    """The appendix: "the pen is picked up from an upright pose, and is moved while
+    remaining in contact with the table throughout such that it draws a five-pointed
+    star 10cm wide". Read as leniently as that allows: the pen starts upright (< 10 deg)
+    and is picked up (how it tilts once held is free: the tip is followed along its
+    axis); between the first and last sample at which its tip touches the table after
+    that, the tip touches it >= 90% of the time and its path fits a five-pointed star
+    (Chamfer < 8 mm, every template point within 15 mm) whose width is 10 +- 2 cm."""
     if (v := null_if_empty(trace)) is not None:
         return v
     i = trace.index("pen")
@@ -76,8 +79,6 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
     if up.size == 0:
         return Verdict(False, "the pen was never picked up", m)
     m["lift_tilt_rad"] = axis_tilt(trace.quat[up[0], i])
-    if m["lift_tilt_rad"] > UPRIGHT_RAD:
-        return Verdict(False, "the pen was not picked up upright", m)
     contact = trace.touching_table[:, i] & trace.touching_robot[:, i]
     contact[: up[0]] = False
     hits = np.flatnonzero(contact)

@@ -87,7 +87,7 @@ NEAR_MISS_AIM_M = 0.16
 
 def _near_miss(seen: Seen, start: Pose) -> Script:
     # the banana lands about 10 cm nearer the pear than the reference aims its near end
-    # (measured on seed 0: aimed 2 cm, ended 0.7 cm; aimed 15 cm, ended 4.5 cm; aimed 17 cm, ended 6.5 cm)
+    # (measured on seed 0, aimed -> ended: 2 -> 0.7 cm, 15 -> 4.5 cm, 17 -> 6.5 cm)
     return plan(seen, start, gap=NEAR_MISS_AIM_M).say(
         "Near miss: the banana put down too far away."
     )
