@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 
-from trajgen.angles import wrap
 from trajgen.sim.kinds_tools import MUG_INNER_RADIUS_M, MUG_RIM_M
 from trajgen.sim.types import SceneSpec, Trace
 from trajgen.tasks import table_checks as tc
@@ -28,8 +27,11 @@ LIFTED_M = 0.01
 BELOW_RIM_M = 0.02
 """m, the spoon's bottom must be this far below the rim to be in the mug."""
 STIR_MIN_RAD = math.pi
-"""rad, the spoon's bottom must go at least half-way round the mug's axis: the least
-motion that is circular about the mug rather than a stroke across it."""
+"""rad, the spoon's bottom must go at least half-way round its circle in the mug: the least
+motion that is circular rather than a stroke across the mug."""
+STIR_BAND_M = 0.01
+"""m above the spoon's deepest point inside the mug within which its path is the stir
+(for the check and the table-only judge alike)."""
 GRASP_BELOW_TOP_M = 0.02
 """m below the spoon's top at which the reference holds its handle."""
 STIR_RADIUS_M = 0.015
@@ -58,9 +60,11 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
     in a circular motion inside the mug". Read as leniently as that allows: the spoon
     starts upright (< 10 deg) and is picked up (held, lowest point >= 1 cm up; how it
     tilts once held is free); its bottom goes inside the mug (within the inner radius of
-    the axis, >= 2 cm below the rim) and, there, turns at least half-way (180 deg) round
-    the mug's axis; the mug stays standing (< 10 deg) and may slide (the turn is measured
-    about its axis where it stands at each sample)."""
+    the axis, >= 2 cm below the rim) and, there, moves in a circle at least half-way
+    round (180 deg about the centre of the circle fitted to its path within STIR_BAND_M
+    of its deepest point inside: the stir, not the way down; a partial circle measured
+    about the mug's axis instead would depend on how far off the axis it was stirred);
+    the mug stays standing (< 10 deg) and may slide (the path is taken relative to it)."""
     if (v := null_if_empty(trace)) is not None:
         return v
     i, j = trace.index("spoon"), trace.index("mug")
@@ -80,10 +84,11 @@ def check(trace: Trace, scene: SceneSpec) -> Verdict:
     inside = (np.hypot(rel[:, 0], rel[:, 1]) < MUG_INNER_RADIUS_M) & (
         bottom[:, 2] < rim - BELOW_RIM_M
     )
-    ang = np.arctan2(rel[:, 1], rel[:, 0])
-    steps = np.array([wrap(float(a)) for a in np.diff(ang)])
-    both = inside[1:] & inside[:-1]
-    stirred = float(abs(steps[both].sum()))
+    stirred = 0.0
+    if inside.any():
+        deep = inside & (bottom[:, 2] <= float(bottom[inside, 2].min()) + STIR_BAND_M)
+        if deep.sum() >= 3:
+            stirred = swept_angle(rel[deep], fit_circle(rel[deep]).centre)
     mug_moved = float(np.linalg.norm(trace.pos[-1, j, :2] - trace.pos[0, j, :2]))
     mug_tilt = max(axis_tilt(q) for q in trace.quat[:, j])
     m.update(
@@ -175,11 +180,6 @@ def judge_table(message: str) -> bool:
     return swept_angle(pts, fit_circle(pts).centre) >= STIR_MIN_RAD
 
 
-STIR_BAND_M = 0.01
-"""m above the spoon's deepest point inside the mug within which the table-only judge
-reads its path as the stir."""
-
-
 TASK = Task(
     id="stir_mug_with_spoon",
     instruction=INSTRUCTION,
@@ -196,4 +196,4 @@ TASK = Task(
 
 NEAR_MISS = scripted_policy(INSTRUCTION, _near_miss)
 """A control that must fail: the reference, except that it stirs only 0.45 of a circle
-(about 150 deg of the 180 needed)."""
+(about 165 deg of the 180 needed)."""
