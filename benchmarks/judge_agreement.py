@@ -73,6 +73,10 @@ NOTES: dict[str, str] = {
     "align_bottle_vertically": f"{_NO_SIZES}: lying down needs the standing height",
     "hang_towel_on_rack": f"{_NO_SIZES}: on the bar needs the rack's height",
     "move_can_to_bottom": "no table edge in either table: read as >= 10 cm towards the bottom",
+    "move_pan_left": (
+        "either table: the pan's box includes its handle, so a pan turned as it is pushed "
+        "moves its box further than its body"
+    ),
 }
 """Per task, why a table cannot carry its criterion (the paper's, unless it says either)."""
 
