@@ -28,6 +28,7 @@ from trajgen.prompts.messages import (
     render_paper_summary_request,
     render_replan_message,
     render_success_check,
+    render_success_messages,
     render_summary_request,
     render_task_message,
 )
@@ -115,6 +116,7 @@ __all__ = [
     "render_parts",
     "render_replan_message",
     "render_success_check",
+    "render_success_messages",
     "render_summary_request",
     "render_task_message",
     "task_completed",
