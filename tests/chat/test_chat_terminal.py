@@ -35,7 +35,7 @@ LONG_MOTION = (
     "task_completed()\n```"
 )
 """A block that moves for many seconds of wall time however fast the physics runs: short
-motions (30 s of simulated time in all, the block's cap) between camera detections."""
+motions (30 s of simulated time in all) between camera detections."""
 
 
 def _reply(req: RecordedRequest) -> str:

@@ -65,8 +65,11 @@ VIDEO_SIZE = (480, 360)
 it is as large."""
 OVERLAY_SAMPLE_STEPS = 25
 """Physics steps between samples of the gripper for the overlays (50 ms)."""
-MAX_BLOCK_SIM_S = 30.0
-"""s of simulated time the API calls of one code block may run the world for (600 poses)."""
+MAX_BLOCK_SIM_S = 120.0
+"""s of simulated time the API calls of one code block may run the world for (2400 poses
+of 50 ms): the simulator's own bound on a block's work (a few s of CPU), sized above any
+plan the paper's loop ran in one block (an ordinary pick and place is 7-10 moves of about
+100 poses, 35-50 s); the paper's loop had no such bound."""
 
 
 @runtime_checkable
