@@ -34,9 +34,11 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check src tests benchmarks
 	$(BIN)/mypy
 
-# Two workers that take tests from each other's queue when idle (the suite's episodes differ
-# in length); -ra (pyproject's addopts) lists every skip with its reason.
-PYTEST := $(BIN)/pytest -n 2 -q --dist worksteal
+# Three workers on two cores that take tests from each other's queue when idle (the suite's
+# episodes differ in length, and many tests wait on a server, a display or a sleeping handler:
+# measured on a 2-core machine, the whole suite in 11.1 min with three, 12.7 with two);
+# -ra (pyproject's addopts) lists every skip with its reason.
+PYTEST := $(BIN)/pytest -n 3 -q --dist worksteal
 
 test: lint
 	$(PYTEST)
