@@ -4,18 +4,15 @@ The loop needs nothing of a simulator; what the records say follows what happene
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import pytest
 
-from fakes.world import FakeEnvironment, PointRobot
+from fakes.world import GOAL, FakeEnvironment
 from trajgen.agent import EpisodeConfig, SandboxJudge, SandboxRunner, run_attempts
 from trajgen.agent.prompting import VariantPrompts
 from trajgen.llm import ScriptedLLM
 from trajgen.prompts import get_variant
 from trajgen.wiring import robot_facts
 
-GOAL = (0.1, 0.5, 0.1)
 REACH = """```python
 detect_object("cube")
 path = np.linspace([0.0, 0.35, 0.4, 0.0], [0.1, 0.5, 0.1, 0.0], 20)
@@ -29,16 +26,6 @@ task_completed()
 ```"""
 COMPLETED = "```python\ntask_completed()\n```"
 FAILED = "```python\ntask_failed()\n```"
-
-
-@pytest.fixture
-def parts() -> Iterator[tuple[FakeEnvironment, SandboxRunner, SandboxJudge]]:
-    env = FakeEnvironment(PointRobot(), {"cube": GOAL}, GOAL)
-    runner = SandboxRunner(env.api())
-    judge = SandboxJudge()
-    yield env, runner, judge
-    runner.close()
-    judge.close()
 
 
 def _run(

@@ -4,11 +4,7 @@ what theirs sent; this project's (trajgen) runs every block and adds its nudges.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
-import pytest
-
-from fakes.world import FakeEnvironment, PointRobot
+from fakes.world import FakeEnvironment
 from trajgen.agent import EpisodeConfig, EpisodeOutcome, SandboxJudge, SandboxRunner, run_attempts
 from trajgen.agent.modes import PAPER_OUTPUT_LIMIT
 from trajgen.agent.prompting import VariantPrompts
@@ -16,7 +12,6 @@ from trajgen.llm import ScriptedLLM
 from trajgen.prompts import get_variant
 from trajgen.wiring import robot_facts
 
-GOAL = (0.1, 0.5, 0.1)
 PATH = "np.linspace([0.0, 0.35, 0.4, 0.0], [0.1, 0.5, 0.1, 0.0], 20)[1:].tolist()"
 TWO_BLOCKS = f"""First I look, then I move.
 ```python
@@ -33,16 +28,6 @@ FAILED = "```python\ntask_failed()\n```"
 PROSE = "I will now think about the task."
 
 Parts = tuple[FakeEnvironment, SandboxRunner, SandboxJudge]
-
-
-@pytest.fixture
-def parts() -> Iterator[Parts]:
-    env = FakeEnvironment(PointRobot(), {"cube": GOAL}, GOAL)
-    runner = SandboxRunner(env.api())
-    judge = SandboxJudge()
-    yield env, runner, judge
-    runner.close()
-    judge.close()
 
 
 def _run(

@@ -20,9 +20,11 @@ from trajgen.robots.base import RobotInfo, RobotState
 from trajgen.sandbox import Reply
 from trajgen.trajectory import WorkspaceLimits, validate_trajectory
 
-__all__ = ["START", "FakeEnvironment", "PointRobot"]
+__all__ = ["GOAL", "START", "FakeEnvironment", "PointRobot"]
 
 START = Pose(0.0, 0.35, 0.4, 0.0)
+GOAL = (0.1, 0.5, 0.1)
+"""m, where the loop tests' fake world puts its cube and wants it to end."""
 """The point robot's start pose (m, rad)."""
 
 
