@@ -2,7 +2,8 @@
 episode or stopped a code block, and how close the others came: the headroom.
 
 The budgets: per episode, turns per attempt (EpisodeConfig.max_turns), tokens
-(max_tokens), wall time (max_wall_s) and consecutive corrections (max_corrections);
+(max_tokens), the model's time (max_model_s: reply latency + its code's own time) and
+consecutive corrections (max_corrections);
 per reply, max_reply_tokens; per code block, simulated motion
 (trajgen.environments.MAX_BLOCK_SIM_S), the code's own time and CPU, and API calls. A
 budget sized as it should be ends no episode the paper's loop would have let finish: its
@@ -37,7 +38,7 @@ from trajgen.agent.record import EpisodeRecord, RecordError, load_record
 EPISODE_ENDS = {
     "budget_turns": "max_turns",
     "budget_tokens": "max_tokens",
-    "budget_wall_time": "max_wall_s",
+    "budget_model_time": "max_model_s",
     "non_executable": "max_corrections",
 }
 """End reasons that mean a budget ended the episode, and the EpisodeConfig field."""
@@ -114,7 +115,7 @@ def tally_rows(rows: Iterable[dict[str, Any]], into: dict[str, Tally]) -> None:
         t.ended[row["end_reason"]] += 1
         t.block_errors(row["block_errors"])
         t.use("turns_per_attempt", row["turns"], default.max_turns)
-        t.use("wall_s", row["wall_s"], default.max_wall_s)
+        t.use("wall_s", row["wall_s"], default.max_model_s)  # wall time: an upper bound
 
 
 def tally_records(records: Iterable[EpisodeRecord], into: dict[str, Tally]) -> None:
@@ -130,7 +131,19 @@ def tally_records(records: Iterable[EpisodeRecord], into: dict[str, Tally]) -> N
                 t.use("reply_tokens", turn.tokens.completion, c.max_reply_tokens)
                 t.block_errors(b.error for b in turn.blocks if b.error)
         t.use("tokens", rec.tokens.prompt + rec.tokens.completion, c.max_tokens)
-        t.use("wall_s", rec.wall_s, c.max_wall_s)
+        t.use("model_s", _model_s(rec), c.max_model_s)
+
+
+def _model_s(rec: EpisodeRecord) -> float:
+    """s of the model's time in an episode, as its budget counts it (judge calls aside,
+    whose latency the record does not keep)."""
+    total = 0.0
+    for attempt in rec.attempts:
+        for turn in attempt.turns:
+            total += turn.llm_latency_s
+            for b in turn.blocks:
+                total += max(b.duration_s - sum(c.duration_s or 0.0 for c in b.calls), 0.0)
+    return total
 
 
 def main() -> None:

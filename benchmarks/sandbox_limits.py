@@ -9,8 +9,10 @@ calls and how the block ended:
 - poses_5000: one execute_trajectory call with 5000 poses
 - huge_print: 10^7 characters printed, then 10^6 lines
 - many_calls: 5000 detect_object calls in a loop
-- episode_wall: an episode with max_wall_s=5 whose reply holds 4 long blocks
-  (its wall time against the budget; target: over by at most one block)
+- episode_budget: an episode with max_model_s=2 whose reply holds 4 blocks, each
+  computing for about 1 s and then moving the robot for 30 s of simulated time (the
+  model's time against the budget, which the motion does not count; target: over by at
+  most one block)
 Each scenario runs in a fresh process (memory freed by one would hide the
 next one's growth). A scenario still running after --cap seconds is
 interrupted (SIGALRM) so the figures stay measurable on code without the
@@ -114,26 +116,29 @@ def run_block(name: str, code: str, cap_s: float, video: bool) -> dict[str, Any]
     return row
 
 
-def run_episode_wall(cap_s: float) -> dict[str, Any]:
+def run_episode_budget(cap_s: float) -> dict[str, Any]:
     from trajgen.agent import EpisodeConfig
     from trajgen.llm import ScriptedLLM
     from trajgen.wiring import run_episode
 
     block = (
-        "```python\nimport math\nposes = [[0.1 * math.sin(i / 40), 0.35, 0.4, 0.0] "
-        "for i in range(600)]\nexecute_trajectory(poses)\n```\n"
+        "```python\nimport math\ns = 0.0\nfor i in range(4_000_000):\n    s += i\n"
+        "poses = [[0.1 * math.sin(i / 40), 0.35, 0.4, 0.0] for i in range(600)]\n"
+        "execute_trajectory(poses)\n```\n"
     )
-    reply = "Four long motions.\n" + block * 4
-    config = EpisodeConfig(video=False, max_attempts=1, max_wall_s=5.0)
+    reply = "Four long computations and motions.\n" + block * 4
+    config = EpisodeConfig(video=False, max_attempts=1, max_model_s=2.0)
     t0 = time.perf_counter()
     record, interrupted = _with_cap(
         cap_s, lambda: run_episode(TASK, ScriptedLLM([reply] * 3), config=config)
     )
     wall = time.perf_counter() - t0
     blocks = [] if record is None else [b for t in record.attempts[0].turns for b in t.blocks]
+    own = [b.duration_s - sum(c.duration_s or 0.0 for c in b.calls) for b in blocks]
     return {
-        "scenario": "episode_wall",
-        "budget_s": config.max_wall_s,
+        "scenario": "episode_budget",
+        "budget_s": config.max_model_s,
+        "model_s": round(sum(own), 2),
         "wall_s": round(wall, 2),
         "blocks_run": len(blocks),
         "longest_block_s": round(max((b.duration_s for b in blocks), default=0.0), 2),
@@ -142,8 +147,8 @@ def run_episode_wall(cap_s: float) -> dict[str, Any]:
 
 
 def run_one(name: str, cap_s: float, video: bool) -> dict[str, Any]:
-    if name == "episode_wall":
-        return run_episode_wall(cap_s)
+    if name == "episode_budget":
+        return run_episode_budget(cap_s)
     return run_block(name, SCENARIOS[name], cap_s, video)
 
 
@@ -158,7 +163,7 @@ def main() -> None:
     if args.one is not None:
         print(json.dumps(run_one(args.one, args.cap, not args.no_video)))
         return
-    names = [*SCENARIOS, "episode_wall"]
+    names = [*SCENARIOS, "episode_budget"]
     rows = []
     for name in names:
         if args.only is not None and name not in args.only:

@@ -27,7 +27,7 @@ SAMPLE: dict[str, Any] = {
     "base_url": "http://127.0.0.1:9/v1", "cache": Path("c"), "cache_mode": "replay",
     "timeout_s": 5.0, "max_concurrent": 2, "requests_per_minute": 30.0,
     "tokens_per_minute": 9000.0, "max_retries": 1, "max_attempts": 2, "max_turns": 5,
-    "max_corrections": 1, "max_tokens": 1000, "max_wall_s": 60.0,
+    "max_corrections": 1, "max_tokens": 1000, "max_model_s": 60.0,
     "prompt_variant": "main+hints", "method": "cap", "robot": "sawyer", "temperature": 0.5,
     "max_reply_tokens": 512, "video": "failures", "video_fps": 5.0, "overlays": ("path",),
     "track_hz": 2.0, "perception": "ground-truth", "vision": "start", "vision_front": True,

@@ -10,11 +10,14 @@ from collections.abc import Iterator
 import pytest
 
 from trajgen.agent import EpisodeConfig
-from trajgen.agent.runner import SandboxRunner
+from trajgen.agent.loop import run_attempts
+from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.environments.sim import SimEnvironment
+from trajgen.llm import ScriptedLLM
 from trajgen.sandbox import Sandbox, SandboxLimits
 from trajgen.tasks import episode_rng, get_task
-from trajgen.wiring import sim_environment
+from trajgen.wiring import robot_facts, sim_environment
+from trajgen.wiring.methods import get_method
 
 TASK = "pick_rightmost_can"
 
@@ -133,3 +136,39 @@ def test_an_episode_in_a_slowed_simulator_ends_as_in_an_idle_one() -> None:
     idle = _episode(0.0)
     assert all(error is None for _, error, _ in idle[0]), idle
     assert _episode(0.001) == idle
+
+
+def _loop_episode(step_delay_s: float) -> tuple[str, int, list[str | None]]:
+    """A whole episode through the loop with a model-time budget (1.5 s) far below the wall
+    time its motions take when the simulator is slowed."""
+    config = EpisodeConfig(video=False, max_attempts=1, max_model_s=1.5)
+    env = environment()
+    if step_delay_s:
+        env.world.add_step_callback(lambda world: time.sleep(step_delay_s))
+    moves = [f"Step {i}.\n```python\n{code}\n```" for i, code in enumerate(SLOW_EPISODE)]
+    replies = [*moves, "Done.\n```python\ntask_completed()\n```"]
+    method = get_method("zero_shot")
+    runner = SandboxRunner(method.api(env, config.variant()))
+    judge = SandboxJudge()
+    t0 = time.perf_counter()
+    try:
+        outcome = run_attempts(
+            instruction=env.task.instruction, llm=ScriptedLLM(replies),
+            judge_llm=ScriptedLLM(["```python\ntask_completed()\n```"]), env=env,
+            runner=runner, prompts=method.prompts(config.variant(), robot_facts(env.robot)),
+            judge=judge, config=config,
+        )  # fmt: skip
+    finally:
+        runner.close()
+        judge.close()
+        env.close()
+    if step_delay_s:  # the episode took longer than its budget in wall time
+        assert time.perf_counter() - t0 > config.max_model_s
+    turns = outcome.attempts[0].turns
+    return outcome.end_reason, len(turns), [b.error for t in turns for b in t.blocks]
+
+
+def test_a_busy_simulator_never_ends_an_episode_on_its_time_budget() -> None:
+    idle = _loop_episode(0.0)
+    assert idle[0] == "model_judged_success" and idle[1] == 4, idle
+    assert _loop_episode(0.002) == idle

@@ -96,3 +96,15 @@ def test_a_file_that_is_no_record_names_the_field(tmp_path: Path) -> None:
         RecordError, match=r"bad\.json is not an episode record .*config\.perception"
     ):
         load_record(path)
+
+
+def test_a_version_4_record_reads_its_wall_time_budget_and_end_reason(tmp_path: Path) -> None:
+    data = json.loads(_record().model_dump_json())
+    data["schema_version"] = 4
+    data["config"]["max_wall_s"] = data["config"].pop("max_model_s") / 2
+    data["end_reason"] = data["attempts"][0]["end_reason"] = "budget_wall_time"
+    path = tmp_path / "v4.json"
+    path.write_text(json.dumps(data))
+    back = load_record(path)
+    assert back.config.max_model_s == EpisodeConfig().max_model_s / 2
+    assert back.end_reason == "budget_wall_time"

@@ -98,7 +98,7 @@ def test_a_bool_video_reads_as_a_policy_as_older_records_stored_it() -> None:
 def test_a_spec_file_round_trips_as_json_and_toml(tmp_path: Path) -> None:
     spec = EpisodeSpec.from_fields(
         instruction='put the "apple"\nin the bowl\\', scene="red apple, bowl", llm="reference",
-        cache=tmp_path / "cache", weights=tmp_path / "w", max_wall_s=12.5, overlays=("path",),
+        cache=tmp_path / "cache", weights=tmp_path / "w", max_model_s=12.5, overlays=("path",),
     )  # fmt: skip
     for name in ("spec.json", "spec.toml"):
         assert EpisodeSpec.load(spec.save(tmp_path / name)) == spec
@@ -150,7 +150,7 @@ def specs(draw: st.DrawFn) -> EpisodeSpec:
         "requests_per_minute": draw(_opt_pos),
         "max_retries": draw(st.none() | st.integers(0, 9)),
         "max_attempts": draw(st.integers(1, 20)),
-        "max_wall_s": draw(st.floats(min_value=0.1, max_value=1e5)),
+        "max_model_s": draw(st.floats(min_value=0.1, max_value=1e5)),
         "prompt_variant": draw(st.sampled_from(sorted(VARIANTS))),
         "robot": robot,
         "temperature": draw(st.floats(0.0, 2.0)),

@@ -80,7 +80,11 @@ class EpisodeConfig(BaseModel):
     max_turns: model replies per attempt. max_corrections: consecutive replies
     whose code failed before the attempt ends as non-executable (the paper: 3).
     max_tokens: prompt + completion tokens over the whole episode.
-    max_wall_s: s of wall time for the whole episode.
+    max_model_s: s of the model's time over the whole episode: its replies' latency plus its
+    code's own time (a block's duration less the time inside its API calls). The
+    simulator's work, bounded by its own per-block budgets, and trajgen's do not count,
+    so how busy the machine is never ends an episode. (Records before schema 5 stored
+    max_wall_s, the episode's wall time; it is read as this.)
     prompt_variant: a named variant of the main prompt (trajgen.prompts.VARIANTS;
     "main" = the full prompt). The variant also sets the output mode (code, or
     poses as numbers between <trajectory> tags) and the gripper mode (functions,
@@ -112,7 +116,7 @@ class EpisodeConfig(BaseModel):
     max_turns: int = Field(default=12, ge=1, le=200)
     max_corrections: int = Field(default=3, ge=0, le=20)
     max_tokens: int = Field(default=400_000, ge=1)
-    max_wall_s: float = Field(default=900.0, gt=0)
+    max_model_s: float = Field(default=900.0, gt=0)
     prompt_variant: str = "main"
     method: str = "zero_shot"
     robot: str = "panda"
@@ -133,6 +137,15 @@ class EpisodeConfig(BaseModel):
     loop: str = "trajgen"
     track: str = "dense"
     between_attempts: str = "scene-reset"
+
+    @model_validator(mode="before")
+    @classmethod
+    def _older_names(cls, data: object) -> object:
+        if isinstance(data, dict) and "max_wall_s" in data and "max_model_s" not in data:
+            data = {k: v for k, v in data.items() if k != "max_wall_s"} | {
+                "max_model_s": data["max_wall_s"]
+            }
+        return data
 
     @field_validator("video", mode="before")
     @classmethod

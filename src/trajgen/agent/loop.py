@@ -20,7 +20,6 @@ what had happened so far, so that the record is always written.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Literal, cast
@@ -95,9 +94,9 @@ class _Budget:
         self.config = config
         self.seed = seed
         self.obs = obs
-        self.started = time.perf_counter()
         self.tokens = TokenCount()
         self.llm_s = 0.0
+        self.code_s = 0.0
         self.turns = 0
         self.retries = 0
         self.images: dict[str, ImagePart] = {}
@@ -118,11 +117,18 @@ class _Budget:
         if self.tokens.total >= self.config.max_tokens:
             return "budget_tokens"
         if self.out_of_time():
-            return "budget_wall_time"
+            return "budget_model_time"
         return None
 
+    def ran(self, block: BlockRecord) -> None:
+        """Count a block's own time: its duration less the time inside its API calls."""
+        in_calls = sum(call.duration_s or 0.0 for call in block.calls)
+        self.code_s += max(block.duration_s - in_calls, 0.0)
+
     def out_of_time(self) -> bool:
-        return time.perf_counter() - self.started >= self.config.max_wall_s
+        """Whether the model's time (replies' latency + its code's own time) is spent; the
+        simulator's work and trajgen's own do not count, so a busy machine ends no episode."""
+        return self.llm_s + self.code_s >= self.config.max_model_s
 
 
 def _ask(
@@ -194,8 +200,9 @@ def _run_parts(
     blocks: list[BlockRecord] = []
     for part in split_reply(reply, code=True, trajectories=numbers, actions=numbers):
         if budget.out_of_time():
-            break  # the episode's wall budget is spent: no further block starts
+            break  # the episode's time budget is spent: no further block starts
         block = _run_part(part, runner, numbers, width)
+        budget.ran(block)
         blocks.append(block)
         obs.block(block)
         if mode.ends_turn(block) or env.completed_called:

@@ -45,8 +45,10 @@ __all__ = [
     "read_model_json",
 ]
 
-SCHEMA_VERSION = 4
-"""4: the episode's spec (EpisodeSpec, whole; None in a record written without one).
+SCHEMA_VERSION = 5
+"""5: the episode's time budget counts the model's time (config.max_model_s, end reason
+budget_model_time; earlier records' max_wall_s is read as it).
+4: the episode's spec (EpisodeSpec, whole; None in a record written without one).
 3: the end reasons harness_error and interrupted, the record's error and
 capped_from_chars. 2: config typed (EpisodeConfig), backend kind, detected boxes, error
 types, per-call durations and truncation flags. Records of versions 1 and 2 still load
@@ -63,13 +65,16 @@ EndReason = Literal[
     "non_executable",
     "budget_turns",
     "budget_tokens",
+    "budget_model_time",
     "budget_wall_time",
     "llm_error",
     "stopped",
     "harness_error",
     "interrupted",
 ]
-"""Why an episode (or attempt) ended. harness_error: trajgen itself failed (the record's
+"""Why an episode (or attempt) ended. budget_model_time: EpisodeConfig.max_model_s spent;
+budget_wall_time: only in records before schema 5, whose budget was wall time.
+harness_error: trajgen itself failed (the record's
 error says how); interrupted: Ctrl-C or SIGTERM."""
 
 

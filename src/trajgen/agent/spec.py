@@ -400,7 +400,8 @@ FIELD_HELP: dict[str, str] = {
     "max_corrections": "Consecutive replies whose code failed before an attempt ends as "
     "non-executable (the paper: 3).",
     "max_tokens": "Prompt + completion tokens over the whole episode.",
-    "max_wall_s": "s of wall time for the whole episode.",
+    "max_model_s": "s of the model's time per episode: reply latency + its code's own time "
+    "(the simulator's is not counted).",
     "prompt_variant": "Prompt variant (main, main+hints, ...; see `trajgen prompt`).",
     "method": "Method: zero_shot (the paper's) or a Code-as-Policies baseline (cap, ...).",
     "robot": "The robot, by name (see `trajgen robots`).",
