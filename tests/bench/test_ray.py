@@ -181,7 +181,10 @@ def test_a_two_node_ray_cluster_gives_the_rows_of_local_workers(
         )
     finally:
         ray.shutdown()
-    assert (on_ray.ran, on_ray.episodes, on_ray.errors) == (2, 2, 0)
+    stored = ResultStore(tmp_path / "ray.db").rows("r2")
+    assert (on_ray.ran, on_ray.episodes, on_ray.errors) == (2, 2, 0), [  # what went wrong
+        (r.task_id, r.end_reason, r.error_class, r.record_path) for r in stored
+    ]
     local = run_experiment(exp, tmp_path / "local.db", workers=2)
     rows = {
         name: {(r.task_id, r.trial): r for r in ResultStore(tmp_path / f"{name}.db").rows("r2")}
