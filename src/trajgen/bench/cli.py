@@ -22,6 +22,7 @@ from trajgen.bench.experiment import (
     Variant,
     with_settings,
 )
+from trajgen.bench.memory import check_memory
 from trajgen.bench.plan import show_plan
 from trajgen.bench.presets import BENCH_PRESETS, build_experiment, select_tasks
 from trajgen.bench.progress import RichProgress, print_summary
@@ -273,6 +274,11 @@ def bench_command(
             make_segmenter(settings.detector, settings.weights)
         except (DetectorSetupError, ImportError, FileNotFoundError) as exc:
             raise typer.BadParameter(str(exc), param_hint="--detector") from None
+    if executor == "local":
+        try:
+            check_memory(workers or default_workers(), per_worker)
+        except InvalidValueError as exc:
+            raise typer.BadParameter(str(exc), param_hint="--per-worker") from None
     try:
         summary = run_experiment(
             exp, db, workers=workers, executor=executor, settings=settings, per_worker=per_worker,
