@@ -5,7 +5,8 @@ segmentation rendered without multisampling change a pixel.
 
 The reference is the way frames were rendered before: a mujoco.Renderer made for the
 image's size, three renders (RGB, depth, segmentation). Both run on the same state of
-real task scenes, at the detection and tracking sizes, with and without the robot.
+real task scenes, at the detection and tracking sizes and one larger than any camera's
+(a context's buffer is as large as the images asked of it), with and without the robot.
 """
 
 from __future__ import annotations
@@ -68,6 +69,8 @@ def test_frames_equal_the_per_size_renderers(task_id: str) -> None:
             ("top", 640, 480, None),
             ("top", 320, 240, True),
             ("front", 320, 240, None),
+            ("top", 1000, 750, None),  # larger than any camera's: the buffer grows
+            ("top", 320, 240, None),
         ]:
             frame = world.render(camera, width=width, height=height, show_robot=show)
             spec = world.cameras[camera]

@@ -76,7 +76,9 @@ class RenderContext:
 
     def __init__(self, model: mujoco.MjModel) -> None:
         self.model = model
-        self.gl = mujoco.GLContext(model.vis.global_.offwidth, model.vis.global_.offheight)
+        self.size = (model.vis.global_.offwidth, model.vis.global_.offheight)
+        """px of the offscreen buffer (width, height): the largest image it renders."""
+        self.gl = mujoco.GLContext(*self.size)
         self.gl.make_current()
         self.mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self.mjr)
@@ -180,16 +182,30 @@ class Renderers:
         self._thread: ThreadPoolExecutor | None = None
         # lookup from MuJoCo segmentation (objid, objtype) to our seg ids; index 0 = none
         self._geom_lut = np.concatenate([[0], built.geom_seg]).astype(np.int32)
+        cams = built.cameras.values()
+        self._camera_size = (
+            max((c.width for c in cams), default=1),
+            max((c.height for c in cams), default=1),
+        )
 
-    def _ctx(self, robot: bool, rgb: bool) -> RenderContext:
+    def _ctx(self, robot: bool, rgb: bool, width: int, height: int) -> RenderContext:
         m = self._built.model
         key = (robot, rgb or m.vis.quality.offsamples == 0)
+        size = self._camera_size
+        old = self._contexts.get(key)
+        if old is not None and (old.size[0] < width or old.size[1] < height):
+            size = old.size  # a larger image than any before: a larger buffer
+            old.close()
+            del self._contexts[key]
         if key not in self._contexts:
             if robot not in self._models:
                 never_drawn = (HIDDEN_GROUP,) if robot else (HIDDEN_GROUP, ROBOT_GROUP)
                 self._models[robot] = without_meshes(m, never_drawn)
             model = self._models[robot]
             model.vis.quality.offsamples = m.vis.quality.offsamples if key[1] else 0
+            # the buffer as large as the images asked of it, not as the model allows
+            model.vis.global_.offwidth = min(max(width, size[0]), m.vis.global_.offwidth)
+            model.vis.global_.offheight = min(max(height, size[1]), m.vis.global_.offheight)
             try:
                 self._contexts[key] = RenderContext(model)
             except Exception as exc:  # mujoco raises plain Exceptions for GL failures
@@ -256,13 +272,13 @@ class Renderers:
         cid = self._built.model.camera(cam.name).id
         img: NDArray[np.uint8] | None = None
         if rgb:
-            ctx = self._ctx(robot, rgb=True)
+            ctx = self._ctx(robot, True, width, height)
             ctx.update(data, cid, opt)
             img = ctx.rgb(width, height)
         dep: NDArray[np.float32] | None = None
         seg: NDArray[np.int32] | None = None
         if depth or segmentation:
-            ctx = self._ctx(robot, rgb=False)
+            ctx = self._ctx(robot, False, width, height)
             ctx.update(data, cid, opt)
             ids, dep = ctx.ids_and_depth(width, height, segmentation, depth)
             if dep is not None:

@@ -184,6 +184,9 @@ class VideoWriter:
         try:
             m = decimated(self._model, (ROBOT_GROUP,), self._mesh_detail)  # its own copy
             m.vis.quality.offsamples = self._samples
+            # the buffer as large as one panel, not as the model allows
+            m.vis.global_.offwidth = max(self._size[0], self._side_width)
+            m.vis.global_.offheight = self._size[1]
             d = mujoco.MjData(m)
             ctx = RenderContext(m)  # one GL context for both panels
             width, height = self._size
