@@ -17,7 +17,7 @@ shared by n processes counts 1/n) of the whole process tree beside this one, pea
 steady (the median of samples over the middle half of the run), in total and per episode
 in flight; and the outcomes (ground truth, verdict, end reason, turns) of the seeds the
 one-at-a-time level also ran, compared with it. A level whose projected memory (the last
-level's PSS per episode x episodes in flight) exceeds --mem-gb is not run, and says so.
+level's peak PSS per episode x episodes in flight) exceeds --mem-gb is not run, and says so.
 --busy K starts K spinning processes beside the sweep (a saturated machine); its outcomes
 must equal the quiet run's. The trivial-reply lower bound is benchmarks/concurrency.py.
 
@@ -184,7 +184,7 @@ def main() -> None:
                                  f"of PSS > --mem-gb {args.mem_gb:g}"})  # fmt: skip
                     continue
                 row, outcomes = level(srv, n, args.workers, args.video, skip)
-                per_episode_mb = max(per_episode_mb, row["pss_mb_per_episode_peak"])
+                per_episode_mb = row["pss_mb_per_episode_peak"]
                 if base is None:
                     base = outcomes
                 shared = sorted(set(base) & set(outcomes))
