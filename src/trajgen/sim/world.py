@@ -376,7 +376,12 @@ class World:
         )  # fmt: skip
 
     def close(self) -> None:
-        """Free rendering contexts."""
+        """Free rendering contexts, and let go of the callbacks and the recording, whose
+        owners (an environment, a robot) refer back to this world: without the cycle its
+        buffers go when the last reference does, not at the collector's next full pass."""
         if self._renderers is not None:
             self._renderers.close()
             self._renderers = None
+        self._callbacks.clear()
+        self._reset_callbacks.clear()
+        self._recorder = None
