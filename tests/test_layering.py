@@ -26,7 +26,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("wiring",),
     ("bench",),
     ("report",),
-    ("commands", "api", "catalogue_cli", "cli_help", "cli_options", "demo"),
+    ("commands", "api", "catalogue_cli", "cli_help", "cli_options", "demo", "gym"),
     ("chat",),
     ("cli",),
     ("trajgen",),
