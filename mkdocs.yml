@@ -38,6 +38,7 @@ nav:
       - Any instruction on any scene: guides/instructions.md
       - Commands in a row: guides/chat.md
       - From Python: guides/python.md
+      - A Gymnasium environment: guides/gymnasium.md
       - Experiments and reports: guides/experiments.md
       - Seeing an episode: guides/seeing.md
       - What the model sees: guides/prompt.md
