@@ -10,6 +10,7 @@ serves the next episode, and dies with the thread).
 
 from __future__ import annotations
 
+import gc
 import queue
 import threading
 import time
@@ -313,3 +314,7 @@ def _run(job: _Job) -> None:
         handover.finish(Failed(exc))
     else:
         handover.finish(Ended(record, job.record_path, handover.timed_out))
+    # An episode leaves its world (MuJoCo model and data, renderer, frames) in reference
+    # cycles of ~100 MB that the collector's thresholds, which count objects, not bytes,
+    # reach only after many episodes: free them before the next one.
+    gc.collect()
