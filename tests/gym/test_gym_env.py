@@ -21,7 +21,7 @@ gymnasium = pytest.importorskip("gymnasium", reason="the gym extra (gymnasium) i
 import trajgen
 import trajgen.gym
 from trajgen.agent import EpisodeSpec, load_record
-from trajgen.errors import InvalidValueError, UsageError
+from trajgen.errors import InvalidValueError, SceneError, UsageError
 from trajgen.gym import INSTRUCTION_ID, ROLE_MARK, EpisodeOverError, env_id
 from trajgen.gym.observation import OBSERVATION_CHARSET, conversation_text, escaped
 from trajgen.llm import ImagePart, Message
@@ -200,6 +200,17 @@ def test_a_budget_truncates_and_a_silent_policy_ends_the_episode() -> None:
     _, reward, terminated, truncated, info = env.step("too late")
     assert (terminated, truncated, info["end_reason"]) == (False, True, "llm_error")
     env.close()
+
+
+def test_an_error_of_the_episode_is_raised_by_reset_not_waited_on() -> None:
+    crowded = ", ".join(["bowl"] * 40)  # read as a scene, but no table holds it
+    env = gymnasium.make(INSTRUCTION_ID, instruction="stack the bowls", scene=crowded, **QUIET)
+    with pytest.raises(SceneError, match="cannot lay out the scene"):
+        env.reset(seed=0)
+    with pytest.raises(EpisodeOverError):
+        env.step("a reply to nothing")
+    env.close()
+    assert episode_threads() == []
 
 
 def test_with_vision_the_observation_holds_the_images() -> None:
