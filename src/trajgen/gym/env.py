@@ -198,8 +198,7 @@ class TrajgenEnv(gymnasium.Env[Any, str]):
         if seed is None and self._np_random is None:
             seed = self.episode_spec.goal.seed  # the spec's own episode comes first
         super().reset(seed=seed)
-        if seed is None:
-            seed = int(self.np_random.integers(0, 2**31 - 1))
+        seed = int(self.np_random.integers(0, 2**31 - 1)) if seed is None else int(seed)
         self._stop_episode()
         spec = self.episode_spec.with_fields(seed=seed)
         handover = Handover(spec.config.max_wall_s)
