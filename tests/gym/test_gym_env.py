@@ -194,9 +194,9 @@ def test_a_budget_truncates_and_a_silent_policy_ends_the_episode() -> None:
     assert (reward, terminated, truncated) == (0.0, False, True)
     assert (info["end_reason"], info["failure"]) == ("budget_turns", "budget_exhausted")
     env.close()
-    env = gymnasium.make(env_id(TASK), max_wall_s=0.5, **QUIET)
+    env = gymnasium.make(env_id(TASK), max_model_s=0.5, **QUIET)
     env.reset(seed=0)
-    threading.Event().wait(0.6)  # the policy says nothing within the wall budget
+    threading.Event().wait(0.6)  # the policy says nothing within the budget
     _, reward, terminated, truncated, info = env.step("too late")
     assert (terminated, truncated, info["end_reason"]) == (False, True, "llm_error")
     env.close()

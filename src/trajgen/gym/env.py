@@ -52,7 +52,7 @@ GRACE_S = 300.0
 block's code, the simulator and the video run within it) before it stops the episode
 and raises HandoverTimeoutError; also the longest it waits for a stopped episode to end."""
 
-BUDGET_ENDS = frozenset({"budget_turns", "budget_tokens", "budget_wall_time"})
+BUDGET_ENDS = frozenset({"budget_turns", "budget_tokens", "budget_model_time"})
 """End reasons that truncate an episode (a budget ended it); every other end terminates it."""
 
 MODEL_CALL_FIELDS = (
@@ -201,7 +201,7 @@ class TrajgenEnv(gymnasium.Env[Any, str]):
         seed = int(self.np_random.integers(0, 2**31 - 1)) if seed is None else int(seed)
         self._stop_episode()
         spec = self.episode_spec.with_fields(seed=seed)
-        handover = Handover(spec.config.max_wall_s)
+        handover = Handover(spec.config.max_model_s)
         parts = assemble(
             spec,
             task=self._task,

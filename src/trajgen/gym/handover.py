@@ -10,7 +10,6 @@ serves the next episode, and dies with the thread).
 
 from __future__ import annotations
 
-import gc
 import queue
 import threading
 import time
@@ -102,7 +101,7 @@ class EpisodeInterrupted(KeyboardInterrupt):
 
 
 class PolicyTimeoutError(LLMError):
-    """The policy gave no reply within the episode's wall budget (max_wall_s)."""
+    """The policy gave no reply within the episode's time budget (max_model_s)."""
 
 
 class HandoverTimeoutError(HarnessError, TimeoutError):
@@ -141,14 +140,15 @@ def policy_identity(llm: str | None, task: Task, method: str) -> PolicyIdentity:
 class Handover:
     """One episode's requests to the policy and its replies, one at a time.
 
-    budget_s: the episode's wall budget (max_wall_s); the loop's wait for a reply ends
-    there (PolicyTimeoutError, the episode ends as llm_error)."""
+    budget_s: the episode's time budget (max_model_s), which the policy's replies use up as
+    they take time, as a model's latency does; the loop's wait for a reply ends when it is
+    spent (PolicyTimeoutError, the episode ends as llm_error)."""
 
     def __init__(self, budget_s: float) -> None:
         self._events: queue.Queue[Event] = queue.Queue()
         self._replies: queue.Queue[str | None] = queue.Queue()
         self._cancelled = threading.Event()
-        self.started = time.monotonic()
+        self.waited_s = 0.0
         self.budget_s = budget_s
         self.timed_out = False
         self._requests = 0
@@ -156,8 +156,8 @@ class Handover:
         self._last: Phase | None = None
 
     def remaining_s(self) -> float:
-        """s left of the episode's wall budget (>= 0)."""
-        return max(0.0, self.budget_s - (time.monotonic() - self.started))
+        """s left of the episode's time budget for the policy's replies (>= 0)."""
+        return max(0.0, self.budget_s - self.waited_s)
 
     # --- the episode's side ---------------------------------------------------------
     def ask(self, phase: Phase, messages: Sequence[Message], params: GenerationParams) -> str:
@@ -172,14 +172,17 @@ class Handover:
         self._last = phase
         self._events.put(Request(phase, tuple(messages), params, self._attempt, self._requests))
         self._requests += 1
+        t0 = time.monotonic()
         try:
             reply = self._replies.get(timeout=self.remaining_s())
         except queue.Empty:
             self.timed_out = True
             raise PolicyTimeoutError(
-                f"the policy gave no reply within the episode's wall budget "
-                f"(max_wall_s = {self.budget_s:g} s)"
+                f"the policy gave no reply within the episode's time budget "
+                f"(max_model_s = {self.budget_s:g} s)"
             ) from None
+        finally:
+            self.waited_s += time.monotonic() - t0
         if reply is None:
             raise EpisodeInterrupted("reset() or close() ended the episode")
         return reply
@@ -314,7 +317,3 @@ def _run(job: _Job) -> None:
         handover.finish(Failed(exc))
     else:
         handover.finish(Ended(record, job.record_path, handover.timed_out))
-    # An episode leaves its world (MuJoCo model and data, renderer, frames) in reference
-    # cycles of ~100 MB that the collector's thresholds, which count objects, not bytes,
-    # reach only after many episodes: free them before the next one.
-    gc.collect()
