@@ -85,6 +85,7 @@ class Episode:
             "reference": "scripted reference",
             "control": "control",
             "scripted": "scripted replies",
+            "client": "an MCP client",
         }
         who = stand_in.get(self.record.backend, self.record.llm)
         return (

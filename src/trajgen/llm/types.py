@@ -21,12 +21,14 @@ __all__ = [
     "Usage",
 ]
 
-BackendKind = Literal["model", "reference", "control", "scripted"]
+BackendKind = Literal["model", "reference", "control", "scripted", "client"]
 """What answers behind the LLM interface. model: a language model (live, cached or
 replayed). reference: a task's scripted reference policy. control: a policy scripted to
-fail (null, near-miss). scripted: replies given in advance (a harness check). Only
-"model" results count as a model's; the other three are labelled as what they are."""
-BACKEND_KINDS: tuple[BackendKind, ...] = ("model", "reference", "control", "scripted")
+fail (null, near-miss). scripted: replies given in advance (a harness check). client: an
+MCP client calling the API as tools (an agent, a script or a person: the server cannot
+tell which). Only "model" results count as a model's; the others are labelled as what
+they are."""
+BACKEND_KINDS: tuple[BackendKind, ...] = ("model", "reference", "control", "scripted", "client")
 
 Role = Literal["system", "user", "assistant"]
 ROLES: tuple[Role, ...] = ("system", "user", "assistant")
