@@ -389,6 +389,36 @@ def chat(
 
 
 @app.command()
+@spec_options("mcp")
+def mcp(
+    fields: dict[str, Any],
+    transport: Annotated[
+        str, typer.Option(help="stdio (the client starts the server) or http (streamable HTTP).")
+    ] = "stdio",
+    host: Annotated[
+        str, typer.Option(help="With http: the loopback address to bind (127.0.0.1, ::1).")
+    ] = "127.0.0.1",
+    port: Annotated[int, typer.Option(help="With http: the port (0 = a free one).")] = 8765,
+    tasks_from: _TasksFrom = None,
+) -> None:
+    """Serve the robot to a Model Context Protocol client: the API functions as tools.
+
+    Tools detect_object, execute_trajectory, open_gripper, close_gripper, task_completed,
+    task_failed (the verdict), start_task, reset_scene, list_tasks; the top-down image
+    and the track table as resources; the main prompt as the prompt system_prompt. Every
+    episode is recorded in --out-dir. A task given here starts at once."""
+    from trajgen.errors import TrajgenError
+    from trajgen.mcpserver import serve
+
+    _load_tasks(tasks_from)
+    try:
+        serve(fields, transport=transport, host=host, port=port)
+    except (TrajgenError, KeyError) as exc:
+        text = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+        raise typer.BadParameter(str(text)) from None
+
+
+@app.command()
 def robots(
     json_out: Annotated[bool, typer.Option("--json", help="One JSON line per robot.")] = False,
 ) -> None:

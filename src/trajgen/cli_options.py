@@ -34,7 +34,7 @@ __all__ = [
     "spec_options",
 ]
 
-DOORS = ("run", "chat", "bench")
+DOORS = ("run", "chat", "bench", "mcp")
 """The commands whose options are generated from the spec."""
 
 PANEL = "Episode (trajgen.EpisodeSpec)"
@@ -62,6 +62,21 @@ _BOUNDS: dict[str, tuple[tuple[str, float], ...]] = {
     "judge_frames": (("min", 1), ("max", 32)),
 }
 
+_MODEL_FIELDS = (
+    "llm",
+    "base_url",
+    "cache",
+    "cache_mode",
+    "timeout_s",
+    "max_concurrent",
+    "requests_per_minute",
+    "tokens_per_minute",
+    "max_retries",
+    "temperature",
+    "max_reply_tokens",
+)
+"""The fields of who answers and how it is called."""
+
 NOT_APPLYING: dict[str, dict[str, str]] = {
     "run": {},
     "chat": {
@@ -78,12 +93,30 @@ NOT_APPLYING: dict[str, dict[str, str]] = {
         "out_dir": "bench stores every episode beside its results database (--db)",
         "keep_files": "bench stores every episode beside its results database (--db)",
     },
+    "mcp": {
+        **dict.fromkeys(
+            _MODEL_FIELDS,
+            "the MCP client answers through its tool calls: the server calls no model",
+        ),
+        "max_attempts": "an MCP episode is one attempt; reset_scene starts another",
+        **dict.fromkeys(
+            ("max_turns", "max_corrections", "max_tokens", "max_wall_s"),
+            "the client paces its calls; each is bounded by the simulator's budget per block",
+        ),
+        **dict.fromkeys(
+            ("judge", "judge_frames", "judge_size"),
+            "the client judges from the track table (task_completed's result and a resource)",
+        ),
+        "robot_host": "the MCP server resets and builds simulated scenes: simulated robots only",
+        "camera": "the MCP server runs simulated robots only, which use the scene's cameras",
+    },
 }
 """Per command: the spec fields it does not offer, each with the reason."""
 
 OWN_OPTIONS: dict[str, dict[str, str]] = {
     "run": {},
     "chat": {},
+    "mcp": {},
     "bench": {
         "task": "--tasks (all, tag:<tag> or task ids: one episode per task)",
         "trial": "--trials (trials 0 .. N-1 of each task and variant)",

@@ -1,0 +1,101 @@
+"""`trajgen mcp`: serve the robot to an MCP client over stdio or streamable HTTP.
+
+Over HTTP the server binds a loopback address only (it has no authentication: anyone who
+reaches the port drives the robot and writes records); a port of 0 takes a free one, and
+the address served is printed to stderr. Everything the server prints goes to stderr
+with control characters escaped (text from the client is never a terminal's command).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import ipaddress
+import logging
+import socket
+import sys
+from typing import Any, Literal
+
+from trajgen.agent.spec import EpisodeSpec
+from trajgen.errors import InvalidValueError, one_of
+from trajgen.mcpserver.server import build_server
+from trajgen.text import shown
+
+__all__ = ["LOOPBACK_HOSTS", "MAX_REQUEST_BYTES", "TRANSPORTS", "check_host", "serve"]
+
+TRANSPORTS = ("stdio", "http")
+MAX_REQUEST_BYTES = 8 * 1024 * 1024
+"""bytes of one HTTP request body (a 5000-pose trajectory is about 0.5 MB as JSON)."""
+LOOPBACK_HOSTS = ("127.0.0.1", "::1", "localhost")
+
+
+class _EscapedFormatter(logging.Formatter):
+    """Log lines with control characters shown as escapes (text may be the client's)."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        return shown(super().format(record))
+
+
+def check_host(host: str) -> str:
+    """host when it is a loopback address; InvalidValueError otherwise, naming the valid."""
+    try:
+        loopback = host == "localhost" or ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        loopback = False
+    if not loopback:
+        raise InvalidValueError(
+            f"--host {host!r} is not a loopback address: the MCP server has no authentication, "
+            f"so it binds only {', '.join(LOOPBACK_HOSTS)}; to reach it from another machine, "
+            "forward the port over SSH (ssh -L 8765:127.0.0.1:8765 HOST)"
+        )
+    return host
+
+
+def _log_to_stderr() -> None:
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(_EscapedFormatter("trajgen mcp: %(levelname)s %(name)s: %(message)s"))
+    root = logging.getLogger()
+    root.handlers[:] = [handler]
+    root.setLevel(logging.WARNING)
+
+
+def serve(
+    fields: dict[str, Any],
+    *,
+    transport: Literal["stdio", "http"] | str = "stdio",
+    host: str = "127.0.0.1",
+    port: int = 8765,
+) -> None:
+    """Serve until the client goes (stdio: end of input; http: Ctrl-C / SIGTERM). fields:
+    the spec's fields (a goal among them starts its episode at once); the unfinished
+    episode is recorded (as stopped) when the server ends."""
+    one_of("transport", transport, TRANSPORTS)
+    if transport == "http":
+        check_host(host)
+    goal = {k: v for k, v in fields.items() if k in ("task", "instruction", "scene", "scene_from")}
+    base = EpisodeSpec.from_fields(**fields) if goal else None
+    _log_to_stderr()
+    mcp, state = build_server(base, fields)
+    try:
+        if transport == "stdio":
+            mcp.run("stdio")
+        else:
+            asyncio.run(_serve_http(mcp, host, port))
+    except KeyboardInterrupt:
+        pass
+    finally:
+        state.close()
+
+
+async def _serve_http(mcp: Any, host: str, port: int) -> None:
+    import uvicorn
+
+    app = mcp.streamable_http_app(max_request_body_size=MAX_REQUEST_BYTES, host=host)
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    sock.bind((host, port))
+    bound = sock.getsockname()[1]
+    where = f"[{host}]" if ":" in host else host
+    print(f"trajgen mcp: serving http://{where}:{bound}/mcp", file=sys.stderr, flush=True)
+    config = uvicorn.Config(app, log_config=None, log_level="warning")
+    await uvicorn.Server(config).serve(sockets=[sock])
