@@ -37,6 +37,7 @@ nav:
       - Models and endpoints: guides/models.md
       - Any instruction on any scene: guides/instructions.md
       - Commands in a row: guides/chat.md
+      - From an MCP client: guides/mcp.md
       - From Python: guides/python.md
       - Experiments and reports: guides/experiments.md
       - Seeing an episode: guides/seeing.md
