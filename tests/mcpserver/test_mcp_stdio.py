@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from mcp import ClientSession
+from mcp import ClientSession, MCPError
 from mcp.client.stdio import stdio_client
 from mcp_types import BlobResourceContents, CallToolResult, TextResourceContents
 
@@ -23,6 +23,7 @@ from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.observer import SilentObserver
 from trajgen.agent.record import load_record
 from trajgen.llm import ScriptedLLM
+from trajgen.mcpserver.stdio import MAX_MESSAGE_BYTES
 from trajgen.wiring import run_episode
 
 DETECT = "object_or_object_part"
@@ -91,6 +92,8 @@ HOSTILE: list[tuple[str, str, dict[str, Any], str]] = [
 """(case, tool, MCP arguments, the same call as model code). The official client sends NaN
 and inf as JSON null (JSON has neither), so model code passing None is the same call."""
 ESCAPE = "\x1b[2J\x1b]0;owned\x07"
+OVERSIZED = MAX_MESSAGE_BYTES + 1000
+"""chars of a name whose message is over the server's bound."""
 
 
 def _text(result: CallToolResult) -> str:
@@ -122,6 +125,11 @@ async def _drive(out: Path, errlog: Any) -> dict[str, Any]:
         seen["started"] = await _call(s, "start_task", {"task": "place_apple_in_bowl"})
         seen["hostile"] = {c: await _call(s, n, a) for c, n, a, _ in HOSTILE}
         seen["escape"] = await _call(s, "detect_object", {DETECT: ESCAPE})
+        try:
+            await s.call_tool("detect_object", {DETECT: "x" * OVERSIZED}, read_timeout_seconds=60)
+            seen["oversized"] = None
+        except MCPError as exc:
+            seen["oversized"] = exc
         seen["verdict too early"] = await _call(s, "task_failed")
         seen["reset"] = await _call(s, "reset_scene")
         prompt = await s.get_prompt("system_prompt")
@@ -233,6 +241,17 @@ def test_a_call_after_task_completed_is_refused_as_in_the_loop(
     result = session["after completed"]
     assert result.is_error
     assert _last_line(loop_errors["after completed"]) == _last_line(_text(result))
+
+
+def test_a_message_over_the_size_bound_fails_at_once_and_the_server_goes_on(
+    session: dict[str, Any],
+) -> None:
+    refused = session["oversized"]
+    assert isinstance(refused, MCPError) and "Invalid request" in str(refused)
+    assert (
+        f"a message of {OVERSIZED + 60}" in session["stderr"] or "was refused" in session["stderr"]
+    )
+    assert not session["reset"].is_error  # the next call is served
 
 
 def test_client_text_never_reaches_stderr_as_control_characters(session: dict[str, Any]) -> None:

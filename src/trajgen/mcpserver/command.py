@@ -18,13 +18,12 @@ from typing import Any, Literal
 from trajgen.agent.spec import EpisodeSpec
 from trajgen.errors import InvalidValueError, one_of
 from trajgen.mcpserver.server import build_server
+from trajgen.mcpserver.stdio import MAX_MESSAGE_BYTES, serve_stdio
 from trajgen.text import shown
 
-__all__ = ["LOOPBACK_HOSTS", "MAX_REQUEST_BYTES", "TRANSPORTS", "check_host", "serve"]
+__all__ = ["LOOPBACK_HOSTS", "TRANSPORTS", "check_host", "serve"]
 
 TRANSPORTS = ("stdio", "http")
-MAX_REQUEST_BYTES = 8 * 1024 * 1024
-"""bytes of one HTTP request body (a 5000-pose trajectory is about 0.5 MB as JSON)."""
 LOOPBACK_HOSTS = ("127.0.0.1", "::1", "localhost")
 
 
@@ -77,7 +76,7 @@ def serve(
     mcp, state = build_server(base, fields)
     try:
         if transport == "stdio":
-            mcp.run("stdio")
+            asyncio.run(serve_stdio(mcp))
         else:
             asyncio.run(_serve_http(mcp, host, port))
     except KeyboardInterrupt:
@@ -89,7 +88,7 @@ def serve(
 async def _serve_http(mcp: Any, host: str, port: int) -> None:
     import uvicorn
 
-    app = mcp.streamable_http_app(max_request_body_size=MAX_REQUEST_BYTES, host=host)
+    app = mcp.streamable_http_app(max_request_body_size=MAX_MESSAGE_BYTES, host=host)
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     sock = socket.socket(family, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
