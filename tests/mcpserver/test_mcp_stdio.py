@@ -122,6 +122,7 @@ async def _drive(out: Path, errlog: Any) -> dict[str, Any]:
         seen["bad seed"] = await _call(
             s, "start_task", {"task": "place_apple_in_bowl", "seed": "abc"}
         )
+        seen["no goal"] = await _call(s, "start_task", {})
         seen["started"] = await _call(s, "start_task", {"task": "place_apple_in_bowl"})
         seen["hostile"] = {c: await _call(s, n, a) for c, n, a, _ in HOSTILE}
         seen["escape"] = await _call(s, "detect_object", {DETECT: ESCAPE})
@@ -217,6 +218,8 @@ def test_calls_out_of_order_and_bad_goals_are_typed_errors(session: dict[str, An
         and "place_apple_in_bowl" in _text(unknown)
     )
     assert session["bad seed"].is_error and "seed" in _text(session["bad seed"])
+    no_goal = session["no goal"]
+    assert no_goal.is_error and "needs a task id" in _text(no_goal)
     too_early = session["verdict too early"]
     assert too_early.is_error and "after task_completed()" in _text(too_early)
     after = session["after verdict"]

@@ -91,7 +91,7 @@ class _Server:
         anything else as an internal error (its type only: never a traceback)."""
         try:
             return await fn()
-        except (TrajgenError, KeyError, ValueError) as exc:
+        except (TrajgenError, ValueError) as exc:
             text = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
             return _result(str(text), is_error=True)
         except Exception as exc:

@@ -23,6 +23,11 @@ _ANY_TASK = "place_apple_in_bowl"
 """A registered task that stands in for the goal while the session's own fields are
 checked (they are checked once, at start-up, before any start_task)."""
 
+_NO_GOAL = (
+    "start_task needs a task id (list_tasks), or an instruction with a scene text "
+    '("red apple, bowl") or scene_from (a task id whose scene to build)'
+)
+
 
 def check_servable(spec: EpisodeSpec) -> None:
     """InvalidValueError for a spec whose episode the tools cannot drive: a method other
@@ -63,16 +68,15 @@ class McpSession:
         return EpisodeSpec.from_fields(**self.fields, **given)
 
     def start(self, goal: dict[str, Any], client: McpClient) -> McpEpisode:
+        if goal.get("task") is None and goal.get("instruction") is None:
+            raise InvalidValueError(_NO_GOAL)
         return self.start_spec(self.spec(goal), client)
 
     def start_spec(self, spec: EpisodeSpec, client: McpClient) -> McpEpisode:
         """End the current episode (recorded as stopped), then start spec's."""
         check_servable(spec)
         if spec.goal.task is None and spec.goal.instruction is None:
-            raise InvalidValueError(
-                "start_task needs a task id (list_tasks), or an instruction with a scene or "
-                "scene_from"
-            )
+            raise InvalidValueError(_NO_GOAL)
         self.stop()
         self.current = start_episode(spec, client)
         return self.current
