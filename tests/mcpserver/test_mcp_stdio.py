@@ -153,6 +153,10 @@ async def _drive(out: Path, errlog: Any) -> dict[str, Any]:
         seen["verdict"] = await _call(s, "task_completed")
         seen["after verdict"] = await _call(s, "detect_object", {DETECT: "apple"})
         seen["record"] = await s.read_resource("trajgen://episode/record.json")
+        seen["unfinished"] = await _call(
+            s, "start_task", {"task": "place_apple_in_bowl", "seed": 1}
+        )
+        await _call(s, "detect_object", {DETECT: "bowl"})
     return seen
 
 
@@ -294,9 +298,11 @@ def test_the_resources_and_the_prompt(session: dict[str, Any]) -> None:
 
 def test_every_episode_is_recorded_as_the_loop_records_one(session: dict[str, Any]) -> None:
     records = [load_record(p) for p in session["records"]]
-    assert [r.end_reason for r in records] == ["stopped", "model_judged_success"] or [
-        r.end_reason for r in reversed(records)
-    ] == ["stopped", "model_judged_success"]
+    assert sorted((r.seed, r.end_reason, len(r.attempts[0].turns)) for r in records) == [
+        (0, "model_judged_success", 10),
+        (0, "stopped", len(HOSTILE) + 2),
+        (1, "stopped", 1),  # recorded when the server ended with the client
+    ]
     done = next(r for r in records if r.end_reason == "model_judged_success")
     assert done.backend == "client" and not done.counts_as_model
     assert done.llm.startswith("mcp:") and done.success_ground_truth is True
@@ -305,7 +311,5 @@ def test_every_episode_is_recorded_as_the_loop_records_one(session: dict[str, An
     calls = [t.blocks[0].code.partition("(")[0] for t in done.attempts[0].turns]
     assert calls[:2] == ["detect_object", "detect_object"] and calls[-1] == "task_completed"
     assert done.attempts[0].judgement is not None and done.attempts[0].tracks
-    stopped = next(r for r in records if r.end_reason == "stopped")
-    assert len(stopped.attempts[0].turns) == len(HOSTILE) + 2
     (served,) = session["record"].contents
     assert json.loads(served.text)["end_reason"] == "model_judged_success"

@@ -11,8 +11,10 @@ from __future__ import annotations
 import asyncio
 import ipaddress
 import logging
+import signal
 import socket
 import sys
+from types import FrameType
 from typing import Any, Literal
 
 from trajgen.agent.spec import EpisodeSpec
@@ -74,6 +76,7 @@ def serve(
     base = EpisodeSpec.from_fields(**fields) if goal else None
     _log_to_stderr()
     mcp, state = build_server(base, fields)
+    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         if transport == "stdio":
             asyncio.run(serve_stdio(mcp))
@@ -82,7 +85,17 @@ def serve(
     except KeyboardInterrupt:
         pass
     finally:
-        state.close()
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # the record is written first
+        try:
+            state.close()
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _interrupt(signum: int, frame: FrameType | None) -> None:
+    """SIGTERM ends the server as Ctrl-C does (a stdio client sends it when the server has
+    not ended 2 s after its input closed): the unfinished episode is still recorded."""
+    raise KeyboardInterrupt
 
 
 async def _serve_http(mcp: Any, host: str, port: int) -> None:
