@@ -47,6 +47,8 @@ MAX_TEXT = 10_000
 """chars of a task id, instruction or scene text start_task takes."""
 _NOTHING_STARTED = "no task is started: call start_task first (list_tasks names the tasks)"
 
+_KIND = {"trajectory": "trajectory"}
+"""The schema of a stub's parameter by its name (every other parameter is a name: text)."""
 _Text = Annotated[str | None, Field(default=None, max_length=MAX_TEXT)]
 
 
@@ -103,14 +105,13 @@ class _Server:
             )
 
     # --- the API functions ------------------------------------------------------------
-    async def api_call(self, ctx: Context, name: str, args: list[Any]) -> CallToolResult:
+    async def api_call(self, name: str, args: list[Any]) -> CallToolResult:
         async def run() -> CallToolResult:
-            client = _client_name(ctx)
-            return await self.on_thread(self._api_call, client, name, args)
+            return await self.on_thread(self._api_call, name, args)
 
         return await self.guarded(name, run)
 
-    def _api_call(self, client: str, name: str, args: list[Any]) -> CallToolResult:
+    def _api_call(self, name: str, args: list[Any]) -> CallToolResult:
         episode = self.session.current
         if episode is None:
             raise OutOfOrderError(f"{name}() was refused: {_NOTHING_STARTED}")
@@ -261,19 +262,14 @@ def _api_tool(server: _Server, stub: Callable[..., None], width: int) -> Callabl
     names = list(inspect.signature(stub).parameters)
     schemas = _schemas(width)
     params = [
-        inspect.Parameter("ctx", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=Context),
-        *(
-            inspect.Parameter(
-                n,
-                inspect.Parameter.KEYWORD_ONLY,
-                annotation=schemas["trajectory" if n == "trajectory" else "str"],
-            )
-            for n in names
-        ),
+        inspect.Parameter(
+            n, inspect.Parameter.KEYWORD_ONLY, annotation=schemas[_KIND.get(n, "str")]
+        )
+        for n in names
     ]
 
-    async def tool(ctx: Context, **values: Any) -> CallToolResult:
-        return await server.api_call(ctx, stub.__name__, [values[n] for n in names])
+    async def tool(**values: Any) -> CallToolResult:
+        return await server.api_call(stub.__name__, [values[n] for n in names])
 
     tool.__signature__ = inspect.Signature(params, return_annotation=CallToolResult)  # type: ignore[attr-defined]
     tool.__annotations__ = {p.name: p.annotation for p in params} | {"return": CallToolResult}
@@ -305,10 +301,10 @@ def build_server(base: EpisodeSpec | None, fields: dict[str, Any]) -> tuple[MCPS
             description=inspect.getdoc(stub) or stub.__name__,
         )
 
-    async def task_failed(ctx: Context) -> CallToolResult:
+    async def task_failed() -> CallToolResult:
         """The verdict after task_completed(): the task failed. (task_completed() called
         again after the track table is the verdict that it succeeded.)"""
-        return await state.api_call(ctx, "task_failed", [])
+        return await state.api_call("task_failed", [])
 
     async def start_task(
         ctx: Context,
