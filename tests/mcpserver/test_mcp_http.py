@@ -9,6 +9,8 @@ import logging
 import re
 import subprocess
 import time
+import urllib.error
+import urllib.request
 from collections.abc import Iterator
 from typing import Any
 
@@ -67,6 +69,31 @@ def test_one_call_over_streamable_http_on_loopback(url: str) -> None:
     rows: list[dict[str, Any]] = (result.structured_content or {})["tasks"]
     assert "place_apple_in_bowl" in {r["id"] for r in rows}
     assert all("pick" in r["tags"] for r in rows)
+
+
+@pytest.mark.parametrize(
+    ("host", "refused"),
+    [("127.0.0.1", False), ("evil.example", True), ("localhost.evil.example", True)],
+)
+def test_a_request_for_another_host_name_is_refused(url: str, host: str, refused: bool) -> None:
+    """A page elsewhere whose name resolves to 127.0.0.1 (DNS rebinding) gets nothing."""
+    port = url.split(":")[2].split("/", maxsplit=1)[0]
+    request = urllib.request.Request(
+        url,
+        data=b"{}",
+        headers={
+            "Host": f"{host}:{port}",
+            "Content-Type": "application/json",
+            "Accept": "application/json, text/event-stream",
+        },
+    )
+    try:
+        opener = urllib.request.build_opener(urllib.request.ProxyHandler({}))  # no proxy
+        with opener.open(request, timeout=30) as response:
+            status = response.status
+    except urllib.error.HTTPError as exc:
+        status = exc.code
+    assert (status in {421, 403}) is refused, status
 
 
 @pytest.mark.parametrize("host", ["0.0.0.0", "192.168.1.20", "example.org", "::"])

@@ -17,6 +17,8 @@ import sys
 from types import FrameType
 from typing import Any, Literal
 
+from mcp.server.transport_security import TransportSecuritySettings
+
 from trajgen.agent.spec import EpisodeSpec
 from trajgen.errors import InvalidValueError, one_of
 from trajgen.mcpserver.server import build_server
@@ -98,16 +100,30 @@ def _interrupt(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt
 
 
+def _same_host(where: str) -> TransportSecuritySettings:
+    """Requests only for the loopback names (and where), from pages of those origins: a
+    web page elsewhere cannot reach the server by renaming itself to 127.0.0.1 (DNS
+    rebinding). The SDK does this itself for three of the loopback names only."""
+    hosts = {"127.0.0.1", "localhost", "[::1]", where}
+    return TransportSecuritySettings(
+        enable_dns_rebinding_protection=True,
+        allowed_hosts=sorted(f"{h}:*" for h in hosts),
+        allowed_origins=sorted(f"http://{h}:*" for h in hosts),
+    )
+
+
 async def _serve_http(mcp: Any, host: str, port: int) -> None:
     import uvicorn
 
-    app = mcp.streamable_http_app(max_request_body_size=MAX_MESSAGE_BYTES, host=host)
+    where = f"[{host}]" if ":" in host else host
+    app = mcp.streamable_http_app(
+        max_request_body_size=MAX_MESSAGE_BYTES, host=host, transport_security=_same_host(where)
+    )
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     sock = socket.socket(family, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     sock.bind((host, port))
     bound = sock.getsockname()[1]
-    where = f"[{host}]" if ":" in host else host
     print(f"trajgen mcp: serving http://{where}:{bound}/mcp", file=sys.stderr, flush=True)
     config = uvicorn.Config(app, log_config=None, log_level="warning")
     await uvicorn.Server(config).serve(sockets=[sock])
