@@ -284,7 +284,7 @@ def build_server(base: EpisodeSpec | None, fields: dict[str, Any]) -> tuple[MCPS
     session = McpSession(fields)
     state = _Server(session)
     if base is not None:
-        state.pool.submit(session.start_spec, base, McpClient("command-line")).result()
+        state.pool.submit(session.start_spec, base, McpClient("unknown-client")).result()
     variant = session.base.config.variant()
     width = 5 if variant.with_gripper_value else 4
     mcp = MCPServer(
