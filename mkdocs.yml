@@ -37,6 +37,7 @@ nav:
       - Models and endpoints: guides/models.md
       - Any instruction on any scene: guides/instructions.md
       - Commands in a row: guides/chat.md
+      - From an MCP client: guides/mcp.md
       - From Python: guides/python.md
       - A Gymnasium environment: guides/gymnasium.md
       - Experiments and reports: guides/experiments.md
