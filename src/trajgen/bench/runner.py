@@ -28,6 +28,7 @@ from trajgen.bench.costs import estimate_cost
 from trajgen.bench.experiment import BenchEpisode
 from trajgen.bench.failures import classify_failure
 from trajgen.bench.rows import EpisodeRow
+from trajgen.environments.state_log import STATES_SUFFIX, states_path
 from trajgen.llm import CallSettings
 from trajgen.tasks import TASKS, episode_rng
 from trajgen.wiring import assemble, episode_id, provenance, run_parts, spec_kind
@@ -82,13 +83,15 @@ class RunSettings:
 @dataclass(frozen=True)
 class EpisodeResult:
     """A finished episode. row: paths still None. record_json / video: the artifacts' bytes
-    (None when the episode crashed or had no video). traceback: for a crashed episode."""
+    (None when the episode crashed or had no video). traceback: for a crashed episode.
+    states: its state log file's bytes (trajgen.environments.state_log; None: crashed)."""
 
     spec: BenchEpisode
     row: EpisodeRow
     record_json: bytes | None
     video: bytes | None
     traceback: str | None = None
+    states: bytes | None = None
 
 
 def row_from_record(spec: BenchEpisode, record: EpisodeRecord) -> EpisodeRow:
@@ -165,17 +168,18 @@ def run_spec(spec: BenchEpisode, settings: RunSettings | None = None) -> Episode
     try:
         parts = assemble(settings.spec(spec), limits_file=settings.calls.limits_file)
         with tempfile.TemporaryDirectory(prefix="trajgen-bench-") as tmp:
-            out = Path(tmp) if spec.video != "none" else None
+            out = Path(tmp)
             record = run_parts(parts, out_dir=out)
             video = None
             keep = spec.video == "all" or record.success_ground_truth is not True
-            if out is not None and record.video is not None and keep:
+            if record.video is not None and keep:
                 video = (out / record.video).read_bytes()
+            states = next(out.glob(f"*{STATES_SUFFIX}")).read_bytes()
     except Exception as exc:  # stored as the episode's error class
         row = crashed_row(spec, exc, time.perf_counter() - t0)
         return EpisodeResult(spec, row, None, None, traceback.format_exc())
     row = row_from_record(spec, record)
-    return EpisodeResult(spec, row, record.to_json().encode("utf-8"), video)
+    return EpisodeResult(spec, row, record.to_json().encode("utf-8"), video, states=states)
 
 
 def finish_paths(result: EpisodeResult, root: Path) -> tuple[EpisodeRow, dict[Path, bytes]]:
@@ -188,6 +192,8 @@ def finish_paths(result: EpisodeResult, root: Path) -> tuple[EpisodeRow, dict[Pa
     if result.record_json is not None:
         record_path = base / f"{ident}.json"
         files[root.parent / record_path] = result.record_json
+        if result.states is not None:
+            files[states_path(root.parent / record_path)] = result.states
     if result.video is not None:
         video_path = base / f"{ident}.mp4"
         files[root.parent / video_path] = result.video

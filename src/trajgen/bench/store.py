@@ -1,7 +1,8 @@
 """The results database: SQLite in WAL mode, one row per finished episode.
 
 Layout: `<name>.db` and, beside it, `<name>-artifacts/<experiment>/<variant slug>/`
-holding each episode's record (`<task>-trial<N>-seed<S>.json`) and optional video.
+holding each episode's record (`<task>-trial<N>-seed<S>.json`), its state log beside it
+(`<task>-trial<N>-seed<S>.states.npz`: trajgen.environments.state_log) and optional video.
 Paths in rows are relative to the database's directory.
 
 Durability: an artifact is written to a temporary file, fsynced and renamed before

@@ -26,6 +26,7 @@ from trajgen.environments.attempt import AttemptLog
 from trajgen.environments.detections import detected_box
 from trajgen.environments.motion_frames import MotionFrames
 from trajgen.environments.refusals import as_told
+from trajgen.environments.state_log import StateLog
 from trajgen.llm import Detail, ImagePart
 from trajgen.perception import (
     Box3D,
@@ -152,6 +153,8 @@ class SimEnvironment(AttemptLog):
         self._plan_counts = (0, 0)
         if config.records_video and config.overlays:
             self.world.add_step_callback(self._sample_overlays)
+        self.state_log = StateLog(world, robot)
+        """The episode's states at STATE_HZ (trajgen.environments.state_log)."""
 
     # --- the model's API -----------------------------------------------------------
     def api(self) -> Mapping[str, Callable[..., Any]]:
@@ -363,6 +366,7 @@ class SimEnvironment(AttemptLog):
 
     # --- what the loop asks --------------------------------------------------------
     def begin_attempt(self, index: int) -> None:
+        self.state_log.begin_attempt(index)
         if index:
             self._between_attempts()
             self.overlays.new_epoch()

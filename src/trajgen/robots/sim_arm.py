@@ -130,6 +130,7 @@ class SimArm:
         self._g_t0 = float(d.time)
         self._yaw_offset = 0.0
         self._last_cmd_yaw = float(self._rm.home_pose[3])
+        self._commanded = np.array(self._rm.home_pose, dtype=np.float64)
 
     def _control(self, world: World) -> None:
         d = world.data
@@ -298,9 +299,10 @@ class SimArm:
         w = self.world
         t_start = w.time
         prev = self._q_to.copy()
-        for q in qs:
+        for q, pose in zip(qs, arr, strict=True):
             # a large joint change takes longer than one period (MAX_JOINT_SPEED)
             step = float(np.abs(q - prev).max())
+            self._commanded = pose[:4].copy()
             self._move_joints(q, max(self.control_period, step / MAX_JOINT_SPEED))
             prev = q
         settled = self._settle(arr[-1, :3])
@@ -345,6 +347,7 @@ class SimArm:
         self._q_from = q
         self._q_to = q.copy()
         self._t0 = self._t1 = float(d.time)
+        self._commanded = np.array(self.ee_pose().to_list(), dtype=np.float64)
 
     def open_gripper(self) -> GripperState:
         """Open the fingers fully (ramped over GRIPPER_RAMP)."""
@@ -353,6 +356,12 @@ class SimArm:
     def close_gripper(self) -> GripperState:
         """Close (ramped over GRIPPER_RAMP) until the fingers stop; the squeeze is kept."""
         return self._gripper_to(self._rm.gripper_ctrl_closed)
+
+    def commanded_pose(self) -> NDArray[np.float64]:
+        """(4,) [x, y, z, yaw] (m, rad) the arm is being driven to now: the trajectory's
+        pose being followed, the start pose after home() or a reset, the pose held after
+        hold()."""
+        return self._commanded.copy()
 
     def gripper_state(self) -> GripperState:
         """Commanded state and width now."""
@@ -375,6 +384,7 @@ class SimArm:
         """Move in joint space to the start pose (at most 1 rad/s per joint), then settle."""
         q_now = self._q_to.copy()
         dist = float(np.abs(self._home_q - q_now).max())
+        self._commanded = np.array(self._rm.home_pose, dtype=np.float64)
         self._move_joints(self._home_q, max(0.5, dist / 1.0))
         self._settle(np.array(self._rm.home_pose[:3]))
         self._yaw_offset = 0.0

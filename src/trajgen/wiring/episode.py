@@ -20,6 +20,7 @@ from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.agent.spec import EpisodeSpec, Goal, ModelSpec, OutputSpec, RealRobotSpec
 from trajgen.agent.vision import image_file
 from trajgen.environments import MAX_BLOCK_SIM_S, RealEnvironment, SimEnvironment
+from trajgen.environments.state_log import states_path
 from trajgen.llm import LLM
 from trajgen.perception import FrameSource, Segmenter
 from trajgen.sim import SceneSpec
@@ -267,6 +268,7 @@ def run_parts(
         if outcome.images:
             record = record.model_copy(update={"images": save_images(out_dir, ident, outcome)})
         record.save(out_dir / f"{ident}.json")
+        states_path(out_dir / f"{ident}.json").write_bytes(env.state_log.states().to_npz())
     if aborted is not None:
         raise aborted[1]
     return record
