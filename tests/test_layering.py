@@ -25,7 +25,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("baselines",),
     ("wiring",),
     ("bench",),
-    ("report",),
+    ("report", "export"),
     ("commands", "api", "catalogue_cli", "cli_help", "cli_options", "demo"),
     ("chat",),
     ("cli",),

@@ -541,6 +541,42 @@ def bench(
     raise typer.Exit(code)
 
 
+export_app = typer.Typer(
+    help="Recorded episodes in the formats of other projects.", no_args_is_help=True
+)
+app.add_typer(export_app, name="export")
+
+
+@export_app.command("lerobot")
+def export_lerobot(
+    db: Annotated[Path, typer.Option("--db", help="The results database `trajgen bench` wrote.")],
+    out: Annotated[Path, typer.Option("--out", help="The dataset directory (new or empty).")],
+    all_episodes: Annotated[
+        bool, typer.Option("--all", help="Keep failed episodes too, labelled as failures.")
+    ] = False,
+    only_success: Annotated[
+        bool, typer.Option("--only-success", help="Successful episodes only (the default).")
+    ] = False,
+    fps: Annotated[
+        int, typer.Option(help="Frames per second: a divisor of the state log's 30 Hz.")
+    ] = 10,
+    tasks: Annotated[
+        str | None, typer.Option(help="Only these task ids (comma-separated).")
+    ] = None,
+) -> None:
+    """A LeRobot v3.0 dataset of the recorded episodes (images re-rendered from their states)."""
+    if all_episodes and only_success:
+        raise typer.BadParameter("--all and --only-success exclude each other")
+    try:
+        from trajgen.export.cli import export_lerobot_command
+    except ModuleNotFoundError as exc:  # the export extra's pyarrow
+        typer.echo(f"trajgen export: needs {exc.name}: pip install 'trajgen[export]'", err=True)
+        raise typer.Exit(2) from None
+    raise typer.Exit(
+        export_lerobot_command(db, out, fps=fps, include_failures=all_episodes, tasks=tasks)
+    )
+
+
 def main() -> None:
     from trajgen.cli_help import tidy_command
 
