@@ -70,3 +70,25 @@ cli-reference: $(STAMP)
 
 docs: $(DOCS_STAMP)
 	NO_MKDOCS_2_WARNING=1 $(DOCS_VENV)/bin/mkdocs build --strict
+
+# LeRobot's own reader on an export (not part of `make test`): a pinned environment of its
+# own (.venv-lerobot, from requirements-lerobot.lock; lerobot's pins conflict with ours), two
+# scripted-reference episodes through the bench, exported, and LeRobotDataset loading them
+# offline and comparing every frame with what trajgen wrote (scripts/check_lerobot.py).
+.PHONY: check-lerobot
+LEROBOT_VENV := .venv-lerobot
+LEROBOT_STAMP := $(LEROBOT_VENV)/.installed
+LEROBOT_CHECK := build/lerobot-check
+
+$(LEROBOT_STAMP): requirements-lerobot.lock requirements-lerobot-nodeps.lock scripts/lerobot-system-deps.sh
+	./scripts/lerobot-system-deps.sh
+	$(PYTHON) -m venv $(LEROBOT_VENV)
+	$(LEROBOT_VENV)/bin/pip install -q pip==26.3
+	$(LEROBOT_VENV)/bin/pip install -q -r requirements-lerobot.lock
+	$(LEROBOT_VENV)/bin/pip install -q --no-deps -r requirements-lerobot-nodeps.lock
+	touch $(LEROBOT_STAMP)
+
+check-lerobot: $(STAMP) $(LEROBOT_STAMP)
+	$(BIN)/python scripts/lerobot_fixture.py $(LEROBOT_CHECK)
+	HF_HUB_OFFLINE=1 HF_HOME=$(LEROBOT_CHECK)/hf-home $(LEROBOT_VENV)/bin/python \
+		scripts/check_lerobot.py $(LEROBOT_CHECK)/dataset $(LEROBOT_CHECK)/expected.npz
