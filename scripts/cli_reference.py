@@ -1,6 +1,7 @@
 """Render docs/cli.md, the command-line reference, from the `trajgen` command's own help.
 
-Every subcommand that `trajgen --help` lists is run with `--help` through the entry point
+Every subcommand that `trajgen --help` lists (and each command of a group among them) is
+run with `--help` through the entry point
 that pyproject.toml declares (`[project.scripts] trajgen`), so the page shows exactly the
 options and help text the command has; nothing here is written by hand. The help is
 rendered plain (click's layout, not rich's boxes), in a fixed width, without API keys or
@@ -115,6 +116,9 @@ def render() -> str:
     out += ["", "## trajgen", "", "```text", root, "```", ""]
     for name in names:
         out += [f"## trajgen {name}", "", "```text", helps[name], "```", ""]
+        if "\nCommands:\n" in helps[name]:  # a group: each of its commands too
+            for sub in subcommands(helps[name]):
+                out += [f"## trajgen {name} {sub}", "", "```text", help_text(name, sub), "```", ""]
     return "\n".join(out)
 
 
