@@ -43,7 +43,7 @@ __all__ = [
 STATE_HZ = 30
 """Frames per simulated second of the state log (every 33.3 ms of simulated time)."""
 MAX_STATE_BYTES = 16_000_000
-"""The most bytes one episode's log holds in memory (about 20 min of simulated time of
+"""The most bytes one episode's log holds in memory (about 40 min of simulated time of
 a Panda with three objects); later frames are dropped and the log marked truncated."""
 STATES_SUFFIX = ".states.npz"
 """The state log's file beside a record: <record stem>.states.npz."""
@@ -164,7 +164,10 @@ class StateLog:
         self._world = world
         self._robot = robot if isinstance(robot, CommandingRobot) else None
         rm = world.built.robot
-        self._g_open, self._g_closed = rm.gripper_ctrl_open, rm.gripper_ctrl_closed
+        self._g_open, self._g_span = (
+            rm.gripper_ctrl_open,
+            rm.gripper_ctrl_closed - rm.gripper_ctrl_open,
+        )
         self._joint_names = tuple(rm.arm_joints)
         nq, nj = world.model.nq, len(world.arm_qpos_adr)
         # columns: time, attempt, qpos, joints, gripper, ee_command, gripper_command, targets
@@ -199,7 +202,7 @@ class StateLog:
             self._buf = np.concatenate([self._buf, np.empty((grow, self._width), np.float32)])
         d = world.data
         cmd = self._robot.commanded_pose() if self._robot is not None else world.tcp_pose()
-        g = (float(d.ctrl[world.gripper_act]) - self._g_open) / (self._g_closed - self._g_open)
+        g = (float(d.ctrl[world.gripper_act]) - self._g_open) / self._g_span + 0.0  # not -0
         self._buf[self._n] = np.concatenate(
             [
                 [t, self._attempt],
