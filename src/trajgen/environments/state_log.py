@@ -19,6 +19,7 @@ from __future__ import annotations
 import io
 import zipfile
 from dataclasses import dataclass
+from itertools import pairwise
 from pathlib import Path
 from typing import Protocol, runtime_checkable
 
@@ -173,6 +174,8 @@ class StateLog:
         # columns: time, attempt, qpos, joints, gripper, ee_command, gripper_command, targets
         self._cols = [1, 1, nq, nj, 1, 4, 1, nj]
         self._width = sum(self._cols)
+        edges = np.cumsum(self._cols)
+        self._slices = [slice(int(a), int(b)) for a, b in pairwise(edges[1:])]  # after attempt
         self._max_frames = max(1, max_bytes // (4 * self._width))
         self._buf = np.empty((0, self._width), dtype=np.float32)
         self._n = 0
@@ -190,7 +193,7 @@ class StateLog:
         self._next_t = world.time
 
     def _sample(self, world: World) -> None:
-        t = world.time
+        t = world.data.time  # every physics step: the cheapest test first
         if t + 1e-9 < self._next_t:
             return
         self._next_t += 1.0 / self.hz
@@ -203,17 +206,14 @@ class StateLog:
         d = world.data
         cmd = self._robot.commanded_pose() if self._robot is not None else world.tcp_pose()
         g = (float(d.ctrl[world.gripper_act]) - self._g_open) / self._g_span + 0.0  # not -0
-        self._buf[self._n] = np.concatenate(
-            [
-                [t, self._attempt],
-                d.qpos,
-                d.qpos[world.arm_qpos_adr],
-                [world.gripper_width()],
-                cmd,
-                [g],
-                d.ctrl[world.arm_act],
-            ]
-        )
+        row, (q, j, grip, ee, gc, tg) = self._buf[self._n], self._slices
+        row[0], row[1] = t, self._attempt
+        row[q] = d.qpos
+        row[j] = d.qpos[world.arm_qpos_adr]
+        row[grip] = world.gripper_width()
+        row[ee] = cmd
+        row[gc] = g
+        row[tg] = d.ctrl[world.arm_act]
         self._n += 1
 
     def states(self) -> EpisodeStates:
