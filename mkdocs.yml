@@ -41,6 +41,7 @@ nav:
       - From Python: guides/python.md
       - A Gymnasium environment: guides/gymnasium.md
       - Experiments and reports: guides/experiments.md
+      - Training data (LeRobot): guides/export.md
       - Seeing an episode: guides/seeing.md
       - What the model sees: guides/prompt.md
       - Robots: guides/robots.md
