@@ -38,6 +38,8 @@ __all__ = [
     "MessageRecord",
     "ModelJudgement",
     "RecordError",
+    "StillRecord",
+    "StillsRecord",
     "TokenCount",
     "TurnRecord",
     "load_record",
@@ -45,8 +47,9 @@ __all__ = [
     "read_model_json",
 ]
 
-SCHEMA_VERSION = 4
-"""4: the episode's spec (EpisodeSpec, whole; None in a record written without one).
+SCHEMA_VERSION = 5
+"""5: the episode's stills (EpisodeRecord.stills; None in older records). 4: the
+episode's spec (EpisodeSpec, whole; None in a record written without one).
 3: the end reasons harness_error and interrupted, the record's error and
 capped_from_chars. 2: config typed (EpisodeConfig), backend kind, detected boxes, error
 types, per-call durations and truncation flags. Records of versions 1 and 2 still load
@@ -212,6 +215,35 @@ class DetectedBox(_Frozen):
     box: Box3D | None = None
 
 
+class StillRecord(_Frozen):
+    """One still of the episode (trajgen.environments.stills), a JPEG file beside the record.
+
+    file: its name inside the stills folder (StillsRecord.folder). kind: start-top,
+    start-front, end-top, end-front (the scene from the top or front camera at the
+    episode's start or end) or strip (top views side by side, evenly spaced over the
+    episode). width, height: px. bytes: the file's size. times_s: the episode time
+    (simulated s from its first step, over all attempts) of each view, left to right."""
+
+    file: str
+    kind: Literal["start-top", "start-front", "end-top", "end-front", "strip"]
+    width: int
+    height: int
+    bytes: int
+    times_s: list[float]
+
+
+class StillsRecord(_Frozen):
+    """An episode's stills: folder (a name relative to the record's directory) and its
+    files, kept whatever the video setting."""
+
+    folder: str
+    files: list[StillRecord]
+
+    def file_of(self, kind: str) -> str | None:
+        """The file of the still of kind, or None when there is none."""
+        return next((f.file for f in self.files if f.kind == kind), None)
+
+
 class AttemptRecord(_Frozen):
     """One attempt: from the prompt (plus the previous attempt's summary) to its end.
 
@@ -232,20 +264,21 @@ class AttemptRecord(_Frozen):
 
 class EpisodeRecord(_Frozen):
     """A whole episode. success_model is None when the model never judged or gave no
-    verdict. success_ground_truth is None when the task has no success check (a
-    free-form instruction). llm_retries: HTTP retries over all of the episode's model
-    calls (replies, verdicts, summaries and the call that failed, if one did).
-    task_source: where the task came from ("trajgen", a module or a file of the user's,
-    or the free-form instruction's scene). images: the folder beside the record (a name
-    relative to it) holding the PNG files of every ImageRecord, or None when no image
-    was sent. backend: what answered (trajgen.llm.BackendKind); scripted_reference: it
-    was not a language model (backend != "model"), so its results never count as one's.
-    config: the episode's settings. error: "Type: message" of what stopped an episode
-    that ended harness_error or interrupted, else None. capped_from_chars: the size the
-    record's JSON had before its longest texts were cut to RECORD_MAX_CHARS (None:
-    nothing was cut). spec: the EpisodeSpec the episode ran (the backend chosen from the
-    environment written in), from which `trajgen run --spec` runs it again; None in
-    records of versions before 4."""
+        verdict. success_ground_truth is None when the task has no success check (a
+        free-form instruction). llm_retries: HTTP retries over all of the episode's model
+        calls (replies, verdicts, summaries and the call that failed, if one did).
+        task_source: where the task came from ("trajgen", a module or a file of the user's,
+        or the free-form instruction's scene). images: the folder beside the record (a name
+        relative to it) holding the PNG files of every ImageRecord, or None when no image
+        was sent. backend: what answered (trajgen.llm.BackendKind); scripted_reference: it
+        was not a language model (backend != "model"), so its results never count as one's.
+        config: the episode's settings. error: "Type: message" of what stopped an episode
+        that ended harness_error or interrupted, else None. capped_from_chars: the size the
+        record's JSON had before its longest texts were cut to RECORD_MAX_CHARS (None:
+        nothing was cut). spec: the EpisodeSpec the episode ran (the backend chosen from the
+        environment written in), from which `trajgen run --spec` runs it again; None in
+        records of versions before 4. stills: the pictures kept beside the record whatever the
+    video setting (None when nothing was kept on disk, and in records before version 5)."""
 
     schema_version: int = SCHEMA_VERSION
     task_id: str
@@ -273,6 +306,7 @@ class EpisodeRecord(_Frozen):
     error: str | None = None
     capped_from_chars: int | None = None
     spec: EpisodeSpec | None = None
+    stills: StillsRecord | None = None
 
     @model_validator(mode="before")
     @classmethod

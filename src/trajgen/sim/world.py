@@ -295,13 +295,16 @@ class World:
         depth: bool = True,
         segmentation: bool = True,
         show_robot: bool | None = None,
+        data: mujoco.MjData | None = None,
     ) -> Frame:
         """Render the current state through a camera (RGB one render, depth and
-        segmentation together another); width, height: px (default: the camera's)."""
+        segmentation together another); width, height: px (default: the camera's).
+        data: another state of this world's model to render instead (kinematics computed)."""
         cam = self._camera(camera)
         return self._renderer().submit(
-            self.data, cam, width=width or cam.width, height=height or cam.height, rgb=rgb,
-            depth=depth, segmentation=segmentation, show_robot=show_robot,
+            self.data if data is None else data, cam, width=width or cam.width,
+            height=height or cam.height, rgb=rgb, depth=depth, segmentation=segmentation,
+            show_robot=show_robot,
         ).result()  # fmt: skip
 
     def render_later(

@@ -20,6 +20,7 @@ from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.agent.spec import EpisodeSpec, Goal, ModelSpec, OutputSpec, RealRobotSpec
 from trajgen.agent.vision import image_file
 from trajgen.environments import MAX_BLOCK_SIM_S, RealEnvironment, SimEnvironment
+from trajgen.environments.stills import Still, StillsRecorder, save_stills
 from trajgen.llm import LLM
 from trajgen.perception import FrameSource, Segmenter
 from trajgen.sim import SceneSpec
@@ -173,7 +174,8 @@ def run_parts(
 ) -> EpisodeRecord:
     """Run the episode of an assembled spec; its record (which holds the spec as run).
 
-    out_dir: where the record (<name>.json) and the video (<name>.mp4) go, name =
+    out_dir: where the record (<name>.json), the video (<name>.mp4) and the stills
+    (<name>.stills/, trajgen.environments.stills, whatever the video setting) go, name =
     record_name(task, trial, seed, robot, run_id) (run_id: default a new one); "spec" =
     the spec's output.out_dir when it keeps files; None keeps nothing on disk. When the
     harness fails or is interrupted (KeyboardInterrupt) during the conversation, the
@@ -205,6 +207,8 @@ def run_parts(
         task, scene, config, segmenter=parts.segmenter, video_path=video_path,
         defer_video=video_only_on_failure,
     )  # fmt: skip
+    stills = StillsRecorder(env.world) if out_dir is not None else None
+    pictures: tuple[Still, ...] = ()
     viewer = None
     if viewer_speed is not None:
         viewer = LiveViewer(env.world.model, env.overlays, speed=viewer_speed)
@@ -238,6 +242,7 @@ def run_parts(
         truth = outcome.attempts[-1].ground_truth
         succeeded = truth is not None and truth.success
         video = env.finish_video(keep=not (video_only_on_failure and succeeded))
+        pictures = stills.render() if stills is not None else ()
     except BaseException as exc:  # the record of what ran is written, then exc raised
         if isinstance(exc, EpisodeAbortedError):
             aborted = exc.outcome, exc.cause
@@ -266,6 +271,8 @@ def run_parts(
     if out_dir is not None:
         if outcome.images:
             record = record.model_copy(update={"images": save_images(out_dir, ident, outcome)})
+        if pictures:
+            record = record.model_copy(update={"stills": save_stills(pictures, out_dir, ident)})
         record.save(out_dir / f"{ident}.json")
     if aborted is not None:
         raise aborted[1]
