@@ -51,7 +51,9 @@ class EpisodeRow:
     check); max_attempts: the attempts the variant allowed; loop, track, between_attempts:
     the episode's modes (trajgen.agent.config). These five were added later: older rows
     load with "" and 0 (not stored) and the modes they ran with (trajgen, dense,
-    scene-reset).
+    scene-reset). stills_path: the folder of the episode's stills (trajgen.environments.stills,
+    relative to the database's directory; added later, None in older rows and for an
+    episode that kept none).
     """
 
     experiment: str
@@ -91,6 +93,7 @@ class EpisodeRow:
     loop: str = "trajgen"
     track: str = "dense"
     between_attempts: str = "scene-reset"
+    stills_path: str | None = None
 
 
 def not_run(row: EpisodeRow) -> bool:

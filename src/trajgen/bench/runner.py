@@ -1,8 +1,9 @@
 """One episode of an experiment, as a worker runs it: spec in, finished result out.
 
-The worker keeps nothing on disk: the record (JSON) and the optional video come back
-as bytes with the row, and the process that owns the database writes them (so the
-same code serves local processes and Ray nodes without a shared filesystem).
+The worker keeps nothing on disk: the record (JSON), the optional video and the stills
+(trajgen.environments.stills, kept whatever the video setting) come back as bytes with
+the row, and the process that owns the database writes them (so the same code serves
+local processes and Ray nodes without a shared filesystem).
 
 Crash policy: an exception raised while running the episode (a harness bug, a backend
 that cannot be built, ...) becomes a row with error_class set, success None and
@@ -18,6 +19,7 @@ from __future__ import annotations
 import tempfile
 import time
 import traceback
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -82,13 +84,15 @@ class RunSettings:
 @dataclass(frozen=True)
 class EpisodeResult:
     """A finished episode. row: paths still None. record_json / video: the artifacts' bytes
-    (None when the episode crashed or had no video). traceback: for a crashed episode."""
+    (None when the episode crashed or had no video). traceback: for a crashed episode.
+    stills: each still's file name and bytes (empty for a crashed episode)."""
 
     spec: BenchEpisode
     row: EpisodeRow
     record_json: bytes | None
     video: bytes | None
     traceback: str | None = None
+    stills: Mapping[str, bytes] = field(default_factory=dict)
 
 
 def row_from_record(spec: BenchEpisode, record: EpisodeRecord) -> EpisodeRow:
@@ -165,17 +169,26 @@ def run_spec(spec: BenchEpisode, settings: RunSettings | None = None) -> Episode
     try:
         parts = assemble(settings.spec(spec), limits_file=settings.calls.limits_file)
         with tempfile.TemporaryDirectory(prefix="trajgen-bench-") as tmp:
-            out = Path(tmp) if spec.video != "none" else None
+            out = Path(tmp)
             record = run_parts(parts, out_dir=out)
             video = None
             keep = spec.video == "all" or record.success_ground_truth is not True
-            if out is not None and record.video is not None and keep:
+            if record.video is not None and keep:
                 video = (out / record.video).read_bytes()
+            stills = {}
+            if record.stills is not None:
+                stills = {
+                    f.file: (out / record.stills.folder / f.file).read_bytes()
+                    for f in record.stills.files
+                }
+                folder = f"{episode_id(spec.task_id, spec.trial, spec.seed)}.stills"
+                moved = record.stills.model_copy(update={"folder": folder})
+                record = record.model_copy(update={"stills": moved})
     except Exception as exc:  # stored as the episode's error class
         row = crashed_row(spec, exc, time.perf_counter() - t0)
         return EpisodeResult(spec, row, None, None, traceback.format_exc())
     row = row_from_record(spec, record)
-    return EpisodeResult(spec, row, record.to_json().encode("utf-8"), video)
+    return EpisodeResult(spec, row, record.to_json().encode("utf-8"), video, stills=stills)
 
 
 def finish_paths(result: EpisodeResult, root: Path) -> tuple[EpisodeRow, dict[Path, bytes]]:
@@ -184,18 +197,23 @@ def finish_paths(result: EpisodeResult, root: Path) -> tuple[EpisodeRow, dict[Pa
     base = Path(root.name) / spec.experiment / spec.variant.slug
     ident = episode_id(spec.task_id, spec.trial, spec.seed)
     files: dict[Path, bytes] = {}
-    record_path = video_path = None
+    record_path = video_path = stills_path = None
     if result.record_json is not None:
         record_path = base / f"{ident}.json"
         files[root.parent / record_path] = result.record_json
     if result.video is not None:
         video_path = base / f"{ident}.mp4"
         files[root.parent / video_path] = result.video
+    if result.stills:
+        stills_path = base / f"{ident}.stills"
+        for name, data in result.stills.items():
+            files[root.parent / stills_path / name] = data
     if result.traceback is not None:
         files[root.parent / base / f"{ident}.error.txt"] = result.traceback.encode()
     row = replace(
         result.row,
         record_path=None if record_path is None else record_path.as_posix(),
         video_path=None if video_path is None else video_path.as_posix(),
+        stills_path=None if stills_path is None else stills_path.as_posix(),
     )
     return row, files

@@ -1,7 +1,8 @@
 """The results database: SQLite in WAL mode, one row per finished episode.
 
 Layout: `<name>.db` and, beside it, `<name>-artifacts/<experiment>/<variant slug>/`
-holding each episode's record (`<task>-trial<N>-seed<S>.json`) and optional video.
+holding each episode's record (`<task>-trial<N>-seed<S>.json`), its stills
+(`<task>-trial<N>-seed<S>.stills/`) and optional video.
 Paths in rows are relative to the database's directory.
 
 Durability: an artifact is written to a temporary file, fsynced and renamed before
@@ -55,6 +56,7 @@ _TYPES = {
     "git_commit": "TEXT",
     "record_path": "TEXT",
     "video_path": "TEXT",
+    "stills_path": "TEXT",
     "perception": "TEXT NOT NULL DEFAULT 'camera'",
     "llm_retries": "INTEGER NOT NULL DEFAULT 0",
     "vision": "TEXT NOT NULL DEFAULT 'none'",
@@ -89,7 +91,7 @@ CREATE TABLE IF NOT EXISTS experiments (
 
 
 def artifacts_dir(db_path: Path) -> Path:
-    """The directory beside the database that holds records and videos."""
+    """The directory beside the database that holds records, stills and videos."""
     return db_path.parent / f"{db_path.stem}-artifacts"
 
 
