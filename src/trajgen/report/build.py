@@ -84,7 +84,7 @@ class _Part:
 
 @dataclass(frozen=True)
 class _Card:
-    """An episode in the gallery: its page, end-of-episode thumbnail (None: no video) and
+    """An episode in the gallery: its page, end-of-episode top view (None: no picture) and
     ground truth (kind: a CSS hint, "ok", "bad" or "")."""
 
     page: str
@@ -135,15 +135,40 @@ def _place_video(row: EpisodeRow, base: Path, media: Path, stem: str) -> str | N
     if row.video_path is None or not (base / row.video_path).is_file():
         return None
     source = base / row.video_path
-    target = media / f"{stem}{source.suffix}"
-    media.mkdir(parents=True, exist_ok=True)
+    return f"../media/{_place(source, media / f'{stem}{source.suffix}')}"
+
+
+def _place_stills(
+    row: EpisodeRow, record: EpisodeRecord | None, base: Path, media: Path, stem: str
+) -> dict[str, str]:
+    """Hard-link (or copy) the episode's stills into the report: kind -> file name in
+    media (the row's stills folder, else the record's, beside its file)."""
+    if record is None or record.stills is None:
+        return {}
+    if row.stills_path is not None:
+        folder = base / row.stills_path
+    elif row.record_path is not None:
+        folder = (base / row.record_path).parent / record.stills.folder
+    else:
+        return {}
+    placed: dict[str, str] = {}
+    for still in record.stills.files:
+        source = folder / still.file
+        if source.is_file():
+            placed[still.kind] = _place(source, media / f"{stem}-{still.file}")
+    return placed
+
+
+def _place(source: Path, target: Path) -> str:
+    """Hard-link (or copy) source to target; target's name."""
+    target.parent.mkdir(parents=True, exist_ok=True)
     if not target.exists() or not source.samefile(target):
         target.unlink(missing_ok=True)
         try:
             os.link(source, target)
         except OSError:
             shutil.copyfile(source, target)
-    return f"../media/{target.name}"
+    return target.name
 
 
 def _episode_pages(
@@ -162,9 +187,11 @@ def _episode_pages(
         used.add(stem)
         record, missing = _load(row, base)
         video = _place_video(row, base, out / "media", stem)
+        stills = _place_stills(row, record, base, out / "media", stem)
         pictures = episode_pictures(
-            record, out / "media" / f"{stem}.mp4" if video else None, out / "media", stem
-        )
+            record, out / "media" / f"{stem}.mp4" if video else None, out / "media", stem,
+            stills,
+        )  # fmt: skip
         path = pages_dir / f"{stem}.html"
         path.write_text(
             episode_html(

@@ -1,8 +1,12 @@
-"""Pictures of one episode for its report page: stills from its video and plots of its record.
+"""Pictures of one episode for its report page: its stills, and plots of its record.
 
-From the video (two panels: the view behind the robot, the top-down view with the
-overlays drawn in the scene): the top-down scene at the start and at the end, a strip of
-frames, a thumbnail. From the record (every episode, video or not): the planned poses of
+The stills kept beside the record (trajgen.environments.stills, every episode since
+record version 5, whatever the video setting): the top and front views at the start and
+the end, and a strip of top views. For an older record, from its video (two panels: the
+view behind the robot, the top-down view with the overlays drawn in the scene): the
+top-down scene at the start and at the end, a strip of frames, a thumbnail. The
+front-page thumbnail is the top view at the end. From the record (every episode, video
+or not): the planned poses of
 each executed trajectory from above, over the boxes detect_object printed, with their
 height over the poses; and each tracked object's position over time from the track table
 the model's judge read. PNG files, Agg backend.
@@ -10,8 +14,10 @@ the model's judge read. PNG files, Agg backend.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import matplotlib
 
@@ -44,6 +50,10 @@ class EpisodePictures:
     thumb: str | None = None
     plan: str | None = None
     tracks: str | None = None
+    start_front: str | None = None
+    end_front: str | None = None
+    source: Literal["stills", "video", ""] = ""
+    """Where start, end, strip and thumb come from: the episode's stills or its video."""
 
 
 def _save(image: NDArray[np.uint8], path: Path) -> str:
@@ -76,6 +86,7 @@ def _stills(video: Path, media: Path, stem: str) -> dict[str, object]:
     thumb = Image.fromarray(np.ascontiguousarray(last))
     thumb = thumb.resize((THUMB_WIDTH, round(THUMB_WIDTH * thumb.height / thumb.width)))
     return {
+        "source": "video",
         "start": _save(np.ascontiguousarray(first), media / f"{stem}-start.png"),
         "end": _save(np.ascontiguousarray(last), media / f"{stem}-end.png"),
         "strip": tuple(strip),
@@ -176,13 +187,35 @@ def _tracks_plot(record: EpisodeRecord, path: Path) -> str | None:
     return path.name
 
 
+_FROM_STILLS = {
+    "start": "start-top", "end": "end-top", "start_front": "start-front",
+    "end_front": "end-front", "thumb": "end-top",
+}  # fmt: skip
+
+
+def _kept_stills(stills: Mapping[str, str]) -> dict[str, object]:
+    """The pictures from the episode's stills (kind -> file name in media)."""
+    found: dict[str, object] = {k: stills.get(kind) for k, kind in _FROM_STILLS.items()}
+    found["strip"] = (stills["strip"],) if "strip" in stills else ()
+    found["source"] = "stills"
+    return found
+
+
 def episode_pictures(
-    record: EpisodeRecord | None, video: Path | None, media: Path, stem: str
+    record: EpisodeRecord | None,
+    video: Path | None,
+    media: Path,
+    stem: str,
+    stills: Mapping[str, str] | None = None,
 ) -> EpisodePictures:
-    """Write the pictures of one episode to media (names start with stem)."""
+    """Write the pictures of one episode to media (names start with stem). stills: the
+    episode's stills already placed in media (kind -> file name); without them the
+    start, end, strip and thumbnail come from the video."""
     media.mkdir(parents=True, exist_ok=True)
     found: dict[str, object] = {}
-    if video is not None and video.is_file():
+    if stills:
+        found.update(_kept_stills(stills))
+    elif video is not None and video.is_file():
         found.update(_stills(video, media, stem))
     if record is not None and record.attempts:
         found["plan"] = _plan_plot(record, media / f"{stem}-plan.png")
