@@ -34,7 +34,7 @@ SAMPLE: dict[str, Any] = {
     "vision_size": 320, "vision_detail": "low", "judge": "both", "judge_frames": 3,
     "judge_size": 160, "loop": "paper", "track": "paper", "between_attempts": "arm-home",
     "detector": "owlv2", "weights": Path("w"), "robot_host": "arm.local",
-    "camera": "recorded:d", "out_dir": Path("o"), "keep_files": False,
+    "camera": "recorded:d", "out_dir": Path("o"), "keep_files": False, "rerun": Path("e.rrd"),
 }  # fmt: skip
 """A valid value other than the default for every field."""
 
@@ -189,6 +189,12 @@ def test_one_spec_gives_the_same_record_through_run_the_api_and_bench(tmp_path: 
 
     records = [_content(p) for p in (by_run, by_api, by_bench)]
     assert len({p.parent for p in (by_run, by_api, by_bench)}) == 1
+    for path, record in zip((by_run, by_api, by_bench), records, strict=True):
+        folder = path.parent / record["stills"].pop("folder")  # named as the record is
+        assert folder == path.with_suffix(".stills")
+        assert sorted(f.name for f in folder.iterdir()) == sorted(
+            f["file"] for f in record["stills"]["files"]
+        )
     assert records[0]["spec"] == json.loads(spec.to_json())
     assert records[0]["success_ground_truth"] is True
     assert records[0] == records[1] == records[2]

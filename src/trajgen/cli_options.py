@@ -69,6 +69,7 @@ NOT_APPLYING: dict[str, dict[str, str]] = {
         "robot_host": "a chat session resets and stops a simulated world: simulated robots only",
         "camera": "a chat session runs on simulated robots only, which use the scene's cameras",
         "keep_files": "a chat always writes its session record",
+        "rerun": "a Rerun recording is one episode's; a chat runs a session of commands",
     },
     "bench": {
         "instruction": "bench scores registered tasks by their success checks",
@@ -77,6 +78,7 @@ NOT_APPLYING: dict[str, dict[str, str]] = {
         "camera": "bench sweeps simulated robots only (the tasks' ground-truth checks)",
         "out_dir": "bench stores every episode beside its results database (--db)",
         "keep_files": "bench stores every episode beside its results database (--db)",
+        "rerun": "a Rerun recording is one episode's; bench keeps each episode's stills instead",
     },
 }
 """Per command: the spec fields it does not offer, each with the reason."""

@@ -44,6 +44,7 @@ from trajgen.wiring import (
     run_parts,
     show_retries,
 )
+from trajgen.wiring.rerun_file import RerunSetupError, load_rerun
 
 __all__ = [
     "EXIT_HARNESS_ERROR",
@@ -219,6 +220,11 @@ def run_command(
     show_retries(console)
     check_viewer(viewer_speed)
     check_real_inputs(spec)
+    if spec.output.rerun is not None:
+        try:
+            load_rerun()
+        except RerunSetupError as exc:
+            raise typer.BadParameter(str(exc), param_hint="--rerun") from None
     parts = assemble_for_usage(spec)
     spec, the_task = parts.spec, parts.task
     for text, style in parts_lines(parts):
@@ -297,6 +303,8 @@ def run_command(
     console.print(Text(f"record: {path}"))
     if record.video:
         console.print(Text(f"video: {record_dir / record.video}"))
+    if spec.output.rerun is not None:
+        console.print(Text(f"rerun recording: {spec.output.rerun}"))
     if code == EXIT_MODEL_FAILED:
         console.print("[red]the model could not be reached or refused: the episode did not run "
                       "to its end (exit code 3)[/red]")  # fmt: skip

@@ -142,12 +142,14 @@ class RealRobotSpec(_Part):
 
 
 class OutputSpec(_Part):
-    """Where the episode goes. out_dir: the directory of its record, video and images;
-    keep_files: False writes nothing there (and no video). Which episodes keep a video is
-    the config's video."""
+    """Where the episode goes. out_dir: the directory of its record, video, images and
+    stills; keep_files: False writes nothing there (and no video). Which episodes keep a
+    video is the config's video. rerun: the file (.rrd) to write a Rerun recording of the
+    episode to, also when keep_files is False (None: none; needs the extra rerun)."""
 
     out_dir: Path = Path("runs")
     keep_files: bool = True
+    rerun: Path | None = None
 
 
 PARTS: tuple[tuple[str, type[BaseModel]], ...] = (
@@ -433,6 +435,8 @@ FIELD_HELP: dict[str, str] = {
     "camera": "A real robot's camera: recorded:DIR (a recorded RGB-D sequence, its last frame "
     "held) or realsense:CALIB (a RealSense placed by a calibration JSON).",
     "out_dir": "Directory for the episode's record, video and images.",
+    "rerun": "Also write the episode as a Rerun recording to this .rrd file (boxes, planned "
+    "and executed paths, camera stills); needs pip install 'trajgen[rerun]'.",
     "keep_files": "Write the record and video (off: nothing is kept on disk, no video).",
 }
 """One line of help per leaf field: the CLI's option help and the API's keyword docs."""

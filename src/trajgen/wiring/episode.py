@@ -30,6 +30,7 @@ from trajgen.wiring.assemble import EpisodeParts, assemble
 from trajgen.wiring.backends import NO_DETECTION_LABEL
 from trajgen.wiring.methods import documented_api
 from trajgen.wiring.provenance import provenance
+from trajgen.wiring.rerun_file import GripperPath, load_rerun, write_rerun
 from trajgen.wiring.robots import (
     RobotSetupError,
     build_real_robot,
@@ -200,6 +201,9 @@ def run_parts(
     method, variant, model = parts.method, parts.variant, parts.llm
     if model is None or parts.judge_llm is None:
         raise ValueError("an episode needs a task or an instruction; a scene alone is a chat's")
+    rerun = spec.output.rerun
+    if rerun is not None:
+        load_rerun()  # a missing extra is said before anything is built
     scene = task.build_scene(episode_rng(task.id, trial, seed))
     ident = record_name(task.id, trial, seed, config.robot, run_id or new_run_id())
     video_path = out_dir / f"{ident}.mp4" if out_dir is not None else None
@@ -207,7 +211,8 @@ def run_parts(
         task, scene, config, segmenter=parts.segmenter, video_path=video_path,
         defer_video=video_only_on_failure,
     )  # fmt: skip
-    stills = StillsRecorder(env.world) if out_dir is not None else None
+    gripper = GripperPath(env.world) if rerun is not None else None
+    stills = StillsRecorder(env.world) if out_dir is not None or rerun is not None else None
     pictures: tuple[Still, ...] = ()
     viewer = None
     if viewer_speed is not None:
@@ -274,6 +279,8 @@ def run_parts(
         if pictures:
             record = record.model_copy(update={"stills": save_stills(pictures, out_dir, ident)})
         record.save(out_dir / f"{ident}.json")
+    if gripper is not None and rerun is not None:
+        write_rerun(rerun, record, gripper, pictures)
     if aborted is not None:
         raise aborted[1]
     return record
@@ -377,6 +384,11 @@ def run_real_episode(
             f"robot {config.robot!r} is a real robot: an episode on it needs " + "; ".join(missing)
         )
     assert camera is not None and segmenter is not None
+    if spec.output.rerun is not None:
+        raise RobotSetupError(
+            f"robot {config.robot!r} is a real robot: --rerun records simulated episodes only "
+            "(leave it off)"
+        )
     if config.images_to_model:
         raise RobotSetupError(
             f"robot {config.robot!r}: images for the model (--vision, --judge frames) are "
