@@ -40,6 +40,7 @@ nav:
       - From Python: guides/python.md
       - Experiments and reports: guides/experiments.md
       - Seeing an episode: guides/seeing.md
+      - Stills and Rerun recordings: guides/stills.md
       - What the model sees: guides/prompt.md
       - Robots: guides/robots.md
       - Perception on a real set-up: guides/perception.md
