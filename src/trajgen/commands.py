@@ -225,6 +225,12 @@ def run_command(
             load_rerun()
         except RerunSetupError as exc:
             raise typer.BadParameter(str(exc), param_hint="--rerun") from None
+        if spec.output.rerun.is_dir():
+            raise typer.BadParameter(
+                f"{spec.output.rerun} is a directory; give the recording's file, e.g. "
+                f"{spec.output.rerun / 'episode.rrd'}",
+                param_hint="--rerun",
+            )
     parts = assemble_for_usage(spec)
     spec, the_task = parts.spec, parts.task
     for text, style in parts_lines(parts):

@@ -93,7 +93,7 @@ def test_the_page_renders(report: Report, tmp_path: Path) -> None:
     assert "Language-model results" in dom and "scripted reference policy" in dom
     # the plots and one thumbnail per episode in the gallery, each linked to its page
     assert dom.count('class="card') == len(report.episode_pages)
-    thumbs = dom.count(' at the end" loading=')  # episodes with a video have a thumbnail
+    thumbs = dom.count(' at the end" loading=')  # episodes with stills or a video have one
     assert thumbs >= 1 and dom.count("<img") == len(report.plots) + thumbs
     page = parse(chromium(tmp_path, "--virtual-time-budget=5000", "--window-size=1280,900",
                           "--dump-dom", report.index.as_uri()))  # fmt: skip

@@ -57,7 +57,9 @@ SAMPLE_STEPS = 125
 """Physics steps between copies of the state (0.25 s at the 2 ms step)."""
 MAX_STATES = 64
 """States kept for the strip (a few kB each)."""
-_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+"""What a copy holds: positions, velocities, mocap poses, equality switches (what drawing
+needs and more)."""
 _GAP = 2
 
 
