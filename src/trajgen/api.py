@@ -27,7 +27,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from trajgen.agent import EpisodeRecord, EpisodeSpec
+from trajgen.agent import EpisodeRecord, EpisodeSpec, SpecError
 from trajgen.llm import LLM
 from trajgen.tasks import TASKS, Task, load_external_tasks
 from trajgen.tasks.catalogue import CheckInfo, KindSummary, check_infos, kind_summaries
@@ -227,6 +227,11 @@ class Session:
         **fields: Any,
     ) -> None:
         the_spec, given = _spec(spec, task, out_dir, video, dict(fields))
+        if the_spec.output.rerun is not None:
+            raise SpecError(
+                "rerun: a Rerun recording is one episode's, and a Session runs several "
+                "commands; record one episode with trajgen.run(..., rerun=FILE)"
+            )
         self._out = the_spec.output.out_dir if the_spec.output.keep_files else None
         parts = _parts(the_spec, given, llm)
         self._inner = _session.SessionRunner.from_parts(parts, fresh_context=fresh_context)

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+import trajgen
 from trajgen.agent import EpisodeRecord, EpisodeSpec
 from trajgen.bench import Experiment, ResultStore, Variant, run_experiment
 from trajgen.cli import app
@@ -149,3 +150,10 @@ def test_a_bench_worker_stores_the_stills_and_the_report_shows_them(tmp_path: Pa
         (name,) = {s for s in html.split('"') if s.endswith(f"-{kind}.jpg")}
         assert (report.out_dir / name.removeprefix("../")).is_file()
     assert "front view at the end" in html and "No video was recorded" in html
+
+
+def test_a_session_refuses_a_rerun_recording(tmp_path: Path) -> None:
+    with pytest.raises(
+        trajgen.agent.SpecError, match=r"rerun: .*trajgen.run\(\.\.\., rerun=FILE\)"
+    ):
+        trajgen.Session(TASK, llm="reference", rerun=tmp_path / "e.rrd")
