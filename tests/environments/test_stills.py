@@ -83,9 +83,14 @@ def test_a_success_with_video_none_keeps_its_stills(
 def test_the_rerun_recording_holds_boxes_paths_and_frames(
     ran: tuple[EpisodeRecord, Path, Path | None],
 ) -> None:
+    import psutil  # rerun-sdk's own dependency
     from rerun.chunk import RrdReader
 
     record, out, rrd = ran
+    # the SDK wrote a file and serves nothing: no socket listens beyond this machine
+    listening = psutil.Process().net_connections("inet")
+    assert not [c for c in listening if c.status == psutil.CONN_LISTEN
+                and c.laddr.ip not in ("127.0.0.1", "::1")]  # fmt: skip
     assert rrd is not None and record.stills is not None
     (store,) = RrdReader(rrd).recordings()
     assert store.application_id == "trajgen"
