@@ -43,6 +43,7 @@ nav:
       - Experiments and reports: guides/experiments.md
       - Training data (LeRobot): guides/export.md
       - Seeing an episode: guides/seeing.md
+      - Stills and Rerun recordings: guides/stills.md
       - What the model sees: guides/prompt.md
       - Robots: guides/robots.md
       - Perception on a real set-up: guides/perception.md

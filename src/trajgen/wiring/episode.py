@@ -21,6 +21,7 @@ from trajgen.agent.spec import EpisodeSpec, Goal, ModelSpec, OutputSpec, RealRob
 from trajgen.agent.vision import image_file
 from trajgen.environments import MAX_BLOCK_SIM_S, RealEnvironment, SimEnvironment
 from trajgen.environments.state_log import states_path
+from trajgen.environments.stills import Still, StillsRecorder, save_stills
 from trajgen.llm import LLM
 from trajgen.perception import FrameSource, Segmenter
 from trajgen.sim import SceneSpec
@@ -30,6 +31,7 @@ from trajgen.wiring.assemble import EpisodeParts, assemble
 from trajgen.wiring.backends import NO_DETECTION_LABEL
 from trajgen.wiring.methods import documented_api
 from trajgen.wiring.provenance import provenance
+from trajgen.wiring.rerun_file import GripperPath, load_rerun, write_rerun
 from trajgen.wiring.robots import (
     RobotSetupError,
     build_real_robot,
@@ -174,7 +176,8 @@ def run_parts(
 ) -> EpisodeRecord:
     """Run the episode of an assembled spec; its record (which holds the spec as run).
 
-    out_dir: where the record (<name>.json) and the video (<name>.mp4) go, name =
+    out_dir: where the record (<name>.json), the video (<name>.mp4) and the stills
+    (<name>.stills/, trajgen.environments.stills, whatever the video setting) go, name =
     record_name(task, trial, seed, robot, run_id) (run_id: default a new one); "spec" =
     the spec's output.out_dir when it keeps files; None keeps nothing on disk. When the
     harness fails or is interrupted (KeyboardInterrupt) during the conversation, the
@@ -199,6 +202,9 @@ def run_parts(
     method, variant, model = parts.method, parts.variant, parts.llm
     if model is None or parts.judge_llm is None:
         raise ValueError("an episode needs a task or an instruction; a scene alone is a chat's")
+    rerun = spec.output.rerun
+    if rerun is not None:
+        load_rerun()  # a missing extra is said before anything is built
     scene = task.build_scene(episode_rng(task.id, trial, seed))
     ident = record_name(task.id, trial, seed, config.robot, run_id or new_run_id())
     video_path = out_dir / f"{ident}.mp4" if out_dir is not None else None
@@ -206,6 +212,9 @@ def run_parts(
         task, scene, config, segmenter=parts.segmenter, video_path=video_path,
         defer_video=video_only_on_failure,
     )  # fmt: skip
+    gripper = GripperPath(env.world) if rerun is not None else None
+    stills = StillsRecorder(env.world) if out_dir is not None or rerun is not None else None
+    pictures: tuple[Still, ...] = ()
     viewer = None
     if viewer_speed is not None:
         viewer = LiveViewer(env.world.model, env.overlays, speed=viewer_speed)
@@ -239,6 +248,7 @@ def run_parts(
         truth = outcome.attempts[-1].ground_truth
         succeeded = truth is not None and truth.success
         video = env.finish_video(keep=not (video_only_on_failure and succeeded))
+        pictures = stills.render() if stills is not None else ()
     except BaseException as exc:  # the record of what ran is written, then exc raised
         if isinstance(exc, EpisodeAbortedError):
             aborted = exc.outcome, exc.cause
@@ -267,8 +277,12 @@ def run_parts(
     if out_dir is not None:
         if outcome.images:
             record = record.model_copy(update={"images": save_images(out_dir, ident, outcome)})
+        if pictures:
+            record = record.model_copy(update={"stills": save_stills(pictures, out_dir, ident)})
         record.save(out_dir / f"{ident}.json")
         states_path(out_dir / f"{ident}.json").write_bytes(env.state_log.states().to_npz())
+    if gripper is not None and rerun is not None:
+        write_rerun(rerun, record, gripper, pictures)
     if aborted is not None:
         raise aborted[1]
     return record
@@ -372,6 +386,11 @@ def run_real_episode(
             f"robot {config.robot!r} is a real robot: an episode on it needs " + "; ".join(missing)
         )
     assert camera is not None and segmenter is not None
+    if spec.output.rerun is not None:
+        raise RobotSetupError(
+            f"robot {config.robot!r} is a real robot: --rerun records simulated episodes only "
+            "(leave it off)"
+        )
     if config.images_to_model:
         raise RobotSetupError(
             f"robot {config.robot!r}: images for the model (--vision, --judge frames) are "
