@@ -96,3 +96,25 @@ def test_a_file_that_is_no_record_names_the_field(tmp_path: Path) -> None:
         RecordError, match=r"bad\.json is not an episode record .*config\.perception"
     ):
         load_record(path)
+
+
+def test_a_version_4_record_loads_without_provenance_and_this_one_keeps_it(
+    tmp_path: Path,
+) -> None:
+    from trajgen.wiring import provenance
+
+    old = json.loads(_record().model_dump_json()) | {"schema_version": 4}
+    old.pop("provenance")
+    path = tmp_path / "v4.json"
+    path.write_text(json.dumps(old))
+    assert load_record(path).provenance is None
+    here = provenance()
+    now = _record().model_copy(update={"provenance": here})
+    back = load_record(now.save(tmp_path / "v5.json"))
+    assert back.schema_version == 5 and back.provenance == here
+    assert here.python and here.platform and here.trajgen
+    import mujoco
+    import numpy
+
+    assert here.packages["mujoco"] == mujoco.__version__
+    assert here.packages["numpy"] == numpy.__version__

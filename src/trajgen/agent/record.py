@@ -37,6 +37,7 @@ __all__ = [
     "ImageRecord",
     "MessageRecord",
     "ModelJudgement",
+    "Provenance",
     "RecordError",
     "TokenCount",
     "TurnRecord",
@@ -45,8 +46,9 @@ __all__ = [
     "read_model_json",
 ]
 
-SCHEMA_VERSION = 4
-"""4: the episode's spec (EpisodeSpec, whole; None in a record written without one).
+SCHEMA_VERSION = 5
+"""5: the provenance (Provenance: versions, machine, GL renderer; None in older records).
+4: the episode's spec (EpisodeSpec, whole; None in a record written without one).
 3: the end reasons harness_error and interrupted, the record's error and
 capped_from_chars. 2: config typed (EpisodeConfig), backend kind, detected boxes, error
 types, per-call durations and truncation flags. Records of versions 1 and 2 still load
@@ -212,6 +214,25 @@ class DetectedBox(_Frozen):
     box: Box3D | None = None
 
 
+class Provenance(_Frozen):
+    """What ran an episode, and where: the code (git commit, None outside a checkout; dirty:
+    uncommitted changes; trajgen: its version), the packages that matter (name -> version,
+    those installed; torch only where it was imported), Python's version, the platform
+    (platform.platform()), the CPU model and the GL renderer string of the rendering
+    context the process used (None: no image was rendered, or the driver did not say).
+    Floating-point results of the simulation can differ between CPUs and libraries: this
+    is what two runs of one episode are compared by."""
+
+    commit: str | None = None
+    dirty: bool | None = None
+    trajgen: str | None = None
+    packages: dict[str, str] = Field(default_factory=dict)
+    python: str | None = None
+    platform: str | None = None
+    cpu: str | None = None
+    gl_renderer: str | None = None
+
+
 class AttemptRecord(_Frozen):
     """One attempt: from the prompt (plus the previous attempt's summary) to its end.
 
@@ -245,7 +266,8 @@ class EpisodeRecord(_Frozen):
     record's JSON had before its longest texts were cut to RECORD_MAX_CHARS (None:
     nothing was cut). spec: the EpisodeSpec the episode ran (the backend chosen from the
     environment written in), from which `trajgen run --spec` runs it again; None in
-    records of versions before 4."""
+    records of versions before 4. provenance: the code, packages and machine that ran it
+    (git_commit and git_dirty repeat its commit and dirty); None before version 5."""
 
     schema_version: int = SCHEMA_VERSION
     task_id: str
@@ -273,6 +295,7 @@ class EpisodeRecord(_Frozen):
     error: str | None = None
     capped_from_chars: int | None = None
     spec: EpisodeSpec | None = None
+    provenance: Provenance | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -336,6 +359,7 @@ class EpisodeRecord(_Frozen):
         data.pop("wall_s")
         data.pop("timings")
         data.pop("llm_retries")
+        data.pop("provenance")
         for attempt in data["attempts"]:
             if attempt["judgement"] is not None:
                 attempt["judgement"].pop("llm_retries")

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.errors import UsageError
+from trajgen.sim.gl_info import note_gl_renderer
 from trajgen.sim.lod import without_meshes
 from trajgen.sim.scene import HIDDEN_GROUP, BuiltScene, CameraSpec
 from trajgen.sim.threads import leave_signals_to_main
@@ -78,6 +79,7 @@ class RenderContext:
         self.model = model
         self.gl = mujoco.GLContext(model.vis.global_.offwidth, model.vis.global_.offheight)
         self.gl.make_current()
+        note_gl_renderer()
         self.mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self.mjr)
         self.mjr.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR

@@ -328,6 +328,7 @@ def episode_record(
         llm_retries=outcome.llm_retries,
         error=error,
         spec=spec,
+        provenance=prov,
     )  # fmt: skip
 
 
