@@ -6,7 +6,7 @@ from trajgen.report.episode_page import REFERENCE_LABEL, episode_html
 from trajgen.report.plots import PLOTS, Plot, draw_plots
 from trajgen.report.render import table_csv, table_html, table_markdown
 from trajgen.report.source import load_rows
-from trajgen.report.stats import Z_95, Rate, rate, wilson_interval
+from trajgen.report.stats import Z_95, Rate, mcnemar_exact, rate, wilson_interval
 from trajgen.report.tables import (
     Cell,
     Episode,
@@ -40,6 +40,7 @@ __all__ = [
     "executable_table",
     "failure_table",
     "load_rows",
+    "mcnemar_exact",
     "rate",
     "split_populations",
     "success_table",

@@ -1,11 +1,12 @@
-"""Rates with 95% Wilson score intervals, and the counts behind them."""
+"""Rates with 95% Wilson score intervals, the counts behind them, and the exact McNemar
+test of two paired success records."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-__all__ = ["Z_95", "Rate", "rate", "wilson_interval"]
+__all__ = ["Z_95", "Rate", "mcnemar_exact", "rate", "wilson_interval"]
 
 Z_95 = 1.959963984540054
 """The standard normal quantile for a two-sided 95% interval."""
@@ -56,3 +57,17 @@ class Rate:
 def rate(k: int, n: int) -> Rate:
     low, high = wilson_interval(k, n)
     return Rate(k, n, low, high)
+
+
+def mcnemar_exact(b: int, c: int) -> float:
+    """The two-sided exact McNemar p-value of b pairs where only the first succeeded and c
+    where only the second did: under "equally good", each of the n = b + c discordant
+    pairs favours either with probability 1/2, p = min(1, 2 * P(X <= min(b, c))) for X ~
+    Binomial(n, 1/2). No discordant pair gives 1.0."""
+    if b < 0 or c < 0:
+        raise ValueError(f"need counts >= 0, got b={b}, c={c}")
+    n = b + c
+    if n == 0:
+        return 1.0
+    tail = sum(math.comb(n, i) for i in range(min(b, c) + 1))
+    return min(1.0, (2 * tail) / (1 << n))
