@@ -39,6 +39,7 @@ nav:
       - Commands in a row: guides/chat.md
       - From Python: guides/python.md
       - Experiments and reports: guides/experiments.md
+      - Results packs: guides/packs.md
       - Seeing an episode: guides/seeing.md
       - What the model sees: guides/prompt.md
       - Robots: guides/robots.md

@@ -26,6 +26,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("wiring",),
     ("bench",),
     ("report",),
+    ("packs",),
     ("commands", "api", "catalogue_cli", "cli_help", "cli_options", "demo"),
     ("chat",),
     ("cli",),

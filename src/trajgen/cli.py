@@ -541,6 +541,52 @@ def bench(
     raise typer.Exit(code)
 
 
+@app.command("pack")
+def pack(
+    db: Annotated[Path, typer.Option(help="The results database to pack.")] = Path(
+        "results/bench.db"
+    ),
+    out: Annotated[
+        Path, typer.Option("--out", help="The pack to write, NAME.trajgen.tar.zst.")
+    ] = Path("results.trajgen.tar.zst"),
+    cache: Annotated[
+        Path | None,
+        typer.Option(help="The response cache the episodes ran with (default: their specs')."),
+    ] = None,
+) -> None:
+    """Bundle a results database, its records and specs, the recorded replies, its report and
+    the provenance into one file, with a manifest of every member's SHA-256."""
+    from trajgen.packs.cli import pack_command
+
+    raise typer.Exit(pack_command(db, out, cache))
+
+
+@app.command()
+def verify(
+    pack: Annotated[Path, typer.Argument(help="A pack `trajgen pack` wrote.")],
+) -> None:
+    """Replay every episode of a pack offline on this machine: identical, different (the first
+    divergence) or not replayable (what is missing). Exit codes: 0 all identical, 1 not all,
+    2 an unsafe or damaged pack."""
+    from trajgen.packs.cli import verify_command
+
+    raise typer.Exit(verify_command(pack))
+
+
+@app.command()
+def leaderboard(
+    packs: Annotated[list[Path], typer.Argument(help="Packs (or results databases) to merge.")],
+    html: Annotated[
+        Path | None, typer.Option("--html", help="Also write the leaderboard as an HTML page.")
+    ] = None,
+) -> None:
+    """One table per experiment: success with Wilson 95% intervals, exact McNemar tests between
+    any two models on the same tasks and seeds, the paper's reported result as a row."""
+    from trajgen.packs.cli import leaderboard_command
+
+    raise typer.Exit(leaderboard_command(packs, html))
+
+
 def main() -> None:
     from trajgen.cli_help import tidy_command
 

@@ -164,7 +164,7 @@ class ResponseCache:
     mode "record": a hit is returned, a miss goes to the model and is written.
     "replay": a hit is returned, a miss is an error (no network). "off": never read or
     written. hits and writes count this object's lookups that were answered and entries
-    it wrote.
+    it wrote; missed: the keys of the lookups that were not, in order.
     """
 
     def __init__(self, root: str | os.PathLike[str], mode: CacheMode = "record") -> None:
@@ -173,6 +173,7 @@ class ResponseCache:
         self.hits = 0
         self.misses = 0
         self.writes = 0
+        self.missed: list[str] = []
 
     def __repr__(self) -> str:
         return f"ResponseCache({str(self.root)!r}, mode={self.mode!r})"
@@ -189,6 +190,7 @@ class ResponseCache:
             text = path.read_text(encoding="utf-8")
         except FileNotFoundError:
             self.misses += 1
+            self.missed.append(key)
             return None
         entry = CacheEntry.from_json(json.loads(text), path)
         if entry.key != key:

@@ -1,0 +1,189 @@
+"""Make a pack: a results database with everything needed to check and compare it
+elsewhere (its episodes' records and specs, the recorded replies they ran on, its report,
+the provenance), and a manifest with every member's SHA-256."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sqlite3
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path, PurePosixPath
+
+from trajgen.agent.record import EpisodeRecord, RecordError, load_record
+from trajgen.bench.rows import EpisodeRow
+from trajgen.bench.store import artifacts_dir, read_rows
+from trajgen.llm import ResponseCache
+from trajgen.packs.archive import PackError, write_pack, zstandard_module
+from trajgen.packs.manifest import MANIFEST, Member, PackedEpisode, PackManifest, sha256_of
+from trajgen.report import build_report
+from trajgen.report.leaderboard import Sourced, boards, write_leaderboard_html
+from trajgen.report.source import load_meta, load_rows
+from trajgen.wiring import provenance
+
+__all__ = ["PACK_SUFFIX", "PackSummary", "make_pack"]
+
+PACK_SUFFIX = ".trajgen.tar.zst"
+
+
+@dataclass(frozen=True)
+class PackSummary:
+    """A written pack: where, how many episodes (records among them), recorded replies
+    and members, its bytes unpacked and compressed, and its manifest's notes."""
+
+    path: Path
+    episodes: int
+    records: int
+    cache_entries: int
+    members: int
+    unpacked_bytes: int
+    packed_bytes: int
+    notes: tuple[str, ...]
+
+
+def _copy_db(db: Path, dest: Path) -> None:
+    """A consistent one-file copy of the database (its write-ahead log folded in)."""
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    src = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    out = sqlite3.connect(dest)
+    try:
+        src.backup(out)
+        out.execute("PRAGMA journal_mode=DELETE")
+    finally:
+        src.close()
+        out.close()
+
+
+def _cache_folder(record: EpisodeRecord, cache: Path | None) -> tuple[Path, str] | None:
+    """Where the record's model wrote its replies (cache, else the folder its spec names)
+    and that folder's name under cache/ in the pack; None for a stand-in."""
+    if record.backend != "model":
+        return None
+    root = cache if cache is not None else record.spec.model.cache if record.spec else None
+    if root is None:
+        return None
+    provider, _, model = record.llm.partition(":")
+    folder = ResponseCache(root, "replay").path_for(provider, model, "k").parent
+    name = PurePosixPath(folder.parent.name, folder.name)
+    if any(part in (".", "..") for part in name.parts):
+        return None
+    return folder, f"cache/{name}"
+
+
+def _copy_entries(folder: Path, dest: Path) -> int:
+    dest.mkdir(parents=True, exist_ok=True)
+    n = 0
+    for entry in sorted(folder.glob("*.json")):
+        if entry.is_file() and not entry.is_symlink() and not (dest / entry.name).exists():
+            shutil.copyfile(entry, dest / entry.name)
+            n += 1
+    return n
+
+
+def _episode(row: EpisodeRow, record: EpisodeRecord | None, cache: str | None) -> PackedEpisode:
+    return PackedEpisode(
+        experiment=row.experiment,
+        variant=row.variant,
+        task_id=row.task_id,
+        trial=row.trial,
+        seed=row.seed,
+        llm=row.llm,
+        backend=record.backend if record is not None else "unknown",
+        record=None if record is None or row.record_path is None else f"results/{row.record_path}",
+        cache=cache,
+    )
+
+
+def make_pack(db: Path, out: Path, cache: Path | None = None) -> PackSummary:
+    """Pack the results database db into out (NAME.trajgen.tar.zst). cache: the response
+    cache the episodes ran with (default: the one each record's spec names). Every
+    recorded reply of the packed models is included (the cache keeps no list of which
+    requests an episode made). PackError when db has no episode or out exists."""
+    if not out.name.endswith(PACK_SUFFIX):
+        raise PackError(f"a pack's name ends in {PACK_SUFFIX}, not {out.name!r}")
+    if out.exists():
+        raise PackError(f"{out} exists: a pack is never overwritten")
+    zstandard_module()  # before any work: say now if packs cannot be written here
+    rows = read_rows(db)
+    if not rows:
+        raise PackError(f"{db} holds no episode: nothing to pack")
+    notes: list[str] = ["videos are not packed: verify replays without them"]
+    with tempfile.TemporaryDirectory(prefix="trajgen-pack-") as tmp:
+        stage = Path(tmp)
+        results = stage / "results"
+        _copy_db(db, results / db.name)
+        episodes, provs = [], {}
+        folders: dict[str, Path] = {}
+        missing: set[str] = set()
+        entries = records = 0
+        for row in load_rows(db):
+            record = None
+            if row.record_path is not None:
+                src = db.parent / row.record_path
+                try:
+                    record = load_record(src)
+                except (OSError, RecordError) as exc:
+                    notes.append(f"record {row.record_path} not packed: {exc}")
+            name = None
+            if record is not None and row.record_path is not None:
+                records += 1
+                dest = results / row.record_path
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                shutil.copyfile(db.parent / row.record_path, dest)
+                provs[f"results/{row.record_path}"] = (
+                    None if record.provenance is None else record.provenance.model_dump()
+                )
+                if record.spec is not None:
+                    rel = Path(row.record_path).relative_to(artifacts_dir(db).name)
+                    spec_path = stage / "specs" / rel
+                    spec_path.parent.mkdir(parents=True, exist_ok=True)
+                    spec_path.write_text(record.spec.to_json(), encoding="utf-8")
+                found = _cache_folder(record, cache)
+                if found is not None and found[0].is_dir():
+                    name = found[1]
+                    if name not in folders:
+                        folders[name] = found[0]
+                        entries += _copy_entries(found[0], stage / name)
+                elif record.backend == "model":
+                    missing.add(record.llm)
+            episodes.append(_episode(row, record, name))
+        if missing:
+            notes.append(
+                f"no recorded replies found for {', '.join(sorted(missing))}: their episodes "
+                "are not replayable (give --cache DIR)"
+            )
+        packed = load_rows(results / db.name)
+        build_report(packed, results, stage / "report", db.name, load_meta(results / db.name))
+        board = boards([Sourced(out.name.removesuffix(PACK_SUFFIX), r) for r in packed])
+        write_leaderboard_html(board, stage / "report" / "leaderboard.html")
+        (stage / "provenance.json").write_text(
+            json.dumps({"packed_by": provenance().model_dump(), "episodes": provs}, indent=1)
+        )
+        members = [
+            Member(
+                name=p.relative_to(stage).as_posix(), bytes=p.stat().st_size, sha256=sha256_of(p)
+            )
+            for p in sorted(stage.rglob("*"))
+            if p.is_file()
+        ]
+        manifest = PackManifest(
+            database=f"results/{db.name}",
+            packed_by=provenance(),
+            episodes=episodes,
+            members=members,
+            notes=notes,
+        )
+        (stage / MANIFEST).write_text(manifest.model_dump_json(indent=1), encoding="utf-8")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        unpacked = write_pack(stage, out)
+    return PackSummary(
+        path=out,
+        episodes=len(episodes),
+        records=records,
+        cache_entries=entries,
+        members=len(members) + 1,
+        unpacked_bytes=unpacked,
+        packed_bytes=out.stat().st_size,
+        notes=tuple(notes),
+    )
