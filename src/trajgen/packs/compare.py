@@ -233,9 +233,9 @@ def first_divergence(
 
 def first_text_change(recorded: EpisodeRecord, replayed: EpisodeRecord) -> Divergence | None:
     """The first text sent to the model (a message of an attempt, or the track table the
-    judge reads, when the replay got as far as the judge) that is not exactly the recorded one, over what the replay got through;
-    None when all are. A change within the tolerance still changes the next request, which
-    a replay-only cache then cannot answer."""
+    judge reads when the replay got as far as the judge) that is not exactly the recorded
+    one, over what the replay got through; None when all are. A change within the
+    tolerance still changes the next request, which a replay-only cache cannot answer."""
     for i, (a, b) in enumerate(zip(recorded.attempts, replayed.attempts, strict=False)):
         for j, (ma, mb) in enumerate(zip(a.messages, b.messages, strict=False)):
             if (ma.content, ma.images) != (mb.content, mb.images):
