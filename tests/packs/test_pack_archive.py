@@ -92,3 +92,33 @@ def test_written_files_read_back_the_same(tmp_path: Path) -> None:
     names = sorted(n.as_posix() for n in read_pack(pack, dest))
     assert names == ["manifest.json", "results/a/r.json"]
     assert (dest / "manifest.json").read_bytes() == b"\x00\xff" * 1000
+
+
+def test_a_manifest_naming_a_file_that_is_no_member_is_refused(tmp_path: Path) -> None:
+    from trajgen.agent.record import Provenance
+    from trajgen.packs import PackManifest, open_pack
+    from trajgen.packs.manifest import Member, PackedEpisode, sha256_of
+
+    src = tmp_path / "src"
+    (src / "results").mkdir(parents=True)
+    (src / "results" / "x.db").write_bytes(b"")
+    episode = PackedEpisode(
+        experiment="e",
+        variant="v",
+        task_id="t",
+        trial=0,
+        seed=0,
+        llm="m:x",
+        backend="model",
+        record="../../etc/passwd",
+        cache=None,
+    )
+    member = Member(name="results/x.db", bytes=0, sha256=sha256_of(src / "results" / "x.db"))
+    manifest = PackManifest(database="results/x.db", packed_by=Provenance(),
+                            episodes=[episode], members=[member])  # fmt: skip
+    (src / "manifest.json").write_text(manifest.model_dump_json())
+    write_pack(src, tmp_path / "p.trajgen.tar.zst")
+    dest = tmp_path / "dest"
+    dest.mkdir()
+    with pytest.raises(PackError, match=r"names '\.\./\.\./etc/passwd', which is no member"):
+        open_pack(tmp_path / "p.trajgen.tar.zst", dest)

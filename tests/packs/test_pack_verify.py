@@ -14,6 +14,7 @@ import socket
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pytest
 from typer.testing import CliRunner
@@ -41,32 +42,18 @@ def idle(request: RecordedRequest) -> str:
 class Packs:
     root: Path
     good: Path  # the stand-in answering as the scripted reference: 2 successes
-    idle: Path  # the idle stand-in: 1 failure (trial 0)
+    idle: Path  # the idle stand-in: 1 failure (trial 0), and the scripted reference's trial 0
     cache: Path
 
 
-def _sweep(root: Path, name: str, model: str, answer: object, cache: Path, trials: int) -> Path:
+def _sweep(
+    root: Path, name: str, model: str, answer: object, cache: Path, trials: int, also: str = ""
+) -> Path:
     db = root / f"{name}.db"
     with FakeLLMServer(default=answer, api_key=None, models=(model,)) as srv:  # type: ignore[arg-type]
-        args = [
-            "bench",
-            "--tasks",
-            TASK,
-            "--trials",
-            str(trials),
-            "--llm",
-            f"vllm:{model}",
-            "--base-url",
-            srv.openai_base_url,
-            "--workers",
-            "1",
-            "--db",
-            str(db),
-            "--video",
-            "none",
-            "--cache",
-            str(cache),
-        ]
+        args = f"bench --tasks {TASK} --trials {trials} --workers 1 --video none".split()
+        args += ["--llm", f"vllm:{model}{also}", "--base-url", srv.openai_base_url]
+        args += ["--db", str(db), "--cache", str(cache)]
         result = CliRunner().invoke(app, args)
     assert result.exit_code == 0, result.output
     out = root / f"{name}.trajgen.tar.zst"
@@ -80,7 +67,7 @@ def packs(tmp_path_factory: pytest.TempPathFactory) -> Packs:
     root = tmp_path_factory.mktemp("packs")
     cache = root / "cache"
     good = _sweep(root, "good", "stand-in", reference_replies, cache, trials=2)
-    lazy = _sweep(root, "idle", "idle", idle, cache, trials=1)
+    lazy = _sweep(root, "idle", "idle", idle, cache, trials=1, also=",reference")
     return Packs(root, good, lazy, cache)
 
 
@@ -115,7 +102,13 @@ def _retouched(pack: Path, out: Path, change: object) -> Path:
 
 
 def _records(root: Path) -> dict[int, Path]:
-    return {load_record(p).trial: p for p in (root / "results").rglob("*-artifacts/**/*.json")}
+    """The model's records in an unpacked pack, by trial."""
+    found = {}
+    for path in (root / "results").rglob("*-artifacts/**/*.json"):
+        record = load_record(path)
+        if record.counts_as_model:
+            found[record.trial] = path
+    return found
 
 
 def test_the_pack_holds_its_manifest_records_specs_replies_report_and_provenance(
@@ -198,7 +191,11 @@ def test_a_changed_verdict_is_different_naming_the_field(packs: Packs, tmp_path:
     (changed,) = [line for line in result.output.splitlines() if line.startswith("different")]
     assert "trial 0 " in changed
     assert changed.endswith("success_ground_truth: recorded True, replayed False")
-    assert "1 episodes: 0 identical, 1 different" in result.output
+    assert "2 episodes: 1 identical, 1 different" in result.output
+    (same,) = [line for line in result.output.splitlines() if line.startswith("identical")]
+    assert "| reference:policy|" in same and same.endswith(
+        "scripted reference: replayed without a cache (it is deterministic)"
+    )
 
 
 def test_a_member_changed_behind_the_manifest_is_refused(packs: Packs, tmp_path: Path) -> None:
@@ -242,5 +239,39 @@ def test_the_leaderboard_of_two_packs(packs: Packs, tmp_path: Path) -> None:
     cells = re.split(r"\s{2,}", pair)
     assert cells[2:] == ["1", "0", "1", "0", "1"]
     assert "sources: good, idle" in text
+    assert "1 scripted-reference or control episodes are not counted" in text
+    assert "scripted reference" not in text.split("paired comparisons")[1]
     page = html.read_text()
     assert "Experiment sweep: paired comparisons" in page and "vllm:idle" in page
+
+
+@pytest.mark.parametrize(
+    ("change", "said"),
+    [
+        (
+            lambda spec: spec | {"segmenter": {"detector": "owlv2", "weights": "/w"}},
+            "its detector 'owlv2' loads weights a pack cannot vouch for",
+        ),
+        (lambda spec: None, "its record holds no spec"),
+    ],
+    ids=["detector-with-weights", "no-spec"],
+)
+def test_an_episode_that_must_not_run_here_is_not_replayable(
+    packs: Packs, tmp_path: Path, change: Any, said: str
+) -> None:
+    def tamper(root: Path) -> None:
+        path = _records(root)[0]
+        data = json.loads(path.read_text())
+        data["spec"] = change(data["spec"])
+        path.write_text(json.dumps(data))
+        manifest = PackManifest.model_validate_json((root / MANIFEST).read_text())
+        only = [e for e in manifest.episodes if e.record and path.name in e.record]
+        (root / MANIFEST).write_text(
+            manifest.model_copy(update={"episodes": only}).model_dump_json()
+        )
+
+    pack = _retouched(packs.good, tmp_path / "r.trajgen.tar.zst", tamper)
+    result = CliRunner().invoke(app, ["verify", str(pack)])
+    assert result.exit_code == 1, result.output
+    (line,) = [line for line in result.output.splitlines() if line.startswith("not replayable")]
+    assert said in line

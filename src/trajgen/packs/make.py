@@ -13,7 +13,7 @@ from pathlib import Path, PurePosixPath
 
 from trajgen.agent.record import EpisodeRecord, RecordError, load_record
 from trajgen.bench.rows import EpisodeRow
-from trajgen.bench.store import artifacts_dir, read_rows
+from trajgen.bench.store import read_rows
 from trajgen.llm import ResponseCache
 from trajgen.packs.archive import PackError, write_pack, zstandard_module
 from trajgen.packs.manifest import MANIFEST, Member, PackedEpisode, PackManifest, sha256_of
@@ -135,8 +135,8 @@ def make_pack(db: Path, out: Path, cache: Path | None = None) -> PackSummary:
                     None if record.provenance is None else record.provenance.model_dump()
                 )
                 if record.spec is not None:
-                    rel = Path(row.record_path).relative_to(artifacts_dir(db).name)
-                    spec_path = stage / "specs" / rel
+                    rel = Path(row.record_path).parts[1:]  # below the artifacts folder
+                    spec_path = stage.joinpath("specs", *rel)
                     spec_path.parent.mkdir(parents=True, exist_ok=True)
                     spec_path.write_text(record.spec.to_json(), encoding="utf-8")
                 found = _cache_folder(record, cache)

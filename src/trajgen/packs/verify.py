@@ -26,11 +26,14 @@ from trajgen.packs.archive import PackError, read_pack
 from trajgen.packs.compare import first_divergence, first_text_change
 from trajgen.packs.manifest import MANIFEST, PACK_FORMAT, PackedEpisode, PackManifest, sha256_of
 from trajgen.robots.catalog import ROBOTS
+from trajgen.text import shown
 from trajgen.wiring import assemble, provenance, run_parts
 
 __all__ = ["Outcome", "Replayed", "Verification", "open_pack", "verify_pack"]
 
 Outcome = Literal["identical", "different", "not replayable"]
+
+_STAND_IN = {"reference": "scripted reference", "control": "control", "scripted": "scripted"}
 
 
 @dataclass(frozen=True)
@@ -80,6 +83,10 @@ def _manifest(root: Path, names: list[PurePosixPath]) -> PackManifest:
             raise PackError(f"member {name!r} of the manifest is missing from the pack")
         if sha256_of(root / name) != member.sha256:
             raise PackError(f"member {name!r} does not match the manifest's SHA-256")
+    named = [manifest.database, *(e.record for e in manifest.episodes if e.record is not None)]
+    for name in named:
+        if name not in listed:  # only members were unpacked, each name checked
+            raise PackError(f"the manifest names {shown(name)!r}, which is no member of the pack")
     return manifest
 
 
@@ -135,7 +142,11 @@ def _one(root: Path, episode: PackedEpisode) -> Replayed:
         return Replayed(episode, "not replayable", f"{type(exc).__name__}: {exc}", prov)
     found = first_divergence(record, replayed)
     if found is None:
-        how = "replayed from its recorded replies" if cache else "a scripted stand-in, no cache"
+        how = (
+            "replayed from its recorded replies"
+            if cache is not None
+            else f"{_STAND_IN[record.backend]}: replayed without a cache (it is deterministic)"
+        )
         return Replayed(episode, "identical", how, prov)
     if missed:
         earlier = first_divergence(record, replayed, prefix=True)
