@@ -95,6 +95,96 @@ def _episode(row: EpisodeRow, record: EpisodeRecord | None, cache: str | None) -
     )
 
 
+class _Stage:
+    """The pack's files, gathered in a folder before they are archived."""
+
+    def __init__(self, root: Path, db: Path, cache: Path | None) -> None:
+        self.root, self.db, self.cache = root, db, cache
+        self.results = root / "results"
+        self.episodes: list[PackedEpisode] = []
+        self.provenance: dict[str, object] = {}
+        self.notes: list[str] = ["videos are not packed: verify replays without them"]
+        self.folders: set[str] = set()
+        self.missing: set[str] = set()
+        self.records = self.entries = 0
+        _copy_db(db, self.results / db.name)
+
+    def add(self, row: EpisodeRow) -> None:
+        """The row's record, spec and recorded replies."""
+        record = None
+        if row.record_path is not None:
+            try:
+                record = load_record(self.db.parent / row.record_path)
+            except (OSError, RecordError) as exc:
+                self.notes.append(f"record {row.record_path} not packed: {exc}")
+        cache = None
+        if record is not None and row.record_path is not None:
+            self._record(row.record_path, record)
+            cache = self._replies(record)
+        self.episodes.append(_episode(row, record, cache))
+
+    def _record(self, path: str, record: EpisodeRecord) -> None:
+        self.records += 1
+        dest = self.results / path
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(self.db.parent / path, dest)
+        prov = record.provenance
+        self.provenance[f"results/{path}"] = None if prov is None else prov.model_dump()
+        if record.spec is not None:
+            spec = self.root.joinpath("specs", *Path(path).parts[1:])  # below the artifacts
+            spec.parent.mkdir(parents=True, exist_ok=True)
+            spec.write_text(record.spec.to_json(), encoding="utf-8")
+
+    def _replies(self, record: EpisodeRecord) -> str | None:
+        """The folder (under cache/) of the record's model's replies, copied once."""
+        found = _cache_folder(record, self.cache)
+        if found is None or not found[0].is_dir():
+            if record.backend == "model":
+                self.missing.add(record.llm)
+            return None
+        folder, name = found
+        if name not in self.folders:
+            self.folders.add(name)
+            self.entries += _copy_entries(folder, self.root / name)
+        return name
+
+    def report(self, title: str) -> None:
+        """The report of the packed database, with its leaderboard page."""
+        db = self.results / self.db.name
+        rows = load_rows(db)
+        build_report(rows, self.results, self.root / "report", self.db.name, load_meta(db))
+        board = boards([Sourced(title, r) for r in rows])
+        write_leaderboard_html(board, self.root / "report" / "leaderboard.html")
+
+    def manifest(self) -> PackManifest:
+        """The provenance file and the manifest, written; the manifest."""
+        if self.missing:
+            self.notes.append(
+                f"no recorded replies found for {', '.join(sorted(self.missing))}: their "
+                "episodes are not replayable (give --cache DIR)"
+            )
+        said = {"packed_by": provenance().model_dump(), "episodes": self.provenance}
+        (self.root / "provenance.json").write_text(json.dumps(said, indent=1))
+        members = [
+            Member(
+                name=p.relative_to(self.root).as_posix(),
+                bytes=p.stat().st_size,
+                sha256=sha256_of(p),
+            )
+            for p in sorted(self.root.rglob("*"))
+            if p.is_file()
+        ]
+        manifest = PackManifest(
+            database=f"results/{self.db.name}",
+            packed_by=provenance(),
+            episodes=self.episodes,
+            members=members,
+            notes=self.notes,
+        )
+        (self.root / MANIFEST).write_text(manifest.model_dump_json(indent=1), encoding="utf-8")
+        return manifest
+
+
 def make_pack(db: Path, out: Path, cache: Path | None = None) -> PackSummary:
     """Pack the results database db into out (NAME.trajgen.tar.zst). cache: the response
     cache the episodes ran with (default: the one each record's spec names). Every
@@ -105,85 +195,23 @@ def make_pack(db: Path, out: Path, cache: Path | None = None) -> PackSummary:
     if out.exists():
         raise PackError(f"{out} exists: a pack is never overwritten")
     zstandard_module()  # before any work: say now if packs cannot be written here
-    rows = read_rows(db)
-    if not rows:
+    if not read_rows(db):
         raise PackError(f"{db} holds no episode: nothing to pack")
-    notes: list[str] = ["videos are not packed: verify replays without them"]
     with tempfile.TemporaryDirectory(prefix="trajgen-pack-") as tmp:
-        stage = Path(tmp)
-        results = stage / "results"
-        _copy_db(db, results / db.name)
-        episodes, provs = [], {}
-        folders: dict[str, Path] = {}
-        missing: set[str] = set()
-        entries = records = 0
+        stage = _Stage(Path(tmp), db, cache)
         for row in load_rows(db):
-            record = None
-            if row.record_path is not None:
-                src = db.parent / row.record_path
-                try:
-                    record = load_record(src)
-                except (OSError, RecordError) as exc:
-                    notes.append(f"record {row.record_path} not packed: {exc}")
-            name = None
-            if record is not None and row.record_path is not None:
-                records += 1
-                dest = results / row.record_path
-                dest.parent.mkdir(parents=True, exist_ok=True)
-                shutil.copyfile(db.parent / row.record_path, dest)
-                provs[f"results/{row.record_path}"] = (
-                    None if record.provenance is None else record.provenance.model_dump()
-                )
-                if record.spec is not None:
-                    rel = Path(row.record_path).parts[1:]  # below the artifacts folder
-                    spec_path = stage.joinpath("specs", *rel)
-                    spec_path.parent.mkdir(parents=True, exist_ok=True)
-                    spec_path.write_text(record.spec.to_json(), encoding="utf-8")
-                found = _cache_folder(record, cache)
-                if found is not None and found[0].is_dir():
-                    name = found[1]
-                    if name not in folders:
-                        folders[name] = found[0]
-                        entries += _copy_entries(found[0], stage / name)
-                elif record.backend == "model":
-                    missing.add(record.llm)
-            episodes.append(_episode(row, record, name))
-        if missing:
-            notes.append(
-                f"no recorded replies found for {', '.join(sorted(missing))}: their episodes "
-                "are not replayable (give --cache DIR)"
-            )
-        packed = load_rows(results / db.name)
-        build_report(packed, results, stage / "report", db.name, load_meta(results / db.name))
-        board = boards([Sourced(out.name.removesuffix(PACK_SUFFIX), r) for r in packed])
-        write_leaderboard_html(board, stage / "report" / "leaderboard.html")
-        (stage / "provenance.json").write_text(
-            json.dumps({"packed_by": provenance().model_dump(), "episodes": provs}, indent=1)
-        )
-        members = [
-            Member(
-                name=p.relative_to(stage).as_posix(), bytes=p.stat().st_size, sha256=sha256_of(p)
-            )
-            for p in sorted(stage.rglob("*"))
-            if p.is_file()
-        ]
-        manifest = PackManifest(
-            database=f"results/{db.name}",
-            packed_by=provenance(),
-            episodes=episodes,
-            members=members,
-            notes=notes,
-        )
-        (stage / MANIFEST).write_text(manifest.model_dump_json(indent=1), encoding="utf-8")
+            stage.add(row)
+        stage.report(out.name.removesuffix(PACK_SUFFIX))
+        manifest = stage.manifest()
         out.parent.mkdir(parents=True, exist_ok=True)
-        unpacked = write_pack(stage, out)
+        unpacked = write_pack(stage.root, out)
     return PackSummary(
         path=out,
-        episodes=len(episodes),
-        records=records,
-        cache_entries=entries,
-        members=len(members) + 1,
+        episodes=len(manifest.episodes),
+        records=stage.records,
+        cache_entries=stage.entries,
+        members=len(manifest.members) + 1,
         unpacked_bytes=unpacked,
         packed_bytes=out.stat().st_size,
-        notes=tuple(notes),
+        notes=tuple(manifest.notes),
     )
