@@ -122,3 +122,17 @@ def test_a_manifest_naming_a_file_that_is_no_member_is_refused(tmp_path: Path) -
     dest.mkdir()
     with pytest.raises(PackError, match=r"names '\.\./\.\./etc/passwd', which is no member"):
         open_pack(tmp_path / "p.trajgen.tar.zst", dest)
+
+
+def test_a_pack_of_nothing_or_misnamed_says_so(tmp_path: Path) -> None:
+    from trajgen.bench import ResultStore
+    from trajgen.packs import make_pack
+
+    db = tmp_path / "empty.db"
+    ResultStore(db).close()
+    with pytest.raises(PackError, match="holds no episode: nothing to pack"):
+        make_pack(db, tmp_path / "e.trajgen.tar.zst")
+    with pytest.raises(PackError, match=r"a pack's name ends in \.trajgen\.tar\.zst"):
+        make_pack(db, tmp_path / "e.tar")
+    with pytest.raises(FileNotFoundError, match="no results database"):
+        make_pack(tmp_path / "none.db", tmp_path / "n.trajgen.tar.zst")
