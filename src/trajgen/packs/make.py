@@ -18,7 +18,6 @@ from trajgen.llm import ResponseCache
 from trajgen.packs.archive import PackError, write_pack, zstandard_module
 from trajgen.packs.manifest import MANIFEST, Member, PackedEpisode, PackManifest, sha256_of
 from trajgen.report import build_report
-from trajgen.report.leaderboard import Sourced, boards, write_leaderboard_html
 from trajgen.report.source import load_meta, load_rows
 from trajgen.wiring import provenance
 
@@ -149,12 +148,10 @@ class _Stage:
         return name
 
     def report(self, title: str) -> None:
-        """The report of the packed database, with its leaderboard page."""
+        """The report of the packed database (with its leaderboard page), titled title."""
         db = self.results / self.db.name
         rows = load_rows(db)
-        build_report(rows, self.results, self.root / "report", self.db.name, load_meta(db))
-        board = boards([Sourced(title, r) for r in rows])
-        write_leaderboard_html(board, self.root / "report" / "leaderboard.html")
+        build_report(rows, self.results, self.root / "report", title, load_meta(db))
 
     def manifest(self) -> PackManifest:
         """The provenance file and the manifest, written; the manifest."""

@@ -18,6 +18,7 @@ from typing import Any
 from trajgen.agent.record import EpisodeRecord, load_record
 from trajgen.bench.rows import EpisodeRow
 from trajgen.report.episode_page import REFERENCE_LABEL, episode_html
+from trajgen.report.leaderboard import Sourced, boards, write_leaderboard_html
 from trajgen.report.pictures import episode_pictures
 from trajgen.report.plots import Plot, draw_plots
 from trajgen.report.render import table_csv, table_markdown
@@ -371,6 +372,7 @@ def build_report(
     )
     markdown = out / "report.md"
     markdown.write_text(_markdown(title, sections))
+    write_leaderboard_html(boards([Sourced(title, r) for r in rows]), out / "leaderboard.html")
     plots = tuple(f.plot.path for s in sections for part in s.parts for f in part.figures)
     pages = tuple(page for s in sections for page in s.pages)
     return Report(out, index, markdown, tuple(csvs), plots, pages, len(model_rows), len(ref_rows))
