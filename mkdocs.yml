@@ -42,6 +42,7 @@ nav:
       - A Gymnasium environment: guides/gymnasium.md
       - Experiments and reports: guides/experiments.md
       - Training data (LeRobot): guides/export.md
+      - Results packs: guides/packs.md
       - Seeing an episode: guides/seeing.md
       - Stills and Rerun recordings: guides/stills.md
       - What the model sees: guides/prompt.md

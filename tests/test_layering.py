@@ -26,6 +26,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("wiring",),
     ("bench",),
     ("report", "mcpserver", "export"),
+    ("packs",),
     ("commands", "api", "catalogue_cli", "cli_help", "cli_options", "demo", "gym"),
     ("chat",),
     ("cli",),

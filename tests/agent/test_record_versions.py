@@ -108,3 +108,25 @@ def test_a_version_4_record_reads_its_wall_time_budget_and_end_reason(tmp_path: 
     back = load_record(path)
     assert back.config.max_model_s == EpisodeConfig().max_model_s / 2
     assert back.end_reason == "budget_wall_time"
+
+
+def test_a_version_4_record_loads_without_provenance_and_this_one_keeps_it(
+    tmp_path: Path,
+) -> None:
+    from trajgen.wiring import provenance
+
+    old = json.loads(_record().model_dump_json()) | {"schema_version": 4}
+    old.pop("provenance")
+    path = tmp_path / "v4.json"
+    path.write_text(json.dumps(old))
+    assert load_record(path).provenance is None
+    here = provenance()
+    now = _record().model_copy(update={"provenance": here})
+    back = load_record(now.save(tmp_path / "v5.json"))
+    assert back.schema_version == 5 and back.provenance == here
+    assert here.python and here.platform and here.trajgen
+    import mujoco
+    import numpy
+
+    assert here.packages["mujoco"] == mujoco.__version__
+    assert here.packages["numpy"] == numpy.__version__

@@ -37,6 +37,7 @@ __all__ = [
     "ImageRecord",
     "MessageRecord",
     "ModelJudgement",
+    "Provenance",
     "RecordError",
     "StillRecord",
     "StillsRecord",
@@ -50,7 +51,8 @@ __all__ = [
 SCHEMA_VERSION = 5
 """5: the episode's time budget counts the model's time (config.max_model_s, end reason
 budget_model_time; earlier records' max_wall_s is read as it); the episode's stills
-(EpisodeRecord.stills; None in older records).
+(EpisodeRecord.stills) and provenance (Provenance: versions, machine, GL renderer); None
+in older records.
 4: the episode's spec (EpisodeSpec, whole; None in a record written without one).
 3: the end reasons harness_error and interrupted, the record's error and
 capped_from_chars. 2: config typed (EpisodeConfig), backend kind, detected boxes, error
@@ -249,6 +251,25 @@ class StillsRecord(_Frozen):
         return next((f.file for f in self.files if f.kind == kind), None)
 
 
+class Provenance(_Frozen):
+    """What ran an episode, and where: the code (git commit, None outside a checkout; dirty:
+    uncommitted changes; trajgen: its version), the packages that matter (name -> version,
+    those installed; torch only where it was imported), Python's version, the platform
+    (platform.platform()), the CPU model and the GL renderer string of the rendering
+    context the process used (None: no image was rendered, or the driver did not say).
+    Floating-point results of the simulation can differ between CPUs and libraries: this
+    is what two runs of one episode are compared by."""
+
+    commit: str | None = None
+    dirty: bool | None = None
+    trajgen: str | None = None
+    packages: dict[str, str] = Field(default_factory=dict)
+    python: str | None = None
+    platform: str | None = None
+    cpu: str | None = None
+    gl_renderer: str | None = None
+
+
 class AttemptRecord(_Frozen):
     """One attempt: from the prompt (plus the previous attempt's summary) to its end.
 
@@ -269,21 +290,22 @@ class AttemptRecord(_Frozen):
 
 class EpisodeRecord(_Frozen):
     """A whole episode. success_model is None when the model never judged or gave no
-        verdict. success_ground_truth is None when the task has no success check (a
-        free-form instruction). llm_retries: HTTP retries over all of the episode's model
-        calls (replies, verdicts, summaries and the call that failed, if one did).
-        task_source: where the task came from ("trajgen", a module or a file of the user's,
-        or the free-form instruction's scene). images: the folder beside the record (a name
-        relative to it) holding the PNG files of every ImageRecord, or None when no image
-        was sent. backend: what answered (trajgen.llm.BackendKind); scripted_reference: it
-        was not a language model (backend != "model"), so its results never count as one's.
-        config: the episode's settings. error: "Type: message" of what stopped an episode
-        that ended harness_error or interrupted, else None. capped_from_chars: the size the
-        record's JSON had before its longest texts were cut to RECORD_MAX_CHARS (None:
-        nothing was cut). spec: the EpisodeSpec the episode ran (the backend chosen from the
-        environment written in), from which `trajgen run --spec` runs it again; None in
-        records of versions before 4. stills: the pictures kept beside the record whatever the
-    video setting (None when nothing was kept on disk, and in records before version 5)."""
+    verdict. success_ground_truth is None when the task has no success check (a
+    free-form instruction). llm_retries: HTTP retries over all of the episode's model
+    calls (replies, verdicts, summaries and the call that failed, if one did).
+    task_source: where the task came from ("trajgen", a module or a file of the user's,
+    or the free-form instruction's scene). images: the folder beside the record (a name
+    relative to it) holding the PNG files of every ImageRecord, or None when no image
+    was sent. backend: what answered (trajgen.llm.BackendKind); scripted_reference: it
+    was not a language model (backend != "model"), so its results never count as one's.
+    config: the episode's settings. error: "Type: message" of what stopped an episode
+    that ended harness_error or interrupted, else None. capped_from_chars: the size the
+    record's JSON had before its longest texts were cut to RECORD_MAX_CHARS (None:
+    nothing was cut). spec: the EpisodeSpec the episode ran (the backend chosen from the
+    environment written in), from which `trajgen run --spec` runs it again; None in
+    records of versions before 4. stills: the pictures kept beside the record whatever the
+    video setting (None when nothing was kept on disk). provenance: the code, packages and machine that ran it
+    (git_commit and git_dirty repeat its commit and dirty); None before version 5."""
 
     schema_version: int = SCHEMA_VERSION
     task_id: str
@@ -312,6 +334,7 @@ class EpisodeRecord(_Frozen):
     capped_from_chars: int | None = None
     spec: EpisodeSpec | None = None
     stills: StillsRecord | None = None
+    provenance: Provenance | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -375,6 +398,7 @@ class EpisodeRecord(_Frozen):
         data.pop("wall_s")
         data.pop("timings")
         data.pop("llm_retries")
+        data.pop("provenance")
         for attempt in data["attempts"]:
             if attempt["judgement"] is not None:
                 attempt["judgement"].pop("llm_retries")

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.errors import UsageError
+from trajgen.sim.gl_info import note_gl_renderer
 from trajgen.sim.lod import without_meshes
 from trajgen.sim.scene import HIDDEN_GROUP, BuiltScene, CameraSpec
 from trajgen.sim.threads import leave_signals_to_main
@@ -80,6 +81,7 @@ class RenderContext:
         """px of the offscreen buffer (width, height): the largest image it renders."""
         self.gl = mujoco.GLContext(*self.size)
         self.gl.make_current()
+        note_gl_renderer()
         self.mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self.mjr)
         self.mjr.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
