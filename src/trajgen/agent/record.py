@@ -304,8 +304,9 @@ class EpisodeRecord(_Frozen):
     nothing was cut). spec: the EpisodeSpec the episode ran (the backend chosen from the
     environment written in), from which `trajgen run --spec` runs it again; None in
     records of versions before 4. stills: the pictures kept beside the record whatever the
-    video setting (None when nothing was kept on disk). provenance: the code, packages and machine that ran it
-    (git_commit and git_dirty repeat its commit and dirty); None before version 5."""
+    video setting (None when nothing was kept on disk). provenance: the code, packages and
+    machine that ran it (git_commit and git_dirty repeat its commit and dirty). Both None
+    before version 5."""
 
     schema_version: int = SCHEMA_VERSION
     task_id: str
