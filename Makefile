@@ -1,7 +1,8 @@
 # trajgen: two commands on a fresh machine.
 #   make demo   - a simulated Panda grasps and lifts a can, then one whole episode
 #                 (detect, code, trajectory, tracks, both verdicts, record, video)
-#   make test   - lint, type check and the test suite (make test-fast: without the slow tier)
+#   make test   - lint, type check, the test suite and the LeRobot reader's check of an export
+#                 (make test-fast: the suite without the slow tier)
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
@@ -42,6 +43,7 @@ PYTEST := $(BIN)/pytest -n 3 -q --dist worksteal
 
 test: lint
 	$(PYTEST)
+	$(MAKE) --no-print-directory check-lerobot
 
 test-fast: $(STAMP)
 	$(PYTEST) -m "not slow"
