@@ -35,6 +35,9 @@ BRANCHES = (UsageError, ModelEndpointError, SandboxError, ModelCodeError, Harnes
 MODEL_SIDE = {"trajgen.sandbox.worker.ApiError"}
 """Classes of the model's world, not trajgen's: model code catches them, so they must
 not lead it to trajgen's classes (and through them to trajgen's modules)."""
+INTERRUPTS = {"trajgen.gym.handover.EpisodeInterrupted"}
+"""Classes that stand for Ctrl-C (a KeyboardInterrupt, recorded as "interrupted"): no
+`except Exception` may catch them, so they cannot derive from TrajgenError."""
 
 
 def _exception_classes() -> dict[str, type[BaseException]]:
@@ -55,7 +58,8 @@ def test_every_exception_class_has_the_base_and_a_branch() -> None:
     classes = _exception_classes()
     assert len(classes) > 40  # the walk reached the package's modules
     without = sorted(n for n, c in classes.items() if not issubclass(c, TrajgenError))
-    assert without == sorted(MODEL_SIDE)
+    assert without == sorted(MODEL_SIDE | INTERRUPTS)
+    assert all(issubclass(classes[n], KeyboardInterrupt) for n in INTERRUPTS)
     no_branch = [
         n
         for n, c in classes.items()

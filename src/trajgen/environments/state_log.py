@@ -26,7 +26,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
-from trajgen.errors import TrajgenError
+from trajgen.errors import UsageError
 from trajgen.sim import World
 
 __all__ = [
@@ -52,7 +52,7 @@ _FORMAT = 1
 _GROW = 512  # frames added to the buffer when it is full
 
 
-class StatesFileError(TrajgenError):
+class StatesFileError(UsageError):
     """A state log file that is missing, not one, or of another format."""
 
 

@@ -63,8 +63,11 @@ _EXACT = frozenset(
     }
 )
 """Fields whose text (or flag) must match exactly: the model's own words and verdicts."""
-_SKIP = frozenset({"spec", "video", "images", "git_commit", "git_dirty", "capped_from_chars"})
-"""Fields that name where and by which code a run was made, not what happened."""
+_SKIP = frozenset(
+    {"spec", "video", "images", "stills", "git_commit", "git_dirty", "capped_from_chars"}
+)
+"""Fields that name where and by which code a run was made, or the pictures kept beside
+its record, not what happened."""
 _NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 _ATTEMPT_ORDER = (
     "turns",
