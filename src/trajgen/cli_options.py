@@ -21,7 +21,7 @@ from typing import Annotated, Any, Union, get_args, get_origin
 
 import typer
 
-from trajgen.agent.spec import ALIASES, FIELD_HELP, PARTS, field_names
+from trajgen.agent.spec import ALIASES, FIELD_HELP, PARTS, ModelSpec, field_names
 
 __all__ = [
     "DOORS",
@@ -62,19 +62,7 @@ _BOUNDS: dict[str, tuple[tuple[str, float], ...]] = {
     "judge_frames": (("min", 1), ("max", 32)),
 }
 
-_MODEL_FIELDS = (
-    "llm",
-    "base_url",
-    "cache",
-    "cache_mode",
-    "timeout_s",
-    "max_concurrent",
-    "requests_per_minute",
-    "tokens_per_minute",
-    "max_retries",
-    "temperature",
-    "max_reply_tokens",
-)
+_MODEL_FIELDS = (*ModelSpec.model_fields, "temperature", "max_reply_tokens")
 """The fields of who answers and how it is called."""
 
 NOT_APPLYING: dict[str, dict[str, str]] = {

@@ -15,6 +15,8 @@ import os
 from pathlib import Path
 from typing import Any, Literal, TypeVar
 
+import numpy as np
+from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 from pydantic_core import PydanticSerializationError
 
@@ -286,6 +288,23 @@ class AttemptRecord(_Frozen):
     end_reason: EndReason
     sim_time_s: float
     detections: list[DetectedBox] = Field(default_factory=list)
+
+    def executed_paths(self) -> list[NDArray[np.float64]]:
+        """The (x, y, z) positions (m) of each trajectory the attempt executed without an
+        error, in call order, as (n, 3) arrays."""
+        out = []
+        for turn in self.turns:
+            for block in turn.blocks:
+                for call in block.calls:
+                    if call.name != "execute_trajectory" or not call.args or call.error:
+                        continue
+                    try:
+                        poses = np.asarray(call.args[0], dtype=np.float64)
+                    except (TypeError, ValueError):
+                        continue
+                    if poses.ndim == 2 and poses.shape[1] >= 3 and len(poses):
+                        out.append(poses[:, :3])
+        return out
 
 
 class EpisodeRecord(_Frozen):

@@ -55,16 +55,7 @@ and raises HandoverTimeoutError; also the longest it waits for a stopped episode
 BUDGET_ENDS = frozenset({"budget_turns", "budget_tokens", "budget_model_time"})
 """End reasons that truncate an episode (a budget ended it); every other end terminates it."""
 
-MODEL_CALL_FIELDS = (
-    "base_url",
-    "cache",
-    "cache_mode",
-    "timeout_s",
-    "max_concurrent",
-    "requests_per_minute",
-    "tokens_per_minute",
-    "max_retries",
-)
+MODEL_CALL_FIELDS = tuple(n for n in ModelSpec.model_fields if n != "llm")
 """Spec fields of how trajgen calls a model; an environment calls none (its policy
 answers), so it refuses them set."""
 

@@ -94,29 +94,13 @@ def _stills(video: Path, media: Path, stem: str) -> dict[str, object]:
     }
 
 
-def _trajectories(attempt: AttemptRecord) -> list[NDArray[np.float64]]:
-    out = []
-    for turn in attempt.turns:
-        for block in turn.blocks:
-            for call in block.calls:
-                if call.name != "execute_trajectory" or not call.args or call.error:
-                    continue
-                try:
-                    poses = np.asarray(call.args[0], dtype=np.float64)
-                except (TypeError, ValueError):
-                    continue
-                if poses.ndim == 2 and poses.shape[1] >= 3 and len(poses):
-                    out.append(poses[:, :3])
-    return out
-
-
 def _outputs(attempt: AttemptRecord) -> str:
     return "\n".join(b.output for t in attempt.turns for b in t.blocks)
 
 
 def _plan_plot(record: EpisodeRecord, path: Path) -> str | None:
     attempt = record.attempts[-1]
-    trajs = _trajectories(attempt)
+    trajs = attempt.executed_paths()
     if not trajs:
         return None
     fig, (top, side) = plt.subplots(

@@ -63,23 +63,6 @@ class GripperPath:
         self._steps += 1
 
 
-def _planned(attempt: AttemptRecord) -> list[NDArray[np.float64]]:
-    """The poses (x, y, z) of each trajectory the attempt executed without an error."""
-    out = []
-    for turn in attempt.turns:
-        for block in turn.blocks:
-            for call in block.calls:
-                if call.name != "execute_trajectory" or not call.args or call.error:
-                    continue
-                try:
-                    poses = np.asarray(call.args[0], dtype=np.float64)
-                except (TypeError, ValueError):
-                    continue
-                if poses.ndim == 2 and poses.shape[1] >= 3 and len(poses):
-                    out.append(poses[:, :3])
-    return out
-
-
 def _log_attempt(rr: Any, rec: Any, attempt: AttemptRecord) -> None:
     root = f"world/attempt_{attempt.index + 1}"
     boxes = [d for d in attempt.detections if d.box is not None]
@@ -102,7 +85,7 @@ def _log_attempt(rr: Any, rec: Any, attempt: AttemptRecord) -> None:
             ),
             static=True,
         )
-    for k, poses in enumerate(_planned(attempt)):
+    for k, poses in enumerate(attempt.executed_paths()):
         rec.log(f"{root}/planned/{k + 1}", rr.LineStrips3D([poses]), static=True)
 
 
