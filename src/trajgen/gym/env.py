@@ -48,7 +48,7 @@ from trajgen.wiring import assemble, goal_task, new_run_id, record_name
 __all__ = ["BUDGET_ENDS", "GRACE_S", "MODEL_CALL_FIELDS", "EpisodeOverError", "TrajgenEnv"]
 
 GRACE_S = 300.0
-"""s an environment waits for its episode beyond the episode's remaining wall budget (a
+"""s an environment waits for its episode beyond the episode's remaining time budget (a
 block's code, the simulator and the video run within it) before it stops the episode
 and raises HandoverTimeoutError; also the longest it waits for a stopped episode to end."""
 

@@ -162,7 +162,7 @@ class Handover:
     # --- the episode's side ---------------------------------------------------------
     def ask(self, phase: Phase, messages: Sequence[Message], params: GenerationParams) -> str:
         """The policy's reply to messages; EpisodeInterrupted when the episode is being
-        stopped, PolicyTimeoutError when no reply came within the wall budget."""
+        stopped, PolicyTimeoutError when no reply came within the time budget."""
         if self._cancelled.is_set():
             raise EpisodeInterrupted("reset() or close() ended the episode")
         if phase == "plan" and self._last == "judge":
