@@ -48,9 +48,10 @@ from trajgen.wiring import assemble, goal_task, new_run_id, record_name
 __all__ = ["BUDGET_ENDS", "GRACE_S", "MODEL_CALL_FIELDS", "EpisodeOverError", "TrajgenEnv"]
 
 GRACE_S = 300.0
-"""s an environment waits for its episode beyond the episode's remaining time budget (a
-block's code, the simulator and the video run within it) before it stops the episode
-and raises HandoverTimeoutError; also the longest it waits for a stopped episode to end."""
+"""s an environment waits for its episode beyond the episode's remaining time budget (the
+simulator and the video, which that budget does not count, run within it) before it stops
+the episode and raises HandoverTimeoutError; also the longest it waits for a stopped
+episode to end."""
 
 BUDGET_ENDS = frozenset({"budget_turns", "budget_tokens", "budget_model_time"})
 """End reasons that truncate an episode (a budget ended it); every other end terminates it."""
