@@ -28,7 +28,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco
 import numpy as np
 
-from trajgen.demo import line
+from trajgen.cli.demo import line
 from trajgen.robots import SimArm
 from trajgen.sim import ObjectSpec, SceneSpec, World, get_robot_model
 from trajgen.sim.meshes import extent_along_z

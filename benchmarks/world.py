@@ -17,7 +17,7 @@ from measure import compare, machine  # first: pins thread pools before numpy lo
 import mujoco
 import numpy as np
 
-from trajgen.demo import DEMO_SCENE, line
+from trajgen.cli.demo import DEMO_SCENE, line
 from trajgen.robots import IKSolver, SimPanda, top_down_quat
 from trajgen.sim import ObjectSpec, SceneSpec, World
 
@@ -156,7 +156,7 @@ def build_and_reset() -> dict[str, float]:
 
 
 def lift_slip() -> dict[str, float]:
-    from trajgen.demo import run_demo
+    from trajgen.cli.demo import run_demo
 
     r = run_demo(out_dir=None)
     return {"demo_lifted_m": r.lifted_m, "demo_slip_m": r.slip_m}

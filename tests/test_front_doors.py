@@ -18,8 +18,8 @@ from trajgen import api
 from trajgen.agent.spec import ALIASES, EpisodeSpec, field_names
 from trajgen.bench.cli import make_experiment, run_settings
 from trajgen.bench.experiment import BenchEpisode
-from trajgen.cli import _spec_of, app
-from trajgen.cli_options import DOORS, NOT_APPLYING, OWN_OPTIONS, flags, spec_options
+from trajgen.cli.app import _spec_of, app
+from trajgen.cli.options import DOORS, NOT_APPLYING, OWN_OPTIONS, flags, spec_options
 
 SAMPLE: dict[str, Any] = {
     "task": "push_can_right", "instruction": "wave", "scene": "red apple, bowl",
@@ -70,7 +70,7 @@ def _cli_args(door: str, name: str, value: Any) -> list[str]:
 
 
 def _options() -> Any:
-    from trajgen.cli_options import OPTIONS
+    from trajgen.cli.options import OPTIONS
 
     return OPTIONS
 

@@ -27,9 +27,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("bench",),
     ("report", "mcpserver", "export"),
     ("packs",),
-    ("commands", "api", "catalogue_cli", "cli_help", "cli_options", "demo", "gym"),
-    ("chat",),
-    ("cli",),
+    ("cli", "api", "gym"),
     ("trajgen",),
 )
 """Packages (and top-level modules) from the bottom up: each may import only packages in
@@ -136,7 +134,7 @@ def test_no_two_packages_import_each_other() -> None:
 def test_the_check_sees_imports_inside_functions_and_type_checking_blocks() -> None:
     edges = _imports()
     assert ("cli", "report") in edges  # cli imports report only inside a command
-    assert edges[("cli", "demo")] == ["cli.py"]  # inside the demo command
+    assert edges[("cli", "mcpserver")] == ["cli/app.py"]  # inside the mcp command
 
 
 def _module_name(path: Path) -> str:

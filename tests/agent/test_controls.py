@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.llm import LLMConfigError, make_llm, parse_spec
 from trajgen.tasks.controls import control_policy, near_miss
 

@@ -23,7 +23,7 @@ from typer.testing import CliRunner
 from fakes import FakeLLMServer
 from fakes.llm_server import Item, RecordedRequest
 from trajgen.agent import EpisodeConfig, EpisodeRecord, load_record
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.exitcodes import EXIT_HARNESS_ERROR, EXIT_INTERRUPTED, EXIT_RAN
 from trajgen.perception.labels import MAX_QUERY_CHARS
 from trajgen.tasks import get_task

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from trajgen.cli import app
+from trajgen.cli.app import app
 
 
 def _said(output: str) -> str:
@@ -68,7 +68,7 @@ def test_chat_says_its_attempts_per_command(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     from trajgen.agent import EpisodeSpec
-    from trajgen.chat import chat_command
+    from trajgen.cli.chat import chat_command
 
     monkeypatch.setattr("builtins.input", lambda _prompt="": "/quit")
     spec = EpisodeSpec.from_fields(

@@ -12,7 +12,7 @@ from trajgen.agent import EpisodeConfig, SilentObserver
 from trajgen.agent.config import PERCEPTION_MODES
 from trajgen.baselines.primitives import CapPrimitives
 from trajgen.bench import BenchEpisode, Variant
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.environments.sim import SimEnvironment
 from trajgen.llm import ScriptedLLM
 from trajgen.perception import parse_printout

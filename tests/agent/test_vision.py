@@ -20,7 +20,7 @@ from fakes import FakeLLMServer
 from fakes.llm_server import ReceivedImage, RecordedRequest
 from fakes.reference_model import reference_replies
 from trajgen.agent import EpisodeConfig, EpisodeRecord
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.llm import (
     LLM,
     ImageLimit,

@@ -13,7 +13,7 @@ from fakes.llm_server import RecordedRequest
 from fakes.reference_model import is_judge_request, reference_replies
 from trajgen.bench import ResultStore
 from trajgen.bench.rows import success_within
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.report import write_report
 
 TASK = "pick_rightmost_can"

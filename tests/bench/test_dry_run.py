@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 from trajgen.bench import BENCH_PRESETS, EpisodeRow, Experiment, ResultStore, build_experiment
 from trajgen.bench.estimates import EpisodeFigures, estimate
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.llm.tokens import estimate_tokens
 from trajgen.wiring import first_messages
 

@@ -13,7 +13,7 @@ from fakes.reference_model import reference_replies
 from trajgen.bench import Experiment, Variant, run_experiment
 from trajgen.bench.progress import headline
 from trajgen.bench.runner import RunSettings
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.llm import CallSettings
 
 TASK = "pick_rightmost_can"

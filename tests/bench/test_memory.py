@@ -8,7 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from trajgen.bench.memory import EPISODE_MB, WORKER_MB, available_mb, check_memory, estimate_mb
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.errors import InvalidValueError
 
 

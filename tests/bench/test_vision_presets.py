@@ -13,7 +13,7 @@ from fakes import FakeLLMServer
 from fakes.reference_model import is_judge_request, reference_replies
 from trajgen.bench import BenchEpisode, ResultStore, Variant
 from trajgen.bench.presets import build_experiment
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.report import Episode, confusion_table, verdict_matrix
 from trajgen.tasks.paper import ABLATION_TASKS, ALL_TASKS
 

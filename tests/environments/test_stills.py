@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 import trajgen
 from trajgen.agent import EpisodeRecord, EpisodeSpec
 from trajgen.bench import Experiment, ResultStore, Variant, run_experiment
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.environments.stills import (
     MAX_STILL_BYTES,
     STILL_KINDS,

@@ -17,7 +17,7 @@ from typer.testing import CliRunner
 
 from trajgen.agent import load_record
 from trajgen.bench import Experiment, ResultStore, Variant, run_experiment
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.environments.state_log import STATE_HZ, load_states, states_path
 from trajgen.errors import InvalidValueError, UnknownNameError
 from trajgen.export import EPISODE_COLUMNS, NothingToExportError, export_lerobot

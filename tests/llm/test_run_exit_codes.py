@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 from fakes import FakeFault, FakeLLMServer
 from trajgen.agent import EpisodeConfig, load_record
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.llm import RetryPolicy, make_llm
 from trajgen.tasks import TASKS
 from trajgen.wiring import run_episode

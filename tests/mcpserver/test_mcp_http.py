@@ -21,7 +21,7 @@ from mcp_types import CallToolResult
 from typer.testing import CliRunner
 
 from fakes.mcp_client import server_params
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.errors import InvalidValueError
 from trajgen.mcpserver import check_host
 from trajgen.mcpserver.command import _EscapedFormatter

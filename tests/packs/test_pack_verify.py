@@ -23,7 +23,7 @@ from fakes import FakeLLMServer
 from fakes.llm_server import RecordedRequest
 from fakes.reference_model import is_judge_request, reference_replies
 from trajgen.agent import load_record
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.packs import PackManifest, read_pack, write_pack
 from trajgen.packs.manifest import MANIFEST, sha256_of
 

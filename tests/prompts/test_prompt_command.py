@@ -8,7 +8,7 @@ from typer.testing import CliRunner
 
 from trajgen.agent import EpisodeConfig
 from trajgen.agent.modes import explain_modes
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.llm import ScriptedLLM
 from trajgen.wiring import run_episode
 

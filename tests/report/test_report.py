@@ -8,7 +8,7 @@ from typer.testing import CliRunner
 
 from conftest import HOSTILE, synthetic, write_db
 from trajgen.bench import EpisodeRow
-from trajgen.cli import app
+from trajgen.cli.app import app
 from trajgen.report import PLOTS, draw_plots, write_report
 from trajgen.report.tables import Episode
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from trajgen.cli import app
-from trajgen.demo import line, run_demo
+from trajgen.cli.app import app
+from trajgen.cli.demo import line, run_demo
 from trajgen.robots import CONTROL_PERIOD, Robot, SimPanda
 from trajgen.sim import ObjectSpec, SceneSpec, World
 from trajgen.trajectory import TrajectoryError

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from trajgen.agent import EpisodeConfig, SilentObserver
-from trajgen.demo import line
+from trajgen.cli.demo import line
 from trajgen.robots import SAWYER_LIMITS, Robot, SimArm
 from trajgen.sim import ObjectSpec, SceneSpec, World, get_robot_model
 from trajgen.sim.meshes import extent_along_z

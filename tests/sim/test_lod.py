@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from trajgen.demo import line
+from trajgen.cli.demo import line
 from trajgen.robots import SimPanda
 from trajgen.sim import World
 from trajgen.sim.cameras import ROBOT_GROUP, RenderContext

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scalar_probe import ScalarProbe
 
-from trajgen.demo import line
+from trajgen.cli.demo import line
 from trajgen.robots import SimPanda
 from trajgen.sim import World
 from trajgen.sim.world import CONTROL_TICK_STEPS

@@ -24,7 +24,7 @@ from rich.text import Text
 
 from trajgen.agent import ConsoleObserver, EpisodeSpec
 from trajgen.agent.nomodel import NoModelError
-from trajgen.commands import assemble_for_usage, check_viewer, parts_lines
+from trajgen.cli.commands import assemble_for_usage, check_viewer, parts_lines
 from trajgen.exitcodes import EXIT_INTERRUPTED
 from trajgen.tasks.scenes import SceneError
 from trajgen.text import shown

@@ -12,7 +12,7 @@ os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 import typer
 
 from trajgen import __version__
-from trajgen.cli_options import PANEL, spec_options
+from trajgen.cli.options import PANEL, spec_options
 
 if TYPE_CHECKING:
     from trajgen.agent.spec import EpisodeSpec
@@ -170,7 +170,7 @@ def _bench_base(
     defaults) under those given, its task as --tasks and its backend as --llm unless they
     are given. BadParameter for what a sweep cannot take from it."""
     from trajgen.agent.spec import SpecError
-    from trajgen.cli_options import NOT_APPLYING, OPTIONS
+    from trajgen.cli.options import NOT_APPLYING, OPTIONS
 
     try:
         base = _spec_file(path)
@@ -221,7 +221,7 @@ def demo(
     """A simulated Panda grasps a can among two distractors, lifts it 10 cm and holds it 1 s."""
     import json
 
-    from trajgen.demo import run_demo
+    from trajgen.cli.demo import run_demo
 
     result = run_demo(out)
     if json_out:
@@ -320,7 +320,7 @@ def run(
     interrupted, record written). A record is named by task, trial, seed, robot and a
     new run id: no run replaces another's.
     """
-    from trajgen.commands import run_command
+    from trajgen.cli.commands import run_command
 
     _load_tasks(tasks_from)
     episode = _spec_of(fields, spec, no_video=no_video)
@@ -335,7 +335,7 @@ def kinds(
     json_out: Annotated[bool, typer.Option("--json", help="One JSON line per kind.")] = False,
 ) -> None:
     """List the object kinds a scene can hold: size, parts, colours, what moves."""
-    from trajgen.catalogue_cli import kinds_command
+    from trajgen.cli.catalogue import kinds_command
 
     kinds_command(json_out=json_out)
 
@@ -345,7 +345,7 @@ def checks(
     json_out: Annotated[bool, typer.Option("--json", help="One JSON line per check.")] = False,
 ) -> None:
     """List the ready-made success checks a task can use, each with its criterion."""
-    from trajgen.catalogue_cli import checks_command
+    from trajgen.cli.catalogue import checks_command
 
     checks_command(json_out=json_out)
 
@@ -378,7 +378,7 @@ def chat(
 
     The scene: --task ID (that task's scene; typing its instruction gets its success
     check), --scene-from ID (the same scene) or --scene TEXT."""
-    from trajgen.chat import chat_command
+    from trajgen.cli.chat import chat_command
 
     _load_tasks(tasks_from)
     episode = _spec_of(fields, spec, no_video=no_video)
@@ -423,7 +423,7 @@ def robots(
     json_out: Annotated[bool, typer.Option("--json", help="One JSON line per robot.")] = False,
 ) -> None:
     """List the robots --robot takes: arm, gripper, opening, reach, where it runs, needs."""
-    from trajgen.catalogue_cli import robots_command
+    from trajgen.cli.catalogue import robots_command
 
     robots_command(json_out=json_out)
 
@@ -471,7 +471,7 @@ def report(
 
     _load_tasks(tasks_from)
     if db.suffix == ".json":
-        from trajgen.chat import report_session
+        from trajgen.cli.chat import report_session
 
         raise typer.Exit(report_session(db))
 
@@ -654,6 +654,6 @@ def leaderboard(
 
 
 def main() -> None:
-    from trajgen.cli_help import tidy_command
+    from trajgen.cli.help import tidy_command
 
     tidy_command(typer.main.get_command(app))(prog_name="trajgen")
