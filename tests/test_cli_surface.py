@@ -35,6 +35,18 @@ def test_version_and_short_help() -> None:
         assert name in short.stdout
 
 
+def test_python_m_trajgen_is_the_command() -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "trajgen", "--version"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == __version__
+
+
 @pytest.mark.parametrize("command", COMMANDS)
 def test_help_has_no_type_noise_and_no_twins_for_switches(command: str) -> None:
     out = trajgen(command, "-h")

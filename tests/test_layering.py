@@ -28,7 +28,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("report", "mcpserver", "export"),
     ("packs",),
     ("cli", "api", "gym"),
-    ("trajgen",),
+    ("trajgen", "__main__"),
 )
 """Packages (and top-level modules) from the bottom up: each may import only packages in
 rows below its own (lower index), never one in its own row or above."""

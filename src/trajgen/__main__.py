@@ -1,0 +1,5 @@
+"""`python -m trajgen`: the `trajgen` command."""
+
+from trajgen.cli import main
+
+main()
