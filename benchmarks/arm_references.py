@@ -32,7 +32,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from trajgen.agent import EpisodeConfig, SilentObserver
 from trajgen.robots import SIM_ARMS
 from trajgen.tasks import TASKS
-from trajgen.wiring import run_episode
+from trajgen.wiring import RunOptions, run_episode
 
 CONFIG = EpisodeConfig(video=False, max_attempts=1)
 
@@ -41,7 +41,7 @@ def run_one(robot: str, task_id: str, seed: int) -> dict[str, Any]:
     """One reference episode of task_id at seed on robot: what the ground truth said."""
     t0 = time.perf_counter()
     config = CONFIG.model_copy(update={"robot": robot})
-    rec = run_episode(task_id, trial=0, seed=seed, config=config, observer=SilentObserver())
+    rec = run_episode(task_id, trial=0, seed=seed, config=config, run=RunOptions(SilentObserver()))
     last = rec.attempts[-1]
     errors = [
         b.error for a in rec.attempts for t in a.turns for b in t.blocks if b.error is not None

@@ -35,7 +35,7 @@ from measure import machine  # first: pins thread pools before numpy loads
 # isort: split
 
 from trajgen.agent import EpisodeConfig, SilentObserver
-from trajgen.wiring import run_episode
+from trajgen.wiring import RunOptions, run_episode
 
 PHASES: dict[str, tuple[tuple[str, str], ...]] = {
     "physics": (("~", "<built-in method mujoco._functions.mj_step>"),),
@@ -79,7 +79,7 @@ def plain_wall(task: str, video: bool) -> float:
     config = EpisodeConfig(video=video, max_attempts=1)
     with tempfile.TemporaryDirectory(prefix="trajgen-ep-") as tmp:
         t0 = time.perf_counter()
-        run_episode(task, config=config, out_dir=Path(tmp), observer=SilentObserver())
+        run_episode(task, config=config, out_dir=Path(tmp), run=RunOptions(SilentObserver()))
         return time.perf_counter() - t0
 
 
@@ -89,7 +89,9 @@ def one(task: str, video: bool, cpu_clock: bool = False) -> dict[str, float]:
     with tempfile.TemporaryDirectory(prefix="trajgen-ep-") as tmp:
         t0 = time.perf_counter()
         prof.enable()
-        record = run_episode(task, config=config, out_dir=Path(tmp), observer=SilentObserver())
+        record = run_episode(
+            task, config=config, out_dir=Path(tmp), run=RunOptions(SilentObserver())
+        )
         prof.disable()
         wall = time.perf_counter() - t0
     if not record.success_ground_truth:

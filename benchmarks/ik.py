@@ -44,7 +44,7 @@ from trajgen.robots import IKResult, IKSolver, sim_arm
 from trajgen.robots.panda import SimPanda
 from trajgen.sim import World
 from trajgen.tasks import episode_rng, get_task
-from trajgen.wiring import run_episode
+from trajgen.wiring import RunOptions, run_episode
 
 Call = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
@@ -72,7 +72,7 @@ def record_calls(task: str) -> tuple[list[Call], int]:
                 task,
                 config=EpisodeConfig(video=False, max_attempts=1),
                 out_dir=Path(tmp),
-                observer=SilentObserver(),
+                run=RunOptions(SilentObserver()),
             )
     finally:
         IKSolver.solve = solve  # type: ignore[method-assign]

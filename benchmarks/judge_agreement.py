@@ -40,7 +40,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from trajgen.agent import EpisodeConfig, SilentObserver
 from trajgen.agent.config import TRACK_MODES
 from trajgen.tasks import TASKS
-from trajgen.wiring import run_episode
+from trajgen.wiring import RunOptions, run_episode
 
 POLICIES = ("reference", "near-miss")
 
@@ -86,11 +86,10 @@ NOTES: dict[str, str] = {
 
 def run_one(task_id: str, policy: str, seed: int, track: str) -> dict[str, Any]:
     t0 = time.perf_counter()
-    control = None if policy == "reference" else policy
     loop = "paper" if track == "paper" else "trajgen"  # as the paper presets / `run` pair them
     config = EpisodeConfig(video=False, max_attempts=1, track=track, loop=loop)
     rec = run_episode(
-        task_id, trial=0, seed=seed, config=config, observer=SilentObserver(), control=control
+        task_id, policy, trial=0, seed=seed, config=config, run=RunOptions(SilentObserver())
     )
     last = rec.attempts[-1]
     return {

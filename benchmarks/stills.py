@@ -27,7 +27,7 @@ import trajgen.wiring.episode as episode_module
 from trajgen.agent import EpisodeConfig, SilentObserver
 from trajgen.environments.stills import Still, StillsRecorder
 from trajgen.sim import World
-from trajgen.wiring import run_episode
+from trajgen.wiring import RunOptions, run_episode
 
 RENDER_CPU: list[float] = []
 """s of process CPU of each StillsRecorder.render."""
@@ -57,7 +57,9 @@ def one(task: str, stills: bool) -> tuple[float, int]:
     config = EpisodeConfig(video="none", max_attempts=1)
     with tempfile.TemporaryDirectory(prefix="trajgen-stills-") as tmp:
         t0 = time.process_time()
-        record = run_episode(task, config=config, out_dir=Path(tmp), observer=SilentObserver())
+        record = run_episode(
+            task, config=config, out_dir=Path(tmp), run=RunOptions(SilentObserver())
+        )
         cpu = time.process_time() - t0
         size = sum(f.stat().st_size for f in Path(tmp).glob("*.stills/*"))
     if not record.success_ground_truth:

@@ -30,7 +30,7 @@ from trajgen.llm import ScriptedLLM
 from trajgen.robots import SimPanda
 from trajgen.sim import World
 from trajgen.tasks import TASKS, episode_rng, get_task
-from trajgen.wiring import run_episode
+from trajgen.wiring import RunOptions, run_episode
 
 NULL_REPLY = "```python\ntask_completed()\n```"
 
@@ -50,7 +50,7 @@ def run_one(task_id: str, trial: int, seed: int, policy: str) -> Result:
     config = EpisodeConfig(video=False)
     t0 = time.perf_counter()
     rec = run_episode(
-        task_id, llm, trial=trial, seed=seed, config=config, observer=SilentObserver()
+        task_id, llm, trial=trial, seed=seed, config=config, run=RunOptions(SilentObserver())
     )
     wall = time.perf_counter() - t0
     gt = rec.attempts[-1].ground_truth

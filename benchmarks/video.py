@@ -34,7 +34,7 @@ from trajgen.sim.scene import HIDDEN_GROUP
 from trajgen.sim.video import MESH_DETAIL
 from trajgen.tasks import episode_rng, get_task
 from trajgen.viz import BoxMark, OverlayTimeline
-from trajgen.wiring import run_episode
+from trajgen.wiring import RunOptions, run_episode
 
 SIZE = (480, 360)
 
@@ -43,7 +43,9 @@ def episode(task: str, video: bool, overlays: tuple[str, ...] | None) -> None:
     config = EpisodeConfig(video=video, max_attempts=1, **({} if overlays is None else
                                                             {"overlays": overlays}))  # fmt: skip
     with tempfile.TemporaryDirectory(prefix="trajgen-video-") as tmp:
-        record = run_episode(task, config=config, out_dir=Path(tmp), observer=SilentObserver())
+        record = run_episode(
+            task, config=config, out_dir=Path(tmp), run=RunOptions(SilentObserver())
+        )
     if not record.success_ground_truth:
         raise RuntimeError(f"the reference episode of {task} failed: {record.end_reason}")
 

@@ -31,7 +31,14 @@ from trajgen.agent import EpisodeRecord, EpisodeSpec, SpecError
 from trajgen.llm import LLM
 from trajgen.tasks import TASKS, Task, load_external_tasks
 from trajgen.tasks.catalogue import CheckInfo, KindSummary, check_infos, kind_summaries
-from trajgen.wiring import EpisodeParts, assemble, new_run_id, record_name, run_parts
+from trajgen.wiring import (
+    EpisodeParts,
+    RunOptions,
+    assemble,
+    new_run_id,
+    record_name,
+    run_parts,
+)
 from trajgen.wiring import session as _session
 
 __all__ = ["Episode", "EpisodeSpec", "Session", "all_tasks", "checks", "kinds", "run"]
@@ -177,7 +184,7 @@ def run(
     the_spec, given = _spec(spec, task, out_dir, video, dict(fields))
     parts = _parts(the_spec, given, llm)
     run_id = new_run_id()
-    record = run_parts(parts, run_id=run_id)
+    record = run_parts(parts, RunOptions(run_id=run_id))
     as_run = parts.spec
     if not as_run.output.keep_files:
         return Episode(record)

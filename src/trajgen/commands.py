@@ -35,6 +35,7 @@ from trajgen.wiring import (
     CameraSetupError,
     EpisodeParts,
     RobotSetupError,
+    RunOptions,
     assemble,
     backend_line,
     check_robot,
@@ -257,10 +258,7 @@ def run_command(
         raise typer.BadParameter(str(exc), param_hint="--camera") from None
     try:
         with _sigterm_as_interrupt():
-            record = run_parts(
-                parts, observer=observer, viewer_speed=viewer_speed, camera=source,
-                run_id=run_id,
-            )  # fmt: skip
+            record = run_parts(parts, RunOptions(observer, viewer_speed, source, run_id))
     except SceneError as exc:  # from the scene text or the simulator alike
         hint = "--scene" if spec.goal.scene is not None else None
         raise typer.BadParameter(str(exc), param_hint=hint) from None

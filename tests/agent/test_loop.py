@@ -13,7 +13,7 @@ import pytest
 
 from trajgen.agent import EpisodeConfig, EpisodeRecord, SilentObserver
 from trajgen.llm import Message, ScriptedLLM
-from trajgen.wiring import run_episode
+from trajgen.wiring import RunOptions, run_episode
 
 TASK = "pick_rightmost_can"
 FAST = EpisodeConfig(video=False, max_attempts=1, max_turns=6)
@@ -50,7 +50,7 @@ def run(
     replies: Sequence[str], config: EpisodeConfig = FAST, observer: Watcher | None = None
 ) -> tuple[EpisodeRecord, ScriptedLLM]:
     llm = ScriptedLLM(replies)
-    return run_episode(TASK, llm, config=config, observer=observer), llm
+    return run_episode(TASK, llm, config=config, run=RunOptions(observer)), llm
 
 
 def user_messages(calls: Sequence[tuple[Message, ...]], i: int) -> list[str]:

@@ -18,7 +18,7 @@ from trajgen.llm import ScriptedLLM
 from trajgen.perception import parse_printout
 from trajgen.robots.catalog import ROBOTS
 from trajgen.tasks import episode_rng, get_task
-from trajgen.wiring import run_episode, sim_environment
+from trajgen.wiring import RunOptions, run_episode, sim_environment
 
 
 def _config(v: Variant) -> EpisodeConfig:
@@ -124,7 +124,7 @@ def test_the_perception_field_changes_what_the_model_reads() -> None:
         rec = run_episode(
             "open_bottle_cap", llm, config=EpisodeConfig(video=False, perception=mode,
                                                          max_attempts=1),
-            observer=SilentObserver(),
+            run=RunOptions(SilentObserver()),
         )  # fmt: skip
         outputs.append(rec.attempts[0].turns[0].blocks[0].output)
         assert rec.config.perception == mode

@@ -17,7 +17,7 @@ from trajgen.perception import SimSegmenter
 from trajgen.robots.catalog import ROBOTS, RobotEntry
 from trajgen.sim import Frame, ObjectSpec, SceneSpec, World
 from trajgen.tasks import get_task
-from trajgen.wiring import BUILDERS, RealBuilder, RobotSetupError, run_episode
+from trajgen.wiring import BUILDERS, RealBuilder, RobotSetupError, RunOptions, run_episode
 
 ARM = "bench_arm"
 CAN = (0.05, 0.55)
@@ -77,7 +77,7 @@ def test_a_real_robot_runs_the_loop_with_a_camera_and_no_ground_truth(
     llm = ScriptedLLM([SEEN, COMPLETED])
     record = run_episode(
         get_task("push_can_right"), llm, config=EpisodeConfig(robot=ARM, max_attempts=1),
-        robot_host="arm.local", camera=camera, segmenter=SimSegmenter(),
+        robot_host="arm.local", segmenter=SimSegmenter(), run=RunOptions(camera=camera),
     )  # fmt: skip
     assert real_arm == ["arm.local"] and record.config.robot == ARM
     assert record.backend == "scripted" and record.success_ground_truth is None
@@ -103,8 +103,8 @@ def test_a_real_robot_without_what_it_needs_is_refused_before_it_connects(
     with pytest.raises(RobotSetupError, match=expected):
         run_episode(
             "push_can_right", ScriptedLLM([]), config=EpisodeConfig(robot=ARM),
-            robot_host=host, camera=ReplayedCamera(recorded) if camera else None,
-            segmenter=SimSegmenter(),
+            robot_host=host, segmenter=SimSegmenter(),
+            run=RunOptions(camera=ReplayedCamera(recorded) if camera else None),
         )  # fmt: skip
     assert real_arm == []
 

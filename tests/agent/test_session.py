@@ -9,7 +9,7 @@ from trajgen.agent.nomodel import NoModelError
 from trajgen.llm import make_llm
 from trajgen.tasks import get_task
 from trajgen.tasks.freeform import scene_task
-from trajgen.wiring.session import SessionRunner, conversation_tokens
+from trajgen.wiring.session import SessionOptions, SessionRunner, conversation_tokens
 
 DETECT = "I look first.\n```python\ndetect_object('apple')\n```"
 LIFT = (
@@ -44,7 +44,7 @@ def test_the_next_command_starts_where_the_last_left_the_arm() -> None:
 
 
 def test_old_commands_shrink_to_digests_to_fit_the_budget() -> None:
-    with _session([DETECT, LIFT, JUDGE] * 3, max_context_tokens=1) as s:
+    with _session([DETECT, LIFT, JUDGE] * 3, options=SessionOptions(max_context_tokens=1)) as s:
         for n in range(3):
             s.run(f"command {n}")
         whole = _session([]).context  # an empty session has no context
@@ -60,7 +60,7 @@ def test_old_commands_shrink_to_digests_to_fit_the_budget() -> None:
 
 
 def test_fresh_context_starts_each_command_from_the_main_prompt() -> None:
-    with _session([DETECT, LIFT, JUDGE] * 2, fresh_context=True) as s:
+    with _session([DETECT, LIFT, JUDGE] * 2, options=SessionOptions(fresh_context=True)) as s:
         s.run("lift the gripper")
         second = s.run("lift the gripper again")
     messages = second.attempts[0].messages

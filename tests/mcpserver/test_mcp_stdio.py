@@ -24,7 +24,7 @@ from trajgen.agent.observer import SilentObserver
 from trajgen.agent.record import load_record
 from trajgen.llm import ScriptedLLM
 from trajgen.mcpserver.stdio import MAX_MESSAGE_BYTES
-from trajgen.wiring import run_episode
+from trajgen.wiring import RunOptions, run_episode
 
 DETECT = "object_or_object_part"
 
@@ -180,7 +180,7 @@ def loop_errors() -> dict[str, str]:
     n = len(replies)
     config = EpisodeConfig(video="none", max_attempts=1, max_turns=n, max_corrections=n)
     record = run_episode(
-        "place_apple_in_bowl", ScriptedLLM(replies), config=config, observer=SilentObserver()
+        "place_apple_in_bowl", ScriptedLLM(replies), config=config, run=RunOptions(SilentObserver())
     )
     blocks = [t.blocks[0] for t in record.attempts[0].turns]
     errors = {case: b.error or "" for (case, *_), b in zip(HOSTILE, blocks, strict=False)}

@@ -12,7 +12,7 @@ from trajgen.agent import EpisodeConfig, EpisodeRecord
 from trajgen.bench import EpisodeRow, ResultStore
 from trajgen.llm import Completion, GenerationParams, Message, Usage
 from trajgen.tasks import get_task
-from trajgen.wiring import record_name, run_episode
+from trajgen.wiring import RunOptions, record_name, run_episode
 
 TASK = "pick_rightmost_can"
 HOSTILE = (
@@ -98,10 +98,15 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[Episo
     base = tmp_path_factory.mktemp("results")
     runs = base / "episodes"
     ref = run_episode(TASK, None, trial=0, config=EpisodeConfig(video=True, max_attempts=1),
-                      out_dir=runs / "reference", run_id="r0")  # fmt: skip
+                      out_dir=runs / "reference", run=RunOptions(run_id="r0"))  # fmt: skip
     fast = EpisodeConfig(video=False, max_attempts=1)
     model = run_episode(
-        TASK, EchoModel(TASK), trial=0, config=fast, out_dir=runs / "echo", run_id="r0"
+        TASK,
+        EchoModel(TASK),
+        trial=0,
+        config=fast,
+        out_dir=runs / "echo",
+        run=RunOptions(run_id="r0"),
     )
     name = f"{record_name(TASK, 0, 0, 'panda', 'r0')}.json"
     rows = [

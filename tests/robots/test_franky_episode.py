@@ -26,7 +26,7 @@ from trajgen.robots import FrankyRobot, RobotMotionError, connect_franky
 from trajgen.robots.base import RobotState
 from trajgen.sim import ObjectSpec, SceneSpec, World
 from trajgen.tasks import get_task
-from trajgen.wiring import BUILDERS, RealBuilder, RobotSetupError, run_episode
+from trajgen.wiring import BUILDERS, RealBuilder, RobotSetupError, RunOptions, run_episode
 
 CAN = (0.0, 0.5)  # m, where the recorded scene's can stands (above franky-sim's cube)
 GOAL = [0.0, 0.5, 0.25, 0.0]  # m, rad: above the can
@@ -103,8 +103,8 @@ def test_an_episode_runs_on_franky_from_a_recorded_frame(
     camera = HoldLastFrame(RecordedSource(recording))
     record = run_episode(
         get_task("push_can_right"), llm, config=EpisodeConfig(robot="franky", max_attempts=1),
-        robot_host=server.host, camera=camera, out_dir=tmp_path,
-        segmenter=ModelSegmenter(ColourModel({"can": "red"})),
+        robot_host=server.host, out_dir=tmp_path,
+        segmenter=ModelSegmenter(ColourModel({"can": "red"})), run=RunOptions(camera=camera),
     )  # fmt: skip
     camera.close()
     assert record.config.robot == "franky" and record.backend == "scripted"
@@ -149,7 +149,7 @@ def test_the_robot_is_let_go_when_the_episode_fails(
         run_episode(
             "push_can_right", ScriptedLLM([DETECT, fail]),
             config=EpisodeConfig(robot="franky", max_attempts=1), robot_host=server.host,
-            camera=camera, segmenter=ModelSegmenter(ColourModel({"can": "red"})),
+            segmenter=ModelSegmenter(ColourModel({"can": "red"})), run=RunOptions(camera=camera),
         )  # fmt: skip
     assert len(connected) == 1
     connect_franky(server.host, connect_timeout=5.0).close()
@@ -161,8 +161,8 @@ def test_no_franky_at_the_host_is_a_one_line_setup_error(recording: Path) -> Non
     with pytest.raises(RobotSetupError, match=r"franky-sim -s mujoco") as err:
         run_episode(
             "push_can_right", ScriptedLLM([]), config=EpisodeConfig(robot="franky"),
-            robot_host=host, camera=HoldLastFrame(RecordedSource(recording)),
-            segmenter=ModelSegmenter(ColourModel({"can": "red"})),
+            robot_host=host, segmenter=ModelSegmenter(ColourModel({"can": "red"})),
+            run=RunOptions(camera=HoldLastFrame(RecordedSource(recording))),
         )  # fmt: skip
     assert "\n" not in str(err.value) and host in str(err.value)
 

@@ -11,7 +11,7 @@ from trajgen.robots import SAWYER_LIMITS, Robot, SimArm
 from trajgen.sim import ObjectSpec, SceneSpec, World, get_robot_model
 from trajgen.sim.meshes import extent_along_z
 from trajgen.trajectory import TrajectoryError, WorkspaceLimits
-from trajgen.wiring import run_episode
+from trajgen.wiring import RunOptions, run_episode
 
 SAWYER = get_robot_model("sawyer")
 
@@ -144,7 +144,7 @@ def test_task_references_succeed_on_the_sawyer(task: str) -> None:
         task,
         seed=1,
         config=EpisodeConfig(video=False, max_attempts=1, robot="sawyer"),
-        observer=SilentObserver(),
+        run=RunOptions(SilentObserver()),
     )
     assert rec.scripted_reference
     assert rec.config.robot == "sawyer"

@@ -21,7 +21,7 @@ from trajgen.sim.kinds_fixtures import TOASTER_SLOT as SLOT
 from trajgen.tasks import TASKS
 from trajgen.tasks.controls import CONTROL_LABEL
 from trajgen.tasks.controls import NEAR_MISSES as CONTROL_NEAR_MISSES
-from trajgen.wiring import TABLE_JUDGE_LABEL, run_episode
+from trajgen.wiring import TABLE_JUDGE_LABEL, RunOptions, run_episode
 
 TRIALS = (0, pytest.param(1, marks=pytest.mark.slow))
 NULL_REPLY = "```python\ntask_completed()\n```"
@@ -153,9 +153,9 @@ FAST_NEAR_MISSES = (*REPLAYED, "shake_mustard_bottle", "lower_lamp_brightness")
 """Near misses in the fast tier; the others run in the slow tier."""
 
 
-def episode(task_id: str, llm: LLM | None = None, trial: int = 0, **kw: str) -> EpisodeRecord:
+def episode(task_id: str, llm: LLM | str | None = None, trial: int = 0) -> EpisodeRecord:
     return run_episode(
-        task_id, llm, trial=trial, seed=0, config=CONFIG, observer=SilentObserver(), **kw
+        task_id, llm, trial=trial, seed=0, config=CONFIG, run=RunOptions(SilentObserver())
     )
 
 

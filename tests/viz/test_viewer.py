@@ -20,8 +20,8 @@ from trajgen.viz import BoxMark, OverlayTimeline
 from trajgen.viz import viewer as viewer_module
 from trajgen.viz.overlays import EXECUTED_RGBA
 from trajgen.viz.viewer import LiveViewer, ViewerError
-from trajgen.wiring.episode import run_episode
-from trajgen.wiring.session import SessionRunner
+from trajgen.wiring.episode import RunOptions, run_episode
+from trajgen.wiring.session import SessionOptions, SessionRunner
 
 XVFB = shutil.which("Xvfb")
 XWD = shutil.which("xwd")
@@ -133,7 +133,7 @@ def few_frames(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_run_episode_with_viewer(small_display: str, monkeypatch: pytest.MonkeyPatch) -> None:
     few_frames(monkeypatch)
     config = EpisodeConfig(max_attempts=1, video=False)
-    record = run_episode("push_can_right", config=config, viewer_speed=50.0)
+    record = run_episode("push_can_right", config=config, run=RunOptions(viewer_speed=50.0))
     assert record.success_ground_truth is True
 
 
@@ -145,7 +145,7 @@ def test_a_chat_session_follows_its_commands_in_the_viewer(
     few_frames(monkeypatch)
     task = get_task("push_can_right")
     config = EpisodeConfig(max_attempts=1, video=False)
-    with SessionRunner(task, config=config, viewer_speed=50.0) as session:
+    with SessionRunner(task, config=config, options=SessionOptions(viewer_speed=50.0)) as session:
         assert session.viewer is not None
         record = session.run(task.instruction)
         assert session.viewer.broken is None and session.viewer.frames > 0

@@ -33,7 +33,7 @@ from trajgen.llm import (
 from trajgen.llm.tokens import estimate_tokens
 from trajgen.sandbox import discard_spare
 from trajgen.tasks import Task
-from trajgen.wiring import EpisodeParts, run_parts
+from trajgen.wiring import EpisodeParts, RunOptions, run_parts
 
 __all__ = [
     "Ended",
@@ -310,7 +310,7 @@ class EpisodeThread:
 def _run(job: _Job) -> None:
     handover = job.handover
     try:
-        record = run_parts(job.parts, run_id=job.run_id)
+        record = run_parts(job.parts, RunOptions(run_id=job.run_id))
     except EpisodeInterrupted:
         handover.finish(Stopped())
     except BaseException as exc:  # the environment raises it from step or reset

@@ -139,7 +139,7 @@ def _live(
     if parsed.provider == "control":
         raise LLMConfigError(
             f"the control {parsed.model!r} is built per task by the episode, not here: "
-            "run_episode(task, control=...) or --llm " + parsed.model
+            f"run_episode(task, {parsed.model!r}) or --llm " + parsed.model
         )
     if parsed.provider == "reference":
         if policy is None:

@@ -264,15 +264,12 @@ class McpEpisode:
         record = episode_record(
             task,
             task.instruction,
-            spec.goal.trial,
-            spec.goal.seed,
             self.client,
-            config,
             outcome,
-            video,
-            time.perf_counter() - self._t0,
+            spec,
+            video=video,
+            wall_s=time.perf_counter() - self._t0,
             build_s=self._build_s,
-            spec=spec,
         )
         if self.out_dir is not None:
             record.save(self.out_dir / f"{self.ident}.json")

@@ -53,6 +53,23 @@ def _convert(value: object, budget: _Budget, depth: int) -> Any:
     if depth > _MAX_DEPTH:
         raise PlainDataError(f"data nested more than {_MAX_DEPTH} levels deep")
     budget.take(1)
+    if value is None or isinstance(value, bool | int | float | str):
+        return _scalar(value, budget)
+    if isinstance(value, np.ndarray | np.generic):
+        return _numpy(value, budget, depth)
+    if isinstance(value, list | tuple):
+        return _sequence(value, budget, depth)
+    if isinstance(value, dict):
+        return _mapping(value, budget, depth)
+    raise PlainDataError(
+        f"values of type {type(value).__name__} cannot be passed; use numbers, strings, "
+        "lists, dicts or numpy arrays"
+    )
+
+
+def _scalar(value: bool | int | float | str | None, budget: _Budget) -> Any:
+    """None, a bool, or an exact int, float or str of value (a subclass's methods are
+    never called)."""
     if value is None or isinstance(value, bool):
         return value
     if isinstance(value, int):
@@ -62,9 +79,11 @@ def _convert(value: object, budget: _Budget, depth: int) -> Any:
         return int.__int__(value)
     if isinstance(value, float):
         return float.__float__(value)
-    if isinstance(value, str):
-        budget.take(str.__len__(value) // 16)
-        return str.__str__(value)
+    budget.take(str.__len__(value) // 16)
+    return str.__str__(value)
+
+
+def _numpy(value: np.ndarray[Any, Any] | np.generic, budget: _Budget, depth: int) -> Any:
     if isinstance(value, np.ndarray):
         if value.dtype.kind not in "biuf":
             if value.dtype.kind == "O":
@@ -72,32 +91,31 @@ def _convert(value: object, budget: _Budget, depth: int) -> Any:
             raise PlainDataError(f"numpy arrays of dtype {value.dtype} are not supported")
         budget.take(int(value.size))
         return value.tolist()
-    if isinstance(value, np.generic):
-        if isinstance(value, np.bool_ | np.integer | np.floating):
-            return value.item()
-        raise PlainDataError(f"numpy values of type {type(value).__name__} are not supported")
-    if isinstance(value, list | tuple):
-        if isinstance(value, list):
-            budget.take(list.__len__(value))
-            items: list[Any] | tuple[Any, ...] = list.copy(value)
-        else:
-            budget.take(tuple.__len__(value))
-            items = tuple.__getitem__(value, slice(None))
-        return [_convert(v, budget, depth + 1) for v in items]
-    if isinstance(value, dict):
-        out: dict[str, Any] = {}
-        for k, v in dict.items(value):
-            if type(k) is not str:  # a subclass's __hash__/__eq__ could merge or forge keys
-                raise PlainDataError(
-                    f"dict keys must be plain strings, got {type(k).__name__} {_short_repr(k)}"
-                )
-            budget.take(len(k) // 16)
-            out[k] = _convert(v, budget, depth + 1)
-        return out
-    raise PlainDataError(
-        f"values of type {type(value).__name__} cannot be passed; use numbers, strings, "
-        "lists, dicts or numpy arrays"
-    )
+    if isinstance(value, np.bool_ | np.integer | np.floating):
+        return value.item()
+    raise PlainDataError(f"numpy values of type {type(value).__name__} are not supported")
+
+
+def _sequence(value: list[Any] | tuple[Any, ...], budget: _Budget, depth: int) -> list[Any]:
+    if isinstance(value, list):
+        budget.take(list.__len__(value))
+        items: list[Any] | tuple[Any, ...] = list.copy(value)
+    else:
+        budget.take(tuple.__len__(value))
+        items = tuple.__getitem__(value, slice(None))
+    return [_convert(v, budget, depth + 1) for v in items]
+
+
+def _mapping(value: dict[Any, Any], budget: _Budget, depth: int) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in dict.items(value):
+        if type(k) is not str:  # a subclass's __hash__/__eq__ could merge or forge keys
+            raise PlainDataError(
+                f"dict keys must be plain strings, got {type(k).__name__} {_short_repr(k)}"
+            )
+        budget.take(len(k) // 16)
+        out[k] = _convert(v, budget, depth + 1)
+    return out
 
 
 def _short_repr(value: object, limit: int = 60) -> str:

@@ -19,6 +19,7 @@ from trajgen.wiring.backends import (
 )
 from trajgen.wiring.cameras import CAMERA_FORMS, CameraSetupError, open_camera, parse_camera
 from trajgen.wiring.episode import (
+    RunOptions,
     episode_id,
     episode_record,
     new_run_id,
@@ -59,6 +60,7 @@ __all__ = [
     "Provenance",
     "RealBuilder",
     "RobotSetupError",
+    "RunOptions",
     "SessionRecord",
     "SessionRunner",
     "SimBuilder",

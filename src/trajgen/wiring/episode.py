@@ -7,7 +7,7 @@ from __future__ import annotations
 import secrets
 import time
 from contextlib import ExitStack, suppress
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Literal
 
@@ -42,6 +42,7 @@ from trajgen.wiring.robots import (
 )
 
 __all__ = [
+    "RunOptions",
     "episode_id",
     "episode_record",
     "new_run_id",
@@ -119,117 +120,169 @@ def _ended(outcome: EpisodeOutcome, cause: BaseException) -> EpisodeOutcome:
     return replace(outcome, attempts=[*outcome.attempts[:-1], last], end_reason=end)
 
 
+@dataclass(frozen=True)
+class RunOptions:
+    """How one run is carried out and watched, beside what the episode is (its spec).
+
+    observer: who is told of each step (None: nobody). viewer_speed: open MuJoCo's viewer
+    following the episode at this multiple of real time (None: no viewer; needs a
+    display, else ViewerError). camera: the frames of a real robot's camera (required for
+    a real robot, with a segmenter that works on camera images; the caller closes it).
+    run_id: the id in the record's name (None: a new one).
+    """
+
+    observer: EpisodeObserver | None = None
+    viewer_speed: float | None = None
+    camera: FrameSource | None = None
+    run_id: str | None = None
+
+
 def run_episode(
     task: Task | str,
-    llm: LLM | None = None,
+    llm: LLM | str | None = None,
     *,
     trial: int = 0,
     seed: int = 0,
     config: EpisodeConfig | None = None,
     out_dir: Path | None = None,
-    observer: EpisodeObserver | None = None,
-    judge_llm: LLM | None = None,
-    control: str | None = None,
     segmenter: Segmenter | None = None,
-    viewer_speed: float | None = None,
     robot_host: str | None = None,
-    camera: FrameSource | None = None,
-    run_id: str | None = None,
+    run: RunOptions = RunOptions(),
 ) -> EpisodeRecord:
-    """Run one episode of task with llm (default: the task's scripted reference policy,
-    or the control named by `control`: "null" or "near-miss"): the EpisodeSpec of these
-    arguments, assembled (trajgen.wiring.assemble) with the objects given, then run_parts.
+    """Run one episode of task with llm: a model, or a name the spec's llm takes for a
+    policy that needs no endpoint ("reference", the default: the task's scripted
+    reference; a control: "null", "near-miss"). The EpisodeSpec of these arguments,
+    assembled (trajgen.wiring.assemble) with the objects given, then run_parts.
 
     trial, seed: choose the scene (every variant of an experiment sees the same
-    scene for the same pair). config.robot: the catalogue robot it runs on (robot_host:
-    the controller of a real one). out_dir: where the record and video go (run_parts);
-    None keeps nothing on disk. judge_llm: who judges success from the tracks (default:
-    llm; for the scripted reference and the controls, the task's table-only judge).
-    segmenter: what detect_object segments with (default: the simulated camera's
-    segmentation). viewer_speed, camera, run_id: as for run_parts.
+    scene for the same pair). config.robot: the catalogue robot it runs on (a real one:
+    robot_host, its controller, and run.camera). out_dir: where the record and video go
+    (run_parts); None keeps nothing on disk. segmenter: what detect_object segments with
+    (default: the simulated camera's segmentation). The judge is llm (for the scripted
+    reference and the controls, the task's table-only judge); another judge: assemble
+    the spec with judge_llm, then run_parts.
     """
-    if llm is not None and control is not None:
-        raise ValueError(f"give a model or a control, not both (control {control!r})")
+    named = llm if isinstance(llm, str) else ("reference" if llm is None else None)
     spec = EpisodeSpec(
         goal=Goal(task=task if isinstance(task, str) else task.id, trial=trial, seed=seed),
-        model=ModelSpec(llm=control or ("reference" if llm is None else None)),
+        model=ModelSpec(llm=named),
         config=config or EpisodeConfig(),
         real=RealRobotSpec(robot_host=robot_host),
         output=OutputSpec(out_dir=out_dir or OutputSpec().out_dir, keep_files=out_dir is not None),
     )
     parts = assemble(
-        spec, task=None if isinstance(task, str) else task, llm=llm, judge_llm=judge_llm,
-        segmenter=segmenter,
+        spec, task=None if isinstance(task, str) else task,
+        llm=None if isinstance(llm, str) else llm, segmenter=segmenter,
     )  # fmt: skip
-    return run_parts(parts, observer=observer, viewer_speed=viewer_speed, camera=camera,
-                     run_id=run_id)  # fmt: skip
+    return run_parts(parts, run)
 
 
 def run_parts(
     parts: EpisodeParts,
+    run: RunOptions = RunOptions(),
     *,
-    observer: EpisodeObserver | None = None,
-    viewer_speed: float | None = None,
-    camera: FrameSource | None = None,
-    run_id: str | None = None,
     out_dir: Path | Literal["spec"] | None = "spec",
 ) -> EpisodeRecord:
     """Run the episode of an assembled spec; its record (which holds the spec as run).
 
+    run: its observer, viewer, camera and run id.
     out_dir: where the record (<name>.json), the video (<name>.mp4) and the stills
     (<name>.stills/, trajgen.environments.stills, whatever the video setting) go, name =
     record_name(task, trial, seed, robot, run_id) (run_id: default a new one); "spec" =
     the spec's output.out_dir when it keeps files; None keeps nothing on disk. When the
     harness fails or is interrupted (KeyboardInterrupt) during the conversation, the
     record of what ran is written (end reason harness_error or interrupted, the cause in
-    its error), no video is kept, and the exception is raised again. viewer_speed: open
-    MuJoCo's viewer following the episode at this multiple of real time (None: no
-    viewer; needs a display, else ViewerError). camera: the frames of a real robot's
-    camera (run_real_episode; required for a real robot, with a segmenter that works on
-    camera images; the caller closes it). The spec's video "failures" keeps the
+    its error), no video is kept, and the exception is raised again. A real robot's
+    episode needs run.camera (run_real_episode). The spec's video "failures" keeps the
     simulator's states for the video and renders it only when the ground truth is not a
     success (a successful episode then has no video and costs no rendering).
     """
     t0 = time.perf_counter()
-    spec, task, config = parts.spec, parts.task, parts.spec.config
+    spec, task = parts.spec, parts.task
     if out_dir == "spec":
         out_dir = spec.output.out_dir if spec.output.keep_files else None
-    trial, seed = spec.goal.trial, spec.goal.seed
     if parts.robot.runs == "real":
-        return run_real_episode(parts, camera=camera, out_dir=out_dir, observer=observer,
-                                run_id=run_id)  # fmt: skip
-    video_only_on_failure = config.video == "failures"
-    method, variant, model = parts.method, parts.variant, parts.llm
-    if model is None or parts.judge_llm is None:
+        return run_real_episode(parts, run, out_dir=out_dir)
+    if parts.llm is None or parts.judge_llm is None:
         raise ValueError("an episode needs a task or an instruction; a scene alone is a chat's")
     rerun = spec.output.rerun
     if rerun is not None:
         load_rerun()  # a missing extra is said before anything is built
+    trial, seed, config = spec.goal.trial, spec.goal.seed, spec.config
     scene = task.build_scene(episode_rng(task.id, trial, seed))
-    ident = record_name(task.id, trial, seed, config.robot, run_id or new_run_id())
-    video_path = out_dir / f"{ident}.mp4" if out_dir is not None else None
+    ident = record_name(task.id, trial, seed, config.robot, run.run_id or new_run_id())
     env = sim_environment(
-        task, scene, config, segmenter=parts.segmenter, video_path=video_path,
-        defer_video=video_only_on_failure,
+        task, scene, config, segmenter=parts.segmenter,
+        video_path=out_dir / f"{ident}.mp4" if out_dir is not None else None,
+        defer_video=config.video == "failures",
     )  # fmt: skip
     gripper = GripperPath(env.world) if rerun is not None else None
     stills = StillsRecorder(env.world) if out_dir is not None or rerun is not None else None
-    pictures: tuple[Still, ...] = ()
     viewer = None
-    if viewer_speed is not None:
-        viewer = LiveViewer(env.world.model, env.overlays, speed=viewer_speed)
+    if run.viewer_speed is not None:
+        viewer = LiveViewer(env.world.model, env.overlays, speed=run.viewer_speed)
         env.attach_viewer(viewer)
     t_built = time.perf_counter()
+    ending: _Ending | None = None
+    try:
+        ending = _converse(parts, env, viewer, stills, run.observer)
+    finally:
+        if viewer is not None:
+            viewer.close(linger_s=2.0 if ending is not None and ending.cause is None else 0.0)
+        env.close()
+    outcome, error = ending.outcome, None
+    if ending.cause is not None:
+        outcome, error = _aborted(ending.outcome, ending.cause)
+    record = episode_record(
+        task, task.instruction, parts.llm, outcome, spec,
+        video=ending.video if ending.cause is None else None,
+        wall_s=time.perf_counter() - t0, build_s=t_built - t0, error=error,
+    )  # fmt: skip
+    if out_dir is not None:
+        record = _save_files(record, out_dir, ident, outcome, ending.pictures)
+        states_path(out_dir / f"{ident}.json").write_bytes(env.state_log.states().to_npz())
+    if gripper is not None and rerun is not None:
+        write_rerun(rerun, record, gripper, ending.pictures)
+    if ending.cause is not None:
+        raise ending.cause
+    return record
+
+
+@dataclass(frozen=True)
+class _Ending:
+    """What an episode's conversation left: its outcome, the video kept, the stills, and
+    what stopped it before its end (None: nothing did)."""
+
+    outcome: EpisodeOutcome
+    video: Path | None = None
+    pictures: tuple[Still, ...] = ()
+    cause: BaseException | None = None
+
+
+def _converse(
+    parts: EpisodeParts,
+    env: SimEnvironment,
+    viewer: LiveViewer | None,
+    stills: StillsRecorder | None,
+    observer: EpisodeObserver | None,
+) -> _Ending:
+    """The attempts of parts' episode in env, their verdicts shown, the video finished
+    (kept unless the spec's video is "failures" and it succeeded) and the stills
+    rendered. A harness failure or an interrupt during the conversation, or after it,
+    ends it with the outcome so far and that cause (no video kept); one before any
+    outcome is raised."""
+    config, variant, method = parts.spec.config, parts.variant, parts.method
+    trial, seed = parts.spec.goal.trial, parts.spec.goal.seed
+    assert parts.llm is not None and parts.judge_llm is not None  # run_parts refuses others
     runner = SandboxRunner(
         method.api(env, variant), trajectory_handler=env.api()["execute_trajectory"]
     )
     judge = SandboxJudge()
-    aborted: tuple[EpisodeOutcome, BaseException] | None = None
     outcome: EpisodeOutcome | None = None
     try:
         outcome = run_attempts(
-            instruction=task.instruction,
-            llm=model,
+            instruction=parts.task.instruction,
+            llm=parts.llm,
             judge_llm=parts.judge_llm,
             env=env,
             runner=runner,
@@ -247,66 +300,58 @@ def run_parts(
             viewer.offer(env.world.data, force=True)
         truth = outcome.attempts[-1].ground_truth
         succeeded = truth is not None and truth.success
-        video = env.finish_video(keep=not (video_only_on_failure and succeeded))
-        pictures = stills.render() if stills is not None else ()
+        video = env.finish_video(keep=not (config.video == "failures" and succeeded))
+        return _Ending(outcome, video, stills.render() if stills is not None else ())
     except BaseException as exc:  # the record of what ran is written, then exc raised
         if isinstance(exc, EpisodeAbortedError):
-            aborted = exc.outcome, exc.cause
+            ending = _Ending(exc.outcome, cause=exc.cause)
         elif outcome is not None:  # after the conversation: the video, the verdict lines
-            aborted = _ended(outcome, exc), exc
+            ending = _Ending(_ended(outcome, exc), cause=exc)
         else:
             raise
         with suppress(Exception):  # no partial video under the record's name
             env.finish_video(keep=False)
+        return ending
     finally:
-        if viewer is not None:
-            viewer.close(linger_s=0.0 if aborted else 2.0)
         runner.close()
         judge.close()
-        env.close()
-    error = None
-    if aborted is not None:
-        outcome, error = _aborted(*aborted)
-        video = None
-    assert outcome is not None  # run_attempts returned, or aborted holds its outcome
-    wall = time.perf_counter() - t0
-    record = episode_record(
-        task, task.instruction, trial, seed, model, config, outcome, video, wall,
-        build_s=t_built - t0, error=error, spec=spec,
-    )  # fmt: skip
-    if out_dir is not None:
-        if outcome.images:
-            record = record.model_copy(update={"images": save_images(out_dir, ident, outcome)})
-        if pictures:
-            record = record.model_copy(update={"stills": save_stills(pictures, out_dir, ident)})
-        record.save(out_dir / f"{ident}.json")
-        states_path(out_dir / f"{ident}.json").write_bytes(env.state_log.states().to_npz())
-    if gripper is not None and rerun is not None:
-        write_rerun(rerun, record, gripper, pictures)
-    if aborted is not None:
-        raise aborted[1]
+
+
+def _save_files(
+    record: EpisodeRecord,
+    out_dir: Path,
+    ident: str,
+    outcome: EpisodeOutcome,
+    pictures: tuple[Still, ...],
+) -> EpisodeRecord:
+    """record, naming the images and stills written beside it, saved as
+    <out_dir>/<ident>.json."""
+    if outcome.images:
+        record = record.model_copy(update={"images": save_images(out_dir, ident, outcome)})
+    if pictures:
+        record = record.model_copy(update={"stills": save_stills(pictures, out_dir, ident)})
+    record.save(out_dir / f"{ident}.json")
     return record
 
 
 def episode_record(
     task: Task,
     instruction: str,
-    trial: int,
-    seed: int,
     model: LLM,
-    config: EpisodeConfig,
     outcome: EpisodeOutcome,
-    video: Path | None,
-    wall_s: float,
+    spec: EpisodeSpec,
     *,
+    video: Path | None = None,
+    wall_s: float,
     build_s: float | None = None,
     error: str | None = None,
-    spec: EpisodeSpec | None = None,
 ) -> EpisodeRecord:
-    """The record of a finished episode (or a session's command): what ran, who answered
-    (model.kind), the verdicts and totals. build_s: s spent building the world, if any.
-    error: what stopped an episode the harness could not finish ("Type: message").
-    spec: the episode's spec as run (the record stores it whole)."""
+    """The record of a finished episode (or a session's command): what ran (spec: the
+    episode's spec as run, stored whole; its trial, seed and config are the record's),
+    who answered (model.kind), the verdicts and totals. video: the kept video, if any.
+    wall_s: s the episode took; build_s: s spent building the world, if any. error:
+    what stopped an episode the harness could not finish ("Type: message")."""
+    trial, seed, config = spec.goal.trial, spec.goal.seed, spec.config
     last = outcome.attempts[-1]
     judged = last.judgement
     prov = provenance()
@@ -349,15 +394,10 @@ def episode_record(
 
 
 def run_real_episode(
-    parts: EpisodeParts,
-    *,
-    camera: FrameSource | None,
-    out_dir: Path | None = None,
-    observer: EpisodeObserver | None = None,
-    run_id: str | None = None,
+    parts: EpisodeParts, run: RunOptions, *, out_dir: Path | None = None
 ) -> EpisodeRecord:
     """One episode of the parts' instruction on their real robot at the spec's
-    robot_host, seeing through camera with the parts' segmenter (a model segmenter: a
+    robot_host, seeing through run.camera with the parts' segmenter (a model segmenter: a
     real frame has no simulator labels). The scene is the one in front of the robot (the
     task's scene is not built); the zero-shot method only; no ground truth (the model's
     verdict only), no video. The robot is connected, sent home, and closed when the
@@ -365,7 +405,7 @@ def run_real_episode(
     what is missing."""
     t0 = time.perf_counter()
     spec, task, config, llm = parts.spec, parts.task, parts.spec.config, parts.llm
-    segmenter = parts.segmenter
+    segmenter, camera = parts.segmenter, run.camera
     assert llm is not None and parts.judge_llm is not None  # a model: assemble refuses stand-ins
     robot_host = spec.real.robot_host
     assert robot_host is not None  # check_robot refuses a real robot without a host
@@ -416,7 +456,7 @@ def run_real_episode(
                 instruction=instruction, llm=llm, judge_llm=parts.judge_llm, env=env,
                 runner=runner,
                 prompts=CappedFeedback(parts.method.prompts(variant, robot_facts(robot))),
-                judge=judge, config=config, observer=observer,
+                judge=judge, config=config, observer=run.observer,
             )  # fmt: skip
         except EpisodeAbortedError as stopped:
             real_aborted = stopped
@@ -424,11 +464,12 @@ def run_real_episode(
     if real_aborted is not None:
         outcome, error = _aborted(real_aborted.outcome, real_aborted.cause)
     record = episode_record(
-        task, instruction, 0, 0, llm, config, outcome, None, time.perf_counter() - t0,
-        error=error, spec=spec,
-    )  # fmt: skip
+        task, instruction, llm, outcome, spec, wall_s=time.perf_counter() - t0, error=error
+    )
     if out_dir is not None:
-        name = record_name(task.id, 0, 0, config.robot, run_id or new_run_id())
+        name = record_name(
+            task.id, spec.goal.trial, spec.goal.seed, config.robot, run.run_id or new_run_id()
+        )
         record.save(out_dir / f"{name}.json")
     if real_aborted is not None:
         raise real_aborted.cause

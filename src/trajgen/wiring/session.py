@@ -63,6 +63,7 @@ __all__ = [
     "CommandEntry",
     "MotionStoppedError",
     "NoModelError",
+    "SessionOptions",
     "SessionRecord",
     "SessionRunner",
     "conversation_tokens",
@@ -172,6 +173,20 @@ class _CommandPrompts:
 _VERDICT_WORDS = {True: "success", False: "failure", None: "no verdict"}
 
 
+@dataclass(frozen=True)
+class SessionOptions:
+    """How a session runs, beside its spec. observer: who is told of each step (None:
+    nobody). fresh_context: each command starts a fresh conversation (default: the
+    conversation goes on, see the module docstring). max_context_tokens: see the module
+    docstring. viewer_speed: open MuJoCo's viewer following the session at this multiple
+    of real time (None: no viewer; needs a display)."""
+
+    observer: EpisodeObserver | None = None
+    fresh_context: bool = False
+    max_context_tokens: int = DEFAULT_CONTEXT_TOKENS
+    viewer_speed: float | None = None
+
+
 class SessionRunner:
     """One scene, many commands, from parts already resolved (the Task, the LLM, the
     EpisodeConfig); trajgen.Session is the public view that takes names.
@@ -184,9 +199,9 @@ class SessionRunner:
     commands starts a fresh conversation whose prompt states the arm's pose now.
 
     trial, seed: choose the scene as in `trajgen run`. out_dir: where each command's
-    record and video go (None keeps nothing on disk). max_context_tokens: see the
-    module docstring. viewer_speed: open MuJoCo's viewer following the session at this
-    multiple of real time (None: no viewer; needs a display).
+    record and video go (None keeps nothing on disk). segmenter: what detect_object
+    segments with (default: the simulated camera's segmentation). robot_host: refused
+    (a session runs on a simulated robot). options: SessionOptions.
     """
 
     def __init__(
@@ -198,13 +213,9 @@ class SessionRunner:
         seed: int = 0,
         config: EpisodeConfig | None = None,
         out_dir: Path | None = None,
-        observer: EpisodeObserver | None = None,
-        fresh_context: bool = False,
-        max_context_tokens: int = DEFAULT_CONTEXT_TOKENS,
         segmenter: Segmenter | None = None,
-        scene_source: str | None = None,
-        viewer_speed: float | None = None,
         robot_host: str | None = None,
+        options: SessionOptions = SessionOptions(),
     ) -> None:
         spec = EpisodeSpec(
             goal=Goal(scene_from=scene_task.id, trial=trial, seed=seed),
@@ -215,12 +226,7 @@ class SessionRunner:
                 out_dir=out_dir or OutputSpec().out_dir, keep_files=out_dir is not None
             ),
         )
-        parts = assemble(spec, task=scene_task, llm=llm, segmenter=segmenter)
-        self._begin(
-            parts, observer=observer, fresh_context=fresh_context,
-            max_context_tokens=max_context_tokens, scene_source=scene_source,
-            viewer_speed=viewer_speed,
-        )  # fmt: skip
+        self._begin(assemble(spec, task=scene_task, llm=llm, segmenter=segmenter), options)
 
     @classmethod
     def from_parts(
@@ -236,21 +242,11 @@ class SessionRunner:
         scene: task, scene or scene_from (the commands are typed)."""
         session = cls.__new__(cls)
         session._begin(
-            parts, observer=observer, fresh_context=fresh_context,
-            max_context_tokens=max_context_tokens, scene_source=None, viewer_speed=viewer_speed,
-        )  # fmt: skip
+            parts, SessionOptions(observer, fresh_context, max_context_tokens, viewer_speed)
+        )
         return session
 
-    def _begin(
-        self,
-        parts: EpisodeParts,
-        *,
-        observer: EpisodeObserver | None,
-        fresh_context: bool,
-        max_context_tokens: int,
-        scene_source: str | None,
-        viewer_speed: float | None,
-    ) -> None:
+    def _begin(self, parts: EpisodeParts, options: SessionOptions) -> None:
         spec = parts.spec
         if parts.robot.runs != "simulation":
             raise RobotSetupError(
@@ -265,11 +261,11 @@ class SessionRunner:
         self.spec = spec
         self.config = spec.config
         self.id = f"session-{scene_task.id}-{self.config.robot}-{new_run_id()}"
-        self.observer = observer
-        self.fresh_context = fresh_context
-        self.max_context_tokens = max_context_tokens
+        self.observer = options.observer
+        self.fresh_context = options.fresh_context
+        self.max_context_tokens = options.max_context_tokens
         goal = spec.goal
-        self.scene_source = scene_source or goal.scene or goal.scene_from or scene_task.id
+        self.scene_source = goal.scene or goal.scene_from or scene_task.id
         self.scene: SceneSpec = scene_task.build_scene(
             episode_rng(scene_task.id, self.trial, self.seed)
         )
@@ -280,8 +276,10 @@ class SessionRunner:
             scene_task, self.scene, world, robot, self.config, segmenter=parts.segmenter
         )
         self.viewer: LiveViewer | None = None
-        if viewer_speed is not None:
-            self.viewer = LiveViewer(self.env.world.model, self.env.overlays, speed=viewer_speed)
+        if options.viewer_speed is not None:
+            self.viewer = LiveViewer(
+                self.env.world.model, self.env.overlays, speed=options.viewer_speed
+            )
             self.env.attach_viewer(self.viewer)
         self.runner = SandboxRunner(
             self._method.api(self.env, self._variant),
@@ -495,9 +493,8 @@ class SessionRunner:
         wall: float,
     ) -> EpisodeRecord:
         return episode_record(
-            task, text, self.trial, self.seed, model, self.config, outcome, video, wall,
-            spec=self.command_spec(text),
-        )  # fmt: skip
+            task, text, model, outcome, self.command_spec(text), video=video, wall_s=wall
+        )
 
     def command_spec(self, instruction: str) -> EpisodeSpec:
         """The spec of one command: its instruction on the session's scene (run from the
