@@ -405,38 +405,10 @@ def run_real_episode(
     what is missing."""
     t0 = time.perf_counter()
     spec, task, config, llm = parts.spec, parts.task, parts.spec.config, parts.llm
-    segmenter, camera = parts.segmenter, run.camera
+    segmenter, camera = _real_needs(parts, run.camera)
     assert llm is not None and parts.judge_llm is not None  # a model: assemble refuses stand-ins
     robot_host = spec.real.robot_host
     assert robot_host is not None  # check_robot refuses a real robot without a host
-    missing = [
-        what
-        for what, given in (
-            ("a camera (--camera recorded:DIR|realsense:CALIB)", camera),
-            (
-                "a segmenter for camera images (--detector; a real camera has no simulator labels)",
-                segmenter,
-            ),
-        )
-        if given is None
-    ]
-    if config.method != "zero_shot":
-        missing.append(f"the zero_shot method (method {config.method!r} needs the simulator)")
-    if missing:
-        raise RobotSetupError(
-            f"robot {config.robot!r} is a real robot: an episode on it needs " + "; ".join(missing)
-        )
-    assert camera is not None and segmenter is not None
-    if spec.output.rerun is not None:
-        raise RobotSetupError(
-            f"robot {config.robot!r} is a real robot: --rerun records simulated episodes only "
-            "(leave it off)"
-        )
-    if config.images_to_model:
-        raise RobotSetupError(
-            f"robot {config.robot!r}: images for the model (--vision, --judge frames) are "
-            "sent in simulation only; use --vision none and --judge tracks"
-        )
     motion_errors = real_builder(config.robot, robot_host).motion_errors
     robot = build_real_robot(config.robot, robot_host)
     variant = parts.variant
@@ -474,6 +446,41 @@ def run_real_episode(
     if real_aborted is not None:
         raise real_aborted.cause
     return record
+
+
+def _real_needs(parts: EpisodeParts, camera: FrameSource | None) -> tuple[Segmenter, FrameSource]:
+    """The segmenter and camera of an episode on a real robot; RobotSetupError naming
+    everything it lacks (a camera, a segmenter for camera images, the zero-shot method)
+    or asks for that only simulation gives (a Rerun file, images for the model)."""
+    config, segmenter = parts.spec.config, parts.segmenter
+    missing = [
+        what
+        for what, given in (
+            ("a camera (--camera recorded:DIR|realsense:CALIB)", camera),
+            (
+                "a segmenter for camera images (--detector; a real camera has no simulator labels)",
+                segmenter,
+            ),
+        )
+        if given is None
+    ]
+    if config.method != "zero_shot":
+        missing.append(f"the zero_shot method (method {config.method!r} needs the simulator)")
+    if missing or camera is None or segmenter is None:
+        raise RobotSetupError(
+            f"robot {config.robot!r} is a real robot: an episode on it needs " + "; ".join(missing)
+        )
+    if parts.spec.output.rerun is not None:
+        raise RobotSetupError(
+            f"robot {config.robot!r} is a real robot: --rerun records simulated episodes only "
+            "(leave it off)"
+        )
+    if config.images_to_model:
+        raise RobotSetupError(
+            f"robot {config.robot!r}: images for the model (--vision, --judge frames) are "
+            "sent in simulation only; use --vision none and --judge tracks"
+        )
+    return segmenter, camera
 
 
 def save_images(out_dir: Path, ident: str, outcome: EpisodeOutcome) -> str:
