@@ -10,6 +10,7 @@ import json
 import re
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from types import ModuleType
 from typing import Any
 
@@ -17,10 +18,32 @@ from trajgen.llm.errors import LLMAuthError, LLMError, ModelNotFoundError
 from trajgen.llm.limits import SharedLimiter
 from trajgen.llm.retry import RetryPolicy, TransientError, call_with_retries
 
-__all__ = ["connection_problem", "redact", "timed_sdk_call", "translate_error"]
+__all__ = ["SdkEndpoint", "connection_problem", "redact", "timed_sdk_call", "translate_error"]
 
 _PARTIAL_BODY = re.compile(r"received (\d+) bytes, expected (\d+)")
 _NO_CONNECTION = ("ConnectError", "ConnectTimeout", "UnsupportedProtocol")
+
+
+@dataclass(frozen=True)
+class SdkEndpoint:
+    """One backend's SDK and endpoint, as its calls and their error messages need them.
+
+    sdk: the SDK module (its exception classes are read from it). base_error: the SDK's
+    base exception class. what: "<provider>:<model> at <base_url>" for messages. model:
+    the model id. key_hint: how to fix bad credentials ("Set OPENAI_API_KEY to a valid
+    key."). api_key: redacted from every message (None: none sent). list_models:
+    best-effort list of the server's model ids, called only on HTTP 404. timeout_s: the
+    per-request timeout, s, for the message (None: not named).
+    """
+
+    sdk: ModuleType
+    base_error: type[Exception]
+    what: str
+    model: str
+    key_hint: str
+    api_key: str | None
+    list_models: Callable[[], list[str]]
+    timeout_s: float | None = None
 
 
 def redact(text: str, secret: str | None) -> str:
@@ -56,38 +79,25 @@ def _error_code(exc: Any) -> str | None:
     return None
 
 
-def translate_error(
-    exc: Exception,
-    sdk: ModuleType,
-    *,
-    what: str,
-    model: str,
-    key_hint: str,
-    api_key: str | None,
-    list_models: Callable[[], list[str]],
-    timeout_s: float | None = None,
-) -> Exception:
-    """The exception to raise for an SDK error: ours, or TransientError to retry.
-
-    what: "<provider>:<model> at <base_url>" for messages. key_hint: how to fix bad
-    credentials ("set OPENAI_API_KEY to a valid key"). list_models: best-effort list of
-    the server's model ids, called only on HTTP 404. timeout_s: the per-request timeout,
-    for the message.
-    """
+def translate_error(exc: Exception, endpoint: SdkEndpoint) -> Exception:
+    """The exception to raise for an SDK error of endpoint: ours, or TransientError to
+    retry."""
+    sdk, what, api_key = endpoint.sdk, endpoint.what, endpoint.api_key
     message = redact(str(getattr(exc, "message", None) or exc), api_key)
     status = getattr(exc, "status_code", None)
     if isinstance(exc, sdk.APITimeoutError):
+        timeout_s = endpoint.timeout_s
         limit = "" if timeout_s is None else f" within {timeout_s:g} s (--timeout)"
         return TransientError(f"timed out: no response{limit}")
     if isinstance(exc, sdk.APIConnectionError):
         return TransientError(connection_problem(exc.__cause__ or exc, api_key))
     if isinstance(exc, sdk.AuthenticationError | sdk.PermissionDeniedError):
         return LLMAuthError(
-            f"{what} rejected the credentials (HTTP {status}): {message}. {key_hint}"
+            f"{what} rejected the credentials (HTTP {status}): {message}. {endpoint.key_hint}"
         )
     if isinstance(exc, sdk.NotFoundError):
         try:
-            available = list_models()
+            available = endpoint.list_models()
         except Exception:  # the listing is only a hint; its failure must not hide the 404
             available = []
         hint = (
@@ -95,7 +105,9 @@ def translate_error(
             if available
             else " Check the model name (for ollama: `ollama pull <model>`)."
         )
-        return ModelNotFoundError(f"{what}: model {model!r} not found (HTTP 404): {message}.{hint}")
+        return ModelNotFoundError(
+            f"{what}: model {endpoint.model!r} not found (HTTP 404): {message}.{hint}"
+        )
     if isinstance(exc, sdk.RateLimitError):
         if _error_code(exc) == "insufficient_quota":
             return LLMError(f"{what}: the account has no quota left (HTTP 429): {message}")
@@ -143,23 +155,16 @@ def _cut_off(exc: json.JSONDecodeError) -> TransientError:
 def timed_sdk_call(
     create: Callable[..., Any],
     request: dict[str, Any],
+    endpoint: SdkEndpoint,
     *,
-    sdk: ModuleType,
-    base_error: type[Exception],
-    what: str,
-    model: str,
-    key_hint: str,
-    api_key: str | None,
-    list_models: Callable[[], list[str]],
     retry: RetryPolicy,
-    timeout_s: float | None = None,
     limiter: SharedLimiter | None = None,
     estimate_tokens: int = 0,
     tokens_used: Callable[[Any], int] = lambda _resp: 0,
     malformed: Callable[[Any], str | None] = lambda _resp: None,
 ) -> tuple[Any, float, int]:
-    """create(**request) with retries, SDK errors translated to ours, each request held to
-    the limiter's limits; returns (response, s, retries).
+    """create(**request) with retries, the SDK errors of endpoint translated to ours, each
+    request held to the limiter's limits; returns (response, s, retries).
 
     A 200 whose body is cut off (not complete JSON) is retried like a 5xx. An HTTP 429
     pauses every client of the limiter for the retry's wait. estimate_tokens: the
@@ -173,11 +178,8 @@ def timed_sdk_call(
             response = create(**request)
         except json.JSONDecodeError as exc:
             raise _cut_off(exc) from None
-        except base_error as exc:
-            raise translate_error(
-                exc, sdk, what=what, model=model, key_hint=key_hint, api_key=api_key,
-                list_models=list_models, timeout_s=timeout_s,
-            ) from None  # fmt: skip
+        except endpoint.base_error as exc:
+            raise translate_error(exc, endpoint) from None
         problem = malformed(response)
         if problem is not None:
             raise TransientError(f"HTTP 200 with an unusable body: {problem}")
@@ -196,5 +198,7 @@ def timed_sdk_call(
             limiter.pause(delay_s)
 
     t0 = time.perf_counter()
-    response, retries = call_with_retries(limited, retry, what=what, on_transient=on_transient)
+    response, retries = call_with_retries(
+        limited, retry, what=endpoint.what, on_transient=on_transient
+    )
     return response, time.perf_counter() - t0, retries

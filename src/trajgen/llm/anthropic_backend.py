@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from types import ModuleType
 from typing import Any
 
-from trajgen.llm._sdk_errors import timed_sdk_call
+from trajgen.llm._sdk_errors import SdkEndpoint, timed_sdk_call
 from trajgen.llm.errors import LLMConfigError
 from trajgen.llm.images import ANTHROPIC_LIMIT, ImagePart, ImageSupport, model_image_support
 from trajgen.llm.limits import SharedLimiter
@@ -68,14 +68,22 @@ class AnthropicLLM(ProviderModel):
         self._provider = provider
         self._model = model
         self.base_url = base_url
-        self._api_key = api_key
-        self._key_hint = key_hint
         self.retry = retry
         self.timeout_s = timeout_s
         self.limiter = limiter
         self.image_support: ImageSupport = model_image_support(provider, model, ANTHROPIC_LIMIT)
         self._client: Any = self._sdk.Anthropic(
             api_key=api_key, base_url=base_url, max_retries=0, timeout=timeout_s
+        )
+        self._endpoint = SdkEndpoint(
+            sdk=self._sdk,
+            base_error=self._sdk.AnthropicError,
+            what=f"{self.name} at {base_url}",
+            model=model,
+            key_hint=key_hint,
+            api_key=api_key,
+            list_models=self._list_models,
+            timeout_s=timeout_s,
         )
 
     def __repr__(self) -> str:
@@ -103,20 +111,16 @@ class AnthropicLLM(ProviderModel):
         return [m.id for m in self._client.with_options(timeout=5.0).models.list()]
 
     def complete(self, messages: Sequence[Message], *, params: GenerationParams) -> Completion:
-        req = self._request(messages, params)
-        what = f"{self.name} at {self.base_url}"
-        sdk = self._sdk
-
         resp, latency, retries = timed_sdk_call(
-            self._client.messages.create, req, sdk=sdk, base_error=sdk.AnthropicError,
-            what=what, model=self._model, key_hint=self._key_hint, api_key=self._api_key,
-            list_models=self._list_models, retry=self.retry, timeout_s=self.timeout_s,
-            limiter=self.limiter, estimate_tokens=sum(estimate_tokens(m.content) for m in messages),
+            self._client.messages.create,
+            self._request(messages, params),
+            self._endpoint,
+            retry=self.retry,
+            limiter=self.limiter,
+            estimate_tokens=sum(estimate_tokens(m.content) for m in messages),
             tokens_used=lambda r: _usage(r).total_tokens,
-            malformed=lambda r: None
-            if isinstance(getattr(r, "content", None), list) and getattr(r, "usage", None)
-            else "no content or usage",
-        )  # fmt: skip
+            malformed=_malformed,
+        )
         text = "".join(b.text for b in resp.content if getattr(b, "type", None) == "text")
         return Completion(
             text=text,
@@ -127,6 +131,13 @@ class AnthropicLLM(ProviderModel):
             stop_reason=resp.stop_reason,
             retries=retries,
         )
+
+
+def _malformed(resp: Any) -> str | None:
+    """What a parsed response lacks that complete reads, or None."""
+    if isinstance(getattr(resp, "content", None), list) and getattr(resp, "usage", None):
+        return None
+    return "no content or usage"
 
 
 def _image(image: ImagePart) -> dict[str, Any]:

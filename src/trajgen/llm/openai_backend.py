@@ -13,7 +13,7 @@ from typing import Any, cast
 
 import openai
 
-from trajgen.llm._sdk_errors import timed_sdk_call
+from trajgen.llm._sdk_errors import SdkEndpoint, timed_sdk_call
 from trajgen.llm.images import OPENAI_LIMIT, ImagePart, ImageSupport, model_image_support
 from trajgen.llm.limits import SharedLimiter
 from trajgen.llm.retry import RetryPolicy
@@ -64,8 +64,6 @@ class OpenAICompatLLM(ProviderModel):
         self._provider = provider
         self._model = model
         self.base_url = base_url
-        self._api_key = api_key
-        self._key_hint = key_hint
         self.retry = retry
         self._max_completion = use_max_completion_tokens
         self.timeout_s = timeout_s
@@ -73,6 +71,16 @@ class OpenAICompatLLM(ProviderModel):
         self.image_support: ImageSupport = model_image_support(provider, model, OPENAI_LIMIT)
         self._client = openai.OpenAI(
             api_key=api_key or _NO_KEY, base_url=base_url, max_retries=0, timeout=timeout_s
+        )
+        self._endpoint = SdkEndpoint(
+            sdk=openai,
+            base_error=openai.OpenAIError,
+            what=f"{self.name} at {base_url}",
+            model=model,
+            key_hint=key_hint,
+            api_key=api_key,
+            list_models=self._list_models,
+            timeout_s=timeout_s,
         )
 
     def __repr__(self) -> str:
@@ -100,17 +108,16 @@ class OpenAICompatLLM(ProviderModel):
     def complete(self, messages: Sequence[Message], *, params: GenerationParams) -> Completion:
         if not messages:
             raise ValueError("a request needs at least one message")
-        req = self._request(messages, params)
-        what = f"{self.name} at {self.base_url}"
-
         resp, latency, retries = timed_sdk_call(
-            self._client.chat.completions.create, req, sdk=openai, base_error=openai.OpenAIError,
-            what=what, model=self._model, key_hint=self._key_hint, api_key=self._api_key,
-            list_models=self._list_models, retry=self.retry, timeout_s=self.timeout_s,
-            limiter=self.limiter, estimate_tokens=sum(estimate_tokens(m.content) for m in messages),
+            self._client.chat.completions.create,
+            self._request(messages, params),
+            self._endpoint,
+            retry=self.retry,
+            limiter=self.limiter,
+            estimate_tokens=sum(estimate_tokens(m.content) for m in messages),
             tokens_used=lambda r: _usage(r).total_tokens,
             malformed=lambda r: None if getattr(r, "choices", None) else "no choices",
-        )  # fmt: skip
+        )
         choice = resp.choices[0] if resp.choices else None
         text = (choice.message.content if choice is not None else None) or ""
         return Completion(
