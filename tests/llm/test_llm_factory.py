@@ -1,4 +1,4 @@
-"""Specs, presets, the default choice, and the stand-in backends."""
+"""Specs, the provider table, the default choice, and the stand-in backends."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import sys
 import pytest
 
 from trajgen.llm import (
-    PRESETS,
+    PROVIDERS,
     GenerationParams,
     LLMConfigError,
     Message,
@@ -19,6 +19,7 @@ from trajgen.llm import (
 )
 
 P = GenerationParams()
+PROVIDERS_IN_SPECS = [p.name for p in PROVIDERS.values() if p.in_spec]
 
 
 @pytest.mark.parametrize(
@@ -46,7 +47,7 @@ def test_parse_spec(spec: str, provider: str, model: str, replay: bool) -> None:
 def test_unknown_provider_lists_the_valid_ones() -> None:
     with pytest.raises(LLMConfigError) as info:
         parse_spec("mistral:large")
-    for name in (*PRESETS, "scripted", "reference", "replay:"):
+    for name in (*PROVIDERS_IN_SPECS, "replay:", "null", "near-miss"):
         assert name in str(info.value)
     with pytest.raises(LLMConfigError, match="names no model"):
         parse_spec("openai:")
@@ -66,13 +67,13 @@ def test_missing_key_names_the_variable(spec: str, var: str) -> None:
 
 
 @pytest.mark.parametrize("provider", ["ollama", "vllm", "llamacpp"])
-def test_local_presets_need_no_key(provider: str) -> None:
+def test_local_providers_need_no_key(provider: str) -> None:
     llm = make_llm(f"{provider}:some-model", env={})
     assert isinstance(llm, OpenAICompatLLM)
-    assert llm.base_url == PRESETS[provider].base_url and llm.name == f"{provider}:some-model"
+    assert llm.base_url == PROVIDERS[provider].base_url and llm.name == f"{provider}:some-model"
 
 
-def test_gemini_reads_google_key_and_preset_url() -> None:
+def test_gemini_reads_google_key_and_its_url() -> None:
     llm = make_llm("gemini:gemini-2.5-pro", env={"GOOGLE_API_KEY": "g"})
     assert isinstance(llm, OpenAICompatLLM)
     assert llm.base_url.startswith("https://generativelanguage.googleapis.com/")

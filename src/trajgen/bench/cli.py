@@ -32,7 +32,7 @@ from trajgen.bench.sweep import default_workers, run_experiment
 from trajgen.errors import InvalidValueError, UsageError
 from trajgen.exitcodes import EXIT_HARNESS_ERROR, EXIT_INTERRUPTED, EXIT_MODEL_FAILED, EXIT_RAN
 from trajgen.llm import LLMConfigError, choose_default_llm, parse_spec
-from trajgen.llm.images import model_image_support
+from trajgen.llm.providers import model_image_support
 from trajgen.perception.detectors import DetectorSetupError, make_segmenter
 from trajgen.robots.catalog import ROBOTS
 from trajgen.tasks import TASKS

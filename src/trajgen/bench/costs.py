@@ -5,7 +5,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-__all__ = ["FREE_PROVIDERS", "PRICES", "Price", "estimate_cost"]
+from trajgen.llm import PROVIDERS
+
+__all__ = ["PRICES", "Price", "estimate_cost"]
 
 
 @dataclass(frozen=True)
@@ -24,19 +26,16 @@ PRICES: Mapping[str, Price] = {
 }
 """List prices published by the providers (2025); an unknown model gets no estimate."""
 
-FREE_PROVIDERS = frozenset(
-    {"reference", "control", "scripted", "ollama", "vllm", "llamacpp", "lmstudio"}
-)
-"""Local servers and stand-ins: no per-token price (the machine's cost is not counted)."""
-
 
 def estimate_cost(llm: str, prompt: int, cached: int, completion: int) -> float | None:
-    """USD for these token counts with backend llm ("provider:model"), None if unknown.
+    """USD for these token counts with backend llm ("provider:model"), None if unknown;
+    0.0 for a provider whose tokens have no price (a local server, a stand-in:
+    trajgen.llm.Provider.priced).
 
     cached: the part of prompt served from the provider's cache.
     """
-    provider = llm.split(":", 1)[0]
-    if provider in FREE_PROVIDERS:
+    provider = PROVIDERS.get(llm.split(":", 1)[0])
+    if provider is not None and not provider.priced:
         return 0.0
     price = PRICES.get(llm)
     if price is None:

@@ -8,7 +8,7 @@ from (measured from the results database's model episodes where it has some); ev
 allowed attempt is assumed used, so a variant with re-planning is an upper
 bound. Wall time is the largest of three bounds: waiting for replies at the chosen
 concurrency, the CPU of the episodes on the machine's cores, and each backend's default
-requests and tokens per minute (trajgen.llm.presets; --rpm/--tpm change them). Images
+requests and tokens per minute (trajgen.llm.providers; --rpm/--tpm change them). Images
 sent to the model (--vision, --judge frames) are not counted.
 """
 
@@ -22,8 +22,7 @@ from functools import cache
 
 from trajgen.bench.experiment import Experiment, Variant
 from trajgen.bench.rows import EpisodeRow, not_run
-from trajgen.llm import parse_spec
-from trajgen.llm.presets import PRESETS
+from trajgen.llm import PROVIDERS, parse_spec
 from trajgen.llm.tokens import estimate_tokens
 from trajgen.prompts import RobotFacts, get_variant
 from trajgen.sim import SceneSpec
@@ -181,10 +180,10 @@ def _episode(v: Variant, task_id: str, f: EpisodeFigures) -> tuple[float, float,
 
 
 def _limit_minutes(backend: str, requests: float, tokens: float) -> float | None:
-    preset = PRESETS.get(parse_spec(backend).provider)
-    if preset is None or preset.limits.unlimited:
+    provider = PROVIDERS.get(parse_spec(backend).provider)
+    if provider is None or provider.limits.unlimited:
         return None
-    limits = preset.limits
+    limits = provider.limits
     bounds = [
         requests / limits.requests_per_minute if limits.requests_per_minute else 0.0,
         tokens / limits.tokens_per_minute if limits.tokens_per_minute else 0.0,

@@ -40,7 +40,7 @@ from trajgen.llm.images import (
 )
 from trajgen.llm.limits import CallSettings, RateLimits, SharedLimiter
 from trajgen.llm.openai_backend import OpenAICompatLLM
-from trajgen.llm.presets import PRESETS, Preset
+from trajgen.llm.providers import PROVIDERS, Provider, get_provider, model_image_support
 from trajgen.llm.retry import RetryPolicy
 from trajgen.llm.scripted import ControlLLM, ReferenceLLM, ReplyFn, ScriptedLLM
 from trajgen.llm.types import (
@@ -61,7 +61,7 @@ __all__ = [
     "CONTROLS",
     "DETAILS",
     "LLM",
-    "PRESETS",
+    "PROVIDERS",
     "ROLES",
     "AnthropicLLM",
     "BackendKind",
@@ -86,7 +86,7 @@ __all__ = [
     "Message",
     "ModelNotFoundError",
     "OpenAICompatLLM",
-    "Preset",
+    "Provider",
     "RateLimits",
     "ReferenceLLM",
     "ReplayLLM",
@@ -102,8 +102,10 @@ __all__ = [
     "choose_default_llm",
     "encode_png",
     "fit_image",
+    "get_provider",
     "image_support",
     "make_llm",
+    "model_image_support",
     "parse_spec",
     "request_key",
 ]

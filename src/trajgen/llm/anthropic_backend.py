@@ -17,8 +17,9 @@ from typing import Any
 
 from trajgen.llm._sdk_errors import SdkEndpoint, timed_sdk_call
 from trajgen.llm.errors import LLMConfigError
-from trajgen.llm.images import ANTHROPIC_LIMIT, ImagePart, ImageSupport, model_image_support
+from trajgen.llm.images import ImagePart, ImageSupport
 from trajgen.llm.limits import SharedLimiter
+from trajgen.llm.providers import PROVIDERS, model_image_support
 from trajgen.llm.retry import RetryPolicy
 from trajgen.llm.tokens import estimate_tokens
 from trajgen.llm.types import (
@@ -39,10 +40,11 @@ def load_anthropic() -> ModuleType:
     try:
         return importlib.import_module("anthropic")
     except ImportError as exc:
+        compatible = ", ".join(p.name for p in PROVIDERS.values() if p.api == "openai")
         raise LLMConfigError(
             "the anthropic backend needs the optional 'anthropic' package: "
             "pip install 'trajgen[anthropic]' (or use an OpenAI-compatible provider: "
-            f"openai, gemini, ollama, vllm, llamacpp); import failed: {exc}"
+            f"{compatible}); import failed: {exc}"
         ) from None
 
 
@@ -71,7 +73,7 @@ class AnthropicLLM(ProviderModel):
         self.retry = retry
         self.timeout_s = timeout_s
         self.limiter = limiter
-        self.image_support: ImageSupport = model_image_support(provider, model, ANTHROPIC_LIMIT)
+        self.image_support: ImageSupport = model_image_support(provider, model)
         self._client: Any = self._sdk.Anthropic(
             api_key=api_key, base_url=base_url, max_retries=0, timeout=timeout_s
         )

@@ -25,7 +25,7 @@ class LLMError(ModelEndpointError, RuntimeError):
 
 
 class LLMConfigError(UsageError, LLMError, ValueError):
-    """A backend spec, preset or option that cannot work (unknown provider, no key, ...)."""
+    """A backend spec, provider or option that cannot work (unknown provider, no key, ...)."""
 
 
 class LLMAuthError(LLMError):

@@ -13,10 +13,10 @@ from trajgen.llm.caching import CachedLLM, ReplayLLM
 from trajgen.llm.errors import LLMConfigError
 from trajgen.llm.limits import CallSettings, RateLimits, SharedLimiter
 from trajgen.llm.openai_backend import OpenAICompatLLM
-from trajgen.llm.presets import PRESETS, Preset, find_api_key, get_preset
+from trajgen.llm.providers import PROVIDERS, Provider, find_api_key, get_provider
 from trajgen.llm.retry import RetryPolicy
 from trajgen.llm.scripted import ReferenceLLM, ReplyFn, ScriptedLLM
-from trajgen.llm.types import LLM
+from trajgen.llm.types import LLM, BackendKind
 
 __all__ = [
     "CONTROLS",
@@ -27,27 +27,33 @@ __all__ = [
     "parse_spec",
 ]
 
-_STANDINS = ("scripted", "reference")
 CONTROLS = ("null", "near-miss")
 """Control policies, built per task by the episode (never a model)."""
-SPEC_FORMS = (
-    "<provider>:<model> with provider one of "
-    + ", ".join(PRESETS)
-    + "; scripted; reference; replay:<provider>:<model>; the controls "
-    + ", ".join(CONTROLS)
+SPEC_FORMS = "; ".join(
+    (
+        "<provider>:<model> with provider one of "
+        + ", ".join(p.name for p in PROVIDERS.values() if p.is_model),
+        *(p.name for p in PROVIDERS.values() if p.in_spec and not p.is_model),
+        "replay:<provider>:<model>",
+        "the controls " + ", ".join(CONTROLS),
+    )
 )
 
 
 @dataclass(frozen=True)
 class BackendSpec:
-    """A parsed spec. provider: a preset name, "scripted", "reference" or "control" (then
-    model is the control's name, one of CONTROLS). model: the
-    model id (may itself contain ':', e.g. "llama3.1:8b"). replay: answer from the
-    cache only."""
+    """A parsed spec. provider: a name in PROVIDERS ("control": then model is the
+    control's name, one of CONTROLS). model: the model id (may itself contain ':', e.g.
+    "llama3.1:8b"). replay: answer from the cache only."""
 
     provider: str
     model: str
     replay: bool = False
+
+    @property
+    def kind(self) -> BackendKind:
+        """What answers: the provider's kind (a model, or which stand-in)."""
+        return get_provider(self.provider).kind
 
     @property
     def text(self) -> str:
@@ -61,21 +67,20 @@ def parse_spec(spec: str) -> BackendSpec:
     replay = False
     if text.startswith("replay:"):
         replay, text = True, text[len("replay:") :]
-    provider, _, model = text.partition(":")
+    name, _, model = text.partition(":")
     if text in CONTROLS and not replay:
         return BackendSpec("control", text)
-    if provider in _STANDINS:
-        return BackendSpec(
-            provider, model or ("scripted" if provider == "scripted" else "policy"), replay
-        )
-    if provider not in PRESETS:
+    provider = PROVIDERS.get(name)
+    if provider is None or not provider.in_spec:
         raise LLMConfigError(f"unknown backend {spec!r}; valid forms: {SPEC_FORMS}")
+    if not provider.is_model:
+        return BackendSpec(name, model or provider.default_model or name, replay)
     if not model:
         raise LLMConfigError(
-            f"backend {spec!r} names no model; write {provider}:<model>, e.g. "
-            f"{provider}:{PRESETS[provider].default_model or 'llama3.1'}"
+            f"backend {spec!r} names no model; write {name}:<model>, e.g. "
+            f"{name}:{provider.default_model or 'llama3.1'}"
         )
-    return BackendSpec(provider, model, replay)
+    return BackendSpec(name, model, replay)
 
 
 def make_llm(
@@ -94,13 +99,13 @@ def make_llm(
 
     cache: None or mode "off" = every call is live; "record" = hits answered, misses
     recorded; "replay" = answered from the cache only, so no client is even built (no
-    key needed, no socket opened). base_url: overrides the preset's endpoint (any
+    key needed, no socket opened). base_url: overrides the provider's endpoint (any
     OpenAI-compatible server). replies: for "scripted". policy: for "reference" (the
     task's scripted reference policy, policy(messages) -> str). retry: backoff policy
     for live calls. timeout_s: per request, s (default: calls.timeout_s, else the
-    preset's). env: where API keys are read (default os.environ). calls: timeout and
+    provider's). env: where API keys are read (default os.environ). calls: timeout and
     rate-limit overrides and the file where limits are shared (see CallSettings); the
-    preset's limits apply only to its own endpoint (not with base_url). Raises
+    provider's limits apply only to its own endpoint (not with base_url). Raises
     LLMConfigError naming what would be valid.
     """
     parsed = parse_spec(spec)
@@ -130,38 +135,51 @@ def _live(
     calls: CallSettings,
     env: Mapping[str, str] | None,
 ) -> LLM:
-    if parsed.provider == "scripted":
+    provider = get_provider(parsed.provider)
+    if provider.kind == "scripted":
         if replies is None:
             raise LLMConfigError(
                 "backend 'scripted' needs its replies: make_llm(..., replies=[...])"
             )
         return ScriptedLLM(replies, model=parsed.model)
-    if parsed.provider == "control":
+    if provider.kind == "control":
         raise LLMConfigError(
             f"the control {parsed.model!r} is built per task by the episode, not here: "
             "run_episode(task, control=...) or --llm " + parsed.model
         )
-    if parsed.provider == "reference":
+    if provider.kind == "reference":
         if policy is None:
             raise LLMConfigError(
                 "backend 'reference' needs the task's reference policy: "
                 "make_llm('reference', policy=...) (the task suite provides one per task)"
             )
         return ReferenceLLM(policy, policy_name=parsed.model)
-    preset = get_preset(parsed.provider)
+    return _model(provider, parsed, base_url, retry, calls, env)
+
+
+def _model(
+    provider: Provider,
+    parsed: BackendSpec,
+    base_url: str | None,
+    retry: RetryPolicy,
+    calls: CallSettings,
+    env: Mapping[str, str] | None,
+) -> LLM:
+    """The live backend of a language model's provider."""
     environ = os.environ if env is None else env
-    key = find_api_key(preset, environ)
-    names = " or ".join(preset.key_envs)
-    if key is None and preset.key_required:
+    key = find_api_key(provider, environ)
+    names = " or ".join(provider.key_envs)
+    if key is None and provider.key_required:
         raise LLMConfigError(
             f"backend {parsed.text!r} needs an API key: set {names} "
             "(or run without --llm to use the scripted reference policy)"
         )
-    hint = f"Set {names} to a valid key." if preset.key_envs else "Check the server's auth."
-    url = base_url or preset.base_url
-    timeout_s = calls.timeout_s or preset.timeout_s
-    limiter = _limiter(preset, parsed, url, base_url is None, calls, timeout_s, retry)
-    if preset.api == "anthropic":
+    hint = f"Set {names} to a valid key." if provider.key_envs else "Check the server's auth."
+    url = base_url or provider.base_url
+    assert url is not None  # a model's provider has its endpoint (Provider.__post_init__)
+    timeout_s = calls.timeout_s or provider.timeout_s
+    limiter = _limiter(provider, parsed, url, base_url is None, calls, timeout_s, retry)
+    if provider.api == "anthropic":
         assert key is not None
         return AnthropicLLM(
             model=parsed.model,
@@ -180,13 +198,13 @@ def _live(
         key_hint=hint,
         retry=retry,
         timeout_s=timeout_s,
-        use_max_completion_tokens=parsed.provider == "openai" and base_url is None,
+        use_max_completion_tokens=provider.max_completion_tokens and base_url is None,
         limiter=limiter,
     )
 
 
 def _limiter(
-    preset: Preset,
+    provider: Provider,
     parsed: BackendSpec,
     url: str,
     own_endpoint: bool,
@@ -195,7 +213,7 @@ def _limiter(
     retry: RetryPolicy,
 ) -> SharedLimiter | None:
     """The limiter of a live backend, or None when it has no limits."""
-    limits = calls.limits(preset.limits if own_endpoint else RateLimits())
+    limits = calls.limits(provider.limits if own_endpoint else RateLimits())
     if limits.unlimited:
         return None
     stale_s = timeout_s + retry.max_delay_s + 60.0
@@ -212,27 +230,27 @@ class DefaultChoice:
 
     @property
     def is_reference(self) -> bool:
-        return parse_spec(self.spec).provider == "reference"
+        return parse_spec(self.spec).kind == "reference"
 
 
 def choose_default_llm(env: Mapping[str, str] | None = None) -> DefaultChoice:
-    """Pick a backend when none is given: TRAJGEN_LLM, else the first provider with a key
-    (openai, anthropic if installed, gemini), else the scripted reference policy."""
+    """Pick a backend when none is given: TRAJGEN_LLM, else the first cloud provider in
+    PROVIDERS (openai, anthropic, gemini) whose key is set and whose SDK is installed,
+    else the scripted reference policy."""
     environ = os.environ if env is None else env
     chosen = environ.get("TRAJGEN_LLM", "").strip()
     if chosen:
         parse_spec(chosen)
         return DefaultChoice(chosen, f"TRAJGEN_LLM is set to {chosen!r}")
     looked: list[str] = []
-    for name in ("openai", "anthropic", "gemini"):
-        preset = PRESETS[name]
-        looked.extend(preset.key_envs)
-        var = next((v for v in preset.key_envs if environ.get(v, "").strip()), None)
-        if var is None:
+    for provider in PROVIDERS.values():
+        if not provider.key_required or provider.default_model is None:
             continue
-        if preset.api == "anthropic" and importlib.util.find_spec("anthropic") is None:
+        looked.extend(provider.key_envs)
+        var = next((v for v in provider.key_envs if environ.get(v, "").strip()), None)
+        if var is None or provider.api is None or importlib.util.find_spec(provider.api) is None:
             continue
-        spec = f"{name}:{preset.default_model}"
+        spec = f"{provider.name}:{provider.default_model}"
         return DefaultChoice(spec, f"{var} is set, so using {spec}")
     return DefaultChoice(
         "reference",

@@ -2,8 +2,8 @@
 
 An image travels as PNG bytes (lossless, so the same render always gives the same
 hash and the response cache stays exact). Each backend states whether it takes
-images and its provider's limits; an image above a limit is downscaled, with a
-note, before it is sent or recorded.
+images and its provider's limits (read from trajgen.llm.providers); an image above a
+limit is downscaled, with a note, before it is sent or recorded.
 """
 
 from __future__ import annotations
@@ -148,24 +148,3 @@ VISION_MARKERS: tuple[str, ...] = (
     "qwen2.5vl", "llama4", "internvl", "molmo", "smolvlm",
 )  # fmt: skip
 """Parts of a local model's name that mark it as taking images."""
-LOCAL_PROVIDERS: tuple[str, ...] = ("ollama", "vllm", "llamacpp", "lmstudio")
-
-
-def model_image_support(provider: str, model: str, limit: ImageLimit | None = None) -> ImageSupport:
-    """Whether provider:model takes images: a cloud model unless its name is a known
-    text-only one; a local server's model only when its name marks it as a vision model."""
-    name = model.lower()
-    if any(name.startswith(p) for p in TEXT_ONLY_MODELS):
-        return ImageSupport(
-            "no",
-            reason=f"{provider}:{model} is a text-only model; use a vision model (e.g. "
-            "openai:gpt-4o, anthropic:claude-sonnet-4-5, ollama:llava) or --vision none",
-        )
-    if provider in LOCAL_PROVIDERS and not any(m in name for m in VISION_MARKERS):
-        return ImageSupport(
-            "no",
-            reason=f"{provider}:{model} is not known to take images (a local model counts as "
-            f"a vision model when its name contains one of: {', '.join(VISION_MARKERS)}); "
-            "serve a vision model or use --vision none",
-        )
-    return ImageSupport("yes", limit)

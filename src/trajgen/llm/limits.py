@@ -81,7 +81,7 @@ class RateLimits:
 
     def overridden(self, **values: float | None) -> RateLimits:
         """These limits with the given fields replaced; a value of 0 removes that limit,
-        None keeps the current one (so CLI flags override a preset's defaults)."""
+        None keeps the current one (so CLI flags override a provider's defaults)."""
         changes = {k: (None if v == 0 else v) for k, v in values.items() if v is not None}
         if "max_concurrent" in changes and changes["max_concurrent"] is not None:
             changes["max_concurrent"] = int(changes["max_concurrent"])
@@ -103,8 +103,8 @@ class CallSettings:
     """How a run calls its backends (what `--timeout`, `--max-concurrent`, `--rpm` and
     `--tpm` set).
 
-    timeout_s: per request, s (None = the preset's). max_concurrent, requests_per_minute,
-    tokens_per_minute: override each backend's preset limits (None = keep the preset's,
+    timeout_s: per request, s (None = the provider's). max_concurrent, requests_per_minute,
+    tokens_per_minute: override each backend's provider limits (None = keep them,
     0 = no limit). limits_file: the SQLite file where the limits are shared; a sweep
     puts one beside its results database so all its workers share it (None = shared by
     this process's threads only). max_retries: HTTP retries per model call (None = the

@@ -14,8 +14,9 @@ from typing import Any, cast
 import openai
 
 from trajgen.llm._sdk_errors import SdkEndpoint, timed_sdk_call
-from trajgen.llm.images import OPENAI_LIMIT, ImagePart, ImageSupport, model_image_support
+from trajgen.llm.images import ImagePart, ImageSupport
 from trajgen.llm.limits import SharedLimiter
+from trajgen.llm.providers import model_image_support
 from trajgen.llm.retry import RetryPolicy
 from trajgen.llm.tokens import estimate_tokens
 from trajgen.llm.types import (
@@ -36,14 +37,15 @@ _NO_KEY = "no-key-required"
 class OpenAICompatLLM(ProviderModel):
     """A chat model behind /v1/chat/completions.
 
-    provider: the preset name recorded with replies ("openai", "ollama", ...). base_url:
+    provider: the provider's name (trajgen.llm.providers), recorded with replies
+    ("openai", "ollama", ...); whether the model takes images is read from it. base_url:
     the endpoint including /v1. api_key: None for servers that need none (never logged
     or recorded). key_hint: how to fix rejected credentials. timeout_s: per request, s.
     use_max_completion_tokens: send max_completion_tokens (OpenAI's current name) rather
     than max_tokens (what most compatible servers read). limiter: holds requests to the
     backend's rate limits (None = no limits). A message's images go as image_url parts
     (PNG data URLs with their detail) after its text; image_support says whether the
-    model takes them.
+    model takes them and the provider's limit on one.
     """
 
     kind: BackendKind = "model"
@@ -68,7 +70,7 @@ class OpenAICompatLLM(ProviderModel):
         self._max_completion = use_max_completion_tokens
         self.timeout_s = timeout_s
         self.limiter = limiter
-        self.image_support: ImageSupport = model_image_support(provider, model, OPENAI_LIMIT)
+        self.image_support: ImageSupport = model_image_support(provider, model)
         self._client = openai.OpenAI(
             api_key=api_key or _NO_KEY, base_url=base_url, max_retries=0, timeout=timeout_s
         )

@@ -6,7 +6,7 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 
 from trajgen.llm.errors import ScriptExhaustedError
-from trajgen.llm.images import ImageSupport
+from trajgen.llm.providers import PROVIDERS
 from trajgen.llm.tokens import estimate_tokens
 from trajgen.llm.types import BackendKind, Completion, GenerationParams, Message, Usage
 
@@ -25,10 +25,8 @@ class ScriptedLLM:
     """
 
     provider = "scripted"
-    kind: BackendKind = "scripted"
-    image_support = ImageSupport(
-        "no", reason="scripted replies stand in for a text model and read no images"
-    )
+    kind: BackendKind = PROVIDERS[provider].kind
+    image_support = PROVIDERS[provider].image_support("")
 
     def __init__(self, replies: Iterable[str | ReplyFn], *, model: str = "scripted") -> None:
         self._replies = list(replies)
@@ -82,8 +80,8 @@ class ReferenceLLM:
     """
 
     provider = "reference"
-    kind: BackendKind = "reference"
-    image_support = ImageSupport("ignored")
+    kind: BackendKind = PROVIDERS[provider].kind
+    image_support = PROVIDERS[provider].image_support("")
 
     def __init__(self, policy: ReplyFn, *, policy_name: str = "policy") -> None:
         self._policy = policy
@@ -119,7 +117,8 @@ class ControlLLM(ReferenceLLM):
     to show that a verdict carries information. It is not an LLM and never counts as one."""
 
     provider = "control"
-    kind: BackendKind = "control"
+    kind: BackendKind = PROVIDERS[provider].kind
+    image_support = PROVIDERS[provider].image_support("")
 
     @property
     def name(self) -> str:

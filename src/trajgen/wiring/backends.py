@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
-from typing import cast
 
 from rich.console import Console
 from rich.logging import RichHandler
@@ -118,10 +117,7 @@ def table_judge_llm(task: Task, judge_mode: str = "tracks") -> ReferenceLLM:
 def spec_kind(spec: str) -> BackendKind:
     """The kind of backend a spec names (for a row written before any backend could be
     built, e.g. a crashed episode); a built backend says it itself (LLM.kind)."""
-    provider = parse_spec(spec).provider
-    if provider in ("reference", "control", "scripted"):
-        return cast(BackendKind, provider)
-    return "model"
+    return parse_spec(spec).kind
 
 
 def backend_line(model: LLM | None) -> str:
