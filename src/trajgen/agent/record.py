@@ -23,7 +23,7 @@ from pydantic_core import PydanticSerializationError
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.spec import EpisodeSpec
 from trajgen.errors import UsageError
-from trajgen.llm import BackendKind
+from trajgen.llm import PROVIDERS, BackendKind
 from trajgen.perception import Box3D
 from trajgen.text import capped, json_lossless
 
@@ -361,9 +361,8 @@ class EpisodeRecord(_Frozen):
     def _from_version_1(cls, data: Any) -> Any:
         """A version-1 record names no backend kind: it is read from the llm name."""
         if isinstance(data, dict) and "backend" not in data:
-            provider = str(data.get("llm", "")).partition(":")[0]
-            kind = provider if provider in ("reference", "control", "scripted") else "model"
-            data = {**data, "backend": kind}
+            provider = PROVIDERS.get(str(data.get("llm", "")).partition(":")[0])
+            data = {**data, "backend": "model" if provider is None else provider.kind}
         return data
 
     @property

@@ -125,16 +125,14 @@ def policy_identity(llm: str | None, task: Task, method: str) -> PolicyIdentity:
     if llm is None:
         return PolicyIdentity("gym", "policy", "model")
     spec = parse_spec(llm)
-    if spec.provider == "reference":
+    if spec.kind == "reference":
         default = task.id if method == "zero_shot" else f"{task.id}/{method}"
         return PolicyIdentity(
             "reference", default if spec.model == "policy" else spec.model, "reference"
         )
-    if spec.provider == "control":
+    if spec.kind == "control":
         return PolicyIdentity("control", f"{spec.model}/{task.id}", "control")
-    if spec.provider == "scripted":
-        return PolicyIdentity("scripted", spec.model, "scripted")
-    return PolicyIdentity(spec.provider, spec.model, "model")
+    return PolicyIdentity(spec.provider, spec.model, spec.kind)
 
 
 class Handover:

@@ -5,14 +5,17 @@ from __future__ import annotations
 
 import re
 
+from trajgen.llm import PROVIDERS
+
 __all__ = ["readable_variant"]
 
 
 def _llm(text: str) -> str:
     provider, _, model = text.partition(":")
-    if provider == "reference":
+    kind = PROVIDERS[provider].kind if provider in PROVIDERS else "model"
+    if kind == "reference":
         return "scripted reference"
-    if provider == "control":
+    if kind == "control":
         return f"{model or 'a'} control (scripted)"
     return text
 

@@ -132,17 +132,17 @@ def _backend(
         choice = choose_default_llm()
         chosen, because = choice.spec, choice.reason
     parsed = parse_spec(chosen)
-    if parsed.provider in ("reference", "control") and entry.runs == "real":
+    if parsed.kind in ("reference", "control") and entry.runs == "real":
         raise RobotSetupError(
             f"robot {entry.name!r} is a real robot: an episode on it needs a model (the "
-            f"{'scripted reference' if parsed.provider == 'reference' else 'control'} needs a "
+            f"{'scripted reference' if parsed.kind == 'reference' else 'control'} needs a "
             "simulated scene)"
         )
-    if parsed.provider == "control":
+    if parsed.kind == "control":
         if parsed.model == "near-miss":
             near_miss(task.id)  # KeyError naming the tasks that have one
         return chosen, control_llm(task, parsed.model), because
-    if parsed.provider == "reference":
+    if parsed.kind == "reference":
         if spec.goal.task is None and spec.goal.instruction is None:
             return chosen, None, because  # a session's: the reference of each command
         return chosen, reference_llm(task, method), because
