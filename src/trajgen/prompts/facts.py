@@ -13,12 +13,19 @@ _ANGLE_EPS = 1e-3
 """rad: how close a yaw must be to a multiple of pi/2 to be named by its axis."""
 
 
+def _fixed(value: float) -> str:
+    """value to 3 decimals; one that rounds to zero is 0.000, never -0.000 (a pose read
+    from the simulator may hold -0.0)."""
+    text = f"{value:.3f}"
+    return text[1:] if text == "-0.000" else text
+
+
 def _angle_text(value: float) -> str:
     """-pi, pi, 0 or the value in rad to 3 decimals."""
     for k, name in ((-1, "-pi"), (1, "pi")):
         if abs(value - k * math.pi) < _ANGLE_EPS:
             return name
-    return f"{value:.3f}"
+    return _fixed(value)
 
 
 def _finger_axis(yaw: float) -> str:
@@ -27,7 +34,7 @@ def _finger_axis(yaw: float) -> str:
         return "x-axis"
     if abs(math.cos(yaw)) < _ANGLE_EPS:
         return "y-axis"
-    return f"line at {yaw:.3f} rad anticlockwise from the x-axis"
+    return f"line at {_fixed(yaw)} rad anticlockwise from the x-axis"
 
 
 @dataclass(frozen=True)
@@ -76,15 +83,15 @@ class RobotFacts:
         """The values the prompt templates may name ($finger_length, ...), as text."""
         x, y, z, yaw = self.start_pose
         return {
-            "finger_length": f"{self.finger_length_m:.3f}",
-            "max_opening": f"{self.max_opening_m:.3f}",
-            "start_position": f"[{x:.3f}, {y:.3f}, {z:.3f}]",
-            "start_yaw": f"{yaw:.3f}",
+            "finger_length": _fixed(self.finger_length_m),
+            "max_opening": _fixed(self.max_opening_m),
+            "start_position": f"[{_fixed(x)}, {_fixed(y)}, {_fixed(z)}]",
+            "start_yaw": _fixed(yaw),
             "finger_axis": _finger_axis(yaw),
             "yaw_min": _angle_text(self.workspace.yaw_min),
             "yaw_max": _angle_text(self.workspace.yaw_max),
             "workspace": self.workspace.describe(),
             "points_per_trajectory": str(self.points_per_trajectory),
-            "point_spacing": f"{self.point_spacing_m:.3f}",
-            "table_z": f"{self.table_z_m:.3f}",
+            "point_spacing": _fixed(self.point_spacing_m),
+            "table_z": _fixed(self.table_z_m),
         }
