@@ -24,12 +24,11 @@ from trajgen.bench.experiment import Experiment, Variant
 from trajgen.bench.rows import EpisodeRow, not_run
 from trajgen.llm import PROVIDERS, parse_spec
 from trajgen.llm.tokens import estimate_tokens
-from trajgen.prompts import RobotFacts, get_variant
-from trajgen.sim import SceneSpec
+from trajgen.prompts import get_variant
 from trajgen.tasks import TASKS
 from trajgen.wiring import spec_kind
 from trajgen.wiring.methods import get_method
-from trajgen.wiring.robots import build_sim_robot, robot_facts
+from trajgen.wiring.preview import declared_facts
 
 __all__ = ["BackendEstimate", "EpisodeFigures", "Estimate", "estimate"]
 
@@ -145,18 +144,10 @@ class Estimate:
 
 
 @cache
-def _facts(robot: str) -> RobotFacts:
-    world, arm = build_sim_robot(robot, SceneSpec(()))
-    try:
-        return robot_facts(arm)
-    finally:
-        world.close()
-
-
 @cache
 def _prompt_tokens(method: str, prompt_variant: str, robot: str, instruction: str) -> int:
     """Tokens of a variant's first two messages (system prompt and instruction)."""
-    prompts = get_method(method).prompts(get_variant(prompt_variant), _facts(robot))
+    prompts = get_method(method).prompts(get_variant(prompt_variant), declared_facts(robot))
     return estimate_tokens(prompts.system()) + estimate_tokens(
         prompts.instruction(instruction, None)
     )

@@ -1,6 +1,7 @@
-"""What the model receives first in an episode, for `trajgen prompt`: the system message
-and the first user message as the loop mode opens an attempt, rendered for the robot's own
-facts."""
+"""What the model receives first in an episode, for `trajgen prompt` and the estimates of
+`bench --dry-run`: the system message and the first user message as the loop mode opens an
+attempt, rendered from the task's instruction and the robot's declared facts, without
+building a world."""
 
 from __future__ import annotations
 
@@ -8,12 +9,20 @@ from dataclasses import dataclass
 
 from trajgen.agent.modes import explain_modes, named_loop_mode
 from trajgen.agent.prompting import VariantPrompts
-from trajgen.prompts import explain_prompt, get_variant
-from trajgen.sim import SceneSpec
-from trajgen.tasks import episode_rng, get_task
-from trajgen.wiring.robots import build_sim_robot, robot_facts
+from trajgen.prompts import RobotFacts, explain_prompt, get_variant
+from trajgen.robots.sim_facts import sim_arm_facts
+from trajgen.sim.robot_models import get_robot_model
+from trajgen.tasks import get_task
+from trajgen.wiring.robots import (
+    BUILDERS,
+    POINT_SPACING_M,
+    POINTS_PER_TRAJECTORY,
+    RobotSetupError,
+    SimBuilder,
+    check_robot,
+)
 
-__all__ = ["PLACEHOLDER_INSTRUCTION", "FirstMessages", "first_messages"]
+__all__ = ["PLACEHOLDER_INSTRUCTION", "FirstMessages", "declared_facts", "first_messages"]
 
 PLACEHOLDER_INSTRUCTION = "<the task's instruction>"
 """Stands for the instruction when no task is given."""
@@ -31,6 +40,28 @@ class FirstMessages:
     modes: str = ""
 
 
+def declared_facts(robot: str) -> RobotFacts:
+    """What the prompt states about the simulated catalogue robot `robot` at the start of
+    an episode, from what the robot declares: its model's fingers, opening and home pose
+    (trajgen.sim.robot_models) and its measured workspace (trajgen.robots.sim_facts). The
+    facts robot_facts reads from the robot once its world is built and it is at home
+    (its start pose, rounded to mm, is the home pose). RobotSetupError names the valid
+    robots, or says that a real one has no declared start."""
+    entry = check_robot(robot, None)
+    builder = BUILDERS[entry.name]
+    if not isinstance(builder, SimBuilder):
+        raise RobotSetupError(f"robot {robot!r} is a real robot, not a simulated one")
+    model = get_robot_model(builder.model)
+    return RobotFacts(
+        finger_length_m=model.finger_length,
+        max_opening_m=model.max_opening,
+        start_pose=model.home_pose,
+        workspace=sim_arm_facts(model.name).limits,
+        points_per_trajectory=POINTS_PER_TRAJECTORY,
+        point_spacing_m=POINT_SPACING_M,
+    )
+
+
 def first_messages(
     variant: str = "main",
     task: str | None = None,
@@ -41,19 +72,14 @@ def first_messages(
     track: str = "dense",
 ) -> FirstMessages:
     """The first two messages of an episode with prompt variant (a get_variant name) on
-    task (its trial-0 scene; None: no objects and a placeholder instruction), for the
-    simulated catalogue robot `robot`; loop, track: the modes explain describes.
+    task (its instruction; None: a placeholder instruction), for the simulated catalogue
+    robot `robot` (its declared_facts); loop, track: the modes explain describes.
     PromptError / KeyError name the valid variants / tasks / modes; RobotSetupError the
     valid robots."""
     modes = explain_modes(loop, track)  # checked even when not shown
     chosen = get_variant(variant)
     the_task = get_task(task) if task is not None else None
-    scene = the_task.build_scene(episode_rng(the_task.id, 0, 0)) if the_task else SceneSpec(())
-    world, arm = build_sim_robot(robot, scene)
-    try:
-        facts = robot_facts(arm)
-    finally:
-        world.close()
+    facts = declared_facts(robot)
     prompts = VariantPrompts(chosen, facts)
     instruction = the_task.instruction if the_task else PLACEHOLDER_INSTRUCTION
     first, *rest = named_loop_mode(loop, headings=chosen.headings).opening(
