@@ -2,16 +2,16 @@
 
 Covers OpenAI, Gemini's OpenAI-compatible endpoint, Ollama, vLLM, llama.cpp server,
 LM Studio and any base URL. OpenAI caches long prompt prefixes by itself; the cached
-part is read from usage.prompt_tokens_details.cached_tokens.
+part is read from usage.prompt_tokens_details.cached_tokens. The SDK is imported when the
+first backend is built (it takes about a second), so a command that calls no model does
+not wait for it.
 """
 
 from __future__ import annotations
 
 import base64
 from collections.abc import Sequence
-from typing import Any, cast
-
-import openai
+from typing import TYPE_CHECKING, Any, cast
 
 from trajgen.llm._sdk_errors import SdkEndpoint, timed_sdk_call
 from trajgen.llm.images import ImagePart, ImageSupport
@@ -28,6 +28,9 @@ from trajgen.llm.types import (
     Usage,
 )
 from trajgen.text import without_surrogates
+
+if TYPE_CHECKING:
+    import openai
 
 __all__ = ["OpenAICompatLLM"]
 
@@ -71,7 +74,9 @@ class OpenAICompatLLM(ProviderModel):
         self.timeout_s = timeout_s
         self.limiter = limiter
         self.image_support: ImageSupport = model_image_support(provider, model)
-        self._client = openai.OpenAI(
+        import openai
+
+        self._client: openai.OpenAI = openai.OpenAI(
             api_key=api_key or _NO_KEY, base_url=base_url, max_retries=0, timeout=timeout_s
         )
         self._endpoint = SdkEndpoint(
