@@ -51,20 +51,19 @@ class Provider:
     ("reference", "scripted"). kind: what answers (BackendKind): "model" for a language
     model's provider, else the stand-in's kind. api: the protocol of a model provider's
     endpoint (None for a stand-in). base_url: its own endpoint (None for a stand-in).
-    key_envs: environment variables read for the API key, in order. local: a server on
-    the user's own machine: it accepts any key, costs nothing per token, answers one
-    request at a time or as it is configured, and its model takes images only when its
-    name marks it as a vision model. default_model: the model meant when none is named: a
-    cloud provider's is what the default choice from the environment picks (cloud
-    providers are tried in this table's order); a stand-in's is its name in a spec that
-    gives none (a model provider's spec must name one). limits: rate limits assumed on
-    its own endpoint (a first paid tier for the cloud providers), not applied when
-    another base URL is given. timeout_s: per request, s. image_limit: the provider's
+    key_envs: environment variables read for the API key, in order. local: a server on the
+    user's own machine: it accepts any key, costs nothing per token, and its model takes
+    images only when its name marks it as a vision model. default_model: the model meant
+    when none is named: a cloud provider's is what the default choice from the environment
+    picks (cloud providers are tried in this table's order); a stand-in's is its name in a
+    spec that gives none (a model provider's spec must name one). limits: rate limits
+    assumed on its own endpoint (a first paid tier for the cloud providers), not applied
+    when another base URL is given. timeout_s: per request, s. image_limit: the provider's
     limit on one image (None: none known). images: a stand-in's fixed answer on images
-    (None: by the model's name, see image_support). max_completion_tokens: its own
-    endpoint reads max_completion_tokens (OpenAI's current name) rather than max_tokens.
-    in_spec: whether "<name>[:<model>]" is a spec; False for the controls, which a spec
-    names by themselves ("null", "near-miss").
+    (None: by the model's name, see image_support). max_completion_tokens: its own endpoint
+    reads max_completion_tokens (OpenAI's current name) rather than max_tokens. in_spec:
+    whether "<name>[:<model>]" is a spec; False for the controls, which a spec names by
+    themselves ("null", "near-miss").
     """
 
     name: str
