@@ -8,7 +8,7 @@ from (measured from the results database's model episodes where it has some); ev
 allowed attempt is assumed used, so a variant with re-planning is an upper
 bound. Wall time is the largest of three bounds: waiting for replies at the chosen
 concurrency, the CPU of the episodes on the machine's cores, and each backend's default
-requests and tokens per minute (trajgen.llm.presets; --rpm/--tpm change them). Images
+requests and tokens per minute (trajgen.llm.providers; --rpm/--tpm change them). Images
 sent to the model (--vision, --judge frames) are not counted.
 """
 
@@ -22,15 +22,13 @@ from functools import cache
 
 from trajgen.bench.experiment import Experiment, Variant
 from trajgen.bench.rows import EpisodeRow, not_run
-from trajgen.llm import parse_spec
-from trajgen.llm.presets import PRESETS
+from trajgen.llm import PROVIDERS, parse_spec
 from trajgen.llm.tokens import estimate_tokens
-from trajgen.prompts import RobotFacts, get_variant
-from trajgen.sim import SceneSpec
+from trajgen.prompts import get_variant
 from trajgen.tasks import TASKS
 from trajgen.wiring import spec_kind
 from trajgen.wiring.methods import get_method
-from trajgen.wiring.robots import build_sim_robot, robot_facts
+from trajgen.wiring.preview import declared_facts
 
 __all__ = ["BackendEstimate", "EpisodeFigures", "Estimate", "estimate"]
 
@@ -146,18 +144,10 @@ class Estimate:
 
 
 @cache
-def _facts(robot: str) -> RobotFacts:
-    world, arm = build_sim_robot(robot, SceneSpec(()))
-    try:
-        return robot_facts(arm)
-    finally:
-        world.close()
-
-
 @cache
 def _prompt_tokens(method: str, prompt_variant: str, robot: str, instruction: str) -> int:
     """Tokens of a variant's first two messages (system prompt and instruction)."""
-    prompts = get_method(method).prompts(get_variant(prompt_variant), _facts(robot))
+    prompts = get_method(method).prompts(get_variant(prompt_variant), declared_facts(robot))
     return estimate_tokens(prompts.system()) + estimate_tokens(
         prompts.instruction(instruction, None)
     )
@@ -181,10 +171,10 @@ def _episode(v: Variant, task_id: str, f: EpisodeFigures) -> tuple[float, float,
 
 
 def _limit_minutes(backend: str, requests: float, tokens: float) -> float | None:
-    preset = PRESETS.get(parse_spec(backend).provider)
-    if preset is None or preset.limits.unlimited:
+    provider = PROVIDERS.get(parse_spec(backend).provider)
+    if provider is None or provider.limits.unlimited:
         return None
-    limits = preset.limits
+    limits = provider.limits
     bounds = [
         requests / limits.requests_per_minute if limits.requests_per_minute else 0.0,
         tokens / limits.tokens_per_minute if limits.tokens_per_minute else 0.0,

@@ -2,20 +2,21 @@
 
 Covers OpenAI, Gemini's OpenAI-compatible endpoint, Ollama, vLLM, llama.cpp server,
 LM Studio and any base URL. OpenAI caches long prompt prefixes by itself; the cached
-part is read from usage.prompt_tokens_details.cached_tokens.
+part is read from usage.prompt_tokens_details.cached_tokens. The SDK is imported when the
+first backend is built (it takes about a second), so a command that calls no model does
+not wait for it.
 """
 
 from __future__ import annotations
 
 import base64
 from collections.abc import Sequence
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
-import openai
-
-from trajgen.llm._sdk_errors import timed_sdk_call
-from trajgen.llm.images import OPENAI_LIMIT, ImagePart, ImageSupport, model_image_support
+from trajgen.llm._sdk_errors import SdkEndpoint, timed_sdk_call
+from trajgen.llm.images import ImagePart, ImageSupport
 from trajgen.llm.limits import SharedLimiter
+from trajgen.llm.providers import model_image_support
 from trajgen.llm.retry import RetryPolicy
 from trajgen.llm.tokens import estimate_tokens
 from trajgen.llm.types import (
@@ -28,6 +29,9 @@ from trajgen.llm.types import (
 )
 from trajgen.text import without_surrogates
 
+if TYPE_CHECKING:
+    import openai
+
 __all__ = ["OpenAICompatLLM"]
 
 _NO_KEY = "no-key-required"
@@ -36,14 +40,15 @@ _NO_KEY = "no-key-required"
 class OpenAICompatLLM(ProviderModel):
     """A chat model behind /v1/chat/completions.
 
-    provider: the preset name recorded with replies ("openai", "ollama", ...). base_url:
+    provider: the provider's name (trajgen.llm.providers), recorded with replies
+    ("openai", "ollama", ...); whether the model takes images is read from it. base_url:
     the endpoint including /v1. api_key: None for servers that need none (never logged
     or recorded). key_hint: how to fix rejected credentials. timeout_s: per request, s.
     use_max_completion_tokens: send max_completion_tokens (OpenAI's current name) rather
     than max_tokens (what most compatible servers read). limiter: holds requests to the
     backend's rate limits (None = no limits). A message's images go as image_url parts
     (PNG data URLs with their detail) after its text; image_support says whether the
-    model takes them.
+    model takes them and the provider's limit on one.
     """
 
     kind: BackendKind = "model"
@@ -64,15 +69,25 @@ class OpenAICompatLLM(ProviderModel):
         self._provider = provider
         self._model = model
         self.base_url = base_url
-        self._api_key = api_key
-        self._key_hint = key_hint
         self.retry = retry
         self._max_completion = use_max_completion_tokens
         self.timeout_s = timeout_s
         self.limiter = limiter
-        self.image_support: ImageSupport = model_image_support(provider, model, OPENAI_LIMIT)
-        self._client = openai.OpenAI(
+        self.image_support: ImageSupport = model_image_support(provider, model)
+        import openai
+
+        self._client: openai.OpenAI = openai.OpenAI(
             api_key=api_key or _NO_KEY, base_url=base_url, max_retries=0, timeout=timeout_s
+        )
+        self._endpoint = SdkEndpoint(
+            sdk=openai,
+            base_error=openai.OpenAIError,
+            what=f"{self.name} at {base_url}",
+            model=model,
+            key_hint=key_hint,
+            api_key=api_key,
+            list_models=self._list_models,
+            timeout_s=timeout_s,
         )
 
     def __repr__(self) -> str:
@@ -100,17 +115,16 @@ class OpenAICompatLLM(ProviderModel):
     def complete(self, messages: Sequence[Message], *, params: GenerationParams) -> Completion:
         if not messages:
             raise ValueError("a request needs at least one message")
-        req = self._request(messages, params)
-        what = f"{self.name} at {self.base_url}"
-
         resp, latency, retries = timed_sdk_call(
-            self._client.chat.completions.create, req, sdk=openai, base_error=openai.OpenAIError,
-            what=what, model=self._model, key_hint=self._key_hint, api_key=self._api_key,
-            list_models=self._list_models, retry=self.retry, timeout_s=self.timeout_s,
-            limiter=self.limiter, estimate_tokens=sum(estimate_tokens(m.content) for m in messages),
+            self._client.chat.completions.create,
+            self._request(messages, params),
+            self._endpoint,
+            retry=self.retry,
+            limiter=self.limiter,
+            estimate_tokens=sum(estimate_tokens(m.content) for m in messages),
             tokens_used=lambda r: _usage(r).total_tokens,
             malformed=lambda r: None if getattr(r, "choices", None) else "no choices",
-        )  # fmt: skip
+        )
         choice = resp.choices[0] if resp.choices else None
         text = (choice.message.content if choice is not None else None) or ""
         return Completion(
