@@ -86,11 +86,7 @@ def one_task(task: str) -> dict[str, object]:
     calls, poses = record_calls(task)
     world = World(get_task(task).build_scene(episode_rng(task, 0, 0)))
     args = (world.model, world.tcp_site, world.arm_qpos_adr, world.arm_dof_adr)
-    kw: dict[str, Any] = {
-        "pos_tol": 1e-4,
-        "rot_tol": 1e-3,
-        "posture": np.array(world.built.robot.home_qpos),
-    }
+    kw: dict[str, Any] = {"posture": np.array(world.built.robot.home_qpos)}
     base, new = PreviousIKSolver(*args, **kw), IKSolver(*args, **kw)
     worst_conv = worst_other = 0.0
     mismatches = converged = 0

@@ -25,7 +25,7 @@ class PreviousIKSolver(IKSolver):
         qcur, qneg, qerr, rv = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(3)
         pe = re = math.inf
         it = 0
-        for it in range(1, self.max_iter + 1):
+        for it in range(1, self.settings.max_iter + 1):
             d.qpos[self.qadr] = q
             mujoco.mj_kinematics(m, d)
             mujoco.mj_comPos(m, d)
@@ -36,17 +36,17 @@ class PreviousIKSolver(IKSolver):
             mujoco.mju_quat2Vel(rv, qerr, 1.0)
             pe = float(np.linalg.norm(err_p))
             re = float(np.linalg.norm(rv))
-            if pe < self.pos_tol and re < self.rot_tol:
+            if pe < self.settings.pos_tol and re < self.settings.rot_tol:
                 return IKResult(q, pe, re, it - 1, True)
             mujoco.mj_jacSite(m, d, jac[:3], jac[3:], self.site)
             dq = self._previous_step(jac[:, self.dadr], np.concatenate([err_p, rv]), q)
             q = np.clip(q + dq, self.lower, self.upper)
-        return IKResult(q, pe, re, it, pe < self.pos_tol and re < self.rot_tol)
+        return IKResult(q, pe, re, it, pe < self.settings.pos_tol and re < self.settings.rot_tol)
 
     def _previous_step(self, j_full: np.ndarray, err: np.ndarray, q: np.ndarray) -> np.ndarray:
         n = len(q)
         eye6 = np.eye(6)
-        lam2 = self.damping**2
+        lam2 = self.settings.damping**2
         free = np.ones(n, dtype=bool)
         dq = np.zeros(n)
         for _ in range(n):
@@ -55,7 +55,7 @@ class PreviousIKSolver(IKSolver):
             dq = j.T @ np.linalg.solve(jjt, err)
             if self.posture is not None:
                 pinv = j.T @ np.linalg.solve(jjt, eye6)
-                pull = (np.eye(n) - pinv @ j) @ (self.posture_gain * (self.posture - q))
+                pull = (np.eye(n) - pinv @ j) @ (self.settings.posture_gain * (self.posture - q))
                 dq += pull * free
             nxt = q + dq
             over = free & (((nxt > self.upper) & (dq > 0)) | ((nxt < self.lower) & (dq < 0)))

@@ -185,7 +185,7 @@ def test_fixed_point_exit_reports_every_iteration(ik: IKSolver, world: World) ->
     exits = 0
     for q0 in seeds:
         a, b = ref.solve(target, quat, q0), ik.solve(target, quat, q0)
-        assert not b.converged and b.iterations == ik.max_iter
+        assert not b.converged and b.iterations == ik.settings.max_iter
         assert np.array_equal(a.q, b.q) or np.abs(a.q - b.q).max() < 1e-6
         exits += bool(np.array_equal(a.q, b.q))
     assert exits >= 1

@@ -1,5 +1,6 @@
 """Reach near the base: IK restarts where the warm start fails, and the joint-jump guard."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -56,7 +57,7 @@ def test_a_pose_reached_within_the_robots_tolerance_is_not_called_a_wrist_limit(
     # (The case arises at the edge of reach, where the solver stops short of its own
     # tolerance; where exactly depends on the CPU's floating point, so it is made here.)
     strict = SimPanda(World(SceneSpec(())))
-    strict.ik.pos_tol = 0.0
+    strict.ik.settings = dataclasses.replace(strict.ik.settings, pos_tol=0.0)
     home = strict.ee_pose().to_list()
     target = [-0.129, 0.502, 0.45, 0.0]
     alone = strict.ik.solve(np.array(target[:3]), top_down_quat(0.0), strict._q_to)

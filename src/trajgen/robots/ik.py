@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["IKResult", "IKSolver", "top_down_quat"]
+__all__ = ["IKResult", "IKSettings", "IKSolver", "top_down_quat"]
 
 _EYE6 = np.eye(6)
 
@@ -30,6 +30,20 @@ def top_down_quat(yaw: float) -> NDArray[np.float64]:
 
 
 @dataclass(frozen=True)
+class IKSettings:
+    """How the solver iterates. damping: the damped least squares' lambda (its square is
+    added to J J^T). pos_tol: m, rot_tol: rad, a solve converges within both.
+    max_iter: iterations per solve. posture_gain: the fraction of the way back to the
+    posture (when one is given) pulled in the Jacobian's nullspace per iteration."""
+
+    damping: float = 1e-3
+    pos_tol: float = 1e-4
+    rot_tol: float = 1e-3
+    max_iter: int = 60
+    posture_gain: float = 0.05
+
+
+@dataclass(frozen=True)
 class IKResult:
     """q: (7,) rad. pos_err: m. rot_err: rad. converged: both below tolerance."""
 
@@ -41,7 +55,8 @@ class IKResult:
 
 
 class IKSolver:
-    """DLS IK of one site over a set of joints (by qpos/dof address).
+    """DLS IK of one site over a set of joints (by qpos/dof address), iterating as settings
+    says; posture: joint angles (rad) the nullspace pulls towards (None: no pull).
 
     Each iteration runs the forward kinematics and the site's Jacobian on the
     private MjData, and solves the damped 6x6 system by one Cholesky
@@ -58,12 +73,8 @@ class IKSolver:
         qpos_adr: NDArray[np.int64],
         dof_adr: NDArray[np.int64],
         *,
-        damping: float = 1e-3,
-        pos_tol: float = 1e-4,
-        rot_tol: float = 1e-3,
-        max_iter: int = 60,
+        settings: IKSettings = IKSettings(),
         posture: NDArray[np.float64] | None = None,
-        posture_gain: float = 0.05,
     ) -> None:
         self.model = model
         self.data = mujoco.MjData(model)
@@ -73,12 +84,8 @@ class IKSolver:
         jids = [int(np.flatnonzero(model.jnt_qposadr == a)[0]) for a in self.qadr]
         self.lower = model.jnt_range[jids, 0].copy()
         self.upper = model.jnt_range[jids, 1].copy()
-        self.damping = damping
-        self.pos_tol = pos_tol
-        self.rot_tol = rot_tol
-        self.max_iter = max_iter
+        self.settings = settings
         self.posture = posture
-        self.posture_gain = posture_gain
         n = len(self.dadr)
         self._jac = np.zeros((6, model.nv))
         # the arm's columns of the Jacobian: a view where the dofs are consecutive
@@ -121,11 +128,12 @@ class IKSolver:
         err_p, err_r = err[:3], err[3:]
         site_xpos, site_xmat = d.site_xpos[site], d.site_xmat[site]
         qcur, qneg, qerr = self._qcur, self._qneg, self._qerr
-        pos_tol, rot_tol = self.pos_tol, self.rot_tol
-        np.multiply(self.damping**2, _EYE6, out=self._damp)
+        settings = self.settings
+        pos_tol, rot_tol, max_iter = settings.pos_tol, settings.rot_tol, settings.max_iter
+        np.multiply(settings.damping**2, _EYE6, out=self._damp)
         pe = re = math.inf
         it = 0
-        for it in range(1, self.max_iter + 1):
+        for it in range(1, max_iter + 1):
             d.qpos[qadr] = q
             mujoco.mj_kinematics(m, d)
             mujoco.mj_comPos(m, d)
@@ -145,7 +153,7 @@ class IKSolver:
             if np.array_equal(q_next, q):
                 # a fixed point (the step pushes only into joint limits): every further
                 # iteration would repeat this one, so this is where the last one ends
-                return IKResult(q_next, pe, re, self.max_iter, False)
+                return IKResult(q_next, pe, re, max_iter, False)
             q = q_next
         return IKResult(q, pe, re, it, pe < pos_tol and re < rot_tol)
 
@@ -181,7 +189,8 @@ class IKSolver:
         damp = self._damp
         chol, x, rhs = self._chol, self._x, self._rhs
         upper, lower = self.upper, self.lower
-        pull = None if self.posture is None else self.posture_gain * (self.posture - q)
+        gain = self.settings.posture_gain
+        pull = None if self.posture is None else gain * (self.posture - q)
         free: NDArray[np.bool_] | None = None  # None: every joint free
         j = j_full
         dq = np.zeros(len(q))

@@ -88,13 +88,7 @@ class SimArm:
         self._rm = rm
         self._home_q = np.array(rm.home_qpos, dtype=np.float64)
         self.ik = IKSolver(
-            world.model,
-            world.tcp_site,
-            world.arm_qpos_adr,
-            world.arm_dof_adr,
-            pos_tol=1e-4,
-            rot_tol=1e-3,
-            posture=self._home_q,
+            world.model, world.tcp_site, world.arm_qpos_adr, world.arm_dof_adr, posture=self._home_q
         )
         self._gripper = GripperSpec(
             max_opening=rm.max_opening,
