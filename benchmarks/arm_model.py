@@ -29,11 +29,12 @@ import mujoco
 import numpy as np
 
 from trajgen.demo import line
-from trajgen.robots import SimArm
+from trajgen.robots import SimArm, robot_entry
 from trajgen.sim import ObjectSpec, SceneSpec, World, get_robot_model
 from trajgen.sim.meshes import extent_along_z
 
 RM = get_robot_model("sawyer")
+HAND = robot_entry("sawyer").hand
 _STOCK = {"gain": 0.8 * 100.0 / 255.0, "kp": 100.0, "kv": 10.0, "force": 5.0}
 
 
@@ -134,14 +135,14 @@ def main() -> None:
     curve = closing_curve(world)
     result = {
         "open_gap_m": curve[0]["gap_m"],
-        "stated_max_opening_m": RM.max_opening,
+        "stated_max_opening_m": HAND.max_opening,
         "tcp_out_m": round(tcp_out, 4),
         "inner_links_out_open_m": round(palm, 4),
         "housing_out_m": round(housing, 4),
         "finger_length_m": round(tcp_out - palm, 4),
-        "stated_finger_length_m": RM.finger_length,
+        "stated_finger_length_m": HAND.finger_length,
         "tip_below_tcp_closed_m": round(curve[-1]["tips_out_m"] - tcp_out, 4),
-        "stated_tip_below_tcp_m": RM.tip_below_tcp,
+        "stated_tip_below_tcp_m": HAND.tip_below_tcp,
         "closing": curve,
         "can_lift_as_built": lift(stock=False),
         "can_lift_stock_servo": lift(stock=True),

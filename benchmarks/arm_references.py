@@ -5,7 +5,7 @@ language model) through the real episode machinery (run_episode: the prompt buil
 the arm's own facts, the sandbox, the simulated world, the ground-truth check), one
 attempt, no video, on the World built for --robot, and reports the ground-truth success
 rate per task. Target for a second arm: >= 90% per task over 5 seeds, or the task listed
-as unsupported on that arm (trajgen.robots.sim_facts) with its reason.
+as unsupported on that arm (its entry in trajgen.robots.catalog) with its reason.
 
     python benchmarks/arm_references.py --robot sawyer --seeds 5 --jobs 2
     python benchmarks/arm_references.py --robot sawyer --tasks push_can_right --seeds 2
@@ -30,7 +30,7 @@ from typing import Any
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from trajgen.agent import EpisodeConfig, SilentObserver
-from trajgen.robots import SIM_ARMS
+from trajgen.robots import ROBOTS
 from trajgen.tasks import TASKS
 from trajgen.wiring import run_episode
 
@@ -62,7 +62,7 @@ def table(rows: list[dict[str, Any]], robot: str) -> dict[str, Any]:
     for r in rows:
         if r["robot"] == robot:
             per[r["task"]].append(bool(r["success"]))
-    unsupported = SIM_ARMS[robot].unsupported_tasks
+    unsupported = ROBOTS[robot].unsupported_tasks
     out: dict[str, Any] = {"robot": robot, "per_task": {}}
     for task in TASKS:
         if task in per:
@@ -79,7 +79,11 @@ def table(rows: list[dict[str, Any]], robot: str) -> dict[str, Any]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--robot", default="sawyer", choices=sorted(SIM_ARMS))
+    ap.add_argument(
+        "--robot",
+        default="sawyer",
+        choices=sorted(n for n, e in ROBOTS.items() if e.runs == "simulation"),
+    )
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--tasks", default="all", help="comma-separated task ids, or all")
     ap.add_argument("--jobs", type=int, default=1, help="episodes run at once (processes)")

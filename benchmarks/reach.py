@@ -7,7 +7,7 @@ from the robot's own restart seeds, puts the controlled point within the robot's
 reach tolerance (1 mm, 0.01 rad) at that yaw or at yaw + pi (the same two-finger
 grasp). Prints per height the band of distances reached at every bearing and yaw,
 and the band that holds over a whole height range: the robot states that band as its
-workspace (trajgen.robots.sim_facts: PANDA_LIMITS, SAWYER_LIMITS).
+workspace (the limits of its entry in trajgen.robots.catalog).
 
 Usage: python benchmarks/reach.py [--robot panda|sawyer] [--yaws N] [--json]
 """
@@ -24,7 +24,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
 
-from trajgen.robots import SIM_ARMS, SimArm
+from trajgen.robots import ROBOTS, SimArm, robot_entry
 from trajgen.robots.ik import top_down_quat
 from trajgen.robots.sim_arm import IK_POS_TOL, IK_ROT_TOL
 from trajgen.sim import SceneSpec, World
@@ -64,10 +64,15 @@ def main() -> None:
     ap.add_argument("--z-min", type=float, default=0.0)
     ap.add_argument("--z-max", type=float, default=0.7)
     ap.add_argument("--bearings", type=int, default=9, help="directions from -80 to 80 deg")
-    ap.add_argument("--robot", default="panda", choices=sorted(SIM_ARMS))
+    ap.add_argument(
+        "--robot",
+        default="panda",
+        choices=sorted(n for n, e in ROBOTS.items() if e.runs == "simulation"),
+    )
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
-    robot = SimArm(World(SceneSpec(()), robot=args.robot))
+    entry = robot_entry(args.robot)
+    robot = SimArm(World(SceneSpec(()), robot=entry.model), entry)
     rs = np.round(np.arange(0.10, args.r_max + 1e-9, args.r_step), 4)
     zs = np.round(np.arange(args.z_min, args.z_max + 1e-9, args.z_step), 4)
     bearings = np.radians(np.linspace(-80.0, 80.0, args.bearings))

@@ -13,7 +13,6 @@ from rich.text import Text
 
 from trajgen.robots.catalog import ROBOTS
 from trajgen.tasks.catalogue import PALETTE, check_infos, kind_summaries
-from trajgen.wiring import BUILDERS
 
 __all__ = ["TABLE_MIN_COLUMNS", "checks_command", "kinds_command", "robots_command"]
 
@@ -89,13 +88,22 @@ def robots_command(*, json_out: bool) -> None:
     entries = sorted(ROBOTS.values(), key=lambda e: e.name)
     if json_out:
         for e in entries:
-            row = dataclasses.asdict(e) | {"buildable": e.name in BUILDERS}
+            row = {
+                "name": e.name,
+                "arm": e.arm,
+                "gripper": e.gripper,
+                "max_opening": e.max_opening,
+                "reach": list(e.reach),
+                "runs": e.runs,
+                "needs": e.needs,
+                "buildable": e.buildable,
+            }
             typer.echo(json.dumps(row))
         return
     rows = []
     for e in entries:
         needs = e.needs or "-"
-        if e.name not in BUILDERS:
+        if not e.buildable:
             needs += " (not buildable in this installation)"
         rows.append((
             e.name, e.arm, e.gripper, f"{e.max_opening:.3f}",

@@ -14,10 +14,12 @@ from fakes.world import PointRobot
 from trajgen.agent import EpisodeConfig
 from trajgen.llm import ScriptedLLM
 from trajgen.perception import SimSegmenter
-from trajgen.robots.catalog import ROBOTS, RobotEntry
+from trajgen.robots import GripperSpec
+from trajgen.robots.catalog import ROBOTS, RealBuild, RobotEntry
 from trajgen.sim import Frame, ObjectSpec, SceneSpec, World
 from trajgen.tasks import get_task
-from trajgen.wiring import BUILDERS, RealBuilder, RobotSetupError, run_episode
+from trajgen.trajectory import WorkspaceLimits
+from trajgen.wiring import RobotSetupError, run_episode
 
 ARM = "bench_arm"
 CAN = (0.05, 0.55)
@@ -29,6 +31,23 @@ execute_trajectory(path[1:].tolist())
 task_completed()
 ```"""
 COMPLETED = "```python\ntask_completed()\n```"
+
+
+def real_entry(name: str, build: RealBuild | None, needs: str) -> RobotEntry:
+    """A catalogue entry of a real robot called name."""
+    hand = GripperSpec(max_opening=0.05, finger_length=0.03, tip_below_tcp=0.0, pad_height=0.01)
+    return RobotEntry(
+        name=name,
+        arm="a point",
+        gripper="two fingers",
+        hand=hand,
+        limits=WorkspaceLimits(reach_min=0.2, reach_max=0.8),
+        start_pose=(0.0, 0.35, 0.4, 0.0),
+        wrist_turn_deg=330.0,
+        runs="real",
+        build=build,
+        needs=needs,
+    )
 
 
 class ReplayedCamera:
@@ -60,13 +79,12 @@ def recorded() -> Frame:
 def real_arm(monkeypatch: pytest.MonkeyPatch) -> Iterator[list[str]]:
     hosts: list[str] = []
 
-    def connect(host: str) -> PointRobot:
+    def connect(host: str, entry: RobotEntry) -> PointRobot:
+        assert entry.name == ARM
         hosts.append(host)
         return PointRobot()
 
-    entry = RobotEntry(ARM, "a point", "two fingers", 0.05, (0.2, 0.8), "real", "a bench")
-    monkeypatch.setitem(ROBOTS, ARM, entry)
-    monkeypatch.setitem(BUILDERS, ARM, RealBuilder(connect))
+    monkeypatch.setitem(ROBOTS, ARM, real_entry(ARM, RealBuild(connect), "a bench"))
     yield hosts
 
 
@@ -112,7 +130,6 @@ def test_a_real_robot_without_what_it_needs_is_refused_before_it_connects(
 def test_a_catalogue_robot_without_a_builder_names_what_it_needs(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    entry = RobotEntry("far_arm", "an arm", "a hand", 0.08, (0.3, 0.7), "real", "pip install x")
-    monkeypatch.setitem(ROBOTS, "far_arm", entry)
+    monkeypatch.setitem(ROBOTS, "far_arm", real_entry("far_arm", None, "pip install x"))
     with pytest.raises(RobotSetupError, match=r"cannot build it \(it needs pip install x\)"):
         run_episode("push_can_right", config=EpisodeConfig(robot="far_arm"), robot_host="h")

@@ -8,6 +8,7 @@ with the server's start: fast tier)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -24,9 +25,10 @@ from trajgen.llm import Message, ScriptedLLM
 from trajgen.perception import ModelSegmenter, RecordedSource, write_recording
 from trajgen.robots import FrankyRobot, RobotMotionError, connect_franky
 from trajgen.robots.base import RobotState
+from trajgen.robots.catalog import ROBOTS, RealBuild, RobotEntry
 from trajgen.sim import ObjectSpec, SceneSpec, World
 from trajgen.tasks import get_task
-from trajgen.wiring import BUILDERS, RealBuilder, RobotSetupError, run_episode
+from trajgen.wiring import RobotSetupError, run_episode
 
 CAN = (0.0, 0.5)  # m, where the recorded scene's can stands (above franky-sim's cube)
 GOAL = [0.0, 0.5, 0.25, 0.0]  # m, rad: above the can
@@ -58,17 +60,18 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def connected(monkeypatch: pytest.MonkeyPatch) -> Iterator[list[FrankyRobot]]:
     """The catalogue's franky builder, keeping each robot it connects for the test to read."""
     robots: list[FrankyRobot] = []
-    builder = BUILDERS["franky"]
-    assert isinstance(builder, RealBuilder)
+    entry = ROBOTS["franky"]
+    build = entry.build
+    assert isinstance(build, RealBuild)
 
-    def connect(host: str) -> FrankyRobot:
-        robots.append(connect_franky(host))
+    def connect(host: str, entry: RobotEntry) -> FrankyRobot:
+        robots.append(connect_franky(host, entry))
         return robots[-1]
 
     monkeypatch.setitem(
-        BUILDERS,
+        ROBOTS,
         "franky",
-        RealBuilder(connect, builder.setup_errors, builder.motion_errors),
+        dataclasses.replace(entry, build=dataclasses.replace(build, make=connect)),
     )
     yield robots
 

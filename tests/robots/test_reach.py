@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from trajgen.robots import MAX_JOINT_JUMP, SimPanda
+from trajgen.robots.catalog import robot_entry
 from trajgen.robots.ik import top_down_quat
-from trajgen.robots.panda import IK_POS_TOL, IK_ROT_TOL, PANDA_LIMITS
+from trajgen.robots.panda import IK_POS_TOL, IK_ROT_TOL
 from trajgen.sim import SceneSpec, World
 from trajgen.trajectory import TrajectoryError
 
@@ -82,7 +83,7 @@ def test_the_stated_workspace_is_reachable_everywhere_in_it_at_every_yaw(
     robot: SimPanda,
 ) -> None:
     lim = robot.limits
-    assert lim == PANDA_LIMITS and math.isfinite(lim.reach_max)
+    assert lim == robot_entry("panda").limits and math.isfinite(lim.reach_max)
     rng = np.random.default_rng(3)
     tried = 0
     while tried < 80:

@@ -7,13 +7,15 @@ import pytest
 
 from trajgen.agent import EpisodeConfig, SilentObserver
 from trajgen.demo import line
-from trajgen.robots import SAWYER_LIMITS, Robot, SimArm
+from trajgen.robots import Robot, SimArm, robot_entry
 from trajgen.sim import ObjectSpec, SceneSpec, World, get_robot_model
 from trajgen.sim.meshes import extent_along_z
 from trajgen.trajectory import TrajectoryError, WorkspaceLimits
 from trajgen.wiring import run_episode
 
 SAWYER = get_robot_model("sawyer")
+ENTRY = robot_entry("sawyer")
+SAWYER_LIMITS = ENTRY.limits
 
 
 @pytest.fixture(scope="module")
@@ -40,8 +42,9 @@ def test_the_model_compiles_with_the_arm_and_gripper_in_the_scene(fresh: SimArm)
     m = w.model
     assert isinstance(fresh, Robot)
     assert len(w.arm_qpos_adr) == 7 and len(w.arm_act) == 7
-    assert fresh.info.name == "sawyer" and fresh.info.gripper == "Robotiq 2F-85"
-    assert fresh.info.runs == "simulation" and fresh.limits == SAWYER_LIMITS
+    assert fresh.info.name == "sawyer" and fresh.info.gripper == "Robotiq 2F-85 (MuJoCo Menagerie)"
+    assert fresh.info.runs == "simulation" and fresh.limits == ENTRY.limits
+    assert ENTRY.model == SAWYER.name
     robot_bodies = {
         b for b in range(m.nbody) if m.body(b).name.startswith(SAWYER.prefix) and b != 0
     }
@@ -53,7 +56,7 @@ def test_the_model_compiles_with_the_arm_and_gripper_in_the_scene(fresh: SimArm)
     assert all(m.body_gravcomp[b] == 1.0 for b in robot_bodies)
     # at rest at home: the servos hold the start pose
     w.step_for(0.5)
-    assert fresh.ee_pose().to_list() == pytest.approx(list(SAWYER.home_pose), abs=1e-3)
+    assert fresh.ee_pose().to_list() == pytest.approx(list(ENTRY.start_pose), abs=1e-3)
 
 
 def test_tcp_site_is_between_the_pads_closing_along_x_pointing_down(fresh: SimArm) -> None:

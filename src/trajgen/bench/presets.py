@@ -31,7 +31,7 @@ from trajgen.bench.experiment import (
 )
 from trajgen.errors import InvalidValueError, UnknownNameError
 from trajgen.prompts import ABLATIONS, GRIPPER_BINARY, OUTPUT_NUMBERS
-from trajgen.robots import SIM_ARMS
+from trajgen.robots import ROBOTS
 from trajgen.sim.assets import AssetError, sawyer_xml
 from trajgen.tasks import TASKS, get_task, tasks_with_tag
 from trajgen.tasks.paper import ABLATION_TASKS, ALL_TASKS, OUTPUT_TASKS, UNSEEN_TASKS
@@ -385,13 +385,13 @@ def apply_attempts(preset: BenchPreset, variants: Sequence[Variant], attempts: i
 def _arm_notes(robot: str, task_ids: Sequence[str]) -> list[str]:
     """What a reader must know about the arm: tasks whose scripted reference does not
     succeed on it (measured by benchmarks/arm_references.py), so no harness check."""
-    facts = SIM_ARMS.get(robot)
-    weak = [t for t in task_ids if facts is not None and t in facts.unsupported_tasks]
+    entry = ROBOTS.get(robot)
+    weak = [t for t in task_ids if entry is not None and t in entry.unsupported_tasks]
     if not weak:
         return []
     return [
         f"on the {robot}, the scripted reference does not succeed on {', '.join(weak)} "
-        f"(trajgen.robots.SIM_ARMS[{robot!r}].unsupported_tasks says why)"
+        f"(trajgen.robots.ROBOTS[{robot!r}].unsupported_tasks says why)"
     ]
 
 

@@ -14,13 +14,14 @@ from trajgen.robots.base import (
     Pose,
     Robot,
 )
+from trajgen.robots.catalog import ROBOTS, RobotEntry, robot_entry
 from trajgen.robots.franky import (
     FrankyRobot,
     FrankySetupError,
     RobotMotionError,
     connect_franky,
 )
-from trajgen.robots.ik import IKResult, IKSolver, top_down_quat
+from trajgen.robots.ik import IKResult, IKSettings, IKSolver, top_down_quat
 from trajgen.robots.panda import SimPanda
 from trajgen.robots.sim_arm import (
     CONTROL_PERIOD,
@@ -30,29 +31,29 @@ from trajgen.robots.sim_arm import (
     SETTLE_TIMEOUT,
     SimArm,
 )
-from trajgen.robots.sim_facts import PANDA_LIMITS, SAWYER_LIMITS, SIM_ARMS
 
 __all__ = [
     "CONTROL_PERIOD",
     "GRIPPER_RAMP",
     "MAX_JOINT_JUMP",
     "MAX_JOINT_SPEED",
-    "PANDA_LIMITS",
-    "SAWYER_LIMITS",
+    "ROBOTS",
     "SETTLE_TIMEOUT",
-    "SIM_ARMS",
     "ExecutionResult",
     "FrankyRobot",
     "FrankySetupError",
     "GripperSpec",
     "GripperState",
     "IKResult",
+    "IKSettings",
     "IKSolver",
     "Pose",
     "Robot",
+    "RobotEntry",
     "RobotMotionError",
     "SimArm",
     "SimPanda",
     "connect_franky",
+    "robot_entry",
     "top_down_quat",
 ]

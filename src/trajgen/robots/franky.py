@@ -12,6 +12,8 @@ trajgen is (y, -x, z) in franky's frame, and trajgen's yaw (the fingers close al
 (cos yaw, sin yaw) at yaw 0: along x) equals the yaw of franky's end-effector x axis,
 because the Franka Hand closes along its end-effector y axis. The controlled point is the
 simulated Panda's: between the fingertip pads, PANDA_TCP_IN_HAND (m) below the flange.
+What the robot states about itself (name, gripper, workspace, start pose, wrist turn) is
+its entry "franky" of trajgen.robots.catalog.
 
 franky is imported only when a robot is built: trajgen.robots imports without it.
 """
@@ -19,6 +21,7 @@ franky is imported only when a robot is built: trajgen.robots imports without it
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import importlib
 import ipaddress
 import math
@@ -41,6 +44,7 @@ from trajgen.robots.base import (
     RobotInfo,
     RobotState,
 )
+from trajgen.robots.catalog import FRANKY_INSTALL, RobotEntry, robot_entry
 from trajgen.sim.robot_models import PANDA, PANDA_TCP_IN_HAND
 from trajgen.trajectory import Refusal, TrajectoryError, WorkspaceLimits, validate_trajectory
 
@@ -48,7 +52,6 @@ __all__ = [
     "CONNECT_TIMEOUT",
     "DEFAULT_DYNAMICS_FACTOR",
     "FRANKY_INSTALL",
-    "FRANKY_LIMITS",
     "GRASP_FORCE",
     "PASS_THROUGH_SPEED",
     "SPEED_MARGIN",
@@ -61,15 +64,9 @@ __all__ = [
     "to_base",
 ]
 
-FRANKY_INSTALL = "pip install 'trajgen[franky]'"
-"""What installs franky-control, the one extra a real Franka needs."""
-FRANKY_LIMITS = WorkspaceLimits(z_max=0.5, reach_min=0.30, reach_max=0.70)
-"""The workspace stated for a real Franka. Unlike in simulation, the reach band is enforced:
-without the arm's planner in the loop a pose nearer than reach_min or further than
-reach_max (m, horizontally from the base) is refused before anything moves."""
 START_JOINTS = PANDA.home_qpos
-"""rad, the 7 joints of the start pose: the controlled point at PANDA.home_pose (the same
-start as in simulation; the Panda's and FR3's kinematics are the same)."""
+"""rad, the 7 joints of the start pose: the controlled point at the entry's start_pose (the
+simulated Panda's joints there; the Panda's and FR3's kinematics are the same)."""
 DEFAULT_DYNAMICS_FACTOR = 0.25
 """franky's relative dynamics factor: velocity, acceleration and jerk limits scaled to 25%."""
 PASS_THROUGH_SPEED = 0.10
@@ -174,23 +171,28 @@ def _connect(
 
 def connect_franky(
     host: str,
+    entry: RobotEntry | None = None,
     *,
     dynamics_factor: float = DEFAULT_DYNAMICS_FACTOR,
     connect_timeout: float = CONNECT_TIMEOUT,
     realtime: bool | None = None,
-    limits: WorkspaceLimits = FRANKY_LIMITS,
+    limits: WorkspaceLimits | None = None,
 ) -> FrankyRobot:
     """Connect to the Franka (or franky-sim) at host and return it as a Robot.
 
-    host: the robot's FCI address (franky-sim prints its own, e.g. 127.0.0.1).
-    dynamics_factor: franky's relative dynamics factor in (0, 1]. connect_timeout: s.
-    realtime: enforce a real-time kernel (None: only for hosts that are not loopback,
-    where franky-sim runs). The arm is not moved; call home() for the start pose.
+    host: the robot's FCI address (franky-sim prints its own, e.g. 127.0.0.1). entry:
+    its catalogue entry (default: "franky"). limits: the workspace (default: the entry's;
+    unlike in simulation its reach band is enforced: without the arm's planner in the loop
+    a pose nearer or further is refused before anything moves). dynamics_factor: franky's
+    relative dynamics factor in (0, 1]. connect_timeout: s. realtime: enforce a real-time
+    kernel (None: only for hosts that are not loopback, where franky-sim runs). The arm is
+    not moved; call home() for the start pose.
     Raises FrankySetupError (one line) without franky installed or without a robot at
     host. Close the robot (or use it as a context manager): the robot takes one client.
     """
     return FrankyRobot(
         host,
+        entry,
         dynamics_factor=dynamics_factor,
         connect_timeout=connect_timeout,
         realtime=realtime,
@@ -206,7 +208,7 @@ def _quat_xyzw(yaw: float) -> list[float]:
 class FrankyRobot:
     """The Robot protocol on a Franka through franky-control (see the module docstring).
 
-    host, dynamics_factor, connect_timeout, realtime, limits: as connect_franky.
+    host, entry, dynamics_factor, connect_timeout, realtime, limits: as connect_franky.
     pass_through_speed: m/s along the path at each waypoint. speed_margin: the fraction of
     the robot's scaled velocity limits every waypoint speed is clamped to; above 1 the
     robot's planner refuses the motion, which execute() reports (RobotMotionError) after
@@ -216,11 +218,12 @@ class FrankyRobot:
     def __init__(
         self,
         host: str,
+        entry: RobotEntry | None = None,
         *,
         dynamics_factor: float = DEFAULT_DYNAMICS_FACTOR,
         connect_timeout: float = CONNECT_TIMEOUT,
         realtime: bool | None = None,
-        limits: WorkspaceLimits = FRANKY_LIMITS,
+        limits: WorkspaceLimits | None = None,
         pass_through_speed: float = PASS_THROUGH_SPEED,
         speed_margin: float = SPEED_MARGIN,
     ) -> None:
@@ -232,7 +235,8 @@ class FrankyRobot:
             raise ValueError(f"pass_through_speed must be > 0 m/s; got {pass_through_speed}")
         self._fr = _import_franky()
         self.host = host
-        self.limits = limits
+        self.entry = robot_entry("franky") if entry is None else entry
+        self.limits = self.entry.limits if limits is None else limits
         self.dynamics_factor = dynamics_factor
         self.pass_through_speed = pass_through_speed
         self.speed_margin = speed_margin
@@ -244,11 +248,8 @@ class FrankyRobot:
         )
         # the controlled point in the end-effector frame configured on the robot (F_T_EE)
         self._ee_tcp = self._robot.state.F_T_EE.inverse * flange_tcp
-        self._gripper = GripperSpec(
-            max_opening=float(self._hand.max_width),
-            finger_length=PANDA.finger_length,
-            tip_below_tcp=PANDA.tip_below_tcp,
-            pad_height=0.017,
+        self._gripper = dataclasses.replace(
+            self.entry.hand, max_opening=float(self._hand.max_width)
         )
         self._closed = False
         self._yaw_offset = 0.0  # 0 or pi: the half turn the last motion used (two fingers)
@@ -279,7 +280,7 @@ class FrankyRobot:
     @property
     def info(self) -> RobotInfo:
         """A Franka arm with the Franka Hand, over the network."""
-        return RobotInfo("franky", "Franka (Panda or FR3)", "Franka Hand", "real")
+        return self.entry.info
 
     @property
     def gripper(self) -> GripperSpec:
@@ -289,7 +290,7 @@ class FrankyRobot:
     @property
     def start_pose(self) -> Pose:
         """Where home() puts the controlled point."""
-        return Pose(*PANDA.home_pose)
+        return Pose(*self.entry.start_pose)
 
     def state(self) -> RobotState:
         """The controlled point, gripper and 7 joints (rad) now."""
@@ -364,8 +365,8 @@ class FrankyRobot:
                 Refusal(
                     f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] needs the wrist to turn "
                     "past its joint limit",
-                    limit=": the gripper can turn only about 330 deg in one go; open, turn back "
-                    "and regrasp",
+                    limit=f": the gripper can turn only about {self.entry.wrist_turn_deg:.0f} "
+                    "deg in one go; open, turn back and regrasp",
                 ),
                 index=i,
             )

@@ -26,8 +26,8 @@ from trajgen.robots.base import (
     RobotInfo,
     RobotState,
 )
+from trajgen.robots.catalog import RobotEntry, sim_entry
 from trajgen.robots.ik import IKResult, IKSolver, top_down_quat
-from trajgen.robots.sim_facts import SimArmFacts, sim_arm_facts
 from trajgen.sim.world import CONTROL_TICK_STEPS, World
 from trajgen.trajectory import Refusal, TrajectoryError, WorkspaceLimits, validate_trajectory
 
@@ -65,24 +65,33 @@ _N_SEEDS = 24  # IK restarts where the warm start fails or jumps
 
 
 class SimArm:
-    """The Robot protocol on the arm a World mounts (any RobotModel with facts in
-    trajgen.robots.sim_facts). Installs its controller as a step callback.
+    """The Robot protocol on the arm a World mounts. Installs its controller as a step
+    callback.
 
-    limits: the workspace poses are validated against (default: the arm's measured one).
+    entry: the catalogue entry of the robot, whose model the world mounts (default: the
+    first entry that mounts it, trajgen.robots.catalog.sim_entry); its facts (name,
+    gripper, workspace, start pose, wrist turn) are what this robot states. limits: the
+    workspace poses are validated against (default: the entry's measured one).
     """
 
     def __init__(
         self,
         world: World,
+        entry: RobotEntry | None = None,
         *,
         limits: WorkspaceLimits | None = None,
         control_period: float = CONTROL_PERIOD,
         settle_timeout: float = SETTLE_TIMEOUT,
     ) -> None:
         rm = world.built.robot
-        self.facts: SimArmFacts = sim_arm_facts(rm.name)
+        self.entry = sim_entry(rm.name) if entry is None else entry
+        if self.entry.model != rm.name:
+            raise ValueError(
+                f"robot {self.entry.name!r} mounts the model {self.entry.model!r}, but the "
+                f"world mounts {rm.name!r}"
+            )
         self.world = world
-        self.limits = self.facts.limits if limits is None else limits
+        self.limits = self.entry.limits if limits is None else limits
         self.control_period = control_period
         self.settle_timeout = settle_timeout
         self._rm = rm
@@ -90,12 +99,7 @@ class SimArm:
         self.ik = IKSolver(
             world.model, world.tcp_site, world.arm_qpos_adr, world.arm_dof_adr, posture=self._home_q
         )
-        self._gripper = GripperSpec(
-            max_opening=rm.max_opening,
-            finger_length=rm.finger_length,
-            tip_below_tcp=rm.tip_below_tcp,
-            pad_height=rm.pad_height,
-        )
+        self._start = np.array(self.entry.start_pose, dtype=np.float64)
         self._feedforward = rm.servo_kv_over_kp
         self._dt = float(world.model.opt.timestep)
         # fixed restart seeds (not from the episode's generator: planning is deterministic)
@@ -123,8 +127,8 @@ class SimArm:
         self._g_to = g
         self._g_t0 = float(d.time)
         self._yaw_offset = 0.0
-        self._last_cmd_yaw = float(self._rm.home_pose[3])
-        self._commanded = np.array(self._rm.home_pose, dtype=np.float64)
+        self._last_cmd_yaw = float(self._start[3])
+        self._commanded = self._start.copy()
 
     def _control(self, world: World) -> None:
         d = world.data
@@ -156,17 +160,17 @@ class SimArm:
     @property
     def info(self) -> RobotInfo:
         """Which arm and gripper this is, in simulation."""
-        return self.facts.info
+        return self.entry.info
 
     @property
     def gripper(self) -> GripperSpec:
         """The gripper's dimensions."""
-        return self._gripper
+        return self.entry.hand
 
     @property
     def start_pose(self) -> Pose:
         """Where home() puts the controlled point."""
-        return Pose(*self._rm.home_pose)
+        return Pose(*self.entry.start_pose)
 
     def state(self) -> RobotState:
         """The controlled point, gripper and arm joints (rad) now."""
@@ -277,7 +281,7 @@ class SimArm:
             Refusal(
                 f"pose {i} [{x:.3f}, {y:.3f}, {z:.3f}, {yaw:.3f}] needs the wrist to turn past "
                 f"its joint limit{off}",
-                limit=f": the gripper can turn only about {self.facts.wrist_turn_deg:.0f} deg "
+                limit=f": the gripper can turn only about {self.entry.wrist_turn_deg:.0f} deg "
                 "in one go; open, turn back and regrasp",
             ),
             index=i,
@@ -378,8 +382,8 @@ class SimArm:
         """Move in joint space to the start pose (at most 1 rad/s per joint), then settle."""
         q_now = self._q_to.copy()
         dist = float(np.abs(self._home_q - q_now).max())
-        self._commanded = np.array(self._rm.home_pose, dtype=np.float64)
+        self._commanded = self._start.copy()
         self._move_joints(self._home_q, max(0.5, dist / 1.0))
-        self._settle(np.array(self._rm.home_pose[:3]))
+        self._settle(self._start[:3])
         self._yaw_offset = 0.0
-        self._last_cmd_yaw = float(self._rm.home_pose[3])
+        self._last_cmd_yaw = float(self._start[3])

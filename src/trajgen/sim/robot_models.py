@@ -21,7 +21,7 @@ import functools
 import math
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -47,7 +47,7 @@ __all__ = [
 SAWYER_BASE_Z = 0.0
 """m, the Sawyer's base above the table top."""
 SAWYER_HOME_QPOS = (-0.381697, -1.96223, -0.080427, 1.930021, -0.03067, 1.601842, -0.28249)
-"""rad, the Sawyer's start configuration (tcp at home_pose, pointing down)."""
+"""rad, the Sawyer's start configuration (the tcp at its start pose, pointing down)."""
 _SAWYER_KP = (4500.0, 4500.0, 3500.0, 3500.0, 2000.0, 2000.0, 2000.0)  # N m / rad
 _SAWYER_ARMATURE = (0.1,) * 7  # kg m^2, as the Panda's (the servos are stable with it)
 _SAWYER_DAMPING = 1.0  # N m s / rad
@@ -57,9 +57,6 @@ _2F85_PAD_HALF_THICKNESS = 0.002  # m, half the pad box along the closing direct
 # 0.121 / 0.131 / 0.136 m below the base at 87 / 56 / 0 mm apart); the controlled point
 # sits 1 cm above the fingertips of a 5 cm grasp, 2.9 cm below the pads' top edge then.
 _2F85_TCP_IN_BASE = 0.160  # m, the controlled point out from the gripper base
-_2F85_FINGER_LENGTH = 0.039  # m, from the inner links' lowest point (0.121 m) to the tcp
-_2F85_TIP_BELOW_TCP = 0.014  # m, fingertips (0.174 m out when closed) below the tcp
-_2F85_PAD_HEIGHT = 0.0375  # m, the two pad boxes stacked
 _2F85_TENDON_RANGE = 0.8  # the tendon length the control range spans (rad of the drivers)
 _2F85_KP = 1000.0
 _2F85_KV = 30.0
@@ -68,7 +65,9 @@ _2F85_FORCE = 50.0  # N on the tendon
 
 @dataclass(frozen=True)
 class RobotModel:
-    """Names and dimensions of a mounted robot model.
+    """Names and dimensions of a mounted robot model: the simulator's side of a robot (what
+    trajgen states about the robot, its gripper, workspace and start pose, is its entry in
+    trajgen.robots.catalog, which names this model).
 
     prefix: name prefix of every element in the compiled model. base_body: the arm's
     root body (every robot geom hangs below it). base_z: m, height of the arm's base
@@ -81,11 +80,9 @@ class RobotModel:
     gripper joint values (rad or m) of the fully open hand. gripper_actuator: the
     finger actuator; gripper_ctrl_open/closed: its control values. tcp_site: the
     controlled point. hand_body: the body the fingers hang from (a held cloth is tied
-    to it). finger_length: m from the palm to the controlled point. tip_below_tcp: m
-    from the controlled point down to the lowest point of the fingers. pad_height: m,
-    vertical extent of the fingertip pads. max_opening: m between the pads when fully
-    open. home_qpos: arm angles (rad) of the start pose: tcp at home_pose, pointing
-    down. home_pose: [x, y, z, yaw] (m, rad) of the controlled point at home_qpos.
+    to it). home_qpos: arm angles (rad) of the start pose: the tcp at the catalogue
+    entry's start_pose, pointing down. spec: the model's MjSpec (built once; mount_robot
+    attaches a copy).
     """
 
     name: str
@@ -104,13 +101,9 @@ class RobotModel:
     gripper_ctrl_closed: float
     tcp_site: str
     hand_body: str
-    finger_length: float
-    tip_below_tcp: float
-    pad_height: float
     width_offset: float
-    max_opening: float
     home_qpos: tuple[float, ...]
-    home_pose: tuple[float, float, float, float]
+    spec: Callable[[], mujoco.MjSpec] = field(repr=False, compare=False)
 
     def closed_command(self, ctrl: float) -> bool:
         """Whether a finger actuator control value commands the fingers towards closed."""
@@ -120,74 +113,6 @@ class RobotModel:
 
 PANDA_TCP_IN_HAND = 0.1029
 """m, the controlled point (between the pads) below the Franka Hand's origin."""
-
-PANDA = RobotModel(
-    name="panda",
-    prefix="panda/",
-    base_body="link0",
-    base_z=0.0,
-    arm_joints=tuple(f"joint{i}" for i in range(1, 8)),
-    arm_actuators=tuple(f"actuator{i}" for i in range(1, 8)),
-    servo_kv_over_kp=0.1,
-    finger_joints=("finger_joint1", "finger_joint2"),
-    pad_geoms=(),
-    pad_inset=0.0,
-    open_qpos=(("finger_joint1", 0.04), ("finger_joint2", 0.04)),
-    gripper_actuator="actuator8",
-    gripper_ctrl_open=255.0,
-    gripper_ctrl_closed=0.0,
-    tcp_site="tcp",
-    hand_body="hand",
-    finger_length=0.0445,
-    tip_below_tcp=0.0096,
-    pad_height=0.017,
-    width_offset=0.0,
-    max_opening=0.08,
-    home_qpos=(0.0, -0.665128, 0.0, -2.505268, 0.0, 1.840140, 0.785397),
-    home_pose=(0.0, 0.35, 0.4, 0.0),
-)
-
-SAWYER = RobotModel(
-    name="sawyer",
-    prefix="sawyer/",
-    base_body="base",
-    base_z=SAWYER_BASE_Z,
-    arm_joints=tuple(f"right_j{i}" for i in range(7)),
-    arm_actuators=tuple(f"servo_j{i}" for i in range(7)),
-    servo_kv_over_kp=0.1,
-    finger_joints=("gripper/left_driver_joint", "gripper/right_driver_joint"),
-    pad_geoms=("gripper/left_pad1", "gripper/right_pad1"),
-    pad_inset=2 * _2F85_PAD_HALF_THICKNESS,
-    open_qpos=(),
-    gripper_actuator="gripper/fingers_actuator",
-    gripper_ctrl_open=0.0,
-    gripper_ctrl_closed=255.0,
-    tcp_site="gripper/tcp",
-    hand_body="gripper/base",
-    finger_length=_2F85_FINGER_LENGTH,
-    tip_below_tcp=_2F85_TIP_BELOW_TCP,
-    pad_height=_2F85_PAD_HEIGHT,
-    width_offset=0.0,
-    max_opening=0.085,
-    home_qpos=SAWYER_HOME_QPOS,
-    home_pose=(0.0, 0.35, 0.4, 0.0),
-)
-
-ROBOT_MODELS: dict[str, RobotModel] = {"panda": PANDA, "sawyer": SAWYER}
-
-
-class UnknownRobotError(UnknownNameError):
-    """A robot name not in ROBOT_MODELS; the message names the valid ones."""
-
-
-def get_robot_model(name: str) -> RobotModel:
-    """The robot model called name; raises UnknownRobotError naming the valid ones."""
-    try:
-        return ROBOT_MODELS[name]
-    except KeyError:
-        raise UnknownRobotError(
-            f"unknown robot {name!r}; valid robots: {sorted(ROBOT_MODELS)}"
-        ) from None
 
 
 def pad_gap(pads: NDArray[np.float64], tcp_mat: NDArray[np.float64], inset: float) -> float:
@@ -286,18 +211,71 @@ def _sawyer_spec() -> mujoco.MjSpec:
     return spec
 
 
-_BUILDERS: dict[str, Callable[[], mujoco.MjSpec]] = {"panda": _panda_spec, "sawyer": _sawyer_spec}
+PANDA = RobotModel(
+    name="panda",
+    prefix="panda/",
+    base_body="link0",
+    base_z=0.0,
+    arm_joints=tuple(f"joint{i}" for i in range(1, 8)),
+    arm_actuators=tuple(f"actuator{i}" for i in range(1, 8)),
+    servo_kv_over_kp=0.1,
+    finger_joints=("finger_joint1", "finger_joint2"),
+    pad_geoms=(),
+    pad_inset=0.0,
+    open_qpos=(("finger_joint1", 0.04), ("finger_joint2", 0.04)),
+    gripper_actuator="actuator8",
+    gripper_ctrl_open=255.0,
+    gripper_ctrl_closed=0.0,
+    tcp_site="tcp",
+    hand_body="hand",
+    width_offset=0.0,
+    home_qpos=(0.0, -0.665128, 0.0, -2.505268, 0.0, 1.840140, 0.785397),
+    spec=_panda_spec,
+)
+
+SAWYER = RobotModel(
+    name="sawyer",
+    prefix="sawyer/",
+    base_body="base",
+    base_z=SAWYER_BASE_Z,
+    arm_joints=tuple(f"right_j{i}" for i in range(7)),
+    arm_actuators=tuple(f"servo_j{i}" for i in range(7)),
+    servo_kv_over_kp=0.1,
+    finger_joints=("gripper/left_driver_joint", "gripper/right_driver_joint"),
+    pad_geoms=("gripper/left_pad1", "gripper/right_pad1"),
+    pad_inset=2 * _2F85_PAD_HALF_THICKNESS,
+    open_qpos=(),
+    gripper_actuator="gripper/fingers_actuator",
+    gripper_ctrl_open=0.0,
+    gripper_ctrl_closed=255.0,
+    tcp_site="gripper/tcp",
+    hand_body="gripper/base",
+    width_offset=0.0,
+    home_qpos=SAWYER_HOME_QPOS,
+    spec=_sawyer_spec,
+)
+
+ROBOT_MODELS: dict[str, RobotModel] = {"panda": PANDA, "sawyer": SAWYER}
+
+
+class UnknownRobotError(UnknownNameError):
+    """A robot name not in ROBOT_MODELS; the message names the valid ones."""
+
+
+def get_robot_model(name: str) -> RobotModel:
+    """The robot model called name; raises UnknownRobotError naming the valid ones."""
+    try:
+        return ROBOT_MODELS[name]
+    except KeyError:
+        raise UnknownRobotError(
+            f"unknown robot {name!r}; valid robots: {sorted(ROBOT_MODELS)}"
+        ) from None
 
 
 def mount_robot(spec: mujoco.MjSpec, model: RobotModel) -> None:
     """Attach the robot at the origin (base_z above the table top), facing +y, to spec."""
-    build = _BUILDERS.get(model.name)
-    if build is None:
-        raise UnknownRobotError(
-            f"no model builder for robot {model.name!r}; robots with one: {sorted(_BUILDERS)}"
-        )
     c = math.cos(math.pi / 4)
     frame = spec.worldbody.add_frame(pos=[0.0, 0.0, model.base_z], quat=[c, 0.0, 0.0, c])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        spec.attach(build().copy(), prefix=model.prefix, frame=frame)
+        spec.attach(model.spec().copy(), prefix=model.prefix, frame=frame)

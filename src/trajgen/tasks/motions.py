@@ -12,6 +12,7 @@ import math
 
 from trajgen.angles import fold, wrap
 from trajgen.perception import Detection
+from trajgen.robots import ROBOTS
 from trajgen.tasks.reference import Script, angle_between
 
 __all__ = [
@@ -32,10 +33,10 @@ APPROACH_M = 0.10
 _PUSH_GAP_M = 0.05  # m between the object's side and the fingers' centre when lowering
 _CONTACT_AFTER_M = 0.04  # the start gap less the closed fingers' 1 cm half-thickness
 _WRIST_ABOVE_TIPS_M = 0.17  # m from the fingertips up to the bottom of the arm's wrist
-MAX_OPENING_M = 0.08
-"""m, widest object the reference grasps across: a little less than every simulated
-gripper opens (the Panda's hand 0.08 m, the Robotiq 2F-85 0.085 m); the zero-shot prompt
-does not state the opening, so the reference cannot read it from there."""
+MAX_OPENING_M = min(e.max_opening for e in ROBOTS.values() if e.runs == "simulation")
+"""m, widest object the reference grasps across: the narrowest opening of the simulated
+robots' grippers (trajgen.robots.catalog); the zero-shot prompt does not state the
+opening, so the reference cannot read it from there."""
 LIFT_BY_M = 0.15
 """m, how far the reference raises a grasped object: the paper asks for 10 cm, and a
 grasp may slip a centimetre or two while lifting."""

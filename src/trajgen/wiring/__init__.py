@@ -33,10 +33,7 @@ from trajgen.wiring.methods import METHODS, Method, ZeroShot, get_method
 from trajgen.wiring.preview import PLACEHOLDER_INSTRUCTION, FirstMessages, first_messages
 from trajgen.wiring.provenance import Provenance, provenance
 from trajgen.wiring.robots import (
-    BUILDERS,
-    RealBuilder,
     RobotSetupError,
-    SimBuilder,
     build_real_robot,
     build_sim_robot,
     check_robot,
@@ -45,7 +42,6 @@ from trajgen.wiring.robots import (
 from trajgen.wiring.session import SessionRecord, SessionRunner, load_session
 
 __all__ = [
-    "BUILDERS",
     "CAMERA_FORMS",
     "FRAMES_JUDGE_REPLY",
     "METHODS",
@@ -57,11 +53,9 @@ __all__ = [
     "FirstMessages",
     "Method",
     "Provenance",
-    "RealBuilder",
     "RobotSetupError",
     "SessionRecord",
     "SessionRunner",
-    "SimBuilder",
     "ZeroShot",
     "assemble",
     "backend_line",

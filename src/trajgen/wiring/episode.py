@@ -37,7 +37,7 @@ from trajgen.wiring.robots import (
     build_real_robot,
     build_sim_robot,
     close_robot,
-    real_builder,
+    real_build,
     robot_facts,
 )
 
@@ -397,7 +397,7 @@ def run_real_episode(
             f"robot {config.robot!r}: images for the model (--vision, --judge frames) are "
             "sent in simulation only; use --vision none and --judge tracks"
         )
-    motion_errors = real_builder(config.robot, robot_host).motion_errors
+    motion_errors = real_build(config.robot, robot_host).motion_error_types()
     robot = build_real_robot(config.robot, robot_host)
     variant = parts.variant
     instruction = task.instruction

@@ -1,42 +1,29 @@
-"""Robots built from the catalogue (trajgen.robots.catalog) by their --robot name, and the
-facts the prompt states about a robot, read through the Robot protocol.
+"""Robots built from their catalogue entry (trajgen.robots.catalog) by their --robot name,
+and the facts the prompt states about a robot, read through the Robot protocol.
 
-Adding a robot is one catalogue entry plus one builder here: a SimBuilder names the
-RobotModel the scene mounts (trajgen.sim.robot_models) and makes the Robot that drives
-it in a World; a RealBuilder makes a Robot connected to the hardware at a host.
+Adding a robot is one catalogue entry: a simulated one names the MuJoCo model its scene
+mounts and what drives it in a World, a real one what connects to it at a host.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 from trajgen.errors import UsageError
 from trajgen.prompts import RobotFacts
-from trajgen.robots import (
-    FrankySetupError,
-    Robot,
-    RobotMotionError,
-    SimArm,
-    SimPanda,
-    connect_franky,
-)
-from trajgen.robots.catalog import ROBOTS, RobotEntry, robot_entry
+from trajgen.robots import Robot
+from trajgen.robots.catalog import ROBOTS, RealBuild, RobotEntry, SimBuild, robot_entry
 from trajgen.sim import SceneSpec, World
 
 __all__ = [
-    "BUILDERS",
     "POINTS_PER_TRAJECTORY",
     "POINT_SPACING_M",
-    "RealBuilder",
     "RobotSetupError",
-    "SimBuilder",
     "build_real_robot",
     "build_sim_robot",
     "check_robot",
     "close_robot",
-    "real_builder",
+    "real_build",
     "robot_facts",
 ]
 
@@ -51,48 +38,15 @@ class RobotSetupError(UsageError, ValueError):
     the message says what would be valid or what to install or start."""
 
 
-@dataclass(frozen=True)
-class SimBuilder:
-    """A simulated robot: model names the RobotModel the scene mounts; make drives it."""
-
-    model: str
-    make: Callable[[World], Robot]
-
-
-@dataclass(frozen=True)
-class RealBuilder:
-    """A physical robot: make connects to the one at a host (name or address).
-
-    setup_errors: what make raises when the robot cannot be used (not installed, nothing
-    at the host); build_real_robot reports them as RobotSetupError, one line.
-    motion_errors: what its motions raise when the arm stopped short (it recovered): the
-    model's feedback, as a TrajectoryError is. The caller sends the robot home before an
-    episode and closes it after (a robot takes one client at a time)."""
-
-    make: Callable[[str], Robot]
-    setup_errors: tuple[type[Exception], ...] = ()
-    motion_errors: tuple[type[Exception], ...] = ()
-
-
-BUILDERS: dict[str, SimBuilder | RealBuilder] = {
-    "panda": SimBuilder(model="panda", make=SimPanda),
-    "sawyer": SimBuilder(model="sawyer", make=SimArm),
-    "franky": RealBuilder(
-        make=connect_franky, setup_errors=(FrankySetupError,), motion_errors=(RobotMotionError,)
-    ),
-}
-"""How each catalogue entry is built, by its name."""
-
-
-def _builder(entry: RobotEntry) -> SimBuilder | RealBuilder:
-    builder = BUILDERS.get(entry.name)
-    if builder is None:
+def _build(entry: RobotEntry) -> SimBuild | RealBuild:
+    if entry.build is None or not entry.buildable:
         needs = f" (it needs {entry.needs})" if entry.needs else ""
+        buildable = sorted(n for n, e in ROBOTS.items() if e.buildable)
         raise RobotSetupError(
             f"robot {entry.name!r} is in the catalogue but this installation cannot build "
-            f"it{needs}; buildable robots: {', '.join(sorted(BUILDERS))}"
+            f"it{needs}; buildable robots: {', '.join(buildable)}"
         )
-    return builder
+    return entry.build
 
 
 def check_robot(name: str, host: str | None) -> RobotEntry:
@@ -103,7 +57,7 @@ def check_robot(name: str, host: str | None) -> RobotEntry:
         entry = robot_entry(name)
     except KeyError as exc:
         raise RobotSetupError(str(exc)) from None
-    _builder(entry)
+    _build(entry)
     if entry.runs == "real" and not host:
         raise RobotSetupError(
             f"robot {name!r} is a real robot: give --robot-host HOST (the address of its "
@@ -120,32 +74,32 @@ def check_robot(name: str, host: str | None) -> RobotEntry:
 def build_sim_robot(name: str, scene: SceneSpec) -> tuple[World, Robot]:
     """The world of scene with robot `name` mounted, and the Robot driving it."""
     entry = check_robot(name, None)
-    builder = _builder(entry)
-    if not isinstance(builder, SimBuilder):
+    build = _build(entry)
+    if not isinstance(build, SimBuild):
         raise RobotSetupError(f"robot {name!r} is a real robot, not a simulated one")
-    world = World(scene, robot=builder.model)
+    world = World(scene, robot=build.model)
     try:
-        return world, builder.make(world)
+        return world, build.maker()(world, entry)
     except BaseException:
         world.close()
         raise
 
 
-def real_builder(name: str, host: str) -> RealBuilder:
-    """The builder of the real robot `name` at host; RobotSetupError when there is none."""
-    builder = _builder(check_robot(name, host))
-    if not isinstance(builder, RealBuilder):
+def real_build(name: str, host: str) -> RealBuild:
+    """How the real robot `name` at host is built; RobotSetupError when it cannot be."""
+    build = _build(check_robot(name, host))
+    if not isinstance(build, RealBuild):
         raise RobotSetupError(f"robot {name!r} runs in simulation, not on hardware")
-    return builder
+    return build
 
 
 def build_real_robot(name: str, host: str) -> Robot:
     """The real robot `name` connected at host (not moved yet); RobotSetupError (one
     line) when it cannot be. The caller closes it (close_robot)."""
-    builder = real_builder(name, host)
+    build = real_build(name, host)
     try:
-        return builder.make(host)
-    except builder.setup_errors as exc:
+        return build.maker()(host, robot_entry(name))
+    except build.setup_error_types() as exc:
         raise RobotSetupError(str(exc).splitlines()[0]) from None
 
 
