@@ -15,7 +15,6 @@ from trajgen.wiring import run_episode
 
 SAWYER = get_robot_model("sawyer")
 ENTRY = robot_entry("sawyer")
-SAWYER_LIMITS = ENTRY.limits
 
 
 @pytest.fixture(scope="module")
@@ -128,7 +127,7 @@ def test_execute_refuses_an_unreachable_pose_before_moving(fresh: SimArm) -> Non
     w = fresh.world
     q0, t0 = w.data.qpos.copy(), w.time
     start = fresh.ee_pose().to_list()
-    off_table = [SAWYER_LIMITS.x_max + 0.05, 0.5, 0.1, 0.0]
+    off_table = [ENTRY.limits.x_max + 0.05, 0.5, 0.1, 0.0]
     with pytest.raises(TrajectoryError, match=r"pose 4\d has x = 0\.6\d\d m, outside"):
         fresh.execute(line(start, off_table, 50))
     # inside a wider box the IK finds the pose out of the arm's reach, again before motion
