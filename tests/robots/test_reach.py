@@ -1,13 +1,15 @@
 """Reach near the base: IK restarts where the warm start fails, and the joint-jump guard."""
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
 from trajgen.robots import MAX_JOINT_JUMP, SimPanda
+from trajgen.robots.catalog import robot_entry
 from trajgen.robots.ik import top_down_quat
-from trajgen.robots.panda import IK_POS_TOL, IK_ROT_TOL, PANDA_LIMITS
+from trajgen.robots.panda import IK_POS_TOL, IK_ROT_TOL
 from trajgen.sim import SceneSpec, World
 from trajgen.trajectory import TrajectoryError
 
@@ -56,7 +58,7 @@ def test_a_pose_reached_within_the_robots_tolerance_is_not_called_a_wrist_limit(
     # (The case arises at the edge of reach, where the solver stops short of its own
     # tolerance; where exactly depends on the CPU's floating point, so it is made here.)
     strict = SimPanda(World(SceneSpec(())))
-    strict.ik.pos_tol = 0.0
+    strict.ik.settings = dataclasses.replace(strict.ik.settings, pos_tol=0.0)
     home = strict.ee_pose().to_list()
     target = [-0.129, 0.502, 0.45, 0.0]
     alone = strict.ik.solve(np.array(target[:3]), top_down_quat(0.0), strict._q_to)
@@ -81,7 +83,7 @@ def test_the_stated_workspace_is_reachable_everywhere_in_it_at_every_yaw(
     robot: SimPanda,
 ) -> None:
     lim = robot.limits
-    assert lim == PANDA_LIMITS and math.isfinite(lim.reach_max)
+    assert lim == robot_entry("panda").limits and math.isfinite(lim.reach_max)
     rng = np.random.default_rng(3)
     tried = 0
     while tried < 80:

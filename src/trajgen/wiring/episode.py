@@ -37,7 +37,7 @@ from trajgen.wiring.robots import (
     build_real_robot,
     build_sim_robot,
     close_robot,
-    real_builder,
+    real_build,
     robot_facts,
 )
 
@@ -409,7 +409,7 @@ def run_real_episode(
     assert llm is not None and parts.judge_llm is not None  # a model: assemble refuses stand-ins
     robot_host = spec.real.robot_host
     assert robot_host is not None  # check_robot refuses a real robot without a host
-    motion_errors = real_builder(config.robot, robot_host).motion_errors
+    motion_errors = real_build(config.robot, robot_host).motion_error_types()
     robot = build_real_robot(config.robot, robot_host)
     variant = parts.variant
     instruction = task.instruction

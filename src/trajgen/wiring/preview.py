@@ -10,15 +10,11 @@ from dataclasses import dataclass
 from trajgen.agent.modes import explain_modes, named_loop_mode
 from trajgen.agent.prompting import VariantPrompts
 from trajgen.prompts import RobotFacts, explain_prompt, get_variant
-from trajgen.robots.sim_facts import sim_arm_facts
-from trajgen.sim.robot_models import get_robot_model
 from trajgen.tasks import get_task
 from trajgen.wiring.robots import (
-    BUILDERS,
     POINT_SPACING_M,
     POINTS_PER_TRAJECTORY,
     RobotSetupError,
-    SimBuilder,
     check_robot,
 )
 
@@ -42,21 +38,19 @@ class FirstMessages:
 
 def declared_facts(robot: str) -> RobotFacts:
     """What the prompt states about the simulated catalogue robot `robot` at the start of
-    an episode, from what the robot declares: its model's fingers, opening and home pose
-    (trajgen.sim.robot_models) and its measured workspace (trajgen.robots.sim_facts). The
-    facts robot_facts reads from the robot once its world is built and it is at home
-    (its start pose, rounded to mm, is the home pose). RobotSetupError names the valid
-    robots, or says that a real one has no declared start."""
+    an episode, from its catalogue entry (trajgen.robots.catalog): its hand's fingers and
+    opening, its start pose and its measured workspace. The facts robot_facts reads from
+    the robot once its world is built and it is at home (its start pose, rounded to mm, is
+    the entry's). RobotSetupError names the valid robots, or says that a real one has no
+    declared start."""
     entry = check_robot(robot, None)
-    builder = BUILDERS[entry.name]
-    if not isinstance(builder, SimBuilder):
+    if entry.runs != "simulation":
         raise RobotSetupError(f"robot {robot!r} is a real robot, not a simulated one")
-    model = get_robot_model(builder.model)
     return RobotFacts(
-        finger_length_m=model.finger_length,
-        max_opening_m=model.max_opening,
-        start_pose=model.home_pose,
-        workspace=sim_arm_facts(model.name).limits,
+        finger_length_m=entry.hand.finger_length,
+        max_opening_m=entry.hand.max_opening,
+        start_pose=entry.start_pose,
+        workspace=entry.limits,
         points_per_trajectory=POINTS_PER_TRAJECTORY,
         point_spacing_m=POINT_SPACING_M,
     )
