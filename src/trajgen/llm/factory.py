@@ -6,6 +6,7 @@ import importlib.util
 import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
+from typing import Literal
 
 from trajgen.llm.anthropic_backend import AnthropicLLM
 from trajgen.llm.cache import ResponseCache
@@ -21,14 +22,17 @@ from trajgen.llm.types import LLM, BackendKind
 __all__ = [
     "CONTROLS",
     "BackendSpec",
+    "Control",
     "DefaultChoice",
     "choose_default_llm",
     "make_llm",
     "parse_spec",
 ]
 
-CONTROLS = ("null", "near-miss")
-"""Control policies, built per task by the episode (never a model)."""
+Control = Literal["null", "near-miss"]
+CONTROLS: tuple[Control, ...] = ("null", "near-miss")
+"""The control policies, by the names `--llm` selects them with; built per task by the
+episode (trajgen.tasks.controls), never a model."""
 SPEC_FORMS = "; ".join(
     (
         "<provider>:<model> with provider one of "

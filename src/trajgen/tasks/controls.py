@@ -12,9 +12,9 @@ NEAR_MISS) and failing its check for a named reason.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Literal
 
 from trajgen.errors import InvalidValueError, UnknownNameError
+from trajgen.llm.factory import CONTROLS, Control
 from trajgen.tasks.base import MessageLike, ReferencePolicy
 from trajgen.tasks.reference import REFERENCE_LABEL
 from trajgen.tasks.registry import PAPER_MODULES
@@ -30,9 +30,6 @@ __all__ = [
     "null_policy",
 ]
 
-Control = Literal["null", "near-miss"]
-CONTROLS: tuple[Control, ...] = ("null", "near-miss")
-"""The names a control is selected by (e.g. `--llm near-miss`)."""
 
 CONTROL_LABEL = "[control policy, not a language model]"
 
