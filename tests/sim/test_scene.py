@@ -11,7 +11,7 @@ from trajgen.sim import (
     SceneError,
     SceneSpec,
     UnknownObjectError,
-    UnknownRobotError,
+    UnknownRobotModelError,
     World,
     build_scene,
 )
@@ -119,7 +119,7 @@ def test_the_robot_is_unlabelled_and_a_scene_can_leave_it_out() -> None:
 def test_unknown_kind_and_robot_name_the_valid_ones() -> None:
     with pytest.raises(UnknownObjectError, match=r"valid kinds: .*'bowl'.*'can'"):
         build_scene(SceneSpec((ObjectSpec("x", "teapot", 0.0, 0.5),)))
-    with pytest.raises(UnknownRobotError, match="valid robots: \\['panda', 'sawyer'\\]"):
+    with pytest.raises(UnknownRobotModelError, match="robot models: \\['panda', 'sawyer'\\]"):
         build_scene(SceneSpec(()), robot="ur5e")
 
 

@@ -21,7 +21,7 @@ from trajgen.sim.robot_models import (
     PANDA,
     ROBOT_MODELS,
     RobotModel,
-    UnknownRobotError,
+    UnknownRobotModelError,
     get_robot_model,
 )
 from trajgen.sim.scene import (
@@ -77,7 +77,7 @@ __all__ = [
     "TableSpec",
     "Trace",
     "UnknownObjectError",
-    "UnknownRobotError",
+    "UnknownRobotModelError",
     "VideoWriter",
     "World",
     "build_scene",

@@ -36,7 +36,7 @@ __all__ = [
     "ROBOT_MODELS",
     "SAWYER",
     "RobotModel",
-    "UnknownRobotError",
+    "UnknownRobotModelError",
     "get_robot_model",
     "mount_robot",
     "pad_gap",
@@ -258,17 +258,18 @@ SAWYER = RobotModel(
 ROBOT_MODELS: dict[str, RobotModel] = {"panda": PANDA, "sawyer": SAWYER}
 
 
-class UnknownRobotError(UnknownNameError):
-    """A robot name not in ROBOT_MODELS; the message names the valid ones."""
+class UnknownRobotModelError(UnknownNameError):
+    """A MuJoCo robot model name not in ROBOT_MODELS (not a --robot name: those are the
+    catalogue's, trajgen.robots.UnknownRobotNameError); the message names the valid ones."""
 
 
 def get_robot_model(name: str) -> RobotModel:
-    """The robot model called name; raises UnknownRobotError naming the valid ones."""
+    """The robot model called name; raises UnknownRobotModelError naming the valid ones."""
     try:
         return ROBOT_MODELS[name]
     except KeyError:
-        raise UnknownRobotError(
-            f"unknown robot {name!r}; valid robots: {sorted(ROBOT_MODELS)}"
+        raise UnknownRobotModelError(
+            f"unknown robot model {name!r}; robot models: {sorted(ROBOT_MODELS)}"
         ) from None
 
 

@@ -407,7 +407,7 @@ def build_scene(
     robot=None leaves the arm out (a unit test's scene: it compiles in milliseconds).
 
     Raises SceneError for duplicate names or objects off the table, and
-    UnknownObjectError / UnknownRobotError naming the valid kinds / robots.
+    UnknownObjectError / UnknownRobotModelError naming the valid kinds / robots.
     """
     robot_model = get_robot_model(robot) if robot is not None else None
     names = [o.name for o in scene.objects]
