@@ -80,6 +80,7 @@ def _with_cap(cap_s: float, fn: Callable[[], Any]) -> tuple[Any, bool]:
 
 def run_block(name: str, code: str, cap_s: float, video: bool) -> dict[str, Any]:
     from trajgen.agent import EpisodeConfig
+    from trajgen.prompts import MAIN_TOOLS, bind
     from trajgen.sandbox import Sandbox
     from trajgen.tasks import episode_rng, get_task
     from trajgen.wiring import sim_environment
@@ -88,7 +89,7 @@ def run_block(name: str, code: str, cap_s: float, video: bool) -> dict[str, Any]
     config = EpisodeConfig(video=video)
     env = sim_environment(task, task.build_scene(episode_rng(TASK, 0)), config)
     env.begin_attempt(0)
-    sb = Sandbox(env.api())
+    sb = Sandbox(bind(MAIN_TOOLS, env))
     try:
         sb.start(wait=True)
         rss0 = _status_mb("VmRSS")

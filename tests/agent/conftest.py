@@ -8,6 +8,7 @@ import pytest
 
 from fakes.world import GOAL, FakeEnvironment, PointRobot
 from trajgen.agent import SandboxJudge, SandboxRunner
+from trajgen.prompts import MAIN_TOOLS, bind
 
 Parts = tuple[FakeEnvironment, SandboxRunner, SandboxJudge]
 
@@ -16,7 +17,7 @@ Parts = tuple[FakeEnvironment, SandboxRunner, SandboxJudge]
 def parts() -> Iterator[Parts]:
     """A fake world with one cube, the real sandbox runner and judge over it."""
     env = FakeEnvironment(PointRobot(), {"cube": GOAL}, GOAL)
-    runner = SandboxRunner(env.api())
+    runner = SandboxRunner(bind(MAIN_TOOLS, env))
     judge = SandboxJudge()
     yield env, runner, judge
     runner.close()

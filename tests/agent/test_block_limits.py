@@ -14,6 +14,7 @@ from trajgen.agent.loop import run_attempts
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.environments.sim import SimEnvironment
 from trajgen.llm import ScriptedLLM
+from trajgen.prompts import MAIN_TOOLS, bind
 from trajgen.sandbox import Sandbox, SandboxLimits
 from trajgen.tasks import episode_rng, get_task
 from trajgen.wiring import robot_facts, sim_environment
@@ -41,7 +42,7 @@ def short_sim_env() -> Iterator[SimEnvironment]:
 def test_a_gripper_toggled_forever_stops_at_the_blocks_simulated_time(
     short_sim_env: SimEnvironment,
 ) -> None:
-    with Sandbox(short_sim_env.api()) as sb:
+    with Sandbox(bind(MAIN_TOOLS, short_sim_env)) as sb:
         t_sim = short_sim_env.world.time
         result = sb.run("while True:\n    close_gripper()\n    open_gripper()\n")
         used = short_sim_env.world.time - t_sim
@@ -63,7 +64,7 @@ def test_a_huge_trajectory_stops_at_the_blocks_simulated_time_not_at_a_clock() -
         "execute_trajectory(poses)\n"
     )
     try:
-        with Sandbox(env.api(), SandboxLimits(timeout_s=2.0)) as sb:
+        with Sandbox(bind(MAIN_TOOLS, env), SandboxLimits(timeout_s=2.0)) as sb:
             t_sim = env.world.time
             result = sb.run(code)
             used = env.world.time - t_sim
@@ -78,7 +79,7 @@ def test_a_huge_trajectory_stops_at_the_blocks_simulated_time_not_at_a_clock() -
 def test_a_number_trajectory_is_held_to_the_same_limits() -> None:
     env = environment(max_block_sim_s=1.0)
     try:
-        runner = SandboxRunner(env.api())
+        runner = SandboxRunner(bind(MAIN_TOOLS, env))
         poses = [[0.1 * i / 100, 0.35, 0.4, 0.0] for i in range(100)]
         record = runner.run_trajectory(poses)
         runner.close()
@@ -91,7 +92,7 @@ def test_a_number_trajectory_is_held_to_the_same_limits() -> None:
 def test_calls_after_task_completed_in_the_same_block_are_refused() -> None:
     env = environment()
     try:
-        with Sandbox(env.api()) as sb:
+        with Sandbox(bind(MAIN_TOOLS, env)) as sb:
             t_sim = env.world.time
             result = sb.run(
                 "task_completed()\nfor i in range(500):\n    close_gripper()\n    open_gripper()\n"
@@ -121,7 +122,7 @@ def _episode(step_delay_s: float) -> tuple[list[tuple[str, str | None, bool]], l
     if step_delay_s:  # a slowed simulator: every physics step takes longer in wall time
         env.world.add_step_callback(lambda world: time.sleep(step_delay_s))
     try:
-        with Sandbox(env.api(), SandboxLimits(timeout_s=1.0)) as sb:
+        with Sandbox(bind(MAIN_TOOLS, env), SandboxLimits(timeout_s=1.0)) as sb:
             results = [sb.run(code) for code in SLOW_EPISODE]
         tcp = env.world.data.site_xpos[env.world.tcp_site]
         state = [round(float(v), 9) for v in (*tcp, env.world.time)]

@@ -63,7 +63,7 @@ def test_numbers_mode_runs_tags_and_five_value_trajectories(numbers_env: SimEnvi
     llm = ScriptedLLM(replies)
     method = get_method("zero_shot")
     runner = SandboxRunner(
-        method.api(env, config.variant()), trajectory_handler=env.api()["execute_trajectory"]
+        method.api(env, config.variant()), trajectory_handler=env.execute_trajectory
     )
     judge = SandboxJudge()
     try:

@@ -30,7 +30,7 @@ from trajgen.baselines import (
 from trajgen.baselines.example import SECTIONS
 from trajgen.environments import SimEnvironment
 from trajgen.llm import ScriptedLLM
-from trajgen.prompts import MAIN, OUTPUT_NUMBERS, RobotFacts, get_variant
+from trajgen.prompts import MAIN, OUTPUT_NUMBERS, RobotFacts, bind, get_variant
 from trajgen.sandbox import screen_code
 from trajgen.sandbox.policy import SAFE_BUILTIN_NAMES
 from trajgen.tasks import TASKS, episode_rng, get_task
@@ -123,7 +123,7 @@ def test_base_examples_are_generic_not_benchmark_tasks() -> None:
 
 
 def test_every_example_is_code_the_sandbox_accepts_and_uses_only_the_api() -> None:
-    api = {fn.__name__ for fn in CAP_API}
+    api = {tool.name for tool in CAP_API}
     builtins = set(SAFE_BUILTIN_NAMES)
     for example in (*BASE_EXAMPLES, *TASK_EXAMPLES):
         tree = ast.parse(example.code)
@@ -151,8 +151,8 @@ def test_the_prompt_renders_preamble_api_and_examples(apple_env: SimEnvironment)
     facts = robot_facts(apple_env.robot)
     base = CAP_METHODS["cap"].prompts(MAIN, facts).system()
     full = CAP_METHODS["cap_20"].prompts(MAIN, facts).system()
-    for fn in CAP_API:
-        assert f"{fn.__name__}(" in base
+    for tool in CAP_API:
+        assert f"{tool.signature}\n" in base
     assert f"shorter than {facts.max_opening_m:.3f} m" in base
     assert "# put the blue block on the red bowl\npick('blue block')" in base
     assert "# place the apple in the bowl" not in base
@@ -167,14 +167,14 @@ def test_the_prompt_renders_preamble_api_and_examples(apple_env: SimEnvironment)
     assert "$" not in full.replace("$$", "")
 
 
-def test_api_stubs_and_handlers_have_the_same_names_and_parameters(
+def test_api_tools_and_handlers_have_the_same_names_and_parameters(
     apple_env: SimEnvironment,
 ) -> None:
-    handlers = CapPrimitives(apple_env).api()
-    assert list(handlers) == [fn.__name__ for fn in CAP_API]
-    for fn in CAP_API:
-        stub = list(inspect.signature(fn).parameters)
-        assert list(inspect.signature(handlers[fn.__name__]).parameters) == stub
+    prims = CapPrimitives(apple_env)
+    for tool in CAP_API:
+        handler = tool.handler(prims)
+        assert handler.__name__ == tool.name
+        assert list(inspect.signature(handler).parameters) == [p.name for p in tool.params]
 
 
 # --- ground truth from the simulator -----------------------------------------------------
@@ -277,7 +277,7 @@ def test_a_bad_object_name_names_the_valid_ones_and_the_model_can_correct() -> N
 def test_bad_primitive_arguments_are_clear_errors(
     apple_env: SimEnvironment, snippet: str, message: str
 ) -> None:
-    handlers = CapPrimitives(apple_env).api()
+    handlers = bind(CAP_API, CapPrimitives(apple_env))
     match = re.fullmatch(r"(\w+)\((.*)\)", snippet)
     assert match is not None
     before = apple_env.robot.ee_pose()

@@ -5,9 +5,8 @@ what the model's code did and judges by where the robot ended."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -96,15 +95,15 @@ class FakeEnvironment(AttemptLog):
     _found: list[DetectedBox] = field(default_factory=list)
     _completed: bool = False
 
-    def api(self) -> Mapping[str, Callable[..., Any]]:
-        """Handlers as the model calls them (returning plain data: None)."""
-        return {
-            "detect_object": self.detect_object,
-            "execute_trajectory": lambda poses: self.robot.execute(poses) and None,
-            "open_gripper": lambda: self.robot.open_gripper() and None,
-            "close_gripper": lambda: self.robot.close_gripper() and None,
-            "task_completed": self.task_completed,
-        }
+    # the main prompt's tools (trajgen.prompts.RobotApi), returning plain data: None
+    def execute_trajectory(self, trajectory: object) -> None:
+        self.robot.execute(trajectory)
+
+    def open_gripper(self) -> None:
+        self.robot.open_gripper()
+
+    def close_gripper(self) -> None:
+        self.robot.close_gripper()
 
     def detect_object(self, name: object) -> Reply:
         if not isinstance(name, str) or name not in self.boxes:

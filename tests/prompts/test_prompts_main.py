@@ -20,6 +20,7 @@ from trajgen.prompts import (
     GRIPPER_BINARY,
     MAIN,
     MAIN_SECTIONS,
+    MAIN_TOOLS,
     OUTPUT_NUMBERS,
     SPEC_IDS,
     VARIANTS,
@@ -29,13 +30,13 @@ from trajgen.prompts import (
     RenderedPart,
     RobotFacts,
     Section,
-    api_functions,
-    detect_object,
+    Tool,
+    api_tools,
+    bind,
     explain_prompt,
     get_variant,
     render_main_prompt,
     render_parts,
-    task_failed,
 )
 from trajgen.prompts.render import fill
 from trajgen.trajectory import WorkspaceLimits
@@ -196,25 +197,23 @@ def test_facts_are_validated() -> None:
         replace(FACTS, point_spacing_m=0.5)
 
 
-def test_api_section_matches_the_stubs() -> None:
+def test_api_section_matches_the_tools() -> None:
     text = render_main_prompt(FACTS)
     listed = re.findall(r"^\d+\. (\w+\(.*\) -> \w+)$", text, flags=re.MULTILINE)
-    functions = api_functions(MAIN)
-    assert [s.split("(")[0] for s in listed] == [fn.__name__ for fn in functions]
-    for line, fn in zip(listed, functions, strict=True):
-        stub = ast.parse(f"def {line}: ...").body[0]
+    tools = api_tools(MAIN)
+    assert [s.split("(")[0] for s in listed] == [tool.name for tool in tools]
+    for line, tool in zip(listed, tools, strict=True):
+        stub = ast.parse(f"def {line}: ...").body[0]  # the listing is a Python signature
         assert isinstance(stub, ast.FunctionDef)
-        real = inspect.signature(fn, eval_str=True)
-        assert [a.arg for a in stub.args.args] == list(real.parameters)
-        for arg, param in zip(stub.args.args, real.parameters.values(), strict=True):
-            assert arg.annotation is not None
-            assert eval(ast.unparse(arg.annotation)) == param.annotation
-        assert ast.unparse(stub.returns) == "None" and real.return_annotation is None  # type: ignore[arg-type]
-        doc = inspect.getdoc(fn)
-        assert doc is not None and doc.splitlines()[0] in text
+        assert [a.arg for a in stub.args.args] == [p.name for p in tool.params]
+        for arg, param in zip(stub.args.args, tool.params, strict=True):
+            assert arg.annotation is not None and ast.unparse(arg.annotation) == param.type
+        assert stub.returns is not None and ast.unparse(stub.returns) == "None"
+        doc = inspect.cleandoc(tool.doc)
+        assert doc.splitlines()[0] in text
     assert "task_failed" not in text  # only for the success check
     assert listed[0] == "detect_object(object_or_object_part: str) -> None"
-    assert [fn.__name__ for fn in functions] == [
+    assert [tool.name for tool in tools] == [
         "detect_object",
         "execute_trajectory",
         "open_gripper",
@@ -223,11 +222,43 @@ def test_api_section_matches_the_stubs() -> None:
     ]
 
 
-def test_stubs_only_document() -> None:
-    with pytest.raises(RuntimeError, match="robot runtime"):
-        detect_object("can")
-    with pytest.raises(RuntimeError, match="robot runtime"):
-        task_failed()
+class _Api:
+    """A RobotApi that records what its detect_object was called with."""
+
+    def __init__(self) -> None:
+        self.asked: list[object] = []
+
+    def detect_object(self, object_name: object) -> object:
+        self.asked.append(object_name)
+        return "found"
+
+    def execute_trajectory(self, trajectory: object) -> object: ...
+    def open_gripper(self) -> object: ...
+    def close_gripper(self) -> object: ...
+    def task_completed(self) -> object: ...
+
+
+def test_a_bound_tool_takes_the_documented_arguments_only() -> None:
+    api = _Api()
+    handlers = bind(api_tools(MAIN), api)
+    assert list(handlers) == [t.name for t in MAIN_TOOLS]
+    detect = handlers["detect_object"]
+    assert detect("can") == "found"
+    assert detect(object_or_object_part="mug") == "found"
+    assert api.asked == ["can", "mug"]
+    with pytest.raises(TypeError, match=r"^detect_object\(object_or_object_part: str\) -> None: "):
+        detect(name="can")  # the implementation's own parameter name is not the documented one
+    with pytest.raises(TypeError, match="too many positional arguments"):
+        handlers["task_completed"](1)
+    whole = bind(api_tools(MAIN.without("P1")), api)["detect_object"]
+    assert whole(object="bowl") == "found"  # the same handler, documented as P1 removed says
+
+
+def test_a_tool_needs_an_identifier_and_a_doc() -> None:
+    with pytest.raises(ValueError, match="identifier"):
+        Tool(name="detect object", doc="Detect.", handler=lambda api: api)
+    with pytest.raises(ValueError, match="no documentation"):
+        Tool(name="detect", doc="  ", handler=lambda api: api)
 
 
 def test_twelve_ablation_columns_in_figure_order() -> None:
@@ -300,7 +331,7 @@ def test_numbers_mode_is_the_paper_s() -> None:
     assert "```" not in text and "execute_trajectory" not in text and "100" not in text
     assert "FUNCTIONS:" not in text and "ACTIONS:" in text
     assert text.count("wait") == 2  # after an action tag (F3) and after detecting (P2s)
-    assert [fn.__name__ for fn in api_functions(OUTPUT_NUMBERS)] == [
+    assert [tool.name for tool in api_tools(OUTPUT_NUMBERS)] == [
         "detect_object",
         "task_completed",
     ]

@@ -40,7 +40,6 @@ from trajgen.agent.record import (
     TurnRecord,
 )
 from trajgen.agent.replies import (
-    ACTION_FUNCTIONS,
     ReplyPart,
     TrajectoryParseError,
     cap_reply,
@@ -55,7 +54,13 @@ from trajgen.agent.vision import (
 )
 from trajgen.errors import HarnessError
 from trajgen.llm import LLM, Detail, GenerationParams, ImagePart, LLMError
-from trajgen.prompts import CODE_NOT_RUN, FRAMES_INSTEAD_OF_TRACKS, render_frames_text
+from trajgen.prompts import (
+    CODE_NOT_RUN,
+    FRAMES_INSTEAD_OF_TRACKS,
+    PromptVariant,
+    api_tools,
+    render_frames_text,
+)
 
 __all__ = [
     "EpisodeAbortedError",
@@ -161,24 +166,27 @@ def _ask(
     )  # fmt: skip
 
 
-def _refused(kind: Literal["code", "trajectory"], text: str, error: str) -> BlockRecord:
+def _refused(kind: Literal["code", "trajectory", "action"], text: str, error: str) -> BlockRecord:
     return BlockRecord(kind=kind, code=text, output="", error=error, calls=[], duration_s=0.0)
 
 
-def _run_part(part: ReplyPart, runner: CodeRunner, numbers: bool, width: int) -> BlockRecord:
+def _run_part(part: ReplyPart, runner: CodeRunner, variant: PromptVariant) -> BlockRecord:
+    numbers = variant.output == "numbers"
     if part.kind == "code":
         return _refused("code", part.text, CODE_NOT_RUN) if numbers else runner.run_code(part.text)
     if part.kind == "trajectory":
         try:
-            poses = parse_number_trajectory(part.text, width)
+            poses = parse_number_trajectory(part.text, 5 if variant.with_gripper_value else 4)
         except TrajectoryParseError as exc:
             return _refused("trajectory", part.text, str(exc))
         return runner.run_trajectory(poses)
-    if part.kind == "detect":
-        return runner.run_action(
-            ACTION_FUNCTIONS[part.kind], [part.text], f"<detect>{part.text}</detect>"
-        )
-    return runner.run_action(ACTION_FUNCTIONS[part.kind], [], "<task_completed/>")
+    tag = part.kind
+    tool = next((t for t in api_tools(variant) if t.tag == tag), None)
+    if tool is None:
+        return _refused("action", f"<{tag}>", f"this prompt has no <{tag}> action")
+    if tool.params:
+        return runner.run_action(tool, [part.text], f"<{tag}>{part.text}</{tag}>")
+    return runner.run_action(tool, [], f"<{tag}/>")
 
 
 def _run_parts(
@@ -196,12 +204,11 @@ def _run_parts(
     there is refused with an error (it counts as an output that could not be executed)."""
     variant = config.variant()
     numbers = variant.output == "numbers"
-    width = 5 if variant.with_gripper_value else 4
     blocks: list[BlockRecord] = []
     for part in split_reply(reply, code=True, trajectories=numbers, actions=numbers):
         if budget.out_of_time():
             break  # the episode's time budget is spent: no further block starts
-        block = _run_part(part, runner, numbers, width)
+        block = _run_part(part, runner, variant)
         budget.ran(block)
         blocks.append(block)
         obs.block(block)

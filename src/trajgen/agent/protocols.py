@@ -3,24 +3,19 @@ sends and the reader of the model's verdict."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
 from typing import Any, Literal, Protocol
 
 from trajgen.agent.record import BlockRecord, DetectedBox, GroundTruth, MessageRecord
+from trajgen.prompts import Tool
 
 __all__ = ["CodeRunner", "Environment", "Judge", "LoopPrompts"]
 
 
 class Environment(Protocol):
-    """A task's world as the model reaches it: the API handlers and what they recorded.
-
-    The handlers are called with the model's (untrusted, already plain-data)
-    arguments; a handler's exception message is shown to the model.
+    """A task's world as the loop reaches it: what the model's calls recorded, attempts,
+    tracks and ground truth. The calls themselves reach it through the CodeRunner (an
+    environment implements the main prompt's tools, trajgen.prompts.RobotApi).
     """
-
-    def api(self) -> Mapping[str, Callable[..., Any]]:
-        """Handlers by the names the model calls (detect_object, execute_trajectory, ...)."""
-        ...
 
     def begin_attempt(self, index: int) -> None:
         """Reset the world for attempt `index` (0 = the first; later ones re-plan)."""
@@ -64,9 +59,9 @@ class CodeRunner(Protocol):
 
     def run_trajectory(self, poses: list[list[float]]) -> BlockRecord: ...
 
-    def run_action(self, name: str, args: list[str], tag: str) -> BlockRecord:
-        """Call API function name with args in the host (an action tag of the numbers
-        output mode: plain strings the loop parsed, no code); tag: as written."""
+    def run_action(self, tool: Tool[Any], args: list[str], written: str) -> BlockRecord:
+        """Call tool with args in the host (an action tag of the numbers output mode:
+        plain strings the loop parsed, no code); written: the tag as the reply wrote it."""
         ...
 
     def restart(self) -> None:

@@ -25,6 +25,7 @@ from trajgen.agent.spec import EpisodeSpec
 from trajgen.errors import UsageError
 from trajgen.llm import BackendKind
 from trajgen.perception import Box3D
+from trajgen.prompts import EXECUTE_TRAJECTORY
 from trajgen.text import capped, json_lossless
 
 __all__ = [
@@ -296,7 +297,7 @@ class AttemptRecord(_Frozen):
         for turn in self.turns:
             for block in turn.blocks:
                 for call in block.calls:
-                    if call.name != "execute_trajectory" or not call.args or call.error:
+                    if call.name != EXECUTE_TRAJECTORY.name or not call.args or call.error:
                         continue
                     try:
                         poses = np.asarray(call.args[0], dtype=np.float64)

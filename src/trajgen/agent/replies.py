@@ -14,10 +14,10 @@ from dataclasses import dataclass
 from typing import Literal
 
 from trajgen.errors import HarnessError, ModelCodeError
+from trajgen.prompts import ActionTag
 from trajgen.text import capped
 
 __all__ = [
-    "ACTION_FUNCTIONS",
     "REPLY_LIMITS",
     "ReplyLimits",
     "ReplyPart",
@@ -53,13 +53,8 @@ _DETECT_END = re.compile(r"</detect>", re.IGNORECASE)
 _DONE_END = "</task_completed>"
 _PYTHON_INFO = ("", "python", "py")
 
-PartKind = Literal["code", "trajectory", "detect", "task_completed"]
-
-ACTION_FUNCTIONS: dict[PartKind, str] = {
-    "detect": "detect_object",
-    "task_completed": "task_completed",
-}
-"""The function each action tag calls."""
+PartKind = Literal["code", "trajectory"] | ActionTag
+"""A ```python block, a <trajectory> block, or an action tag (the tool with that tag)."""
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,7 @@ from typing import Any, Literal
 
 from trajgen.agent.record import BlockRecord, CallRecord
 from trajgen.agent.replies import split_reply
+from trajgen.prompts import EXECUTE_TRAJECTORY, SUCCESS_TOOLS, Tool, bind
 from trajgen.sandbox import (
     BlockCall,
     BlockLimitError,
@@ -68,7 +69,7 @@ class SandboxRunner:
     ) -> None:
         self._api = dict(api)
         self._feedback: tuple[type[Exception], ...] = (ValueError, BlockLimitError, *motion_errors)
-        self._execute = trajectory_handler or api.get("execute_trajectory")
+        self._execute = trajectory_handler or api.get(EXECUTE_TRAJECTORY.name)
         self.sandbox = Sandbox(api) if limits is None else Sandbox(api, limits)
         self.sandbox.start()
         self._host_blocks = 0
@@ -87,7 +88,9 @@ class SandboxRunner:
         kind: str | None = None
         try:
             if self._execute is None:
-                raise ValueError("this episode has no execute_trajectory to follow the poses")
+                raise ValueError(
+                    f"this episode has no {EXECUTE_TRAJECTORY.name} to follow the poses"
+                )
             with budget_scope(self._budget()):  # held to a code block's limits
                 self._execute(poses)
         except self._feedback as exc:
@@ -96,7 +99,7 @@ class SandboxRunner:
         duration = time.perf_counter() - t0
         text = "\n".join(str(p) for p in poses)
         call = CallRecord(
-            name="execute_trajectory", args=[poses], result=None,
+            name=EXECUTE_TRAJECTORY.name, args=[poses], result=None,
             error=None if error is None else error.strip(), error_type=kind, duration_s=duration,
         )  # fmt: skip
         return BlockRecord(
@@ -104,8 +107,9 @@ class SandboxRunner:
             duration_s=duration, error_type=kind,
         )  # fmt: skip
 
-    def run_action(self, name: str, args: list[str], tag: str) -> BlockRecord:
+    def run_action(self, tool: Tool[Any], args: list[str], written: str) -> BlockRecord:
         t0 = time.perf_counter()
+        name = tool.name
         output = ""
         error: str | None = None
         result: Any = None
@@ -131,7 +135,7 @@ class SandboxRunner:
             error=None if error is None else error.strip(), error_type=kind, duration_s=duration,
         )  # fmt: skip
         return BlockRecord(
-            kind="action", code=tag, output=output, error=error, calls=[call],
+            kind="action", code=written, output=output, error=error, calls=[call],
             duration_s=duration, error_type=kind,
         )  # fmt: skip
 
@@ -143,18 +147,17 @@ class SandboxRunner:
 
 
 class SandboxJudge:
-    """Runs the model's success-detection reply with task_completed() and task_failed() only."""
+    """Runs the model's success-detection reply with its two answers only (the
+    SUCCESS_TOOLS, task_completed() and task_failed(): a VerdictApi)."""
 
     def __init__(self) -> None:
         self._called: list[str] = []
-        self.sandbox = Sandbox(
-            {"task_completed": self._completed, "task_failed": self._failed}
-        )  # fmt: skip
+        self.sandbox = Sandbox(bind(SUCCESS_TOOLS, self))
 
-    def _completed(self) -> None:
+    def task_completed(self) -> None:
         self._called.append("completed")
 
-    def _failed(self) -> None:
+    def task_failed(self) -> None:
         self._called.append("failed")
 
     def verdict(self, reply: str) -> Literal["completed", "failed", "unclear"]:

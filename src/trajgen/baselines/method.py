@@ -12,11 +12,12 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from trajgen.baselines.cap_api import CAP_API
 from trajgen.baselines.examples import BASE_EXAMPLES, TASK_EXAMPLES, Example, task_examples
 from trajgen.baselines.primitives import CapPrimitives
 from trajgen.baselines.prompt import CapPrompts
 from trajgen.environments import ToolEnvironment
-from trajgen.prompts import PromptVariant, RobotFacts
+from trajgen.prompts import PromptVariant, RobotFacts, bind
 from trajgen.tasks import REFERENCE_LABEL, MessageLike, ReferencePolicy, Task
 
 __all__ = ["CAP_METHODS", "CodeAsPolicies"]
@@ -51,7 +52,7 @@ class CodeAsPolicies:
 
     def api(self, env: ToolEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
         _check_variant(variant, self.name)
-        return CapPrimitives(env).api()
+        return bind(CAP_API, CapPrimitives(env))
 
     def reference(self, task: Task) -> ReferencePolicy | None:
         """A scripted reference in this method's own form: the task's CaP-style example

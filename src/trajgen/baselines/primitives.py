@@ -14,8 +14,7 @@ to the model), so the tracked boxes the judge reads cover the objects the code m
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -78,7 +77,7 @@ def _segment(start: Sequence[float], end: Sequence[float], spacing: float) -> ND
 
 
 class CapPrimitives:
-    """Handlers for the baseline's API (names as in trajgen.baselines.cap_api.CAP_API).
+    """The baseline's API (trajgen.baselines.cap_api.CAP_API): one method per tool.
 
     Arguments arrive as the model's plain data; a bad one raises ValueError saying what
     would be valid (the sandbox shows it to the model).
@@ -102,23 +101,6 @@ class CapPrimitives:
         self._hold_xy = (0.0, 0.0)
         self._hold_yaw = 0.0
         self._last_time = -1.0
-
-    def api(self) -> Mapping[str, Callable[..., Any]]:
-        """The handlers by the names the model calls."""
-        return {
-            "get_obj_names": self.get_obj_names,
-            "get_obj_parts": self.get_obj_parts,
-            "get_obj_pos": self.get_obj_pos,
-            "get_obj_box": self.get_obj_box,
-            "get_ee_pose": self.get_ee_pose,
-            "move_to": self.move_to,
-            "move_along": self.move_along,
-            "pick": self.pick,
-            "place": self.place,
-            "open_gripper": self.open_gripper,
-            "close_gripper": self.close_gripper,
-            "task_completed": self.task_completed,
-        }
 
     # --- bookkeeping ---------------------------------------------------------------
     def _begin_call(self) -> None:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from trajgen.agent.record import MessageRecord
 from trajgen.baselines.cap_api import CAP_API
 from trajgen.baselines.example import SECTIONS, Example
-from trajgen.prompts import SUCCESS_API, RobotFacts, fill, render_api
+from trajgen.prompts import SUCCESS_TOOLS, RobotFacts, fill, render_api
 
 __all__ = ["CapPrompts", "render_cap_prompt"]
 
@@ -79,7 +79,7 @@ def _comment(text: str) -> str:
 
 
 def render_cap_prompt(facts: RobotFacts, examples: Sequence[Example]) -> str:
-    """The system prompt: preamble, the API generated from cap_api's stubs, the examples
+    """The system prompt: preamble, the API generated from cap_api's tools, the examples
     grouped by section (trajgen.baselines.example.SECTIONS), each under its heading."""
     values = facts.placeholders()
     preamble = fill(
@@ -145,7 +145,7 @@ class CapPrompts:
             {
                 "instruction": instruction.strip(),
                 "tracks": tracks.rstrip("\n"),
-                "api": render_api(SUCCESS_API),
+                "api": render_api(SUCCESS_TOOLS),
             },
             where="CaP success detection message",
         )

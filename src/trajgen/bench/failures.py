@@ -41,6 +41,7 @@ from dataclasses import dataclass
 from trajgen.agent.record import AttemptRecord, CallRecord, EpisodeRecord
 from trajgen.angles import fold
 from trajgen.perception import Detection, parse_printout
+from trajgen.prompts import CLOSE_GRIPPER, DETECT_OBJECT, EXECUTE_TRAJECTORY
 from trajgen.sim.types import SceneSpec
 from trajgen.trajectory import GRIPPER_CLOSED
 
@@ -100,9 +101,9 @@ def _angle_gap(a: float, b: float) -> float:
 def _close_pose(calls: Sequence[CallRecord]) -> list[float] | None:
     last: list[float] | None = None
     for call in calls:
-        if call.name == "close_gripper" and call.error is None:
+        if call.name == CLOSE_GRIPPER.name and call.error is None:
             return last
-        if call.name != "execute_trajectory" or call.error is not None or not call.args:
+        if call.name != EXECUTE_TRAJECTORY.name or call.error is not None or not call.args:
             continue
         poses = call.args[0]
         if not isinstance(poses, list):
@@ -165,17 +166,17 @@ def classify_failure(record: EpisodeRecord, scene: SceneSpec | None = None) -> C
         if problem:
             return Classification("calibration", problem)
     calls = _calls(last)
-    rejected = [c for c in calls if c.name == "execute_trajectory" and c.error is not None]
+    rejected = [c for c in calls if c.name == EXECUTE_TRAJECTORY.name and c.error is not None]
     if rejected:
         return Classification(
             "trajectory_function", f"a trajectory was rejected: {rejected[0].error}"
         )
-    executed = [i for i, c in enumerate(calls) if c.name == "execute_trajectory"]
+    executed = [i for i, c in enumerate(calls) if c.name == EXECUTE_TRAJECTORY.name]
     if not executed:
         return Classification("task_planning", "no trajectory was executed")
-    if not any(c.name == "detect_object" for c in calls):
+    if not any(c.name == DETECT_OBJECT.name for c in calls):
         return Classification("task_planning", "no object was detected before moving")
-    closes = [i for i, c in enumerate(calls) if c.name == "close_gripper"]
+    closes = [i for i, c in enumerate(calls) if c.name == CLOSE_GRIPPER.name]
     if closes and closes[0] < executed[0]:
         return Classification("task_planning", "the gripper closed before any trajectory ran")
     pose = _close_pose(calls)

@@ -1,6 +1,7 @@
 """What a method's API (the functions its prompt offers the model) may reach of a
 simulated environment: the world, the robot through its protocol, the episode's
-settings, detection and measurement, the gripper and task completion.
+settings, detection and measurement, the gripper and task completion. It implements
+the main prompt's tools (trajgen.prompts.RobotApi: one method per tool).
 
 The Code-as-Policies-style baseline builds its motion primitives on this protocol
 (never on SimEnvironment itself), so baselines depend on the protocol only.
@@ -8,8 +9,7 @@ The Code-as-Policies-style baseline builds its motion primitives on this protoco
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from typing import Any, Protocol
+from typing import Protocol
 
 from trajgen.agent.config import EpisodeConfig
 from trajgen.perception import Box3D
@@ -21,7 +21,7 @@ __all__ = ["ToolEnvironment"]
 
 
 class ToolEnvironment(Protocol):
-    """A simulated episode's world as a method's API handlers use it.
+    """A simulated episode's world as a method's API handlers use it (a RobotApi).
 
     world: the simulated world (the baseline reads scene names and ground-truth
     geometry from it). robot: the robot, through the Robot protocol. config: the
@@ -37,13 +37,11 @@ class ToolEnvironment(Protocol):
     @property
     def config(self) -> EpisodeConfig: ...
 
-    def api(self) -> Mapping[str, Callable[..., Any]]:
-        """The zero-shot method's handlers by name (detect_object, execute_trajectory, ...)."""
-        ...
-
     def detect_object(self, object_name: object) -> Reply:
         """detect_object as the model calls it: the printout of the detected boxes."""
         ...
+
+    def execute_trajectory(self, trajectory: object) -> None: ...
 
     def detected(self) -> list[str]:
         """The queries detect_object was called with in this attempt, in order."""

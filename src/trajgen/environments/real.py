@@ -15,9 +15,8 @@ A recorded source ends; HoldLastFrame makes it a camera that always has a frame 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import replace
-from typing import Any
 
 from trajgen.agent.config import EpisodeConfig
 from trajgen.agent.record import DetectedBox, GroundTruth
@@ -136,17 +135,6 @@ class RealEnvironment(AttemptLog):
         self._t0 = time.monotonic()
 
     # --- the model's API -----------------------------------------------------------
-    def api(self) -> Mapping[str, Callable[..., Any]]:
-        handlers: dict[str, Callable[..., Any]] = {
-            "detect_object": self.detect_object,
-            "execute_trajectory": self.execute_trajectory,
-            "task_completed": self.task_completed,
-        }
-        if not self.config.variant().with_gripper_value:
-            handlers["open_gripper"] = self.open_gripper
-            handlers["close_gripper"] = self.close_gripper
-        return handlers
-
     def _detect(self, frame: Frame, query: str) -> DetectionResult:
         return detect(frame, query, self.segmenter)
 

@@ -11,10 +11,10 @@ boxes over the frames recorded while it acted. It never sees the simulator.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Iterator
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
-from typing import Any, Protocol, cast, runtime_checkable
+from typing import Protocol, cast, runtime_checkable
 
 import mujoco
 import numpy as np
@@ -157,17 +157,6 @@ class SimEnvironment(AttemptLog):
         """The episode's states at STATE_HZ (trajgen.environments.state_log)."""
 
     # --- the model's API -----------------------------------------------------------
-    def api(self) -> Mapping[str, Callable[..., Any]]:
-        handlers: dict[str, Callable[..., Any]] = {
-            "detect_object": self.detect_object,
-            "execute_trajectory": self.execute_trajectory,
-            "task_completed": self.task_completed,
-        }
-        if not self.config.variant().with_gripper_value:
-            handlers["open_gripper"] = self.open_gripper
-            handlers["close_gripper"] = self.close_gripper
-        return handlers
-
     def _block_guard(self, world: World) -> None:
         """Stop a block's calls mid-motion once its simulated time is used up (the
         simulator's own budget: wall time inside API calls counts toward no limit)."""

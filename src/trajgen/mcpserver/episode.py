@@ -35,6 +35,7 @@ from trajgen.errors import UsageError
 from trajgen.llm import BackendKind, Completion, GenerationParams, Message
 from trajgen.llm.images import ImageSupport, encode_png
 from trajgen.mcpserver.calls import call_text, run_call
+from trajgen.prompts import JUDGE_COMPLETED, JUDGE_FAILED, TASK_COMPLETED
 from trajgen.sandbox import CallBudget, SandboxLimits
 from trajgen.tasks import episode_rng
 from trajgen.wiring.assemble import EpisodeParts, assemble
@@ -54,8 +55,8 @@ Phase = Literal["acting", "judging", "ended"]
 due; ended: the verdict was given (or the episode was stopped), the record written."""
 
 VERDICTS: dict[str, Literal["completed", "failed"]] = {
-    "task_completed": "completed",
-    "task_failed": "failed",
+    JUDGE_COMPLETED.name: "completed",
+    JUDGE_FAILED.name: "failed",
 }
 _END: dict[str, EndReason] = {
     "completed": "model_judged_success",
@@ -144,7 +145,7 @@ class McpEpisode:
                 "reset_scene starts it again, start_task starts another"
             )
         verdict = self.phase == "judging" and name in VERDICTS
-        if name == "task_failed" and self.phase == "acting":
+        if name == JUDGE_FAILED.name and self.phase == "acting":
             block = self._refused(
                 name,
                 args,
@@ -157,7 +158,7 @@ class McpEpisode:
             budget = CallBudget(id(self), len(self.turns) + 1)
             block = run_call(self.api, name, args, budget=budget, limits=self._limits)
         shown = self._shown(block)
-        if name == "task_completed" and self.phase == "acting" and block.error is None:
+        if name == TASK_COMPLETED.name and self.phase == "acting" and block.error is None:
             shown = self._to_judging()
         self._turn(block, shown)
         if verdict:

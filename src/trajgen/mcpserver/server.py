@@ -3,7 +3,7 @@ main prompt as a prompt.
 
 Tools: the functions the prompt variant documents (detect_object, execute_trajectory,
 open_gripper, close_gripper, task_completed; their names, parameters and descriptions
-read from the prompt's stubs, trajgen.prompts.api_functions), task_failed (the verdict
+read from the prompt's tools, trajgen.prompts.api_tools), task_failed (the verdict
 after task_completed), and reset_scene, list_tasks, start_task. A call's result is the
 text model code would have seen printed (or the error it would have raised: an isError
 result), with structured content where it helps. Every call runs on one thread that owns
@@ -29,7 +29,7 @@ from trajgen.agent.spec import EpisodeSpec
 from trajgen.errors import TrajgenError
 from trajgen.mcpserver.episode import VERDICTS, McpClient, McpEpisode, OutOfOrderError
 from trajgen.mcpserver.session import McpSession
-from trajgen.prompts import api_functions
+from trajgen.prompts import DETECT_OBJECT, JUDGE_FAILED, RobotApi, Tool, api_tools
 from trajgen.tasks import TASKS
 from trajgen.text import shown
 from trajgen.trajectory import DEFAULT_LIMITS
@@ -48,7 +48,7 @@ MAX_TEXT = 10_000
 _NOTHING_STARTED = "no task is started: call start_task first (list_tasks names the tasks)"
 
 _KIND = {"trajectory": "trajectory"}
-"""The schema of a stub's parameter by its name (every other parameter is a name: text)."""
+"""The schema of a tool's parameter by its name (every other parameter is a name: text)."""
 _Text = Annotated[str | None, Field(default=None, max_length=MAX_TEXT)]
 
 
@@ -120,7 +120,7 @@ class _Server:
         block = episode.call(name, args)
         text = episode.turns[-1].feedback or ""
         data: dict[str, Any] = {"printed": block.output, "error": block.error}
-        if name == "detect_object":
+        if name == DETECT_OBJECT.name:
             found = episode.env.detections()[before:]
             data["detections"] = [d.model_dump(mode="json") for d in found]
         data["phase"] = episode.phase
@@ -256,10 +256,10 @@ def _verdict_text(end: str, success: bool | None, reason: str | None) -> str:
     return f"verdict recorded: {end}. Ground truth (the benchmark's check): {truth}{why}"
 
 
-def _api_tool(server: _Server, stub: Callable[..., None], width: int) -> Callable[..., Any]:
-    """An async tool of the API function stub documents: its parameters, typed by the JSON
-    schema of what the prompt describes, every value checked by the handler."""
-    names = list(inspect.signature(stub).parameters)
+def _api_tool(server: _Server, api: Tool[RobotApi], width: int) -> Callable[..., Any]:
+    """An async tool of the API function api: its parameters, typed by the JSON schema of
+    what the prompt describes, every value checked by the handler."""
+    names = [p.name for p in api.params]
     schemas = _schemas(width)
     params = [
         inspect.Parameter(
@@ -269,11 +269,11 @@ def _api_tool(server: _Server, stub: Callable[..., None], width: int) -> Callabl
     ]
 
     async def tool(**values: Any) -> CallToolResult:
-        return await server.api_call(stub.__name__, [values[n] for n in names])
+        return await server.api_call(api.name, [values[n] for n in names])
 
     tool.__signature__ = inspect.Signature(params, return_annotation=CallToolResult)  # type: ignore[attr-defined]
     tool.__annotations__ = {p.name: p.annotation for p in params} | {"return": CallToolResult}
-    tool.__name__ = stub.__name__
+    tool.__name__ = api.name
     return tool
 
 
@@ -294,17 +294,15 @@ def build_server(base: EpisodeSpec | None, fields: dict[str, Any]) -> tuple[MCPS
         instructions="A simulated robot arm with a camera above the table: start_task, then "
         "the API functions of the prompt 'system_prompt'. Every episode is recorded.",
     )
-    for stub in api_functions(variant):
+    for api in api_tools(variant):
         mcp.add_tool(
-            _api_tool(state, stub, width),
-            name=stub.__name__,
-            description=inspect.getdoc(stub) or stub.__name__,
+            _api_tool(state, api, width), name=api.name, description=inspect.cleandoc(api.doc)
         )
 
     async def task_failed() -> CallToolResult:
         """The verdict after task_completed(): the task failed. (task_completed() called
         again after the track table is the verdict that it succeeded.)"""
-        return await state.api_call("task_failed", [])
+        return await state.api_call(JUDGE_FAILED.name, [])
 
     async def start_task(
         ctx: Context,

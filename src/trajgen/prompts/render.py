@@ -9,12 +9,13 @@ from string import Template
 
 from trajgen.errors import UnknownNameError
 from trajgen.prompts.api import (
-    MAIN_API,
-    close_gripper,
-    detect_object,
-    detect_whole_object,
-    finish_task,
-    open_gripper,
+    CLOSE_GRIPPER,
+    DETECT_OBJECT,
+    DETECT_WHOLE_OBJECT,
+    MAIN_TOOLS,
+    OPEN_GRIPPER,
+    RobotApi,
+    Tool,
     render_api,
 )
 from trajgen.prompts.facts import RobotFacts
@@ -34,7 +35,7 @@ __all__ = [
     "PromptVariant",
     "RenderedPart",
     "addition_names",
-    "api_functions",
+    "api_tools",
     "explain_prompt",
     "fill",
     "mode_ids",
@@ -158,15 +159,15 @@ class PromptVariant:
         return self.gripper == "binary"
 
 
-def api_functions(variant: PromptVariant) -> tuple[Callable[..., None], ...]:
-    """The functions the variant's prompt documents, and the runtime binds (in numbers
-    output: the functions its two action tags call)."""
-    detect = detect_object if "P1" not in variant.removed else detect_whole_object
-    chosen: list[Callable[..., None]] = [detect if fn is detect_object else fn for fn in MAIN_API]
+def api_tools(variant: PromptVariant) -> tuple[Tool[RobotApi], ...]:
+    """The tools the variant's prompt documents, and the runtime binds (in numbers
+    output: the tools an action tag calls)."""
+    detect = DETECT_OBJECT if "P1" not in variant.removed else DETECT_WHOLE_OBJECT
+    chosen = [detect if tool is DETECT_OBJECT else tool for tool in MAIN_TOOLS]
     if variant.gripper == "binary":
-        chosen = [fn for fn in chosen if fn not in (open_gripper, close_gripper)]
+        chosen = [tool for tool in chosen if tool not in (OPEN_GRIPPER, CLOSE_GRIPPER)]
     if variant.output == "numbers":
-        chosen = [fn for fn in chosen if fn in (detect, finish_task)]
+        chosen = [tool for tool in chosen if tool.tag is not None]
     return tuple(chosen)
 
 
@@ -226,7 +227,7 @@ def render_parts(
     an instruction, the task (TASK_SECTION) follows as the last line, where the authors'
     first message has it."""
     chosen = variant or PromptVariant("main", "the full task-agnostic prompt")
-    values = {**facts.placeholders(), "api": render_api(api_functions(chosen))}
+    values = {**facts.placeholders(), "api": render_api(api_tools(chosen))}
     if instruction is not None:
         if not instruction.strip():
             raise PromptError("the task's instruction is empty; give the user's command")

@@ -24,12 +24,12 @@ from trajgen.environments.state_log import states_path
 from trajgen.environments.stills import Still, StillsRecorder, save_stills
 from trajgen.llm import LLM
 from trajgen.perception import FrameSource, Segmenter
+from trajgen.prompts import api_tools, bind
 from trajgen.sim import SceneSpec
 from trajgen.tasks import Task, episode_rng
 from trajgen.viz.viewer import LiveViewer
 from trajgen.wiring.assemble import EpisodeParts, assemble
 from trajgen.wiring.backends import NO_DETECTION_LABEL
-from trajgen.wiring.methods import documented_api
 from trajgen.wiring.provenance import provenance
 from trajgen.wiring.rerun_file import GripperPath, load_rerun, write_rerun
 from trajgen.wiring.robots import (
@@ -220,9 +220,7 @@ def run_parts(
         viewer = LiveViewer(env.world.model, env.overlays, speed=viewer_speed)
         env.attach_viewer(viewer)
     t_built = time.perf_counter()
-    runner = SandboxRunner(
-        method.api(env, variant), trajectory_handler=env.api()["execute_trajectory"]
-    )
+    runner = SandboxRunner(method.api(env, variant), trajectory_handler=env.execute_trajectory)
     judge = SandboxJudge()
     aborted: tuple[EpisodeOutcome, BaseException] | None = None
     outcome: EpisodeOutcome | None = None
@@ -407,7 +405,11 @@ def run_real_episode(
         robot.home()
         env = RealEnvironment(robot, camera, segmenter, config)
         owned.callback(env.close)
-        runner = SandboxRunner(documented_api(env.api(), variant), motion_errors=motion_errors)
+        runner = SandboxRunner(
+            bind(api_tools(variant), env),
+            trajectory_handler=env.execute_trajectory,
+            motion_errors=motion_errors,
+        )
         owned.callback(runner.close)
         judge = SandboxJudge()
         owned.callback(judge.close)

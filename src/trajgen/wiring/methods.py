@@ -8,7 +8,6 @@ same environment, run by the same loop, sandbox and success checks.
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -18,10 +17,10 @@ from trajgen.agent.protocols import LoopPrompts
 from trajgen.baselines.method import CAP_METHODS
 from trajgen.environments import ToolEnvironment
 from trajgen.errors import UnknownNameError
-from trajgen.prompts import PromptVariant, RobotFacts, api_functions, function_signature
+from trajgen.prompts import PromptVariant, RobotFacts, api_tools, bind
 from trajgen.tasks import ReferencePolicy, Task
 
-__all__ = ["METHODS", "Method", "ZeroShot", "documented_api", "get_method"]
+__all__ = ["METHODS", "Method", "ZeroShot", "get_method"]
 
 
 class Method(Protocol):
@@ -39,40 +38,14 @@ class Method(Protocol):
         ...
 
     def api(self, env: ToolEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
-        """The functions the model's code may call, by name (handlers run in the host)."""
+        """The functions the model's code may call, by the names it calls them (handlers
+        run in the host)."""
         ...
 
     def reference(self, task: Task) -> ReferencePolicy | None:
         """The scripted reference policy written for this method's prompt and API (not a
         language model), or None when there is none for this task."""
         ...
-
-
-def _as_documented(stub: Callable[..., None], handler: Callable[..., Any]) -> Callable[..., Any]:
-    """handler, called with the arguments the prompt's stub documents (by position or by
-    its parameter names); other arguments are a TypeError naming the documented form."""
-    signature = inspect.signature(stub)
-
-    def call(*args: Any, **kwargs: Any) -> Any:
-        try:
-            bound = signature.bind(*args, **kwargs)
-        except TypeError as exc:
-            raise TypeError(f"{function_signature(stub)}: {exc}") from None
-        return handler(*bound.args)
-
-    return call
-
-
-def documented_api(
-    handlers: Mapping[str, Callable[..., Any]], variant: PromptVariant
-) -> Mapping[str, Callable[..., Any]]:
-    """An environment's handlers as the zero-shot prompt documents them (the functions
-    variant offers, each taking the arguments its stub names)."""
-    return {
-        fn.__name__: _as_documented(fn, handlers[fn.__name__])
-        for fn in api_functions(variant)
-        if fn.__name__ in handlers
-    }
 
 
 @dataclass(frozen=True)
@@ -86,7 +59,7 @@ class ZeroShot:
         return VariantPrompts(variant, facts)
 
     def api(self, env: ToolEnvironment, variant: PromptVariant) -> Mapping[str, Callable[..., Any]]:
-        return documented_api(env.api(), variant)
+        return bind(api_tools(variant), env)
 
     def reference(self, task: Task) -> ReferencePolicy | None:
         return task.reference

@@ -285,7 +285,7 @@ class SessionRunner:
             self.env.attach_viewer(self.viewer)
         self.runner = SandboxRunner(
             self._method.api(self.env, self._variant),
-            trajectory_handler=self.env.api()["execute_trajectory"],
+            trajectory_handler=self.env.execute_trajectory,
         )
         self.judge = SandboxJudge()
         self._prompts = self._method.prompts(self._variant, robot_facts(self.env.robot))
