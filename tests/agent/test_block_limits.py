@@ -10,7 +10,7 @@ from collections.abc import Iterator
 import pytest
 
 from trajgen.agent import EpisodeConfig
-from trajgen.agent.loop import run_attempts
+from trajgen.agent.loop import Models, Stage, run_attempts
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.environments.sim import SimEnvironment
 from trajgen.llm import ScriptedLLM
@@ -154,10 +154,10 @@ def _loop_episode(step_delay_s: float) -> tuple[str, int, list[str | None]]:
     t0 = time.perf_counter()
     try:
         outcome = run_attempts(
-            instruction=env.task.instruction, llm=ScriptedLLM(replies),
-            judge_llm=ScriptedLLM(["```python\ntask_completed()\n```"]), env=env,
-            runner=runner, prompts=method.prompts(config.variant(), robot_facts(env.robot)),
-            judge=judge, config=config,
+            instruction=env.task.instruction,
+            models=Models(ScriptedLLM(replies), ScriptedLLM(["```python\ntask_completed()\n```"])),
+            stage=Stage(env, runner, judge),
+            prompts=method.prompts(config.variant(), robot_facts(env.robot)), config=config,
         )  # fmt: skip
     finally:
         runner.close()

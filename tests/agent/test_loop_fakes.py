@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 
 from fakes.world import GOAL, FakeEnvironment
-from trajgen.agent import EpisodeConfig, SandboxJudge, SandboxRunner, run_attempts
+from trajgen.agent import EpisodeConfig, Models, SandboxJudge, SandboxRunner, Stage, run_attempts
 from trajgen.agent.prompting import VariantPrompts
 from trajgen.llm import ScriptedLLM
 from trajgen.prompts import get_variant
@@ -36,8 +36,8 @@ def _run(
     env, runner, judge = parts
     llm = ScriptedLLM(replies)
     outcome = run_attempts(
-        instruction="touch the cube", llm=llm, env=env, runner=runner,
-        prompts=VariantPrompts(get_variant("main"), robot_facts(env.robot)), judge=judge,
+        instruction="touch the cube", models=Models(llm), stage=Stage(env, runner, judge),
+        prompts=VariantPrompts(get_variant("main"), robot_facts(env.robot)),
         config=EpisodeConfig(video=False, **config),  # type: ignore[arg-type]
     )  # fmt: skip
     return llm, outcome

@@ -5,7 +5,15 @@ what theirs sent; this project's (trajgen) runs every block and adds its nudges.
 from __future__ import annotations
 
 from fakes.world import FakeEnvironment
-from trajgen.agent import EpisodeConfig, EpisodeOutcome, SandboxJudge, SandboxRunner, run_attempts
+from trajgen.agent import (
+    EpisodeConfig,
+    EpisodeOutcome,
+    Models,
+    SandboxJudge,
+    SandboxRunner,
+    Stage,
+    run_attempts,
+)
 from trajgen.agent.modes import PAPER_OUTPUT_LIMIT
 from trajgen.agent.prompting import VariantPrompts
 from trajgen.llm import ScriptedLLM
@@ -37,8 +45,8 @@ def _run(
     llm = ScriptedLLM(replies)
     variant = str(config.pop("prompt_variant", "main"))
     outcome = run_attempts(
-        instruction="touch the cube", llm=llm, env=env, runner=runner,
-        prompts=VariantPrompts(get_variant(variant), robot_facts(env.robot)), judge=judge,
+        instruction="touch the cube", models=Models(llm), stage=Stage(env, runner, judge),
+        prompts=VariantPrompts(get_variant(variant), robot_facts(env.robot)),
         config=EpisodeConfig(video=False, loop=loop, prompt_variant=variant, **config),  # type: ignore[arg-type]
     )  # fmt: skip
     return llm, outcome

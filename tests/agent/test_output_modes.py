@@ -13,7 +13,7 @@ from collections.abc import Iterator
 import pytest
 
 from trajgen.agent import EpisodeConfig
-from trajgen.agent.loop import run_attempts
+from trajgen.agent.loop import Models, Stage, run_attempts
 from trajgen.agent.runner import SandboxJudge, SandboxRunner
 from trajgen.environments import SimEnvironment
 from trajgen.llm import ScriptedLLM
@@ -68,9 +68,8 @@ def test_numbers_mode_runs_tags_and_five_value_trajectories(numbers_env: SimEnvi
     judge = SandboxJudge()
     try:
         outcome = run_attempts(
-            instruction=env.task.instruction, llm=llm, env=env, runner=runner,
-            prompts=method.prompts(config.variant(), robot_facts(env.robot)), judge=judge,
-            config=config,
+            instruction=env.task.instruction, models=Models(llm), stage=Stage(env, runner, judge),
+            prompts=method.prompts(config.variant(), robot_facts(env.robot)), config=config,
         )  # fmt: skip
         trace = env.world.recording().trace
         closed_at = trace.tcp[trace.gripper_closed]

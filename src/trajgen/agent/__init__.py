@@ -4,7 +4,14 @@ model's verdict -> summary, reset and re-plan; one record per episode. What it r
 (world, robot, sandbox, backend, method) is assembled by trajgen.wiring."""
 
 from trajgen.agent.config import BETWEEN_ATTEMPTS, LOOP_MODES, TRACK_MODES, EpisodeConfig
-from trajgen.agent.loop import EpisodeAbortedError, EpisodeOutcome, run_attempts
+from trajgen.agent.loop import (
+    EpisodeAbortedError,
+    EpisodeOutcome,
+    History,
+    Models,
+    Stage,
+    run_attempts,
+)
 from trajgen.agent.observer import ConsoleObserver, EpisodeObserver, SilentObserver
 from trajgen.agent.protocols import CodeRunner, Environment, LoopPrompts
 from trajgen.agent.record import EpisodeRecord, RecordError, load_record
@@ -24,12 +31,15 @@ __all__ = [
     "EpisodeOutcome",
     "EpisodeRecord",
     "EpisodeSpec",
+    "History",
     "LoopPrompts",
+    "Models",
     "RecordError",
     "SandboxJudge",
     "SandboxRunner",
     "SilentObserver",
     "SpecError",
+    "Stage",
     "load_record",
     "run_attempts",
 ]

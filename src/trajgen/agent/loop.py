@@ -65,6 +65,9 @@ from trajgen.prompts import (
 __all__ = [
     "EpisodeAbortedError",
     "EpisodeOutcome",
+    "History",
+    "Models",
+    "Stage",
     "run_attempts",
 ]
 
@@ -432,43 +435,66 @@ def _attempt_record(
     )  # fmt: skip
 
 
+@dataclass(frozen=True)
+class Models:
+    """Who answers an episode: llm its turns and summaries, judge (default: llm) its
+    success-detection prompt. seed: sent with every request (where the API takes one)
+    and part of the response-cache key, so each trial of an experiment has its own
+    replies."""
+
+    llm: LLM
+    judge: LLM | None = None
+    seed: int | None = None
+
+
+@dataclass(frozen=True)
+class Stage:
+    """What the model's output acts on: env the world, runner its code and actions,
+    judge its verdict replies; vision renders the images config.vision and config.judge
+    send (None: none are sent)."""
+
+    env: Environment
+    runner: CodeRunner
+    judge: Judge
+    vision: VisionSource | None = None
+
+
+@dataclass(frozen=True)
+class History:
+    """A session's earlier conversation: its messages (beginning with its system prompt)
+    and the images they name, by sha256."""
+
+    messages: Sequence[MessageRecord] = ()
+    images: Mapping[str, ImagePart] = field(default_factory=dict)
+
+
 def run_attempts(
     *,
     instruction: str,
-    llm: LLM,
-    judge_llm: LLM | None = None,
-    env: Environment,
-    runner: CodeRunner,
+    models: Models,
+    stage: Stage,
     prompts: LoopPrompts,
-    judge: Judge,
     config: EpisodeConfig,
     observer: EpisodeObserver | None = None,
-    sampling_seed: int | None = None,
-    context: Sequence[MessageRecord] = (),
     should_stop: Callable[[], bool] | None = None,
-    vision: VisionSource | None = None,
-    context_images: Mapping[str, ImagePart] | None = None,
+    history: History | None = None,
 ) -> EpisodeOutcome:
     """Run attempts until the model judges success, attempts run out, or a budget ends it.
 
-    judge_llm: who answers the success-detection prompt (default: llm).
-    sampling_seed: sent with every request (where the API takes one) and part of
-    the response-cache key, so each trial of an experiment has its own replies.
-    context: the earlier conversation of a session (beginning with its system
-    prompt); when given, each attempt continues it instead of starting from the
-    system prompt. should_stop: polled before each model call and after each
-    reply's code; True ends the episode as "stopped" (the user interrupted it).
-    vision: renders the images config.vision and config.judge send (None: none are sent).
-    context_images: the images the context's messages name, by sha256.
+    history: the earlier conversation of a session; when given, each attempt continues
+    it instead of starting from the system prompt. should_stop: polled before each model
+    call and after each reply's code; True ends the episode as "stopped" (the user
+    interrupted it).
     """
+    earlier = history or History()
     obs = observer or SilentObserver()
-    budget = _Budget(config, sampling_seed, obs)
-    budget.images.update(context_images or {})
+    budget = _Budget(config, models.seed, obs)
+    budget.images.update(earlier.images)
     s = _Setting(
-        instruction=instruction, llm=llm, judge_llm=judge_llm or llm, env=env, runner=runner,
-        prompts=prompts, judge=judge, config=config, obs=obs, budget=budget,
-        stop=should_stop or (lambda: False), vision=vision, context=context,
-        mode=loop_mode(config),
+        instruction=instruction, llm=models.llm, judge_llm=models.judge or models.llm,
+        env=stage.env, runner=stage.runner, prompts=prompts, judge=stage.judge, config=config,
+        obs=obs, budget=budget, stop=should_stop or (lambda: False), vision=stage.vision,
+        context=earlier.messages, mode=loop_mode(config),
     )  # fmt: skip
     attempts: list[AttemptRecord] = []
     summary: str | None = None
@@ -479,7 +505,7 @@ def run_attempts(
             while attempt.end is None:
                 _step(s, attempt)
             verdict = _ground_truth(s)
-            tracks = env.tracks() if env.detected() else None
+            tracks = s.env.tracks() if s.env.detected() else None
             summary = _summary(s, attempt, tracks)
             assert attempt.end is not None  # the turn loop ran until an end was set
             attempts.append(_attempt_record(s, attempt, attempt.end, verdict, tracks, summary))

@@ -123,65 +123,89 @@ def split_reply(
     and <task_completed/> tags. A construct inside another (a tag in a code block, a
     fence inside a <trajectory> block) is part of the outer one. Linear in len(reply).
     """
-    parts: list[ReplyPart] = []
-    newline = _Next(reply, "\n")
-    fence = _Next(reply, "```")
-    traj_end = _Next(reply, _TRAJ_END)
-    detect_end = _Next(reply, _DETECT_END)
+    scan = _Scan(reply, code=code, trajectories=trajectories, actions=actions)
     pos = 0
     while (m := _OPENING.search(reply, pos)) is not None:
-        token = m.group(0).lower()
-        start = m.start()
-        pos = m.end()
+        pos = scan.token(m.group(0).lower(), m.start(), m.end())
+    return scan.parts
+
+
+class _Scan:
+    """One pass over a reply: each opening token read by its own method, which returns
+    where the scan goes on (after the construct, or just after the token when it was
+    not one), and adds the part it found."""
+
+    def __init__(self, reply: str, *, code: bool, trajectories: bool, actions: bool) -> None:
+        self.reply = reply
+        self.code, self.trajectories, self.actions = code, trajectories, actions
+        self.parts: list[ReplyPart] = []
+        self.newline = _Next(reply, "\n")
+        self.fence = _Next(reply, "```")
+        self.traj_end = _Next(reply, _TRAJ_END)
+        self.detect_end = _Next(reply, _DETECT_END)
+
+    def token(self, token: str, start: int, pos: int) -> int:
         if token == "```":
-            nl = newline(pos)
-            if nl == -1:
-                continue
-            info = _fence_info(reply, pos, nl)
-            if info is None:
-                continue  # backticks in prose, not a fence
-            close = fence(nl + 1)
-            end = len(reply) if close == -1 else close
-            pos = end if close == -1 else close + 3
-            body = reply[nl + 1 : end].strip("\n")
-            if info not in _PYTHON_INFO or not code or not body.strip():
-                continue
-            if info or _is_python(body):
-                parts.append(ReplyPart("code", body, start))
-        elif token == "<trajectory>":
-            if not trajectories:
-                continue
-            close = traj_end(pos)
-            end = len(reply) if close == -1 else close
-            body = _strip_inner_fence(reply[pos:end].strip())
-            pos = end if close == -1 else close + len("</trajectory>")
-            parts.append(ReplyPart("trajectory", body, start))
-        elif not actions:
-            continue
-        elif token == "<detect>":
-            nl, close = newline(pos), detect_end(pos)
-            if close != -1 and (nl == -1 or close < nl):
-                end, pos = close, close + len("</detect>")
-            elif nl != -1:
-                end, pos = nl, nl + 1
-            else:
-                end = pos = len(reply)
-            query = reply[m.end() : end].strip().strip("'\"` ")
-            parts.append(ReplyPart("detect", query, start))
+            return self.fenced(start, pos)
+        if token == "<trajectory>":
+            return self.trajectory(start, pos) if self.trajectories else pos
+        if not self.actions:
+            return pos
+        if token == "<detect>":
+            return self.detect(start, pos)
+        return self.completed(start, pos)
+
+    def fenced(self, start: int, pos: int) -> int:
+        reply = self.reply
+        nl = self.newline(pos)
+        if nl == -1:
+            return pos
+        info = _fence_info(reply, pos, nl)
+        if info is None:
+            return pos  # backticks in prose, not a fence
+        close = self.fence(nl + 1)
+        end = len(reply) if close == -1 else close
+        body = reply[nl + 1 : end].strip("\n")
+        wanted = info in _PYTHON_INFO and self.code and body.strip()
+        if wanted and (info or _is_python(body)):
+            self.parts.append(ReplyPart("code", body, start))
+        return end if close == -1 else close + 3
+
+    def trajectory(self, start: int, pos: int) -> int:
+        close = self.traj_end(pos)
+        end = len(self.reply) if close == -1 else close
+        body = _strip_inner_fence(self.reply[pos:end].strip())
+        self.parts.append(ReplyPart("trajectory", body, start))
+        return end if close == -1 else close + len("</trajectory>")
+
+    def detect(self, start: int, pos: int) -> int:
+        """<detect>query</detect>, or the query up to the end of its line."""
+        nl, close = self.newline(pos), self.detect_end(pos)
+        if close != -1 and (nl == -1 or close < nl):
+            end, after = close, close + len("</detect>")
+        elif nl != -1:
+            end, after = nl, nl + 1
         else:
-            i = _ws_end(reply, pos)
-            if reply.startswith("/>", i):
-                i += 2
-            elif reply.startswith(">", i):
-                i += 1
-            else:
-                continue  # "<task_completed" without its ">": text
-            j = _ws_end(reply, i)
-            if reply[j : j + len(_DONE_END)].lower() == _DONE_END:
-                i = j + len(_DONE_END)
-            pos = i
-            parts.append(ReplyPart("task_completed", "", start))
-    return parts
+            end = after = len(self.reply)
+        query = self.reply[pos:end].strip().strip("'\"` ")
+        self.parts.append(ReplyPart("detect", query, start))
+        return after
+
+    def completed(self, start: int, pos: int) -> int:
+        """<task_completed/> (or <task_completed>, with an optional </task_completed>)."""
+        reply = self.reply
+        i = _ws_end(reply, pos)
+        if reply.startswith("/>", i):
+            i += 2
+        elif reply.startswith(">", i):
+            i += 1
+        else:
+            return pos  # "<task_completed" without its ">": text
+        j = _ws_end(reply, i)
+        if reply[j : j + len(_DONE_END)].lower() == _DONE_END:
+            i = j + len(_DONE_END)
+        self.parts.append(ReplyPart("task_completed", "", start))
+        return i
 
 
 def _fence_info(reply: str, i: int, nl: int) -> str | None:

@@ -12,7 +12,13 @@ from pathlib import Path
 from typing import Literal
 
 from trajgen.agent.config import EpisodeConfig
-from trajgen.agent.loop import EpisodeAbortedError, EpisodeOutcome, run_attempts
+from trajgen.agent.loop import (
+    EpisodeAbortedError,
+    EpisodeOutcome,
+    Models,
+    Stage,
+    run_attempts,
+)
 from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.prompting import CappedFeedback
 from trajgen.agent.record import AttemptRecord, EndReason, EpisodeRecord
@@ -227,16 +233,11 @@ def run_parts(
     try:
         outcome = run_attempts(
             instruction=task.instruction,
-            llm=model,
-            judge_llm=parts.judge_llm,
-            env=env,
-            runner=runner,
+            models=Models(model, parts.judge_llm, seed=seed * 1_000_003 + trial),
+            stage=Stage(env, runner, judge, vision=env if config.images_to_model else None),
             prompts=CappedFeedback(method.prompts(variant, robot_facts(env.robot))),
-            judge=judge,
             config=config,
             observer=observer,
-            sampling_seed=seed * 1_000_003 + trial,
-            vision=env if config.images_to_model else None,
         )
         lines = verdict_lines(outcome.attempts[-1])
         env.show_verdicts(lines)
@@ -415,10 +416,10 @@ def run_real_episode(
         owned.callback(judge.close)
         try:
             outcome = run_attempts(
-                instruction=instruction, llm=llm, judge_llm=parts.judge_llm, env=env,
-                runner=runner,
+                instruction=instruction, models=Models(llm, parts.judge_llm),
+                stage=Stage(env, runner, judge),
                 prompts=CappedFeedback(parts.method.prompts(variant, robot_facts(robot))),
-                judge=judge, config=config, observer=observer,
+                config=config, observer=observer,
             )  # fmt: skip
         except EpisodeAbortedError as stopped:
             real_aborted = stopped

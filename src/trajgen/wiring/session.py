@@ -29,7 +29,14 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict
 
 from trajgen.agent.config import EpisodeConfig
-from trajgen.agent.loop import EpisodeAbortedError, EpisodeOutcome, run_attempts
+from trajgen.agent.loop import (
+    EpisodeAbortedError,
+    EpisodeOutcome,
+    History,
+    Models,
+    Stage,
+    run_attempts,
+)
 from trajgen.agent.nomodel import NoModelError, no_model_help
 from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.prompting import CappedFeedback
@@ -441,21 +448,17 @@ class SessionRunner:
         context: list[MessageRecord],
         index: int,
     ) -> EpisodeOutcome:
+        seed = self.seed * 1_000_003 + self.trial + 7919 * index
+        vision = self.env if self.config.images_to_model else None
         return run_attempts(
             instruction=text,
-            llm=model,
-            judge_llm=judge_model,
-            env=self.env,
-            runner=self.runner,
+            models=Models(model, judge_model, seed=seed),
+            stage=Stage(self.env, self.runner, self.judge, vision=vision),
             prompts=CappedFeedback(_CommandPrompts(prompts, preamble)),
-            judge=self.judge,
             config=self.config,
             observer=self.observer,
-            sampling_seed=self.seed * 1_000_003 + self.trial + 7919 * index,
-            context=context,
             should_stop=lambda: self._stop,
-            vision=self.env if self.config.images_to_model else None,
-            context_images=self._images,
+            history=History(context, self._images),
         )
 
     def _remember(
