@@ -1,7 +1,12 @@
 """Worlds the episode loop acts in: a task's simulated world (SimEnvironment), a real
 robot with a camera (RealEnvironment over a trajgen.perception FrameSource; HoldLastFrame
 keeps a recording's last frame), and the protocol a method's
-API handlers reach a simulated one through (ToolEnvironment)."""
+API handlers reach a simulated one through (ToolEnvironment).
+
+One module per job: handlers (the main prompt's tools over a Robot and a detector, shared
+by both environments), block_guard (a code block's bound on simulated time), tracking (an
+attempt's track table and ground truth), model_images (the images sent to the model),
+video (overlays and the mp4); sim and real compose them."""
 
 from trajgen.environments.detections import detected_box
 from trajgen.environments.protocols import ToolEnvironment

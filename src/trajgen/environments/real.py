@@ -19,10 +19,9 @@ from collections.abc import Callable
 from dataclasses import replace
 
 from trajgen.agent.config import EpisodeConfig
-from trajgen.agent.record import DetectedBox, GroundTruth
-from trajgen.environments.attempt import AttemptLog
-from trajgen.environments.detections import detected_box
-from trajgen.environments.refusals import as_told
+from trajgen.agent.record import GroundTruth
+from trajgen.environments.detections import NO_TRACKS
+from trajgen.environments.handlers import RobotHandlers
 from trajgen.errors import InvalidValueError
 from trajgen.perception import (
     Detection,
@@ -36,9 +35,7 @@ from trajgen.perception import (
     format_tracks,
 )
 from trajgen.robots import Robot
-from trajgen.sandbox import Reply
 from trajgen.sim.types import Frame
-from trajgen.trajectory import GRIPPER_CLOSED, validate_trajectory
 
 __all__ = [
     "HELD_FRAME_STEP",
@@ -100,8 +97,9 @@ class HoldLastFrame:
         self.source.close()
 
 
-class RealEnvironment(AttemptLog):
-    """An Environment over a real robot and a camera.
+class RealEnvironment(RobotHandlers):
+    """An Environment over a real robot and a camera: the main prompt's tools of
+    handlers.RobotHandlers, seeing through the camera.
 
     segmenter: what detect_object segments with (a model segmenter: a real camera has
     no simulator labels). tracker: builds the attempt's Tracker from the segmenter and
@@ -129,70 +127,19 @@ class RealEnvironment(AttemptLog):
         self._start: Frame | None = None
         self._kept: list[Frame] = []
         self._queries: list[str] = []
-        self._found: list[DetectedBox] = []
+        self._found = []
         self._detections: list[Detection] = []
         self._completed = False
         self._t0 = time.monotonic()
 
-    # --- the model's API -----------------------------------------------------------
-    def _detect(self, frame: Frame, query: str) -> DetectionResult:
-        return detect(frame, query, self.segmenter)
-
-    def detect_object(self, object_name: object) -> Reply:
-        self._refuse_after_completion("detect_object")
-        if not isinstance(object_name, str) or not object_name.strip():
-            raise ValueError(
-                f"detect_object takes the object's name as a non-empty string, e.g. "
-                f'detect_object("red apple"); got {object_name!r}'
-            )
+    # --- how detect_object sees, and what the tools add (handlers.RobotHandlers) --------
+    def _detect(self, query: str) -> DetectionResult:
         if self._start is None:
             self._start = self.camera.read()
             self._kept.append(self._start)
-        result = self._detect(self._start, object_name)
-        self._queries.append(object_name)
-        names = {d.name for d in self._detections}
-        self._detections.extend(d for d in result.detections if d.name not in names)
-        self._found.extend(
-            detected_box(object_name, d.name, b)
-            for d, b in zip(result.detections, result.boxes, strict=True)
-        )
-        return Reply(value=None, text=result.text)
+        return detect(self._start, query, self.segmenter)
 
-    def execute_trajectory(self, trajectory: object) -> None:
-        self._refuse_after_completion("execute_trajectory")
-        with as_told(self.config.variant()):
-            self._execute(trajectory)
-        self._keep()
-
-    def _execute(self, trajectory: object) -> None:
-        if self.config.variant().with_gripper_value:
-            arr = validate_trajectory(trajectory, self.robot.limits, with_gripper=True)
-            self.robot.check(arr[:, :4])  # every pose checked before anything moves
-            closed = self.robot.gripper_state().closed
-            start = 0
-            for i in range(len(arr) + 1):
-                if i < len(arr) and bool(arr[i, 4] == GRIPPER_CLOSED) == closed:
-                    continue
-                if i > start:
-                    self.robot.execute(arr[start:i, :4])
-                if i < len(arr):
-                    closed = bool(arr[i, 4] == GRIPPER_CLOSED)
-                    (self.robot.close_gripper if closed else self.robot.open_gripper)()
-                    start = i
-        else:
-            self.robot.execute(self.robot.check(trajectory))
-
-    def open_gripper(self) -> None:
-        self._refuse_after_completion("open_gripper")
-        self.robot.open_gripper()
-        self._keep()
-
-    def close_gripper(self) -> None:
-        self._refuse_after_completion("close_gripper")
-        self.robot.close_gripper()
-        self._keep()
-
-    def _keep(self) -> None:
+    def _acted(self) -> None:
         """Keep the camera's frame after an action, for the track table."""
         if self._queries:
             self._kept.append(self.camera.read())
@@ -213,7 +160,7 @@ class RealEnvironment(AttemptLog):
         """The track table of each object detect_object found, followed by the tracker
         through the frames read in this attempt (the first is the one detected in)."""
         if not self._detections or not self._kept:
-            return "No object was detected in this attempt, so there are no tracks."
+            return NO_TRACKS
         tracker = self.tracker(self.segmenter, tuple(dict.fromkeys(self._queries)))
         return format_tracks(tracker.track(self._kept, self._detections).to_tracks())
 
