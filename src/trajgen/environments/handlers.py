@@ -38,9 +38,10 @@ def follow(
     with_gripper: bool,
     moving: Callable[[], AbstractContextManager[None]] = nullcontext,
 ) -> None:
-    """Have robot follow trajectory; with_gripper: each pose's fifth value opens (0) or
-    closes (1) the gripper where it changes, every pose checked before anything moves.
-    moving: a context entered around each stretch the arm follows."""
+    """Have robot follow trajectory; with_gripper: each pose's fifth value opens
+    (GRIPPER_OPEN) or closes (GRIPPER_CLOSED) the gripper where it changes, every pose
+    checked before anything moves. moving: a context entered around each stretch the
+    arm follows."""
     if not with_gripper:
         with moving():
             robot.execute(trajectory)  # type: ignore[arg-type]  # validated by execute
