@@ -40,7 +40,6 @@ from trajgen.agent.record import (
     TurnRecord,
 )
 from trajgen.agent.replies import (
-    ACTION_FUNCTIONS,
     ReplyPart,
     TrajectoryParseError,
     cap_reply,
@@ -55,11 +54,20 @@ from trajgen.agent.vision import (
 )
 from trajgen.errors import HarnessError
 from trajgen.llm import LLM, Detail, GenerationParams, ImagePart, LLMError
-from trajgen.prompts import CODE_NOT_RUN, FRAMES_INSTEAD_OF_TRACKS, render_frames_text
+from trajgen.prompts import (
+    CODE_NOT_RUN,
+    FRAMES_INSTEAD_OF_TRACKS,
+    PromptVariant,
+    api_tools,
+    render_frames_text,
+)
 
 __all__ = [
     "EpisodeAbortedError",
     "EpisodeOutcome",
+    "History",
+    "Models",
+    "Stage",
     "run_attempts",
 ]
 
@@ -161,24 +169,27 @@ def _ask(
     )  # fmt: skip
 
 
-def _refused(kind: Literal["code", "trajectory"], text: str, error: str) -> BlockRecord:
+def _refused(kind: Literal["code", "trajectory", "action"], text: str, error: str) -> BlockRecord:
     return BlockRecord(kind=kind, code=text, output="", error=error, calls=[], duration_s=0.0)
 
 
-def _run_part(part: ReplyPart, runner: CodeRunner, numbers: bool, width: int) -> BlockRecord:
+def _run_part(part: ReplyPart, runner: CodeRunner, variant: PromptVariant) -> BlockRecord:
+    numbers = variant.output == "numbers"
     if part.kind == "code":
         return _refused("code", part.text, CODE_NOT_RUN) if numbers else runner.run_code(part.text)
     if part.kind == "trajectory":
         try:
-            poses = parse_number_trajectory(part.text, width)
+            poses = parse_number_trajectory(part.text, 5 if variant.with_gripper_value else 4)
         except TrajectoryParseError as exc:
             return _refused("trajectory", part.text, str(exc))
         return runner.run_trajectory(poses)
-    if part.kind == "detect":
-        return runner.run_action(
-            ACTION_FUNCTIONS[part.kind], [part.text], f"<detect>{part.text}</detect>"
-        )
-    return runner.run_action(ACTION_FUNCTIONS[part.kind], [], "<task_completed/>")
+    tag = part.kind
+    tool = next((t for t in api_tools(variant) if t.tag == tag), None)
+    if tool is None:
+        return _refused("action", f"<{tag}>", f"this prompt has no <{tag}> action")
+    if tool.params:
+        return runner.run_action(tool, [part.text], f"<{tag}>{part.text}</{tag}>")
+    return runner.run_action(tool, [], f"<{tag}/>")
 
 
 def _run_parts(
@@ -196,12 +207,11 @@ def _run_parts(
     there is refused with an error (it counts as an output that could not be executed)."""
     variant = config.variant()
     numbers = variant.output == "numbers"
-    width = 5 if variant.with_gripper_value else 4
     blocks: list[BlockRecord] = []
     for part in split_reply(reply, code=True, trajectories=numbers, actions=numbers):
         if budget.out_of_time():
             break  # the episode's time budget is spent: no further block starts
-        block = _run_part(part, runner, numbers, width)
+        block = _run_part(part, runner, variant)
         budget.ran(block)
         blocks.append(block)
         obs.block(block)
@@ -425,43 +435,66 @@ def _attempt_record(
     )  # fmt: skip
 
 
+@dataclass(frozen=True)
+class Models:
+    """Who answers an episode: llm its turns and summaries, judge (default: llm) its
+    success-detection prompt. seed: sent with every request (where the API takes one)
+    and part of the response-cache key, so each trial of an experiment has its own
+    replies."""
+
+    llm: LLM
+    judge: LLM | None = None
+    seed: int | None = None
+
+
+@dataclass(frozen=True)
+class Stage:
+    """What the model's output acts on: env the world, runner its code and actions,
+    judge its verdict replies; vision renders the images config.vision and config.judge
+    send (None: none are sent)."""
+
+    env: Environment
+    runner: CodeRunner
+    judge: Judge
+    vision: VisionSource | None = None
+
+
+@dataclass(frozen=True)
+class History:
+    """A session's earlier conversation: its messages (beginning with its system prompt)
+    and the images they name, by sha256."""
+
+    messages: Sequence[MessageRecord] = ()
+    images: Mapping[str, ImagePart] = field(default_factory=dict)
+
+
 def run_attempts(
     *,
     instruction: str,
-    llm: LLM,
-    judge_llm: LLM | None = None,
-    env: Environment,
-    runner: CodeRunner,
+    models: Models,
+    stage: Stage,
     prompts: LoopPrompts,
-    judge: Judge,
     config: EpisodeConfig,
     observer: EpisodeObserver | None = None,
-    sampling_seed: int | None = None,
-    context: Sequence[MessageRecord] = (),
     should_stop: Callable[[], bool] | None = None,
-    vision: VisionSource | None = None,
-    context_images: Mapping[str, ImagePart] | None = None,
+    history: History | None = None,
 ) -> EpisodeOutcome:
     """Run attempts until the model judges success, attempts run out, or a budget ends it.
 
-    judge_llm: who answers the success-detection prompt (default: llm).
-    sampling_seed: sent with every request (where the API takes one) and part of
-    the response-cache key, so each trial of an experiment has its own replies.
-    context: the earlier conversation of a session (beginning with its system
-    prompt); when given, each attempt continues it instead of starting from the
-    system prompt. should_stop: polled before each model call and after each
-    reply's code; True ends the episode as "stopped" (the user interrupted it).
-    vision: renders the images config.vision and config.judge send (None: none are sent).
-    context_images: the images the context's messages name, by sha256.
+    history: the earlier conversation of a session; when given, each attempt continues
+    it instead of starting from the system prompt. should_stop: polled before each model
+    call and after each reply's code; True ends the episode as "stopped" (the user
+    interrupted it).
     """
+    earlier = history or History()
     obs = observer or SilentObserver()
-    budget = _Budget(config, sampling_seed, obs)
-    budget.images.update(context_images or {})
+    budget = _Budget(config, models.seed, obs)
+    budget.images.update(earlier.images)
     s = _Setting(
-        instruction=instruction, llm=llm, judge_llm=judge_llm or llm, env=env, runner=runner,
-        prompts=prompts, judge=judge, config=config, obs=obs, budget=budget,
-        stop=should_stop or (lambda: False), vision=vision, context=context,
-        mode=loop_mode(config),
+        instruction=instruction, llm=models.llm, judge_llm=models.judge or models.llm,
+        env=stage.env, runner=stage.runner, prompts=prompts, judge=stage.judge, config=config,
+        obs=obs, budget=budget, stop=should_stop or (lambda: False), vision=stage.vision,
+        context=earlier.messages, mode=loop_mode(config),
     )  # fmt: skip
     attempts: list[AttemptRecord] = []
     summary: str | None = None
@@ -472,7 +505,7 @@ def run_attempts(
             while attempt.end is None:
                 _step(s, attempt)
             verdict = _ground_truth(s)
-            tracks = env.tracks() if env.detected() else None
+            tracks = s.env.tracks() if s.env.detected() else None
             summary = _summary(s, attempt, tracks)
             assert attempt.end is not None  # the turn loop ran until an end was set
             attempts.append(_attempt_record(s, attempt, attempt.end, verdict, tracks, summary))

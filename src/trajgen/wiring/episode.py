@@ -12,7 +12,13 @@ from pathlib import Path
 from typing import Literal
 
 from trajgen.agent.config import EpisodeConfig
-from trajgen.agent.loop import EpisodeAbortedError, EpisodeOutcome, run_attempts
+from trajgen.agent.loop import (
+    EpisodeAbortedError,
+    EpisodeOutcome,
+    Models,
+    Stage,
+    run_attempts,
+)
 from trajgen.agent.observer import EpisodeObserver
 from trajgen.agent.prompting import CappedFeedback
 from trajgen.agent.record import AttemptRecord, EndReason, EpisodeRecord
@@ -24,12 +30,12 @@ from trajgen.environments.state_log import states_path
 from trajgen.environments.stills import Still, StillsRecorder, save_stills
 from trajgen.llm import LLM
 from trajgen.perception import FrameSource, Segmenter
+from trajgen.prompts import api_tools, bind
 from trajgen.sim import SceneSpec
 from trajgen.tasks import Task, episode_rng
 from trajgen.viz.viewer import LiveViewer
 from trajgen.wiring.assemble import EpisodeParts, assemble
 from trajgen.wiring.backends import NO_DETECTION_LABEL
-from trajgen.wiring.methods import documented_api
 from trajgen.wiring.provenance import provenance
 from trajgen.wiring.rerun_file import GripperPath, load_rerun, write_rerun
 from trajgen.wiring.robots import (
@@ -274,24 +280,17 @@ def _converse(
     config, variant, method = parts.spec.config, parts.variant, parts.method
     trial, seed = parts.spec.goal.trial, parts.spec.goal.seed
     assert parts.llm is not None and parts.judge_llm is not None  # run_parts refuses others
-    runner = SandboxRunner(
-        method.api(env, variant), trajectory_handler=env.api()["execute_trajectory"]
-    )
+    runner = SandboxRunner(method.api(env, variant), trajectory_handler=env.execute_trajectory)
     judge = SandboxJudge()
     outcome: EpisodeOutcome | None = None
     try:
         outcome = run_attempts(
             instruction=parts.task.instruction,
-            llm=parts.llm,
-            judge_llm=parts.judge_llm,
-            env=env,
-            runner=runner,
+            models=Models(parts.llm, parts.judge_llm, seed=seed * 1_000_003 + trial),
+            stage=Stage(env, runner, judge, vision=env if config.images_to_model else None),
             prompts=CappedFeedback(method.prompts(variant, robot_facts(env.robot))),
-            judge=judge,
             config=config,
             observer=observer,
-            sampling_seed=seed * 1_000_003 + trial,
-            vision=env if config.images_to_model else None,
         )
         lines = verdict_lines(outcome.attempts[-1])
         env.show_verdicts(lines)
@@ -419,16 +418,20 @@ def run_real_episode(
         robot.home()
         env = RealEnvironment(robot, camera, segmenter, config)
         owned.callback(env.close)
-        runner = SandboxRunner(documented_api(env.api(), variant), motion_errors=motion_errors)
+        runner = SandboxRunner(
+            bind(api_tools(variant), env),
+            trajectory_handler=env.execute_trajectory,
+            motion_errors=motion_errors,
+        )
         owned.callback(runner.close)
         judge = SandboxJudge()
         owned.callback(judge.close)
         try:
             outcome = run_attempts(
-                instruction=instruction, llm=llm, judge_llm=parts.judge_llm, env=env,
-                runner=runner,
+                instruction=instruction, models=Models(llm, parts.judge_llm),
+                stage=Stage(env, runner, judge),
                 prompts=CappedFeedback(parts.method.prompts(variant, robot_facts(robot))),
-                judge=judge, config=config, observer=run.observer,
+                config=config, observer=run.observer,
             )  # fmt: skip
         except EpisodeAbortedError as stopped:
             real_aborted = stopped
