@@ -4,8 +4,9 @@ Every subcommand that `trajgen --help` lists (and each command of a group among 
 run with `--help` through the entry point
 that pyproject.toml declares (`[project.scripts] trajgen`), so the page shows exactly the
 options and help text the command has; nothing here is written by hand. The help is
-rendered plain (click's layout, not rich's boxes), in a fixed width, without API keys or
-trajgen settings in the environment, so the page is the same on every machine.
+rendered plain (the layout a narrow terminal gets, not rich's boxes), in a fixed width,
+without API keys or trajgen settings in the environment, so the page is the same on every
+machine.
 
     python scripts/cli_reference.py           # rewrite docs/cli.md
     python scripts/cli_reference.py --check   # exit 1 if docs/cli.md is not up to date

@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from trajgen import __version__
+from trajgen.cli.help import RICH_HELP_MIN_COLUMNS
 from trajgen.robots.catalog import ROBOTS
 from trajgen.tasks import TASKS
 
@@ -54,6 +55,61 @@ def test_help_has_no_type_noise_and_no_twins_for_switches(command: str) -> None:
     assert not re.search(r"<(bool|str|int|path|list\[\w+\]|int range)>", out.stdout), out.stdout
     for switch in ("--no-list-presets", "--no-json", "--no-quiet", "--no-retry-errors"):
         assert switch not in out.stdout
+
+
+HELP_DOORS = ["run", "chat", "bench"]
+"""The commands with the episode options: the longest help there is."""
+
+
+def _records(command: str) -> tuple[list[tuple[str, str]], list[str], list[str]]:
+    """The command's (names, help) of every shown option and argument, every flag, and
+    its help's paragraphs, as the command itself holds them."""
+    import typer
+
+    from trajgen.cli.app import app
+    from trajgen.cli.help import paragraphs, tidy_command
+
+    cmd = tidy_command(typer.main.get_command(app)).commands[command]
+    ctx = typer.Context(cmd, info_name=command)
+    params = cmd.get_params(ctx)
+    records = [r for p in params if (r := p.get_help_record(ctx)) is not None]
+    flags = [f for p in params if not p.hidden for f in (*p.opts, *p.secondary_opts)]
+    return records, [f for f in flags if f.startswith("-")], paragraphs(cmd.help or "")
+
+
+def _help_column(text: str) -> int:
+    """Characters from where the help column starts (the deepest indent of a line that
+    continues an option's help) to the right edge of the longest line, inside any box."""
+    lines = [line.strip("│╭╮╰╯") for line in text.splitlines()]
+    indents = [len(line) - len(line.lstrip()) for line in lines if line.strip()]
+    return max(len(line) for line in lines) - max((i for i in indents if i > 2), default=0)
+
+
+@pytest.mark.parametrize("command", HELP_DOORS)
+def test_help_at_80_columns_reads_whole(command: str) -> None:
+    out = trajgen(command, "-h", columns=80)
+    assert out.returncode == 0, out.stderr
+    assert all(len(line) <= 80 for line in out.stdout.splitlines())
+    assert _help_column(out.stdout) >= 40
+    shown = " ".join(out.stdout.split())
+    records, flags, docstring = _records(command)
+    for names, help_text in records:  # every option, its help whole: no fragment, no cut
+        assert " ".join(f"{names} {help_text}".split()) in shown, names
+    assert len(records) >= 40 and len(flags) > len(records)
+    for paragraph in docstring:  # the docstring as paragraphs, whole
+        assert paragraph in shown
+
+
+@pytest.mark.parametrize("command", HELP_DOORS)
+def test_help_on_a_wide_terminal_keeps_the_panels_and_a_usable_column(command: str) -> None:
+    out = trajgen(command, "-h", columns=RICH_HELP_MIN_COLUMNS)
+    assert out.returncode == 0, out.stderr
+    assert "╭─ Episode (trajgen.EpisodeSpec) ─" in out.stdout
+    assert _help_column(out.stdout) >= 40
+    assert "…" not in out.stdout
+    _, flags, _ = _records(command)
+    for flag in flags:
+        assert re.search(rf"(?<![\w-]){re.escape(flag)}(?![\w-])", out.stdout), flag
 
 
 def test_tasks_at_80_columns_breaks_no_word() -> None:
