@@ -255,6 +255,44 @@ def experiment_meta(experiment: Experiment) -> dict[str, Any]:
     }
 
 
+def _settings_for(db: Path, settings: RunSettings) -> RunSettings:
+    """settings with the run's shared files beside db unless they name their own: the
+    rate limits' file (limits_file) and the episodes' artifacts (artifacts_dir)."""
+    if settings.calls.limits_file is None:
+        settings = replace(settings, calls=replace(settings.calls, limits_file=limits_file(db)))
+    if settings.artifacts is None:
+        settings = replace(settings, artifacts=artifacts_dir(db))
+    return settings
+
+
+def _store_events(
+    events: Iterable[Event], store: ResultStore, observer: SweepObserver | None
+) -> tuple[int, bool]:
+    """Pass each event to observer and store each finished episode (its artifacts
+    written before its row); the number of rows inserted, and whether KeyboardInterrupt
+    stopped it. The events are closed at the end, however it comes."""
+    ran = 0
+    try:
+        for event in events:
+            if observer:
+                observer.event(event)
+            if isinstance(event, Finished):
+                row, files = finish_paths(event.result, store.artifacts)
+                for path, data in files.items():
+                    write_atomic(path, data)
+                if store.insert(row):
+                    ran += 1
+                if observer:
+                    observer.stored(row)
+    except KeyboardInterrupt:
+        return ran, True
+    finally:
+        close = getattr(events, "close", None)
+        if close is not None:
+            close()
+    return ran, False
+
+
 def run_experiment(
     experiment: Experiment,
     db: Path,
@@ -278,11 +316,7 @@ def run_experiment(
     """
     t0 = time.perf_counter()
     n_workers = workers or default_workers()
-    settings = settings or RunSettings()
-    if settings.calls.limits_file is None:
-        settings = replace(settings, calls=replace(settings.calls, limits_file=limits_file(db)))
-    if settings.artifacts is None:
-        settings = replace(settings, artifacts=artifacts_dir(db))
+    settings = _settings_for(db, settings or RunSettings())
     with ResultStore(db) as store:
         store.set_meta(experiment.name, experiment_meta(experiment))
         if retry_errors:
@@ -298,25 +332,14 @@ def run_experiment(
         try:
             if todo:
                 events = execute(
-                    todo, settings or RunSettings(), workers=n_workers, executor=executor,
-                    ray_address=ray_address, per_worker=per_worker,
-                )  # fmt: skip
-                try:
-                    for event in events:
-                        if observer:
-                            observer.event(event)
-                        if isinstance(event, Finished):
-                            row, files = finish_paths(event.result, store.artifacts)
-                            for path, data in files.items():
-                                write_atomic(path, data)
-                            if store.insert(row):
-                                ran += 1
-                            if observer:
-                                observer.stored(row)
-                finally:
-                    close = getattr(events, "close", None)
-                    if close is not None:
-                        close()
+                    todo,
+                    settings,
+                    workers=n_workers,
+                    executor=executor,
+                    ray_address=ray_address,
+                    per_worker=per_worker,
+                )
+                ran, interrupted = _store_events(events, store, observer)
         except KeyboardInterrupt:
             interrupted = True
         finally:
