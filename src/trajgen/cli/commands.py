@@ -211,28 +211,24 @@ def _harness_error(console: Console, exc: Exception, path: Path) -> None:
         console.print(Text(shown(traceback.format_exc())))
 
 
-def run_command(
-    spec: EpisodeSpec, *, json_out: bool, quiet: bool, viewer_speed: float | None = None
-) -> int:
-    """Run one episode as `trajgen run` does; returns the exit code (EXIT_*).
-    viewer_speed: follow it in MuJoCo's viewer at this multiple of real time."""
-    console = Console(stderr=json_out, highlight=False)
-    show_retries(console)
-    check_viewer(viewer_speed)
-    check_real_inputs(spec)
-    if spec.output.rerun is not None:
-        try:
-            load_rerun()
-        except RerunSetupError as exc:
-            raise typer.BadParameter(str(exc), param_hint="--rerun") from None
-        if spec.output.rerun.is_dir():
-            raise typer.BadParameter(
-                f"{spec.output.rerun} is a directory; give the recording's file, e.g. "
-                f"{spec.output.rerun / 'episode.rrd'}",
-                param_hint="--rerun",
-            )
-    parts = assemble_for_usage(spec)
-    spec, the_task = parts.spec, parts.task
+def _check_rerun(rerun: Path | None) -> None:
+    """--rerun refused before anything runs when the rerun-sdk is missing or the path is
+    a directory (BadParameter naming the file to give)."""
+    if rerun is None:
+        return
+    try:
+        load_rerun()
+    except RerunSetupError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--rerun") from None
+    if rerun.is_dir():
+        raise typer.BadParameter(
+            f"{rerun} is a directory; give the recording's file, e.g. {rerun / 'episode.rrd'}",
+            param_hint="--rerun",
+        )
+
+
+def _say_who_acts(console: Console, parts: EpisodeParts) -> None:
+    """parts_lines, and a warning when the actor is a control or the scripted reference."""
     for text, style in parts_lines(parts):
         console.print(Text(shown(text), style=style))
     if parts.control is not None:
@@ -245,22 +241,30 @@ def run_command(
             "[yellow]running the task's scripted reference policy: it is not a language "
             "model, and its results never count as one's[/yellow]"
         )
-    observer = None if quiet or json_out else ConsoleObserver(console)
-    run_id = new_run_id()
-    trial, seed = spec.goal.trial, spec.goal.seed
-    record_dir = spec.output.out_dir
-    ident = record_name(the_task.id, trial, seed, spec.config.robot, run_id)
-    path = record_dir / f"{ident}.json"
+
+
+def _run_episode(
+    parts: EpisodeParts,
+    console: Console,
+    path: Path,
+    *,
+    observer: ConsoleObserver | None,
+    viewer_speed: float | None,
+    run_id: str,
+) -> EpisodeRecord | int:
+    """Run the episode whose record goes to path: its record, or the exit code when it
+    was interrupted (EXIT_INTERRUPTED) or trajgen failed (EXIT_HARNESS_ERROR, said in one
+    line). A scene or robot the simulator refuses is a usage error (BadParameter)."""
+    spec = parts.spec
     try:
         source = None if spec.real.camera is None else open_camera(spec.real.camera)
     except CameraSetupError as exc:
         raise typer.BadParameter(str(exc), param_hint="--camera") from None
     try:
         with _sigterm_as_interrupt():
-            record = run_parts(
-                parts, observer=observer, viewer_speed=viewer_speed, camera=source,
-                run_id=run_id,
-            )  # fmt: skip
+            return run_parts(
+                parts, observer=observer, viewer_speed=viewer_speed, camera=source, run_id=run_id
+            )
     except SceneError as exc:  # from the scene text or the simulator alike
         hint = "--scene" if spec.goal.scene is not None else None
         raise typer.BadParameter(str(exc), param_hint=hint) from None
@@ -276,10 +280,11 @@ def run_command(
     finally:
         if source is not None:
             source.close()
-    code = EXIT_MODEL_FAILED if record.end_reason == "llm_error" else EXIT_RAN
-    if json_out:
-        typer.echo(json.dumps(summary_line(record, path)))
-        return code
+
+
+def _show_result(console: Console, record: EpisodeRecord, parts: EpisodeParts, path: Path) -> None:
+    """The end of `trajgen run`: the task, both verdicts, the counts and the files."""
+    spec, the_task = parts.spec, parts.task
     truth = record.attempts[-1].ground_truth
     gt_words: dict[bool | None, Text] = {
         True: Text("success", style="green"),
@@ -289,6 +294,7 @@ def run_command(
     gt = gt_words[record.success_ground_truth]
     judged = {True: "success", False: "failure", None: "no verdict"}[record.success_model]
     console.rule("result")
+    trial, seed = spec.goal.trial, spec.goal.seed
     console.print(
         Text(shown(f"task: {the_task.instruction}  ({the_task.id}, trial {trial}, seed {seed})"))
     )
@@ -308,10 +314,41 @@ def run_command(
     )
     console.print(Text(f"record: {path}"))
     if record.video:
-        console.print(Text(f"video: {record_dir / record.video}"))
+        console.print(Text(f"video: {spec.output.out_dir / record.video}"))
     if spec.output.rerun is not None:
         console.print(Text(f"rerun recording: {spec.output.rerun}"))
+
+
+def run_command(
+    spec: EpisodeSpec, *, json_out: bool, quiet: bool, viewer_speed: float | None = None
+) -> int:
+    """Run one episode as `trajgen run` does; returns the exit code (EXIT_*).
+    viewer_speed: follow it in MuJoCo's viewer at this multiple of real time."""
+    console = Console(stderr=json_out, highlight=False)
+    show_retries(console)
+    check_viewer(viewer_speed)
+    check_real_inputs(spec)
+    _check_rerun(spec.output.rerun)
+    parts = assemble_for_usage(spec)
+    _say_who_acts(console, parts)
+    run_id = new_run_id()
+    spec = parts.spec
+    ident = record_name(parts.task.id, spec.goal.trial, spec.goal.seed, spec.config.robot, run_id)
+    path = spec.output.out_dir / f"{ident}.json"
+    observer = None if quiet or json_out else ConsoleObserver(console)
+    record = _run_episode(
+        parts, console, path, observer=observer, viewer_speed=viewer_speed, run_id=run_id
+    )
+    if isinstance(record, int):
+        return record
+    code = EXIT_MODEL_FAILED if record.end_reason == "llm_error" else EXIT_RAN
+    if json_out:
+        typer.echo(json.dumps(summary_line(record, path)))
+        return code
+    _show_result(console, record, parts, path)
     if code == EXIT_MODEL_FAILED:
-        console.print("[red]the model could not be reached or refused: the episode did not run "
-                      "to its end (exit code 3)[/red]")  # fmt: skip
+        console.print(
+            "[red]the model could not be reached or refused: the episode did not run to its "
+            "end (exit code 3)[/red]"
+        )
     return code
