@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -12,7 +13,7 @@ os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 import typer
 
 from trajgen import __version__
-from trajgen.cli.options import PANEL, spec_options
+from trajgen.cli.options import PANEL, BenchOptions, option_group, spec_options
 
 if TYPE_CHECKING:
     from trajgen.agent.spec import EpisodeSpec
@@ -487,54 +488,42 @@ def report(
     )
 
 
+_BENCH_OPTIONS = {
+    "tasks": typer.Option(help="all, tag:<tag> or comma-separated task ids."),
+    "trials": typer.Option(help="Trials per task and variant (default 5)."),
+    "llms": typer.Option(
+        "--llm",
+        help="Backend(s); repeat or comma-separate, one variant each; the controls null "
+        "and near-miss too. Default: chosen from the environment as for run, which a "
+        "sweep takes only when it is the scripted reference (a preset: its own).",
+        rich_help_panel=PANEL,
+    ),
+    "preset": typer.Option(help="A paper experiment by name (see --list-presets)."),
+    "db": typer.Option(help="Results database (SQLite)."),
+    "workers": typer.Option(help="Worker processes (default: cores)."),
+    "per_worker": typer.Option(help="Episodes each worker runs at once (they wait on the model)."),
+    "executor": typer.Option(help="local or ray."),
+    "ray_address": typer.Option(help="Ray cluster to join."),
+    "experiment": typer.Option(help="Experiment name in the db (default: preset or 'sweep')."),
+    "dry_run": typer.Option(
+        "--dry-run",
+        help="Print the variants (with --json: each with its spec) and estimates; run nothing.",
+    ),
+    "retry_errors": typer.Option(
+        "--retry-errors", help="Run crashed and llm_error episodes again instead of skipping them."
+    ),
+    "list_presets": typer.Option("--list-presets", help="List the presets and exit."),
+    "json_out": typer.Option("--json", help="Print one JSON summary line."),
+}
+"""How bench's own options (BenchOptions) are given on the command line."""
+
+
 @app.command()
 @spec_options("bench")
+@option_group("options", BenchOptions, _BENCH_OPTIONS)
 def bench(
     fields: dict[str, Any],
-    tasks: Annotated[str, typer.Option(help="all, tag:<tag> or comma-separated task ids.")] = "all",
-    trials: Annotated[
-        int | None, typer.Option(help="Trials per task and variant (default 5).")
-    ] = None,
-    llm: Annotated[
-        list[str] | None,
-        typer.Option(
-            help="Backend(s); repeat or comma-separate, one variant each; the controls null "
-            "and near-miss too. Default: chosen from the environment as for run, which a "
-            "sweep takes only when it is the scripted reference (a preset: its own).",
-            rich_help_panel=PANEL,
-        ),
-    ] = None,
-    preset: Annotated[
-        str | None, typer.Option(help="A paper experiment by name (see --list-presets).")
-    ] = None,
-    db: Annotated[Path, typer.Option(help="Results database (SQLite).")] = Path("results/bench.db"),
-    workers: Annotated[int | None, typer.Option(help="Worker processes (default: cores).")] = None,
-    per_worker: Annotated[
-        int, typer.Option(help="Episodes each worker runs at once (they wait on the model).")
-    ] = 1,
-    executor: Annotated[str, typer.Option(help="local or ray.")] = "local",
-    ray_address: Annotated[str | None, typer.Option(help="Ray cluster to join.")] = None,
-    experiment: Annotated[
-        str | None, typer.Option(help="Experiment name in the db (default: preset or 'sweep').")
-    ] = None,
-    dry_run: Annotated[
-        bool,
-        typer.Option(
-            "--dry-run",
-            help="Print the variants (with --json: each with its spec) and estimates; run nothing.",
-        ),
-    ] = False,
-    retry_errors: Annotated[
-        bool,
-        typer.Option(
-            "--retry-errors",
-            help="Run crashed and llm_error episodes again instead of skipping them.",
-        ),
-    ] = False,
-    list_presets: Annotated[
-        bool, typer.Option("--list-presets", help="List the presets and exit.")
-    ] = False,
-    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON summary line.")] = False,
+    options: BenchOptions,
     tasks_from: _TasksFrom = None,
     spec: Annotated[
         Path | None,
@@ -557,18 +546,13 @@ def bench(
     (llm_error rows; rerun with --retry-errors), 4 some episodes crashed (harness error),
     130 interrupted.
     """
-    from trajgen.bench.cli import bench_command
+    from trajgen.cli.bench import bench_command
 
     _load_tasks(tasks_from)
     if spec is not None:
-        fields, tasks, llm = _bench_base(spec, fields, tasks, llm)
-    code = bench_command(
-        fields, tasks=tasks, trials=trials, llms=llm or [], preset=preset, db=db,
-        workers=workers, per_worker=per_worker, executor=executor, ray_address=ray_address,
-        experiment=experiment, retry_errors=retry_errors, list_presets=list_presets,
-        json_out=json_out, dry_run=dry_run,
-    )  # fmt: skip
-    raise typer.Exit(code)
+        fields, tasks, llms = _bench_base(spec, fields, options.tasks, options.llms)
+        options = replace(options, tasks=tasks, llms=llms)
+    raise typer.Exit(bench_command(fields, options))
 
 
 export_app = typer.Typer(

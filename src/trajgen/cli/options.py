@@ -7,17 +7,21 @@ A field that a command does not offer is in NOT_APPLYING with the reason; one it
 through an option of its own (bench's `--tasks` selects many tasks) is in OWN_OPTIONS.
 Every option's value is None unless given, so the command knows what was given (a bench
 preset refuses settings it makes itself) and the spec's default applies otherwise.
+
+bench's own options (what to sweep, where and how, what to print) arrive as one value
+too, BenchOptions, through option_group.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import types
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import wraps
 from pathlib import Path
-from typing import Annotated, Any, Union, get_args, get_origin
+from typing import Annotated, Any, Union, get_args, get_origin, get_type_hints
 
 import typer
 
@@ -29,8 +33,10 @@ __all__ = [
     "OPTIONS",
     "OWN_OPTIONS",
     "PANEL",
+    "BenchOptions",
     "SpecOption",
     "flags",
+    "option_group",
     "spec_options",
 ]
 
@@ -116,6 +122,34 @@ OWN_OPTIONS: dict[str, dict[str, str]] = {
 """Per command: the spec fields it reaches through an option of its own, and which."""
 
 
+@dataclass(frozen=True)
+class BenchOptions:
+    """bench's own options, beside the episode's (the spec fields).
+
+    What to sweep: tasks (all, tag:<tag> or task ids), trials per task and variant (None:
+    5), llms (backend specs, comma lists too), preset, experiment (its name in the db).
+    Where and how: db, workers (None: one per core), per_worker (episodes each runs at
+    once), executor (local or ray), ray_address, retry_errors (run llm_error and crashed
+    episodes again). What to print instead of running: list_presets, dry_run. json_out:
+    one JSON summary line.
+    """
+
+    tasks: str = "all"
+    trials: int | None = None
+    llms: list[str] | None = None
+    preset: str | None = None
+    db: Path = Path("results/bench.db")
+    workers: int | None = None
+    per_worker: int = 1
+    executor: str = "local"
+    ray_address: str | None = None
+    experiment: str | None = None
+    dry_run: bool = False
+    retry_errors: bool = False
+    list_presets: bool = False
+    json_out: bool = False
+
+
 def _kind(annotation: Any) -> type:
     """The option type of a field's annotation (None removed; a tuple is a comma list)."""
     if get_origin(annotation) in (Union, types.UnionType):
@@ -192,6 +226,45 @@ def spec_options(door: str) -> Callable[[Callable[..., Any]], Callable[..., Any]
             for k in lists & set(fields):
                 fields[k] = tuple(p.strip() for p in fields[k].split(","))
             return func(fields=fields, **values)
+
+        command.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
+        command.__annotations__ = {p.name: p.annotation for p in params}
+        del command.__wrapped__  # typer reads the signature above, not func's
+        return command
+
+    return wrap
+
+
+def option_group(
+    name: str, cls: type[Any], infos: Mapping[str, Any]
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """A decorator for a command whose parameter `name` takes one cls (a dataclass): the
+    command line offers one option per field of cls, its type and default from the field,
+    its names and help from infos[field] (a typer.Option), and the command receives them
+    as one value. The options stand where the parameter stood."""
+    hints = get_type_hints(cls)
+    group = [
+        inspect.Parameter(
+            f.name,
+            inspect.Parameter.KEYWORD_ONLY,
+            default=f.default,
+            annotation=Annotated[hints[f.name], infos[f.name]],
+        )
+        for f in dataclasses.fields(cls)
+    ]
+    if missing := set(infos) - {p.name for p in group}:  # pragma: no cover - a typo
+        raise TypeError(f"{cls.__name__} has no fields {sorted(missing)}")
+
+    def wrap(func: Callable[..., Any]) -> Callable[..., Any]:
+        own = list(inspect.signature(func, eval_str=True).parameters.values())
+        at = [p.name for p in own].index(name)
+        rest = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in own[at + 1 :]]
+        params = [*own[:at], *group, *rest]
+
+        @wraps(func)
+        def command(**values: Any) -> Any:
+            value = cls(**{p.name: values.pop(p.name) for p in group})
+            return func(**{name: value}, **values)
 
         command.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
         command.__annotations__ = {p.name: p.annotation for p in params}
