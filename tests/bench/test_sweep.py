@@ -54,6 +54,33 @@ def test_a_crashing_episode_is_stored_with_its_error_class_as_not_run(tmp_path: 
     assert run_experiment(exp, db, workers=1, retry_errors=True).ran == 1
 
 
+class _StopAfterOneRow:
+    """An observer that presses Ctrl-C once the first row is stored."""
+
+    def begin(self, experiment: Experiment, total: int, skipped: int) -> None:
+        self.rows = 0
+
+    def event(self, event: object) -> None:
+        pass
+
+    def stored(self, row: object) -> None:
+        self.rows += 1
+        raise KeyboardInterrupt
+
+    def end(self) -> None:
+        pass
+
+
+def test_ctrl_c_keeps_the_stored_rows_counted_and_a_rerun_runs_the_rest(tmp_path: Path) -> None:
+    db = tmp_path / "bench.db"
+    exp = Experiment("stop", ("no_such_task", "no_such_task_either"), 1, (Variant(),))
+    stopped = run_experiment(exp, db, workers=1, observer=_StopAfterOneRow())
+    assert stopped.interrupted and stopped.ran == 1
+    assert len(ResultStore(db).rows("stop")) == 1
+    again = run_experiment(exp, db, workers=1)
+    assert (again.interrupted, again.ran, again.skipped) == (False, 1, 1)
+
+
 @pytest.mark.slow
 def test_episodes_sharing_a_worker_give_the_same_rows_and_records(tmp_path: Path) -> None:
     tasks = ("pick_rightmost_can", "push_can_right", "place_apple_in_bowl")
