@@ -26,6 +26,24 @@ from trajgen.bench.runner import RunSettings
 
 HAVE_RAY = importlib.util.find_spec("ray") is not None
 
+_RAY_ENV = {
+    "RAY_AUTH_MODE": "disabled",  # private instances on 127.0.0.1 of these tests only
+    "RAY_USAGE_STATS_ENABLED": "0",
+    "RAY_DISABLE_DOCKER_CPU_WARNING": "1",
+}
+
+
+def _private_ray(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Ray's settings for a test's own instance, set before any ray.init of the test.
+
+    A ray.init() that starts a local instance with RAY_AUTH_MODE unset turns token
+    authentication on for the rest of the process (os.environ and Ray's cached config,
+    both kept after ray.shutdown()); a driver in that state that later joins a cluster
+    without authentication refuses the cluster's calls to it, and Ray reports the
+    driver's own objects as OwnerDiedError. Setting the mode first keeps it off."""
+    for k, v in _RAY_ENV.items():
+        monkeypatch.setenv(k, v)
+
 
 def test_missing_ray_says_how_to_install_it(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "ray", None)  # what an absent package looks like to import
@@ -41,8 +59,12 @@ def test_unknown_executor_names_the_valid_ones() -> None:
 
 @pytest.mark.slow
 @pytest.mark.skipif(not HAVE_RAY, reason="Ray is not installed (pip install 'trajgen[ray]')")
-def test_ray_runs_the_same_episodes_as_local_workers(tmp_path: Path) -> None:
+def test_ray_runs_the_same_episodes_as_local_workers(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     import ray
+
+    _private_ray(monkeypatch)
 
     exp = Experiment("r", ("push_can_right",), 1, (Variant(),))
     try:
@@ -93,20 +115,20 @@ def _stop(proc: subprocess.Popen[bytes]) -> None:
         proc.wait(timeout=5.0)
 
 
-_RAY_ENV = {
-    "RAY_AUTH_MODE": "disabled",  # a private cluster on 127.0.0.1 of this test only
-    "RAY_USAGE_STATS_ENABLED": "0",
-    "RAY_DISABLE_DOCKER_CPU_WARNING": "1",
-}
-
-
 @pytest.fixture
 def two_node_cluster(monkeypatch: pytest.MonkeyPatch) -> Iterator[str]:
     """A Ray head and a second node, each in its own session with one CPU, on free
     ports of 127.0.0.1; both are stopped (their process groups) whatever happens."""
+    from ray._raylet import AuthenticationMode, get_authentication_mode
+
     ray_cli = shutil.which("ray") or str(Path(sys.executable).with_name("ray"))
-    for k, v in _RAY_ENV.items():
-        monkeypatch.setenv(k, v)
+    _private_ray(monkeypatch)
+    if get_authentication_mode() != AuthenticationMode.DISABLED:
+        raise RuntimeError(
+            "this process has Ray's token authentication on (an earlier ray.init() started "
+            "a local instance without RAY_AUTH_MODE=disabled; Ray keeps the mode after "
+            "ray.shutdown()), so its driver would refuse the cluster's calls"
+        )
     env = dict(os.environ)
     temp = tempfile.mkdtemp(prefix="trj-ray-")  # short: Ray's socket paths have a limit
     port = _free_port()
@@ -181,8 +203,10 @@ def test_a_two_node_ray_cluster_gives_the_rows_of_local_workers(
             exp, tmp_path / "ray.db", workers=2, executor="ray", ray_address=two_node_cluster
         )
         died = [p.read_text() for p in (tmp_path / "ray-artifacts").rglob("*.error.txt")]
-        if on_ray.errors:  # a node starved of CPU by other work can lose a task: resume, as
-            # a user would (--retry-errors); an error that is the code's recurs
+        # the driver is alive, so its objects cannot have lost their owner: a bug, not load
+        assert not any("OwnerDiedError" in d for d in died), died
+        if on_ray.errors:  # a node declared dead (starved of CPU by other work) loses its
+            # task: resume, as a user would (--retry-errors); an error of the code's recurs
             warnings.warn(f"a Ray task was lost, resumed: {died}", stacklevel=1)
             on_ray = run_experiment(
                 exp, tmp_path / "ray.db", workers=2, executor="ray",
