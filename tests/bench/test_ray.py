@@ -3,15 +3,9 @@ and on a two-node cluster the test starts (a head and a second node on 127.0.0.1
 
 from __future__ import annotations
 
-import contextlib
 import importlib.util
-import os
-import shutil
-import signal
-import socket
-import subprocess
+import itertools
 import sys
-import tempfile
 import time
 import warnings
 from collections.abc import Iterator
@@ -20,28 +14,20 @@ from typing import Any
 
 import pytest
 
+from fakes.ray_cluster import RAY_ENV, alive_nodes, check_driver_auth, local_cluster
 from trajgen.bench import Experiment, ResultStore, Variant, run_experiment
 from trajgen.bench.executors import execute
 from trajgen.bench.runner import RunSettings
+from trajgen.llm.limits import RateLimits, SharedLimiter
 
 HAVE_RAY = importlib.util.find_spec("ray") is not None
 
-_RAY_ENV = {
-    "RAY_AUTH_MODE": "disabled",  # private instances on 127.0.0.1 of these tests only
-    "RAY_USAGE_STATS_ENABLED": "0",
-    "RAY_DISABLE_DOCKER_CPU_WARNING": "1",
-}
-
 
 def _private_ray(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Ray's settings for a test's own instance, set before any ray.init of the test.
-
-    A ray.init() that starts a local instance with RAY_AUTH_MODE unset turns token
-    authentication on for the rest of the process (os.environ and Ray's cached config,
-    both kept after ray.shutdown()); a driver in that state that later joins a cluster
-    without authentication refuses the cluster's calls to it, and Ray reports the
-    driver's own objects as OwnerDiedError. Setting the mode first keeps it off."""
-    for k, v in _RAY_ENV.items():
+    """Ray's settings for a test's own instance, set before any ray.init of the test: so
+    that no test leaves Ray's token authentication on in the process (fakes.ray_cluster
+    says how that loses a later driver's objects)."""
+    for k, v in RAY_ENV.items():
         monkeypatch.setenv(k, v)
 
 
@@ -82,110 +68,25 @@ def test_ray_runs_the_same_episodes_as_local_workers(
     assert run_experiment(exp, tmp_path / "ray.db", workers=1, executor="ray").ran == 0
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def _group_alive(pgid: int) -> bool:
-    """Whether a live (not zombie) process of process group pgid is left."""
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        with contextlib.suppress(OSError, IndexError, ValueError):
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-            if int(fields[2]) == pgid and fields[0] != "Z":
-                return True
-    return False
-
-
-def _stop(proc: subprocess.Popen[bytes]) -> None:
-    """End a `ray start --block` and every process it started (its own session)."""
-    for sig, wait_s in ((signal.SIGTERM, 15.0), (signal.SIGKILL, 10.0)):
-        with contextlib.suppress(ProcessLookupError, PermissionError):
-            os.killpg(proc.pid, sig)
-        deadline = time.monotonic() + wait_s
-        while time.monotonic() < deadline:
-            if not _group_alive(proc.pid):
-                break
-            time.sleep(0.2)
-        else:
-            continue
-        break
-    with contextlib.suppress(subprocess.TimeoutExpired):
-        proc.wait(timeout=5.0)
-
-
-@pytest.fixture
-def two_node_cluster(monkeypatch: pytest.MonkeyPatch) -> Iterator[str]:
-    """A Ray head and a second node, each in its own session with one CPU, on free
-    ports of 127.0.0.1; both are stopped (their process groups) whatever happens."""
-    from ray._raylet import AuthenticationMode, get_authentication_mode
-
-    ray_cli = shutil.which("ray") or str(Path(sys.executable).with_name("ray"))
-    _private_ray(monkeypatch)
-    if get_authentication_mode() != AuthenticationMode.DISABLED:
-        raise RuntimeError(
-            "this process has Ray's token authentication on (an earlier ray.init() started "
-            "a local instance without RAY_AUTH_MODE=disabled; Ray keeps the mode after "
-            "ray.shutdown()), so its driver would refuse the cluster's calls"
-        )
-    env = dict(os.environ)
-    temp = tempfile.mkdtemp(prefix="trj-ray-")  # short: Ray's socket paths have a limit
-    port = _free_port()
-    common = ["--block", "--node-ip-address=127.0.0.1", "--num-cpus=1", "--disable-usage-stats"]
-    procs: list[subprocess.Popen[bytes]] = []
-    logs = Path(temp) / "start.log"
-    try:
-        with logs.open("ab") as log:
-            procs.append(subprocess.Popen(
-                [ray_cli, "start", "--head", f"--port={port}", f"--temp-dir={temp}",
-                 "--include-dashboard=false", f"--dashboard-port={_free_port()}",
-                 f"--dashboard-agent-listen-port={_free_port()}", *common],
-                env=env, stdout=log, stderr=log, start_new_session=True,
-            ))  # fmt: skip
-            _wait_for_port(port, 180.0, procs[0], logs)
-            procs.append(subprocess.Popen(
-                [ray_cli, "start", f"--address=127.0.0.1:{port}",
-                 f"--dashboard-agent-listen-port={_free_port()}", *common],
-                env=env, stdout=log, stderr=log, start_new_session=True,
-            ))  # fmt: skip
-        yield f"127.0.0.1:{port}"
-    finally:
-        for p in reversed(procs):
-            _stop(p)
-        shutil.rmtree(temp, ignore_errors=True)
-
-
-def _wait_for_port(port: int, timeout_s: float, proc: subprocess.Popen[bytes], log: Path) -> None:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if proc.poll() is not None:
-            raise RuntimeError(f"ray start exited ({proc.returncode}): {log.read_text()[-2000:]}")
-        with socket.socket() as s:
-            s.settimeout(1.0)
-            if s.connect_ex(("127.0.0.1", port)) == 0:
-                return
-        time.sleep(0.5)
-    raise RuntimeError(f"the Ray head did not listen on {port} within {timeout_s} s")
-
-
-def _alive_nodes(ray: Any, want: int, timeout_s: float) -> int:
-    deadline = time.monotonic() + timeout_s
-    alive = 0
-    while time.monotonic() < deadline:
-        alive = sum(1 for n in ray.nodes() if n["Alive"])
-        if alive >= want:
-            break
-        time.sleep(1.0)
-    return alive
+@pytest.fixture(scope="module")
+def two_node_cluster() -> Iterator[str]:
+    """A Ray head and a second node with one CPU each on 127.0.0.1, shared by this module's
+    tests (starting one takes 20-40 s); stopped whatever happens."""
+    with pytest.MonkeyPatch.context() as mp:
+        _private_ray(mp)
+        check_driver_auth()
+        with local_cluster(nodes=2, cpus=1) as address:
+            yield address
 
 
 @pytest.mark.slow
 @pytest.mark.skipif(not HAVE_RAY, reason="Ray is not installed (pip install 'trajgen[ray]')")
 def test_a_two_node_ray_cluster_gives_the_rows_of_local_workers(
-    two_node_cluster: str, tmp_path: Path
+    two_node_cluster: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import ray
+
+    _private_ray(monkeypatch)
 
     def node_after_a_while() -> str:  # defined here: sent by value, not imported by name
         time.sleep(2.0)
@@ -194,7 +95,7 @@ def test_a_two_node_ray_cluster_gives_the_rows_of_local_workers(
     exp = Experiment("r2", ("push_can_right", "pick_rightmost_can"), 1, (Variant(),))
     ray.init(address=two_node_cluster, log_to_driver=False, include_dashboard=False)
     try:
-        assert _alive_nodes(ray, 2, 180.0) == 2
+        assert alive_nodes(ray, 2, 180.0) == 2
         assert sum(n["Resources"].get("CPU", 0) for n in ray.nodes() if n["Alive"]) == 2
         # two one-CPU tasks at once can only run on two different nodes
         where = ray.remote(num_cpus=1)(node_after_a_while)
@@ -230,3 +131,64 @@ def test_a_two_node_ray_cluster_gives_the_rows_of_local_workers(
             b.success_ground_truth, b.success_model, b.turns, b.end_reason,
         )  # fmt: skip
     assert on_ray.per_task == local.per_task
+
+
+Spans = list[tuple[float, float, int]]
+"""Per request: when its permit was granted and when it was released (time.time(), s),
+and the tokens it settled."""
+
+
+def _two_nodes_take(ray: Any, path: Path, key: str, limits: RateLimits, used: int) -> Spans:
+    """Five requests from each of two one-CPU Ray tasks at once (so on the two nodes), all
+    through one SharedLimiter file; their spans, sorted by grant."""
+
+    def take(n: int) -> tuple[str, Spans]:  # defined here: sent by value, not imported by name
+        limiter = SharedLimiter(path, key, limits)
+        spans = []
+        for _ in range(n):
+            with limiter.request(estimate_tokens=0) as permit:
+                granted = time.time()
+                time.sleep(0.1)
+                permit.settle(used)
+                spans.append((granted, time.time(), used))
+        return str(ray.get_runtime_context().get_node_id()), spans
+
+    task = ray.remote(num_cpus=1)(take)
+    (node_a, a), (node_b, b) = ray.get([task.remote(5), task.remote(5)])
+    assert node_a != node_b
+    return sorted(a + b)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not HAVE_RAY, reason="Ray is not installed (pip install 'trajgen[ray]')")
+def test_the_shared_rate_limits_hold_across_two_nodes(
+    two_node_cluster: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The limits file of a sweep (beside its database; the nodes of one machine share its
+    file system) holds requests in flight, requests per minute and tokens per minute for
+    the two nodes together; limits kept per node would let both send at once."""
+    import ray
+
+    _private_ray(monkeypatch)
+    path = tmp_path / "limits.sqlite"
+    ray.init(address=two_node_cluster, log_to_driver=False, include_dashboard=False)
+    try:
+        assert alive_nodes(ray, 2, 180.0) == 2
+        # one in flight, 120 a minute: none overlaps, 2 a second at most
+        rpm = _two_nodes_take(ray, path, "rpm", RateLimits(1, 120.0), used=0)
+        # 600 tokens a minute (10 a s; the bucket holds 10 s worth): 18 tokens each
+        tpm = _two_nodes_take(ray, path, "tpm", RateLimits(tokens_per_minute=600.0), used=18)
+    finally:
+        ray.shutdown()
+    for (_, released, _), (granted, _, _) in itertools.pairwise(rpm):
+        assert granted > released  # the next request starts after the last one ended
+    starts = [g for g, _, _ in rpm]
+    # the bucket holds one second's worth (2): grant k waits for k - 1 refills of 0.5 s
+    # from the bucket's first take, just before grant 0 (one refill of slack for that)
+    for k in range(1, len(starts)):
+        assert starts[k] - starts[0] >= (k - 2) * 0.5, [round(t - starts[0], 2) for t in starts]
+    # a grant needs the bucket's 100 tokens plus 10 a s to cover what the earlier ones
+    # used, less the one the other node may not have settled yet
+    for k in range(1, len(tpm)):
+        need_s = (sum(u for _, _, u in tpm[:k]) - 18 - 100) / 10.0
+        assert tpm[k][0] - tpm[0][0] >= need_s - 0.5, [round(g - tpm[0][0], 2) for g, *_ in tpm]
