@@ -77,6 +77,27 @@ def test_tokens_used_beyond_the_estimate_hold_later_requests_back(tmp_path: Path
     assert waited == pytest.approx(15.0, abs=1.0)  # from -100 up to 50 at 10 tokens/s
 
 
+def _most_in_a_window(times: list[float], weights: list[float], window_s: float) -> float:
+    """The most weight of the times in any [t, t + window_s) that starts at one of them."""
+    return max(
+        sum(w for u, w in zip(times, weights, strict=True) if t <= u < t + window_s) for t in times
+    )
+
+
+def test_no_minute_holds_more_requests_than_the_limit(tmp_path: Path) -> None:
+    clock = FakeClock()  # 120 a minute: the bucket holds 2, and refills 2 a second
+    times = _grants(_limiter(tmp_path, RateLimits(requests_per_minute=120), clock), clock, 250)
+    # the buckets alone let a minute hold 122 (the 2 it held first); the window adds 1 s
+    assert _most_in_a_window(times, [1.0] * len(times), 61.0) == 120
+    assert times[-1] - times[0] < 3 * 61.0  # and the rate is kept: 250 in about 2 minutes
+
+
+def test_no_minute_holds_more_tokens_than_the_limit(tmp_path: Path) -> None:
+    clock = FakeClock()  # 600 a minute, 50 a request: the bucket alone would let 700 through
+    times = _grants(_limiter(tmp_path, RateLimits(tokens_per_minute=600), clock), clock, 40, 50)
+    assert _most_in_a_window(times, [50.0] * len(times), 61.0) <= 600
+
+
 def test_a_pause_holds_every_client_of_the_backend(tmp_path: Path) -> None:
     clock = FakeClock()
     first = _limiter(tmp_path, RateLimits(requests_per_minute=6000), clock)

@@ -15,7 +15,14 @@ processes and connections. Per backend (key) the file holds:
 - the requests in flight (row per request, with its process id): at most
   max_concurrent at once; rows of a process that died are removed;
 - a pause: after an HTTP 429 every client of the backend waits until the provider's
-  Retry-After (or the backoff delay) has passed.
+  Retry-After (or the backoff delay) has passed;
+- a log of the requests started in the last WINDOW_S (61 s): a request starts only if
+  the requests and tokens started in the window, with it, stay within
+  requests_per_minute and tokens_per_minute. The buckets alone let a minute hold a
+  bucket's worth more (its capacity when the minute began), and a provider counts
+  arrivals, which reach it up to the transit's jitter after the start: the extra second
+  of the window keeps any 60 s of arrivals within the limit. A request's tokens are its
+  estimate until it settles, then what it used.
 
 Without a file (path None) the state is an in-memory database shared by the threads of
 this process only. Times are wall-clock s (time.time), shared by all processes.
@@ -47,7 +54,13 @@ CREATE TABLE IF NOT EXISTS bucket (
 CREATE TABLE IF NOT EXISTS inflight (
     id TEXT PRIMARY KEY, key TEXT NOT NULL, pid INTEGER NOT NULL, started REAL NOT NULL
 );
+CREATE TABLE IF NOT EXISTS started (
+    id TEXT PRIMARY KEY, key TEXT NOT NULL, at REAL NOT NULL, tokens REAL NOT NULL
+);
+CREATE INDEX IF NOT EXISTS started_by_key ON started (key, at);
 """
+WINDOW_S = 61.0
+"""s a start counts against the per-minute limits: a minute, and a second for the transit."""
 _memory_ids = itertools.count()
 _NOTICE_S = 2.0
 """A wait for the limits longer than this is logged (once per limiter)."""
@@ -280,6 +293,30 @@ class SharedLimiter:
                 live += 1
         return live
 
+    def _window_wait_s(self, conn: sqlite3.Connection, now: float, estimate: int) -> float:
+        """0.0 if one more start keeps the last WINDOW_S within the per-minute limits,
+        else the s until enough of the window's starts have left it."""
+        rpm, tpm = self.limits.requests_per_minute, self.limits.tokens_per_minute
+        if rpm is None and tpm is None:
+            return 0.0
+        conn.execute("DELETE FROM started WHERE key = ? AND at <= ?", (self.key, now - WINDOW_S))
+        window = conn.execute(
+            "SELECT at, tokens FROM started WHERE key = ? ORDER BY at", (self.key,)
+        ).fetchall()
+        wait = 0.0
+        if rpm is not None:
+            most = max(1, int(rpm))
+            if len(window) >= most:  # the oldest len - most + 1 must leave first
+                wait = window[len(window) - most][0] + WINDOW_S - now
+        if tpm is not None and window:
+            total = sum(t for _, t in window) + estimate
+            for at, t in window:  # the oldest leave first; an oversized one waits for all
+                if total <= tpm:
+                    break
+                total -= t
+                wait = max(wait, at + WINDOW_S - now)
+        return max(wait, 0.0)
+
     def _wait_s(self, conn: sqlite3.Connection, now: float, estimate: int) -> float:
         """0.0 if the limits allow one more request now, else the s to wait first."""
         limits = self.limits
@@ -295,7 +332,7 @@ class SharedLimiter:
             need = min(float(estimate), self._caps[1])
             if tokens < need:
                 return (need - tokens) * 60.0 / limits.tokens_per_minute
-        return 0.0
+        return self._window_wait_s(conn, now, estimate)
 
     def _try_take(self, estimate: int, ident: str) -> float:
         """Take a request if the limits allow it now (0.0), else the s to wait first."""
@@ -309,6 +346,10 @@ class SharedLimiter:
                 conn.execute(
                     "INSERT INTO inflight VALUES (?, ?, ?, ?)", (ident, self.key, os.getpid(), now)
                 )
+                if self.limits.requests_per_minute or self.limits.tokens_per_minute:
+                    conn.execute(
+                        "INSERT INTO started VALUES (?, ?, ?, ?)", (ident, self.key, now, estimate)
+                    )
             conn.execute(
                 "UPDATE bucket SET requests = ?, tokens = ?, updated = ? WHERE key = ?",
                 (requests, tokens, now, self.key),
@@ -323,6 +364,7 @@ class SharedLimiter:
                 conn.execute(
                     "UPDATE bucket SET tokens = tokens - ? WHERE key = ?", (extra, self.key)
                 )
+                conn.execute("UPDATE started SET tokens = ? WHERE id = ?", (permit.used, ident))
 
     # ---- public --------------------------------------------------------------------
     @contextmanager
