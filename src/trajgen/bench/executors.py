@@ -233,7 +233,14 @@ def ray_events(
 ) -> Iterator[Event]:
     """Run specs as Ray tasks on the cluster at address (None = start a local one, or join
     RAY_ADDRESS), each asking 1 / per_worker CPU (so per_worker episodes share a core while
-    they wait for the model). Results come back to this process, which writes them."""
+    they wait for the model). Results come back to this process, which writes them.
+
+    A local instance started here with RAY_AUTH_MODE unset turns Ray's token
+    authentication on for the rest of this process (Ray keeps it after ray.shutdown()):
+    in a later run in the same process on a cluster without authentication, this driver
+    refuses the cluster's calls and Ray reports the episodes' results as OwnerDiedError.
+    Set RAY_AUTH_MODE before the first run, or run each cluster's sweep in its own
+    process."""
     ray = _import_ray()
     if not ray.is_initialized():
         ray.init(
