@@ -29,7 +29,8 @@ the speedup's base), for each --nodes count N a Ray cluster of N one-CPU nodes o
 it), running N x --per-node episodes at once (--per-node episodes share a node's CPU while
 they wait for the model). The cluster's own processes (GCS, raylets, Ray's workers) are
 in the tree whose PSS and CPU are counted (CPU here: of the live tree, with what its
-processes reaped). A Ray level also gives its speedup against the first Ray level.
+processes reaped, a lower bound: a process that ends under a parent that does not wait
+for it is not counted). A Ray level also gives its speedup against the first Ray level.
 
 --rpm R limits the model's requests per minute through the sweep's shared limits file (all
 workers, all nodes); each level then reports, from the stand-in server's log of request
