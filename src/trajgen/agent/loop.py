@@ -164,9 +164,12 @@ def _ask(
     budget.llm_s += completion.latency_s
     budget.retries += completion.retries
     return _Answer(
-        cap_reply(completion.text), tokens, completion.latency_s, completion.cached,
+        cap_reply(completion.text),
+        tokens,
+        completion.latency_s,
+        completion.cached,
         completion.retries,
-    )  # fmt: skip
+    )
 
 
 def _refused(kind: Literal["code", "trajectory", "action"], text: str, error: str) -> BlockRecord:
@@ -243,9 +246,13 @@ def _judge(s: _Setting, tracks: str) -> ModelJudgement:
     answer = _ask(llm, messages, config, budget, "the model's verdict")
     prompt = "\n\n".join(m.content for m in messages)
     return ModelJudgement(
-        prompt=prompt, reply=answer.text, verdict=s.judge.verdict(answer.text),
-        tokens=answer.tokens, llm_retries=answer.retries, images=refs,
-    )  # fmt: skip
+        prompt=prompt,
+        reply=answer.text,
+        verdict=s.judge.verdict(answer.text),
+        tokens=answer.tokens,
+        llm_retries=answer.retries,
+        images=refs,
+    )
 
 
 def _detail(config: EpisodeConfig) -> Detail:
@@ -320,10 +327,15 @@ def _turn_record(
     attempt: _Attempt, reply: str, answer: _Answer, blocks: list[BlockRecord], feedback: str | None
 ) -> TurnRecord:
     return TurnRecord(
-        index=len(attempt.turns), reply=reply, tokens=answer.tokens,
-        llm_latency_s=answer.latency_s, from_cache=answer.cached, blocks=blocks,
-        feedback=feedback, llm_retries=answer.retries,
-    )  # fmt: skip
+        index=len(attempt.turns),
+        reply=reply,
+        tokens=answer.tokens,
+        llm_latency_s=answer.latency_s,
+        from_cache=answer.cached,
+        blocks=blocks,
+        feedback=feedback,
+        llm_retries=answer.retries,
+    )
 
 
 def _count_failures(attempt: _Attempt, blocks: list[BlockRecord]) -> None:
@@ -428,11 +440,18 @@ def _attempt_record(
     summary: str | None,
 ) -> AttemptRecord:
     return AttemptRecord(
-        index=attempt.index, messages=attempt.messages, turns=attempt.turns,
-        detected=s.env.detected(), tracks=tracks, judgement=attempt.judgement,
-        ground_truth=verdict, summary=summary, end_reason=end, sim_time_s=s.env.sim_time(),
+        index=attempt.index,
+        messages=attempt.messages,
+        turns=attempt.turns,
+        detected=s.env.detected(),
+        tracks=tracks,
+        judgement=attempt.judgement,
+        ground_truth=verdict,
+        summary=summary,
+        end_reason=end,
+        sim_time_s=s.env.sim_time(),
         detections=s.env.detections(),
-    )  # fmt: skip
+    )
 
 
 @dataclass(frozen=True)
@@ -491,11 +510,21 @@ def run_attempts(
     budget = _Budget(config, models.seed, obs)
     budget.images.update(earlier.images)
     s = _Setting(
-        instruction=instruction, llm=models.llm, judge_llm=models.judge or models.llm,
-        env=stage.env, runner=stage.runner, prompts=prompts, judge=stage.judge, config=config,
-        obs=obs, budget=budget, stop=should_stop or (lambda: False), vision=stage.vision,
-        context=earlier.messages, mode=loop_mode(config),
-    )  # fmt: skip
+        instruction=instruction,
+        llm=models.llm,
+        judge_llm=models.judge or models.llm,
+        env=stage.env,
+        runner=stage.runner,
+        prompts=prompts,
+        judge=stage.judge,
+        config=config,
+        obs=obs,
+        budget=budget,
+        stop=should_stop or (lambda: False),
+        vision=stage.vision,
+        context=earlier.messages,
+        mode=loop_mode(config),
+    )
     attempts: list[AttemptRecord] = []
     summary: str | None = None
     current: _Attempt | None = None

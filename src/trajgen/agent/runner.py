@@ -34,19 +34,29 @@ def error_type(error: str | None) -> str | None:
 
 def _call_record(call: BlockCall) -> CallRecord:
     return CallRecord(
-        name=call.name, args=list(call.args), kwargs=dict(call.kwargs), result=call.result,
-        error=call.error, error_type=error_type(call.error), duration_s=call.duration_s,
-    )  # fmt: skip
+        name=call.name,
+        args=list(call.args),
+        kwargs=dict(call.kwargs),
+        result=call.result,
+        error=call.error,
+        error_type=error_type(call.error),
+        duration_s=call.duration_s,
+    )
 
 
 def block_record(result: BlockResult, code: str) -> BlockRecord:
     """A sandbox result as the episode record keeps it."""
     return BlockRecord(
-        kind="code", code=code, output=result.output, error=result.error,
-        calls=[_call_record(c) for c in result.calls], duration_s=result.duration_s,
-        worker_restarted=result.restarted, error_type=result.error_type,
+        kind="code",
+        code=code,
+        output=result.output,
+        error=result.error,
+        calls=[_call_record(c) for c in result.calls],
+        duration_s=result.duration_s,
+        worker_restarted=result.restarted,
+        error_type=result.error_type,
         truncated=result.truncated,
-    )  # fmt: skip
+    )
 
 
 class SandboxRunner:
@@ -99,13 +109,22 @@ class SandboxRunner:
         duration = time.perf_counter() - t0
         text = "\n".join(str(p) for p in poses)
         call = CallRecord(
-            name=EXECUTE_TRAJECTORY.name, args=[poses], result=None,
-            error=None if error is None else error.strip(), error_type=kind, duration_s=duration,
-        )  # fmt: skip
+            name=EXECUTE_TRAJECTORY.name,
+            args=[poses],
+            result=None,
+            error=None if error is None else error.strip(),
+            error_type=kind,
+            duration_s=duration,
+        )
         return BlockRecord(
-            kind="trajectory", code=text, output="", error=error, calls=[call],
-            duration_s=duration, error_type=kind,
-        )  # fmt: skip
+            kind="trajectory",
+            code=text,
+            output="",
+            error=error,
+            calls=[call],
+            duration_s=duration,
+            error_type=kind,
+        )
 
     def run_action(self, tool: Tool[Any], args: list[str], written: str) -> BlockRecord:
         t0 = time.perf_counter()
@@ -131,13 +150,22 @@ class SandboxRunner:
         if output and not output.endswith("\n"):
             output += "\n"
         call = CallRecord(
-            name=name, args=list(args), result=None if result is None else repr(result)[:200],
-            error=None if error is None else error.strip(), error_type=kind, duration_s=duration,
-        )  # fmt: skip
+            name=name,
+            args=list(args),
+            result=None if result is None else repr(result)[:200],
+            error=None if error is None else error.strip(),
+            error_type=kind,
+            duration_s=duration,
+        )
         return BlockRecord(
-            kind="action", code=written, output=output, error=error, calls=[call],
-            duration_s=duration, error_type=kind,
-        )  # fmt: skip
+            kind="action",
+            code=written,
+            output=output,
+            error=error,
+            calls=[call],
+            duration_s=duration,
+            error_type=kind,
+        )
 
     def restart(self) -> None:
         self.sandbox.restart()

@@ -111,11 +111,13 @@ class ModelSpec(_Part):
         """The backends' call settings; limits_file: where a sweep's workers share the
         rate limits (None = this process only)."""
         return CallSettings(
-            timeout_s=self.timeout_s, max_concurrent=self.max_concurrent,
+            timeout_s=self.timeout_s,
+            max_concurrent=self.max_concurrent,
             requests_per_minute=self.requests_per_minute,
-            tokens_per_minute=self.tokens_per_minute, limits_file=limits_file,
+            tokens_per_minute=self.tokens_per_minute,
+            limits_file=limits_file,
             max_retries=self.max_retries,
-        )  # fmt: skip
+        )
 
 
 class SegmenterSpec(_Part):

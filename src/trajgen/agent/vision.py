@@ -130,9 +130,15 @@ def image_file(image: ImagePart) -> str:
 def image_record(image: ImagePart) -> ImageRecord:
     """The record's entry for image (the bytes go to image_file(image))."""
     return ImageRecord(
-        file=image_file(image), label=image.label, width=image.width, height=image.height,
-        bytes=len(image.png), sha256=image.sha256, detail=image.detail, note=image.note,
-    )  # fmt: skip
+        file=image_file(image),
+        label=image.label,
+        width=image.width,
+        height=image.height,
+        bytes=len(image.png),
+        sha256=image.sha256,
+        detail=image.detail,
+        note=image.note,
+    )
 
 
 def to_message(record: MessageRecord, pool: Mapping[str, ImagePart]) -> Message:

@@ -84,10 +84,19 @@ def render_cap_prompt(facts: RobotFacts, examples: Sequence[Example]) -> str:
     values = facts.placeholders()
     preamble = fill(
         PREAMBLE,
-        {k: values[k] for k in ("yaw_min", "yaw_max", "start_position", "start_yaw",
-                                "finger_axis", "max_opening")},
+        {
+            k: values[k]
+            for k in (
+                "yaw_min",
+                "yaw_max",
+                "start_position",
+                "start_yaw",
+                "finger_axis",
+                "max_opening",
+            )
+        },
         where="CaP preamble",
-    )  # fmt: skip
+    )
     blocks = []
     for section, heading in SECTIONS.items():
         chosen = [e.render() for e in examples if e.section == section]

@@ -96,9 +96,10 @@ def make_experiment(
     attempts = fields.get("max_attempts")
     seed, video = fields.get("seed", 0), fields.get("video", BENCH_VIDEO)
     settings = tuple(
-        (k, v) for k, v in fields.items()
+        (k, v)
+        for k, v in fields.items()
         if k not in VARIANT_FIELDS and k not in EPISODE_FIELDS and k not in RUN_FIELDS
-    )  # fmt: skip
+    )
     if attempts is not None and attempts < 1:
         raise InvalidValueError(
             f"--attempts must be 1 or more (1 = first try, no re-planning); got {attempts}"
@@ -107,9 +108,16 @@ def make_experiment(
         _refuse_what_presets_set(preset, fields)
         subset = None if tasks == "all" else select_tasks(tasks)
         exp = build_experiment(
-            preset, llms=specs, trials=trials, seed=seed, name=experiment, video=video,
-            tasks=subset, attempts=attempts, robot=fields.get("robot"),
-        )  # fmt: skip
+            preset,
+            llms=specs,
+            trials=trials,
+            seed=seed,
+            name=experiment,
+            video=video,
+            tasks=subset,
+            attempts=attempts,
+            robot=fields.get("robot"),
+        )
         return with_settings(exp, settings)
     n = 1 if attempts is None else attempts
     own = {k: fields[k] for k in VARIANT_FIELDS if k in fields and k not in ("llm", "max_attempts")}
@@ -134,10 +142,14 @@ def run_settings(fields: Mapping[str, Any]) -> RunSettings:
     spec = EpisodeSpec.from_fields(task="_", **given)  # validated as every episode's
     m = spec.model
     return RunSettings(
-        cache_dir=m.cache, cache_mode=m.cache_mode, base_url=m.base_url, calls=m.calls(),
-        detector=spec.segmenter.detector, weights=spec.segmenter.weights,
+        cache_dir=m.cache,
+        cache_mode=m.cache_mode,
+        base_url=m.base_url,
+        calls=m.calls(),
+        detector=spec.segmenter.detector,
+        weights=spec.segmenter.weights,
         robot_host=spec.real.robot_host,
-    )  # fmt: skip
+    )
 
 
 def check_variant_images(variants: Sequence[Variant]) -> None:

@@ -130,10 +130,19 @@ def _start_worker(concurrency: int) -> _Worker:
     paths = [p for p in sys.path if p and Path(p).is_dir()]
     try:
         proc = subprocess.Popen(
-            [sys.executable, "-c", _BOOTSTRAP, json.dumps(paths), str(theirs.fileno()),
-             str(os.getpid()), str(concurrency)],
-            pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL, start_new_session=True,
-        )  # fmt: skip
+            [
+                sys.executable,
+                "-c",
+                _BOOTSTRAP,
+                json.dumps(paths),
+                str(theirs.fileno()),
+                str(os.getpid()),
+                str(concurrency),
+            ],
+            pass_fds=(theirs.fileno(),),
+            stdin=subprocess.DEVNULL,
+            start_new_session=True,
+        )
     finally:
         theirs.close()
     return _Worker(proc, Connection(ours.detach()))
@@ -244,9 +253,11 @@ def ray_events(
     ray = _import_ray()
     if not ray.is_initialized():
         ray.init(
-            address=address, include_dashboard=False, log_to_driver=False,
+            address=address,
+            include_dashboard=False,
+            log_to_driver=False,
             **({} if address else {"num_cpus": workers}),
-        )  # fmt: skip
+        )
     task = ray.remote(num_cpus=1 / per_worker, max_retries=MAX_WORKER_DEATHS - 1)(run_spec)
     pending = {task.remote(s, settings): s for s in specs}
     slots = workers * per_worker

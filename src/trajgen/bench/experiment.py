@@ -202,9 +202,16 @@ class BenchEpisode:
         over base (a run's shared settings: endpoint, cache, call limits, segmenter; default
         every default), its output the variant's folder of the experiment."""
         return EpisodeSpec.from_fields(
-            base, task=self.task_id, instruction=None, scene=None, scene_from=None,
-            trial=self.trial, seed=self.seed, video=self.video, **self.variant.fields(),
-        )  # fmt: skip
+            base,
+            task=self.task_id,
+            instruction=None,
+            scene=None,
+            scene_from=None,
+            trial=self.trial,
+            seed=self.seed,
+            video=self.video,
+            **self.variant.fields(),
+        )
 
 
 def episode_key(

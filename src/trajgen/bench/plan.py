@@ -33,30 +33,32 @@ def plan_rows(exp: Experiment, settings: RunSettings | None = None) -> list[dict
         tasks = exp.tasks_for(v)
         first = BenchEpisode(exp.name, v, tasks[0], 0, exp.seed, exp.video) if tasks else None
         spec = None if first is None else json.loads(settings.spec(first).to_json())
-        rows.append({
-            "kind": "variant",
-            "experiment": exp.name,
-            "variant": v.name,
-            "label": v.label,
-            "llm": v.llm,
-            "backend": spec_kind(v.llm),
-            "method": v.method,
-            "prompt": v.prompt_variant,
-            "attempts": v.max_attempts,
-            "loop": v.loop,
-            "track": v.track,
-            "between_attempts": v.between_attempts,
-            "perception": v.perception,
-            "vision": v.vision,
-            "judge": v.judge,
-            "robot": v.robot,
-            "tasks": len(tasks),
-            "trials": exp.trials,
-            "episodes": len(tasks) * exp.trials if v in exp.runnable_variants else 0,
-            "figures": [f.name for f in exp.figures if v.name in f.variants],
-            "runs": v.method not in exp.missing_methods,
-            "spec": spec,
-        })  # fmt: skip
+        rows.append(
+            {
+                "kind": "variant",
+                "experiment": exp.name,
+                "variant": v.name,
+                "label": v.label,
+                "llm": v.llm,
+                "backend": spec_kind(v.llm),
+                "method": v.method,
+                "prompt": v.prompt_variant,
+                "attempts": v.max_attempts,
+                "loop": v.loop,
+                "track": v.track,
+                "between_attempts": v.between_attempts,
+                "perception": v.perception,
+                "vision": v.vision,
+                "judge": v.judge,
+                "robot": v.robot,
+                "tasks": len(tasks),
+                "trials": exp.trials,
+                "episodes": len(tasks) * exp.trials if v in exp.runnable_variants else 0,
+                "figures": [f.name for f in exp.figures if v.name in f.variants],
+                "runs": v.method not in exp.missing_methods,
+                "spec": spec,
+            }
+        )
     return rows
 
 

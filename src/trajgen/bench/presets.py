@@ -366,9 +366,7 @@ def apply_attempts(preset: BenchPreset, variants: Sequence[Variant], attempts: i
                 "with off (1); --attempts 1 would make both arms the same: give 2 or more "
                 "(the 'on' arm's attempts) or leave it out"
             )
-        changed = tuple(
-            replace(v, attempts=attempts) if v.replanning else v for v in variants
-        )  # fmt: skip
+        changed = tuple(replace(v, attempts=attempts) if v.replanning else v for v in variants)
         return changed, (
             f"--attempts {attempts}: the re-planning arm allows {attempts} attempts "
             f"(the preset's: {DEFAULT_ATTEMPTS})"
@@ -434,8 +432,9 @@ def build_experiment(
     if p.figures:
         if attempts is not None:
             apply_attempts(p, (), attempts)
-        return _combined(p, llms=llms, trials=trials, seed=seed, name=name, video=video,
-                         tasks=tasks, robot=robot)  # fmt: skip
+        return _combined(
+            p, llms=llms, trials=trials, seed=seed, name=name, video=video, tasks=tasks, robot=robot
+        )
     found, missing = _selected(p, tasks)
     variants = p.variants(tuple(llms) or p.default_llms)
     notes: list[str] = []

@@ -346,7 +346,13 @@ def run_experiment(
             if observer:
                 observer.end()
         return summarize(
-            experiment, store.rows(experiment.name), db=db, ran=ran, skipped=skipped,
-            wall_s=time.perf_counter() - t0, workers=n_workers, executor=executor,
+            experiment,
+            store.rows(experiment.name),
+            db=db,
+            ran=ran,
+            skipped=skipped,
+            wall_s=time.perf_counter() - t0,
+            workers=n_workers,
+            executor=executor,
             interrupted=interrupted,
-        )  # fmt: skip
+        )

@@ -181,8 +181,9 @@ def _bench_base(
     own = {k: v for k, v in base.fields().items() if v != defaults[k]}
     refused = [k for k in ("instruction", "scene", "scene_from", "camera", "trial") if k in own]
     if refused:
-        why = "; ".join(NOT_APPLYING["bench"].get(k, "bench runs trials 0 .. N-1 (--trials)")
-                        for k in refused)  # fmt: skip
+        why = "; ".join(
+            NOT_APPLYING["bench"].get(k, "bench runs trials 0 .. N-1 (--trials)") for k in refused
+        )
         raise typer.BadParameter(f"the spec sets {', '.join(refused)}: {why}", param_hint="--spec")
     task, llm = own.pop("task", None), own.pop("llm", None)
     for place in ("out_dir", "keep_files"):  # bench stores episodes beside its database

@@ -53,10 +53,17 @@ def kinds_command(*, json_out: bool) -> None:
     for k in rows:
         x, y, h = k.size_m
         parts = ", ".join(k.parts) + (" (container)" if k.container else "")
-        table.append((
-            k.kind, ", ".join(k.names), f"{x:.2f} x {y:.2f} x {h:.2f}", parts.strip() or "-",
-            k.colour, "; ".join(k.moves) or "rigid", k.placement,
-        ))  # fmt: skip
+        table.append(
+            (
+                k.kind,
+                ", ".join(k.names),
+                f"{x:.2f} x {y:.2f} x {h:.2f}",
+                parts.strip() or "-",
+                k.colour,
+                "; ".join(k.moves) or "rigid",
+                k.placement,
+            )
+        )
     columns = ("kind", "names in a scene", "size", "parts", "colour", "moves", "placed")
     title = f"{len(rows)} object kinds (sizes in m: x, y extent and height)"
     _print_rows(console, title, columns, table)
@@ -105,9 +112,16 @@ def robots_command(*, json_out: bool) -> None:
         needs = e.needs or "-"
         if not e.buildable:
             needs += " (not buildable in this installation)"
-        rows.append((
-            e.name, e.arm, e.gripper, f"{e.max_opening:.3f}",
-            f"{e.reach[0]:.2f}-{e.reach[1]:.2f}", e.runs, needs,
-        ))  # fmt: skip
+        rows.append(
+            (
+                e.name,
+                e.arm,
+                e.gripper,
+                f"{e.max_opening:.3f}",
+                f"{e.reach[0]:.2f}-{e.reach[1]:.2f}",
+                e.runs,
+                needs,
+            )
+        )
     columns = ("name", "arm", "gripper", "opening", "reach", "runs", "needs")
     _print_rows(Console(highlight=False), f"{len(entries)} robots (--robot NAME; m)", columns, rows)

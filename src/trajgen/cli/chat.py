@@ -99,9 +99,12 @@ def _scene_table(session: SessionRunner) -> Table:
     for o in session.scene.objects:
         x, y, z = (float(v) for v in session.env.world.object_pose(o.name).pos)
         table.add_row(
-            Text(o.name), Text(o.kind), Text(o.colour or "(default)"), f"({o.x:.3f}, {o.y:.3f})",
+            Text(o.name),
+            Text(o.kind),
+            Text(o.colour or "(default)"),
+            f"({o.x:.3f}, {o.y:.3f})",
             f"({x:.3f}, {y:.3f}, {z:.3f})",
-        )  # fmt: skip
+        )
     return table
 
 
@@ -192,8 +195,9 @@ def chat_command(
     viewer_speed: follow it in MuJoCo's viewer at this multiple of real time."""
     console = Console(highlight=False)
     if spec.goal.instruction is not None:
-        raise typer.BadParameter("a chat's commands are typed at its prompt; --instruction is "
-                                 "for `trajgen run`")  # fmt: skip
+        raise typer.BadParameter(
+            "a chat's commands are typed at its prompt; --instruction is for `trajgen run`"
+        )
     if spec.goal.task is not None:  # the task's scene; typing its instruction gets its check
         spec = spec.with_fields(task=None, scene_from=spec.goal.task)
     check_viewer(viewer_speed)
@@ -209,9 +213,11 @@ def chat_command(
     record_dir = parts.spec.output.out_dir
     try:
         session = SessionRunner.from_parts(
-            parts, observer=ConsoleObserver(console), fresh_context=fresh_context,
+            parts,
+            observer=ConsoleObserver(console),
+            fresh_context=fresh_context,
             viewer_speed=viewer_speed,
-        )  # fmt: skip
+        )
     except SceneError as exc:  # from the scene text or the simulator alike
         hint = "--scene" if parts.spec.goal.scene is not None else None
         raise typer.BadParameter(str(exc), param_hint=hint) from None
@@ -276,8 +282,12 @@ def report_session(path: Path) -> int:
         r = c.record
         mark = " (after /reset)" if c.index in rec.resets else ""
         table.add_row(
-            str(c.index + 1), Text(shown(c.instruction) + mark), words[r.success_model],
-            words[r.success_ground_truth], r.end_reason.replace("_", " "), str(len(r.attempts)),
-        )  # fmt: skip
+            str(c.index + 1),
+            Text(shown(c.instruction) + mark),
+            words[r.success_model],
+            words[r.success_ground_truth],
+            r.end_reason.replace("_", " "),
+            str(len(r.attempts)),
+        )
     console.print(table)
     return 0

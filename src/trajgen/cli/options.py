@@ -196,9 +196,13 @@ def _parameter(option: SpecOption) -> inspect.Parameter:
         names = (f"--{base}/--no-{base}",)
     bounds = dict(option.bounds)
     info = typer.Option(
-        *names, help=FIELD_HELP[option.field] + _shown_default(option),
-        rich_help_panel=PANEL, show_default=False, min=bounds.get("min"), max=bounds.get("max"),
-    )  # fmt: skip
+        *names,
+        help=FIELD_HELP[option.field] + _shown_default(option),
+        rich_help_panel=PANEL,
+        show_default=False,
+        min=bounds.get("min"),
+        max=bounds.get("max"),
+    )
     annotation = Annotated[option.kind | None, info]  # type: ignore[name-defined]
     return inspect.Parameter(
         option.field, inspect.Parameter.KEYWORD_ONLY, default=None, annotation=annotation

@@ -66,9 +66,7 @@ class MotionFrames:
 
     def _render(self) -> None:
         w, h = self._size
-        self._frames.append(
-            self._world.render_later("top", width=w, height=h, rgb=False)
-        )  # fmt: skip
+        self._frames.append(self._world.render_later("top", width=w, height=h, rgb=False))
 
     def _step(self, world: World) -> None:
         if not self._moving:

@@ -141,9 +141,14 @@ class StillsRecorder:
             mujoco.mj_setState(world.model, scratch, state, _STATE)
             mujoco.mj_forward(world.model, scratch)
             frame = world.render(
-                camera, width=w, height=h, depth=False, segmentation=False, show_robot=False,
+                camera,
+                width=w,
+                height=h,
+                depth=False,
+                segmentation=False,
+                show_robot=False,
                 data=scratch,
-            )  # fmt: skip
+            )
             assert frame.rgb is not None
             return frame.rgb
 

@@ -59,17 +59,27 @@ class AttemptTracks:
         if frames or self.motion is None:
             streams.append(
                 FrameStream(
-                    "top", fps=config.track_hz, width=w, height=h, rgb=frames, depth=True,
+                    "top",
+                    fps=config.track_hz,
+                    width=w,
+                    height=h,
+                    rgb=frames,
+                    depth=True,
                     segmentation=True,
                 )
-            )  # fmt: skip
+            )
         if frames:
             streams.append(
                 FrameStream(
-                    "front", fps=min(config.track_hz, JUDGE_FRONT_HZ), width=w, height=h,
-                    rgb=True, depth=False, segmentation=False,
+                    "front",
+                    fps=min(config.track_hz, JUDGE_FRONT_HZ),
+                    width=w,
+                    height=h,
+                    rgb=True,
+                    depth=False,
+                    segmentation=False,
                 )
-            )  # fmt: skip
+            )
         self.streams: tuple[FrameStream, ...] = tuple(streams)
         """What the world records while an attempt runs (World.start_recording)."""
 

@@ -94,9 +94,11 @@ class EpisodeVideo:
         self._steps += 1
         if self._steps % OVERLAY_SAMPLE_STEPS == 1:
             self.overlays.sample(
-                world.time, world.data.site_xpos[world.tcp_site], world.gripper_width(),
+                world.time,
+                world.data.site_xpos[world.tcp_site],
+                world.gripper_width(),
                 world.gripper_commanded_closed(),
-            )  # fmt: skip
+            )
 
     def start(self, path: Path) -> None:
         """Stream the video's frames from now on to path (an mp4), when
@@ -106,10 +108,19 @@ class EpisodeVideo:
             w, h = VIDEO_SIZE
             main, side = self.overlays.painter(aspect=w / h), self.overlays.painter(caption=False)
             self.writer = self.world.video_writer(
-                "behind", path, fps=self.config.video_fps, width=w, height=h,
-                decorate=main.decorate, annotate=main.annotate, side="top", side_width=w,
-                side_decorate=side.decorate, side_annotate=side.annotate, deferred=self._defer,
-            )  # fmt: skip
+                "behind",
+                path,
+                fps=self.config.video_fps,
+                width=w,
+                height=h,
+                decorate=main.decorate,
+                annotate=main.annotate,
+                side="top",
+                side_width=w,
+                side_decorate=side.decorate,
+                side_annotate=side.annotate,
+                deferred=self._defer,
+            )
 
     def attach_viewer(self, viewer: LiveViewer) -> None:
         """Let viewer follow the world from now on (with the overlays)."""

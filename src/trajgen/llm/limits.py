@@ -388,8 +388,11 @@ class SharedLimiter:
                 self._told = True
                 log.warning(
                     "%s: holding requests back %.0f s for the rate limits (%s; --max-concurrent, "
-                    "--rpm and --tpm change them)", self.key, wait, self.limits.describe(),
-                )  # fmt: skip
+                    "--rpm and --tpm change them)",
+                    self.key,
+                    wait,
+                    self.limits.describe(),
+                )
             self._sleep(min(wait, 1.0))
         permit = Permit(max(0, estimate_tokens))
         try:

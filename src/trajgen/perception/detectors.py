@@ -50,9 +50,7 @@ def _need_dir(weights: Path | None, sub: str, name: str) -> Path:
 def _need_transformers(name: str) -> None:
     missing = [m for m in ("torch", "transformers", "PIL") if importlib.util.find_spec(m) is None]
     if missing:
-        raise DetectorSetupError(
-            f"--detector {name} needs {', '.join(missing)}: {_EXTRA}"
-        )  # fmt: skip
+        raise DetectorSetupError(f"--detector {name} needs {', '.join(missing)}: {_EXTRA}")
 
 
 def make_segmenter(name: str, weights: Path | None = None) -> Segmenter:

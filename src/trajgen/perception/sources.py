@@ -354,9 +354,15 @@ def _frame_entries(path: Path, on_gripper: bool) -> list[tuple[float, NDArray[np
 
 def _info(name: str, cam: Camera) -> CameraInfo:
     return CameraInfo(
-        name, cam.width, cam.height, cam.fx, cam.fy, cam.cx, cam.cy,
+        name,
+        cam.width,
+        cam.height,
+        cam.fx,
+        cam.fy,
+        cam.cx,
+        cam.cy,
         np.array(cam.world_from_camera),
-    )  # fmt: skip
+    )
 
 
 def _image_names(index: int) -> tuple[str, str]:

@@ -350,14 +350,18 @@ class _Building:
 
     def done(self) -> TableTrack:
         return TableTrack(
-            name=self.name, width=self.size[0], length=self.size[1], height=self.size[2],
+            name=self.name,
+            width=self.size[0],
+            length=self.size[1],
+            height=self.size[2],
             positions=np.array(self.pos, dtype=np.float64).reshape(-1, 5),
             orientations=np.array(self.yaw, dtype=np.float64).reshape(-1, 2),
-            hidden=np.array(self.hidden, dtype=np.float64), round=self.round,
+            hidden=np.array(self.hidden, dtype=np.float64),
+            round=self.round,
             visible=self.visible and (bool(self.pos) or not self.paper),
             fingers=np.array(self.fingers, dtype=np.float64),
             gripper=self.gripper,
-        )  # fmt: skip
+        )
 
 
 def parse_track_table(text: str) -> dict[str, TableTrack]:

@@ -190,9 +190,12 @@ def _episode_pages(
         video = _place_video(row, base, out / "media", stem)
         stills = _place_stills(row, record, base, out / "media", stem)
         pictures = episode_pictures(
-            record, out / "media" / f"{stem}.mp4" if video else None, out / "media", stem,
+            record,
+            out / "media" / f"{stem}.mp4" if video else None,
+            out / "media",
+            stem,
             stills,
-        )  # fmt: skip
+        )
         path = pages_dir / f"{stem}.html"
         path.write_text(
             episode_html(
@@ -277,11 +280,21 @@ def _overview(episodes: Sequence[Episode]) -> Table:
     rows = []
     for experiment in dict.fromkeys(e.row.experiment for e in episodes):
         eps = [e for e in episodes if e.row.experiment == experiment]
-        rows.append(tuple(Cell(x) for x in (
-            experiment, str(len(eps)), str(len({e.row.task_id for e in eps})),
-            str(len(groups(eps))), _modes(eps, "loop"), _modes(eps, "track"),
-            _modes(eps, "perception"), _modes(eps, "robot"),
-        )))  # fmt: skip
+        rows.append(
+            tuple(
+                Cell(x)
+                for x in (
+                    experiment,
+                    str(len(eps)),
+                    str(len({e.row.task_id for e in eps})),
+                    str(len(groups(eps))),
+                    _modes(eps, "loop"),
+                    _modes(eps, "track"),
+                    _modes(eps, "perception"),
+                    _modes(eps, "robot"),
+                )
+            )
+        )
     columns = ("experiment", "episodes", "tasks", "variants", "loop", "track", "perception",
                "robot")  # fmt: skip
     return Table(

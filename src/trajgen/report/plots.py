@@ -60,12 +60,21 @@ def _bars(ax: Axes, categories: Sequence[str], series: dict[str, list[Rate]]) ->
         for x, r in zip(xs, rates, strict=True):
             if r.n == 0:
                 ax.text(x, 1, "n/a", ha="center", va="bottom", fontsize=7, color="#666")
-        ax.bar(xs, values, width * 0.92, label=label, color=_COLOURS[i % len(_COLOURS)],
-               yerr=err, capsize=2, error_kw={"elinewidth": 0.8, "ecolor": "#333"})  # fmt: skip
+        ax.bar(
+            xs,
+            values,
+            width * 0.92,
+            label=label,
+            color=_COLOURS[i % len(_COLOURS)],
+            yerr=err,
+            capsize=2,
+            error_kw={"elinewidth": 0.8, "ecolor": "#333"},
+        )
     ax.set_xticks(range(len(categories)))
     rotate = max((len(c) for c in categories), default=0) * len(categories) > 60
-    ax.set_xticklabels(categories, rotation=35 if rotate else 0, ha="right" if rotate else "center",
-                       fontsize=8)  # fmt: skip
+    ax.set_xticklabels(
+        categories, rotation=35 if rotate else 0, ha="right" if rotate else "center", fontsize=8
+    )
     ax.set_ylim(0, 122 if len(series) > 1 else 105)
     ax.set_yticks(range(0, 101, 20))
     ax.set_ylabel("success rate (%)")
@@ -76,8 +85,13 @@ def _bars(ax: Axes, categories: Sequence[str], series: dict[str, list[Rate]]) ->
     if len(series) > 1:
         # below the axes, one label per line when labels are long (readable variant names)
         long = max(len(k) for k in series) > 24
-        ax.legend(fontsize=8, frameon=False, ncol=1 if long else min(4, len(series)),
-                  loc="upper center", bbox_to_anchor=(0.5, -0.12))  # fmt: skip
+        ax.legend(
+            fontsize=8,
+            frameon=False,
+            ncol=1 if long else min(4, len(series)),
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.12),
+        )
 
 
 def _figure(width: float = 8.0, height: float = 3.6, ncols: int = 1) -> tuple[Figure, list[Axes]]:
@@ -108,8 +122,9 @@ def plot_per_task(rows: Sequence[EpisodeRow]) -> Figure | None:
     if not rows:
         return None
     tasks = {r.task_id for r in rows}
-    fig, (ax,) = _figure(max(6.0, 0.55 * len(tasks) * max(1, len({group_label(r) for r in rows}))
-                             ** 0.5 + 2), 3.8)  # fmt: skip
+    fig, (ax,) = _figure(
+        max(6.0, 0.55 * len(tasks) * max(1, len({group_label(r) for r in rows})) ** 0.5 + 2), 3.8
+    )
     _per_task(rows, group_label, ax)
     ax.set_title("Success per task and variant", fontsize=10)
     return fig
@@ -124,8 +139,11 @@ def _two_modes(rows: Sequence[EpisodeRow], a: str, b: str, what: str) -> Figure 
     left.set_title(f"{what}: success per task", fontsize=10)
     by = _by(chosen, lambda r: r.prompt_variant)
     labels = list(by)
-    _bars(right, ["success", "executable output"],
-          {m: [_rate(by[m]), _rate(by[m], lambda r: r.executable)] for m in labels})  # fmt: skip
+    _bars(
+        right,
+        ["success", "executable output"],
+        {m: [_rate(by[m]), _rate(by[m], lambda r: r.executable)] for m in labels},
+    )
     right.set_ylabel("rate (%)")
     right.set_title(f"{what}: over all tasks", fontsize=10)
     fig.tight_layout()
@@ -165,10 +183,14 @@ def plot_llms(rows: Sequence[EpisodeRow]) -> Figure | None:
         return None
     fig, (ax,) = _figure(max(6.0, 1.3 * len(by) + 2), 3.6)
     labels = list(by)
-    _bars(ax, labels, {
-        "success": [_rate(by[m]) for m in labels],
-        "executable output": [_rate(by[m], lambda r: r.executable) for m in labels],
-    })  # fmt: skip
+    _bars(
+        ax,
+        labels,
+        {
+            "success": [_rate(by[m]) for m in labels],
+            "executable output": [_rate(by[m], lambda r: r.executable) for m in labels],
+        },
+    )
     ax.set_ylabel("rate (%)")
     ax.set_title("LLM comparison", fontsize=10)
     return fig
@@ -206,8 +228,15 @@ def plot_failures(rows: Sequence[EpisodeRow]) -> Figure | None:
     sizes = [len(by[k]) for k in labels]
     colours = [_COLOURS[i % len(_COLOURS)] for i in range(len(labels))]
     wedge = {"linewidth": 1, "edgecolor": "white"}
-    pie.pie(sizes, labels=labels, colors=colours, autopct="%1.0f%%", startangle=90,
-            textprops={"fontsize": 8}, wedgeprops=wedge)  # fmt: skip
+    pie.pie(
+        sizes,
+        labels=labels,
+        colors=colours,
+        autopct="%1.0f%%",
+        startangle=90,
+        textprops={"fontsize": 8},
+        wedgeprops=wedge,
+    )
     pie.set_title(f"Failure modes, rule-based ({len(failed)} failed episodes)", fontsize=10)
     bar.barh(labels[::-1], sizes[::-1], color=colours[::-1])
     bar.set_xlabel("failed episodes")

@@ -129,15 +129,19 @@ def success_table(episodes: Sequence[Episode], name: str = "success") -> Table:
     if len(ran) < len(episodes):
         skipped = [[e for e in episodes if not_run(e.row) and group_label(e.row) == g]
                    for g in cols]  # fmt: skip
-        rows.append((Cell("not run"), *(Cell(str(len(x)), tuple(_mark(e) for e in x))
-                                        for x in skipped)))  # fmt: skip
+        rows.append(
+            (Cell("not run"), *(Cell(str(len(x)), tuple(_mark(e) for e in x)) for x in skipped))
+        )
     return Table(
-        name, "Success rate per task (ground truth)", ("task", *cols), tuple(rows),
+        name,
+        "Success rate per task (ground truth)",
+        ("task", *cols),
+        tuple(rows),
         "k/n successes, [95% Wilson interval] in %; each trial links to its episode "
         "(\u2713 success, \u2717 failure, ! crashed or not run). Not run: episodes that "
         "ended before the model answered once (its backend unreachable, or a crash first), "
         "in no rate.",
-    )  # fmt: skip
+    )
 
 
 def _succeeded_within(k: int) -> Callable[[EpisodeRow], bool]:
@@ -178,13 +182,14 @@ def attempts_table(episodes: Sequence[Episode], name: str = "attempts") -> Table
             cells.append(_rate_cell(known, _succeeded_within(k), _mark_within(k)))
         rows.append(tuple(cells))
     return Table(
-        name, "Success within k attempts (k = 1: first try)",
+        name,
+        "Success within k attempts (k = 1: first try)",
         ("variant", *(f"within {k}" if k > 1 else "first try" for k in range(1, most + 1))),
         tuple(rows),
         "The ground truth of attempt k, or of the last attempt when the episode ended earlier: "
         "what the variant would score allowed only k attempts. The paper's figures other than "
         "re-planning are first-try results.",
-    )  # fmt: skip
+    )
 
 
 def executable_table(episodes: Sequence[Episode], name: str = "executable") -> Table:
@@ -195,10 +200,13 @@ def executable_table(episodes: Sequence[Episode], name: str = "executable") -> T
         crashed = sum(e.row.error_class is not None for e in eps)
         rows.append((Cell(g), _rate_cell(eps, lambda r: r.executable), Cell(str(crashed))))
     return Table(
-        name, "Executable output", ("variant", "executable output", "crashed episodes"),
-        tuple(rows), "Executable: no attempt ended with code that still failed after the "
+        name,
+        "Executable output",
+        ("variant", "executable output", "crashed episodes"),
+        tuple(rows),
+        "Executable: no attempt ended with code that still failed after the "
         "allowed corrections. Crashed: the harness raised (error class in the episode page).",
-    )  # fmt: skip
+    )
 
 
 _TRUTH = ("success", "failure", "no ground truth")
@@ -249,12 +257,14 @@ def verdict_matrix(episodes: Sequence[Episode], name: str = "verdicts") -> Table
                 cells.append(Cell(str(counts[t, v]), tuple(_mark(e) for e in eps), kind))
             rows.append(tuple(cells))
     return Table(
-        name, "Success detection: the model's verdict vs the ground truth",
-        ("", *(f"model: {v}" for v in _VERDICT)), tuple(rows),
+        name,
+        "Success detection: the model's verdict vs the ground truth",
+        ("", *(f"model: {v}" for v in _VERDICT)),
+        tuple(rows),
         "The model judges from what its judge mode shows (tracks: the tracked object boxes, "
         "the paper's; frames: time-stamped camera images; both); the ground truth is the "
         "task's check over the simulator's trace.",
-    )  # fmt: skip
+    )
 
 
 def confusion_table(episodes: Sequence[Episode], name: str = "confusion") -> Table:
@@ -271,19 +281,36 @@ def confusion_table(episodes: Sequence[Episode], name: str = "confusion") -> Tab
         agree = _rate_cell(judged, lambda r: r.success_model == r.success_ground_truth)
         no_verdict = sum(c[t, _VERDICT[2]] for t in _TRUTH)
         mode = ", ".join(dict.fromkeys(e.row.judge for e in eps))
-        rows.append((
-            Cell(label), Cell(mode), Cell(str(c["success", "completed"])),
-            Cell(str(c["failure", "completed"])), Cell(str(c["success", "failed"])),
-            Cell(str(c["failure", "failed"])), Cell(str(no_verdict)), Cell(agree.text, agree.links),
-        ))  # fmt: skip
+        rows.append(
+            (
+                Cell(label),
+                Cell(mode),
+                Cell(str(c["success", "completed"])),
+                Cell(str(c["failure", "completed"])),
+                Cell(str(c["success", "failed"])),
+                Cell(str(c["failure", "failed"])),
+                Cell(str(no_verdict)),
+                Cell(agree.text, agree.links),
+            )
+        )
     return Table(
-        name, "Success detection per variant and judge mode",
-        ("variant", "judge", "true success", "false success", "false failure", "true failure",
-         "no verdict", "agreement"), tuple(rows),
+        name,
+        "Success detection per variant and judge mode",
+        (
+            "variant",
+            "judge",
+            "true success",
+            "false success",
+            "false failure",
+            "true failure",
+            "no verdict",
+            "agreement",
+        ),
+        tuple(rows),
         "true/false success: the model said completed and the ground truth agreed/disagreed; "
         "agreement (with the ground truth) is over episodes with both verdicts. With several "
         "judge modes, the last rows pool each mode's variants.",
-    )  # fmt: skip
+    )
 
 
 def failure_table(episodes: Sequence[Episode], name: str = "failures") -> Table:
@@ -308,12 +335,15 @@ def failure_table(episodes: Sequence[Episode], name: str = "failures") -> Table:
     totals += [Cell(str(sum(group_label(e.row) == g for e in failed))) for g in cols]
     rows.append(tuple(totals))
     return Table(
-        name, "Failure categories (rule-based)", ("category", *cols), tuple(rows),
+        name,
+        "Failure categories (rule-based)",
+        ("category", *cols),
+        tuple(rows),
         "Share of each variant's failed episodes. Categories are assigned here by rules over "
         "the record (trajgen.bench.failures); the paper's were assigned by people watching "
         "the robot, so these shares are not comparable with the paper's 48.3% gripper pose "
         "and 25.9% task planning.",
-    )  # fmt: skip
+    )
 
 
 def tokens_table(episodes: Sequence[Episode], name: str = "tokens") -> Table:
@@ -327,14 +357,34 @@ def tokens_table(episodes: Sequence[Episode], name: str = "tokens") -> Table:
         completion = sum(r.completion_tokens for r in rs)
         priced = [r.cost_usd for r in rs if r.cost_usd is not None]
         cost = f"${sum(priced):.4f}" + ("" if len(priced) == n else f" ({len(priced)}/{n} priced)")
-        rows.append(tuple(Cell(x) for x in (
-            g, str(n), f"{prompt:,}", f"{cached:,}", f"{completion:,}",
-            f"{(prompt + completion) / n:,.0f}", cost if priced else "no price known",
-            f"{sum(r.wall_s for r in rs) / n:.1f}",
-        )))  # fmt: skip
+        rows.append(
+            tuple(
+                Cell(x)
+                for x in (
+                    g,
+                    str(n),
+                    f"{prompt:,}",
+                    f"{cached:,}",
+                    f"{completion:,}",
+                    f"{(prompt + completion) / n:,.0f}",
+                    cost if priced else "no price known",
+                    f"{sum(r.wall_s for r in rs) / n:.1f}",
+                )
+            )
+        )
     return Table(
-        name, "Tokens and cost",
-        ("variant", "episodes", "prompt tokens", "cached tokens", "completion tokens",
-         "tokens per episode", "cost (USD)", "wall s per episode"), tuple(rows),
+        name,
+        "Tokens and cost",
+        (
+            "variant",
+            "episodes",
+            "prompt tokens",
+            "cached tokens",
+            "completion tokens",
+            "tokens per episode",
+            "cost (USD)",
+            "wall s per episode",
+        ),
+        tuple(rows),
         "Cached tokens are the part of the prompt tokens a provider served from its cache.",
-    )  # fmt: skip
+    )

@@ -135,9 +135,11 @@ class _RulesetAttr(ctypes.Structure):
 def landlock_abi() -> int:
     """The kernel's Landlock ABI version, 0 when Landlock is unavailable."""
     version = _libc.syscall(
-        _SYS_LANDLOCK_CREATE_RULESET, None, ctypes.c_size_t(0),
+        _SYS_LANDLOCK_CREATE_RULESET,
+        None,
+        ctypes.c_size_t(0),
         ctypes.c_uint32(_LANDLOCK_CREATE_RULESET_VERSION),
-    )  # fmt: skip
+    )
     return max(0, int(version))
 
 
@@ -165,9 +167,11 @@ def apply_landlock() -> int:
         attr.scoped = 0b11  # ABSTRACT_UNIX_SOCKET | SIGNAL
         size = 24
     fd = _libc.syscall(
-        _SYS_LANDLOCK_CREATE_RULESET, ctypes.byref(attr), ctypes.c_size_t(size),
+        _SYS_LANDLOCK_CREATE_RULESET,
+        ctypes.byref(attr),
+        ctypes.c_size_t(size),
         ctypes.c_uint32(0),
-    )  # fmt: skip
+    )
     if fd < 0:
         raise OSError(ctypes.get_errno(), "landlock_create_ruleset failed")
     try:

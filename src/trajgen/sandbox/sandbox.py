@@ -618,9 +618,16 @@ class Sandbox:
             text, truncated = state.output.text(0)
             error = f"{error_type}: block {block}: {cause}. {_RESTART_NOTE}\n"
             return BlockResult(
-                block, text, error, error_type, tuple(state.calls), _since(t0), True, truncated,
+                block,
+                text,
+                error,
+                error_type,
+                tuple(state.calls),
+                _since(t0),
+                True,
+                truncated,
                 state.meta(),
-            )  # fmt: skip
+            )
 
         reader = worker.reader
         assert reader is not None, "a ready worker has its reader"
@@ -655,9 +662,16 @@ class Sandbox:
                     error = message.get("error")
                     meta = state.meta() | {"worker_s": float(message.get("worker_s", 0.0))}
                     return BlockResult(
-                        block, text, error, message.get("error_type"), tuple(state.calls),
-                        _since(t0), False, truncated, meta,
-                    )  # fmt: skip
+                        block,
+                        text,
+                        error,
+                        message.get("error_type"),
+                        tuple(state.calls),
+                        _since(t0),
+                        False,
+                        truncated,
+                        meta,
+                    )
                 else:
                     raise ProtocolError(f"unexpected message {str(op)[:40]!r}")
         except WorkerGoneError:

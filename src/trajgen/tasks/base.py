@@ -25,10 +25,21 @@ class MessageLike(Protocol):
 
 
 Tag = Literal[
-    "pick", "place", "push", "spatial-reasoning", "object-part", "articulated", "rotation",
-    "insertion", "deformable", "tool-use", "motion-shape", "obstacle-avoidance", "freeform",
+    "pick",
+    "place",
+    "push",
+    "spatial-reasoning",
+    "object-part",
+    "articulated",
+    "rotation",
+    "insertion",
+    "deformable",
+    "tool-use",
+    "motion-shape",
+    "obstacle-avoidance",
+    "freeform",
     "user",
-]  # fmt: skip
+]
 """A task's selection label: the skills of the paper's task list, "freeform" for an
 instruction typed by a user, "user" for a task defined outside the package."""
 

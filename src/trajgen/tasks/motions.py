@@ -168,8 +168,12 @@ def push(
             yaw = yaw + wrap(trailing - yaw)
             s.move(
                 "turn the hand so the wrist trails behind the push",
-                sx, sy, det.top - _WRIST_ABOVE_TIPS_M + 0.06, yaw, spacing=0.004,
-            )  # fmt: skip
+                sx,
+                sy,
+                det.top - _WRIST_ABOVE_TIPS_M + 0.06,
+                yaw,
+                spacing=0.004,
+            )
     s.move("lower to pushing height", sx, sy, height, yaw, spacing=0.004)
     s.move(
         f"push {what} {distance:.2f} m along the heading",

@@ -346,9 +346,13 @@ def _line(
 ) -> None:  # fmt: skip
     g = scene.geoms[scene.ngeom]
     mujoco.mjv_initGeom(
-        g, mujoco.mjtGeom.mjGEOM_LINE, _ORIGIN, _ORIGIN, _IDENTITY,
+        g,
+        mujoco.mjtGeom.mjGEOM_LINE,
+        _ORIGIN,
+        _ORIGIN,
+        _IDENTITY,
         np.asarray(rgba, dtype=np.float32),
-    )  # fmt: skip
+    )
     mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_LINE, width, a, b)
     scene.ngeom += 1
 
@@ -360,10 +364,13 @@ def _marker(
 ) -> None:  # fmt: skip
     g = scene.geoms[scene.ngeom]
     mujoco.mjv_initGeom(
-        g, kind, np.asarray(sizes if sizes is not None else (size, size, size), dtype=np.float64),
+        g,
+        kind,
+        np.asarray(sizes if sizes is not None else (size, size, size), dtype=np.float64),
         np.asarray(pos, dtype=np.float64),
-        (np.eye(3) if mat is None else mat).ravel(), np.asarray(rgba, dtype=np.float32),
-    )  # fmt: skip
+        (np.eye(3) if mat is None else mat).ravel(),
+        np.asarray(rgba, dtype=np.float32),
+    )
     if label:
         g.label = label[:98]
     scene.ngeom += 1
@@ -420,9 +427,14 @@ def _caption(scene: mujoco.MjvScene, lines: Sequence[str], aspect: float) -> Non
     mat = np.column_stack([right, up, -fwd])
     centre = origin + up * (top - strip_h / 2) + right * (left + full_w / 2)
     _marker(
-        scene, centre, 0.0, (0.0, 0.0, 0.0, 0.55), kind=mujoco.mjtGeom.mjGEOM_BOX, mat=mat,
+        scene,
+        centre,
+        0.0,
+        (0.0, 0.0, 0.0, 0.55),
+        kind=mujoco.mjtGeom.mjGEOM_BOX,
+        mat=mat,
         sizes=(full_w / 2, strip_h / 2, 1e-6),
-    )  # fmt: skip
+    )
     for i, text in enumerate(lines):
         pos = origin + up * (top - line_h * (i + 0.85)) + right * (left + 0.012 * full_w)
         _marker(scene, pos, 0.0, (0.0, 0.0, 0.0, 0.0), text)
@@ -493,9 +505,12 @@ def draw(
         word = "closed" if frame.gripper_closed else f"open {100 * frame.gripper_width:.0f} cm"
         label = f"gripper {word}"
         _marker(
-            scene, frame.gripper, 0.012, CLOSED_RGBA if frame.gripper_closed else OPEN_RGBA,
+            scene,
+            frame.gripper,
+            0.012,
+            CLOSED_RGBA if frame.gripper_closed else OPEN_RGBA,
             label if texts is None else "",
-        )  # fmt: skip
+        )
         if texts is not None:
             texts.append(Text(label, frame.gripper))
     if "caption" in overlays:

@@ -74,8 +74,9 @@ class LiveViewer:
         env.pop("PYOPENGL_PLATFORM", None)
         self._proc = subprocess.Popen(
             [sys.executable, "-m", "trajgen.viz.viewer", str(path), ",".join(timeline.overlays)],
-            stdin=subprocess.PIPE, env=env,
-        )  # fmt: skip
+            stdin=subprocess.PIPE,
+            env=env,
+        )
         self._next = 0.0
         self._anchor: tuple[float, float] | None = None  # (sim s, wall s)
         self._last_t = -1.0
@@ -175,9 +176,13 @@ def _child(model_path: str, overlays: str) -> int:
                 draw(v.user_scn, frame, shown)
             if "caption" in overlays and frame.caption:
                 v.set_texts(
-                    (mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_TOPLEFT,
-                     "\n".join(frame.caption), "")
-                )  # fmt: skip
+                    (
+                        mujoco.mjtFont.mjFONT_NORMAL,
+                        mujoco.mjtGridPos.mjGRID_TOPLEFT,
+                        "\n".join(frame.caption),
+                        "",
+                    )
+                )
             v.sync()
         end = time.monotonic() + linger
         while v.is_running() and time.monotonic() < end:

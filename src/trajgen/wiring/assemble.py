@@ -84,11 +84,15 @@ def real_task(instruction: str) -> Task:
         raise RuntimeError("a real robot's scene is the one in front of it; none is built")
 
     return Task(
-        id=f"real_{hashlib.sha256(text.encode()).hexdigest()[:8]}", instruction=text,
-        tags=(FREEFORM_TAG,), criterion="none: judged by the model only", build_scene=no_scene,
-        check=None, reference=None, source="free-form instruction on the scene in front of "
-        "a real robot",
-    )  # fmt: skip
+        id=f"real_{hashlib.sha256(text.encode()).hexdigest()[:8]}",
+        instruction=text,
+        tags=(FREEFORM_TAG,),
+        criterion="none: judged by the model only",
+        build_scene=no_scene,
+        check=None,
+        reference=None,
+        source="free-form instruction on the scene in front of a real robot",
+    )
 
 
 def goal_task(goal: Goal) -> Task:
@@ -210,6 +214,13 @@ def assemble(
     if not spec.output.keep_files and config.records_video:
         as_run = as_run.with_fields(video="none")  # nothing is kept on disk
     return EpisodeParts(
-        spec=as_run, task=the_task, variant=config.variant(), robot=entry, method=method,
-        llm=model, judge_llm=judge, segmenter=segmenter, chosen_because=because,
-    )  # fmt: skip
+        spec=as_run,
+        task=the_task,
+        variant=config.variant(),
+        robot=entry,
+        method=method,
+        llm=model,
+        judge_llm=judge,
+        segmenter=segmenter,
+        chosen_because=because,
+    )

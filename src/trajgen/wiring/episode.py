@@ -89,9 +89,16 @@ def sim_environment(
     catalogue's Robot driving it (RobotSetupError for a robot that cannot be simulated)."""
     world, robot = build_sim_robot(config.robot, scene)
     return SimEnvironment(
-        task, scene, world, robot, config, segmenter=segmenter, video_path=video_path,
-        defer_video=defer_video, max_block_sim_s=max_block_sim_s,
-    )  # fmt: skip
+        task,
+        scene,
+        world,
+        robot,
+        config,
+        segmenter=segmenter,
+        video_path=video_path,
+        defer_video=defer_video,
+        max_block_sim_s=max_block_sim_s,
+    )
 
 
 def episode_id(task_id: str, trial: int, seed: int) -> str:
@@ -177,9 +184,11 @@ def run_episode(
         output=OutputSpec(out_dir=out_dir or OutputSpec().out_dir, keep_files=out_dir is not None),
     )
     parts = assemble(
-        spec, task=None if isinstance(task, str) else task,
-        llm=None if isinstance(llm, str) else llm, segmenter=segmenter,
-    )  # fmt: skip
+        spec,
+        task=None if isinstance(task, str) else task,
+        llm=None if isinstance(llm, str) else llm,
+        segmenter=segmenter,
+    )
     return run_parts(parts, run)
 
 
@@ -218,10 +227,13 @@ def run_parts(
     scene = task.build_scene(episode_rng(task.id, trial, seed))
     ident = record_name(task.id, trial, seed, config.robot, run.run_id or new_run_id())
     env = sim_environment(
-        task, scene, config, segmenter=parts.segmenter,
+        task,
+        scene,
+        config,
+        segmenter=parts.segmenter,
         video_path=out_dir / f"{ident}.mp4" if out_dir is not None else None,
         defer_video=config.video == "failures",
-    )  # fmt: skip
+    )
     gripper = GripperPath(env.world) if rerun is not None else None
     stills = StillsRecorder(env.world) if out_dir is not None or rerun is not None else None
     viewer = None
@@ -240,10 +252,16 @@ def run_parts(
     if ending.cause is not None:
         outcome, error = _aborted(ending.outcome, ending.cause)
     record = episode_record(
-        task, task.instruction, parts.llm, outcome, spec,
+        task,
+        task.instruction,
+        parts.llm,
+        outcome,
+        spec,
         video=ending.video if ending.cause is None else None,
-        wall_s=time.perf_counter() - t0, build_s=t_built - t0, error=error,
-    )  # fmt: skip
+        wall_s=time.perf_counter() - t0,
+        build_s=t_built - t0,
+        error=error,
+    )
     if out_dir is not None:
         record = _save_files(record, out_dir, ident, outcome, ending.pictures)
         states_path(out_dir / f"{ident}.json").write_bytes(env.state_log.states().to_npz())
@@ -373,9 +391,9 @@ def episode_record(
         attempts=outcome.attempts,
         success_ground_truth=None if last.ground_truth is None else last.ground_truth.success,
         success_model=None
-        if judged is None or judged.verdict == "unclear" or judged.reply.startswith(
-            NO_DETECTION_LABEL
-        )
+        if judged is None
+        or judged.verdict == "unclear"
+        or judged.reply.startswith(NO_DETECTION_LABEL)
         else judged.verdict == "completed",
         end_reason=outcome.end_reason,
         turns=outcome.turns,
@@ -389,7 +407,7 @@ def episode_record(
         error=error,
         spec=spec,
         provenance=prov,
-    )  # fmt: skip
+    )
 
 
 def run_real_episode(
@@ -428,11 +446,13 @@ def run_real_episode(
         owned.callback(judge.close)
         try:
             outcome = run_attempts(
-                instruction=instruction, models=Models(llm, parts.judge_llm),
+                instruction=instruction,
+                models=Models(llm, parts.judge_llm),
                 stage=Stage(env, runner, judge),
                 prompts=CappedFeedback(parts.method.prompts(variant, robot_facts(robot))),
-                config=config, observer=run.observer,
-            )  # fmt: skip
+                config=config,
+                observer=run.observer,
+            )
         except EpisodeAbortedError as stopped:
             real_aborted = stopped
     error = None

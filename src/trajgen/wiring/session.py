@@ -505,9 +505,11 @@ class SessionRunner:
         goal = self.spec.goal
         scene_from = goal.scene_from or goal.task
         return self.spec.with_fields(
-            task=None, instruction=instruction, scene=None if scene_from else goal.scene,
+            task=None,
+            instruction=instruction,
+            scene=None if scene_from else goal.scene,
             scene_from=scene_from,
-        )  # fmt: skip
+        )
 
     # --- the whole session --------------------------------------------------------------
     def record(self) -> SessionRecord:
