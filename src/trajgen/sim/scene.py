@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from trajgen.errors import SceneError
 from trajgen.sim.assets import myosuite_object_dir
 from trajgen.sim.cloth import add_cloth
+from trajgen.sim.heap import return_free_memory
 from trajgen.sim.objects import GeomShape, JointSpec, ObjectKind, colour_rgba, get_kind
 from trajgen.sim.robot_models import RobotModel, get_robot_model, mount_robot
 from trajgen.sim.types import ObjectSpec, SceneSpec, SegmentLabel
@@ -400,6 +401,35 @@ def _add_object(
     return body, out
 
 
+_Added = list[tuple[int, list[tuple[int, str | None, bool]]]]
+"""Per scene object: its body id, and (geom id, part or None, collides) of each geom."""
+
+
+def _compiled(
+    scene: SceneSpec, kinds: list[ObjectKind], robot_model: RobotModel | None, table: TableSpec
+) -> tuple[mujoco.MjModel, _Added]:
+    """The compiled model of the scene and the ids of what each object added; the spec
+    is gone when this returns."""
+    spec = _base_spec(robot_model, table)
+    added: list[tuple[mujoco.MjsBody, list[tuple[mujoco.MjsGeom, str | None, bool]]]] = []
+    for o, k in zip(scene.objects, kinds, strict=True):
+        if k.cloth is not None:
+            body, spheres = add_cloth(
+                spec,
+                o,
+                k.cloth,
+                list(colour_rgba(o.colour or k.colour)),
+                hand=None if robot_model is None else robot_model.prefix + robot_model.hand_body,
+            )
+            added.append((body, [(g, None, True) for g in spheres]))
+        else:
+            added.append(_add_object(spec, o, k))
+        if k.mechanism is not None and k.mechanism.build is not None:
+            k.mechanism.build(spec, added[-1][0], o)
+    model = spec.compile()
+    return model, [(b.id, [(g.id, part, c) for g, part, c in gs]) for b, gs in added]
+
+
 def build_scene(
     scene: SceneSpec, robot: str | None = "panda", table: TableSpec = TABLE
 ) -> BuiltScene:
@@ -426,29 +456,14 @@ def build_scene(
             raise SceneError(f"object {o.name!r} has scale {o.scale}; scale must be in [0.2, 5]")
         if "/" in o.name or not o.name:
             raise SceneError(f"object name {o.name!r} must be non-empty and contain no '/'")
-    spec = _base_spec(robot_model, table)
-    added: list[tuple[mujoco.MjsBody, list[tuple[mujoco.MjsGeom, str | None, bool]]]] = []
-    for o, k in zip(scene.objects, kinds, strict=True):
-        if k.cloth is not None:
-            body, spheres = add_cloth(
-                spec,
-                o,
-                k.cloth,
-                list(colour_rgba(o.colour or k.colour)),
-                hand=None if robot_model is None else robot_model.prefix + robot_model.hand_body,
-            )
-            added.append((body, [(g, None, True) for g in spheres]))
-        else:
-            added.append(_add_object(spec, o, k))
-        if k.mechanism is not None and k.mechanism.build is not None:
-            k.mechanism.build(spec, added[-1][0], o)
-    model = spec.compile()
+    model, added = _compiled(scene, kinds, robot_model, table)
+    return_free_memory()  # the spec and the compiler's temporaries are freed now
 
     labels: dict[int, SegmentLabel] = {}
     geom_seg = np.zeros(model.ngeom, dtype=np.int32)
     objects: list[SceneObject] = []
     next_id = 1
-    for o, kind, (body, geoms) in zip(scene.objects, kinds, added, strict=True):
+    for o, kind, (bid, geoms) in zip(scene.objects, kinds, added, strict=True):
         colour = o.colour or kind.colour
         seg_id = next_id
         labels[seg_id] = SegmentLabel(seg_id, o.name, kind.category, None, kind.synonyms, colour)
@@ -459,8 +474,7 @@ def build_scene(
             labels[next_id] = SegmentLabel(next_id, o.name, kind.category, part, (), colour)
             next_id += 1
         for geom, gpart, _ in geoms:
-            geom_seg[geom.id] = part_ids[gpart] if gpart is not None else seg_id
-        bid = body.id
+            geom_seg[geom] = part_ids[gpart] if gpart is not None else seg_id
         # a cloth's centre vertex stands for it but is not a free joint to move it by
         jnt = model.body_jntadr[bid] if kind.cloth is None else -1
         objects.append(
@@ -470,8 +484,8 @@ def build_scene(
                 body_id=bid,
                 qpos_adr=int(model.jnt_qposadr[jnt]) if jnt >= 0 else -1,
                 qvel_adr=int(model.jnt_dofadr[jnt]) if jnt >= 0 else -1,
-                geom_ids=tuple(g.id for g, _, _ in geoms),
-                collision_geom_ids=tuple(g.id for g, _, c in geoms if c),
+                geom_ids=tuple(g for g, _, _ in geoms),
+                collision_geom_ids=tuple(g for g, _, c in geoms if c),
                 seg_id=seg_id,
                 part_seg_ids=part_ids,
                 height=kind.height * o.scale,
