@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from trajgen.errors import UsageError
 from trajgen.sim.gl_info import note_gl_renderer
+from trajgen.sim.heap import return_free_memory
 from trajgen.sim.lod import without_meshes
 from trajgen.sim.scene import HIDDEN_GROUP, BuiltScene, CameraSpec
 from trajgen.sim.threads import leave_signals_to_main
@@ -65,8 +66,16 @@ def _egl_hint() -> str:
 
 
 class RenderContext:
-    """One GL context and MuJoCo render context of a model, for images of any size
-    (model: the one whose meshes it uploads; the data it draws may be another copy's).
+    """One GL context and MuJoCo render context, drawing states of a model in images of
+    any size.
+
+    model: the model whose states it draws (mjv_updateScene reads it; a physics model
+    shared with the stepping thread is only read). upload: the copy whose meshes,
+    offscreen buffer size and multisampling the GL context takes (default: model); it is
+    read only while the context is made, so a lighter copy (meshes it never draws left
+    out, or decimated) need not outlive this constructor. It must have model's meshes,
+    in the same order. maxgeom: geoms its scene holds (the model's own and any a caller
+    adds to it before drawing; each takes about 1 kB).
 
     MuJoCo renders into its own offscreen buffer of the model's offwidth x offheight
     and reads back the lower-left width x height corner, so one context serves every
@@ -75,17 +84,20 @@ class RenderContext:
     float64, segment ids to (object id, object type)).
     """
 
-    def __init__(self, model: mujoco.MjModel) -> None:
+    def __init__(
+        self, model: mujoco.MjModel, upload: mujoco.MjModel | None = None, maxgeom: int = 10000
+    ) -> None:
         self.model = model
-        self.size = (model.vis.global_.offwidth, model.vis.global_.offheight)
+        made = model if upload is None else upload
+        self.size = (made.vis.global_.offwidth, made.vis.global_.offheight)
         """px of the offscreen buffer (width, height): the largest image it renders."""
         self.gl = mujoco.GLContext(*self.size)
         self.gl.make_current()
         note_gl_renderer()
-        self.mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+        self.mjr = mujoco.MjrContext(made, mujoco.mjtFontScale.mjFONTSCALE_150.value)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self.mjr)
         self.mjr.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
-        self.scene = mujoco.MjvScene(model=model, maxgeom=10000)
+        self.scene = mujoco.MjvScene(model=model, maxgeom=maxgeom)
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
 
@@ -171,15 +183,17 @@ class Renderers:
     a copy of the state while the caller goes on stepping.
 
     Contexts differ in two ways, neither of which changes a pixel. A camera that hides the
-    robot renders with a model without the robot's meshes (trajgen.sim.lod.without_meshes):
-    a fifth of the cost of making the context. Depth and segmentation render without
-    multisampling: MuJoCo draws segment colours without it, so the images equal those of
-    a multisampled buffer (all 30 task scenes, 360 images compared), at half the CPU time
-    on a software renderer. RGB keeps the model's multisampling."""
+    robot renders with a context made from a copy of the model without the robot's meshes
+    (trajgen.sim.lod.without_meshes): a fifth of the cost of making the context. Depth and
+    segmentation render without multisampling: MuJoCo draws segment colours without it, so
+    the images equal those of a multisampled buffer (all 30 task scenes, 360 images
+    compared), at half the CPU time on a software renderer. RGB keeps the model's
+    multisampling. Every context draws the world's own model (only read, as the stepping
+    thread reads it): the copies it is made from are dropped once it is made, so a world
+    holds one model whatever it renders."""
 
     def __init__(self, built: BuiltScene) -> None:
         self._built = built
-        self._models: dict[bool, mujoco.MjModel] = {}
         self._contexts: dict[tuple[bool, bool], RenderContext] = {}
         self._thread: ThreadPoolExecutor | None = None
         # lookup from MuJoCo segmentation (objid, objtype) to our seg ids; index 0 = none
@@ -200,16 +214,17 @@ class Renderers:
             old.close()
             del self._contexts[key]
         if key not in self._contexts:
-            if robot not in self._models:
-                never_drawn = (HIDDEN_GROUP,) if robot else (HIDDEN_GROUP, ROBOT_GROUP)
-                self._models[robot] = without_meshes(m, never_drawn)
-            model = self._models[robot]
-            model.vis.quality.offsamples = m.vis.quality.offsamples if key[1] else 0
+            never_drawn = (HIDDEN_GROUP,) if robot else (HIDDEN_GROUP, ROBOT_GROUP)
+            upload = without_meshes(m, never_drawn)
+            upload.vis.quality.offsamples = m.vis.quality.offsamples if key[1] else 0
             # the buffer as large as the images asked of it, not as the model allows
-            model.vis.global_.offwidth = min(max(width, size[0]), m.vis.global_.offwidth)
-            model.vis.global_.offheight = min(max(height, size[1]), m.vis.global_.offheight)
+            upload.vis.global_.offwidth = min(max(width, size[0]), m.vis.global_.offwidth)
+            upload.vis.global_.offheight = min(max(height, size[1]), m.vis.global_.offheight)
             try:
-                self._contexts[key] = RenderContext(model)
+                # no decorations: the scene holds at most the model's geoms
+                self._contexts[key] = RenderContext(m, upload, maxgeom=2 * m.ngeom + 100)
+                del upload
+                return_free_memory()  # the copy, and what the driver freed making the context
             except Exception as exc:  # mujoco raises plain Exceptions for GL failures
                 gl = os.environ.get("MUJOCO_GL", "<unset>")
                 raise RenderError(f"{_egl_hint()} (MUJOCO_GL={gl}: {exc})") from exc

@@ -3,7 +3,8 @@ or drawn with fewer triangles.
 
 A MuJoCo render context uploads every mesh of its model; on a software renderer
 (Mesa llvmpipe) the Panda's 135k visual triangles cost ~10 ms per frame whatever the
-image size, and ~90 ms to upload. Two copies serve the renderers:
+image size, and ~90 ms to upload. GL contexts are made from two kinds of copy (and
+draw the model itself: a copy is needed only while a context is made):
 
 - without_meshes: the meshes whose every geom is in groups a context never draws get
   no triangles (the images it renders are those of the full model, pixel for pixel);

@@ -2,13 +2,14 @@
 off the stepping thread.
 
 At each frame time the world hands the writer its physics state (a few kB); a
-background thread with its own MjData and renderer (its own GL context, a model copy
-whose robot meshes are decimated) sets that state, renders the camera, lets an optional
-decorate hook add user geoms to the scene and an annotate hook draw on the image
-(overlays), and pipes the image to ffmpeg (imageio-ffmpeg), which encodes in its own
-process. No frame is kept: memory holds at most QUEUE_STATES pending states, and
-stepping waits for the renderer rather than grow beyond that. A deferred writer keeps
-every state instead and renders them at close(), or never (discard()).
+background thread with its own MjData and renderer (its own GL context, made from a
+model copy whose robot meshes are decimated, dropped once the context is made) sets
+that state, renders the camera, lets an optional decorate hook add user geoms to the
+scene and an annotate hook draw on the image (overlays), and pipes the image to ffmpeg
+(imageio-ffmpeg), which encodes in its own process. No frame is kept: memory holds at
+most QUEUE_STATES pending states, and stepping waits for the renderer rather than grow
+beyond that. A deferred writer keeps every state instead and renders them at close(),
+or never (discard()).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from trajgen.sim.cameras import ROBOT_GROUP, RenderContext, camera_info
+from trajgen.sim.heap import return_free_memory
 from trajgen.sim.lod import decimated
 from trajgen.sim.scene import HIDDEN_GROUP, BuiltScene, CameraSpec
 from trajgen.sim.threads import leave_signals_to_main
@@ -182,13 +184,16 @@ class VideoWriter:
         ctx: RenderContext | None = None
         leave_signals_to_main()
         try:
-            m = decimated(self._model, (ROBOT_GROUP,), self._mesh_detail)  # its own copy
-            m.vis.quality.offsamples = self._samples
+            m = self._model
+            upload = decimated(m, (ROBOT_GROUP,), self._mesh_detail)
+            upload.vis.quality.offsamples = self._samples
             # the buffer as large as one panel, not as the model allows
-            m.vis.global_.offwidth = max(self._size[0], self._side_width)
-            m.vis.global_.offheight = self._size[1]
+            upload.vis.global_.offwidth = max(self._size[0], self._side_width)
+            upload.vis.global_.offheight = self._size[1]
+            ctx = RenderContext(m, upload)  # one GL context for both panels
+            del upload  # the context has its meshes; it draws states of the world's model
+            return_free_memory()
             d = mujoco.MjData(m)
-            ctx = RenderContext(m)  # one GL context for both panels
             width, height = self._size
             views = [(self._camera, width, self._decorate, self._annotate)]
             if self._side is not None:
