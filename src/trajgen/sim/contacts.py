@@ -218,13 +218,28 @@ class ContactProbe:
         self, xpos: NDArray[np.float64], near: NDArray[np.bool_], robot_from: int | None
     ) -> list[tuple[int, int, int]]:
         """(sample, geom, geom) local indices whose bounding spheres come within 1 mm, for
-        every (sample, object, robot geom) or (sample, object, object) triple in near."""
-        out: list[tuple[int, int, int]] = []
-        for t, i, j in zip(*np.nonzero(near), strict=True):
+        every (sample, object, robot geom) or (sample, object, object) triple in near; in
+        the order of (sample, object, other) and then of the two geoms.
+
+        Vectorised over the samples of each (object, other) pair: a pair's geom spheres
+        against each other in all its samples at once."""
+        ts, iis, js = np.nonzero(near)
+        if ts.size == 0:
+            return []
+        found: list[NDArray[np.int64]] = []  # rows (t, i, j, a, b, geom, geom)
+        pairs = np.unique(np.stack([iis, js], axis=1), axis=0)
+        for i, j in pairs:
+            t = ts[(iis == i) & (js == j)]
             gi = self._geoms_of[i]
             gj = np.array([robot_from + j]) if robot_from is not None else self._geoms_of[j]
-            diff = xpos[t, gi][:, None, :] - xpos[t, gj][None, :, :]
+            diff = xpos[t][:, gi, None, :] - xpos[t][:, None, gj, :]  # (T, A, B, 3)
             reach = self._rbound[gi][:, None] + self._rbound[gj][None, :] + TOUCH_DISTANCE
-            for a, b in zip(*np.nonzero(np.linalg.norm(diff, axis=2) < reach), strict=True):
-                out.append((int(t), int(gi[a]), int(gj[b])))
-        return out
+            tt, a, b = np.nonzero(np.linalg.norm(diff, axis=3) < reach[None])
+            if tt.size:
+                ones = np.ones_like(tt)
+                found.append(np.stack([t[tt], ones * i, ones * j, a, b, gi[a], gj[b]], axis=1))
+        if not found:
+            return []
+        rows = np.concatenate(found)
+        rows = rows[np.lexsort(rows[:, 4::-1].T)]
+        return [(int(t), int(g), int(h)) for t, g, h in rows[:, [0, 5, 6]]]
