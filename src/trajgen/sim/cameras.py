@@ -120,6 +120,31 @@ class RenderContext:
         self, width: int, height: int, want_ids: bool, want_depth: bool
     ) -> tuple[NDArray[np.int32] | None, NDArray[np.float32] | None]:
         """One render with segment colours: (H, W, 2) (object id, type) and (H, W) m."""
+        segments, depth = self._segments_and_depth(width, height, want_ids, want_depth)
+        ids = None if segments is None else self._segment_table(segments)[segments]
+        return ids, depth
+
+    def seg_and_depth(
+        self, width: int, height: int, geom_seg: NDArray[np.int32], want_seg: bool,
+        want_depth: bool,
+    ) -> tuple[NDArray[np.int32] | None, NDArray[np.float32] | None]:  # fmt: skip
+        """As ids_and_depth, with each pixel's (object id, type) mapped to one label:
+        geom_seg[geom id] for a geom (an (ngeom,) table), 0 for anything else."""
+        segments, depth = self._segments_and_depth(width, height, want_seg, want_depth)
+        if segments is None:
+            return None, depth
+        table = self._segment_table(segments)
+        labels = np.zeros(len(table), dtype=np.int32)
+        is_geom = table[:, 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
+        labels[is_geom] = geom_seg[table[is_geom, 0]]
+        seg: NDArray[np.int32] = labels[segments]
+        return seg, depth
+
+    def _segments_and_depth(
+        self, width: int, height: int, want_segments: bool, want_depth: bool
+    ) -> tuple[NDArray[np.uint32] | None, NDArray[np.float32] | None]:
+        """One render with segment colours: each pixel's segment (1 + the scene geom's
+        segment number, 0 = none; flipped upright) and (H, W) m of depth."""
         rect = mujoco.MjrRect(0, 0, width, height)
         flags = self.scene.flags.copy()
         self.scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
@@ -127,14 +152,37 @@ class RenderContext:
         try:
             self.gl.make_current()
             mujoco.mjr_render(rect, self.scene, self.mjr)
-            colours = np.empty((height, width, 3), dtype=np.uint8) if want_ids else None
+            colours = np.empty((height, width, 3), dtype=np.uint8) if want_segments else None
             zbuf = np.empty((height, width), dtype=np.float32) if want_depth else None
             mujoco.mjr_readPixels(colours, zbuf, rect, self.mjr)
         finally:
             np.copyto(self.scene.flags, flags)
-        ids = None if colours is None else np.flipud(self._ids(colours)).copy()
-        depth = None if zbuf is None else np.flipud(self._metres(zbuf)).copy()
-        return ids, depth
+        segments = None
+        if colours is not None:
+            # r | g << 8 | b << 16: the bytes with a zero fourth, read as little-endian
+            rgbx = np.zeros((height, width, 4), dtype=np.uint8)
+            rgbx[:, :, :3] = colours
+            segments = rgbx.view("<u4")[::-1, :, 0]
+        depth = None if zbuf is None else self._metres(zbuf[::-1])
+        return segments, depth
+
+    def _segment_table(self, segimage: NDArray[np.uint32]) -> NDArray[np.int32]:
+        """(ngeom + 1, 2) (object id, object type) of each segment number (row 0 and
+        segments of no geom: -1), looked up for the segments in segimage."""
+        n = self.scene.ngeom
+        lut = np.full((n + 1, 2), -1, dtype=np.int32)
+        present = np.flatnonzero(np.bincount(segimage.ravel(), minlength=n + 1)[1:]) + 1
+        geoms = self.scene.geoms
+        if all(s <= n and geoms[s - 1].segid == s - 1 for s in present):
+            # MuJoCo numbers segments by scene order: look up only the segments in view
+            for s in present:
+                g = geoms[s - 1]
+                lut[s] = (g.objid, g.objtype)
+        else:
+            for g in geoms[:n]:
+                if g.segid != -1:
+                    lut[g.segid + 1] = (g.objid, g.objtype)
+        return lut
 
     def _metres(self, zbuf: NDArray[np.float32]) -> NDArray[np.float32]:
         extent = self.model.stat.extent
@@ -150,25 +198,6 @@ class RenderContext:
             d = np.float32(-0.5) * d
             z64 = d / (z64 + c)
         return z64.astype(np.float32)
-
-    def _ids(self, colours: NDArray[np.uint8]) -> NDArray[np.int32]:
-        c = colours.astype(np.int32)
-        segimage = c[:, :, 0] | (c[:, :, 1] << 8) | (c[:, :, 2] << 16)
-        n = self.scene.ngeom
-        lut = np.full((n + 1, 2), -1, dtype=np.int32)
-        present = np.flatnonzero(np.bincount(segimage.ravel(), minlength=n + 1)[1:]) + 1
-        geoms = self.scene.geoms
-        if all(s <= n and geoms[s - 1].segid == s - 1 for s in present):
-            # MuJoCo numbers segments by scene order: look up only the segments in view
-            for s in present:
-                g = geoms[s - 1]
-                lut[s] = (g.objid, g.objtype)
-        else:
-            for g in geoms[:n]:
-                if g.segid != -1:
-                    lut[g.segid + 1] = (g.objid, g.objtype)
-        out: NDArray[np.int32] = lut[segimage]
-        return out
 
     def close(self) -> None:
         with self.gl.as_current():
@@ -196,8 +225,6 @@ class Renderers:
         self._built = built
         self._contexts: dict[tuple[bool, bool], RenderContext] = {}
         self._thread: ThreadPoolExecutor | None = None
-        # lookup from MuJoCo segmentation (objid, objtype) to our seg ids; index 0 = none
-        self._geom_lut = np.concatenate([[0], built.geom_seg]).astype(np.int32)
         cams = built.cameras.values()
         self._camera_size = (
             max((c.width for c in cams), default=1),
@@ -297,15 +324,11 @@ class Renderers:
         if depth or segmentation:
             ctx = self._ctx(robot, False, width, height)
             ctx.update(data, cid, opt)
-            ids, dep = ctx.ids_and_depth(width, height, segmentation, depth)
+            seg, dep = ctx.seg_and_depth(width, height, self._built.geom_seg, segmentation, depth)
             if dep is not None:
                 m = self._built.model
                 far = m.vis.map.zfar * m.stat.extent
                 dep[dep >= far * 0.999] = np.nan
-            if ids is not None:
-                objid = ids[..., 0]
-                is_geom = ids[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
-                seg = np.where(is_geom, self._geom_lut[objid + 1], 0).astype(np.int32)
         info = camera_info(self._built.model, data, cam, width, height)
         return Frame(
             camera=info,
