@@ -5,7 +5,7 @@ A worker keeps several episodes' worlds at once; each used to add about 220 MB o
 proportional set size (PSS) when it had rendered the detection and front cameras: a
 second and third copy of the model (35 MB each with the Panda's meshes) kept by its
 render contexts, and about 65 MB the compiler had freed that glibc's heap kept. Now
-about 115 MB.
+about 100-115 MB (measured on a 2-core machine with Mesa's llvmpipe).
 """
 
 from __future__ import annotations

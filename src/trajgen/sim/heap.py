@@ -5,7 +5,9 @@ robot's meshes, the compiler's temporaries); making a GL context frees a model c
 what the driver used along the way. glibc's allocator keeps freed pages that are not at
 the top of its heap, and allocations made in between (the compiled model, other
 threads' work) keep them from being reused: a process building one world per episode
-grew by them with every episode in flight. malloc_trim(0) returns those pages.
+grew by them with every episode in flight. malloc_trim(0) returns those pages; the
+price is the page faults of taking them again (about 20k per reference episode, 0.05-0.1 s
+of system CPU), for about 40-50 MB less per episode in flight.
 """
 
 from __future__ import annotations
