@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from trajgen.errors import UsageError
 from trajgen.sim.gl_info import note_gl_renderer
+from trajgen.sim.heap import return_free_memory
 from trajgen.sim.lod import without_meshes
 from trajgen.sim.scene import HIDDEN_GROUP, BuiltScene, CameraSpec
 from trajgen.sim.threads import leave_signals_to_main
@@ -65,8 +66,16 @@ def _egl_hint() -> str:
 
 
 class RenderContext:
-    """One GL context and MuJoCo render context of a model, for images of any size
-    (model: the one whose meshes it uploads; the data it draws may be another copy's).
+    """One GL context and MuJoCo render context, drawing states of a model in images of
+    any size.
+
+    model: the model whose states it draws (mjv_updateScene reads it; a physics model
+    shared with the stepping thread is only read). upload: the copy whose meshes,
+    offscreen buffer size and multisampling the GL context takes (default: model); it is
+    read only while the context is made, so a lighter copy (meshes it never draws left
+    out, or decimated) need not outlive this constructor. It must have model's meshes,
+    in the same order. maxgeom: geoms its scene holds (the model's own and any a caller
+    adds to it before drawing; each takes about 1 kB).
 
     MuJoCo renders into its own offscreen buffer of the model's offwidth x offheight
     and reads back the lower-left width x height corner, so one context serves every
@@ -75,17 +84,20 @@ class RenderContext:
     float64, segment ids to (object id, object type)).
     """
 
-    def __init__(self, model: mujoco.MjModel) -> None:
+    def __init__(
+        self, model: mujoco.MjModel, upload: mujoco.MjModel | None = None, maxgeom: int = 10000
+    ) -> None:
         self.model = model
-        self.size = (model.vis.global_.offwidth, model.vis.global_.offheight)
+        made = model if upload is None else upload
+        self.size = (made.vis.global_.offwidth, made.vis.global_.offheight)
         """px of the offscreen buffer (width, height): the largest image it renders."""
         self.gl = mujoco.GLContext(*self.size)
         self.gl.make_current()
         note_gl_renderer()
-        self.mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+        self.mjr = mujoco.MjrContext(made, mujoco.mjtFontScale.mjFONTSCALE_150.value)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self.mjr)
         self.mjr.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
-        self.scene = mujoco.MjvScene(model=model, maxgeom=10000)
+        self.scene = mujoco.MjvScene(model=model, maxgeom=maxgeom)
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
 
@@ -108,6 +120,31 @@ class RenderContext:
         self, width: int, height: int, want_ids: bool, want_depth: bool
     ) -> tuple[NDArray[np.int32] | None, NDArray[np.float32] | None]:
         """One render with segment colours: (H, W, 2) (object id, type) and (H, W) m."""
+        segments, depth = self._segments_and_depth(width, height, want_ids, want_depth)
+        ids = None if segments is None else self._segment_table(segments)[segments]
+        return ids, depth
+
+    def seg_and_depth(
+        self, width: int, height: int, geom_seg: NDArray[np.int32], want_seg: bool,
+        want_depth: bool,
+    ) -> tuple[NDArray[np.int32] | None, NDArray[np.float32] | None]:  # fmt: skip
+        """As ids_and_depth, with each pixel's (object id, type) mapped to one label:
+        geom_seg[geom id] for a geom (an (ngeom,) table), 0 for anything else."""
+        segments, depth = self._segments_and_depth(width, height, want_seg, want_depth)
+        if segments is None:
+            return None, depth
+        table = self._segment_table(segments)
+        labels = np.zeros(len(table), dtype=np.int32)
+        is_geom = table[:, 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
+        labels[is_geom] = geom_seg[table[is_geom, 0]]
+        seg: NDArray[np.int32] = labels[segments]
+        return seg, depth
+
+    def _segments_and_depth(
+        self, width: int, height: int, want_segments: bool, want_depth: bool
+    ) -> tuple[NDArray[np.uint32] | None, NDArray[np.float32] | None]:
+        """One render with segment colours: each pixel's segment (1 + the scene geom's
+        segment number, 0 = none; flipped upright) and (H, W) m of depth."""
         rect = mujoco.MjrRect(0, 0, width, height)
         flags = self.scene.flags.copy()
         self.scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
@@ -115,14 +152,37 @@ class RenderContext:
         try:
             self.gl.make_current()
             mujoco.mjr_render(rect, self.scene, self.mjr)
-            colours = np.empty((height, width, 3), dtype=np.uint8) if want_ids else None
+            colours = np.empty((height, width, 3), dtype=np.uint8) if want_segments else None
             zbuf = np.empty((height, width), dtype=np.float32) if want_depth else None
             mujoco.mjr_readPixels(colours, zbuf, rect, self.mjr)
         finally:
             np.copyto(self.scene.flags, flags)
-        ids = None if colours is None else np.flipud(self._ids(colours)).copy()
-        depth = None if zbuf is None else np.flipud(self._metres(zbuf)).copy()
-        return ids, depth
+        segments = None
+        if colours is not None:
+            # r | g << 8 | b << 16: the bytes with a zero fourth, read as little-endian
+            rgbx = np.zeros((height, width, 4), dtype=np.uint8)
+            rgbx[:, :, :3] = colours
+            segments = rgbx.view("<u4")[::-1, :, 0]
+        depth = None if zbuf is None else self._metres(zbuf[::-1])
+        return segments, depth
+
+    def _segment_table(self, segimage: NDArray[np.uint32]) -> NDArray[np.int32]:
+        """(ngeom + 1, 2) (object id, object type) of each segment number (row 0 and
+        segments of no geom: -1), looked up for the segments in segimage."""
+        n = self.scene.ngeom
+        lut = np.full((n + 1, 2), -1, dtype=np.int32)
+        present = np.flatnonzero(np.bincount(segimage.ravel(), minlength=n + 1)[1:]) + 1
+        geoms = self.scene.geoms
+        if all(s <= n and geoms[s - 1].segid == s - 1 for s in present):
+            # MuJoCo numbers segments by scene order: look up only the segments in view
+            for s in present:
+                g = geoms[s - 1]
+                lut[s] = (g.objid, g.objtype)
+        else:
+            for g in geoms[:n]:
+                if g.segid != -1:
+                    lut[g.segid + 1] = (g.objid, g.objtype)
+        return lut
 
     def _metres(self, zbuf: NDArray[np.float32]) -> NDArray[np.float32]:
         extent = self.model.stat.extent
@@ -139,25 +199,6 @@ class RenderContext:
             z64 = d / (z64 + c)
         return z64.astype(np.float32)
 
-    def _ids(self, colours: NDArray[np.uint8]) -> NDArray[np.int32]:
-        c = colours.astype(np.int32)
-        segimage = c[:, :, 0] | (c[:, :, 1] << 8) | (c[:, :, 2] << 16)
-        n = self.scene.ngeom
-        lut = np.full((n + 1, 2), -1, dtype=np.int32)
-        present = np.flatnonzero(np.bincount(segimage.ravel(), minlength=n + 1)[1:]) + 1
-        geoms = self.scene.geoms
-        if all(s <= n and geoms[s - 1].segid == s - 1 for s in present):
-            # MuJoCo numbers segments by scene order: look up only the segments in view
-            for s in present:
-                g = geoms[s - 1]
-                lut[s] = (g.objid, g.objtype)
-        else:
-            for g in geoms[:n]:
-                if g.segid != -1:
-                    lut[g.segid + 1] = (g.objid, g.objtype)
-        out: NDArray[np.int32] = lut[segimage]
-        return out
-
     def close(self) -> None:
         with self.gl.as_current():
             self.mjr.free()
@@ -171,19 +212,19 @@ class Renderers:
     a copy of the state while the caller goes on stepping.
 
     Contexts differ in two ways, neither of which changes a pixel. A camera that hides the
-    robot renders with a model without the robot's meshes (trajgen.sim.lod.without_meshes):
-    a fifth of the cost of making the context. Depth and segmentation render without
-    multisampling: MuJoCo draws segment colours without it, so the images equal those of
-    a multisampled buffer (all 30 task scenes, 360 images compared), at half the CPU time
-    on a software renderer. RGB keeps the model's multisampling."""
+    robot renders with a context made from a copy of the model without the robot's meshes
+    (trajgen.sim.lod.without_meshes): a fifth of the cost of making the context. Depth and
+    segmentation render without multisampling: MuJoCo draws segment colours without it, so
+    the images equal those of a multisampled buffer (all 30 task scenes, 360 images
+    compared), at half the CPU time on a software renderer. RGB keeps the model's
+    multisampling. Every context draws the world's own model (only read, as the stepping
+    thread reads it): the copies it is made from are dropped once it is made, so a world
+    holds one model whatever it renders."""
 
     def __init__(self, built: BuiltScene) -> None:
         self._built = built
-        self._models: dict[bool, mujoco.MjModel] = {}
         self._contexts: dict[tuple[bool, bool], RenderContext] = {}
         self._thread: ThreadPoolExecutor | None = None
-        # lookup from MuJoCo segmentation (objid, objtype) to our seg ids; index 0 = none
-        self._geom_lut = np.concatenate([[0], built.geom_seg]).astype(np.int32)
         cams = built.cameras.values()
         self._camera_size = (
             max((c.width for c in cams), default=1),
@@ -200,16 +241,17 @@ class Renderers:
             old.close()
             del self._contexts[key]
         if key not in self._contexts:
-            if robot not in self._models:
-                never_drawn = (HIDDEN_GROUP,) if robot else (HIDDEN_GROUP, ROBOT_GROUP)
-                self._models[robot] = without_meshes(m, never_drawn)
-            model = self._models[robot]
-            model.vis.quality.offsamples = m.vis.quality.offsamples if key[1] else 0
+            never_drawn = (HIDDEN_GROUP,) if robot else (HIDDEN_GROUP, ROBOT_GROUP)
+            upload = without_meshes(m, never_drawn)
+            upload.vis.quality.offsamples = m.vis.quality.offsamples if key[1] else 0
             # the buffer as large as the images asked of it, not as the model allows
-            model.vis.global_.offwidth = min(max(width, size[0]), m.vis.global_.offwidth)
-            model.vis.global_.offheight = min(max(height, size[1]), m.vis.global_.offheight)
+            upload.vis.global_.offwidth = min(max(width, size[0]), m.vis.global_.offwidth)
+            upload.vis.global_.offheight = min(max(height, size[1]), m.vis.global_.offheight)
             try:
-                self._contexts[key] = RenderContext(model)
+                # no decorations: the scene holds at most the model's geoms
+                self._contexts[key] = RenderContext(m, upload, maxgeom=2 * m.ngeom + 100)
+                del upload
+                return_free_memory()  # the copy, and what the driver freed making the context
             except Exception as exc:  # mujoco raises plain Exceptions for GL failures
                 gl = os.environ.get("MUJOCO_GL", "<unset>")
                 raise RenderError(f"{_egl_hint()} (MUJOCO_GL={gl}: {exc})") from exc
@@ -282,15 +324,11 @@ class Renderers:
         if depth or segmentation:
             ctx = self._ctx(robot, False, width, height)
             ctx.update(data, cid, opt)
-            ids, dep = ctx.ids_and_depth(width, height, segmentation, depth)
+            seg, dep = ctx.seg_and_depth(width, height, self._built.geom_seg, segmentation, depth)
             if dep is not None:
                 m = self._built.model
                 far = m.vis.map.zfar * m.stat.extent
                 dep[dep >= far * 0.999] = np.nan
-            if ids is not None:
-                objid = ids[..., 0]
-                is_geom = ids[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
-                seg = np.where(is_geom, self._geom_lut[objid + 1], 0).astype(np.int32)
         info = camera_info(self._built.model, data, cam, width, height)
         return Frame(
             camera=info,
