@@ -7,7 +7,7 @@ from pathlib import Path
 
 import mujoco
 
-from trajgen.sim import World
+from trajgen.sim import Panel, World
 from trajgen.tasks import episode_rng, get_task
 
 
@@ -29,7 +29,7 @@ def test_render_and_video_threads_block_the_signals_a_user_sends(tmp_path: Path)
             seen.append(_mask())
 
         video = world.video_writer(
-            "front", tmp_path / "v.mp4", fps=10, width=64, height=48, decorate=decorate
+            Panel("front", 64, decorate), tmp_path / "v.mp4", fps=10, height=48
         )
         video.capture(world.data)
         video.close()

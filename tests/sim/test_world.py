@@ -4,7 +4,7 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from trajgen.sim import FrameStream, ObjectSpec, SceneSpec, World, write_video
+from trajgen.sim import FrameStream, ObjectSpec, Panel, SceneSpec, World, write_video
 
 SCENE = SceneSpec(
     (
@@ -106,7 +106,7 @@ def test_frames_at_the_configured_rate_and_video(world: World, tmp_path: Path) -
 
 def test_video_streams_to_disk_and_matches_rendered_frames(world: World, tmp_path: Path) -> None:
     world.reset()
-    video = world.video_writer("front", tmp_path / "s.mp4", fps=10, width=160, height=120)
+    video = world.video_writer(Panel("front", 160), tmp_path / "s.mp4", fps=10, height=120)
     world.start_recording([FrameStream("front", fps=10, width=160, height=120)], video)
     world.step_for(1.0)
     rec = world.stop_recording()
@@ -136,7 +136,7 @@ def test_a_deferred_video_renders_at_close_or_not_at_all(world: World, tmp_path:
     world.reset()
     paths = {k: tmp_path / f"{k}.mp4" for k in ("live", "kept", "dropped")}
     writers = {
-        k: world.video_writer("front", p, fps=10, width=160, height=120, deferred=k != "live")
+        k: world.video_writer(Panel("front", 160), p, fps=10, height=120, deferred=k != "live")
         for k, p in paths.items()
     }
     for _ in range(5):
@@ -159,7 +159,7 @@ def test_a_deferred_video_renders_at_close_or_not_at_all(world: World, tmp_path:
 
 
 def test_a_video_without_frames_leaves_no_file(world: World, tmp_path: Path) -> None:
-    video = world.video_writer("front", tmp_path / "none.mp4", fps=10, width=160, height=120)
+    video = world.video_writer(Panel("front", 160), tmp_path / "none.mp4", fps=10, height=120)
     assert video.close() is None and not (tmp_path / "none.mp4").exists()
 
 

@@ -13,7 +13,7 @@ import numpy as np
 from trajgen.agent.config import EpisodeConfig
 from trajgen.perception import DetectionResult
 from trajgen.sandbox import current_budget
-from trajgen.sim import VideoWriter, World
+from trajgen.sim import Panel, VideoWriter, World
 from trajgen.viz.overlays import BoxMark, OverlayTimeline
 from trajgen.viz.viewer import LiveViewer
 
@@ -108,17 +108,11 @@ class EpisodeVideo:
             w, h = VIDEO_SIZE
             main, side = self.overlays.painter(aspect=w / h), self.overlays.painter(caption=False)
             self.writer = self.world.video_writer(
-                "behind",
+                Panel("behind", w, main.decorate, main.annotate),
                 path,
                 fps=self.config.video_fps,
-                width=w,
                 height=h,
-                decorate=main.decorate,
-                annotate=main.annotate,
-                side="top",
-                side_width=w,
-                side_decorate=side.decorate,
-                side_annotate=side.annotate,
+                side=Panel("top", w, side.decorate, side.annotate),
                 deferred=self._defer,
             )
 

@@ -43,7 +43,7 @@ from trajgen.sim.types import (
     SegmentLabel,
     Trace,
 )
-from trajgen.sim.video import VideoWriter
+from trajgen.sim.video import Panel, VideoWriter
 from trajgen.sim.world import CONTROL_TICK_STEPS, ObjectPose, StepCallback, World
 
 __all__ = [
@@ -66,6 +66,7 @@ __all__ = [
     "ObjectKind",
     "ObjectPose",
     "ObjectSpec",
+    "Panel",
     "Recording",
     "RenderError",
     "RobotModel",

@@ -104,9 +104,14 @@ class RenderContext:
     def update(self, data: mujoco.MjData, camera_id: int, option: mujoco.MjvOption) -> None:
         self.camera.fixedcamid = camera_id
         mujoco.mjv_updateScene(
-            self.model, data, option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL.value,
+            self.model,
+            data,
+            option,
+            None,
+            self.camera,
+            mujoco.mjtCatBit.mjCAT_ALL.value,
             self.scene,
-        )  # fmt: skip
+        )
 
     def rgb(self, width: int, height: int) -> NDArray[np.uint8]:
         rect = mujoco.MjrRect(0, 0, width, height)
@@ -302,9 +307,16 @@ class Renderers:
             )
         robot = cam.show_robot if show_robot is None else show_robot
         return self._thread.submit(
-            self._render, copy.copy(data) if snapshot else data, cam, width, height, rgb,
-            depth, segmentation, robot,
-        )  # fmt: skip
+            self._render,
+            copy.copy(data) if snapshot else data,
+            cam,
+            width,
+            height,
+            rgb,
+            depth,
+            segmentation,
+            robot,
+        )
 
     def _render(
         self, data: mujoco.MjData, cam: CameraSpec, width: int, height: int, rgb: bool,

@@ -16,7 +16,8 @@ from __future__ import annotations
 
 import queue
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +32,15 @@ from trajgen.sim.scene import HIDDEN_GROUP, BuiltScene, CameraSpec
 from trajgen.sim.threads import leave_signals_to_main
 from trajgen.sim.types import CameraInfo
 
-__all__ = ["MESH_DETAIL", "QUEUE_STATES", "Annotate", "Decorate", "VideoWriter", "mp4_writer"]
+__all__ = [
+    "MESH_DETAIL",
+    "QUEUE_STATES",
+    "Annotate",
+    "Decorate",
+    "Panel",
+    "VideoWriter",
+    "mp4_writer",
+]
 
 MESH_DETAIL = 0.15
 """Share of the robot's mesh triangles the video draws (trajgen.sim.lod.decimated):
@@ -44,9 +53,14 @@ def mp4_writer(path: str | Path, fps: float) -> Any:
     import imageio.v2 as imageio
 
     return imageio.get_writer(
-        str(path), fps=fps, codec="libx264", quality=7, macro_block_size=8,
-        ffmpeg_log_level="error", output_params=["-preset", "veryfast"],
-    )  # fmt: skip
+        str(path),
+        fps=fps,
+        codec="libx264",
+        quality=7,
+        macro_block_size=8,
+        ffmpeg_log_level="error",
+        output_params=["-preset", "veryfast"],
+    )
 
 
 QUEUE_STATES = 256
@@ -58,20 +72,31 @@ Decorate = Callable[[mujoco.MjvScene, float], None]
 Annotate = Callable[[NDArray[np.uint8], CameraInfo, float], None]
 """Draws on a rendered panel in place (image (H, W, 3), its camera, simulated time in s)."""
 
+
+@dataclass(frozen=True)
+class Panel:
+    """One camera's panel of a video frame. camera: the camera's name; width: px (the
+    frame's height is the video's); decorate: adds geoms to the panel's scene at each
+    frame; annotate: draws on the rendered panel (text, after decorate's geoms)."""
+
+    camera: str
+    width: int
+    decorate: Decorate | None = None
+    annotate: Annotate | None = None
+
+
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
 class VideoWriter:
-    """Frames of one camera at fps (frames per simulated second), width x height px,
-    written to path (mp4, H.264) as they come. Call close() to finish the file.
+    """Frames of one or two cameras at fps (frames per simulated second), written to
+    path (mp4, H.264) as they come. Call close() to finish the file.
 
-    side: a second camera drawn as a panel to the right, side_width x height px
-    (decorated by side_decorate); the frame is then width + side_width wide. annotate,
-    side_annotate: draw on each rendered panel (text, after decorate's geoms).
-    samples: multisampling of the video's renderer (0: none; the scene's cameras use 4,
-    which on a software renderer doubles the cost of a frame with the robot in it).
-    mesh_detail: share (0..1] of the robot's mesh triangles drawn (1: its full meshes).
-    The video is for people: perception never sees these frames.
+    views: each panel with its camera, left to right (the frame is their widths wide and
+    height px high). samples: multisampling of the video's renderer (0: none; the
+    scene's cameras use 4, which on a software renderer doubles the cost of a frame with
+    the robot in it). mesh_detail: share (0..1] of the robot's mesh triangles drawn (1:
+    its full meshes). The video is for people: perception never sees these frames.
     deferred: keep the states (a few kB each) and render nothing until close(); discard()
     drops them unrendered (a video wanted only if the episode fails costs nothing when
     it succeeds)."""
@@ -79,18 +104,11 @@ class VideoWriter:
     def __init__(
         self,
         built: BuiltScene,
-        camera: CameraSpec,
         path: str | Path,
+        views: Sequence[tuple[CameraSpec, Panel]],
         *,
         fps: float,
-        width: int,
         height: int,
-        decorate: Decorate | None = None,
-        side: CameraSpec | None = None,
-        side_width: int = 0,
-        side_decorate: Decorate | None = None,
-        annotate: Annotate | None = None,
-        side_annotate: Annotate | None = None,
         samples: int = 0,
         mesh_detail: float = MESH_DETAIL,
         deferred: bool = False,
@@ -98,32 +116,27 @@ class VideoWriter:
         if not fps > 0:
             raise ValueError(f"video fps must be > 0, got {fps}")
         m = built.model
-        if width > m.vis.global_.offwidth or height > m.vis.global_.offheight:
-            raise ValueError(
-                f"video size {width}x{height} exceeds the offscreen buffer "
-                f"{m.vis.global_.offwidth}x{m.vis.global_.offheight}"
-            )
+        if not 1 <= len(views) <= 2:
+            raise ValueError(f"a video has one or two panels, got {len(views)}")
+        for _cam, panel in views:
+            if not 0 < panel.width <= m.vis.global_.offwidth or height > m.vis.global_.offheight:
+                raise ValueError(
+                    f"video panel {panel.camera!r} of {panel.width}x{height} px exceeds the "
+                    f"offscreen buffer {m.vis.global_.offwidth}x{m.vis.global_.offheight}"
+                )
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.fps = fps
         self.frames = 0
         self._model = m
-        self._camera = camera
-        self._size = (width, height)
-        self._decorate = decorate
-        self._side = side
-        self._side_width = side_width if side is not None else 0
-        self._side_decorate = side_decorate
-        self._annotate = annotate
-        self._side_annotate = side_annotate
+        self._views = tuple(views)
+        self._height = height
         if not 0 <= samples <= 16:
             raise ValueError(f"video samples must be in 0..16, got {samples}")
         self._samples = samples
         if not 0.0 < mesh_detail <= 1.0:
             raise ValueError(f"video mesh_detail must be in (0, 1], got {mesh_detail}")
         self._mesh_detail = mesh_detail
-        if side is not None and not 0 < side_width <= m.vis.global_.offwidth:
-            raise ValueError(f"side panel width must be in 1..{m.vis.global_.offwidth} px")
         self._queue: queue.Queue[tuple[float, NDArray[np.float64], int] | None] = queue.Queue(
             QUEUE_STATES
         )
@@ -188,18 +201,14 @@ class VideoWriter:
             upload = decimated(m, (ROBOT_GROUP,), self._mesh_detail)
             upload.vis.quality.offsamples = self._samples
             # the buffer as large as one panel, not as the model allows
-            upload.vis.global_.offwidth = max(self._size[0], self._side_width)
-            upload.vis.global_.offheight = self._size[1]
+            upload.vis.global_.offwidth = max(panel.width for _cam, panel in self._views)
+            upload.vis.global_.offheight = self._height
             ctx = RenderContext(m, upload)  # one GL context for both panels
             del upload  # the context has its meshes; it draws states of the world's model
             return_free_memory()
             d = mujoco.MjData(m)
-            width, height = self._size
-            views = [(self._camera, width, self._decorate, self._annotate)]
-            if self._side is not None:
-                views.append(
-                    (self._side, self._side_width, self._side_decorate, self._side_annotate)
-                )
+            height = self._height
+            views = [(cam, p.width, p.decorate, p.annotate) for cam, p in self._views]
             options = []
             for cam, _w, _dec, _ann in views:
                 opt = mujoco.MjvOption()

@@ -26,7 +26,7 @@ from trajgen.sim.recording import FrameStream, Recorder, Recording
 from trajgen.sim.robot_models import pad_gap
 from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, SceneError, TableSpec, build_scene
 from trajgen.sim.types import CameraInfo, Frame, SceneSpec
-from trajgen.sim.video import Annotate, Decorate, VideoWriter
+from trajgen.sim.video import Panel, VideoWriter
 
 __all__ = ["CONTROL_TICK_STEPS", "ObjectPose", "StepCallback", "World"]
 
@@ -301,11 +301,20 @@ class World:
         segmentation together another); width, height: px (default: the camera's).
         data: another state of this world's model to render instead (kinematics computed)."""
         cam = self._camera(camera)
-        return self._renderer().submit(
-            self.data if data is None else data, cam, width=width or cam.width,
-            height=height or cam.height, rgb=rgb, depth=depth, segmentation=segmentation,
-            show_robot=show_robot,
-        ).result()  # fmt: skip
+        return (
+            self._renderer()
+            .submit(
+                self.data if data is None else data,
+                cam,
+                width=width or cam.width,
+                height=height or cam.height,
+                rgb=rgb,
+                depth=depth,
+                segmentation=segmentation,
+                show_robot=show_robot,
+            )
+            .result()
+        )
 
     def render_later(
         self,
@@ -322,9 +331,16 @@ class World:
         steps on; the frame comes with the future's result()."""
         cam = self._camera(camera)
         return self._renderer().submit(
-            self.data, cam, width=width or cam.width, height=height or cam.height, rgb=rgb,
-            depth=depth, segmentation=segmentation, show_robot=show_robot, snapshot=True,
-        )  # fmt: skip
+            self.data,
+            cam,
+            width=width or cam.width,
+            height=height or cam.height,
+            rgb=rgb,
+            depth=depth,
+            segmentation=segmentation,
+            show_robot=show_robot,
+            snapshot=True,
+        )
 
     def _renderer(self) -> Renderers:
         if self._renderers is None:
@@ -353,30 +369,20 @@ class World:
 
     def video_writer(
         self,
-        camera: str,
+        main: Panel,
         path: str | Path,
         *,
         fps: float,
-        width: int,
         height: int,
-        decorate: Decorate | None = None,
-        side: str | None = None,
-        side_width: int = 0,
-        side_decorate: Decorate | None = None,
-        annotate: Annotate | None = None,
-        side_annotate: Annotate | None = None,
+        side: Panel | None = None,
         deferred: bool = False,
     ) -> VideoWriter:
-        """A writer streaming camera's frames to path; pass it to start_recording.
-        decorate adds overlays, annotate draws on the rendered panel; side: a second
-        camera as a panel on the right; deferred: render only at close() (see
-        VideoWriter)."""
-        return VideoWriter(
-            self.built, self._camera(camera), path, fps=fps, width=width, height=height,
-            decorate=decorate, side=None if side is None else self._camera(side),
-            side_width=side_width, side_decorate=side_decorate, annotate=annotate,
-            side_annotate=side_annotate, deferred=deferred,
-        )  # fmt: skip
+        """A writer streaming frames to path; pass it to start_recording. main: the
+        panel on the left; side: a second panel on the right; height: px of both;
+        deferred: render only at close() (see VideoWriter). Cameras are named as in
+        self.cameras (KeyError names them)."""
+        views = [(self._camera(p.camera), p) for p in (main, side) if p is not None]
+        return VideoWriter(self.built, path, views, fps=fps, height=height, deferred=deferred)
 
     def close(self) -> None:
         """Free rendering contexts, and let go of the callbacks and the recording, whose
