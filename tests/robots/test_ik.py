@@ -196,7 +196,7 @@ def test_fixed_point_exit_reports_every_iteration(ik: IKSolver, world: World) ->
 def test_reference_episode_verdict_unchanged(task_id: str, monkeypatch: pytest.MonkeyPatch) -> None:
     from trajgen.agent import EpisodeConfig, SilentObserver
     from trajgen.robots import sim_arm
-    from trajgen.wiring import run_episode
+    from trajgen.wiring import RunOptions, run_episode
 
     def verdict() -> tuple[bool, str, dict[str, float]]:
         rec = run_episode(
@@ -204,7 +204,7 @@ def test_reference_episode_verdict_unchanged(task_id: str, monkeypatch: pytest.M
             trial=0,
             seed=0,
             config=EpisodeConfig(video=False, max_attempts=1),
-            observer=SilentObserver(),
+            run=RunOptions(SilentObserver()),
         )
         gt = rec.attempts[-1].ground_truth
         assert gt is not None, rec.end_reason

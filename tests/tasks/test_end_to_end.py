@@ -196,7 +196,7 @@ def test_reference_succeeds(task_id: str, trial: int) -> None:
 
 @pytest.mark.parametrize("task_id", list(TASKS))
 def test_null_control_fails(task_id: str) -> None:
-    rec = episode(task_id, control="null")
+    rec = episode(task_id, "null")
     ok, reason, _ = verdict(rec)
     assert rec.llm.startswith("control:null") and rec.scripted_reference
     assert not ok, f"{task_id}: the null control passed: {reason}"
@@ -209,7 +209,7 @@ def test_null_control_fails(task_id: str) -> None:
     [t if t in FAST_NEAR_MISSES else pytest.param(t, marks=pytest.mark.slow) for t in TASKS],
 )
 def test_near_miss_fails_for_its_reason(task_id: str) -> None:
-    rec = episode(task_id, control="near-miss")
+    rec = episode(task_id, "near-miss")
     ok, reason, measured = verdict(rec)
     assert rec.llm == f"control:near-miss/{task_id}" and rec.scripted_reference
     assert rec.attempts[0].turns[0].reply.startswith(CONTROL_LABEL)
