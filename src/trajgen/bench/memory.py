@@ -23,11 +23,13 @@ __all__ = [
     "estimate_mb",
 ]
 
-WORKER_MB = 150.0
-"""MB of PSS a worker process holds before its episodes (interpreter, libraries, caches)."""
-EPISODE_MB = 450.0
-"""MB of PSS one episode in flight adds (its world, GL contexts, buffers, sandbox worker),
-the peak measured over 1 to 32 in flight on 2 workers."""
+WORKER_MB = 360.0
+"""MB of PSS a worker process holds besides its episodes (interpreter, libraries, caches,
+what its first episode leaves), fitted with EPISODE_MB above every peak measured."""
+EPISODE_MB = 220.0
+"""MB of PSS one episode in flight adds (its world, GL contexts, buffers, sandbox worker):
+the peaks measured at 1, 8, 16, 32 and 64 in flight on 2 workers (572, 274, 243, 217 and
+194 MB per episode in flight, the workers included) all lie under the estimate."""
 HEADROOM = 0.9
 """The share of the available memory a sweep may plan to use."""
 
