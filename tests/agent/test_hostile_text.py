@@ -221,9 +221,10 @@ def test_the_record_is_capped_in_size_with_markers(tmp_path: Path) -> None:
 
 
 def _interrupted(tmp: Path, signum: int) -> None:
-    release = threading.Event()
+    release, asked = threading.Event(), threading.Event()
 
     def slow(req: RecordedRequest) -> str:
+        asked.set()
         release.wait(60)  # the model "thinks" until the test has sent its signal
         return DONE
 
@@ -244,10 +245,11 @@ def _interrupted(tmp: Path, signum: int) -> None:
         finally:
             signal.signal(signal.SIGINT, previous)
         try:
+            # the server records a request once answered: wait for the call in flight
             deadline = time.monotonic() + 300
-            while srv.request_count < 2 and proc.poll() is None and time.monotonic() < deadline:
+            while not asked.is_set() and proc.poll() is None and time.monotonic() < deadline:
                 time.sleep(0.1)
-            assert srv.request_count >= 2, proc.communicate(timeout=60)[0].decode()[-3000:]
+            assert asked.is_set(), proc.communicate(timeout=60)[0].decode()[-3000:]
             proc.send_signal(signum)
             out, _ = proc.communicate(timeout=120)
         finally:
