@@ -79,7 +79,9 @@ def measure(repeats: int) -> dict[str, object]:
         starts.append(time.perf_counter() - t0)
         sb.close()
     warm = []
-    Sandbox(API).close()  # leaves this thread a pre-started worker
+    first = Sandbox(API)
+    first.start()
+    first.close()  # leaves this thread a pre-started worker
     for _ in range(max(5, repeats // 20)):
         time.sleep(1.0)  # an episode running
         t0 = time.perf_counter()

@@ -1,5 +1,6 @@
-"""The pre-started worker: a Sandbox takes the one its thread started earlier, once,
-with a fresh namespace and the same confinement as a worker started cold."""
+"""The pre-started worker: a Sandbox takes the one its thread started when the last
+Sandbox closed, once, with a fresh namespace and the same confinement as a worker
+started cold; while a Sandbox runs, its thread holds no spare."""
 
 from __future__ import annotations
 
@@ -41,19 +42,48 @@ def _wait_gone(pid: int, timeout_s: float = 60.0) -> bool:
 
 
 def test_the_next_sandbox_takes_the_spare_with_a_fresh_namespace() -> None:
+    discard_spare()
     with Sandbox({}, FAST_LIMITS) as first:
         assert first.run("secret = 41").error is None
-        spares = _spare_pids()
-        assert len(spares) == 1 and spares[0] != first.worker_pid
+        assert _spare_pids() == []  # a running Sandbox holds one worker, no spare
         cold = first.confinement
+        first_pid = first.worker_pid
+    spares = _spare_pids()
+    assert len(spares) == 1 and spares[0] != first_pid
     with Sandbox({}, FAST_LIMITS) as second:
         second.start(wait=True)
         assert second.worker_pid == spares[0]
         assert second.confinement == cold
         result = second.run("print(secret)")
         assert result.error is not None and "NameError" in result.error
-        assert _spare_pids() not in ([], spares)  # the next spare is a new process
+        assert _spare_pids() == []
+    assert _spare_pids() not in ([], spares)  # the next spare is a new process
     discard_spare()
+
+
+def test_episodes_in_flight_hold_one_worker_each() -> None:
+    discard_spare()
+    sandboxes = [Sandbox({}, FAST_LIMITS) for _ in range(3)]
+    try:
+        for sb in sandboxes:
+            sb.start(wait=True)
+        assert _spare_pids() == []
+    finally:
+        for sb in sandboxes:
+            sb.close()
+    assert len(_spare_pids()) == 1  # the first close pre-starts one; the others find it
+    discard_spare()
+
+
+def test_a_collected_sandbox_starts_no_spare() -> None:
+    discard_spare()
+    sb = Sandbox({}, FAST_LIMITS)
+    sb.start(wait=True)
+    pid = sb.worker_pid
+    assert pid is not None
+    del sb
+    assert _wait_gone(pid)
+    assert _spare_pids() == []
 
 
 def test_a_spare_is_used_once_even_after_a_restart() -> None:
@@ -76,7 +106,7 @@ def test_a_spare_of_another_thread_is_not_taken_and_dies_with_its_thread() -> No
     def other() -> None:
         with Sandbox({}, FAST_LIMITS) as sb:
             sb.start(wait=True)
-        theirs.extend(_spare_pids())
+        theirs.extend(_spare_pids())  # pre-started when sb closed
 
     thread = threading.Thread(target=other)
     thread.start()
@@ -99,14 +129,23 @@ def test_prestart_off_leaves_no_spare() -> None:
 
 _PARENT = textwrap.dedent(
     """
-    import json, sys, time
+    import json, sys, threading, time
     sys.path.insert(0, sys.argv[1])
     from trajgen.sandbox import Sandbox
     from trajgen.sandbox.sandbox import _slot
-    sb = Sandbox({})
-    sb.start(wait=True)
-    spare = _slot().held[0].proc.pid
-    print(json.dumps({"worker": sb.worker_pid, "spare": spare}), flush=True)
+    with Sandbox({}) as done:
+        done.start(wait=True)
+    spare = _slot().held[0].proc.pid  # pre-started as done closed
+    running = []
+    def run():  # a running Sandbox on a thread of its own, which stays alive
+        sb = Sandbox({})
+        sb.start(wait=True)
+        running.append(sb)
+        time.sleep(600)
+    threading.Thread(target=run, daemon=True).start()
+    while not running:
+        time.sleep(0.05)
+    print(json.dumps({"worker": running[0].worker_pid, "spare": spare}), flush=True)
     time.sleep(600)
     """
 )

@@ -15,10 +15,11 @@ Layers, outermost first:
    an empty temporary working directory, stdin/stdout closed, its own session,
    only two pipes inherited; JSON (never pickle) on the pipes; every argument
    bounded and converted to plain data before the host sees it.
-   Each thread keeps one worker pre-started (imports done, no settings, no
-   code run, not yet confined); the next Sandbox of that thread takes it, once,
-   and confines it exactly as a worker started cold (Sandbox(prestart=False)
-   keeps none; discard_spare() kills it).
+   A Sandbox that closes pre-starts one worker for its thread (imports done,
+   no settings, no code run, not yet confined); the next Sandbox of that thread
+   takes it, once, and confines it exactly as a worker started cold. A running
+   Sandbox holds no spare, so episodes in flight cost one worker each
+   (Sandbox(prestart=False) pre-starts none; discard_spare() kills it).
 2. Static check (check.py): imports only from policy.ALLOWED_MODULES; no
    dunder or private attribute access (reading __name__ is allowed); no
    exec/eval/compile/open/input/globals/locals/vars/breakpoint/getattr/

@@ -465,8 +465,9 @@ class Sandbox:
     budget (a simulator's poses and simulated seconds).
 
     Use as a context manager; start() launches the worker in the background (or takes
-    the one this thread pre-started), and then, unless prestart is False, pre-starts
-    the next one for the thread's next Sandbox or restart.
+    the one this thread pre-started). Unless prestart is False, close() pre-starts the
+    next one for the thread's next Sandbox: while a Sandbox runs, its thread holds its
+    one worker and no spare, so episodes in flight cost one worker process each.
 
     worker_command: a program to start instead of the Python worker, with the same
     pipes (its argv ends with the fd it reads, the fd it writes and the parent's pid;
@@ -507,6 +508,7 @@ class Sandbox:
         self._prestart = prestart and worker_command is None
         self._worker: _Worker | None = None
         self._blocks = 0
+        self._ran = False  # a worker was started (close() then pre-starts the next)
         self._closed = False
         self.restarts = 0
 
@@ -527,8 +529,7 @@ class Sandbox:
                 worker.kill()
                 raise
             self._worker = worker
-            if self._prestart:
-                _keep_spare()
+            self._ran = True
         if wait:
             self._ready()
 
@@ -554,8 +555,11 @@ class Sandbox:
         self.start()
 
     def close(self) -> None:
-        """Stop the worker and remove its directory; idempotent."""
+        """Stop the worker and remove its directory; idempotent. Pre-starts the thread's
+        next worker (unless prestart is False) the first time."""
         self._discard_worker()
+        if self._prestart and self._ran and not self._closed:
+            _keep_spare()
         self._closed = True
 
     def __enter__(self) -> Sandbox:
@@ -571,8 +575,10 @@ class Sandbox:
         self.close()
 
     def __del__(self) -> None:
+        # not close(): a collected Sandbox pre-starts nothing for whichever thread runs this
         with contextlib.suppress(Exception):
-            self.close()
+            self._discard_worker()
+            self._closed = True
 
     @property
     def confinement(self) -> Confinement:
