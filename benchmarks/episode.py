@@ -14,7 +14,8 @@ clock, interleaved): the wall time of mj_step grows when the render and video th
 take the other core, and that growth is the harness's cost, not the physics'.
 
 Walls and the video ratio come from runs without the profiler (interleaved), whose
-overhead would count as harness.
+overhead would count as harness; so does cpu_unprofiled, the episode's CPU s over all
+threads of the process and its sandbox workers.
 
 python benchmarks/episode.py [--json] [--task pick_rightmost_can] [--rounds 3]
 """
@@ -25,6 +26,7 @@ import argparse
 import cProfile
 import json
 import pstats
+import resource
 import statistics
 import tempfile
 import time
@@ -74,13 +76,20 @@ def _phase_times(stats: pstats.Stats) -> dict[str, float]:
     return out
 
 
-def plain_wall(task: str, video: bool) -> float:
-    """s of wall time of the episode, not profiled."""
+def _cpu_s() -> float:
+    """CPU s (user + system) of this process's threads and of the children it reaped."""
+    reaped = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + reaped.ru_utime + reaped.ru_stime
+
+
+def plain(task: str, video: bool) -> tuple[float, float]:
+    """s of wall time and of CPU time of the episode, not profiled (CPU: every thread of
+    this process and the sandbox workers it reaped)."""
     config = EpisodeConfig(video=video, max_attempts=1)
     with tempfile.TemporaryDirectory(prefix="trajgen-ep-") as tmp:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _cpu_s()
         run_episode(task, config=config, out_dir=Path(tmp), run=RunOptions(SilentObserver()))
-        return time.perf_counter() - t0
+        return time.perf_counter() - t0, _cpu_s() - c0
 
 
 def one(task: str, video: bool, cpu_clock: bool = False) -> dict[str, float]:
@@ -116,7 +125,9 @@ def main() -> None:
     for r in range(args.rounds):
         for video in (False, True) if r % 2 == 0 else (True, False):
             runs[video].append(one(args.task, video))
-            runs[video][-1]["wall_unprofiled"] = plain_wall(args.task, video)
+            wall, cpu_s = plain(args.task, video)
+            runs[video][-1]["wall_unprofiled"] = wall
+            runs[video][-1]["cpu_unprofiled"] = cpu_s
         physics_cpu.append(one(args.task, False, cpu_clock=True)["physics"])
     cpu = statistics.median(physics_cpu)
     out: dict[str, object] = {**machine(), "task": args.task, "rounds": args.rounds}

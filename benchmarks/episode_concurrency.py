@@ -17,7 +17,10 @@ completion, as the stand-in server counts them: characters / 4) per episode; PSS
 (proportional set size: a page shared by n processes counts 1/n) of the whole process
 tree beside this one, peak and steady (the median of samples over the middle half of
 the run), in total and per episode in flight; and the outcomes (ground truth, verdict,
-end reason, turns) of the seeds the one-at-a-time level also ran, compared with it. A
+end reason, turns, and a digest of the whole record without its wall-clock fields: every
+reply, feedback text, track table, detection and measured float) of the seeds the
+one-at-a-time level also ran, compared with it. Each level lists its outcomes; --against
+FILE compares them with an earlier run's JSON too (e.g. a --busy run with a quiet one). A
 level whose projected memory (the last level's peak PSS per episode x episodes in
 flight) exceeds --mem-gb is not run, and says so.
 --busy K starts K spinning processes beside the sweep (a saturated machine); its outcomes
@@ -39,12 +42,13 @@ arrival times (s from the level's start).
 
 python benchmarks/episode_concurrency.py [--json] [--delay 10] [--levels 1,8,16,32]
     [--workers 2] [--video none|failures] [--busy 0] [--mem-gb 20] [--rpm R]
-    [--executor local|ray] [--nodes 1,2] [--per-node 4]
+    [--executor local|ray] [--nodes 1,2] [--per-node 4] [--against EARLIER.json]
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import multiprocessing
 import os
@@ -142,7 +146,31 @@ def _spin() -> None:
         pass
 
 
-Outcome = tuple[bool | None, bool | None, str, int]
+Outcome = tuple[bool | None, bool | None, str, int, str]
+"""Ground truth, verdict, end reason, turns, record digest."""
+
+_MEASURED = frozenset({"llm_latency_s", "duration_s", "wall_s", "timings", "cached"})
+"""Wall-clock measurements, which differ between any two runs, and the cached prompt
+tokens, which the stand-in server counts from the prompts it saw before (any episode's)."""
+_CONTENT = ("attempts", "success_ground_truth", "success_model", "end_reason", "turns", "tokens")
+"""A record's content (the rest names where and when it ran: paths, commit, spec)."""
+
+
+def _strip(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _strip(v) for k, v in value.items() if k not in _MEASURED}
+    if isinstance(value, list):
+        return [_strip(v) for v in value]
+    return value
+
+
+def record_digest(path: Path | None) -> str:
+    """The first 16 hex digits of the SHA-256 of a record's content ("" without one)."""
+    if path is None or not path.is_file():
+        return ""
+    record = json.loads(path.read_text(encoding="utf-8"))
+    content = {k: _strip(record.get(k)) for k in _CONTENT}
+    return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -196,10 +224,13 @@ def level(
         cpu = cpu_now() - cpu0
         rows = ResultStore(db).rows(exp.name)
         arrivals = [t - epoch0 for t in srv.arrivals[first_request:]]
-    outcomes = {
-        (r.task_id, r.trial): (r.success_ground_truth, r.success_model, r.end_reason, r.turns)
-        for r in rows
-    }
+        outcomes = {
+            (r.task_id, r.trial): (
+                r.success_ground_truth, r.success_model, r.end_reason, r.turns,
+                record_digest(None if r.record_path is None else db.parent / r.record_path),
+            )
+            for r in rows
+        }  # fmt: skip
     middle = samples[len(samples) // 4 : max(len(samples) * 3 // 4, 1)] or [0.0]
     peak = max(samples, default=0.0)
     steady = statistics.median(middle)
@@ -234,6 +265,30 @@ def level(
         "load_avg_1m_at_end": round(os.getloadavg()[0], 2),
         **limited,
     }, outcomes
+
+
+def compare(
+    base: dict[tuple[str, int], Outcome], now: dict[tuple[str, int], Outcome], name: str
+) -> dict[str, Any]:
+    """The episodes both ran, and those whose outcomes differ, under keys named by name."""
+    shared = sorted(set(base) & set(now))
+    return {
+        f"outcomes_compared_{name}": len(shared),
+        f"outcomes_differing_{name}": [
+            {"episode": k, name: base[k], "now": now[k]} for k in shared if base[k] != now[k]
+        ],
+    }
+
+
+def earlier_outcomes(path: Path) -> dict[tuple[str, int], Outcome]:
+    """Every level's outcomes in an earlier run's JSON (the last line of the file)."""
+    lines = path.read_text(encoding="utf-8").strip().splitlines()
+    out: dict[tuple[str, int], Outcome] = {}
+    for level_row in json.loads(lines[-1])["levels"]:
+        for key, value in level_row.get("outcomes", {}).items():
+            task, trial = key.rsplit("/", 1)
+            out[(task, int(trial))] = tuple(value)  # type: ignore[assignment]
+    return out
 
 
 @contextmanager
@@ -281,6 +336,7 @@ def main() -> None:
     ap.add_argument("--executor", default="local", choices=("local", "ray"))
     ap.add_argument("--nodes", default="1,2", help="Ray cluster sizes, one level each")
     ap.add_argument("--per-node", type=int, default=4, help="episodes in flight per Ray node")
+    ap.add_argument("--against", default=None, help="an earlier run's JSON to compare with")
     args = ap.parse_args()
     os.environ.setdefault("OPENAI_API_KEY", "stand-in")
     spinners = [multiprocessing.Process(target=_spin, daemon=True) for _ in range(args.busy)]
@@ -289,6 +345,7 @@ def main() -> None:
     skip = frozenset(p.pid for p in spinners if p.pid is not None)
     rows: list[dict[str, Any]] = []
     base: dict[tuple[str, int], Outcome] | None = None
+    earlier = None if args.against is None else earlier_outcomes(Path(args.against))
     per_episode_mb = 0.0
     try:
         with FakeLLMServer(
@@ -310,12 +367,10 @@ def main() -> None:
                 per_episode_mb = row["pss_mb_per_episode_peak"]
                 if base is None:
                     base = outcomes
-                shared = sorted(set(base) & set(outcomes))
-                row["outcomes_compared"] = len(shared)
-                row["outcomes_differing"] = [
-                    {"episode": k, "first": base[k], "now": outcomes[k]}
-                    for k in shared if base[k] != outcomes[k]
-                ]  # fmt: skip
+                row.update(compare(base, outcomes, "first"))
+                if earlier is not None:
+                    row.update(compare(earlier, outcomes, "against"))
+                row["outcomes"] = {f"{t}/{i}": list(o) for (t, i), o in sorted(outcomes.items())}
                 rows.append(row)
                 if not args.json:
                     print(json.dumps(row), flush=True)
