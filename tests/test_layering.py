@@ -15,7 +15,7 @@ SRC = Path(trajgen.__file__).parent
 
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors",),
-    ("angles", "trajectory", "exitcodes", "text"),
+    ("angles", "trajectory", "exitcodes", "text", "cpus"),
     ("sim",),
     ("robots",),
     ("perception", "viz", "llm", "prompts", "sandbox"),

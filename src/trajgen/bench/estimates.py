@@ -14,7 +14,6 @@ sent to the model (--vision, --judge frames) are not counted.
 
 from __future__ import annotations
 
-import os
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -22,6 +21,7 @@ from functools import cache
 
 from trajgen.bench.experiment import Experiment, Variant
 from trajgen.bench.rows import EpisodeRow, not_run
+from trajgen.cpus import usable_cpus
 from trajgen.llm import PROVIDERS, parse_spec
 from trajgen.llm.tokens import estimate_tokens
 from trajgen.prompts import get_variant
@@ -192,7 +192,7 @@ def estimate(
     """The estimate of experiment's runnable episodes at `concurrency` episodes at once
     on `cores` cores (default: this machine's)."""
     f = figures or EpisodeFigures()
-    cores = cores or os.cpu_count() or 1
+    cores = cores or usable_cpus()
     totals: Mapping[str, list[float]] = defaultdict(lambda: [0, 0.0, 0.0, 0.0])
     waiting_s = 0.0
     episodes = experiment.episodes()

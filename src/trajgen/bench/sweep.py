@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import time
 from collections import defaultdict
 from collections.abc import Iterable
@@ -15,6 +14,7 @@ from trajgen.bench.experiment import BenchEpisode, Experiment
 from trajgen.bench.rows import EpisodeRow, not_run, success_within
 from trajgen.bench.runner import RunSettings, finish_paths
 from trajgen.bench.store import ResultStore, artifacts_dir, write_atomic
+from trajgen.cpus import usable_cpus
 
 __all__ = [
     "BenchSummary",
@@ -34,10 +34,7 @@ def limits_file(db: Path) -> Path:
 
 def default_workers() -> int:
     """One worker per core this process may use."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not Linux
-        return max(1, os.cpu_count() or 1)
+    return usable_cpus()
 
 
 class SweepObserver(Protocol):

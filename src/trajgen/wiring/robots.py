@@ -7,8 +7,10 @@ mounts and what drives it in a World, a real one what connects to it at a host.
 
 from __future__ import annotations
 
+import threading
 from typing import Protocol, runtime_checkable
 
+from trajgen.cpus import usable_cpus
 from trajgen.errors import UsageError
 from trajgen.prompts import RobotFacts
 from trajgen.robots import Robot
@@ -31,6 +33,13 @@ POINTS_PER_TRAJECTORY = 100
 """Poses of one trajectory at the default speed (code output; the paper's 100)."""
 POINT_SPACING_M = 0.01
 """m between consecutive poses at the default speed (numbers output; the paper's 0.01)."""
+
+
+_builds = threading.BoundedSemaphore(usable_cpus())
+"""Worlds this process compiles at once: one per CPU it may use. A compile's transient
+memory is a few times what the built world keeps, and builds beyond the CPUs only share
+them, so episodes starting together build in turn (16 at once on 2 CPUs: a peak of 1.7 GB
+-> 0.8 GB, and 18 s -> 7 s)."""
 
 
 class RobotSetupError(UsageError, ValueError):
@@ -77,7 +86,8 @@ def build_sim_robot(name: str, scene: SceneSpec) -> tuple[World, Robot]:
     build = _build(entry)
     if not isinstance(build, SimBuild):
         raise RobotSetupError(f"robot {name!r} is a real robot, not a simulated one")
-    world = World(scene, robot=build.model)
+    with _builds:
+        world = World(scene, robot=build.model)
     try:
         return world, build.maker()(world, entry)
     except BaseException:
