@@ -82,6 +82,16 @@ TASKS = ("place_apple_in_bowl", "draw_star_with_pen", "hang_towel_on_rack", "ope
 MODEL = "test-model"
 
 
+def _children(pid: int) -> list[int]:
+    kids: list[int] = []
+    for children in Path(f"/proc/{pid}/task").glob("*/children"):
+        try:
+            kids.extend(int(c) for c in children.read_text().split())
+        except OSError:
+            continue
+    return kids
+
+
 def _descendants(root: int) -> list[int]:
     todo, seen = [root], []
     while todo:
@@ -110,6 +120,40 @@ def tree_pss_mb(root: int, skip: frozenset[int] = frozenset()) -> float:
         except OSError:
             continue
     return total_kb / 1024
+
+
+def _kind(name: str) -> str:
+    if name == "[heap]":
+        return "heap"
+    if not name or name.startswith("[anon"):
+        return "anonymous (worlds, GL buffers, arrays)"
+    if name.startswith("["):
+        return "stack and kernel"
+    if any(k in name for k in ("LLVM", "dri/", "libGL", "libEGL", "libgallium", "mesa")):
+        return "GL driver libraries"
+    return "other files (Python, numpy, MuJoCo, OpenCV, ...)"
+
+
+def pss_breakdown(pid: int) -> dict[str, float]:
+    """MB of PSS of one worker process by kind of mapping, and of its child processes (the
+    sandbox workers)."""
+    out: dict[str, float] = {}
+    name = ""
+    try:
+        for line in Path(f"/proc/{pid}/smaps").read_text().splitlines():
+            head = line.split(maxsplit=5)
+            if "-" in head[0] and len(head) >= 5 and not head[0].endswith(":"):
+                name = head[5].strip() if len(head) == 6 else ""
+            elif head[0] == "Pss:":
+                kind = _kind(name)
+                out[kind] = out.get(kind, 0.0) + int(head[1]) / 1024
+    except OSError:
+        return {}
+    kids = _descendants(pid)
+    out["child processes (sandbox workers)"] = tree_pss_mb(pid)
+    out = {k: round(v, 1) for k, v in out.items()}
+    out["child processes, count"] = len(kids)
+    return out
 
 
 def _children_cpu_s() -> float:
@@ -199,11 +243,15 @@ def level(
     variant = Variant(llm=f"openai:{MODEL}", attempts=1)
     exp = Experiment(f"inflight{in_flight}", TASKS, trials, (variant,), video=video)
     samples: list[float] = []
+    breakdowns: list[dict[str, float]] = []
     done = threading.Event()
 
     def watch() -> None:
         while not done.wait(1.0):
             samples.append(tree_pss_mb(os.getpid(), skip))
+            workers_now = [p for p in _children(os.getpid()) if p not in skip]
+            if workers_now and len(samples) % 10 == 0:
+                breakdowns.append(pss_breakdown(workers_now[0]))
 
     watcher = threading.Thread(target=watch, daemon=True)
     cpu_now = (lambda: tree_cpu_s(os.getpid())) if on_ray else _children_cpu_s
@@ -263,6 +311,7 @@ def level(
         "pss_mb_per_episode_peak": round(peak / (workers * per_worker), 1),
         "pss_mb_per_episode_steady": round(steady / (workers * per_worker), 1),
         "load_avg_1m_at_end": round(os.getloadavg()[0], 2),
+        "worker_pss_mb_mid_run": breakdowns[len(breakdowns) // 2] if breakdowns else {},
         **limited,
     }, outcomes
 
