@@ -293,3 +293,14 @@ def test_record_mode_answers_repeats_from_disk(tmp_path: Path) -> None:
         assert srv.request_count == 2
     assert (a.cached, b.cached, c.cached) == (False, True, False)
     assert a.text == b.text == "only once" and c.text == "second trial"
+
+
+@pytest.mark.parametrize("api", sorted(BACKENDS))
+def test_backends_share_one_http_client_and_each_reaches_its_own_server(api: str) -> None:
+    with FakeLLMServer(default="from one") as one, FakeLLMServer(default="from two") as two:
+        first, second = BACKENDS[api](one), BACKENDS[api](two)
+        assert first._client._client is second._client._client  # the SDKs' httpx client
+        history = [SYSTEM, Message("user", "hello")]
+        assert first.complete(history, params=PARAMS).text == "from one"
+        assert second.complete(history, params=PARAMS).text == "from two"
+        assert len(one.requests) == len(two.requests) == 1

@@ -1,4 +1,5 @@
-"""Map the (Stainless-generated) openai and anthropic SDK errors onto ours.
+"""Map the (Stainless-generated) openai and anthropic SDK errors onto ours, and share
+one HTTP client per SDK and process.
 
 Both SDKs define the same exception names; the module is passed in so that the
 anthropic package is imported only when its backend is used.
@@ -8,6 +9,7 @@ from __future__ import annotations
 
 import json
 import re
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -18,7 +20,31 @@ from trajgen.llm.errors import LLMAuthError, LLMError, ModelNotFoundError
 from trajgen.llm.limits import SharedLimiter
 from trajgen.llm.retry import RetryPolicy, TransientError, call_with_retries
 
-__all__ = ["SdkEndpoint", "connection_problem", "redact", "timed_sdk_call", "translate_error"]
+__all__ = [
+    "SdkEndpoint",
+    "connection_problem",
+    "redact",
+    "shared_http_client",
+    "timed_sdk_call",
+    "translate_error",
+]
+
+_http_clients: dict[str, Any] = {}
+_http_lock = threading.Lock()
+
+
+def shared_http_client(sdk: ModuleType) -> Any:
+    """This process's one HTTP client of sdk (its DefaultHttpxClient: the SDK's own
+    settings), made on first use. An SDK client made without one builds its own, whose
+    TLS context (the CA certificates loaded) costs ~40 ms of CPU per backend; httpx
+    clients are thread-safe and take any base URL. Never closed: it lives as the process
+    does."""
+    with _http_lock:
+        client = _http_clients.get(sdk.__name__)
+        if client is None:
+            client = _http_clients[sdk.__name__] = sdk.DefaultHttpxClient()
+        return client
+
 
 _PARTIAL_BODY = re.compile(r"received (\d+) bytes, expected (\d+)")
 _NO_CONNECTION = ("ConnectError", "ConnectTimeout", "UnsupportedProtocol")

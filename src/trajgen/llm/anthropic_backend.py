@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from types import ModuleType
 from typing import Any
 
-from trajgen.llm._sdk_errors import SdkEndpoint, timed_sdk_call
+from trajgen.llm._sdk_errors import SdkEndpoint, shared_http_client, timed_sdk_call
 from trajgen.llm.errors import LLMConfigError
 from trajgen.llm.images import ImagePart, ImageSupport
 from trajgen.llm.limits import SharedLimiter
@@ -75,7 +75,11 @@ class AnthropicLLM(ProviderModel):
         self.limiter = limiter
         self.image_support: ImageSupport = model_image_support(provider, model)
         self._client: Any = self._sdk.Anthropic(
-            api_key=api_key, base_url=base_url, max_retries=0, timeout=timeout_s
+            api_key=api_key,
+            base_url=base_url,
+            max_retries=0,
+            timeout=timeout_s,
+            http_client=shared_http_client(self._sdk),
         )
         self._endpoint = SdkEndpoint(
             sdk=self._sdk,

@@ -13,7 +13,7 @@ import base64
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, cast
 
-from trajgen.llm._sdk_errors import SdkEndpoint, timed_sdk_call
+from trajgen.llm._sdk_errors import SdkEndpoint, shared_http_client, timed_sdk_call
 from trajgen.llm.images import ImagePart, ImageSupport
 from trajgen.llm.limits import SharedLimiter
 from trajgen.llm.providers import model_image_support
@@ -77,7 +77,11 @@ class OpenAICompatLLM(ProviderModel):
         import openai
 
         self._client: openai.OpenAI = openai.OpenAI(
-            api_key=api_key or _NO_KEY, base_url=base_url, max_retries=0, timeout=timeout_s
+            api_key=api_key or _NO_KEY,
+            base_url=base_url,
+            max_retries=0,
+            timeout=timeout_s,
+            http_client=shared_http_client(openai),
         )
         self._endpoint = SdkEndpoint(
             sdk=openai,
