@@ -216,19 +216,24 @@ class Renderers:
     from one render. submit() hands back the frame to come; with snapshot=True it renders
     a copy of the state while the caller goes on stepping.
 
-    Contexts differ in two ways, neither of which changes a pixel. A camera that hides the
-    robot renders with a context made from a copy of the model without the robot's meshes
-    (trajgen.sim.lod.without_meshes): a fifth of the cost of making the context. Depth and
-    segmentation render without multisampling: MuJoCo draws segment colours without it, so
-    the images equal those of a multisampled buffer (all 30 task scenes, 360 images
-    compared), at half the CPU time on a software renderer. RGB keeps the model's
-    multisampling. Every context draws the world's own model (only read, as the stepping
-    thread reads it): the copies it is made from are dropped once it is made, so a world
-    holds one model whatever it renders."""
+    A world holds at most two contexts, one for RGB and one for depth and segmentation,
+    each serving every camera; neither way they differ from a context of the full model
+    changes a pixel. Until a view with the robot asks for one, a context is made from a
+    copy of the model without the robot's meshes (trajgen.sim.lod.without_meshes): a fifth
+    of the cost of making it. The first view with the robot replaces it with one that has
+    them, which draws the views without the robot too: with multisampling, one with the
+    robot's meshes holds about 40 MB and one without them 27 MB, and a context per camera
+    would hold both. Depth and segmentation render without multisampling: MuJoCo draws
+    segment colours without it, so the images equal those of a multisampled buffer (all
+    30 task scenes, 360 images compared), at half the CPU time on a software renderer.
+    RGB keeps the model's multisampling. Every context draws the world's own model (only
+    read, as the stepping thread reads it): the copies it is made from are dropped once it
+    is made, so a world holds one model whatever it renders."""
 
     def __init__(self, built: BuiltScene) -> None:
         self._built = built
-        self._contexts: dict[tuple[bool, bool], RenderContext] = {}
+        self._contexts: dict[bool, tuple[RenderContext, bool]] = {}
+        """(context, whether it has the robot's meshes) by whether it multisamples."""
         self._thread: ThreadPoolExecutor | None = None
         cams = built.cameras.values()
         self._camera_size = (
@@ -238,29 +243,34 @@ class Renderers:
 
     def _ctx(self, robot: bool, rgb: bool, width: int, height: int) -> RenderContext:
         m = self._built.model
-        key = (robot, rgb or m.vis.quality.offsamples == 0)
-        size = self._camera_size
-        old = self._contexts.get(key)
-        if old is not None and (old.size[0] < width or old.size[1] < height):
-            size = old.size  # a larger image than any before: a larger buffer
-            old.close()
-            del self._contexts[key]
-        if key not in self._contexts:
-            never_drawn = (HIDDEN_GROUP,) if robot else (HIDDEN_GROUP, ROBOT_GROUP)
-            upload = without_meshes(m, never_drawn)
-            upload.vis.quality.offsamples = m.vis.quality.offsamples if key[1] else 0
-            # the buffer as large as the images asked of it, not as the model allows
-            upload.vis.global_.offwidth = min(max(width, size[0]), m.vis.global_.offwidth)
-            upload.vis.global_.offheight = min(max(height, size[1]), m.vis.global_.offheight)
-            try:
-                # no decorations: the scene holds at most the model's geoms
-                self._contexts[key] = RenderContext(m, upload, maxgeom=2 * m.ngeom + 100)
-                del upload
-                return_free_memory()  # the copy, and what the driver freed making the context
-            except Exception as exc:  # mujoco raises plain Exceptions for GL failures
-                gl = os.environ.get("MUJOCO_GL", "<unset>")
-                raise RenderError(f"{_egl_hint()} (MUJOCO_GL={gl}: {exc})") from exc
-        return self._contexts[key]
+        multisampled = rgb or m.vis.quality.offsamples == 0
+        size, with_robot = self._camera_size, robot
+        old = self._contexts.get(multisampled)
+        if old is not None:
+            ctx, had_robot = old
+            if ctx.size[0] >= width and ctx.size[1] >= height and (had_robot or not robot):
+                return ctx
+            # a larger image than any before, or the robot drawn for the first time: a
+            # context with a larger buffer, or with the robot's meshes, replaces it
+            size, with_robot = ctx.size, had_robot or robot
+            ctx.close()
+            del self._contexts[multisampled]
+        never_drawn = (HIDDEN_GROUP,) if with_robot else (HIDDEN_GROUP, ROBOT_GROUP)
+        upload = without_meshes(m, never_drawn)
+        upload.vis.quality.offsamples = m.vis.quality.offsamples if multisampled else 0
+        # the buffer as large as the images asked of it, not as the model allows
+        upload.vis.global_.offwidth = min(max(width, size[0]), m.vis.global_.offwidth)
+        upload.vis.global_.offheight = min(max(height, size[1]), m.vis.global_.offheight)
+        try:
+            # no decorations: the scene holds at most the model's geoms
+            ctx = RenderContext(m, upload, maxgeom=2 * m.ngeom + 100)
+        except Exception as exc:  # mujoco raises plain Exceptions for GL failures
+            gl = os.environ.get("MUJOCO_GL", "<unset>")
+            raise RenderError(f"{_egl_hint()} (MUJOCO_GL={gl}: {exc})") from exc
+        del upload
+        return_free_memory()  # the copy, and what the driver freed making the context
+        self._contexts[multisampled] = (ctx, with_robot)
+        return ctx
 
     def close(self) -> None:
         """Free the GL contexts and stop the thread (frames asked for are rendered first)."""
@@ -271,7 +281,7 @@ class Renderers:
         self._thread = None
 
     def _close_contexts(self) -> None:
-        for ctx in self._contexts.values():
+        for ctx, _ in self._contexts.values():
             ctx.close()
         self._contexts.clear()
 
