@@ -104,6 +104,11 @@ class IKSolver:
         self._x = np.zeros(6)
         self._rhs = np.zeros(6)
         self._damp = np.zeros((6, 6))
+        types = model.jnt_type[jids]
+        self._n_hinges = int(np.count_nonzero(types == mujoco.mjtJoint.mjJNT_HINGE))
+        self._rotations_bounded = bool(
+            np.all((types == mujoco.mjtJoint.mjJNT_HINGE) | (types == mujoco.mjtJoint.mjJNT_SLIDE))
+        )
 
     def site_pose(self, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Forward kinematics: the site's position (3,) m and w-x-y-z quaternion at q."""
@@ -113,6 +118,30 @@ class IKSolver:
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, d.site_xmat[self.site])
         return d.site_xpos[self.site].copy(), quat
+
+    def least_joint_change(
+        self, q: NDArray[np.float64], quat: NDArray[np.float64], rot_tol: float
+    ) -> float:
+        """A lower bound (rad) on the largest joint change from q of any joint angles that
+        put the site within rot_tol (rad) of orientation quat (w-x-y-z).
+
+        A hinge turns the site by at most its own change of angle and a slide not at all,
+        so the site's turn between two joint vectors is at most the sum of the hinges'
+        changes: reaching an orientation d rad away from q's needs a sum of at least
+        d - rot_tol, so a largest change of at least that over the number of hinges (less
+        1e-9 rad for rounding). 0 where the arm has a joint of another kind.
+        """
+        if not self._rotations_bounded:
+            return 0.0
+        _, cur = self.site_pose(q)
+        qneg, qerr, vel = np.zeros(4), np.zeros(4), np.zeros(3)
+        mujoco.mju_negQuat(qneg, cur)
+        mujoco.mju_mulQuat(qerr, np.asarray(quat, dtype=np.float64), qneg)
+        mujoco.mju_quat2Vel(vel, qerr, 1.0)
+        gap = math.sqrt(vel.dot(vel)) - rot_tol - 1e-9
+        if gap <= 0.0:
+            return 0.0
+        return math.inf if self._n_hinges == 0 else gap / self._n_hinges
 
     def solve(
         self, pos: NDArray[np.float64], quat: NDArray[np.float64], q0: NDArray[np.float64]
@@ -163,13 +192,23 @@ class IKSolver:
         quat: NDArray[np.float64],
         q_prev: NDArray[np.float64],
         seeds: NDArray[np.float64],
+        *,
+        warm: IKResult | None = None,
     ) -> IKResult | None:
         """The converged solution closest to q_prev (largest joint change) over a warm
-        start from q_prev and restarts from each row of seeds (S, 7); None if none converge."""
+        start from q_prev and restarts from each row of seeds (S, 7); None if none converge.
+        The first of equally close ones wins. warm: solve(pos, quat, q_prev) when the
+        caller has it already (not solved again). A start equal to an earlier one (within
+        the joint limits, where a solve starts) would repeat its result, so is skipped."""
         best: IKResult | None = None
         best_jump = math.inf
-        for q0 in (q_prev, *seeds):
-            r = self.solve(pos, quat, q0)
+        starts: set[bytes] = set()
+        for k, q0 in enumerate((q_prev, *seeds)):
+            start = np.clip(np.asarray(q0, dtype=np.float64), self.lower, self.upper).tobytes()
+            if start in starts:
+                continue
+            starts.add(start)
+            r = warm if k == 0 and warm is not None else self.solve(pos, quat, q0)
             if not r.converged:
                 continue
             jump = float(np.abs(r.q - q_prev).max())

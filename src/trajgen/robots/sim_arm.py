@@ -192,10 +192,12 @@ class SimArm:
         q_now = self._q_to.copy()
         # the two-finger gripper is symmetric: yaw and yaw + pi are the same grasp;
         # start from whichever keeps the wrist closer to where it is
+        solved = self._solve_first(arr[0], q_now)
         best: tuple[float, float, NDArray[np.float64]] | None = None
         errs = (math.inf, math.inf)
-        for offset in (0.0, math.pi):
-            r = self._solve_next(arr[0, :3], arr[0, 3] + offset, q_now)
+        for offset, r in solved:
+            if r is None:
+                continue
             if r.converged:
                 cost = float(np.abs(r.q - q_now).max())
                 if best is None or cost < best[0]:
@@ -225,6 +227,30 @@ class SimArm:
         self._plan_offset = offset
         return arr, qs
 
+    def _solve_first(
+        self, pose: NDArray[np.float64], q_now: NDArray[np.float64]
+    ) -> tuple[tuple[float, IKResult | None], tuple[float, IKResult | None]]:
+        """The first pose solved (_solve_next from q_now) at its yaw and at yaw + pi, as
+        (offset rad, result); None for an offset skipped because no solution there could
+        change the arm's joints as little as the other offset's solution does.
+
+        The offset whose orientation is nearer the wrist's now is solved first; the
+        other's least possible joint change (IKSolver.least_joint_change) then decides
+        whether it could beat that (or tie with it) at all.
+        """
+        offsets = (0.0, math.pi)
+        tol = max(IK_ROT_TOL, self.ik.settings.rot_tol)
+        floors = [
+            self.ik.least_joint_change(q_now, top_down_quat(pose[3] + o), tol) for o in offsets
+        ]
+        results: list[IKResult | None] = [None, None]
+        for k in sorted(range(2), key=lambda k: floors[k]):
+            done = [r for r in results if r is not None and r.converged]
+            if any(float(np.abs(r.q - q_now).max()) < floors[k] for r in done):
+                continue
+            results[k] = self._solve_next(pose[:3], pose[3] + offsets[k], q_now)
+        return (offsets[0], results[0]), (offsets[1], results[1])
+
     def _solve_next(
         self, pos: NDArray[np.float64], yaw: float, q_prev: NDArray[np.float64]
     ) -> IKResult:
@@ -236,7 +262,7 @@ class SimArm:
         if ok and float(np.abs(r.q - q_prev).max()) <= MAX_JOINT_JUMP:
             # reached within the robot's tolerance, though maybe not the solver's tighter one
             return IKResult(r.q, r.pos_err, r.rot_err, r.iterations, True)
-        alt = self.ik.solve_restarts(pos, quat, q_prev, self._seeds)
+        alt = self.ik.solve_restarts(pos, quat, q_prev, self._seeds, warm=r)
         if alt is not None and (
             not ok or np.abs(alt.q - q_prev).max() < np.abs(r.q - q_prev).max()
         ):
