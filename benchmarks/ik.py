@@ -1,15 +1,24 @@
-"""IK cost per pose (not a test): the robot's IK on the calls of a reference episode,
-against the baseline solver (the one factorised twice per step, below), interleaved.
+"""IK cost per episode and per pose (not a test): the robot's planning of a reference
+episode against the previous planner, and its IK solves against the baseline solver (the
+one factorised twice per step), interleaved.
 
-Records every IKSolver.solve call (target, orientation, start) of the scripted
-reference episode of each task (warm starts and the restarts from the robot's seeds
-where they fail), then replays them on the same scene with both solvers: first
-checks that they agree (the largest joint difference, converged and iteration
-mismatches), then times whole replays in interleaved rounds (benchmarks/measure.py).
-Per pose: a replay's time over the poses the episode planned. With --episodes N: also
-N rounds of the first task's reference episode profiled (benchmarks/episode.py, video
-off) with the robot on the baseline solver and on the current one, alternating, in
-this process: planning s and harness / physics of each (medians).
+Per episode ("plans"): records every SimArm.plan call (poses, the joints planned from)
+of the scripted reference episode of each task, then replays them on the same scene
+with the current planner and the previous one (tests/fakes/previous_plan.py: both of
+the first pose's yaws solved, every restart run): first checks that they plan the same
+(outcomes, the yaw offset, the largest joint difference), then times whole replays,
+CPU seconds of this process, in interleaved rounds (medians; ratio: the median of the
+per-round ratios).
+
+Per pose: records every IKSolver.solve call (target, orientation, start) of the same
+episode (warm starts and the restarts from the robot's seeds where they fail), then
+replays them with both solvers: first checks that they agree (the largest joint
+difference, converged and iteration mismatches), then times whole replays in
+interleaved rounds (benchmarks/measure.py); a replay's time over the poses the episode
+planned. With --episodes N: also N rounds of the first task's reference episode
+profiled (benchmarks/episode.py, video off) with the robot on the baseline solver and
+on the current one, alternating, in this process: planning s and harness / physics of
+each (medians).
 
 python benchmarks/ik.py [--json] [--task pick_rightmost_can --task move_can_to_bottom]
     [--episodes 3]
@@ -18,10 +27,13 @@ python benchmarks/ik.py [--json] [--task pick_rightmost_can --task move_can_to_b
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+import math
 import statistics
 import sys
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -39,14 +51,101 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fakes.previous_ik import PreviousIKSolver  # the baseline the tests compare with
+from fakes.previous_plan import PreviousPlanArm
 from trajgen.agent import EpisodeConfig, SilentObserver
-from trajgen.robots import IKResult, IKSolver, sim_arm
+from trajgen.robots import IKResult, IKSolver, SimArm, sim_arm
+from trajgen.robots.catalog import sim_entry
 from trajgen.robots.panda import SimPanda
 from trajgen.sim import World
 from trajgen.tasks import episode_rng, get_task
+from trajgen.trajectory import TrajectoryError
 from trajgen.wiring import RunOptions, run_episode
 
 Call = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+PlanCall = tuple[NDArray[np.float64], NDArray[np.float64]]
+
+
+def reference(task: str) -> None:
+    """The task's scripted reference episode (trial 0, seed 0, video off, one attempt)."""
+    with tempfile.TemporaryDirectory(prefix="trajgen-ik-") as tmp:
+        rec = run_episode(
+            task,
+            config=EpisodeConfig(video=False, max_attempts=1),
+            out_dir=Path(tmp),
+            run=RunOptions(SilentObserver()),
+        )
+    if not rec.success_ground_truth:
+        raise RuntimeError(f"the reference episode of {task} failed: {rec.end_reason}")
+
+
+def record_plans(task: str) -> list[PlanCall]:
+    """The plan calls of the task's reference episode: (poses (N, 4), joints planned from)."""
+    calls: list[PlanCall] = []
+    plan = SimArm.plan
+
+    def recording_plan(self: SimArm, poses: object) -> Any:
+        calls.append((np.array(poses, dtype=np.float64), self._q_to.copy()))
+        return plan(self, poses)
+
+    SimArm.plan = recording_plan  # type: ignore[method-assign]
+    try:
+        reference(task)
+    finally:
+        SimArm.plan = plan  # type: ignore[method-assign]
+    return calls
+
+
+def replay(arm: SimArm, calls: list[PlanCall]) -> list[tuple[object, ...]]:
+    """Each call planned by arm from its joints: ("planned", offset, joints) or
+    ("refused", pose index, message)."""
+    out: list[tuple[object, ...]] = []
+    for poses, q_from in calls:
+        arm._q_to = q_from.copy()
+        try:
+            _, qs = arm.plan(poses)
+        except TrajectoryError as e:
+            out.append(("refused", e.index, str(e)))
+            continue
+        out.append(("planned", arm._plan_offset, qs))
+    return out
+
+
+def one_task_plans(task: str, rounds: int = 7) -> dict[str, object]:
+    calls = record_plans(task)
+    world = World(get_task(task).build_scene(episode_rng(task, 0, 0)))
+    # the poses passed the workspace check from where the arm was in the episode; here
+    # the arm stands elsewhere, so the distance of the first pose is not checked again
+    limits = dataclasses.replace(sim_entry(world.built.robot.name).limits, max_step=math.inf)
+    arms = {
+        "previous": PreviousPlanArm(world, limits=limits),
+        "current": SimArm(world, limits=limits),
+    }
+    a, b = replay(arms["previous"], calls), replay(arms["current"], calls)
+    same, diff = True, 0.0
+    for x, y in zip(a, b, strict=True):
+        same &= x[:2] == y[:2]
+        if x[0] == y[0] == "planned":
+            diff = max(diff, float(np.abs(np.asarray(x[2]) - np.asarray(y[2])).max()))
+        else:
+            same &= x[2] == y[2]
+    cpu: dict[str, list[float]] = {k: [] for k in arms}
+    for r in range(rounds):
+        for k in list(arms) if r % 2 == 0 else list(arms)[::-1]:
+            t = time.process_time()
+            replay(arms[k], calls)
+            cpu[k].append(time.process_time() - t)
+    ratios = [p / c for p, c in zip(cpu["previous"], cpu["current"], strict=True)]
+    return {
+        "plan_calls": len(calls),
+        "poses_planned": int(sum(len(p) for p, _ in calls)),
+        "same_outcomes": same,
+        "max_joint_diff_rad": diff,
+        "ik_cpu_s_per_episode_previous_median": round(statistics.median(cpu["previous"]), 4),
+        "ik_cpu_s_per_episode_current_median": round(statistics.median(cpu["current"]), 4),
+        "speedup_median": round(statistics.median(ratios), 2),
+        "speedup_range": [round(min(ratios), 2), round(max(ratios), 2)],
+        "rounds": rounds,
+    }
 
 
 def record_calls(task: str) -> tuple[list[Call], int]:
@@ -67,18 +166,10 @@ def record_calls(task: str) -> tuple[list[Call], int]:
     IKSolver.solve = recording_solve  # type: ignore[method-assign]
     SimPanda.plan = counting_plan  # type: ignore[method-assign]
     try:
-        with tempfile.TemporaryDirectory(prefix="trajgen-ik-") as tmp:
-            rec = run_episode(
-                task,
-                config=EpisodeConfig(video=False, max_attempts=1),
-                out_dir=Path(tmp),
-                run=RunOptions(SilentObserver()),
-            )
+        reference(task)
     finally:
         IKSolver.solve = solve  # type: ignore[method-assign]
         SimPanda.plan = plan  # type: ignore[method-assign]
-    if not rec.success_ground_truth:
-        raise RuntimeError(f"the reference episode of {task} failed: {rec.end_reason}")
     return calls, poses[0]
 
 
@@ -155,7 +246,11 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=0, help="profiled episode rounds")
     args = ap.parse_args()
     tasks = args.task or ["pick_rightmost_can"]
-    out: dict[str, object] = {**machine(), **{t: one_task(t) for t in tasks}}
+    out: dict[str, object] = {
+        **machine(),
+        "plans": {t: one_task_plans(t) for t in tasks},
+        "solves": {t: one_task(t) for t in tasks},
+    }
     if args.episodes:
         out["episodes"] = {"task": tasks[0], **episodes(tasks[0], args.episodes)}
     if args.json:
