@@ -1,9 +1,9 @@
 """The batched ground-truth trace equals the scalar one it replaced, sample by sample.
 
 A scripted pick-and-place runs on real task scenes (cylinders, a 41-geom bowl, meshes,
-cloth); a step callback computes the scalar probe's flags at every control tick of the
-same run, and the recorded trace must hold the same flags, the same lowest points and
-give the task's check the same verdict.
+cloth, a bottle with a cap on a joint); a step callback computes the scalar probe's
+flags at every control tick of the same run, and the recorded trace must hold the same
+flags, the same lowest points and give the task's check the same verdict.
 """
 
 from __future__ import annotations
@@ -25,6 +25,8 @@ TASKS = (
     "place_apple_in_bowl",
     "move_banana_near_pear",
     "stir_mug_with_spoon",
+    "hang_towel_on_rack",
+    "open_bottle_cap",
 )
 
 

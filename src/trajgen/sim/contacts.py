@@ -3,10 +3,13 @@
 "In contact" means closer than 1 mm by mj_geomDistance (the contact list misses
 contacts at small gaps). The probe works on recorded geom poses, many samples at
 once: lowest points are closed-form per geom type, vectorised over samples and
-geoms; candidate pairs are pruned with bounding spheres; an object clearly resting
-on the table top (its lowest point well inside the 1 mm band, over the table) is
-decided from that geometry; only the remaining candidates call mj_geomDistance, on
-a scratch MjData holding the sample's geom poses, and only until a flag is known.
+geoms; candidate pairs are pruned with bounding spheres and with each geom's
+bounding box (geom_aabb) turned into the world, which fits a long bar or a flat
+plate far more closely than a sphere (a 0.1 mm margin keeps rounding from
+mattering); an object clearly resting on the table top (its lowest point well
+inside the 1 mm band, over the table) is decided from that geometry; only the
+remaining candidates call mj_geomDistance, on a scratch MjData holding the
+sample's geom poses, and only until a flag is known.
 """
 
 from __future__ import annotations
@@ -27,6 +30,10 @@ TOUCH_DISTANCE = 0.001
 _CLEAR = 1e-4
 """m, how far inside the 1 mm band a geom's lowest point must lie (over the table) for
 the table flag to be decided without mj_geomDistance; closer calls go to MuJoCo."""
+
+_BOX_REACH = TOUCH_DISTANCE + _CLEAR
+"""m, geoms whose bounding boxes are further apart than this along an axis do not touch
+(the margin keeps rounding in MuJoCo's distances and in the boxes' from mattering)."""
 
 _SPHERE = int(mujoco.mjtGeom.mjGEOM_SPHERE)
 _CAPSULE = int(mujoco.mjtGeom.mjGEOM_CAPSULE)
@@ -51,6 +58,12 @@ class ContactFlags:
     pair: NDArray[np.bool_]
 
 
+def _set(flags: NDArray[np.bool_], at: set[tuple[int, int]] | set[tuple[int, int, int]]) -> None:
+    """flags[index] = True at every index tuple in at."""
+    if at:
+        flags[tuple(np.array(sorted(at), dtype=np.intp).T)] = True
+
+
 class ContactProbe:
     """Lowest points and touching flags of a built scene's objects, from geom poses.
 
@@ -73,13 +86,17 @@ class ContactProbe:
         self.geom_ids: NDArray[np.int64] = np.concatenate(
             [own, robot, [built.table_geom_id]]
         ).astype(np.int64)
+        self._geom_id_list: list[int] = self.geom_ids.tolist()
         k = own.size
         self._n_own = k
         self._owner = np.repeat(np.arange(n), [g.size for g in obj_geoms]).astype(np.int64)
         self._starts = np.cumsum([0] + [g.size for g in obj_geoms[:-1]]).astype(np.int64)
+        self._counts = np.array([g.size for g in obj_geoms], dtype=np.int64)
         self._table_local = self.geom_ids.size - 1
         rb = m.geom_rbound[self.geom_ids].astype(np.float64)
         self._rbound = rb
+        aabb = m.geom_aabb[self.geom_ids].astype(np.float64)
+        self._aabb_centre, self._aabb_half = aabb[:, :3], aabb[:, 3:]
         # lowest point of each object geom: indices (into the object geoms) per type
         types = m.geom_type[own].astype(np.int64)
         self._size = m.geom_size[own].astype(np.float64)
@@ -97,8 +114,6 @@ class ContactProbe:
         )
         self._table_xy = np.array(m.geom_pos[tg][:2], dtype=np.float64)
         self._table_half = np.array(m.geom_size[tg][:2], dtype=np.float64)
-        # the object geoms of each object (local indices)
-        self._geoms_of = [np.flatnonzero(self._owner == i) for i in range(n)]
 
     # --- one state -------------------------------------------------------------------
     def now(self, d: mujoco.MjData) -> ContactFlags:
@@ -147,17 +162,17 @@ class ContactProbe:
         robot = np.zeros((t_n, n), dtype=bool)
         pair = np.zeros((t_n, n, n), dtype=bool)
         loaded = -1
+        boxes: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        m, scratch, ids, gid = self._m, self._scratch, self.geom_ids, self._geom_id_list
+        geom_distance = mujoco.mj_geomDistance
 
-        def distance(t: np.intp | int, a: np.intp | int, b: np.intp | int) -> float:
+        def distance(t: int, a: int, b: int) -> float:
             nonlocal loaded
             if loaded != t:
-                self._scratch.geom_xpos[self.geom_ids] = xpos[t]
-                self._scratch.geom_xmat[self.geom_ids] = xmat[t]
-                loaded = int(t)
-            g1, g2 = int(self.geom_ids[a]), int(self.geom_ids[b])
-            return float(
-                mujoco.mj_geomDistance(self._m, self._scratch, g1, g2, TOUCH_DISTANCE, None)
-            )
+                scratch.geom_xpos[ids] = xpos[t]
+                scratch.geom_xmat[ids] = xmat[t]
+                loaded = t
+            return float(geom_distance(m, scratch, gid[a], gid[b], TOUCH_DISTANCE, None))
 
         # table: objects whose lowest point is within the band (as the scalar check gated);
         # a geom entirely above the band cannot touch the table top (the table lies below it)
@@ -174,12 +189,16 @@ class ContactProbe:
             table |= np.logical_or.reduceat(sure, self._starts, axis=1)
             rest = cand & ~table[:, self._owner]
             if rest.any():
-                for t, g in zip(*np.nonzero(rest), strict=True):
-                    i = self._owner[g]
-                    if not table[t, i] and distance(t, g, self._table_local) < TOUCH_DISTANCE:
-                        table[t, i] = True
-        # robot and object pairs: boxes around each object's geom spheres, then the
-        # spheres of the geoms whose boxes overlap, then MuJoCo until the flag is known
+                ts, gs = np.nonzero(rest)
+                tab = self._table_local
+                hit: set[tuple[int, int]] = set()
+                for t, g, i in zip(ts.tolist(), gs.tolist(), self._owner[gs].tolist(), strict=True):
+                    if (t, i) not in hit and distance(t, g, tab) < TOUCH_DISTANCE:
+                        hit.add((t, i))
+                _set(table, hit)
+        # robot and object pairs: boxes around each object's geom spheres, then the boxes
+        # and spheres of the geoms whose objects' boxes overlap, then MuJoCo until the
+        # flag is known
         lo, hi = self._object_boxes(xpos[:, :k])
         if self._table_local > k:
             rob = xpos[:, k : self._table_local]
@@ -189,20 +208,28 @@ class ContactProbe:
                 near &= lo[c][:, :, None] <= rob[:, None, :, c] + rrb + TOUCH_DISTANCE
                 near &= hi[c][:, :, None] >= rob[:, None, :, c] - rrb - TOUCH_DISTANCE
             if near.any():
-                for t, g, rg in self._sphere_candidates(xpos, near, k):
-                    i = self._owner[g]
-                    if not robot[t, i] and distance(t, g, rg) < TOUCH_DISTANCE:
-                        robot[t, i] = True
+                hit = set()
+                boxes = self._geom_boxes(xpos, xmat)
+                robots = np.arange(k, self._table_local)
+                one = np.ones_like(robots)
+                for t, i, _, g, rg in self._candidates(xpos, boxes, near, robots, one):
+                    if (t, i) not in hit and distance(t, g, rg) < TOUCH_DISTANCE:
+                        hit.add((t, i))
+                _set(robot, hit)
         if n > 1:
             near = np.triu(np.ones((n, n), dtype=bool), 1)[None].repeat(t_n, 0)
             for c in range(3):
                 near &= lo[c][:, :, None] <= hi[c][:, None, :] + TOUCH_DISTANCE
                 near &= hi[c][:, :, None] >= lo[c][:, None, :] - TOUCH_DISTANCE
             if near.any():
-                for t, g, h in self._sphere_candidates(xpos, near, None):
-                    i, j = self._owner[g], self._owner[h]
-                    if not pair[t, i, j] and distance(t, g, h) < TOUCH_DISTANCE:
-                        pair[t, i, j] = pair[t, j, i] = True
+                hits: set[tuple[int, int, int]] = set()
+                boxes = self._geom_boxes(xpos, xmat) if boxes is None else boxes
+                objects = self._starts, self._counts
+                for t, i, j, g, h in self._candidates(xpos, boxes, near, *objects):
+                    if (t, i, j) not in hits and distance(t, g, h) < TOUCH_DISTANCE:
+                        hits.add((t, i, j))
+                _set(pair, hits)
+                pair |= pair.transpose(0, 2, 1)
         return ContactFlags(lowest_z=lowest, table=table, robot=robot, pair=pair)
 
     def _object_boxes(
@@ -214,32 +241,58 @@ class ContactProbe:
         hi = [np.maximum.reduceat(own[:, :, c] + rb, self._starts, axis=1) for c in range(3)]
         return lo, hi
 
-    def _sphere_candidates(
-        self, xpos: NDArray[np.float64], near: NDArray[np.bool_], robot_from: int | None
-    ) -> list[tuple[int, int, int]]:
-        """(sample, geom, geom) local indices whose bounding spheres come within 1 mm, for
-        every (sample, object, robot geom) or (sample, object, object) triple in near; in
-        the order of (sample, object, other) and then of the two geoms.
+    def _geom_boxes(
+        self, xpos: NDArray[np.float64], xmat: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(3, T * G) m lower and upper bounds, per world axis, of each geom's world-aligned
+        bounding box (its geom_aabb, rotated), indexed by sample * G + geom."""
+        c, e = self._aabb_centre, self._aabb_half
+        ab = np.abs(xmat)
+        lo = np.empty((3, xpos.shape[0] * xpos.shape[1]))
+        hi = np.empty_like(lo)
+        for i in range(3):
+            r = 3 * i
+            centre = (
+                xpos[:, :, i]
+                + xmat[:, :, r] * c[:, 0]
+                + xmat[:, :, r + 1] * c[:, 1]
+                + xmat[:, :, r + 2] * c[:, 2]
+            )
+            half = ab[:, :, r] * e[:, 0] + ab[:, :, r + 1] * e[:, 1] + ab[:, :, r + 2] * e[:, 2]
+            lo[i] = (centre - half).ravel()
+            hi[i] = (centre + half).ravel()
+        return lo, hi
 
-        Vectorised over the samples of each (object, other) pair: a pair's geom spheres
-        against each other in all its samples at once."""
+    def _candidates(
+        self,
+        xpos: NDArray[np.float64],
+        boxes: tuple[NDArray[np.float64], NDArray[np.float64]],
+        near: NDArray[np.bool_],
+        other_start: NDArray[np.int64],
+        other_count: NDArray[np.int64],
+    ) -> zip[tuple[int, int, int, int, int]]:
+        """(sample, object, other, geom, geom) local indices of the pairs of an object's geom
+        and a geom of the other (a robot geom, or another object) whose boxes (boxes:
+        _geom_boxes) and bounding spheres come within 1 mm, for every (sample, object,
+        other) triple of near; in the order of (sample, object, other) and then of the two
+        geoms. The other's geoms: other_count of them from other_start (local indices)."""
         ts, iis, js = np.nonzero(near)
-        if ts.size == 0:
-            return []
-        found: list[NDArray[np.int64]] = []  # rows (t, i, j, a, b, geom, geom)
-        pairs = np.unique(np.stack([iis, js], axis=1), axis=0)
-        for i, j in pairs:
-            t = ts[(iis == i) & (js == j)]
-            gi = self._geoms_of[i]
-            gj = np.array([robot_from + j]) if robot_from is not None else self._geoms_of[j]
-            diff = xpos[t][:, gi, None, :] - xpos[t][:, None, gj, :]  # (T, A, B, 3)
-            reach = self._rbound[gi][:, None] + self._rbound[gj][None, :] + TOUCH_DISTANCE
-            tt, a, b = np.nonzero(np.linalg.norm(diff, axis=3) < reach[None])
-            if tt.size:
-                ones = np.ones_like(tt)
-                found.append(np.stack([t[tt], ones * i, ones * j, a, b, gi[a], gj[b]], axis=1))
-        if not found:
-            return []
-        rows = np.concatenate(found)
-        rows = rows[np.lexsort(rows[:, 4::-1].T)]
-        return [(int(t), int(g), int(h)) for t, g, h in rows[:, [0, 5, 6]]]
+        na, nb = self._counts[iis], other_count[js]
+        sizes = na * nb
+        row = np.repeat(np.arange(ts.size), sizes)
+        q = np.arange(row.size) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+        nb = nb[row]
+        ts, iis, js = ts[row], iis[row], js[row]
+        g = self._starts[iis] + q // nb
+        h = other_start[js] + q % nb
+        # boxes first, an axis at a time on the rows left (cheaper than the spheres)
+        lo, hi = boxes
+        sel = np.arange(row.size)
+        fg, fh = ts * xpos.shape[1] + g, ts * xpos.shape[1] + h
+        for c in (2, 0, 1):
+            ok = (lo[c][fg] <= hi[c][fh] + _BOX_REACH) & (lo[c][fh] <= hi[c][fg] + _BOX_REACH)
+            sel, fg, fh = sel[ok], fg[ok], fh[ok]
+        ts, iis, js, g, h = ts[sel], iis[sel], js[sel], g[sel], h[sel]
+        diff = xpos[ts, g] - xpos[ts, h]
+        keep = np.linalg.norm(diff, axis=1) < self._rbound[g] + self._rbound[h] + TOUCH_DISTANCE
+        return zip(*(c[keep].tolist() for c in (ts, iis, js, g, h)), strict=True)
