@@ -111,3 +111,23 @@ def test_a_frame_rendered_later_shows_the_state_it_was_asked_at() -> None:
         np.testing.assert_array_equal(frame.camera.world_from_camera, now.camera.world_from_camera)
     finally:
         world.close()
+
+
+def test_frames_rendered_later_from_reused_state_copies_each_show_their_own_state() -> None:
+    task = get_task("pick_rightmost_can")
+    world = World(task.build_scene(episode_rng(task.id, 0, 0)))
+    robot = SimPanda(world)
+    start = robot.ee_pose().to_list()
+    try:
+        for end in ([0.05, 0.45, 0.12, 0.4], [-0.1, 0.5, 0.2, 0.0], [0.1, 0.4, 0.25, -0.5]):
+            now = world.render("front", width=160, height=120)
+            later = world.render_later("front", width=160, height=120)
+            robot.execute(line(start, end, 5))  # the copy comes back once rendered
+            frame = later.result()
+            assert frame.time == now.time
+            np.testing.assert_array_equal(frame.rgb, now.rgb)
+            np.testing.assert_array_equal(frame.depth, now.depth)
+            np.testing.assert_array_equal(frame.segmentation, now.segmentation)
+            start = end
+    finally:
+        world.close()

@@ -25,6 +25,7 @@ from trajgen.sim.mechanisms import Mechanism
 from trajgen.sim.recording import FrameStream, Recorder, Recording
 from trajgen.sim.robot_models import pad_gap
 from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, SceneError, TableSpec, build_scene
+from trajgen.sim.snapshots import StatePool
 from trajgen.sim.types import CameraInfo, Frame, SceneSpec
 from trajgen.sim.video import Panel, VideoWriter
 
@@ -89,6 +90,7 @@ class World:
         self._callbacks: list[StepCallback] = []
         self._reset_callbacks: list[StepCallback] = []
         self._renderers: Renderers | None = None
+        self._states = StatePool(self.model)
         self._recorder: Recorder | None = None
         self.contact_probe = ContactProbe(self.built)
         self._step_count = 0
@@ -330,8 +332,9 @@ class World:
         """As render(), of the state now, rendered on the render thread while the world
         steps on; the frame comes with the future's result()."""
         cam = self._camera(camera)
-        return self._renderer().submit(
-            self.data,
+        state = self._states.take(self.data)
+        frame = self._renderer().submit(
+            state,
             cam,
             width=width or cam.width,
             height=height or cam.height,
@@ -339,8 +342,9 @@ class World:
             depth=depth,
             segmentation=segmentation,
             show_robot=show_robot,
-            snapshot=True,
         )
+        frame.add_done_callback(lambda _f: self._states.give(state))
+        return frame
 
     def _renderer(self) -> Renderers:
         if self._renderers is None:
@@ -394,3 +398,4 @@ class World:
         self._callbacks.clear()
         self._reset_callbacks.clear()
         self._recorder = None
+        self._states.clear()
