@@ -122,6 +122,9 @@ class SimArm:
         self._q_to = q.copy()
         self._t0 = float(d.time)
         self._t1 = float(d.time)
+        self._span = 0.0
+        self._q_diff = np.zeros_like(q)
+        self._q_feed = np.zeros_like(q)
         g = float(d.ctrl[self.world.gripper_act])
         self._g_from = g
         self._g_to = g
@@ -134,12 +137,8 @@ class SimArm:
         d = world.data
         t = float(d.time)
         if t < self._t1:
-            span = self._t1 - self._t0
-            a = (t - self._t0) / span
-            dq = (self._q_to - self._q_from) / span
-            d.ctrl[world.arm_act] = (
-                self._q_from + a * (self._q_to - self._q_from) + self._feedforward * dq
-            )
+            a = (t - self._t0) / self._span
+            d.ctrl[world.arm_act] = self._q_from + a * self._q_diff + self._q_feed
         else:
             d.ctrl[world.arm_act] = self._q_to
         if self._g_to != self._g_from:
@@ -154,6 +153,10 @@ class SimArm:
         self._q_to = q.copy()
         self._t0 = t
         self._t1 = t + duration
+        # what _control interpolates with, the same at every step of the move
+        self._span = self._t1 - self._t0
+        self._q_diff = self._q_to - self._q_from
+        self._q_feed = self._feedforward * (self._q_diff / self._span)
         self.world.step(max(1, round(duration / self._dt)))
 
     # --- Robot protocol --------------------------------------------------------
