@@ -156,8 +156,12 @@ class Recorder:
         if len(self._raw) >= _CHUNK:
             self._flush()
         if w.has_signals:
+            signals = self._signals
             for k, v in w.signals().items():
-                self._signals.setdefault(k, []).append(v)
+                if k in signals:
+                    signals[k].append(v)
+                else:
+                    signals[k] = [v]
         if self._video is not None and t + 1e-9 >= self._next_video:
             self._video.capture(w.data)
             k = max(1, math.floor((t - self._next_video) / self._video.period) + 1)
@@ -229,7 +233,8 @@ class Recorder:
             touching_robot=flags("robot", (n,), np.bool_),
             touching=flags("pair", (n, n), np.bool_),
             lowest_z=flags("lowest_z", (n,), np.float64),
-            signals={k: np.stack(v).astype(np.float64) for k, v in self._signals.items()},
+            # np.array of same-shaped rows: np.stack's values at a fraction of its cost
+            signals={k: np.array(v, dtype=np.float64) for k, v in self._signals.items()},
         )
         frames = {}
         for stream, fr in zip(self._streams, self._frames, strict=True):
