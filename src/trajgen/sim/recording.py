@@ -191,6 +191,21 @@ class Recorder:
         self._flags.append(
             self._probe.evaluate(f.pop("geom_pos"), f.pop("geom_mat").reshape(n, -1, 9))
         )
+        # the gripper's width and command, row by row, once per row however often
+        # recording() is asked for
+        w, rm = self._world, self._world.built.mounted
+        if rm is not None:
+            if len(w.pad_geom_ids):
+                mat = f["tcp_mat"].reshape(n, 9)
+                rows = zip(f["pads"], mat, strict=True)
+                f["width"] = np.array([pad_gap(p, m, rm.pad_inset) for p, m in rows])
+            else:
+                f["width"] = (
+                    f["fingers"].reshape(n, len(w.finger_qpos_adr)).sum(axis=1) + rm.width_offset
+                )
+            f["closed"] = np.array(
+                [rm.closed_command(float(c)) for c in f["ctrl"].reshape(n)], dtype=np.bool_
+            )
         self._chunks.append(f)
 
     def recording(self) -> Recording:
@@ -212,23 +227,15 @@ class Recorder:
 
         mat = column("tcp_mat", (9,))
         yaw = np.arctan2(mat[:, 3], mat[:, 0])
-        rm = w.built.robot
-        fingers = column("fingers", (len(w.finger_qpos_adr),))
-        if len(w.pad_geom_ids):
-            pads = column("pads", (len(w.pad_geom_ids), 3))
-            width = np.array([pad_gap(p, m, rm.pad_inset) for p, m in zip(pads, mat, strict=True)])
-        else:
-            width = fingers.sum(axis=1) + rm.width_offset
+        _ = w.built.robot  # SceneError for a world built without a robot, as before
         trace = Trace(
             object_names=names,
             time=np.asarray(self._time, dtype=np.float64),
             pos=column("pos", (n, 3)),
             quat=column("quat", (n, 4)),
             tcp=np.concatenate([column("tcp_pos", (3,)), yaw[:, None]], axis=1),
-            gripper_width=width,
-            gripper_closed=np.array(
-                [rm.closed_command(float(c)) for c in column("ctrl", ())], dtype=np.bool_
-            ),
+            gripper_width=column("width", ()),
+            gripper_closed=column("closed", ()).astype(np.bool_),
             touching_table=flags("table", (n,), np.bool_),
             touching_robot=flags("robot", (n,), np.bool_),
             touching=flags("pair", (n, n), np.bool_),
