@@ -156,8 +156,12 @@ class Recorder:
         if len(self._raw) >= _CHUNK:
             self._flush()
         if w.has_signals:
+            signals = self._signals
             for k, v in w.signals().items():
-                self._signals.setdefault(k, []).append(v)
+                if k in signals:
+                    signals[k].append(v)
+                else:
+                    signals[k] = [v]
         if self._video is not None and t + 1e-9 >= self._next_video:
             self._video.capture(w.data)
             k = max(1, math.floor((t - self._next_video) / self._video.period) + 1)
@@ -187,6 +191,21 @@ class Recorder:
         self._flags.append(
             self._probe.evaluate(f.pop("geom_pos"), f.pop("geom_mat").reshape(n, -1, 9))
         )
+        # the gripper's width and command, row by row, once per row however often
+        # recording() is asked for
+        w, rm = self._world, self._world.built.mounted
+        if rm is not None:
+            if len(w.pad_geom_ids):
+                mat = f["tcp_mat"].reshape(n, 9)
+                rows = zip(f["pads"], mat, strict=True)
+                f["width"] = np.array([pad_gap(p, m, rm.pad_inset) for p, m in rows])
+            else:
+                f["width"] = (
+                    f["fingers"].reshape(n, len(w.finger_qpos_adr)).sum(axis=1) + rm.width_offset
+                )
+            f["closed"] = np.array(
+                [rm.closed_command(float(c)) for c in f["ctrl"].reshape(n)], dtype=np.bool_
+            )
         self._chunks.append(f)
 
     def recording(self) -> Recording:
@@ -208,28 +227,21 @@ class Recorder:
 
         mat = column("tcp_mat", (9,))
         yaw = np.arctan2(mat[:, 3], mat[:, 0])
-        rm = w.built.robot
-        fingers = column("fingers", (len(w.finger_qpos_adr),))
-        if len(w.pad_geom_ids):
-            pads = column("pads", (len(w.pad_geom_ids), 3))
-            width = np.array([pad_gap(p, m, rm.pad_inset) for p, m in zip(pads, mat, strict=True)])
-        else:
-            width = fingers.sum(axis=1) + rm.width_offset
+        _ = w.built.robot  # SceneError for a world built without a robot, as before
         trace = Trace(
             object_names=names,
             time=np.asarray(self._time, dtype=np.float64),
             pos=column("pos", (n, 3)),
             quat=column("quat", (n, 4)),
             tcp=np.concatenate([column("tcp_pos", (3,)), yaw[:, None]], axis=1),
-            gripper_width=width,
-            gripper_closed=np.array(
-                [rm.closed_command(float(c)) for c in column("ctrl", ())], dtype=np.bool_
-            ),
+            gripper_width=column("width", ()),
+            gripper_closed=column("closed", ()).astype(np.bool_),
             touching_table=flags("table", (n,), np.bool_),
             touching_robot=flags("robot", (n,), np.bool_),
             touching=flags("pair", (n, n), np.bool_),
             lowest_z=flags("lowest_z", (n,), np.float64),
-            signals={k: np.stack(v).astype(np.float64) for k, v in self._signals.items()},
+            # np.array of same-shaped rows: np.stack's values at a fraction of its cost
+            signals={k: np.array(v, dtype=np.float64) for k, v in self._signals.items()},
         )
         frames = {}
         for stream, fr in zip(self._streams, self._frames, strict=True):
