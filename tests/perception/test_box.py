@@ -121,3 +121,15 @@ def test_mask_shape_mismatch_names_the_expected_shape() -> None:
     cam = Camera.from_info(top_down_camera(64, 48))
     with pytest.raises(ValueError, match=r"\(48, 64\)"):
         fit_box(np.zeros((10, 10), bool), np.zeros((10, 10), np.float32), cam)
+
+
+def test_the_support_percentile_is_numpys_bit_for_bit() -> None:
+    from trajgen.perception.box import _percentile
+
+    rng = np.random.default_rng(5)
+    for n in [1, 2, 3, 4, 5, 7, 8, 9, 64, 333, 1000]:
+        for q in (0.0, 10.0, 25.0, 33.3, 50.0, 75.0, 99.0, 100.0):
+            values = rng.normal(0.05, 0.02, n)
+            values[: n // 3] = values[0]  # ties, as depth pixels of a flat table give
+            rng.shuffle(values)
+            assert _percentile(values.copy(), q) == float(np.percentile(values, q)), (n, q)

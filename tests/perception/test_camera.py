@@ -103,3 +103,40 @@ def test_invalid_calibration_is_rejected_with_what_is_expected() -> None:
         Camera.from_intrinsics(np.eye(2), 64, 48, np.eye(4))
     with pytest.raises(ValueError, match="positive"):
         Camera(64, 48, 0.0, 50.0, 32.0, 24.0, np.eye(4))
+
+
+def test_frames_of_one_calibration_share_one_camera_and_a_moved_one_gets_its_own() -> None:
+    # Every rendered frame carries its own CameraInfo; a fixed camera's are equal.
+    pose = look_at((0.0, 0.5, 1.0), (0.0, 0.5, 0.0))
+    first = Camera.from_info(CameraInfo("top", 64, 48, 50.0, 50.0, 31.5, 23.5, pose))
+    again = Camera.from_info(CameraInfo("top", 64, 48, 50.0, 50.0, 31.5, 23.5, pose.copy()))
+    assert again is first
+    moved_pose = look_at((0.1, 0.5, 1.0), (0.1, 0.5, 0.0))
+    moved = Camera.from_info(CameraInfo("top", 64, 48, 50.0, 50.0, 31.5, 23.5, moved_pose))
+    assert moved is not first
+    np.testing.assert_array_equal(moved.world_from_camera, moved_pose)
+    np.testing.assert_array_equal(first.world_from_camera, pose)
+    assert Camera.from_info(CameraInfo("top", 32, 24, 25.0, 25.0, 15.5, 11.5, pose)) is not first
+
+
+def test_an_invalid_calibration_is_refused_every_time() -> None:
+    bad = np.eye(4)
+    bad[0, 0] = 2.0
+    info = CameraInfo("top", 64, 48, 50.0, 50.0, 31.5, 23.5, bad)
+    for _ in range(2):
+        with pytest.raises(ValueError, match="proper rotation"):
+            Camera.from_info(info)
+    with pytest.raises(ValueError, match=r"\(4, 4\)"):
+        Camera.from_info(CameraInfo("top", 64, 48, 50.0, 50.0, 31.5, 23.5, np.eye(4)[:3]))
+
+
+def test_deprojected_heights_are_the_z_of_the_deprojected_points() -> None:
+    cam = _oblique()
+    rng = np.random.default_rng(3)
+    u, v = rng.integers(0, 320, 400), rng.integers(0, 240, 400)
+    z = rng.uniform(0.3, 2.0, 400)
+    z[::7] = np.nan
+    z[::11] = 0.0
+    np.testing.assert_array_equal(
+        cam.deproject_heights(u, v, z), cam.deproject_pixels(u, v, z)[:, 2]
+    )

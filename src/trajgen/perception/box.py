@@ -259,5 +259,21 @@ def _support_z(
     ok = np.isfinite(z) & (z > 0)
     if not ok.any():
         return None
-    pts = camera.deproject_pixels(ring_c[ok] + c0, ring_r[ok] + r0, z[ok])
-    return float(np.percentile(pts[:, 2], params.support_percentile))
+    heights = camera.deproject_heights(ring_c[ok] + c0, ring_r[ok] + r0, z[ok])
+    return _percentile(heights, params.support_percentile)
+
+
+def _percentile(values: NDArray[np.float64], q: float) -> float:
+    """The q-th percentile (0-100) of finite values (N,), N >= 1, as np.percentile's
+    default "linear" method gives it, bit for bit: the order statistics either side of
+    (N - 1) * q / 100 and numpy's interpolation between them (from the upper one when
+    the fraction is at least a half), without np.percentile's general-case overhead."""
+    n = values.size
+    at = (n - 1) * (q / 100)
+    lo = min(max(math.floor(at), 0), n - 1)
+    hi = min(lo + 1, n - 1)
+    part = np.partition(values, (lo, hi))
+    a, b = float(part[lo]), float(part[hi])
+    frac = at - lo
+    step = b - a
+    return b - step * (1 - frac) if frac >= 0.5 else a + step * frac

@@ -9,6 +9,7 @@ so pixel (0, 0) is centred at (0, 0). Depth is metres along the optical axis
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -62,16 +63,15 @@ class Camera:
 
     @classmethod
     def from_info(cls, info: CameraInfo) -> Camera:
-        """The camera the simulator rendered a Frame with."""
-        return cls(
-            width=int(info.width),
-            height=int(info.height),
-            fx=float(info.fx),
-            fy=float(info.fy),
-            cx=float(info.cx),
-            cy=float(info.cy),
-            world_from_camera=info.world_from_camera,
-        )
+        """The camera the simulator rendered a Frame with. Every frame carries its own
+        CameraInfo; frames of one calibration (a fixed camera, at one image size) get one
+        Camera, validated once (the last _KEPT_CALIBRATIONS calibrations are kept)."""
+        transform = np.asarray(info.world_from_camera, dtype=np.float64)
+        args = (int(info.width), int(info.height), float(info.fx), float(info.fy))
+        principal = (float(info.cx), float(info.cy))
+        if cls is not Camera:
+            return cls(*args, *principal, world_from_camera=transform)
+        return _calibrated(*args, *principal, transform.shape, transform.tobytes())
 
     @classmethod
     def from_intrinsics(
@@ -149,6 +149,24 @@ class Camera:
     def deproject_pixels(self, u: ArrayLike, v: ArrayLike, depth: ArrayLike) -> NDArray[np.float64]:
         """World points (N, 3) m of pixels (u = column, v = row, px) at depths (m
         along the optical axis); invalid depths (NaN, <= 0) give NaN rows."""
+        xc, yc, z = self._camera_points(u, v, depth)
+        out = np.empty((z.size, 3))
+        for i in range(3):
+            out[:, i] = self._world_axis(i, xc, yc, z)
+        return out
+
+    def deproject_heights(
+        self, u: ArrayLike, v: ArrayLike, depth: ArrayLike
+    ) -> NDArray[np.float64]:
+        """World z (N,) m of pixels (u = column, v = row, px) at depths (m along the
+        optical axis): deproject_pixels(u, v, depth)[:, 2], the same values, computed
+        alone; NaN where the depth is invalid."""
+        return self._world_axis(2, *self._camera_points(u, v, depth))
+
+    def _camera_points(
+        self, u: ArrayLike, v: ArrayLike, depth: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Camera-frame x, y, z (each (N,)) m of pixels at depths; NaN z where invalid."""
         uu = np.asarray(u, dtype=np.float64).ravel()
         vv = np.asarray(v, dtype=np.float64).ravel()
         z = np.asarray(depth, dtype=np.float64).ravel()
@@ -158,14 +176,17 @@ class Camera:
                 f"{uu.size}, {vv.size}, {z.size}"
             )
         z = np.where(z > 0, z, np.nan)
-        rot = self.world_from_camera[:3, :3]
-        t = self.world_from_camera[:3, 3]
         xc = (uu - self.cx) * (z / self.fx)
         yc = (vv - self.cy) * (z / self.fy)
-        # R @ [xc, yc, z] + t, written out: a (N, 3) @ (3, 3) matmul costs more for small N.
-        out = np.empty((z.size, 3))
-        for i in range(3):
-            out[:, i] = rot[i, 0] * xc + rot[i, 1] * yc + rot[i, 2] * z + t[i]
+        return xc, yc, z
+
+    def _world_axis(
+        self, i: int, xc: NDArray[np.float64], yc: NDArray[np.float64], z: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Row i of R @ [xc, yc, z] + t, written out (a (N, 3) @ (3, 3) matmul costs more
+        for small N)."""
+        rot = self.world_from_camera
+        out: NDArray[np.float64] = rot[i, 0] * xc + rot[i, 1] * yc + rot[i, 2] * z + rot[i, 3]
         return out
 
     def deproject(self, depth: ArrayLike) -> NDArray[np.float64]:
@@ -198,6 +219,26 @@ class Camera:
         """The side of one pixel's footprint, m, on a surface facing the camera at
         `depth` m."""
         return float(depth) * 2.0 / (self.fx + self.fy)
+
+
+_KEPT_CALIBRATIONS = 64
+"""Distinct calibrations Camera.from_info keeps (a moving camera has one per pose)."""
+
+
+@lru_cache(maxsize=_KEPT_CALIBRATIONS)
+def _calibrated(
+    width: int,
+    height: int,
+    fx: float,
+    fy: float,
+    cx: float,
+    cy: float,
+    shape: tuple[int, ...],
+    transform: bytes,
+) -> Camera:
+    """The Camera of one calibration; transform: the float64 bytes of an array of shape."""
+    world = np.frombuffer(transform, dtype=np.float64).reshape(shape)
+    return Camera(width, height, fx, fy, cx, cy, world_from_camera=world)
 
 
 def look_at(
