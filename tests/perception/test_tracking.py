@@ -87,3 +87,42 @@ def test_ground_truth_tracks_from_a_trace() -> None:
     assert "size unknown" in format_tracks(tracks)
     with pytest.raises(KeyError, match="box_1"):
         track_from_trace(trace, {"x": "nope"})
+
+
+def test_a_memo_fits_each_frame_once_and_tracks_alike() -> None:
+    from trajgen.perception import BoxFitParams, BoxMemo
+
+    dets = SimSegmenter().segment(FRAMES[0], "box") + SimSegmenter().segment(FRAMES[0], "can")
+    memo = BoxMemo()
+    first = track(FRAMES[:20], dets, memo=memo)
+    assert len(memo) == 20 * len(dets)
+    # the attempt goes on: the frames seen are not fitted again, the new ones are
+    again = track(FRAMES, dets, memo=memo)
+    assert len(memo) == len(FRAMES) * len(dets)
+    plain = track(FRAMES, dets)
+    assert format_tracks(again) == format_tracks(plain)
+    for a, b in zip(first.tracks, again.tracks, strict=True):
+        np.testing.assert_array_equal(a.position, b.position[:20])
+    box = memo.box(FRAMES[3], dets[0].seg_ids, BoxFitParams())
+    assert memo.box(FRAMES[3], dets[0].seg_ids, BoxFitParams()) is box
+    # other parameters are another fit
+    looser = BoxFitParams(min_height=0.01)
+    assert memo.box(FRAMES[3], dets[0].seg_ids, looser) is not box
+    assert len(memo) == len(FRAMES) * len(dets) + 1
+
+
+def test_a_memo_keeps_no_frame_alive() -> None:
+    import gc
+    import weakref
+    from dataclasses import replace
+
+    from trajgen.perception import BoxFitParams, BoxMemo
+
+    [det] = SimSegmenter().segment(FRAMES[0], "box")
+    memo = BoxMemo()
+    frame = replace(FRAMES[0])
+    alive = weakref.ref(frame)
+    memo.box(frame, det.seg_ids, BoxFitParams())
+    del frame
+    gc.collect()
+    assert alive() is None

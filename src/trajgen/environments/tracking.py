@@ -15,6 +15,7 @@ from trajgen.agent.record import GroundTruth
 from trajgen.environments.detections import NO_TRACKS
 from trajgen.environments.motion_frames import MotionFrames
 from trajgen.perception import (
+    BoxMemo,
     Detection,
     Tracks,
     format_paper_tracks,
@@ -82,11 +83,15 @@ class AttemptTracks:
             )
         self.streams: tuple[FrameStream, ...] = tuple(streams)
         """What the world records while an attempt runs (World.start_recording)."""
+        self.boxes = BoxMemo()
+        """The attempt's boxes fitted so far: its table is printed for the judge and again
+        for the record, over the same frames."""
 
     def begin_attempt(self) -> None:
-        """Forget the last attempt's paper frames."""
+        """Forget the last attempt's paper frames and boxes."""
         if self.motion is not None:
             self.motion.reset()
+        self.boxes = BoxMemo()
 
     def looked(self) -> None:
         """detect_object looked at the scene (the paper's first frame)."""
@@ -106,10 +111,10 @@ class AttemptTracks:
             shown = self.motion.frames()
             if not detections or not shown:
                 return NO_TRACKS
-            return format_paper_tracks(track(shown, detections))
+            return format_paper_tracks(track(shown, detections, memo=self.boxes))
         recording = self.world.recording()
         frames = recording.frames["top"]
-        found = track(frames, detections).tracks if detections else ()
+        found = track(frames, detections, memo=self.boxes).tracks if detections else ()
         if self.task.track_gripper and frames:
             times = np.array([f.time for f in frames], dtype=np.float64)
             found = (*found, gripper_track(recording.trace, times))

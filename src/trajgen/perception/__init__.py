@@ -54,6 +54,7 @@ from trajgen.perception.trackers import (
 )
 from trajgen.perception.tracking import (
     GRIPPER,
+    BoxMemo,
     Track,
     Tracks,
     gripper_track,
@@ -67,6 +68,7 @@ __all__ = [
     "PRINTOUT_FORMAT",
     "Box3D",
     "BoxFitParams",
+    "BoxMemo",
     "Calibration",
     "Camera",
     "Detection",

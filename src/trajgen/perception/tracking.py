@@ -9,12 +9,15 @@ instead of being pinned to the table. Yaw is the direction of the side that was
 the width side when first seen, unwrapped across frames by choosing, of the
 four equivalent angles yaw + k * pi / 2, the one closest to the previous value
 (so rotations of less than 45 degrees between two frames are followed).
-`track_from_trace` is the cheaper alternative from simulator state.
+`track_from_trace` is the cheaper alternative from simulator state. A BoxMemo
+passed to `track` keeps the boxes it fitted, so frames tracked again (an attempt's
+table is printed for the judge, then again for the record) are not fitted twice.
 """
 
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -26,7 +29,15 @@ from trajgen.perception.camera import Camera
 from trajgen.perception.segment import Detection
 from trajgen.sim.types import Frame, Trace
 
-__all__ = ["GRIPPER", "Track", "Tracks", "gripper_track", "track", "track_from_trace"]
+__all__ = [
+    "GRIPPER",
+    "BoxMemo",
+    "Track",
+    "Tracks",
+    "gripper_track",
+    "track",
+    "track_from_trace",
+]
 
 GRIPPER = "gripper"
 """The name the robot's own end effector is tracked under."""
@@ -86,14 +97,45 @@ def _mask(seg: NDArray[np.int32], ids: tuple[int, ...]) -> NDArray[np.bool_]:
     return m
 
 
+class BoxMemo:
+    """The boxes `track` fitted, by frame, segment ids and fit parameters: a frame
+    tracked again gets the box fitted the first time (the same Box3D). Frames are
+    referred to weakly, so the memo keeps none alive; frames must not change once
+    tracked (the simulator's never do)."""
+
+    def __init__(self) -> None:
+        self._boxes: dict[
+            tuple[int, tuple[int, ...], BoxFitParams], tuple[weakref.ref[Frame], Box3D | None]
+        ] = {}
+
+    def __len__(self) -> int:
+        """Boxes held (a box of a frame since freed may still count)."""
+        return len(self._boxes)
+
+    def box(self, frame: Frame, seg_ids: tuple[int, ...], params: BoxFitParams) -> Box3D | None:
+        """The box of the segments seg_ids in frame (fit_box; None: not found)."""
+        key = (id(frame), tuple(seg_ids), params)
+        held = self._boxes.get(key)
+        if held is not None and held[0]() is frame:
+            return held[1]
+        assert frame.segmentation is not None and frame.depth is not None
+        cam = Camera.from_info(frame.camera)
+        box = fit_box(_mask(frame.segmentation, seg_ids), frame.depth, cam, params)
+        self._boxes[key] = (weakref.ref(frame), box)
+        return box
+
+
 def track(
     frames: Sequence[Frame],
     detections: Sequence[Detection],
     params: BoxFitParams = DEFAULT_PARAMS,
+    memo: BoxMemo | None = None,
 ) -> Tracks:
     """Boxes of every detection in every frame (frames in time order, each
     with depth and segmentation). Detections must carry seg_ids (the
-    simulator's segmenter); learned masks need a video segmenter to follow them."""
+    simulator's segmenter); learned masks need a video segmenter to follow them.
+    memo: boxes fitted by earlier calls, reused for the same frames (and kept for later
+    ones); None fits every box afresh."""
     for d in detections:
         if not d.seg_ids:
             raise ValueError(
@@ -106,14 +148,10 @@ def track(
             raise ValueError(f"frame {i} lacks depth or segmentation; tracking needs both")
     n = len(frames)
     times = np.array([f.time for f in frames], dtype=np.float64)
-    cameras: dict[int, Camera] = {}
+    boxes_of = (memo if memo is not None else BoxMemo()).box
     out: list[Track] = []
     for det in detections:
-        boxes: list[Box3D | None] = []
-        for f in frames:
-            cam = cameras.setdefault(id(f.camera), Camera.from_info(f.camera))
-            assert f.segmentation is not None and f.depth is not None
-            boxes.append(fit_box(_mask(f.segmentation, det.seg_ids), f.depth, cam, params))
+        boxes = [boxes_of(f, det.seg_ids, params) for f in frames]
         out.append(_track_of(det, times, boxes, n))
     return Tracks(tracks=tuple(out), source="camera")
 
