@@ -121,14 +121,64 @@ def surface_gap(
 ) -> float:
     """m >= 0: the smallest distance between points of the two sampled surfaces
     (about 0 when touching; exact to about half the sampling spacing of 4 mm)."""
-    pa = a.world_points(pos_a, quat_a)
-    pb = b.world_points(pos_b, quat_b)
+    return math.sqrt(_closest_d2(a.world_points(pos_a, quat_a), b.world_points(pos_b, quat_b)))
+
+
+_PAIRS_PER_BLOCK = 1 << 18
+"""Point pairs whose squared distances are held at once (2 MB of float64)."""
+_BOUND_SLACK = 1e-9
+"""Relative margin by which a point's lower bound must exceed the best squared distance
+found before the point is left out: far above the rounding of either (a few ulps)."""
+
+
+def _closest_d2(pa: NDArray[np.float64], pb: NDArray[np.float64]) -> float:
+    """m^2, the least squared distance between a point of pa (P, 3) and one of pb (Q, 3),
+    each pair's as (dx^2 + dy^2) + dz^2 in float64 (so the result is the brute-force
+    minimum, bit for bit). Points that cannot be in the closest pair are left out first:
+    a pair's distance is at least a point's distance to the other set's bounding box, so
+    a point whose bound exceeds the squared distance of a pair already measured is
+    dropped."""
+    if len(pa) == 0 or len(pb) == 0:
+        return math.inf
+    if len(pa) > len(pb):
+        pa, pb = pb, pa
+    probe = pa[:: max(1, len(pa) // 16)]
+    best = _brute_d2(probe, pb)
+    for _ in range(2):
+        pb = pb[_box_d2(pb, pa) <= best * (1 + _BOUND_SLACK)]
+        pa = pa[_box_d2(pa, pb) <= best * (1 + _BOUND_SLACK)]
+    return min(best, _brute_d2(pa, pb))
+
+
+def _box_d2(points: NDArray[np.float64], others: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(N,) m^2, each point's squared distance to the bounding box of others (M, 3);
+    +inf for every point when others is empty."""
+    if len(others) == 0:
+        return np.full(len(points), math.inf)
+    lo, hi = others.min(axis=0), others.max(axis=0)
+    out = np.maximum(np.maximum(lo - points, points - hi), 0.0)
+    d2: NDArray[np.float64] = (out * out).sum(axis=1)
+    return d2
+
+
+def _brute_d2(pa: NDArray[np.float64], pb: NDArray[np.float64]) -> float:
+    """m^2, the least squared distance over all pairs, (dx^2 + dy^2) + dz^2 each."""
+    if len(pa) == 0 or len(pb) == 0:
+        return math.inf
+    ax, ay, az = (np.ascontiguousarray(pa[:, k, None]) for k in range(3))
+    bx, by, bz = (np.ascontiguousarray(pb[None, :, k]) for k in range(3))
     best = math.inf
-    for k in range(0, len(pa), 512):
-        chunk = pa[k : k + 512]
-        d2 = ((chunk[:, None, :] - pb[None, :, :]) ** 2).sum(axis=2)
+    step = max(1, _PAIRS_PER_BLOCK // len(pb))
+    for k in range(0, len(pa), step):
+        rows = slice(k, k + step)
+        d = ax[rows] - bx
+        d2 = d * d
+        d = ay[rows] - by
+        d2 += d * d
+        d = az[rows] - bz
+        d2 += d * d
         best = min(best, float(d2.min()))
-    return math.sqrt(best)
+    return best
 
 
 def _count(length: float) -> int:
