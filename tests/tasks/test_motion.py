@@ -132,3 +132,15 @@ def test_each_arm_draws_the_whole_circle_about_its_centre_at_any_one_yaw(
             ]  # fmt: skip
             above = [*circle[0][:2], 0.1, yaw]
             robot.plan(_line(home, above, 50) + _line(above, circle[0], 20) + circle)
+
+
+def test_chamfer_is_the_all_pairs_definition_bit_for_bit() -> None:
+    rng = np.random.default_rng(2)
+    for k in (2, 3):
+        a, b = rng.normal(0.0, 0.05, (300, k)), rng.normal(0.0, 0.05, (60, k))
+        d = np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(axis=2))
+        want = (
+            float((d.min(axis=1).mean() + d.min(axis=0).mean()) / 2),
+            float(d.min(axis=0).max()),
+        )
+        assert fits.chamfer(a, b) == want

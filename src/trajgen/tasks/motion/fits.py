@@ -149,10 +149,23 @@ def star_outline(
 
 
 def chamfer(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[float, float]:
-    """(symmetric Chamfer distance, largest distance from a point of b to a), m."""
-    d = np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(axis=2))
-    a_to_b = d.min(axis=1)
-    b_to_a = d.min(axis=0)
+    """(symmetric Chamfer distance, largest distance from a point of b to a), m, between
+    the points a (N, k) and b (M, k)."""
+    return _chamfer([a[:, c, None] for c in range(a.shape[1])], b)
+
+
+def _chamfer(a_columns: list[NDArray[np.float64]], b: NDArray[np.float64]) -> tuple[float, float]:
+    """chamfer, with a given as its columns (each (N, 1)). Squared distances are summed
+    column by column, in order, and the square root taken of the nearest only: the
+    distances of the sum over the differences' squares, bit for bit (a square root is
+    monotonic, so the nearest root is the root of the nearest)."""
+    d = a_columns[0] - b[None, :, 0]
+    d2 = d * d
+    for c in range(1, b.shape[1]):
+        d = a_columns[c] - b[None, :, c]
+        d2 += d * d
+    a_to_b = np.sqrt(d2.min(axis=1))
+    b_to_a = np.sqrt(d2.min(axis=0))
     return float((a_to_b.mean() + b_to_a.mean()) / 2), float(b_to_a.max())
 
 
@@ -174,9 +187,11 @@ def _fit_star(points: NDArray[np.float64], pentagram: bool) -> StarFit:
     c0 = (lo + hi) / 2
     r0 = max(1e-3, float(np.hypot(*(hi - lo))) / 2 / 1.0)
 
+    columns = [np.ascontiguousarray(p[:, c, None]) for c in range(2)]
+
     def cost(x: NDArray[np.float64]) -> float:
         tpl = star_outline((x[0], x[1]), x[2], x[3], per_edge=6, pentagram=pentagram)
-        return chamfer(p, tpl)[0]
+        return _chamfer(columns, tpl)[0]
 
     best = np.array([c0[0], c0[1], r0, 0.0])
     best_c = math.inf
