@@ -5,7 +5,9 @@ drop to nobody) and as an unprivileged user (workers keep the user's uid, as on
 a desktop), each with Landlock on and with TRAJGEN_SANDBOX_LANDLOCK=off, e.g.
 `setpriv --reuid=nobody --regid=nogroup --clear-groups env TRAJGEN_SANDBOX_LANDLOCK=off
 python -m pytest tests/sandbox`. The OS probe of test_sandbox_confine.py runs
-its unprivileged and Landlock-off modes in every one of them.
+its unprivileged and Landlock-off modes in every one of them. Workers are forked from
+the template process unless TRAJGEN_SANDBOX_TEMPLATE=off; the confinement, limits and
+parent tests run both ways regardless (the worker_start fixture).
 """
 
 from __future__ import annotations
@@ -16,7 +18,8 @@ from typing import Any
 
 import pytest
 
-from trajgen.sandbox import Reply, Sandbox, SandboxLimits
+from trajgen.sandbox import Reply, Sandbox, SandboxLimits, discard_spare
+from trajgen.sandbox.sandbox import TEMPLATE_SWITCH
 from trajgen.trajectory import validate_trajectory
 
 SECRET = "trajgen-test-secret-7f3a9c"
@@ -55,6 +58,15 @@ class RobotStub:
             "close_gripper": self.close_gripper,
             "task_completed": self.task_completed,
         }
+
+
+@pytest.fixture(params=["template", "cold"])
+def worker_start(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> Iterator[str]:
+    """Workers forked from the template, or each started cold (a fresh interpreter)."""
+    monkeypatch.setenv(TEMPLATE_SWITCH, "on" if request.param == "template" else "off")
+    discard_spare()  # a spare of the other kind would be taken first
+    yield str(request.param)
+    discard_spare()
 
 
 @pytest.fixture

@@ -22,6 +22,8 @@ from trajgen.sandbox import Sandbox, SandboxError, worker_environment
 from trajgen.sandbox.confine import landlock_abi
 from trajgen.sandbox.sandbox import LANDLOCK_SWITCH, WORKER_NAME
 
+pytestmark = pytest.mark.usefixtures("worker_start")  # template and cold
+
 _PROBE = textwrap.dedent(
     """
     import ctypes, errno, fcntl, json, mmap, os, resource, socket, subprocess, sys

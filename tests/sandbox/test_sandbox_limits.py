@@ -28,6 +28,8 @@ from trajgen.sandbox import (
 )
 from trajgen.sandbox.protocol import ProtocolError, check_call, check_done
 
+pytestmark = pytest.mark.usefixtures("worker_start")  # template and cold
+
 LIMITS = SandboxLimits(timeout_s=1.0, memory_bytes=768 << 20)
 
 

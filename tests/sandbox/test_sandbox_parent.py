@@ -73,6 +73,7 @@ def test_signals_and_async_io_aimed_at_the_parent_are_refused(stand_in: Sandbox)
         assert sb.run("ok").output == "ok\n"  # and the parent is still here to ask
 
 
+@pytest.mark.usefixtures("worker_start")
 def test_a_stand_in_worker_is_confined_like_the_real_one(stand_in: Sandbox) -> None:
     with stand_in as sb:
         conf = sb.confinement

@@ -1,8 +1,10 @@
 """Safe execution of model-written code: one confined worker process per episode.
 
 The model's code is untrusted input. `Sandbox(api, limits)` starts a separate
-Python process (fresh interpreter, never forked from the host, so it never
-held an API key, the simulator or the success check) and runs each code block
+Python process (never forked from the host, so it never held an API key, the
+simulator or the success check: it is forked from the host's template process,
+itself a fresh interpreter started as a cold worker is, or it is a fresh
+interpreter of its own) and runs each code block
 there in one namespace that persists across the episode's blocks. The API
 functions are proxies that send (name, args, kwargs) over a pipe; the host
 runs the real handler and returns its result or its exception. Each block
@@ -14,7 +16,15 @@ Layers, outermost first:
 1. Process isolation: `python -I -S` with an empty environment (no API keys),
    an empty temporary working directory, stdin/stdout closed, its own session,
    only two pipes inherited; JSON (never pickle) on the pipes; every argument
-   bounded and converted to plain data before the host sees it.
+   bounded and converted to plain data before the host sees it. One template
+   process per host (template.py, forking.py) is started that way, imports numpy
+   and the worker's modules, and then only forks: each child closes every
+   descriptor but its two pipes and its stderr, starts its own session and goes on
+   as a cold worker does after its imports, so it ends exactly as confined; the
+   template runs no model code, never confines itself and dies with the host, and
+   the children with it. A template that cannot fork means a cold start (and a new
+   template on the next need); TRAJGEN_SANDBOX_TEMPLATE=off in the host's
+   environment, or Sandbox(worker_command=...), starts every worker cold.
    A Sandbox that closes pre-starts one worker for its thread (imports done,
    no settings, no code run, not yet confined); the next Sandbox of that thread
    takes it, once, and confines it exactly as a worker started cold. A running
@@ -53,7 +63,8 @@ Layers, outermost first:
    each handler prints per call and thread.
 5. OS confinement (confine.py): when started as root the worker becomes
    nobody, and it gives up every capability; it gets SIGKILL when its parent
-   dies (PR_SET_PDEATHSIG, and it exits on end-of-file from the parent's pipe);
+   (the host, or the template, which gets it when the host dies) dies
+   (PR_SET_PDEATHSIG, and it exits on end-of-file from the parent's pipe);
    its start directory is removed once it is ready (stale ones are cleaned
    when a Sandbox starts);
    argv and environment name no host path (the module search path is the
@@ -77,7 +88,9 @@ breaking the episode (a crash costs the namespace, not the run).
 Does not defend against: a kernel exploit; CPU and memory bandwidth used
 within the limits (2 cores are shared); side channels such as timing; code
 inside the worker escaping the Python-level layers and reading the worker's
-own memory (it holds nothing secret); the model misusing the API it is given
+own memory (it holds nothing secret, nor did the template it may be forked from:
+workers forked from one template share its state, such as str hash seeds, though
+each seeds numpy's and random's generators afresh); the model misusing the API it is given
 (that is what trajectory validation is for); information in handler results.
 numpy's C code imports its own already-loaded helpers through the restricted
 __import__, so numpy.* internals are handed out to such calls (model code

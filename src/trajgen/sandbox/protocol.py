@@ -14,6 +14,12 @@ worker -> parent: {"op": "ready", "confinement": {...}}
                   {"op": "done", "block": n, "out": str, "dropped": int, "error": str|null,
                    "error_type": str|null, "worker_s": float}
 
+host <-> template (template.py, forking.py): one fixed-size TEMPLATE_MESSAGE per
+socket message (a kind byte, two integers), the first from the host being the JSON
+module search path; a FORK request carries the child's three descriptors (SCM_RIGHTS).
+The template runs no model code, so the host trusts it as it trusts a worker's exit
+status.
+
 The parent never trusts a worker's frame: check_call and check_done refuse
 (ProtocolError) any frame of the wrong block, with fields of the wrong type,
 negative or absurd counts, or an error text longer than a worker ever writes.
@@ -31,9 +37,25 @@ from typing import Any
 
 from trajgen.errors import SandboxError
 
+TEMPLATE_MESSAGE = struct.Struct("=cqq")
+"""Every message between the host and the template: a kind and two integers."""
+FORK = b"F"  # host -> template: (request id, 0) with the three descriptors
+KILL = b"K"  # host -> template: (pid, 0): SIGKILL that child and its session's group
+READY = b"R"  # template -> host: (0, 0): imports done
+FORKED = b"P"  # template -> host: (request id, pid)
+FAILED = b"E"  # template -> host: (request id, errno): the fork failed
+EXITED = b"X"  # template -> host: (pid, status as Popen.returncode gives it)
+
 __all__ = [
+    "EXITED",
+    "FAILED",
+    "FORK",
+    "FORKED",
     "HEADER",
+    "KILL",
     "MAX_ERROR_CHARS",
+    "READY",
+    "TEMPLATE_MESSAGE",
     "FrameReader",
     "ProtocolError",
     "WorkerGoneError",

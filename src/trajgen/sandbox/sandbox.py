@@ -24,6 +24,7 @@ from typing import Any
 
 from trajgen.sandbox.budget import BlockLimitError, CallBudget, budget_scope
 from trajgen.sandbox.capture import capture_stdout
+from trajgen.sandbox.forking import ForkedProcess, StartSpec, fork_worker
 from trajgen.sandbox.plain import PlainDataError, summarize, to_plain
 from trajgen.sandbox.policy import FORBIDDEN_NAMES
 from trajgen.sandbox.protocol import (
@@ -76,6 +77,11 @@ WORKER_NAME = "trajgen-sandbox-worker"
 LANDLOCK_SWITCH = "TRAJGEN_SANDBOX_LANDLOCK"
 """Environment variable of the parent: "off" starts workers without Landlock, so that
 tests prove seccomp and the uid alone; "on" (or unset) applies it where the kernel has it."""
+TEMPLATE_SWITCH = "TRAJGEN_SANDBOX_TEMPLATE"
+"""Environment variable of the parent: "off" starts every worker cold (a fresh
+interpreter each); "on" (or unset) forks them from the process's template, falling back
+to a cold start when the template cannot fork."""
+_FORK_TIMEOUT_S = 20.0  # s for the template to fork (its imports count the first time)
 _TMP_PREFIX = "trajgen-sandbox-"
 _STALE_AFTER_S = 60.0
 _CPU_POLL_S = 0.25
@@ -136,6 +142,19 @@ def _worker_argv0() -> str:
     return sys.executable
 
 
+def _template_wanted() -> bool:
+    value = os.environ.get(TEMPLATE_SWITCH, "on")
+    if value not in ("on", "off"):
+        raise SandboxError(f"{TEMPLATE_SWITCH} must be 'on' or 'off', got {value[:40]!r}")
+    return value == "on"
+
+
+def _template_spec() -> StartSpec:
+    return StartSpec(
+        (_worker_argv0(), "-I", "-S"), worker_environment(), tuple(_search_path()), _TMP_PREFIX
+    )
+
+
 def _landlock_wanted() -> bool:
     value = os.environ.get(LANDLOCK_SWITCH, "on")
     if value not in ("on", "off"):
@@ -159,22 +178,55 @@ def _search_path() -> list[str]:
 class _Worker:
     """One running worker process and its pipes.
 
-    The process starts at once and imports its modules; it applies its settings
+    The process starts at once: forked from the template (forking.py), its imports
+    done, or cold (command given, TEMPLATE_SWITCH off, or no template forking), when it
+    imports its modules itself; the pid, wait and kill come from a ForkedProcess or a
+    subprocess.Popen. It applies its settings
     (the API's names, the limits) and its confinement only when configure() sends
     them, so it can be started before the Sandbox that will use it (see _spare).
     command: the program to start instead of the Python worker (see Sandbox).
     """
 
     def __init__(self, command: tuple[str, ...] | None = None) -> None:
+        self.stderr = tempfile.TemporaryFile()  # noqa: SIM115 (closed in kill)
+        self.started = time.perf_counter()
+        self.owner_pid = os.getpid()
+        self.owner_thread = threading.get_ident()
+        self.tmpdir: str | None = None
+        self.reader: FrameReader | None = None
+        self.confinement: Confinement | None = None
+        self.ready_s: float | None = None
+        self.proc: subprocess.Popen[bytes] | ForkedProcess
+        if command is None and _template_wanted() and self._fork():
+            return
+        self._start_cold(command)
+
+    def _fork(self) -> bool:
+        """Fork the worker from this process's template; False when there is none."""
+        to_child_r, to_child = os.pipe()
+        from_child, from_child_w = os.pipe()
+        try:
+            forked = fork_worker(
+                (to_child_r, from_child_w, self.stderr.fileno()), _template_spec(), _FORK_TIMEOUT_S
+            )
+        finally:
+            os.close(to_child_r)
+            os.close(from_child_w)
+        if forked is None:
+            os.close(to_child)
+            os.close(from_child)
+            return False
+        self.proc, self.to_child, self.from_child = forked, to_child, from_child
+        os.set_blocking(self.to_child, False)
+        os.set_blocking(self.from_child, False)
+        return True
+
+    def _start_cold(self, command: tuple[str, ...] | None) -> None:
         to_child_r, self.to_child = os.pipe()
         self.from_child, from_child_w = os.pipe()
         # an empty directory for the worker to start in, removed once it is ready (the
         # interpreter resolves its start-up paths against it, as argv[0] holds none)
         self.tmpdir = tempfile.mkdtemp(prefix=_TMP_PREFIX)
-        self.stderr = tempfile.TemporaryFile()  # noqa: SIM115 (closed in kill)
-        self.started = time.perf_counter()
-        self.owner_pid = os.getpid()
-        self.owner_thread = threading.get_ident()
         try:
             argv = command or (_worker_argv0(), "-I", "-S", "-c", _BOOTSTRAP)
             self.proc = subprocess.Popen(
@@ -195,9 +247,6 @@ class _Worker:
         os.set_blocking(self.from_child, False)
         with contextlib.suppress(WorkerGoneError, TimeoutError):  # it then never gets ready
             self.send({"op": "path", "path": _search_path()})
-        self.reader: FrameReader | None = None
-        self.confinement: Confinement | None = None
-        self.ready_s: float | None = None
 
     def configure(self, api_names: list[str], limits: SandboxLimits) -> None:
         """Send the settings; the worker confines itself and then reports ready."""
@@ -244,7 +293,8 @@ class _Worker:
             )
         if message.get("op") != "ready":
             raise SandboxError(f"the sandbox worker sent {message.get('op')!r} before 'ready'")
-        shutil.rmtree(self.tmpdir, ignore_errors=True)
+        if self.tmpdir is not None:
+            shutil.rmtree(self.tmpdir, ignore_errors=True)
         self.confinement = _confinement(message.get("confinement"))
         self.ready_s = time.perf_counter() - self.started
         if limits.require_seccomp and not self.confinement.seccomp:
@@ -277,8 +327,9 @@ class _Worker:
             return None
 
     def kill(self) -> None:
-        with contextlib.suppress(ProcessLookupError, PermissionError):
-            os.killpg(self.proc.pid, signal.SIGKILL)
+        if isinstance(self.proc, subprocess.Popen):  # a forked one's template kills its group
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(self.proc.pid, signal.SIGKILL)
         with contextlib.suppress(ProcessLookupError):
             self.proc.kill()
         with contextlib.suppress(subprocess.TimeoutExpired):
@@ -287,7 +338,8 @@ class _Worker:
             with contextlib.suppress(OSError):
                 os.close(fd)
         self.stderr.close()
-        shutil.rmtree(self.tmpdir, ignore_errors=True)
+        if self.tmpdir is not None:
+            shutil.rmtree(self.tmpdir, ignore_errors=True)
 
 
 _CLOCK_TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
@@ -343,7 +395,8 @@ def _keep_spare() -> None:
     imported and waiting for its settings."""
     held = _slot().held
     if not held:
-        held.append(_Worker())
+        with contextlib.suppress(SandboxError):  # a bad switch: the next start says so
+            held.append(_Worker())
 
 
 def discard_spare() -> None:
@@ -464,10 +517,11 @@ class Sandbox:
     counts the time inside handlers: a handler's work is bounded by its own
     budget (a simulator's poses and simulated seconds).
 
-    Use as a context manager; start() launches the worker in the background (or takes
-    the one this thread pre-started). Unless prestart is False, close() pre-starts the
-    next one for the thread's next Sandbox: while a Sandbox runs, its thread holds its
-    one worker and no spare, so episodes in flight cost one worker process each.
+    Use as a context manager; start() launches the worker in the background (forked from
+    the process's template, or cold; or takes the one this thread pre-started). Unless
+    prestart is False, close() pre-starts the next one for the thread's next Sandbox:
+    while a Sandbox runs, its thread holds its one worker and no spare, so episodes in
+    flight cost one worker process each.
 
     worker_command: a program to start instead of the Python worker, with the same
     pipes (its argv ends with the fd it reads, the fd it writes and the parent's pid;
@@ -521,6 +575,7 @@ class Sandbox:
         if self._worker is None:
             if self.restarts == 0:
                 clean_stale_dirs()
+            _template_wanted()  # refuses a bad switch even when a spare is waiting
             spare = _take_spare() if self._command is None else None
             worker = spare or _Worker(self._command)
             try:

@@ -2,9 +2,10 @@
 
 Started by Sandbox as `python -I -S -c <bootstrap> <fd> <fd> <pid>` with an
 empty environment in an empty temporary directory (argv and environment name
-no host path: the module search path is the first frame on the pipe); it talks
-to the parent only over two inherited pipe file descriptors. Never imported by
-the parent's code path.
+no host path: the module search path is the first frame on the pipe), or forked
+from the template process (template.py), which did the imports and started the same
+way; either way it talks to the parent only over two pipe file descriptors. Never
+imported by the parent's code path.
 """
 
 from __future__ import annotations
@@ -215,7 +216,9 @@ def confine_self(
     }
 
 
-def main(rfd: int, wfd: int, parent_pid: int | None = None) -> None:
+def main(
+    rfd: int, wfd: int, parent_pid: int | None = None, modules: dict[str, Any] | None = None
+) -> None:
     """Worker entry point: import the allowed modules, then wait for the settings
     (the first frame after the search path), then confine.
 
@@ -224,9 +227,12 @@ def main(rfd: int, wfd: int, parent_pid: int | None = None) -> None:
     arrive it runs no code of anyone's and exits when the parent's pipe closes.
     parent_pid: the pid that started this worker; the worker dies with it
     (PR_SET_PDEATHSIG) and exits at once if it is already gone.
+    modules: the stand-ins build_modules() made, when a worker forked from the template
+    (template.py) starts here with its imports done (parent_pid is then the template's).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    modules = build_modules()
+    if modules is None:
+        modules = build_modules()
     try:
         settings = read_frame_blocking(rfd)
     except WorkerGoneError:
