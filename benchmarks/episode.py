@@ -15,7 +15,8 @@ take the other core, and that growth is the harness's cost, not the physics'.
 
 Walls and the video ratio come from runs without the profiler (interleaved), whose
 overhead would count as harness; so does cpu_unprofiled, the episode's CPU s over all
-threads of the process and its sandbox workers.
+threads of the process and its sandbox workers (and the template they fork from;
+TRAJGEN_SANDBOX_TEMPLATE=off starts them cold).
 
 python benchmarks/episode.py [--json] [--task pick_rightmost_can] [--rounds 3]
 """
@@ -37,6 +38,7 @@ from measure import machine  # first: pins thread pools before numpy loads
 # isort: split
 
 from trajgen.agent import EpisodeConfig, SilentObserver
+from trajgen.sandbox.forking import template_cpu_s
 from trajgen.wiring import RunOptions, run_episode
 
 PHASES: dict[str, tuple[tuple[str, str], ...]] = {
@@ -77,9 +79,10 @@ def _phase_times(stats: pstats.Stats) -> dict[str, float]:
 
 
 def _cpu_s() -> float:
-    """CPU s (user + system) of this process's threads and of the children it reaped."""
+    """CPU s (user + system) of this process's threads, of the children it reaped and of
+    the sandbox template with the workers it reaped."""
     reaped = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return time.process_time() + reaped.ru_utime + reaped.ru_stime
+    return time.process_time() + reaped.ru_utime + reaped.ru_stime + template_cpu_s()
 
 
 def plain(task: str, video: bool) -> tuple[float, float]:

@@ -31,6 +31,7 @@ import gymnasium
 import trajgen.gym
 from trajgen.agent import EpisodeSpec
 from trajgen.llm import LLM, CachedLLM, ReplayLLM, ResponseCache
+from trajgen.sandbox.forking import template_cpu_s
 from trajgen.wiring import assemble
 
 Policy = Callable[[Mapping[str, Any]], str]
@@ -66,10 +67,11 @@ def drive(env: gymnasium.Env[Any, str], policy: Policy, seed: int) -> dict[str, 
 
 
 def cpu_s() -> float:
-    """CPU s of this process and its finished children (the sandbox workers)."""
+    """CPU s of this process, its finished children and the sandbox template with the
+    workers it reaped."""
     me = resource.getrusage(resource.RUSAGE_SELF)
     kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime + template_cpu_s()
 
 
 def run_pass(name: str, env: gymnasium.Env[Any, str], policy: Policy, n: int) -> int:
