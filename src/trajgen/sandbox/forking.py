@@ -86,6 +86,8 @@ class ForkedProcess:
         return self.returncode
 
     def wait(self, timeout: float | None = None) -> int:
+        if threading.get_ident() == self._template.reader:
+            timeout = 0.0  # a collection on the thread that would deliver the status
         if not self._exited.wait(timeout) or self.returncode is None:
             raise subprocess.TimeoutExpired(f"forked worker {self.pid}", timeout or 0.0)
         return self.returncode
@@ -140,6 +142,7 @@ class _Template:
         self._pending: dict[int, _Pending] = {}
         self._children: dict[int, ForkedProcess] = {}
         self._requests = 0
+        self.reader: int | None = None  # the thread reading the socket, once it does
         with contextlib.suppress(OSError):
             self.sock.send(json.dumps({"path": list(spec.search_path)}).encode())
 
@@ -194,6 +197,7 @@ class _Template:
 
     def serve(self) -> None:
         """Read the template's messages until it is gone, then reap it (keeper thread)."""
+        self.reader = threading.get_ident()
         try:
             while True:
                 data = self.sock.recv(MESSAGE.size)
