@@ -25,6 +25,7 @@ from trajgen.errors import InvalidValueError, SceneError, UsageError
 from trajgen.gym import INSTRUCTION_ID, ROLE_MARK, EpisodeOverError, env_id
 from trajgen.gym.observation import OBSERVATION_CHARSET, conversation_text, escaped
 from trajgen.llm import ImagePart, Message
+from trajgen.sandbox.forking import template_pid
 from trajgen.tasks import TASKS
 from trajgen.wiring import assemble
 
@@ -48,16 +49,18 @@ def reference_policy(task: str) -> Policy:
 
 
 def children() -> set[int]:
-    """The pids whose parent is this process (zombies included)."""
-    found = set()
+    """The pids this process started, directly or through the sandbox's template (zombies
+    included), less the template itself: it serves every sandbox of the process."""
+    parents: dict[int, int] = {}
     for stat in Path("/proc").glob("[0-9]*/stat"):
         try:
             fields = stat.read_text().rsplit(")", 1)[1].split()
         except OSError:
             continue
-        if int(fields[1]) == os.getpid():
-            found.add(int(stat.parent.name))
-    return found
+        parents[int(stat.parent.name)] = int(fields[1])
+    template = template_pid()
+    ours = {os.getpid(), *(() if template is None else (template,))}
+    return {pid for pid, parent in parents.items() if parent in ours} - ours
 
 
 def episode_threads() -> list[threading.Thread]:
