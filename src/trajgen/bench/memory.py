@@ -23,13 +23,15 @@ __all__ = [
     "estimate_mb",
 ]
 
-WORKER_MB = 360.0
+WORKER_MB = 450.0
 """MB of PSS a worker process holds besides its episodes (interpreter, libraries, caches,
-what its first episode leaves), fitted with EPISODE_MB above every peak measured."""
-EPISODE_MB = 220.0
-"""MB of PSS one episode in flight adds (its world, GL contexts, buffers, sandbox worker):
-the peaks measured at 1, 8, 16, 32 and 64 in flight on 2 workers (572, 274, 243, 217 and
-194 MB per episode in flight, the workers included) all lie under the estimate."""
+what its first episode leaves, its share of the start's burst), fitted with EPISODE_MB
+above every peak measured."""
+EPISODE_MB = 150.0
+"""MB of PSS one episode in flight adds (its world, GL contexts, frames, buffers, sandbox
+worker): the peaks measured at 1, 8, 16, 32, 64 and 100 in flight on 2 workers (475, 223,
+201, 177, 161 and 150 MB per episode in flight, the workers included; 0.47, 1.8, 3.2, 5.7,
+10.3 and 15.0 GB in all) all lie under the estimate."""
 HEADROOM = 0.9
 """The share of the available memory a sweep may plan to use."""
 
