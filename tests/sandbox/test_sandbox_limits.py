@@ -19,6 +19,7 @@ from typing import Any
 
 import pytest
 
+from fakes.processes import alive
 from trajgen.sandbox import (
     BlockLimitError,
     Sandbox,
@@ -267,15 +268,6 @@ _PARENT = textwrap.dedent(
 )
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    stat = Path(f"/proc/{pid}/stat")
-    return stat.exists() and stat.read_text().rsplit(")", 1)[1].split()[0] != "Z"
-
-
 def test_the_worker_dies_with_a_killed_parent_and_leaves_no_directory() -> None:
     src = str(Path(__file__).resolve().parents[2] / "src")
     parent = subprocess.Popen(
@@ -286,15 +278,15 @@ def test_the_worker_dies_with_a_killed_parent_and_leaves_no_directory() -> None:
         assert parent.stdout is not None
         worker = json.loads(parent.stdout.readline())["worker"]
         time.sleep(0.5)  # the worker is busy in its endless block now
-        assert _alive(worker)
+        assert alive(worker)
         # the directory the worker started in is gone while it still runs
         assert str(Path(f"/proc/{worker}/cwd").readlink()).endswith("(deleted)")
         parent.send_signal(signal.SIGKILL)
         parent.wait(timeout=10)
         deadline = time.monotonic() + 5.0
-        while _alive(worker) and time.monotonic() < deadline:
+        while alive(worker) and time.monotonic() < deadline:
             time.sleep(0.05)
-        assert not _alive(worker), "the worker outlived its parent"
+        assert not alive(worker), "the worker outlived its parent"
     finally:
         parent.kill()
         parent.wait()

@@ -5,15 +5,14 @@ started cold; while a Sandbox runs, its thread holds no spare."""
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
 import textwrap
 import threading
-import time
 from pathlib import Path
 
+from fakes.processes import alive, wait_gone
 from trajgen.sandbox import Sandbox, SandboxLimits, discard_spare
 from trajgen.sandbox.sandbox import _slot
 
@@ -22,23 +21,6 @@ FAST_LIMITS = SandboxLimits(timeout_s=1.0, cpu_s=3, memory_bytes=768 << 20)
 
 def _spare_pids() -> list[int]:
     return [w.proc.pid for w in _slot().held]
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    stat = Path(f"/proc/{pid}/stat")
-    return stat.exists() and stat.read_text().rsplit(")", 1)[1].split()[0] != "Z"
-
-
-def _wait_gone(pid: int, timeout_s: float = 60.0) -> bool:
-    """Whether pid ends within timeout_s (a bound for a loaded machine; a live one waits)."""
-    deadline = time.monotonic() + timeout_s
-    while _alive(pid) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    return not _alive(pid)
 
 
 def test_the_next_sandbox_takes_the_spare_with_a_fresh_namespace() -> None:
@@ -82,7 +64,7 @@ def test_a_collected_sandbox_starts_no_spare() -> None:
     pid = sb.worker_pid
     assert pid is not None
     del sb
-    assert _wait_gone(pid)
+    assert wait_gone(pid)
     assert _spare_pids() == []
 
 
@@ -96,7 +78,7 @@ def test_a_spare_is_used_once_even_after_a_restart() -> None:
             seen.add(pid)
             assert sb.run("x = 1").error is None
             sb.restart()
-            assert _wait_gone(pid)
+            assert wait_gone(pid)
     discard_spare()
 
 
@@ -117,7 +99,7 @@ def test_a_spare_of_another_thread_is_not_taken_and_dies_with_its_thread() -> No
         mine.start(wait=True)
         assert mine.worker_pid != theirs[0]
     discard_spare()
-    assert _wait_gone(theirs[0]), "the spare outlived the thread that started it"
+    assert wait_gone(theirs[0]), "the spare outlived the thread that started it"
 
 
 def test_prestart_off_leaves_no_spare() -> None:
@@ -160,11 +142,11 @@ def test_a_spare_dies_with_a_killed_parent() -> None:
     try:
         assert parent.stdout is not None
         pids = json.loads(parent.stdout.readline())
-        assert _alive(pids["spare"]) and _alive(pids["worker"])
+        assert alive(pids["spare"]) and alive(pids["worker"])
         parent.send_signal(signal.SIGKILL)
         parent.wait(timeout=10)
-        assert _wait_gone(pids["worker"]), "the worker outlived its parent"
-        assert _wait_gone(pids["spare"]), "the spare outlived its parent"
+        assert wait_gone(pids["worker"]), "the worker outlived its parent"
+        assert wait_gone(pids["spare"]), "the spare outlived its parent"
     finally:
         parent.kill()
         parent.wait()

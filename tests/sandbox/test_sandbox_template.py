@@ -13,13 +13,13 @@ import signal
 import subprocess
 import sys
 import textwrap
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+from fakes.processes import alive, wait_gone
 from trajgen.sandbox import Sandbox, SandboxError, SandboxLimits, discard_spare
 from trajgen.sandbox.forking import (
     StartSpec,
@@ -44,23 +44,6 @@ def _template_on(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
     discard_spare()
     yield
     discard_spare()
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    stat = Path(f"/proc/{pid}/stat")
-    return stat.exists() and stat.read_text().rsplit(")", 1)[1].split()[0] != "Z"
-
-
-def _wait_gone(pid: int, timeout_s: float = 60.0) -> bool:
-    """Whether pid ends within timeout_s (a bound for a loaded machine; a live one waits)."""
-    deadline = time.monotonic() + timeout_s
-    while _alive(pid) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    return not _alive(pid)
 
 
 def _ppid(pid: int) -> int:
@@ -145,7 +128,7 @@ def test_a_crashed_worker_is_reported_by_its_signal(
 
     def crash() -> None:  # the worker waits for this reply when the signal lands
         os.kill(pids[0], sig)
-        _wait_gone(pids[0])
+        wait_gone(pids[0])
 
     with Sandbox({"crash": crash}, LIMITS, prestart=False) as sb:
         pids.append(_ready_worker(sb))
@@ -183,12 +166,12 @@ def test_a_killed_host_leaves_no_template_or_worker_alive() -> None:
     try:
         assert host.stdout is not None
         pids = json.loads(host.stdout.readline())
-        assert all(_alive(pid) for pid in pids.values()), pids
+        assert all(alive(pid) for pid in pids.values()), pids
         assert _ppid(pids["worker"]) == _ppid(pids["spare"]) == pids["template"]
         host.send_signal(signal.SIGKILL)
         host.wait(timeout=10)
         for name, pid in pids.items():
-            assert _wait_gone(pid), f"the {name} outlived its host"
+            assert wait_gone(pid), f"the {name} outlived its host"
     finally:
         host.kill()
         host.wait()
@@ -200,12 +183,12 @@ def test_a_killed_template_is_replaced_and_the_episode_goes_on() -> None:
         old = template_pid()
         assert old is not None and _ppid(first) == old
         os.kill(old, signal.SIGKILL)
-        assert _wait_gone(first), "the worker outlived its template"
+        assert wait_gone(first), "the worker outlived its template"
         result = sb.run("print(x)")
         assert result.error_type == "WorkerCrash" and result.restarted
         assert sb.run("print('again')").output == "again\n"
         assert sb.worker_pid is not None and _ppid(sb.worker_pid) not in (old, 0)
-    assert _wait_gone(old)
+    assert wait_gone(old)
 
 
 def test_a_template_that_cannot_start_forks_nothing_and_the_next_need_restarts_it() -> None:
@@ -243,7 +226,7 @@ def test_a_forked_host_process_starts_a_template_of_its_own() -> None:
     assert seen["template"] not in (None, ours)
     assert seen["worker_parent"] == seen["template"]
     assert seen["its_parent"] == seen["me"]
-    assert _wait_gone(seen["template"]), "the child host's template outlived it"
+    assert wait_gone(seen["template"]), "the child host's template outlived it"
     with Sandbox({}, LIMITS, prestart=False) as sb:  # ours is untouched
         assert _ppid(_ready_worker(sb)) == ours == template_pid()
 
