@@ -123,6 +123,7 @@ async def _serve_http(mcp: Any, host: str, port: int) -> None:
     sock = socket.socket(family, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     sock.bind((host, port))
+    sock.listen(128)  # before saying so: a client that connects at once waits in the backlog
     bound = sock.getsockname()[1]
     print(f"trajgen mcp: serving http://{where}:{bound}/mcp", file=sys.stderr, flush=True)
     config = uvicorn.Config(app, log_config=None, log_level="warning")
