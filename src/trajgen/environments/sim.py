@@ -120,13 +120,21 @@ class SimEnvironment(RobotHandlers):
     def _detect(self, query: str) -> DetectionResult:
         if self._start_frame is None:
             w, h = DETECTION_SIZE
-            self._start_frame = self.world.render("top", width=w, height=h)
+            self._start_frame = self.world.render("top", width=w, height=h, rgb=self._detect_rgb)
             if self.config.perception == "ground-truth":
                 self._start_boxes = self._all_true_boxes()
         measure = self._true_box if self.config.perception == "ground-truth" else None
         result = detect(self._start_frame, query, self.segmenter, measure=measure)
         self._tracks.looked()
         return result
+
+    @property
+    def _detect_rgb(self) -> bool:
+        """Whether detect_object's frame needs its RGB image: for a segmenter that reads
+        colours (the simulator's reads segment ids) or for the model's detection images;
+        without it the world makes its RGB context only if something else asks (~27 MB
+        of a 640x480 multisampled buffer and the scene's meshes on llvmpipe)."""
+        return not isinstance(self.segmenter, SimSegmenter) or self.config.vision == "every-detect"
 
     def _detected(self, query: str, result: DetectionResult) -> None:
         assert self._start_frame is not None  # taken by _detect
