@@ -29,9 +29,9 @@ what its first episode leaves, its share of the start's burst), fitted with EPIS
 above every peak measured."""
 EPISODE_MB = 150.0
 """MB of PSS one episode in flight adds (its world, GL contexts, frames, buffers, sandbox
-worker): the peaks measured at 1, 8, 16, 32, 64 and 100 in flight on 2 workers (475, 223,
-201, 177, 161 and 150 MB per episode in flight, the workers included; 0.47, 1.8, 3.2, 5.7,
-10.3 and 15.0 GB in all) all lie under the estimate."""
+worker): the peaks measured at 1, 8, 16, 32, 64 and 100 in flight on 2 workers (447, 197,
+172, 154, 130 and 128 MB per episode in flight, the workers included; 0.45, 1.6, 2.7, 4.9,
+8.3 and 12.8 GB in all) all lie under the estimate."""
 HEADROOM = 0.9
 """The share of the available memory a sweep may plan to use."""
 
