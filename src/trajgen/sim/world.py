@@ -8,6 +8,7 @@ keeps the robot under control.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
@@ -26,6 +27,7 @@ from trajgen.sim.recording import FrameStream, Recorder, Recording
 from trajgen.sim.robot_models import pad_gap
 from trajgen.sim.scene import TABLE, BuiltScene, CameraSpec, SceneError, TableSpec, build_scene
 from trajgen.sim.snapshots import StatePool
+from trajgen.sim.stepping import STEPS
 from trajgen.sim.types import CameraInfo, Frame, SceneSpec
 from trajgen.sim.video import Panel, VideoWriter
 
@@ -33,6 +35,8 @@ __all__ = ["CONTROL_TICK_STEPS", "ObjectPose", "StepCallback", "World"]
 
 CONTROL_TICK_STEPS = 5
 """Physics steps per control tick (10 ms at the 2 ms step)."""
+
+_built_order = itertools.count()
 
 StepCallback = Callable[["World"], None]
 """Called before every physics step with the world (set ctrl, switch equality locks...)."""
@@ -62,6 +66,7 @@ class World:
     ) -> None:
         """robot=None: a world without the arm (objects, physics, cameras, signals), for
         tests that need no robot; its robot queries raise SceneError."""
+        self._order = next(_built_order)
         self.built: BuiltScene = build_scene(scene, robot=robot, table=table)
         self.model: mujoco.MjModel = self.built.model
         self.data: mujoco.MjData = mujoco.MjData(self.model)
@@ -255,19 +260,22 @@ class World:
         self._reset_callbacks.append(fn)
 
     def step(self, n: int = 1) -> None:
-        """Advance n physics steps, running callbacks and recording at control ticks."""
+        """Advance n physics steps, running callbacks and recording at control ticks.
+        Through the process's step gate (trajgen.sim.stepping): when more worlds step at
+        once than there are CPUs, the one built first goes first."""
         m, d = self.model, self.data
         cbs = self._callbacks
         mechs = self.mechanisms
-        for _ in range(n):
-            for mech in mechs:
-                mech.step(self)
-            for cb in cbs:
-                cb(self)
-            mujoco.mj_step(m, d)
-            self._step_count += 1
-            if self._recorder is not None and self._step_count % CONTROL_TICK_STEPS == 0:
-                self._recorder.sample()
+        with STEPS.held(self._order):
+            for _ in range(n):
+                for mech in mechs:
+                    mech.step(self)
+                for cb in cbs:
+                    cb(self)
+                mujoco.mj_step(m, d)
+                self._step_count += 1
+                if self._recorder is not None and self._step_count % CONTROL_TICK_STEPS == 0:
+                    self._recorder.sample()
 
     def step_for(self, seconds: float) -> None:
         """Advance by seconds of simulated time (rounded to whole steps)."""
