@@ -28,14 +28,14 @@ LONG_MOTION = (
     "LONG-MOTION-STARTS: a slow wave from side to side, looking at the apple in between.\n"
     "```python\n"
     "import numpy as np\n"
-    "for k in range(60):\n"
+    "for k in range(220):\n"
     "    execute_trajectory([[0.1 * np.sin((10 * k + i) / 100), 0.35, 0.4, 0.0]\n"
     "                        for i in range(10)])\n"
     "    detect_object('apple')\n"
     "task_completed()\n```"
 )
-"""A block that moves for many seconds of wall time however fast the physics runs: short
-motions (30 s of simulated time in all) between camera detections."""
+"""A block that moves for 110 s of simulated time (under the 120 s a block may run the
+world), in short motions between camera detections: seconds of wall time on any machine."""
 
 
 def _reply(req: RecordedRequest) -> str:
@@ -156,7 +156,7 @@ def test_ctrl_c_stops_the_motion_and_returns_to_the_prompt(tmp_path: Path) -> No
         t.expect(PROMPT, timeout=120)
         t.send_line(SLOW)
         t.expect("LONG-MOTION-STARTS", timeout=120)
-        time.sleep(2.0)  # the block is running: its panel is printed only when it ends
+        time.sleep(0.5)  # a stop asked before the first motion stops that motion
         t.send_interrupt()
         t.expect("stopping the motion", timeout=30)
         t.expect("stopped: the arm holds where it is", timeout=60)
@@ -172,5 +172,5 @@ def test_ctrl_c_stops_the_motion_and_returns_to_the_prompt(tmp_path: Path) -> No
     assert episode["end_reason"] == "stopped"
     [block] = episode["attempts"][-1]["turns"][-1]["blocks"]
     assert "MotionStoppedError" in (block["error"] or "")
-    # the motion ended early: far less than the 4000 poses x 0.05 s it asked for
+    # the motion ended early: well before the 2200 poses x 0.05 s it asked for
     assert episode["timings"]["sim_s"] < 100.0
