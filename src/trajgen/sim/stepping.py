@@ -14,12 +14,10 @@ from __future__ import annotations
 import heapq
 import itertools
 import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
 
 from trajgen.cpus import usable_cpus
 
-__all__ = ["STEPS", "StepGate"]
+__all__ = ["STEPS", "GatePass", "StepGate"]
 
 
 class StepGate:
@@ -41,23 +39,24 @@ class StepGate:
         with self._lock:
             return len(self._waiting)
 
-    @contextmanager
-    def held(self, priority: int) -> Iterator[None]:
-        """Inside: this thread holds a permit (waits for one first if none is free)."""
-        depth = getattr(self._inside, "depth", 0)
-        if depth:
-            self._inside.depth = depth + 1
-            try:
-                yield
-            finally:
-                self._inside.depth = depth
-            return
-        self._acquire(priority)
-        self._inside.depth = 1
-        try:
-            yield
-        finally:
-            self._inside.depth = 0
+    def held(self, priority: int) -> GatePass:
+        """A context (reusable, by any thread) inside which the thread holds a permit,
+        waiting for one first if none is free."""
+        return GatePass(self, priority)
+
+    def enter(self, priority: int) -> None:
+        """Hold a permit (wait for one first if none is free and this thread holds none)."""
+        inside = self._inside
+        depth = getattr(inside, "depth", 0)
+        if not depth:
+            self._acquire(priority)
+        inside.depth = depth + 1
+
+    def leave(self) -> None:
+        """Give back what the matching enter() took."""
+        inside = self._inside
+        inside.depth -= 1
+        if not inside.depth:
             self._release()
 
     def _acquire(self, priority: int) -> None:
@@ -75,6 +74,22 @@ class StepGate:
                 heapq.heappop(self._waiting)[2].set()  # the permit passes to it
             else:
                 self._free += 1
+
+
+class GatePass:
+    """StepGate.held(priority): enter to hold a permit of gate, leave to give it back."""
+
+    __slots__ = ("_gate", "_priority")
+
+    def __init__(self, gate: StepGate, priority: int) -> None:
+        self._gate = gate
+        self._priority = priority
+
+    def __enter__(self) -> None:
+        self._gate.enter(self._priority)
+
+    def __exit__(self, *_exc: object) -> None:
+        self._gate.leave()
 
 
 STEPS = StepGate(usable_cpus())

@@ -66,7 +66,7 @@ class World:
     ) -> None:
         """robot=None: a world without the arm (objects, physics, cameras, signals), for
         tests that need no robot; its robot queries raise SceneError."""
-        self._order = next(_built_order)
+        self._stepping = STEPS.held(next(_built_order))
         self.built: BuiltScene = build_scene(scene, robot=robot, table=table)
         self.model: mujoco.MjModel = self.built.model
         self.data: mujoco.MjData = mujoco.MjData(self.model)
@@ -266,7 +266,7 @@ class World:
         m, d = self.model, self.data
         cbs = self._callbacks
         mechs = self.mechanisms
-        with STEPS.held(self._order):
+        with self._stepping:
             for _ in range(n):
                 for mech in mechs:
                     mech.step(self)
