@@ -27,11 +27,12 @@ WORKER_MB = 450.0
 """MB of PSS a worker process holds besides its episodes (interpreter, libraries, caches,
 what its first episode leaves, its share of the start's burst), fitted with EPISODE_MB
 above every peak measured."""
-EPISODE_MB = 150.0
+EPISODE_MB = 120.0
 """MB of PSS one episode in flight adds (its world, GL contexts, frames, buffers, sandbox
-worker): the peaks measured at 1, 8, 16, 32, 64 and 100 in flight on 2 workers (447, 197,
-172, 154, 130 and 128 MB per episode in flight, the workers included; 0.45, 1.6, 2.7, 4.9,
-8.3 and 12.8 GB in all) all lie under the estimate."""
+worker): the peaks measured at 1, 8, 16, 32, 64 and 100 in flight on 2 workers (444, 196,
+164, 125, 93 and 80 MB per episode in flight, the workers included; 0.44, 1.6, 2.6, 4.0,
+5.9 and 8.0 GB in all) all lie under the estimate, and so do the last round's (172 MB at
+16 in flight, 2.75 GB, the closest)."""
 HEADROOM = 0.9
 """The share of the available memory a sweep may plan to use."""
 

@@ -6,7 +6,11 @@ frames until the slowest is done. A StepGate lets as many steppers in as it has 
 a stepper that finds none waits, and a permit given back goes to the waiting stepper of
 the lowest priority number (the world built first), so the episodes that started first
 finish their motions first. The wait is wall time only: no simulated time passes and
-nothing a world computes depends on it.
+nothing a world computes depends on it. A permit is held for one World.step call and
+then offered to the waiting worlds again, so a world built later steps whenever fewer
+worlds built before it than there are permits want to (the others wait for their model,
+detect, or are done); a world paced to wall time (the live viewer's) holds its permit
+while it sleeps.
 """
 
 from __future__ import annotations
