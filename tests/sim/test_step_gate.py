@@ -39,6 +39,23 @@ def _let_in_order(gate: StepGate, enter: Callable[[int], None], arrivals: list[i
         assert not t.is_alive()
 
 
+class _Inside:
+    """How many threads are between enter() and leave() at once, at the most."""
+
+    def __init__(self) -> None:
+        self.now = self.most = 0
+        self._lock = threading.Lock()
+
+    def stay(self, seconds: float) -> None:
+        """Count this thread in for seconds."""
+        with self._lock:
+            self.now += 1
+            self.most = max(self.most, self.now)
+        time.sleep(seconds)
+        with self._lock:
+            self.now -= 1
+
+
 def _first_step_noted(order: list[int], k: int) -> Callable[[World], None]:
     def note(_w: World) -> None:
         if k not in order:
@@ -82,7 +99,7 @@ def test_equal_priorities_enter_in_the_order_they_came() -> None:
 
 def test_no_more_steppers_inside_than_permits() -> None:
     gate = StepGate(2)
-    inside, most, ran = [0], [0], [0]
+    inside, ran = _Inside(), [0]
     lock = threading.Lock()
     start = threading.Barrier(6)
 
@@ -90,12 +107,8 @@ def test_no_more_steppers_inside_than_permits() -> None:
         start.wait()
         for _ in range(20):
             with gate.held(0):
+                inside.stay(0.0005)
                 with lock:
-                    inside[0] += 1
-                    most[0] = max(most[0], inside[0])
-                time.sleep(0.0005)
-                with lock:
-                    inside[0] -= 1
                     ran[0] += 1
 
     threads = [threading.Thread(target=step) for _ in range(6)]
@@ -104,7 +117,7 @@ def test_no_more_steppers_inside_than_permits() -> None:
     for t in threads:
         t.join(WAIT_S)
     assert ran[0] == 6 * 20
-    assert most[0] == 2
+    assert inside.most == 2
 
 
 def test_a_thread_inside_enters_again_without_waiting() -> None:
@@ -154,17 +167,11 @@ def test_the_world_built_first_steps_first(monkeypatch: pytest.MonkeyPatch) -> N
 def test_worlds_stepping_together_are_at_most_the_cpus() -> None:
     n = usable_cpus() + 2
     worlds = [World(SceneSpec(()), robot=None) for _ in range(n)]
-    inside, most = [0], [0]
-    lock = threading.Lock()
+    inside = _Inside()
     start = threading.Barrier(n)
 
     def counted(_w: World) -> None:
-        with lock:
-            inside[0] += 1
-            most[0] = max(most[0], inside[0])
-        time.sleep(0.0005)
-        with lock:
-            inside[0] -= 1
+        inside.stay(0.0005)
 
     def step(w: World) -> None:
         start.wait()
@@ -183,4 +190,4 @@ def test_worlds_stepping_together_are_at_most_the_cpus() -> None:
     finally:
         for w in worlds:
             w.close()
-    assert 1 <= most[0] <= usable_cpus()
+    assert 1 <= inside.most <= usable_cpus()
