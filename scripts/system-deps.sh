@@ -7,7 +7,9 @@
 set -euo pipefail
 
 need=()
-have_lib() { ldconfig -p 2>/dev/null | grep -q "$1"; }
+# ldconfig is in /sbin, which a user's PATH (or a bare environment's) often leaves out
+LDCONFIG=$(command -v ldconfig || command -v /sbin/ldconfig || command -v /usr/sbin/ldconfig || echo ldconfig)
+have_lib() { "$LDCONFIG" -p 2>/dev/null | grep -q "$1"; }
 have_lib 'libEGL.so.1' || need+=(libegl1)
 have_lib 'libEGL_mesa.so.0' || need+=(libegl-mesa0)
 have_lib 'libOpenGL.so.0' || need+=(libopengl0)
